@@ -1,0 +1,5 @@
+import sys
+
+from asyncevo.cli import main
+
+sys.exit(main())

@@ -1,0 +1,25 @@
+"""Benchmarks behind ``asyncevo bench``.
+
+Each benchmark is a function ``run(quick: bool) -> dict[str, float]`` in a module of this package;
+``REGISTRY`` maps the benchmark's name to ``"module:function"`` and a one-line description. Figures are
+measured, never asserted: compare ratios within one run, since these machines are shared and noisy.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+
+REGISTRY: dict[str, tuple[str, str]] = {
+    "decode": ("asyncevo.benchmarks.decode:run", "milliseconds to decode a random CPPN genome"),
+}
+
+
+def names() -> list[str]:
+    return list(REGISTRY)
+
+
+def get(name: str) -> Callable[[bool], dict[str, float]]:
+    target, _ = REGISTRY[name]
+    module, func = target.split(":")
+    return getattr(importlib.import_module(module), func)

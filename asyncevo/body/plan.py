@@ -1,0 +1,110 @@
+"""The decoded body-plan: chassis voxels and organs (a plain, immutable value)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from asyncevo.body.geometry import (
+    GRID,
+    HALF,
+    HEAD_MASS,
+    JOINTS_PER_LEG,
+    ORGAN_SPECS,
+    SKELETON_BASE_MASS,
+    VOXEL_MASS,
+)
+
+
+@dataclass(frozen=True)
+class Organ:
+    """One organ on the chassis surface.
+
+    ``cell``: grid coordinates (-5..5 each) of the chassis voxel it is attached to;
+    ``normal``: the outward face normal, one of (+-1, 0, 0), (0, +-1, 0); the cell ``cell + normal`` is
+    empty or outside the grid; ``position``: metres, body frame, centre of the mounting face;
+    ``roll``: radians about the normal, within +-30 degrees.
+    """
+
+    kind: str
+    cell: tuple[int, int, int]
+    normal: tuple[int, int, int]
+    position: tuple[float, float, float]
+    roll: float
+
+    @property
+    def index(self) -> tuple[int, int, int]:
+        """Array index of ``cell`` into ``BodyPlan.voxels``."""
+        return (self.cell[0] + HALF, self.cell[1] + HALF, self.cell[2] + HALF)
+
+
+@dataclass(frozen=True, eq=False)
+class BodyPlan:
+    """A decoded body: ``voxels`` bool (11, 11, 11) indexed ``[x+5, y+5, z+5]`` (z up), ``organs``."""
+
+    voxels: np.ndarray
+    organs: tuple[Organ, ...]
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.voxels.shape != (GRID, GRID, GRID) or self.voxels.dtype != np.bool_:
+            raise ValueError(f"voxels must be a bool array of shape (11, 11, 11), got {self.voxels.dtype} {self.voxels.shape}")
+        self.voxels.setflags(write=False)
+
+    def count(self, kind: str) -> int:
+        return sum(1 for o in self.organs if o.kind == kind)
+
+    @property
+    def n_wheels(self) -> int:
+        return self.count("wheel")
+
+    @property
+    def n_sensors(self) -> int:
+        return self.count("sensor")
+
+    @property
+    def n_legs(self) -> int:
+        return self.count("leg")
+
+    @property
+    def n_leg_joints(self) -> int:
+        return JOINTS_PER_LEG * self.n_legs
+
+    @property
+    def n_casters(self) -> int:
+        return self.count("caster")
+
+    @property
+    def n_voxels(self) -> int:
+        return int(self.voxels.sum())
+
+    @property
+    def viable(self) -> bool:
+        """A body is viable when it can act: at least one wheel or one leg joint."""
+        return self.n_wheels + self.n_leg_joints > 0
+
+    @property
+    def controller_shape(self) -> tuple[int, int]:
+        """(n_in, n_out) of its Elman controller: one input per sensor; one output per wheel and leg joint."""
+        return self.n_sensors, self.n_wheels + self.n_leg_joints
+
+    @property
+    def archive_key(self) -> tuple[int, int, int]:
+        """Index into the controller archive: (wheels, leg joints, sensors)."""
+        return self.n_wheels, self.n_leg_joints, self.n_sensors
+
+    @property
+    def mass(self) -> float:
+        """kg: skeleton (per voxel + base), head and organs."""
+        organs = sum(ORGAN_SPECS[o.kind].mass for o in self.organs)
+        return VOXEL_MASS * self.n_voxels + SKELETON_BASE_MASS + HEAD_MASS + organs
+
+    def extent(self) -> tuple[int, int, int]:
+        """Chassis width, depth, height in voxels (x, y, z spans of the occupied cells; 0 when empty)."""
+        spans = []
+        for axis in range(3):
+            other = tuple(a for a in range(3) if a != axis)
+            occupied = np.flatnonzero(self.voxels.any(axis=other))
+            spans.append(int(occupied[-1] - occupied[0] + 1) if occupied.size else 0)
+        return spans[0], spans[1], spans[2]

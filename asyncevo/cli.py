@@ -1,0 +1,53 @@
+"""The ``asyncevo`` console script: one subcommand per module in :mod:`asyncevo.commands`."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from asyncevo import __version__
+from asyncevo.errors import UserError
+
+# subcommand -> (module under asyncevo.commands, one-line help). Modules define
+# ``add_arguments(parser)`` and ``run(args) -> int`` and are imported only when needed for speed.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "show": ("show", "look at a body, a robot or a recorded run"),
+    "bench": ("bench", "run benchmarks, print their figures and write them as JSON"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="asyncevo",
+        description="Synchrony in joint robot body + controller evolution, on a virtual cluster.",
+    )
+    parser.add_argument("--version", action="version", version=f"asyncevo {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (module, help_text) in COMMANDS.items():
+        mod = importlib.import_module(f"asyncevo.commands.{module}")
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        mod.add_arguments(p)
+        p.set_defaults(_module=mod)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args._module.run(args) or 0)
+    except UserError as exc:
+        print(f"asyncevo {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"asyncevo {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,64 @@
+"""What every evaluator takes and returns.
+
+A result depends only on its request (body, controller parameters, seed, task settings), never on the
+process it ran in or on what that process evaluated before.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+N_TRAJECTORY_POINTS = 180
+
+
+@dataclass(frozen=True)
+class TaskSettings:
+    """The exploration task: arena name, simulated duration (s), control period (s), not-moved cut-off (s)."""
+
+    arena: str = "side_obstacles"
+    duration: float = 60.0
+    control_period: float = 0.1
+    stop_if_still_after: float = 10.0
+    move_threshold: float = 0.001  # metres: a control step that moves the body more than this in x, y or z "moved"
+
+
+@dataclass(frozen=True, eq=False)
+class EvalRequest:
+    """One evaluation: a body (genome, a ``networkx.DiGraph``, or a decoded ``BodyPlan``), controller
+    parameters (flat vector, bounded [-1, 1]), its own integer seed, the task settings."""
+
+    body: Any
+    params: np.ndarray
+    seed: int
+    task: TaskSettings = field(default_factory=TaskSettings)
+    eval_id: int = -1  # bookkeeping only: never used to compute the result
+
+
+@dataclass(frozen=True, eq=False)
+class EvalResult:
+    """Outcome of one evaluation.
+
+    ``fitness``: distinct tiles visited / 64; ``descriptor``: bool (8, 8) visited-tile matrix indexed
+    ``[ix, iy]``; ``trajectory``: float (180, 2) x, y in metres; ``moved``: False when the robot had not
+    moved after ``stop_if_still_after`` seconds (evaluation stopped there, "dropped" by the learner);
+    ``sim_time``: simulated seconds actually run; ``steps``: physics (or model) steps taken.
+    """
+
+    fitness: float
+    descriptor: np.ndarray
+    trajectory: np.ndarray
+    moved: bool
+    sim_time: float
+    steps: int
+
+
+@runtime_checkable
+class Evaluator(Protocol):
+    """``evaluate(request) -> EvalResult``; ``evaluate_many`` may batch (default: one by one)."""
+
+    name: str
+
+    def evaluate(self, request: EvalRequest) -> EvalResult: ...
