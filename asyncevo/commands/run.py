@@ -1,0 +1,39 @@
+"""``asyncevo run CONFIG.toml [--out DIR] [--seed S] [--set key=value ...] [--executor ...] [--workers K]``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from asyncevo.config import load_config
+from asyncevo.errors import UserError
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("config", type=Path, metavar="CONFIG.toml", help="scenario to run")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR", help="run directory to create (default runs/<config name>-s<seed>)")
+    p.add_argument("--seed", type=int, default=None, help="override the config's seed")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set cluster.cores=32 (repeatable)")
+    p.add_argument("--executor", choices=("inline", "process", "ray"), default="process", help="where evaluations run (default process)")
+    p.add_argument("--workers", type=int, default=None, metavar="K", help="worker processes (default: one per core)")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+
+def run(args: argparse.Namespace) -> int:
+    from asyncevo.progress import ProgressLine
+    from asyncevo.runner import run as run_study
+
+    if args.seed is not None and args.seed < 0:
+        raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
+    if args.workers is not None and args.workers < 1:
+        raise UserError(f"--workers {args.workers}: need at least one worker")
+    config = load_config(args.config, sets=args.sets, seed=args.seed)
+    out = args.out or Path("runs") / f"{args.config.stem}-s{config.seed}"
+    progress = None if args.quiet else ProgressLine()
+    counts = run_study(config, out, executor=args.executor, workers=args.workers, progress=progress)
+    print(
+        f"run complete: {out}  ({counts['robots_finished']} robots, {counts['evaluations']} evaluations, "
+        f"virtual makespan {counts['virtual_makespan_s'] / 3600:.2f} h, "
+        f"mean core utilisation {counts['mean_core_utilisation']:.1%})"
+    )
+    return 0

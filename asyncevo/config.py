@@ -1,0 +1,334 @@
+"""Typed, validated run configuration read from TOML.
+
+A config file has the sections below; every key has a default, unknown keys and bad values are
+rejected with a one-line :class:`~asyncevo.errors.UserError` naming the key and what would fix it.
+The resolved config (every default filled in) is what a run directory's ``config.toml`` holds.
+
+```toml
+seed = 1
+name = "my study"
+[evolution]   pool_size, n_sync | sync_ratio, removal, objective, novelty_k, novelty_archive, tournament_size, nonviable
+[learning]    the fields of asyncevo.learning.NIPESConfig, plus use_archive
+[task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, move_threshold
+[cluster]     cores, dispatch (fifo | lifo | random)
+[cost]        model (sim_time | lognormal | fixed | measured | trace) and its parameters
+[stop]        robots, evaluations, virtual_time (0 = no limit; at least one must be set)
+```
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from asyncevo.errors import UserError
+
+
+def _choice(*options: str):
+    def check(v: Any) -> str | None:
+        return None if v in options else f"must be one of {', '.join(options)}"
+
+    return check
+
+
+def _at_least(lo: float):
+    def check(v: Any) -> str | None:
+        return None if v >= lo else f"must be >= {lo}"
+
+    return check
+
+
+def _between(lo: float, hi: float):
+    def check(v: Any) -> str | None:
+        return None if lo <= v <= hi else f"must be between {lo} and {hi}"
+
+    return check
+
+
+def _positive(v: Any) -> str | None:
+    return None if v > 0 else "must be > 0"
+
+
+def _f(default: Any, check=None, doc: str = ""):
+    return field(default=default, metadata={"check": check, "doc": doc})
+
+
+@dataclass(frozen=True)
+class EvolutionConfig:
+    pool_size: int = _f(25, _at_least(1), "P: size of the parents' pool and of the learning pool")
+    n_sync: int = _f(1, _at_least(1), "N: pool update after N finished robots (1 = asynchronous, P = synchronous)")
+    sync_ratio: float = _f(-1.0, None, "alternative to n_sync: N = max(1, int(P * ratio)), ratio in [0, 1]")
+    removal: str = _f("oldest", _choice("oldest", "worst"), "which parents leave the pool")
+    objective: str = _f("goal", _choice("goal", "novelty"), "tournament ranking: task performance or morphological novelty")
+    novelty_k: int = _f(15, _at_least(1), "k nearest neighbours of morphological novelty")
+    novelty_archive: bool = _f(False, None, "also measure novelty against every body that ever entered the pool")
+    tournament_size: int = _f(4, _at_least(2), "robots drawn per tournament (the best two mate)")
+    nonviable: str = _f("random", _choice("random", "retry"), "a non-viable child is replaced by a random viable genome, or mating is retried")
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    evaluator: str = _f("pybullet", _choice("pybullet", "kinematic", "trivial"), "which evaluator computes fitness (trivial: a synthetic one for testing the engine)")
+    arena: str = _f("side_obstacles", None, "arena name or path to an arena TOML")
+    duration: float = _f(60.0, _positive, "simulated seconds per evaluation")
+    control_period: float = _f(0.1, _positive, "seconds between controller updates")
+    stop_if_still_after: float = _f(10.0, _at_least(0.0), "seconds after which a still robot is stopped")
+    move_threshold: float = _f(0.001, _at_least(0.0), "metres a control step must move the body to count as moving")
+
+
+@dataclass(frozen=True)
+class ClusterConfig:
+    cores: int = _f(8, _at_least(1), "M: virtual cores")
+    dispatch: str = _f("fifo", _choice("fifo", "lifo", "random"), "order in which ready evaluations take free cores")
+
+
+@dataclass(frozen=True)
+class CostConfig:
+    model: str = _f("sim_time", _choice("sim_time", "lognormal", "fixed", "measured", "trace"), "virtual duration of an evaluation")
+    setup_s: float = _f(0.5, _at_least(0.0), "sim_time: seconds of set-up per evaluation")
+    s_per_sim_s: float = _f(0.005, _at_least(0.0), "sim_time: virtual seconds per simulated second (calibrated by the pybullet bench)")
+    mean_s: float = _f(0.8, _positive, "lognormal: mean duration in seconds")
+    sigma: float = _f(0.3, _at_least(0.0), "lognormal: sigma of the underlying normal")
+    duration_s: float = _f(0.8, _positive, "fixed: seconds per evaluation")
+    trace: str = _f("", None, "trace: path to a times.csv (eval,id,start_us,end_us) whose durations are replayed")
+
+
+@dataclass(frozen=True)
+class StopConfig:
+    robots: int = _f(100, _at_least(0), "stop when this many robots entered the parents' pool (0 = no limit)")
+    evaluations: int = _f(0, _at_least(0), "stop after this many evaluations (0 = no limit)")
+    virtual_time: float = _f(0.0, _at_least(0.0), "stop at this virtual time in seconds (0 = no limit)")
+
+
+def _learning_fields() -> dict[str, Any]:
+    from asyncevo.learning import NIPESConfig
+
+    return {f.name: f for f in fields(NIPESConfig)}
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    seed: int = 0
+    name: str = ""
+    evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
+    learning: dict[str, Any] = field(default_factory=dict)  # NIPESConfig fields + use_archive
+    task: TaskConfig = field(default_factory=TaskConfig)
+    cluster: ClusterConfig = field(default_factory=ClusterConfig)
+    cost: CostConfig = field(default_factory=CostConfig)
+    stop: StopConfig = field(default_factory=StopConfig)
+
+    @property
+    def n_sync(self) -> int:
+        """The resolved N (ratio already turned into an integer)."""
+        return self.evolution.n_sync
+
+    def nipes(self):
+        """The learner's config (asyncevo.learning.NIPESConfig)."""
+        from asyncevo.learning import NIPESConfig
+
+        return NIPESConfig(**{k: v for k, v in self.learning.items() if k != "use_archive"})
+
+    @property
+    def use_archive(self) -> bool:
+        return bool(self.learning.get("use_archive", True))
+
+    def to_dict(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        out["evolution"].pop("sync_ratio")
+        return out
+
+
+_SECTIONS = {
+    "evolution": EvolutionConfig,
+    "task": TaskConfig,
+    "cluster": ClusterConfig,
+    "cost": CostConfig,
+    "stop": StopConfig,
+}
+
+
+def _type_ok(value: Any, expected: type) -> bool:
+    if expected is bool:
+        return isinstance(value, bool)
+    if expected is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if expected is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if expected is str:
+        return isinstance(value, str)
+    return isinstance(value, expected)
+
+
+_TYPES = {"int": int, "float": float, "str": str, "bool": bool}
+
+
+def _build_section(name: str, cls: type, data: dict[str, Any]) -> Any:
+    known = {f.name: f for f in fields(cls)}
+    values = {}
+    for key, value in data.items():
+        if key not in known:
+            raise UserError(f"unknown config key {name}.{key}; known keys in [{name}]: {', '.join(known)}")
+        f = known[key]
+        expected = _TYPES.get(f.type, f.type) if isinstance(f.type, str) else f.type
+        if not _type_ok(value, expected):
+            raise UserError(f"config key {name}.{key} = {value!r} must be a {getattr(expected, '__name__', expected)}")
+        if expected is float:
+            value = float(value)
+        check = f.metadata.get("check")
+        problem = check(value) if check else None
+        if problem:
+            raise UserError(f"config key {name}.{key} = {value!r} {problem}")
+        values[key] = value
+    return cls(**values)
+
+
+def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
+    from asyncevo.learning import NIPESConfig
+
+    known = _learning_fields()
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        if key == "use_archive":
+            if not isinstance(value, bool):
+                raise UserError(f"config key learning.use_archive = {value!r} must be true or false")
+            continue
+        if key not in known:
+            raise UserError(
+                f"unknown config key learning.{key}; known keys in [learning]: {', '.join([*known, 'use_archive'])}"
+            )
+        default = getattr(NIPESConfig(), key)
+        expected = float if default is None or isinstance(default, float) else type(default)
+        if not _type_ok(value, expected):
+            raise UserError(f"config key learning.{key} = {value!r} must be a {expected.__name__}")
+        out[key] = float(value) if expected is float else value
+    try:
+        resolved = NIPESConfig(**out)
+    except (ValueError, TypeError) as exc:
+        raise UserError(f"config [learning]: {exc}") from None
+    full = dataclasses.asdict(resolved)
+    full["use_archive"] = data.get("use_archive", True)
+    return full
+
+
+def config_from_dict(data: dict[str, Any]) -> RunConfig:
+    """Validate a nested dict (as read from TOML) into a :class:`RunConfig`; raises UserError."""
+    top_known = {"seed", "name", "learning", *_SECTIONS}
+    for key in data:
+        if key not in top_known:
+            raise UserError(f"unknown config key {key}; known top-level keys: {', '.join(sorted(top_known))}")
+    for key in ("learning", *_SECTIONS):
+        if key in data and not isinstance(data[key], dict):
+            raise UserError(f"config key {key} must be a [{key}] table")
+    seed = data.get("seed", 0)
+    if not _type_ok(seed, int) or seed < 0:
+        raise UserError(f"config key seed = {seed!r} must be a non-negative integer")
+    name = data.get("name", "")
+    if not isinstance(name, str):
+        raise UserError(f"config key name = {name!r} must be a string")
+    sections = {k: _build_section(k, cls, data.get(k, {})) for k, cls in _SECTIONS.items()}
+    evo_data = data.get("evolution", {})
+    evo: EvolutionConfig = sections["evolution"]
+    if "sync_ratio" in evo_data:
+        if "n_sync" in evo_data:
+            raise UserError("config keys evolution.n_sync and evolution.sync_ratio both set; give only one")
+        if not 0.0 <= evo.sync_ratio <= 1.0:
+            raise UserError(f"config key evolution.sync_ratio = {evo.sync_ratio} must be between 0 and 1")
+        evo = dataclasses.replace(evo, n_sync=max(1, int(evo.pool_size * evo.sync_ratio)), sync_ratio=-1.0)
+    if evo.n_sync > evo.pool_size:
+        raise UserError(
+            f"config key evolution.n_sync = {evo.n_sync} must be <= evolution.pool_size = {evo.pool_size} (N is at most P)"
+        )
+    sections["evolution"] = evo
+    stop: StopConfig = sections["stop"]
+    if stop.robots == 0 and stop.evaluations == 0 and stop.virtual_time == 0:
+        raise UserError("config [stop] sets no limit; set stop.robots, stop.evaluations or stop.virtual_time")
+    cost: CostConfig = sections["cost"]
+    if cost.model == "trace" and not cost.trace:
+        raise UserError("config cost.model = 'trace' needs cost.trace = 'path/to/times.csv'")
+    learning = _build_learning(data.get("learning", {}))
+    return RunConfig(seed=seed, name=name, learning=learning, **sections)
+
+
+def parse_set(assignment: str) -> tuple[list[str], Any]:
+    """``"task.evaluator=kinematic"`` -> (["task", "evaluator"], "kinematic"); values are TOML values,
+    bare words are strings."""
+    if "=" not in assignment:
+        raise UserError(f"--set {assignment!r}: expected key=value, e.g. --set cluster.cores=32")
+    key, raw = assignment.split("=", 1)
+    path = [p for p in key.strip().split(".") if p]
+    if not path:
+        raise UserError(f"--set {assignment!r}: empty key")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return path, value
+
+
+def apply_sets(data: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
+    """A copy of ``data`` with each ``key=value`` assignment applied."""
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+    for assignment in assignments:
+        path, value = parse_set(assignment)
+        node = out
+        for part in path[:-1]:
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            elif not isinstance(child, dict):
+                raise UserError(f"--set {assignment!r}: {part} is not a table")
+            node = child
+        node[path[-1]] = value
+    return out
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """Read a TOML file; a missing or malformed file is a UserError naming it."""
+    path = Path(path)
+    if not path.exists():
+        raise UserError(f"config file {path} does not exist")
+    if path.is_dir():
+        raise UserError(f"config file {path} is a directory; give a .toml file")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(f"config file {path} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise UserError(f"config file {path} is not a text file") from None
+
+
+def load_config(path: Path, sets: list[str] | None = None, seed: int | None = None) -> RunConfig:
+    """Read, override (``--set``, ``--seed``) and validate a run config."""
+    data = apply_sets(read_toml(path), sets or [])
+    if seed is not None:
+        data["seed"] = seed
+    return config_from_dict(data)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def to_toml(data: dict[str, Any]) -> str:
+    """A TOML text for a dict of scalars and one level of tables (what configs are); None values
+    (TOML has no null) are left out, so they read back as their defaults."""
+    lines = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, dict) and v is not None]
+    for k, v in data.items():
+        if isinstance(v, dict):
+            lines.append(f"\n[{k}]")
+            lines.extend(f"{kk} = {_toml_value(vv)}" for kk, vv in v.items() if vv is not None)
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,89 @@
+"""M virtual cores taking evaluations from the ready queue (the only SimPy user besides the driver).
+
+A job holds an evaluation's request, its pending real result and its virtual times. When a core takes
+a job, the cluster waits in real time for the job's result, asks the cost model for the virtual
+duration and schedules the completion; on completion the core takes the next job at once. Cores are
+numbered 0..M-1 and a free core with the lowest number is taken first (a deterministic rule).
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import simpy
+
+from asyncevo.engine.cost import CostModel
+from asyncevo.engine.queue import ReadyQueue
+from asyncevo.evaluators.protocol import EvalResult
+
+MIN_DURATION = 1e-9  # seconds: an evaluation always takes some virtual time (t_start < t_end)
+
+
+@dataclass(eq=False)
+class Job:
+    """One evaluation moving through the virtual cluster."""
+
+    eval_id: int
+    robot_id: int
+    candidate: Any  # the learner's candidate (id, params, generation, restart)
+    pending: Any  # the executor's handle: ``.result() -> (EvalResult, cpu_seconds)``
+    t_ready: float
+    on_done: Callable[["Job"], None]
+    seed: int = 0
+    core: int = -1
+    t_start: float = -1.0
+    t_end: float = -1.0
+    result: EvalResult | None = None
+    cpu_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+class VirtualCluster:
+    """``cores`` virtual cores fed by a :class:`ReadyQueue`."""
+
+    def __init__(self, env: simpy.Environment, cores: int, queue: ReadyQueue, cost: CostModel) -> None:
+        if cores < 1:
+            raise ValueError(f"a cluster needs at least one core, got {cores}")
+        self.env = env
+        self.cores = cores
+        self.queue = queue
+        self.cost = cost
+        self._idle = list(range(cores))  # a heap: lowest-numbered free core first
+        self.busy_time = 0.0  # virtual core-seconds spent evaluating
+        self.completed = 0
+        self.stopped = False  # set when a stop rule fired: no new evaluation starts
+
+    @property
+    def idle_cores(self) -> int:
+        return len(self._idle)
+
+    def submit(self, jobs: list[Job]) -> None:
+        """Queue jobs that became ready now, then give free cores work."""
+        self.queue.push_many(jobs)
+        self._dispatch()
+
+    def _dispatch(self) -> None:
+        while self._idle and len(self.queue) and not self.stopped:
+            job = self.queue.pop()
+            core = heapq.heappop(self._idle)
+            self._start(job, core)
+
+    def _start(self, job: Job, core: int) -> None:
+        job.core = core
+        job.t_start = self.env.now
+        job.result, job.cpu_s = job.pending.result()  # real wait: the only place real compute is awaited
+        duration = max(self.cost.duration(job.eval_id, job.result, job.cpu_s), MIN_DURATION)
+        event = self.env.timeout(duration, value=job)
+        event.callbacks.append(self._finish)
+
+    def _finish(self, event: simpy.Event) -> None:
+        job: Job = event.value
+        job.t_end = self.env.now
+        self.busy_time += job.t_end - job.t_start
+        self.completed += 1
+        heapq.heappush(self._idle, job.core)
+        job.on_done(job)
+        self._dispatch()

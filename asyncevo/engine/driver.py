@@ -1,0 +1,263 @@
+"""The run driver: a SimPy simulation of M virtual cores evaluating P learning robots.
+
+One SimPy process per learning robot drives its learner: it asks for a generation, submits the
+requests to the real executor at once, queues the jobs on the virtual cluster and waits (in virtual
+time) until the whole generation has completed; then it tells the learner. When the learner is done
+the robot enters the parents' pool, and every N finished robots the evolution policy updates the pool
+and starts the children's processes. Everything that happens is recorded in the run store.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import simpy
+
+from asyncevo.config import RunConfig
+from asyncevo.engine.cluster import Job, VirtualCluster
+from asyncevo.engine.cost import CostModel, cost_model
+from asyncevo.engine.queue import ReadyQueue
+from asyncevo.evaluators.protocol import EvalRequest, TaskSettings
+from asyncevo.evolution import EvolutionPolicy, PoolUpdate, Robot
+from asyncevo.record import rows
+from asyncevo.seeding import SeedTree
+
+LearnerFactory = Callable[[Robot, "np.ndarray | None", SeedTree], Any]
+
+
+def nipes_factory(config: RunConfig) -> LearnerFactory:
+    """Learners of the config's NIP-ES settings (start point from the controller archive if on)."""
+    from asyncevo.control import n_params
+    from asyncevo.learning import NIPESLearner
+
+    nipes = config.nipes()
+
+    def make(robot: Robot, start: np.ndarray | None, tree: SeedTree) -> Any:
+        n_in, n_out = robot.plan.controller_shape
+        return NIPESLearner(n_params(n_in, n_out), tree, config=nipes, start=start)
+
+    return make
+
+
+@dataclass
+class Progress:
+    """What the driver reports to a progress display (virtual seconds, real seconds)."""
+
+    robots_done: int = 0
+    robots_target: int = 0
+    evaluations: int = 0
+    virtual_time: float = 0.0
+    wall_s: float = 0.0
+    busy_core_s: float = 0.0
+
+
+@dataclass
+class RunOutcome:
+    status: str
+    counts: dict[str, Any] = field(default_factory=dict)
+
+
+class Engine:
+    """One run. ``store`` may be None (nothing recorded: benchmarks, tests)."""
+
+    def __init__(
+        self,
+        config: RunConfig,
+        executor: Any,
+        store: Any = None,
+        learner_factory: LearnerFactory | None = None,
+        cost: CostModel | None = None,
+        progress: Callable[[Progress], None] | None = None,
+    ) -> None:
+        self.config = config
+        self.executor = executor
+        self.store = store
+        self.tree = SeedTree(config.seed)
+        self.env = simpy.Environment()
+        self.policy = EvolutionPolicy(config.evolution, self.tree)
+        self.cost = cost if cost is not None else cost_model(config.cost, self.tree)
+        queue = ReadyQueue(config.cluster.dispatch, self.tree.rng("dispatch"))
+        self.cluster = VirtualCluster(self.env, config.cluster.cores, queue, self.cost)
+        self.make_learner = learner_factory or nipes_factory(config)
+        self.task = TaskSettings(
+            arena=config.task.arena,
+            duration=config.task.duration,
+            control_period=config.task.control_period,
+            stop_if_still_after=config.task.stop_if_still_after,
+            move_threshold=config.task.move_threshold,
+        )
+        self._progress_cb = progress
+        self._next_eval_id = 0
+        self._stop = self.env.event()
+        self.stop_reason = ""
+        self.robots: dict[int, Robot] = {}
+        self._t0 = time.monotonic()
+        self._last_progress = 0.0
+
+    # -- life of a robot --------------------------------------------------------------------------
+    def _start_robot(self, robot: Robot) -> None:
+        self.robots[robot.robot_id] = robot
+        self.env.process(self._learn(robot))
+
+    def _learn(self, robot: Robot):
+        robot.learn_start = self.env.now
+        start = self.policy.start_point(robot) if self.config.use_archive else None
+        learner = self.make_learner(robot, start, self.tree.child("learner", robot.robot_id))
+        while not learner.done:
+            candidates = learner.ask()
+            if not candidates:
+                raise RuntimeError(f"learner of robot {robot.robot_id} asked for nothing while not done")
+            jobs = self._submit(robot, candidates)
+            generation_done = self.env.event()
+            remaining = [len(jobs)]
+
+            def one_done(job: Job, remaining=remaining, event=generation_done) -> None:
+                self._record_evaluation(job)
+                remaining[0] -= 1
+                if remaining[0] == 0:
+                    event.succeed()
+
+            for job in jobs:
+                job.on_done = one_done
+            self.cluster.submit(jobs)
+            yield generation_done
+            for job in jobs:
+                learner.tell(job.candidate.id, job.result)
+            self._record_scores(learner, jobs)
+        self._finish_robot(robot, learner)
+
+    def _submit(self, robot: Robot, candidates: list[Any]) -> list[Job]:
+        requests = []
+        seeds = []
+        for cand in candidates:
+            seed = self.tree.integer("eval", robot.robot_id, cand.id)
+            seeds.append(seed)
+            requests.append(
+                EvalRequest(body=robot.plan, params=cand.params, seed=seed, task=self.task, eval_id=self._next_eval_id + len(requests))
+            )
+        handles = self.executor.submit(requests)
+        now = self.env.now
+        jobs = []
+        for cand, handle, seed, request in zip(candidates, handles, seeds, requests):
+            jobs.append(Job(request.eval_id, robot.robot_id, cand, handle, now, on_done=None, seed=seed))  # type: ignore[arg-type]
+        self._next_eval_id += len(requests)
+        return jobs
+
+    def _finish_robot(self, robot: Robot, learner: Any) -> None:
+        robot.n_evals = learner.n_evals
+        robot.fitness = float(learner.best_fitness)
+        robot.best_params = None if learner.best_params is None else np.asarray(learner.best_params)
+        robot.best_descriptor = learner.best_descriptor
+        robot.best_trajectory = learner.best_trajectory
+        robot.stop_reason = str(learner.stop_reason)
+        update = self.policy.finished(robot, self.env.now)
+        if self.store is not None:
+            self.store.add("robots", rows.robot_row(robot))
+            if robot.best_trajectory is not None:
+                self.store.add_many("trajectories", rows.trajectory_rows(robot))
+        if update is not None:
+            self._apply_update(update)
+        stop = self.config.stop
+        if stop.robots and self.policy.entered >= stop.robots:
+            self._request_stop("robots")
+        self._report()
+
+    def _apply_update(self, update: PoolUpdate) -> None:
+        if self.store is not None:
+            self.store.add_many("pool", rows.pool_rows(update))
+            for rid in update.removed:
+                self.store.add("removals", {"robot_id": rid, "removed_at": update.time})
+        if self._stop.triggered:
+            return
+        for child in update.children:
+            self._start_robot(child)
+
+    # -- records ----------------------------------------------------------------------------------
+    def _record_evaluation(self, job: Job) -> None:
+        if self.store is not None:
+            self.store.add("evaluations", rows.evaluation_row(job))
+        limit = self.config.stop.evaluations
+        if limit and self.cluster.completed >= limit:
+            self._request_stop("evaluations")
+        if self.store is not None:
+            self.store.maybe_flush()
+        self._report()
+
+    def _record_scores(self, learner: Any, jobs: list[Job]) -> None:
+        if self.store is None:
+            return
+        scores = {s.id: s for s in learner.last_scores}
+        self.store.add_many(
+            "scores",
+            [
+                {"eval_id": job.eval_id, "novelty": float(scores[job.candidate.id].novelty), "objective": float(scores[job.candidate.id].objective)}
+                for job in jobs
+            ],
+        )
+
+    def _request_stop(self, reason: str) -> None:
+        if not self._stop.triggered:
+            self.stop_reason = reason
+            self.cluster.stopped = True
+            self._stop.succeed()
+
+    # -- progress ---------------------------------------------------------------------------------
+    def progress(self) -> Progress:
+        return Progress(
+            robots_done=self.policy.entered,
+            robots_target=self.config.stop.robots,
+            evaluations=self.cluster.completed,
+            virtual_time=float(self.env.now),
+            wall_s=time.monotonic() - self._t0,
+            busy_core_s=self.cluster.busy_time,
+        )
+
+    def _report(self) -> None:
+        if self._progress_cb is None:
+            return
+        now = time.monotonic()
+        if now - self._last_progress >= 0.5:
+            self._last_progress = now
+            self._progress_cb(self.progress())
+
+    # -- the run ----------------------------------------------------------------------------------
+    def run(self) -> RunOutcome:
+        """Simulate until a stop rule fires (or nothing is left to do); returns the counts."""
+        for robot in self.policy.initial_population(0.0):
+            self._start_robot(robot)
+        until: simpy.Event = self._stop
+        if self.config.stop.virtual_time:
+            until = self.env.any_of([self._stop, self.env.timeout(self.config.stop.virtual_time)])
+        try:
+            self.env.run(until=until)
+        except RuntimeError as exc:  # simpy: "No scheduled events left but "until" event was not triggered"
+            if "No scheduled events" not in str(exc):
+                raise
+            self.stop_reason = self.stop_reason or "exhausted"
+        if not self.stop_reason:
+            self.stop_reason = "virtual_time"
+        if self.store is not None:
+            for robot in self.robots.values():
+                if not robot.finished:
+                    self.store.add("robots", rows.robot_row(robot))
+        if self._progress_cb is not None:
+            self._progress_cb(self.progress())
+        return RunOutcome(status="complete", counts=self.counts())
+
+    def counts(self) -> dict[str, Any]:
+        makespan = float(self.env.now)
+        cores = self.config.cluster.cores
+        return {
+            "robots_born": len(self.robots),
+            "robots_finished": self.policy.entered,
+            "pool_updates": self.policy.updates,
+            "evaluations": self.cluster.completed,
+            "virtual_makespan_s": makespan,
+            "mean_core_utilisation": (self.cluster.busy_time / (cores * makespan)) if makespan > 0 else math.nan,
+            "stop_reason": self.stop_reason,
+        }

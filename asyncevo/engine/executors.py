@@ -1,0 +1,167 @@
+"""Executors: where evaluation requests are really computed.
+
+``submit(requests)`` is called the moment a learner asks (all of a generation at once) and returns one
+handle per request; ``handle.result()`` gives ``(EvalResult, cpu_seconds)`` and blocks only if the
+result is not there yet. Results depend only on the requests, so the executor and its number of
+workers change speed, never results.
+
+- ``inline``: computes in this process, lazily, when a result is first needed (a batching evaluator
+  computes the whole submitted group then).
+- ``process``: a pool of local worker processes (default: one per core), each building its evaluator
+  once and keeping it warm. Evaluators that batch (``batch_size > 1``, e.g. the kinematic one) get
+  requests in chunks of that size; others one request per task.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
+from multiprocessing import get_context
+from typing import Any
+
+from asyncevo.errors import UserError
+from asyncevo.evaluators.protocol import EvalRequest, EvalResult
+
+EvaluatorFactory = Callable[[], Any]
+
+
+def evaluate_group(evaluator: Any, requests: list[EvalRequest]) -> list[tuple[EvalResult, float]]:
+    """Evaluate requests with one evaluator, batching when it can; returns (result, cpu seconds) each."""
+    t0 = time.process_time()
+    many = getattr(evaluator, "evaluate_many", None)
+    if many is not None and len(requests) > 1:
+        results = list(many(requests))
+        share = (time.process_time() - t0) / len(requests)
+        return [(r, share) for r in results]
+    out = []
+    for request in requests:
+        t1 = time.process_time()
+        result = evaluator.evaluate(request)
+        out.append((result, time.process_time() - t1))
+    return out
+
+
+class _Lazy:
+    """A handle whose group is computed on first use (inline executor)."""
+
+    __slots__ = ("_group", "_index")
+
+    def __init__(self, group: "_LazyGroup", index: int) -> None:
+        self._group, self._index = group, index
+
+    def result(self) -> tuple[EvalResult, float]:
+        return self._group.results()[self._index]
+
+
+class _LazyGroup:
+    __slots__ = ("_evaluator", "_requests", "_results")
+
+    def __init__(self, evaluator: Any, requests: list[EvalRequest]) -> None:
+        self._evaluator, self._requests, self._results = evaluator, requests, None
+
+    def results(self) -> list[tuple[EvalResult, float]]:
+        if self._results is None:
+            self._results = evaluate_group(self._evaluator, self._requests)
+            self._requests = []
+        return self._results
+
+
+class InlineExecutor:
+    """Evaluates in this process when a virtual core takes the evaluation."""
+
+    name = "inline"
+
+    def __init__(self, make_evaluator: EvaluatorFactory) -> None:
+        self.evaluator = make_evaluator()
+        self.batch_size = int(getattr(self.evaluator, "batch_size", 1))
+        self.workers = 1
+
+    def submit(self, requests: list[EvalRequest]) -> list[Any]:
+        handles = []
+        for start in range(0, len(requests), self.batch_size):
+            group = _LazyGroup(self.evaluator, requests[start : start + self.batch_size])
+            handles.extend(_Lazy(group, i) for i in range(len(requests[start : start + self.batch_size])))
+        return handles
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> "InlineExecutor":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+# -- process pool --------------------------------------------------------------------------------
+_WORKER_EVALUATOR: Any = None
+
+
+def _init_worker(make_evaluator: EvaluatorFactory) -> None:
+    global _WORKER_EVALUATOR
+    _WORKER_EVALUATOR = make_evaluator()
+
+
+def _work(requests: list[EvalRequest]) -> list[tuple[EvalResult, float]]:
+    return evaluate_group(_WORKER_EVALUATOR, requests)
+
+
+class _FromFuture:
+    __slots__ = ("_future", "_index")
+
+    def __init__(self, future: Future, index: int) -> None:
+        self._future, self._index = future, index
+
+    def result(self) -> tuple[EvalResult, float]:
+        return self._future.result()[self._index]
+
+
+class ProcessExecutor:
+    """A pool of ``workers`` local processes (spawned, so nothing leaks from the parent's state)."""
+
+    name = "process"
+
+    def __init__(self, make_evaluator: EvaluatorFactory, workers: int | None = None, batch_size: int | None = None) -> None:
+        workers = workers or os.cpu_count() or 1
+        if workers < 1:
+            raise UserError(f"--workers {workers}: need at least one worker")
+        self.workers = workers
+        probe = make_evaluator()
+        self.batch_size = int(batch_size or getattr(probe, "batch_size", 1))
+        del probe
+        self._pool = ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=get_context("spawn"),
+            initializer=_init_worker,
+            initargs=(make_evaluator,),
+        )
+
+    def submit(self, requests: list[EvalRequest]) -> list[Any]:
+        handles = []
+        for start in range(0, len(requests), self.batch_size):
+            chunk = requests[start : start + self.batch_size]
+            future = self._pool.submit(_work, chunk)
+            handles.extend(_FromFuture(future, i) for i in range(len(chunk)))
+        return handles
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def __enter__(self) -> "ProcessExecutor":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def make_executor(kind: str, make_evaluator: EvaluatorFactory, workers: int | None = None):
+    """The executor named ``kind`` (inline | process)."""
+    if kind == "inline":
+        return InlineExecutor(make_evaluator)
+    if kind == "process":
+        return ProcessExecutor(make_evaluator, workers)
+    if kind == "ray":
+        raise UserError("the ray executor is not available yet; use --executor inline or process")
+    raise UserError(f"unknown executor {kind!r}; choose inline or process")

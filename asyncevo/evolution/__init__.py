@@ -1,0 +1,7 @@
+"""The evolutionary loop: robots, pools, removal, mating, the N knob (no SimPy inside)."""
+
+from asyncevo.evolution.morph_novelty import MorphNovelty
+from asyncevo.evolution.policy import EvolutionPolicy, PoolUpdate
+from asyncevo.evolution.robot import Robot
+
+__all__ = ["EvolutionPolicy", "MorphNovelty", "PoolUpdate", "Robot"]

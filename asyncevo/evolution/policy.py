@@ -1,0 +1,176 @@
+"""The evolutionary loop as a plain object (no clock inside): pools, removal, mating, the N knob.
+
+Two pools of size P: the learning pool (robots waiting to learn or learning) and the parents' pool
+(robots that finished learning). A finished robot enters the parents' pool with age 0. After N robots
+have finished since the last update, the pool is updated:
+
+1. *removal*: while the parents' pool holds more than P robots, remove by ``oldest`` (highest age
+   first, ties in a seeded random order) or ``worst`` (lowest fitness first, ties oldest first, then
+   by robot id);
+2. every parent's age increases by one;
+3. *mating*: N children, each from a tournament of ``tournament_size`` distinct parents drawn at
+   random, ranked by ``goal`` (fitness) or ``novelty`` (morphological novelty, k nearest neighbours in
+   the pool and, optionally, an archive of every body that entered the pool); the best two are crossed
+   over and the child mutated. While the pool holds fewer parents than the tournament size, the
+   tournament takes all of them (a single parent gives a mutated copy). A non-viable child is replaced
+   by a random viable genome (``nonviable = "random"``, the reference framework's rule) or mating is
+   retried up to 20 times first (``"retry"``).
+
+N = P is generational (the 2P are ranked), N = 1 is steady state. The controller archive shared by
+all learners lives here too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from asyncevo.body import crossover, decode, mutate, random_genome
+from asyncevo.config import EvolutionConfig
+from asyncevo.evolution.morph_novelty import MorphNovelty
+from asyncevo.evolution.robot import Robot
+from asyncevo.learning import ControllerArchive
+from asyncevo.seeding import SeedTree
+
+MAX_RANDOM_TRIES = 10_000
+RETRY_MATINGS = 20
+
+
+@dataclass(frozen=True)
+class PoolUpdate:
+    """What one pool update did (virtual time ``time`` in seconds)."""
+
+    index: int
+    time: float
+    removed: tuple[int, ...]
+    children: tuple[Robot, ...]
+    members: tuple[int, ...]  # the parents' pool after the update, in pool order
+
+
+class EvolutionPolicy:
+    """Parents' pool, learning pool and the N knob; every random choice from ``tree``'s streams."""
+
+    def __init__(self, config: EvolutionConfig, tree: SeedTree) -> None:
+        self.config = config
+        self.n_sync = config.n_sync
+        self._rng = tree.rng("evolution", "choices")
+        self._genome_rng = tree.rng("evolution", "genomes")
+        self.parents: list[Robot] = []
+        self.learning: list[Robot] = []
+        self.archive = ControllerArchive()
+        self.novelty = MorphNovelty(k=config.novelty_k, use_archive=config.novelty_archive)
+        self._next_id = 0
+        self._finished_since_update = 0
+        self._entered = 0
+        self.updates = 0
+
+    # -- robots -----------------------------------------------------------------------------------
+    def _new_robot(self, genome, plan, parents: tuple[int, int], now: float) -> Robot:
+        robot = Robot(robot_id=self._next_id, genome=genome, plan=plan, parents=parents, born_at=now)
+        self._next_id += 1
+        self.learning.append(robot)
+        return robot
+
+    def _random_viable(self):
+        for _ in range(MAX_RANDOM_TRIES):
+            genome = random_genome(self._genome_rng)
+            plan = decode(genome)
+            if plan.viable:
+                return genome, plan
+        raise RuntimeError(f"no viable random genome in {MAX_RANDOM_TRIES} draws")
+
+    def initial_population(self, now: float = 0.0) -> list[Robot]:
+        """P random viable robots, all in the learning pool."""
+        if self._next_id:
+            raise RuntimeError("initial_population() is called once, at the start of a run")
+        return [self._new_robot(*self._random_viable(), (-1, -1), now) for _ in range(self.config.pool_size)]
+
+    @property
+    def entered(self) -> int:
+        """Number of robots that entered the parents' pool so far."""
+        return self._entered
+
+    # -- the loop ---------------------------------------------------------------------------------
+    def finished(self, robot: Robot, now: float) -> PoolUpdate | None:
+        """``robot`` finished learning at ``now``: it enters the parents' pool; returns the pool update
+        when this was the N-th robot to finish since the last one."""
+        if robot not in self.learning:
+            raise ValueError(f"robot {robot.robot_id} is not in the learning pool")
+        self.learning.remove(robot)
+        robot.learn_end = now
+        robot.age = 0
+        robot.pool_index = self._entered
+        self._entered += 1
+        self.parents.append(robot)
+        self.novelty.entered(robot.plan)
+        if robot.best_params is not None:
+            self.archive.offer(robot.plan.archive_key, robot.best_params, robot.fitness)
+        self._finished_since_update += 1
+        if self._finished_since_update < self.n_sync:
+            return None
+        self._finished_since_update = 0
+        return self._update(now)
+
+    def _update(self, now: float) -> PoolUpdate:
+        removed = self._remove(now)
+        if removed:
+            self.novelty.forget([r.plan for r in self.parents])
+        for parent in self.parents:
+            parent.age += 1
+        children = tuple(self._mate(now) for _ in range(self.n_sync))
+        update = PoolUpdate(
+            index=self.updates,
+            time=now,
+            removed=tuple(r.robot_id for r in removed),
+            children=children,
+            members=tuple(r.robot_id for r in self.parents),
+        )
+        self.updates += 1
+        return update
+
+    def _remove(self, now: float) -> list[Robot]:
+        excess = len(self.parents) - self.config.pool_size
+        if excess <= 0:
+            return []
+        ties = self._rng.random(len(self.parents))
+        if self.config.removal == "oldest":
+            order = sorted(range(len(self.parents)), key=lambda i: (-self.parents[i].age, ties[i]))
+        else:
+            order = sorted(
+                range(len(self.parents)),
+                key=lambda i: (self.parents[i].fitness, -self.parents[i].age, self.parents[i].robot_id),
+            )
+        gone = {order[i] for i in range(excess)}
+        removed = [self.parents[i] for i in sorted(gone)]
+        self.parents = [r for i, r in enumerate(self.parents) if i not in gone]
+        for r in removed:
+            r.removed_at = now
+        return removed
+
+    def _rank(self, contestants: list[Robot]) -> list[Robot]:
+        if self.config.objective == "goal":
+            return sorted(contestants, key=lambda r: (-r.fitness, r.robot_id))
+        scores = self.novelty.scores([r.plan for r in contestants], [r.plan for r in self.parents])
+        order = sorted(range(len(contestants)), key=lambda i: (-scores[i], contestants[i].robot_id))
+        return [contestants[i] for i in order]
+
+    def _mate(self, now: float) -> Robot:
+        tries = RETRY_MATINGS if self.config.nonviable == "retry" else 1
+        for _ in range(tries):
+            size = min(self.config.tournament_size, len(self.parents))
+            picks = self._rng.choice(len(self.parents), size=size, replace=False)
+            ranked = self._rank([self.parents[i] for i in sorted(picks)])
+            first = ranked[0]
+            second = ranked[1] if len(ranked) > 1 else ranked[0]
+            genome = mutate(crossover(first.genome, second.genome, self._genome_rng), self._genome_rng)
+            plan = decode(genome)
+            if plan.viable:
+                return self._new_robot(genome, plan, (first.robot_id, second.robot_id), now)
+        return self._new_robot(*self._random_viable(), (-1, -1), now)
+
+    def start_point(self, robot: Robot) -> np.ndarray | None:
+        """The controller archive's entry for this body's (wheels, leg joints, sensors), if any."""
+        from asyncevo.control import n_params
+
+        return self.archive.start_point(robot.plan.archive_key, n_params(*robot.plan.controller_shape))

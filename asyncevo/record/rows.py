@@ -1,0 +1,76 @@
+"""Typed rows of the run store, built from the engine's objects."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from asyncevo.body import genome_to_json
+from asyncevo.record.schema import pack_descriptor, pack_voxels
+
+
+def evaluation_row(job: Any) -> dict[str, Any]:
+    result = job.result
+    cand = job.candidate
+    return {
+        "eval_id": job.eval_id,
+        "robot_id": job.robot_id,
+        "candidate": int(cand.id),
+        "generation": int(cand.generation),
+        "restart": int(cand.restart),
+        "core": job.core,
+        "t_ready": float(job.t_ready),
+        "t_start": float(job.t_start),
+        "t_end": float(job.t_end),
+        "sim_time": float(result.sim_time),
+        "steps": int(result.steps),
+        "moved": bool(result.moved),
+        "fitness": float(result.fitness),
+        "descriptor": pack_descriptor(result.descriptor),
+        "seed": int(job.seed),
+    }
+
+
+def robot_row(robot: Any) -> dict[str, Any]:
+    plan = robot.plan
+    width, depth, height = plan.extent()
+    return {
+        "robot_id": robot.robot_id,
+        "parent_a": robot.parents[0],
+        "parent_b": robot.parents[1],
+        "born_at": float(robot.born_at),
+        "learn_start": float(robot.learn_start),
+        "learn_end": None if not robot.finished else float(robot.learn_end),
+        "pool_index": robot.pool_index,
+        "n_evals": robot.n_evals,
+        "fitness": None if np.isnan(robot.fitness) else float(robot.fitness),
+        "stop_reason": robot.stop_reason,
+        "n_wheels": plan.n_wheels,
+        "n_sensors": plan.n_sensors,
+        "n_legs": plan.n_legs,
+        "n_leg_joints": plan.n_leg_joints,
+        "n_casters": plan.n_casters,
+        "width": width,
+        "depth": depth,
+        "height": height,
+        "n_voxels": plan.n_voxels,
+        "mass": float(plan.mass),
+        "voxels": pack_voxels(plan.voxels),
+        "genome": genome_to_json(robot.genome),
+        "best_params": None if robot.best_params is None else [float(v) for v in robot.best_params],
+    }
+
+
+def trajectory_rows(robot: Any) -> list[dict[str, Any]]:
+    traj = np.asarray(robot.best_trajectory, dtype=float)
+    return [
+        {"robot_id": robot.robot_id, "point": i, "x": float(x), "y": float(y)} for i, (x, y) in enumerate(traj)
+    ]
+
+
+def pool_rows(update: Any) -> list[dict[str, Any]]:
+    return [
+        {"update": update.index, "time": float(update.time), "robot_id": rid, "position": pos}
+        for pos, rid in enumerate(update.members)
+    ]

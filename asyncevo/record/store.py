@@ -1,0 +1,149 @@
+"""The append-only run store: rows buffered, written as parquet segments, consolidated at the end.
+
+While a run goes on, ``segments/<table>-<seq>.parquet`` pieces appear (each written to a temporary
+name and renamed, so a segment is complete or absent; a ``.tmp`` left by a crash is ignored). At the
+end the segments of each table are concatenated, sorted by the table's key and written as
+``<table>.parquet``; ``evaluations.parquet`` gets the learner's ``novelty`` and ``objective`` joined in
+and ``robots.parquet`` the ``removed_at`` of removed robots.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import polars as pl
+
+from asyncevo import __version__
+from asyncevo.errors import UserError
+from asyncevo.record.schema import SORT_KEYS, TABLES
+
+MANIFEST = "manifest.json"
+CONFIG = "config.toml"
+SEGMENTS = "segments"
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def read_manifest(run_dir: Path) -> dict[str, Any]:
+    path = Path(run_dir) / MANIFEST
+    if not path.is_file():
+        raise UserError(f"{run_dir} is not a run directory (no {MANIFEST})")
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise UserError(f"{path} is not valid JSON ({exc.msg}); the run directory is damaged") from None
+
+
+class RunStore:
+    """Writes one run directory. ``flush_rows``: buffered rows per table before a segment is written."""
+
+    def __init__(self, run_dir: Path, flush_rows: int = 2000, flush_seconds: float = 10.0) -> None:
+        self.dir = Path(run_dir)
+        self.flush_rows = flush_rows
+        self.flush_seconds = flush_seconds
+        self._buffers: dict[str, list[dict[str, Any]]] = {t: [] for t in TABLES}
+        self._seq: dict[str, int] = {t: 0 for t in TABLES}
+        self._last_flush = time.monotonic()
+        self.manifest: dict[str, Any] = {}
+        self._t0 = time.monotonic()
+
+    # -- creation ---------------------------------------------------------------------------------
+    def create(self, config_toml: str, seed: int, deterministic: bool, extra: dict[str, Any] | None = None) -> None:
+        """Start a new run directory; refuses one that already holds a run (nothing is overwritten)."""
+        if (self.dir / MANIFEST).exists() or (self.dir / SEGMENTS).exists():
+            raise UserError(f"output directory {self.dir} already holds a run; choose another --out (or resume it)")
+        if self.dir.exists() and not self.dir.is_dir():
+            raise UserError(f"output path {self.dir} exists and is not a directory")
+        if self.dir.exists() and any(self.dir.iterdir()):
+            raise UserError(f"output directory {self.dir} is not empty; choose a new or empty --out")
+        (self.dir / SEGMENTS).mkdir(parents=True, exist_ok=True)
+        _atomic_write_text(self.dir / CONFIG, config_toml)
+        self.manifest = {
+            "asyncevo_version": __version__,
+            "seed": seed,
+            "config_hash": hashlib.sha256(config_toml.encode("utf-8")).hexdigest(),
+            "status": "running",
+            "deterministic": deterministic,
+            "counts": {},
+            "wall_clock_s": 0.0,
+            **(extra or {}),
+        }
+        self.write_manifest()
+
+    def write_manifest(self) -> None:
+        self.manifest["wall_clock_s"] = round(time.monotonic() - self._t0, 3)
+        _atomic_write_text(self.dir / MANIFEST, json.dumps(self.manifest, indent=2, sort_keys=True) + "\n")
+
+    # -- rows -------------------------------------------------------------------------------------
+    def add(self, table: str, row: dict[str, Any]) -> None:
+        buf = self._buffers[table]
+        buf.append(row)
+        if len(buf) >= self.flush_rows:
+            self._flush_table(table)
+
+    def add_many(self, table: str, rows: list[dict[str, Any]]) -> None:
+        self._buffers[table].extend(rows)
+        if len(self._buffers[table]) >= self.flush_rows:
+            self._flush_table(table)
+
+    def maybe_flush(self) -> None:
+        """Write every buffer as a segment when ``flush_seconds`` have passed since the last flush."""
+        if time.monotonic() - self._last_flush >= self.flush_seconds:
+            self.flush()
+
+    def flush(self) -> None:
+        for table in TABLES:
+            self._flush_table(table)
+        self._last_flush = time.monotonic()
+
+    def _flush_table(self, table: str) -> None:
+        rows = self._buffers[table]
+        if not rows:
+            return
+        frame = pl.DataFrame(rows, schema=TABLES[table], orient="row")
+        name = f"{table}-{self._seq[table]:06d}.parquet"
+        tmp = self.dir / SEGMENTS / (name + ".tmp")
+        frame.write_parquet(tmp, statistics=False)
+        os.replace(tmp, self.dir / SEGMENTS / name)
+        self._seq[table] += 1
+        self._buffers[table] = []
+
+    # -- the end ----------------------------------------------------------------------------------
+    def finalize(self, status: str, counts: dict[str, Any]) -> None:
+        """Flush, consolidate every table into ``<table>.parquet`` and mark the run ``status``."""
+        self.flush()
+        frames = {t: read_segments(self.dir, t) for t in TABLES}
+        evals = frames["evaluations"].join(frames["scores"], on="eval_id", how="left")
+        robots = frames["robots"].join(frames["removals"], on="robot_id", how="left")
+        out = {
+            "evaluations": evals,
+            "robots": robots,
+            "pool": frames["pool"],
+            "trajectories": frames["trajectories"],
+        }
+        for table, frame in out.items():
+            tmp = self.dir / f"{table}.parquet.tmp"
+            frame.write_parquet(tmp, statistics=False)
+            os.replace(tmp, self.dir / f"{table}.parquet")
+        self.manifest["status"] = status
+        self.manifest["counts"] = counts
+        self.write_manifest()
+
+
+def read_segments(run_dir: Path, table: str) -> pl.DataFrame:
+    """All complete segments of ``table`` concatenated and sorted by its key (empty frame if none)."""
+    paths = sorted((Path(run_dir) / SEGMENTS).glob(f"{table}-*.parquet"))
+    schema = TABLES[table]
+    if not paths:
+        return pl.DataFrame(schema=schema)
+    frame = pl.concat([pl.read_parquet(p) for p in paths], how="vertical")
+    return frame.sort(SORT_KEYS[table])

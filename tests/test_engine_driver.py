@@ -1,0 +1,121 @@
+import numpy as np
+import polars as pl
+import pytest
+
+from engine_helpers import run_trivial, small_config, tables
+
+
+@pytest.fixture(scope="module")
+def async_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("async") / "run"
+    engine, outcome = run_trivial(small_config(), out)
+    return out, engine, outcome
+
+
+def test_run_directory_is_complete(async_run):
+    out, _, outcome = async_run
+    for name in ("config.toml", "manifest.json", "evaluations.parquet", "robots.parquet", "pool.parquet", "trajectories.parquet"):
+        assert (out / name).is_file(), name
+    assert list((out / "segments").glob("evaluations-*.parquet"))
+    assert outcome.counts["robots_finished"] == 18
+
+
+def test_no_core_runs_two_evaluations_at_once(async_run):
+    ev = tables(async_run[0])["evaluations"]
+    assert (ev["t_ready"] <= ev["t_start"]).all() and (ev["t_start"] < ev["t_end"]).all()
+    for _, group in ev.sort("t_start").group_by("core"):
+        group = group.sort("t_start")
+        assert (group["t_start"][1:].to_numpy() >= group["t_end"][:-1].to_numpy()).all()
+    assert ev["core"].min() >= 0 and ev["core"].max() < 4
+
+
+def test_fifo_never_starts_a_later_ready_evaluation_while_an_earlier_one_waits(async_run):
+    ev = tables(async_run[0])["evaluations"].sort("t_start")
+    t_ready, t_start = ev["t_ready"].to_numpy(), ev["t_start"].to_numpy()
+    for i in range(len(ev)):
+        # any evaluation that was ready strictly earlier must have started no later than this one
+        waiting = (t_ready < t_ready[i]) & (t_start > t_start[i])
+        assert not waiting.any()
+
+
+def test_each_robot_respects_its_budget(async_run):
+    ev = tables(async_run[0])["evaluations"]
+    per_robot = ev.group_by("robot_id").len()
+    # trivial learner: budget 30, population 10 doubling every 3 generations -> at most 30 + 20 - 1
+    assert per_robot["len"].max() <= 30 + 20 - 1
+
+
+def test_asynchronous_updates_remove_one_and_add_one(async_run):
+    out, engine, _ = async_run
+    pool = tables(out)["pool"]
+    sizes = pool.group_by("update").len().sort("update")["len"].to_list()
+    P = 6
+    assert sizes[:P] == list(range(1, P + 1))  # filling phase: nothing to remove yet
+    assert all(s == P for s in sizes[P:])
+    robots = tables(out)["robots"]
+    members = pool.group_by("update", maintain_order=True).agg(pl.col("robot_id")).sort("update")["robot_id"].to_list()
+    for before, after in zip(members[P - 1 :], members[P:]):
+        assert len(set(before) - set(after)) == 1 and len(set(after) - set(before)) == 1
+    born = robots.filter(pl.col("parent_a") >= 0)
+    assert born.height >= 12  # one child per finished robot
+
+
+@pytest.mark.parametrize("removal", ["worst", "oldest"])
+def test_synchronous_updates_keep_best_or_youngest(tmp_path, removal):
+    P = 5
+    cfg = small_config(evolution={"pool_size": P, "n_sync": P, "removal": removal}, stop={"robots": 20})
+    out = tmp_path / "run"
+    run_trivial(cfg, out)
+    t = tables(out)
+    robots = t["robots"]
+    updates = t["pool"].group_by("update", maintain_order=True).agg(pl.col("robot_id"), pl.col("time").first()).sort("update")
+    fitness = dict(zip(robots["robot_id"], robots["fitness"]))
+    by_entry = robots.filter(pl.col("pool_index") >= 0).sort("pool_index")
+    assert updates.height == 4
+    prev: list[int] = []
+    for k, row in enumerate(updates.iter_rows(named=True)):
+        entered = by_entry.filter((pl.col("pool_index") >= k * P) & (pl.col("pool_index") < (k + 1) * P))
+        newcomers = entered["robot_id"].to_list()
+        assert len(newcomers) == P
+        # the update happens when the P-th of them finished, never before
+        assert entered["learn_end"].max() == pytest.approx(row["time"])
+        members = row["robot_id"]
+        assert len(members) == P
+        if removal == "worst":
+            kept = sorted(prev + newcomers, key=lambda r: -fitness[r])[:P]
+            assert sorted(fitness[r] for r in members) == sorted(fitness[r] for r in kept)
+        else:
+            assert sorted(members) == sorted(newcomers)  # the youngest P
+        prev = members
+
+
+def test_synchronous_runs_idle_cores_more_than_asynchronous(tmp_path):
+    base = dict(cluster={"cores": 24}, stop={"robots": 24}, cost={"model": "lognormal", "mean_s": 1.0, "sigma": 0.8})
+    _, sync = run_trivial(small_config(evolution={"pool_size": 6, "n_sync": 6}, **base), None)
+    _, asyn = run_trivial(small_config(evolution={"pool_size": 6, "n_sync": 1}, **base), None)
+    assert sync.counts["mean_core_utilisation"] < asyn.counts["mean_core_utilisation"]
+
+
+def test_same_seed_same_records_inline_and_processes(tmp_path, async_run):
+    cfg = small_config()
+    ref = tables(async_run[0])
+    for workers in (1, 2):
+        out = tmp_path / f"p{workers}"
+        run_trivial(cfg, out, executor="process", workers=workers)
+        other = tables(out)
+        for name, frame in ref.items():
+            assert frame.equals(other[name]), (name, workers)
+
+
+def test_different_seeds_differ(tmp_path):
+    _, a = run_trivial(small_config(seed=1), None)
+    _, b = run_trivial(small_config(seed=2), None)
+    assert a.counts != b.counts
+
+
+def test_stop_on_evaluations_and_virtual_time(tmp_path):
+    _, by_evals = run_trivial(small_config(stop={"robots": 0, "evaluations": 100}), None)
+    assert by_evals.counts["evaluations"] == 100 and by_evals.counts["stop_reason"] == "evaluations"
+    _, by_time = run_trivial(small_config(stop={"robots": 0, "virtual_time": 20.0}), None)
+    assert by_time.counts["virtual_makespan_s"] == pytest.approx(20.0)
+    assert by_time.counts["stop_reason"] == "virtual_time"

@@ -1,0 +1,63 @@
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from asyncevo.engine.queue import ReadyQueue
+
+
+@dataclass
+class J:
+    name: str
+    t_ready: float
+
+
+def drain(q):
+    return [q.pop() for _ in range(len(q))]
+
+
+def test_fifo_takes_earliest_ready_first_and_shuffles_ties_reproducibly():
+    q = ReadyQueue("fifo", np.random.default_rng(1))
+    q.push_many([J(f"b{i}", 2.0) for i in range(5)])
+    q.push_many([J(f"a{i}", 1.0) for i in range(5)])
+    out = drain(q)
+    assert [j.t_ready for j in out] == [1.0] * 5 + [2.0] * 5
+    q2 = ReadyQueue("fifo", np.random.default_rng(1))
+    q2.push_many([J(f"b{i}", 2.0) for i in range(5)])
+    q2.push_many([J(f"a{i}", 1.0) for i in range(5)])
+    assert [j.name for j in drain(q2)] == [j.name for j in out]
+
+
+def test_fifo_ties_are_not_always_in_insertion_order():
+    orders = set()
+    for seed in range(10):
+        q = ReadyQueue("fifo", np.random.default_rng(seed))
+        q.push_many([J(str(i), 0.0) for i in range(6)])
+        orders.add(tuple(j.name for j in drain(q)))
+    assert len(orders) > 1
+
+
+def test_lifo_takes_latest_ready_first():
+    q = ReadyQueue("lifo", np.random.default_rng(0))
+    q.push_many([J("old", 1.0), J("older", 0.5)])
+    q.push_many([J("new", 3.0)])
+    assert [j.name for j in drain(q)] == ["new", "old", "older"]
+
+
+def test_random_is_uniform_enough_and_seeded():
+    counts = np.zeros(4)
+    for seed in range(400):
+        q = ReadyQueue("random", np.random.default_rng(seed))
+        q.push_many([J(str(i), float(i)) for i in range(4)])
+        counts[int(q.pop().name)] += 1
+    assert counts.min() > 60  # each of 4 is picked about 100 times out of 400
+    a = ReadyQueue("random", np.random.default_rng(3))
+    b = ReadyQueue("random", np.random.default_rng(3))
+    for q in (a, b):
+        q.push_many([J(str(i), 0.0) for i in range(8)])
+    assert [j.name for j in drain(a)] == [j.name for j in drain(b)]
+
+
+def test_unknown_order_is_rejected():
+    with pytest.raises(ValueError, match="unknown dispatch order"):
+        ReadyQueue("sjf", np.random.default_rng(0))

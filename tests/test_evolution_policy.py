@@ -1,0 +1,113 @@
+import math
+
+import numpy as np
+import pytest
+
+from asyncevo.body import decode
+from asyncevo.config import EvolutionConfig
+from asyncevo.evolution import EvolutionPolicy
+from asyncevo.seeding import SeedTree
+
+
+def finish_all(policy, robots, now, rng):
+    updates = []
+    for r in robots:
+        r.fitness = float(rng.random())
+        r.best_params = np.zeros(3)
+        upd = policy.finished(r, now)
+        if upd is not None:
+            updates.append(upd)
+    return updates
+
+
+def test_initial_population_is_p_viable_random_robots():
+    policy = EvolutionPolicy(EvolutionConfig(pool_size=7), SeedTree(1))
+    robots = policy.initial_population()
+    assert len(robots) == 7 and all(r.plan.viable and r.parents == (-1, -1) for r in robots)
+    assert [r.robot_id for r in robots] == list(range(7))
+    with pytest.raises(RuntimeError):
+        policy.initial_population()
+
+
+def test_asynchronous_policy_replaces_one_by_one():
+    P = 6
+    policy = EvolutionPolicy(EvolutionConfig(pool_size=P, n_sync=1, removal="oldest"), SeedTree(2))
+    rng = np.random.default_rng(0)
+    learning = policy.initial_population()
+    updates = finish_all(policy, learning, 1.0, rng)
+    assert len(updates) == P and all(len(u.children) == 1 for u in updates)
+    assert [len(u.removed) for u in updates] == [0] * P
+    children = [c for u in updates for c in u.children]
+    updates = finish_all(policy, children, 2.0, rng)
+    assert all(len(u.removed) == 1 and len(u.members) == P for u in updates)
+    assert len(policy.learning) == P  # the learning pool stays at P
+    assert all(c.parents[0] >= 0 or c.parents == (-1, -1) for c in children)
+
+
+def test_synchronous_worst_removal_keeps_the_best_p():
+    P = 5
+    policy = EvolutionPolicy(EvolutionConfig(pool_size=P, n_sync=P, removal="worst"), SeedTree(3))
+    rng = np.random.default_rng(1)
+    first = policy.initial_population()
+    (u0,) = finish_all(policy, first, 1.0, rng)
+    assert u0.removed == () and len(u0.children) == P
+    (u1,) = finish_all(policy, list(u0.children), 2.0, rng)
+    everyone = {r.robot_id: r.fitness for r in first + list(u0.children)}
+    best = sorted(everyone, key=lambda i: -everyone[i])[:P]
+    assert sorted(u1.members) == sorted(best)
+    assert all(not math.isnan(policy_r.removed_at) for policy_r in first + list(u0.children) if policy_r.robot_id in u1.removed)
+
+
+def test_oldest_removal_keeps_the_youngest_and_ages_grow():
+    P = 4
+    policy = EvolutionPolicy(EvolutionConfig(pool_size=P, n_sync=P, removal="oldest"), SeedTree(4))
+    rng = np.random.default_rng(2)
+    (u0,) = finish_all(policy, policy.initial_population(), 1.0, rng)
+    assert all(r.age == 1 for r in policy.parents)
+    (u1,) = finish_all(policy, list(u0.children), 2.0, rng)
+    assert sorted(u1.members) == sorted(c.robot_id for c in u0.children)
+
+
+def test_children_are_viable_and_descend_from_tournament_winners():
+    policy = EvolutionPolicy(EvolutionConfig(pool_size=8, n_sync=8, objective="novelty"), SeedTree(5))
+    rng = np.random.default_rng(3)
+    (u0,) = finish_all(policy, policy.initial_population(), 1.0, rng)
+    ids = {r.robot_id for r in policy.parents}
+    for child in u0.children:
+        assert child.plan.viable and decode(child.genome).viable
+        assert child.parents == (-1, -1) or set(child.parents) <= ids
+
+
+def test_controller_archive_is_fed_by_finished_robots():
+    from asyncevo.control import n_params
+
+    policy = EvolutionPolicy(EvolutionConfig(pool_size=6, n_sync=6), SeedTree(6))
+    robots = policy.initial_population()
+    best: dict = {}
+    for i, r in enumerate(robots):
+        size = n_params(*r.plan.controller_shape)
+        r.fitness, r.best_params = 0.1 * (i + 1), np.full(size, i / 10.0)
+        best[r.plan.archive_key] = r.best_params  # later robots are strictly better
+        policy.finished(r, 1.0)
+    for r in robots:
+        assert np.array_equal(policy.start_point(r), best[r.plan.archive_key])
+    newcomer = policy.learning[0]
+    expected = best.get(newcomer.plan.archive_key)
+    got = policy.start_point(newcomer)
+    assert (got is None) == (expected is None)
+
+
+def test_same_seed_same_decisions():
+    def trace(seed):
+        policy = EvolutionPolicy(EvolutionConfig(pool_size=5, n_sync=1, removal="worst"), SeedTree(seed))
+        rng = np.random.default_rng(9)
+        robots = policy.initial_population()
+        out = []
+        for _ in range(3):
+            ups = finish_all(policy, robots, 1.0, rng)
+            robots = [c for u in ups for c in u.children]
+            out.append([(u.removed, u.members, [c.parents for c in u.children]) for u in ups])
+        return out
+
+    assert trace(8) == trace(8)
+    assert trace(8) != trace(9)
