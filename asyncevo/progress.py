@@ -26,6 +26,7 @@ class ProgressLine:
         self.label = label
         self._last = 0.0
         self._shown = False
+        self._latest: Progress | None = None
 
     def format(self, p: Progress) -> str:
         rate = p.evaluations / p.wall_s if p.wall_s > 0 else 0.0
@@ -40,6 +41,7 @@ class ProgressLine:
         )
 
     def __call__(self, p: Progress) -> None:
+        self._latest = p
         now = time.monotonic()
         if self.tty:
             self.stream.write("\r" + self.format(p).ljust(100))
@@ -50,6 +52,9 @@ class ProgressLine:
             print(self.format(p), file=self.stream, flush=True)
 
     def close(self) -> None:
+        """End the display (on a pipe: print the final state once more)."""
         if self.tty and self._shown:
             self.stream.write("\n")
             self.stream.flush()
+        elif not self.tty and self._latest is not None:
+            print(self.format(self._latest), file=self.stream, flush=True)

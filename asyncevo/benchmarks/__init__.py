@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 REGISTRY: dict[str, tuple[str, str]] = {
     "decode": ("asyncevo.benchmarks.decode:run", "milliseconds to decode a random CPPN genome"),
+    "engine": ("asyncevo.benchmarks.engine:run", "microseconds of engine overhead per evaluation (M = 64, P = 25)"),
 }
 
 

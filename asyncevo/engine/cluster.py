@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import heapq
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import simpy
@@ -22,7 +22,7 @@ from asyncevo.evaluators.protocol import EvalResult
 MIN_DURATION = 1e-9  # seconds: an evaluation always takes some virtual time (t_start < t_end)
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class Job:
     """One evaluation moving through the virtual cluster."""
 
@@ -38,7 +38,6 @@ class Job:
     t_end: float = -1.0
     result: EvalResult | None = None
     cpu_s: float = 0.0
-    extra: dict = field(default_factory=dict)
 
 
 class VirtualCluster:

@@ -43,13 +43,24 @@ class SimTimeCost(CostModel):
 
 
 class LognormalCost(CostModel):
+    """Durations drawn in blocks of ``BLOCK`` evaluation ids, each block from its own named stream, so
+    an evaluation's duration depends only on its id."""
+
+    BLOCK = 1024
+
     def __init__(self, mean_s: float, sigma: float, tree: SeedTree) -> None:
         self.mu = math.log(mean_s) - 0.5 * sigma * sigma  # so that the mean is mean_s
         self.sigma = sigma
         self.tree = tree.child("cost", "lognormal")
+        self._blocks: dict[int, np.ndarray] = {}
 
     def duration(self, eval_id: int, result: EvalResult, cpu_s: float) -> float:
-        return float(self.tree.rng(eval_id).lognormal(self.mu, self.sigma))
+        block, offset = divmod(eval_id, self.BLOCK)
+        values = self._blocks.get(block)
+        if values is None:
+            values = self.tree.rng(block).lognormal(self.mu, self.sigma, self.BLOCK)
+            self._blocks = {block: values}  # ids arrive roughly in order: keep only the current block
+        return float(values[offset])
 
 
 class FixedCost(CostModel):

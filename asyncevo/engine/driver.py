@@ -108,11 +108,13 @@ class Engine:
         robot.learn_start = self.env.now
         start = self.policy.start_point(robot) if self.config.use_archive else None
         learner = self.make_learner(robot, start, self.tree.child("learner", robot.robot_id))
+        seed_stream = self.tree.rng("eval_seeds", robot.robot_id)
         while not learner.done:
             candidates = learner.ask()
             if not candidates:
                 raise RuntimeError(f"learner of robot {robot.robot_id} asked for nothing while not done")
-            jobs = self._submit(robot, candidates)
+            seeds = seed_stream.integers(0, 2**31 - 1, len(candidates)).tolist()
+            jobs = self._submit(robot, candidates, seeds)
             generation_done = self.env.event()
             remaining = [len(jobs)]
 
@@ -131,12 +133,11 @@ class Engine:
             self._record_scores(learner, jobs)
         self._finish_robot(robot, learner)
 
-    def _submit(self, robot: Robot, candidates: list[Any]) -> list[Job]:
+    def _submit(self, robot: Robot, candidates: list[Any], seeds: list[int]) -> list[Job]:
+        """Requests go to the executor now (real compute starts); jobs wait in virtual time.
+        ``seeds``: the evaluations' own seeds, drawn from the robot's stream in ask order."""
         requests = []
-        seeds = []
-        for cand in candidates:
-            seed = self.tree.integer("eval", robot.robot_id, cand.id)
-            seeds.append(seed)
+        for cand, seed in zip(candidates, seeds):
             requests.append(
                 EvalRequest(body=robot.plan, params=cand.params, seed=seed, task=self.task, eval_id=self._next_eval_id + len(requests))
             )
