@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,6 +39,40 @@ class Organ:
         """Array index of ``cell`` into ``BodyPlan.voxels``."""
         return (self.cell[0] + HALF, self.cell[1] + HALF, self.cell[2] + HALF)
 
+    @property
+    def axes(self) -> tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]:
+        """Unit vectors (normal, across, up) of the organ's frame, body frame, after its roll.
+
+        Before roll, ``across`` is horizontal with ``z x normal = across`` and ``up`` is +z (a
+        right-handed frame ``normal x across = up``); roll turns ``across`` towards ``up`` by ``roll``
+        radians about the normal.
+        """
+        n = tuple(float(c) for c in self.normal)
+        a0 = (-n[1], n[0], 0.0)  # z x normal
+        c, s = math.cos(self.roll), math.sin(self.roll)
+        across = (c * a0[0], c * a0[1], s)
+        up = (-s * a0[0], -s * a0[1], c)
+        return n, across, up  # type: ignore[return-value]
+
+    @property
+    def envelope(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """(lo, hi) corners, metres, body frame, of the axis-aligned box around the rolled envelope.
+
+        The envelope (``ORGAN_SPECS[kind]``) runs from the mounting face ``reach`` metres along the
+        normal; its ``half_width`` x ``half_height`` rectangle turned by ``roll`` is bounded by
+        ``half_width |cos| + half_height |sin|`` across and ``half_width |sin| + half_height |cos|`` up.
+        """
+        spec = ORGAN_SPECS[self.kind]
+        c, s = abs(math.cos(self.roll)), abs(math.sin(self.roll))
+        across = spec.half_width * c + spec.half_height * s
+        vertical = spec.half_width * s + spec.half_height * c
+        half = [0.0, 0.0, vertical]
+        half[1 if self.normal[0] else 0] = across
+        far = [p + n * spec.reach for p, n in zip(self.position, self.normal)]
+        lo = tuple(min(p, f) - h for p, f, h in zip(self.position, far, half))
+        hi = tuple(max(p, f) + h for p, f, h in zip(self.position, far, half))
+        return lo, hi  # type: ignore[return-value]
+
 
 @dataclass(frozen=True, eq=False)
 class BodyPlan:
@@ -51,6 +86,10 @@ class BodyPlan:
         if self.voxels.shape != (GRID, GRID, GRID) or self.voxels.dtype != np.bool_:
             raise ValueError(f"voxels must be a bool array of shape (11, 11, 11), got {self.voxels.dtype} {self.voxels.shape}")
         self.voxels.setflags(write=False)
+
+    def same_as(self, other: "BodyPlan") -> bool:
+        """Equal voxels and equal organs (in the same order)."""
+        return bool(np.array_equal(self.voxels, other.voxels)) and self.organs == other.organs
 
     def count(self, kind: str) -> int:
         return sum(1 for o in self.organs if o.kind == kind)

@@ -1,0 +1,121 @@
+"""Morphological descriptor, distance, features and variance of body-plans (evolution-level novelty).
+
+The *descriptor* is an int8 (11, 11, 11) matrix indexed like ``BodyPlan.voxels``: 0 where no organ is
+attached to the chassis voxel, else the organ's code (``geometry.ORGAN_CODE``: wheel 1, sensor 2,
+leg 3, caster 4). When two organs sit on different faces of the same voxel, the cell holds the larger
+code (a rule that does not depend on the order of ``plan.organs``).
+
+The *distance* works on descriptors (so it only sees organs, not the chassis, as in the reference):
+
+1. cells holding an organ in both bodies are paired with each other: +11 if the codes differ, else 0;
+2. the remaining organs of A and of B are paired greedily, globally, by increasing Manhattan grid
+   distance between their cells; among equal distances a same-kind pair goes first, then the pair
+   whose (smaller cell, larger cell) is lexicographically smallest. Since a remaining cell belongs to
+   one body only, this order is total and does not change when A and B swap, so the distance is
+   symmetric. A pair adds its Manhattan distance, +11 if the kinds differ;
+3. every organ left without a partner adds 11.
+
+The distance is 0 exactly when the descriptors are equal and >= 1 otherwise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from asyncevo.body.geometry import GRID, ORGAN_CODE
+from asyncevo.body.plan import BodyPlan
+
+MISMATCH_COST = 11  # a different organ kind, or an organ with nothing to pair with
+COUNT_SCALE = 16.0  # organ counts (wheels, sensors, leg joints, casters) are divided by this
+FEATURE_NAMES = ("width", "depth", "height", "voxels", "wheels", "sensors", "leg_joints", "casters")
+
+
+def morph_descriptor(plan: BodyPlan) -> np.ndarray:
+    """The organ matrix of ``plan`` (read-only int8 array (11, 11, 11), codes 0..4)."""
+    cached = plan._cache.get("morph_descriptor")
+    if cached is not None:
+        return cached
+    desc = np.zeros((GRID, GRID, GRID), dtype=np.int8)
+    for organ in plan.organs:
+        desc[organ.index] = max(int(desc[organ.index]), ORGAN_CODE[organ.kind])
+    desc.setflags(write=False)
+    plan._cache["morph_descriptor"] = desc
+    return desc
+
+
+def _as_descriptor(x: BodyPlan | np.ndarray) -> np.ndarray:
+    if isinstance(x, BodyPlan):
+        return morph_descriptor(x)
+    desc = np.asarray(x)
+    if desc.shape != (GRID, GRID, GRID):
+        raise ValueError(f"a morphological descriptor has shape (11, 11, 11), got {desc.shape}")
+    return desc
+
+
+def morph_distance(a: BodyPlan | np.ndarray, b: BodyPlan | np.ndarray) -> float:
+    """Distance between two bodies (or their descriptors); see the module docstring for the rule."""
+    da, db = _as_descriptor(a), _as_descriptor(b)
+    in_a, in_b = da != 0, db != 0
+    both = in_a & in_b
+    cost = MISMATCH_COST * int(np.count_nonzero(da[both] != db[both]))
+    only_a = np.argwhere(in_a & ~in_b)
+    only_b = np.argwhere(in_b & ~in_a)
+    if only_a.size == 0 or only_b.size == 0:
+        return float(cost + MISMATCH_COST * (len(only_a) + len(only_b)))
+    code_a = da[tuple(only_a.T)].astype(np.int64)
+    code_b = db[tuple(only_b.T)].astype(np.int64)
+    manhattan = np.abs(only_a[:, None, :] - only_b[None, :, :]).sum(axis=2)
+    mismatch = code_a[:, None] != code_b[None, :]
+    pairs = []
+    cells_a, cells_b = [tuple(c) for c in only_a.tolist()], [tuple(c) for c in only_b.tolist()]
+    for i, ca in enumerate(cells_a):
+        for j, cb in enumerate(cells_b):
+            pairs.append((int(manhattan[i, j]), bool(mismatch[i, j]), min(ca, cb), max(ca, cb), i, j))
+    pairs.sort()
+    used_a: set[int] = set()
+    used_b: set[int] = set()
+    for dist, differ, _, _, i, j in pairs:
+        if i in used_a or j in used_b:
+            continue
+        used_a.add(i)
+        used_b.add(j)
+        cost += dist + MISMATCH_COST * differ
+    unpaired = len(cells_a) + len(cells_b) - 2 * len(used_a)
+    return float(cost + MISMATCH_COST * unpaired)
+
+
+def morph_features(plan: BodyPlan) -> np.ndarray:
+    """Feature vector (8,) in :data:`FEATURE_NAMES` order: width, depth, height / 11, voxels / 1331,
+    and the numbers of wheels, sensors, leg joints, casters / 16."""
+    width, depth, height = plan.extent()
+    return np.array(
+        [
+            width / GRID,
+            depth / GRID,
+            height / GRID,
+            plan.n_voxels / GRID**3,
+            plan.n_wheels / COUNT_SCALE,
+            plan.n_sensors / COUNT_SCALE,
+            plan.n_leg_joints / COUNT_SCALE,
+            plan.n_casters / COUNT_SCALE,
+        ]
+    )
+
+
+def morph_variance_value(plan: BodyPlan) -> float:
+    """One number per robot for the study's morphological variance: width/11 + depth/11 + height/11 +
+    (wheels + sensors + leg joints + casters)/16, i.e. :func:`morph_features` without the voxel count,
+    summed (legs are counted by their joints, as in the feature vector)."""
+    f = morph_features(plan)
+    return float(f[[0, 1, 2, 4, 5, 6, 7]].sum())
+
+
+def morph_variance(plans: Iterable[BodyPlan]) -> float:
+    """Population variance (ddof 0) of :func:`morph_variance_value` over ``plans`` (e.g. the parents' pool)."""
+    values = np.array([morph_variance_value(p) for p in plans])
+    if values.size == 0:
+        raise ValueError("morph_variance needs at least one body-plan")
+    return float(values.var())
+

@@ -1,0 +1,126 @@
+"""Morphological descriptor, distance (symmetric, zero iff equal descriptors), features, variance."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from asyncevo.body import decode, morph_descriptor, morph_distance, morph_features, morph_variance, morph_variance_value, mutate, random_genome
+from asyncevo.body.decode import BASE_RING_MASK
+from asyncevo.body.geometry import ORGAN_CODE, VOXEL_SIZE
+from asyncevo.body.plan import BodyPlan, Organ
+
+SEEDS = st.integers(min_value=0, max_value=2**63 - 1)
+
+
+def organ(kind: str, cell, normal=(1, 0, 0)) -> Organ:
+    position = tuple((c + 0.5 * n) * VOXEL_SIZE for c, n in zip(cell, normal))
+    return Organ(kind=kind, cell=tuple(cell), normal=tuple(normal), position=position, roll=0.0)
+
+
+def body(*organs: Organ, voxels: np.ndarray | None = None) -> BodyPlan:
+    return BodyPlan(voxels=BASE_RING_MASK.copy() if voxels is None else voxels, organs=tuple(organs))
+
+
+def test_descriptor_holds_organ_codes_at_their_cells() -> None:
+    plan = body(organ("wheel", (3, 0, -5)), organ("leg", (-3, 1, -5), (-1, 0, 0)), organ("caster", (0, 3, -5), (0, 1, 0)))
+    desc = morph_descriptor(plan)
+    assert desc.shape == (11, 11, 11) and np.issubdtype(desc.dtype, np.integer)
+    assert desc[8, 5, 0] == ORGAN_CODE["wheel"] == 1
+    assert desc[2, 6, 0] == ORGAN_CODE["leg"] == 3
+    assert desc[5, 8, 0] == ORGAN_CODE["caster"] == 4
+    assert np.count_nonzero(desc) == 3
+    with pytest.raises(ValueError):
+        desc[0, 0, 0] = 1  # read-only: it is cached on the plan
+
+
+def test_two_organs_on_one_voxel_keep_the_larger_code_whatever_their_order() -> None:
+    a, b = organ("sensor", (3, 3, -5), (1, 0, 0)), organ("wheel", (3, 3, -5), (0, 1, 0))
+    assert morph_descriptor(body(a, b))[8, 8, 0] == morph_descriptor(body(b, a))[8, 8, 0] == 2
+
+
+def test_distance_rules_on_hand_made_bodies() -> None:
+    empty = body()
+    wheel = body(organ("wheel", (3, 0, -5)))
+    sensor_same_cell = body(organ("sensor", (3, 0, -5)))
+    wheel_3_away = body(organ("wheel", (3, -2, -4)))
+    leg_2_away = body(organ("leg", (3, 2, -5)))
+    assert morph_distance(wheel, wheel) == 0
+    assert morph_distance(wheel, empty) == 11  # nothing to pair with
+    assert morph_distance(wheel, sensor_same_cell) == 11  # same cell, other type
+    assert morph_distance(wheel, wheel_3_away) == 3  # paired, Manhattan 2 + 1
+    assert morph_distance(wheel, leg_2_away) == 2 + 11
+    two = body(organ("wheel", (3, 0, -5)), organ("sensor", (-3, 0, -5), (-1, 0, 0)))
+    assert morph_distance(two, wheel) == 11
+    assert morph_distance(two, leg_2_away) == 2 + 11 + 11  # the leg pairs with the closer wheel
+
+
+def test_pairing_is_global_and_symmetric_where_a_one_sided_greedy_is_not() -> None:
+    # along y: A has wheels at 0 and 3, B at 2 and -5. Scanning A's organs in order would pair 0-2 (2)
+    # then 3-(-5) (8) = 10; scanning B's would pair 2-3 (1) then -5-0 (5) = 6. The global order by
+    # distance pairs 2-3 first, then 0-(-5), both ways.
+    a = body(organ("wheel", (3, 0, -5)), organ("wheel", (3, 3, -5)))
+    b = body(organ("wheel", (3, 2, -5)), organ("wheel", (3, -5, -5)))
+    assert morph_distance(a, b) == morph_distance(b, a) == 1 + 5
+
+
+def test_distance_accepts_descriptors() -> None:
+    a, b = body(organ("wheel", (3, 0, -5))), body(organ("leg", (3, 2, -5)))
+    assert morph_distance(morph_descriptor(a), morph_descriptor(b)) == morph_distance(a, b)
+    with pytest.raises(ValueError, match="shape"):
+        morph_distance(np.zeros((3, 3)), a)
+
+
+@settings(deadline=None, max_examples=60, suppress_health_check=[HealthCheck.too_slow])
+@given(seed_a=SEEDS, seed_b=SEEDS)
+def test_distance_is_symmetric_zero_for_identical_and_positive_otherwise(seed_a: int, seed_b: int) -> None:
+    a = decode(random_genome(np.random.default_rng(seed_a)))
+    b = decode(mutate(random_genome(np.random.default_rng(seed_b)), np.random.default_rng(seed_a), rate=0.5))
+    d_ab, d_ba = morph_distance(a, b), morph_distance(b, a)
+    assert d_ab == d_ba
+    assert morph_distance(a, a) == 0
+    assert morph_distance(a, decode(random_genome(np.random.default_rng(seed_a)))) == 0
+    same = np.array_equal(morph_descriptor(a), morph_descriptor(b))
+    assert (d_ab == 0) == same
+    if not same:
+        assert d_ab >= 1
+
+
+def test_distance_symmetry_on_random_organ_sets() -> None:
+    rng = np.random.default_rng(0)
+    kinds = ["wheel", "sensor", "leg", "caster"]
+    for _ in range(300):
+        plans = []
+        for _ in range(2):
+            cells = {tuple(int(v) for v in rng.integers(-5, 6, 3)) for _ in range(int(rng.integers(0, 9)))}
+            plans.append(body(*(organ(kinds[int(rng.integers(4))], c) for c in sorted(cells))))
+        a, b = plans
+        assert morph_distance(a, b) == morph_distance(b, a)
+        assert (morph_distance(a, b) == 0) == np.array_equal(morph_descriptor(a), morph_descriptor(b))
+
+
+def test_distance_of_a_bigger_random_set_is_bounded_by_leaving_everything_unpaired_plus_distances() -> None:
+    rng = np.random.default_rng(3)
+    for a, b in itertools.pairwise(decode(random_genome(rng)) for _ in range(40)):
+        n = len(a.organs) + len(b.organs)
+        assert 0 <= morph_distance(a, b) <= n * 11 + min(len(a.organs), len(b.organs)) * 30
+
+
+def test_features_and_variance_value() -> None:
+    voxels = BASE_RING_MASK.copy()
+    voxels[8, 5, 1] = True  # one voxel above the ring: height 2
+    plan = body(organ("wheel", (3, 0, -5)), organ("wheel", (-3, 0, -5), (-1, 0, 0)), organ("leg", (0, 3, -5), (0, 1, 0)), organ("sensor", (3, 1, -4)), voxels=voxels)
+    f = morph_features(plan)
+    expected = [7 / 11, 7 / 11, 2 / 11, 25 / 1331, 2 / 16, 1 / 16, 2 / 16, 0.0]
+    np.testing.assert_allclose(f, expected)
+    assert morph_variance_value(plan) == pytest.approx(7 / 11 + 7 / 11 + 2 / 11 + (2 + 1 + 2 + 0) / 16)
+    ring = body()
+    assert morph_variance([plan, plan]) == 0.0
+    values = [morph_variance_value(plan), morph_variance_value(ring)]
+    assert morph_variance([plan, ring]) == pytest.approx(np.var(values))
+    with pytest.raises(ValueError):
+        morph_variance([])
