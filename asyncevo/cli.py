@@ -14,6 +14,7 @@ from asyncevo.errors import UserError
 # ``add_arguments(parser)`` and ``run(args) -> int`` and are imported only when needed for speed.
 COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("run", "run one study (a scenario TOML) into a run directory"),
+    "resume": ("resume", "finish an interrupted run from its records"),
     "show": ("show", "look at a body, a robot or a recorded run"),
     "bench": ("bench", "run benchmarks, print their figures and write them as JSON"),
 }

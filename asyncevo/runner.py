@@ -1,4 +1,4 @@
-"""The Python API of a run: ``run(config, out)`` makes one run directory.
+"""The Python API of a run: ``run(config, out)`` makes one run directory, ``resume(out)`` finishes one.
 
 ```python
 from asyncevo.config import load_config
@@ -10,13 +10,17 @@ run(load_config("scenarios/quickstart.toml", sets=["cluster.cores=32"]), "runs/q
 from __future__ import annotations
 
 import functools
+import hashlib
 from pathlib import Path
 from typing import Any
 
-from asyncevo.config import RunConfig, to_toml
+from asyncevo.config import RunConfig, config_from_dict, read_toml, to_toml
 from asyncevo.engine import Engine, make_executor
+from asyncevo.engine.replay_executor import ReplayExecutor, ReplayMismatch
 from asyncevo.errors import UserError
-from asyncevo.record import RunStore
+from asyncevo.record import RunStore, read_manifest
+from asyncevo.record.checkpoint import load_checkpoint
+from asyncevo.record.store import CONFIG, MANIFEST
 
 
 def make_evaluator(name: str) -> Any:
@@ -35,34 +39,95 @@ def evaluator_factory(config: RunConfig):
     return functools.partial(make_evaluator, config.task.evaluator)
 
 
+def _finish(store: RunStore, engine_run, progress: Any) -> dict[str, Any]:
+    status, counts = "failed", {}
+    try:
+        outcome = engine_run()
+        status, counts = outcome.status, outcome.counts
+    finally:
+        store.finalize(status, counts)
+        if progress is not None and hasattr(progress, "close"):
+            progress.close()
+    return counts
+
+
 def run(
     config: RunConfig,
     out: str | Path,
     executor: str = "inline",
     workers: int | None = None,
     progress: Any = None,
+    flush_rows: int = 2000,
 ) -> dict[str, Any]:
-    """Run ``config`` into the new directory ``out``; returns the manifest's counts."""
+    """Run ``config`` into ``out``; returns the manifest's counts. ``flush_rows``: rows buffered per
+    table before a segment (a checkpoint) is written.
+
+    ``out`` new or empty: a new run. ``out`` holding a run of the same resolved config: that run is
+    resumed (or, if complete, left as it is). Any other run there: a UserError, nothing touched."""
     out = Path(out)
-    store = RunStore(out)
+    text = to_toml(config.to_dict())
+    if (out / MANIFEST).exists():
+        recorded = (out / CONFIG).read_text(encoding="utf-8") if (out / CONFIG).exists() else ""
+        if recorded != text:
+            raise UserError(f"output directory {out} already holds another run; choose another --out")
+        return resume(out, executor=executor, workers=workers, progress=progress, flush_rows=flush_rows)
     if config.cost.model == "trace" and not Path(config.cost.trace).is_file():
         raise UserError(f"cost.trace = {config.cost.trace!r}: no such file")
-    deterministic = config.cost.model != "measured"
+    store = RunStore(out, flush_rows=flush_rows)
     store.create(
-        to_toml(config.to_dict()),
+        text,
         seed=config.seed,
-        deterministic=deterministic,
+        deterministic=config.cost.model != "measured",
         extra={"executor": executor, "workers": workers or 0},
     )
-    status = "failed"
-    counts: dict[str, Any] = {}
-    try:
+
+    def go():
         with make_executor(executor, evaluator_factory(config), workers) as ex:
-            engine = Engine(config, ex, store=store, progress=progress)
-            outcome = engine.run()
-        status, counts = outcome.status, outcome.counts
-    finally:
-        store.finalize(status, counts)
-        if progress is not None and hasattr(progress, "close"):
-            progress.close()
+            return Engine(config, ex, store=store, progress=progress).run()
+
+    return _finish(store, go, progress)
+
+
+def load_run_config(run_dir: Path) -> RunConfig:
+    """The resolved config of a run directory, checked against the manifest's hash."""
+    run_dir = Path(run_dir)
+    manifest = read_manifest(run_dir)
+    path = run_dir / CONFIG
+    if not path.is_file():
+        raise UserError(f"{run_dir} has no {CONFIG}; the run directory is damaged")
+    text = path.read_text(encoding="utf-8")
+    if hashlib.sha256(text.encode("utf-8")).hexdigest() != manifest.get("config_hash"):
+        raise UserError(f"{path} was changed after the run started (its hash differs from the manifest's)")
+    return config_from_dict(read_toml(path))
+
+
+def resume(
+    run_dir: str | Path,
+    executor: str = "inline",
+    workers: int | None = None,
+    progress: Any = None,
+    flush_rows: int = 2000,
+) -> dict[str, Any]:
+    """Finish an interrupted run: replay its recorded evaluations (no physics), then go on live.
+    A complete run is left as it is. Returns the counts."""
+    run_dir = Path(run_dir)
+    manifest = read_manifest(run_dir)
+    if manifest.get("status") == "complete":
+        return dict(manifest.get("counts", {}), already_complete=True)
+    config = load_run_config(run_dir)
+    checkpoint = load_checkpoint(run_dir)
+    store = RunStore(run_dir, flush_rows=flush_rows)
+    store.reopen(set(checkpoint.evaluations))
+
+    def go():
+        with make_executor(executor, evaluator_factory(config), workers) as live:
+            replay = ReplayExecutor(checkpoint.evaluations, live)
+            try:
+                return Engine(config, replay, store=store, progress=progress).run()
+            except ReplayMismatch as exc:
+                raise UserError(f"cannot resume {run_dir}: its records do not match its config ({exc})") from None
+
+    counts = _finish(store, go, progress)
+    counts["replayed"] = len(checkpoint.evaluations)
+    counts["dropped_segments"] = checkpoint.dropped
     return counts

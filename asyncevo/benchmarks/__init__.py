@@ -12,7 +12,9 @@ from collections.abc import Callable
 
 REGISTRY: dict[str, tuple[str, str]] = {
     "decode": ("asyncevo.benchmarks.decode:run", "milliseconds to decode a random CPPN genome"),
+    "executor": ("asyncevo.benchmarks.executor:run", "speed-up of the process executor (2 workers) over inline on PyBullet"),
     "engine": ("asyncevo.benchmarks.engine:run", "microseconds of engine overhead per evaluation (M = 64, P = 25)"),
+    "learner": ("asyncevo.benchmarks.learner:run", "microseconds of NIP-ES learner overhead per evaluation (ask + tell, 120 parameters)"),
 }
 
 

@@ -17,6 +17,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--executor", choices=("inline", "process", "ray"), default="process", help="where evaluations run (default process)")
     p.add_argument("--workers", type=int, default=None, metavar="K", help="worker processes (default: one per core)")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--flush-rows", type=int, default=2000, metavar="N", help="write a records segment (a checkpoint) every N rows of a table (default 2000; also every 10 s)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -30,7 +31,12 @@ def run(args: argparse.Namespace) -> int:
     config = load_config(args.config, sets=args.sets, seed=args.seed)
     out = args.out or Path("runs") / f"{args.config.stem}-s{config.seed}"
     progress = None if args.quiet else ProgressLine()
-    counts = run_study(config, out, executor=args.executor, workers=args.workers, progress=progress)
+    if args.flush_rows < 1:
+        raise UserError(f"--flush-rows {args.flush_rows}: must be at least 1")
+    counts = run_study(config, out, executor=args.executor, workers=args.workers, progress=progress, flush_rows=args.flush_rows)
+    if counts.get("already_complete"):
+        print(f"{out} already holds this run, complete; nothing to do")
+        return 0
     print(
         f"run complete: {out}  ({counts['robots_finished']} robots, {counts['evaluations']} evaluations, "
         f"virtual makespan {counts['virtual_makespan_s'] / 3600:.2f} h, "

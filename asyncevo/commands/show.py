@@ -53,7 +53,7 @@ def _show_body(args: argparse.Namespace) -> int:
         tries += 1
     fig = body_figure(plan, title=f"random body, seed {args.seed}" + (f" (genome {tries})" if tries > 1 else ""))
     fig.write_html(args.out, include_plotlyjs=True, full_html=True)
-    counts = ", ".join(f"{plan.count(k)} {k}s" for k in ("wheel", "sensor", "leg", "caster"))
+    counts = ", ".join(f"{plan.count(k)} {k}{'' if plan.count(k) == 1 else 's'}" for k in ("wheel", "sensor", "leg", "caster"))
     print(
         f"{args.out}: {plan.n_voxels} voxels, {counts}, mass {plan.mass:.3f} kg, "
         f"{'viable' if plan.viable else 'not viable'}"

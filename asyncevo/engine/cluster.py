@@ -38,6 +38,7 @@ class Job:
     t_end: float = -1.0
     result: EvalResult | None = None
     cpu_s: float = 0.0
+    request: Any = None
 
 
 class VirtualCluster:
@@ -53,7 +54,12 @@ class VirtualCluster:
         self._idle = list(range(cores))  # a heap: lowest-numbered free core first
         self.busy_time = 0.0  # virtual core-seconds spent evaluating
         self.completed = 0
-        self.stopped = False  # set when a stop rule fired: no new evaluation starts
+        self.stopped = False  # set when a stop rule fired: nothing starts or completes any more
+        self._running: dict[int, Job] = {}
+
+    def running_jobs(self) -> list[Job]:
+        """Jobs holding a core now, by eval id."""
+        return [self._running[k] for k in sorted(self._running)]
 
     @property
     def idle_cores(self) -> int:
@@ -75,12 +81,16 @@ class VirtualCluster:
         job.t_start = self.env.now
         job.result, job.cpu_s = job.pending.result()  # real wait: the only place real compute is awaited
         duration = max(self.cost.duration(job.eval_id, job.result, job.cpu_s), MIN_DURATION)
+        job.t_end = self.env.now + duration  # planned; the completion event fires then
+        self._running[job.eval_id] = job
         event = self.env.timeout(duration, value=job)
         event.callbacks.append(self._finish)
 
     def _finish(self, event: simpy.Event) -> None:
         job: Job = event.value
-        job.t_end = self.env.now
+        if self.stopped:
+            return  # completions after a stop rule fired do not count
+        del self._running[job.eval_id]
         self.busy_time += job.t_end - job.t_start
         self.completed += 1
         heapq.heappush(self._idle, job.core)

@@ -27,6 +27,10 @@ from asyncevo.evolution import EvolutionPolicy, PoolUpdate, Robot
 from asyncevo.record import rows
 from asyncevo.seeding import SeedTree
 
+def _missing(trajectory: Any) -> bool:
+    return trajectory is None or (isinstance(trajectory, np.ndarray) and trajectory.dtype == object)
+
+
 LearnerFactory = Callable[[Robot, "np.ndarray | None", SeedTree], Any]
 
 
@@ -73,13 +77,15 @@ class Engine:
         learner_factory: LearnerFactory | None = None,
         cost: CostModel | None = None,
         progress: Callable[[Progress], None] | None = None,
+        policy: EvolutionPolicy | None = None,
+        trajectory_source: Callable[[Robot, EvalRequest], np.ndarray] | None = None,
     ) -> None:
         self.config = config
         self.executor = executor
         self.store = store
         self.tree = SeedTree(config.seed)
         self.env = simpy.Environment()
-        self.policy = EvolutionPolicy(config.evolution, self.tree)
+        self.policy = policy if policy is not None else EvolutionPolicy(config.evolution, self.tree)
         self.cost = cost if cost is not None else cost_model(config.cost, self.tree)
         queue = ReadyQueue(config.cluster.dispatch, self.tree.rng("dispatch"))
         self.cluster = VirtualCluster(self.env, config.cluster.cores, queue, self.cost)
@@ -92,6 +98,7 @@ class Engine:
             move_threshold=config.task.move_threshold,
         )
         self._progress_cb = progress
+        self.trajectory_source = trajectory_source or self._live_trajectory
         self._next_eval_id = 0
         self._stop = self.env.event()
         self.stop_reason = ""
@@ -109,6 +116,7 @@ class Engine:
         start = self.policy.start_point(robot) if self.config.use_archive else None
         learner = self.make_learner(robot, start, self.tree.child("learner", robot.robot_id))
         seed_stream = self.tree.rng("eval_seeds", robot.robot_id)
+        requests: dict[int, EvalRequest] = {}
         while not learner.done:
             candidates = learner.ask()
             if not candidates:
@@ -126,12 +134,13 @@ class Engine:
 
             for job in jobs:
                 job.on_done = one_done
+                requests[job.candidate.id] = job.request
             self.cluster.submit(jobs)
             yield generation_done
             for job in jobs:
                 learner.tell(job.candidate.id, job.result)
             self._record_scores(learner, jobs)
-        self._finish_robot(robot, learner)
+        self._finish_robot(robot, learner, requests)
 
     def _submit(self, robot: Robot, candidates: list[Any], seeds: list[int]) -> list[Job]:
         """Requests go to the executor now (real compute starts); jobs wait in virtual time.
@@ -145,28 +154,37 @@ class Engine:
         now = self.env.now
         jobs = []
         for cand, handle, seed, request in zip(candidates, handles, seeds, requests):
-            jobs.append(Job(request.eval_id, robot.robot_id, cand, handle, now, on_done=None, seed=seed))  # type: ignore[arg-type]
+            jobs.append(Job(request.eval_id, robot.robot_id, cand, handle, now, on_done=None, seed=seed, request=request))  # type: ignore[arg-type]
         self._next_eval_id += len(requests)
         return jobs
 
-    def _finish_robot(self, robot: Robot, learner: Any) -> None:
+    def _finish_robot(self, robot: Robot, learner: Any, requests: dict[int, EvalRequest]) -> None:
         robot.n_evals = learner.n_evals
         robot.fitness = float(learner.best_fitness)
         robot.best_params = None if learner.best_params is None else np.asarray(learner.best_params)
         robot.best_descriptor = learner.best_descriptor
         robot.best_trajectory = learner.best_trajectory
+        if _missing(robot.best_trajectory) and learner.best_id is not None:
+            # the best result was replayed from records, which keep no per-evaluation trajectory
+            robot.best_trajectory = self.trajectory_source(robot, requests[learner.best_id])
         robot.stop_reason = str(learner.stop_reason)
         update = self.policy.finished(robot, self.env.now)
         if self.store is not None:
             self.store.add("robots", rows.robot_row(robot))
-            if robot.best_trajectory is not None:
+            if not _missing(robot.best_trajectory):
                 self.store.add_many("trajectories", rows.trajectory_rows(robot))
-        if update is not None:
-            self._apply_update(update)
         stop = self.config.stop
         if stop.robots and self.policy.entered >= stop.robots:
             self._request_stop("robots")
+        if update is not None:
+            self._apply_update(update)
         self._report()
+
+    def _live_trajectory(self, robot: Robot, request: EvalRequest) -> np.ndarray:
+        """Re-evaluate one request for its trajectory (results depend only on the request)."""
+        submit = getattr(self.executor, "submit_live", self.executor.submit)
+        result, _ = submit([request])[0].result()
+        return result.trajectory
 
     def _apply_update(self, update: PoolUpdate) -> None:
         if self.store is not None:
@@ -246,6 +264,8 @@ class Engine:
             for robot in self.robots.values():
                 if not robot.finished:
                     self.store.add("robots", rows.robot_row(robot))
+            # evaluations holding a core when the run stopped (their planned end lies after it)
+            self.store.add_many("unfinished", [rows.evaluation_row(job) for job in self.cluster.running_jobs()])
         if self._progress_cb is not None:
             self._progress_cb(self.progress())
         return RunOutcome(status="complete", counts=self.counts())
@@ -253,12 +273,13 @@ class Engine:
     def counts(self) -> dict[str, Any]:
         makespan = float(self.env.now)
         cores = self.config.cluster.cores
+        busy = self.cluster.busy_time + sum(makespan - job.t_start for job in self.cluster.running_jobs())
         return {
             "robots_born": len(self.robots),
             "robots_finished": self.policy.entered,
             "pool_updates": self.policy.updates,
             "evaluations": self.cluster.completed,
             "virtual_makespan_s": makespan,
-            "mean_core_utilisation": (self.cluster.busy_time / (cores * makespan)) if makespan > 0 else math.nan,
+            "mean_core_utilisation": (busy / (cores * makespan)) if makespan > 0 else math.nan,
             "stop_reason": self.stop_reason,
         }

@@ -66,8 +66,8 @@ class EvolutionPolicy:
         self.updates = 0
 
     # -- robots -----------------------------------------------------------------------------------
-    def _new_robot(self, genome, plan, parents: tuple[int, int], now: float) -> Robot:
-        robot = Robot(robot_id=self._next_id, genome=genome, plan=plan, parents=parents, born_at=now)
+    def _new_robot(self, genome, plan, parents: tuple[int, int], now: float, update: int = -1) -> Robot:
+        robot = Robot(robot_id=self._next_id, genome=genome, plan=plan, parents=parents, born_at=now, born_update=update)
         self._next_id += 1
         self.learning.append(robot)
         return robot
@@ -166,8 +166,8 @@ class EvolutionPolicy:
             genome = mutate(crossover(first.genome, second.genome, self._genome_rng), self._genome_rng)
             plan = decode(genome)
             if plan.viable:
-                return self._new_robot(genome, plan, (first.robot_id, second.robot_id), now)
-        return self._new_robot(*self._random_viable(), (-1, -1), now)
+                return self._new_robot(genome, plan, (first.robot_id, second.robot_id), now, self.updates)
+        return self._new_robot(*self._random_viable(), (-1, -1), now, self.updates)
 
     def start_point(self, robot: Robot) -> np.ndarray | None:
         """The controller archive's entry for this body's (wheels, leg joints, sensors), if any."""

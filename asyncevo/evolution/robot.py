@@ -21,6 +21,7 @@ class Robot:
     plan: BodyPlan
     parents: tuple[int, int] = (-1, -1)  # (-1, -1): a random genome
     born_at: float = 0.0
+    born_update: int = -1  # index of the pool update that made it (-1: the initial population)
     learn_start: float = math.nan
     learn_end: float = math.nan
     pool_index: int = -1  # order of entering the parents' pool (0, 1, ...)

@@ -40,6 +40,7 @@ def robot_row(robot: Any) -> dict[str, Any]:
         "parent_a": robot.parents[0],
         "parent_b": robot.parents[1],
         "born_at": float(robot.born_at),
+        "born_update": robot.born_update,
         "learn_start": float(robot.learn_start),
         "learn_end": None if not robot.finished else float(robot.learn_end),
         "pool_index": robot.pool_index,

@@ -13,7 +13,7 @@ EVALUATIONS = {
 }
 SCORES = {"eval_id": pl.Int64, "novelty": pl.Float64, "objective": pl.Float64}
 ROBOTS = {
-    "robot_id": pl.Int64, "parent_a": pl.Int64, "parent_b": pl.Int64, "born_at": pl.Float64,
+    "robot_id": pl.Int64, "parent_a": pl.Int64, "parent_b": pl.Int64, "born_at": pl.Float64, "born_update": pl.Int64,
     "learn_start": pl.Float64, "learn_end": pl.Float64, "pool_index": pl.Int64, "n_evals": pl.Int64,
     "fitness": pl.Float64, "stop_reason": pl.String, "n_wheels": pl.Int64, "n_sensors": pl.Int64,
     "n_legs": pl.Int64, "n_leg_joints": pl.Int64, "n_casters": pl.Int64, "width": pl.Int64,
@@ -26,6 +26,7 @@ TRAJECTORIES = {"robot_id": pl.Int64, "point": pl.Int64, "x": pl.Float64, "y": p
 
 TABLES: dict[str, dict[str, pl.DataType]] = {
     "evaluations": EVALUATIONS,
+    "unfinished": EVALUATIONS,
     "scores": SCORES,
     "robots": ROBOTS,
     "removals": REMOVALS,
@@ -34,6 +35,7 @@ TABLES: dict[str, dict[str, pl.DataType]] = {
 }
 SORT_KEYS = {
     "evaluations": ["eval_id"],
+    "unfinished": ["eval_id"],
     "scores": ["eval_id"],
     "robots": ["robot_id"],
     "removals": ["robot_id"],

@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -55,18 +56,26 @@ class RunStore:
         self._last_flush = time.monotonic()
         self.manifest: dict[str, Any] = {}
         self._t0 = time.monotonic()
+        self._skip_evals: set[int] = set()
 
     # -- creation ---------------------------------------------------------------------------------
     def create(self, config_toml: str, seed: int, deterministic: bool, extra: dict[str, Any] | None = None) -> None:
-        """Start a new run directory; refuses one that already holds a run (nothing is overwritten)."""
-        if (self.dir / MANIFEST).exists() or (self.dir / SEGMENTS).exists():
-            raise UserError(f"output directory {self.dir} already holds a run; choose another --out (or resume it)")
+        """Start a new run directory; refuses one that already holds a run (nothing is overwritten).
+
+        The directory is assembled under a temporary name and renamed into place, so a crash leaves
+        either no run or a complete empty one."""
         if self.dir.exists() and not self.dir.is_dir():
             raise UserError(f"output path {self.dir} exists and is not a directory")
+        if (self.dir / MANIFEST).exists():
+            raise UserError(f"output directory {self.dir} already holds a run; choose another --out (or resume it)")
         if self.dir.exists() and any(self.dir.iterdir()):
             raise UserError(f"output directory {self.dir} is not empty; choose a new or empty --out")
-        (self.dir / SEGMENTS).mkdir(parents=True, exist_ok=True)
-        _atomic_write_text(self.dir / CONFIG, config_toml)
+        self.dir.parent.mkdir(parents=True, exist_ok=True)
+        staging = self.dir.parent / f".{self.dir.name}.creating-{os.getpid()}"
+        if staging.exists():
+            shutil.rmtree(staging)
+        (staging / SEGMENTS).mkdir(parents=True)
+        (staging / CONFIG).write_text(config_toml, encoding="utf-8")
         self.manifest = {
             "asyncevo_version": __version__,
             "seed": seed,
@@ -77,6 +86,30 @@ class RunStore:
             "wall_clock_s": 0.0,
             **(extra or {}),
         }
+        (staging / MANIFEST).write_text(json.dumps(self.manifest, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+        try:
+            os.replace(staging, self.dir)  # onto a missing or empty directory
+        except OSError as exc:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise UserError(f"cannot create run directory {self.dir}: {exc.strerror}") from None
+
+    def reopen(self, recorded_eval_ids: set[int]) -> None:
+        """Continue a run directory: keep its evaluation segments (the checkpoint), delete the derived
+        tables' segments (the engine writes them again while it replays), never write an evaluation
+        twice."""
+        self.manifest = read_manifest(self.dir)
+        self._t0 = time.monotonic() - float(self.manifest.get("wall_clock_s", 0.0))
+        self.manifest["status"] = "running"
+        self.manifest["resumed"] = int(self.manifest.get("resumed", 0)) + 1
+        seg_dir = self.dir / SEGMENTS
+        for table in TABLES:
+            paths = sorted(seg_dir.glob(f"{table}-*.parquet"))
+            if table == "evaluations":
+                self._seq[table] = max((int(p.stem.split("-")[-1]) for p in paths), default=-1) + 1
+            else:
+                for path in paths:
+                    path.unlink()
+        self._skip_evals = set(recorded_eval_ids)
         self.write_manifest()
 
     def write_manifest(self) -> None:
@@ -85,15 +118,17 @@ class RunStore:
 
     # -- rows -------------------------------------------------------------------------------------
     def add(self, table: str, row: dict[str, Any]) -> None:
+        if table == "evaluations" and row["eval_id"] in self._skip_evals:
+            return  # already in the checkpoint
         buf = self._buffers[table]
         buf.append(row)
         if len(buf) >= self.flush_rows:
-            self._flush_table(table)
+            self.flush()
 
     def add_many(self, table: str, rows: list[dict[str, Any]]) -> None:
         self._buffers[table].extend(rows)
         if len(self._buffers[table]) >= self.flush_rows:
-            self._flush_table(table)
+            self.flush()
 
     def maybe_flush(self) -> None:
         """Write every buffer as a segment when ``flush_seconds`` have passed since the last flush."""
@@ -129,6 +164,7 @@ class RunStore:
             "robots": robots,
             "pool": frames["pool"],
             "trajectories": frames["trajectories"],
+            "unfinished": frames["unfinished"],
         }
         for table, frame in out.items():
             tmp = self.dir / f"{table}.parquet.tmp"

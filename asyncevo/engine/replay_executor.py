@@ -1,0 +1,76 @@
+"""An executor that answers from a run's records and sends only what is not recorded to a live one.
+
+Used by resume (records first, then live) and by ``replay --verify`` (records only: a request that
+is not in the records, or whose seed differs, is a mismatch).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from asyncevo.evaluators.protocol import EvalRequest, EvalResult
+from asyncevo.record.checkpoint import RecordedEvaluation
+
+
+class ReplayMismatch(Exception):
+    """The run asked for an evaluation its records do not hold (or hold with another seed)."""
+
+
+class _Ready:
+    __slots__ = ("_value",)
+
+    def __init__(self, value: tuple[EvalResult, float]) -> None:
+        self._value = value
+
+    def result(self) -> tuple[EvalResult, float]:
+        return self._value
+
+
+class ReplayExecutor:
+    """Recorded results by eval id; ``live`` (or None) computes the rest."""
+
+    name = "replay"
+
+    def __init__(self, recorded: dict[int, RecordedEvaluation], live: Any = None) -> None:
+        self.recorded = recorded
+        self.live = live
+        self.replayed = 0
+        self.computed = 0
+        self.workers = getattr(live, "workers", 1)
+
+    def submit(self, requests: list[EvalRequest]) -> list[Any]:
+        handles: list[Any] = [None] * len(requests)
+        missing: list[int] = []
+        for i, request in enumerate(requests):
+            rec = self.recorded.get(request.eval_id)
+            if rec is None:
+                missing.append(i)
+                continue
+            if rec.seed != request.seed:
+                raise ReplayMismatch(
+                    f"evaluation {request.eval_id}: the records hold seed {rec.seed}, the run asks for {request.seed}"
+                )
+            handles[i] = _Ready((rec.result, rec.duration_s))
+            self.replayed += 1
+        if missing:
+            if self.live is None:
+                raise ReplayMismatch(f"evaluation {requests[missing[0]].eval_id} is not in the records")
+            for i, handle in zip(missing, self.live.submit([requests[i] for i in missing])):
+                handles[i] = handle
+            self.computed += len(missing)
+        return handles
+
+    def submit_live(self, requests: list[EvalRequest]) -> list[Any]:
+        """Compute requests for real even if they are recorded (e.g. for a trajectory the records lack)."""
+        if self.live is None:
+            raise ReplayMismatch(f"evaluation {requests[0].eval_id} needs computing but there is no live executor")
+        return self.live.submit(requests)
+
+    def close(self) -> None:
+        """Nothing to release: the live executor belongs to the caller."""
+
+    def __enter__(self) -> "ReplayExecutor":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,102 @@
+"""Crash safety: runs killed with SIGKILL at random moments resume to identical records."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+TABLES = ("evaluations", "robots", "pool", "trajectories", "unfinished")
+ARGS = [
+    str(ROOT / "scenarios" / "quickstart.toml"),
+    "--set", "task.evaluator=trivial", "--set", "stop.robots=40", "--set", "learning.budget=60",
+    "--executor", "inline", "--quiet", "--flush-rows", "25",
+]
+
+
+def cli(*args, check=True):
+    return subprocess.run([sys.executable, "-m", "asyncevo", *args], capture_output=True, text=True, check=check)
+
+
+def same_records(a: Path, b: Path) -> None:
+    for t in TABLES:
+        fa, fb = pl.read_parquet(a / f"{t}.parquet"), pl.read_parquet(b / f"{t}.parquet")
+        assert fa.equals(fb), t
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ref") / "run"
+    t0 = time.monotonic()
+    cli("run", *ARGS, "--out", str(out))
+    return out, time.monotonic() - t0
+
+
+def kill_at_random(out: Path, rng: np.random.Generator, span: float) -> bool:
+    """Start the run, SIGKILL it at a random moment; True if it was still running then."""
+    proc = subprocess.Popen([sys.executable, "-m", "asyncevo", "run", *ARGS, "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while not (out / "manifest.json").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(float(rng.uniform(0.0, span)))
+    alive = proc.poll() is None
+    if alive:
+        os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    return alive
+
+
+@pytest.mark.slow
+def test_sigkilled_runs_resume_to_identical_records(tmp_path, reference):
+    ref, duration = reference
+    rng = np.random.default_rng(2026)
+    interrupted = 0
+    for i in range(3):
+        out = tmp_path / f"k{i}"
+        interrupted += kill_at_random(out, rng, span=max(duration - 2.5, 0.5))
+        if not (out / "manifest.json").exists():
+            continue  # killed before the run directory existed: nothing to resume, a new run starts
+        proc = cli("resume", str(out), "--executor", "inline", "--quiet")
+        assert "run complete" in proc.stdout or "already complete" in proc.stdout
+        same_records(ref, out)
+        ev = pl.read_parquet(out / "evaluations.parquet")
+        assert ev["eval_id"].is_unique().all() and ev["eval_id"].to_list() == sorted(ev["eval_id"].to_list())
+    assert interrupted >= 1
+
+
+@pytest.mark.slow
+def test_run_command_resumes_by_itself_and_torn_segments_are_dropped(tmp_path, reference):
+    ref, duration = reference
+    out = tmp_path / "torn"
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        if kill_at_random(out, rng, span=0.3 * duration):
+            break
+    else:
+        pytest.skip("the run always finished before the kill")
+    segments = out / "segments"
+    (segments / "evaluations-999999.parquet").write_bytes(b"PAR1 torn")
+    (segments / "pool-000123.parquet.tmp").write_bytes(b"half")
+    proc = cli("run", *ARGS, "--out", str(out))
+    assert "run complete" in proc.stdout or "already holds this run, complete" in proc.stdout
+    assert not list(segments.glob("*.tmp"))
+    same_records(ref, out)
+
+
+def test_resume_of_a_complete_run_does_nothing(tmp_path, reference):
+    ref, _ = reference
+    before = {p.name: p.read_bytes() for p in ref.iterdir() if p.is_file()}
+    proc = cli("resume", str(ref), "--executor", "inline")
+    assert "already complete" in proc.stdout
+    assert {p.name: p.read_bytes() for p in ref.iterdir() if p.is_file()} == before
+
+
+def test_resume_of_a_non_run_is_a_one_line_error(tmp_path):
+    proc = cli("resume", str(tmp_path), check=False)
+    assert proc.returncode == 2 and "not a run directory" in proc.stderr and "Traceback" not in proc.stderr
