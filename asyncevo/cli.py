@@ -15,6 +15,8 @@ from asyncevo.errors import UserError
 COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("run", "run one study (a scenario TOML) into a run directory"),
     "resume": ("resume", "finish an interrupted run from its records"),
+    "sweep": ("sweep", "run a grid of scenarios over replicate seeds into one sweep directory"),
+    "replay": ("replay", "verify a run, re-time it on other clusters, or analyse a trace"),
     "show": ("show", "look at a body, a robot or a recorded run"),
     "bench": ("bench", "run benchmarks, print their figures and write them as JSON"),
 }

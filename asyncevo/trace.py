@@ -1,5 +1,5 @@
 """Reading evaluation-time traces in the reference framework's format: ``eval,id,start_us,end_us``
-(one row per evaluation; ``id`` is the robot, times in microseconds)."""
+(one row per evaluation; ``id`` is the worker (core) that ran it, times in microseconds)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
@@ -6,10 +6,14 @@ import pytest
 from asyncevo.engine.queue import ReadyQueue
 
 
+_ids = iter(range(10**9))
+
+
 @dataclass
 class J:
     name: str
     t_ready: float
+    eval_id: int = field(default_factory=lambda: next(_ids))
 
 
 def drain(q):
@@ -17,15 +21,36 @@ def drain(q):
 
 
 def test_fifo_takes_earliest_ready_first_and_shuffles_ties_reproducibly():
+    jobs = [J(f"b{i}", 2.0, i) for i in range(5)] + [J(f"a{i}", 1.0, 5 + i) for i in range(5)]
     q = ReadyQueue("fifo", np.random.default_rng(1))
-    q.push_many([J(f"b{i}", 2.0) for i in range(5)])
-    q.push_many([J(f"a{i}", 1.0) for i in range(5)])
+    q.push_many(jobs[:5])
+    q.push_many(jobs[5:])
     out = drain(q)
     assert [j.t_ready for j in out] == [1.0] * 5 + [2.0] * 5
     q2 = ReadyQueue("fifo", np.random.default_rng(1))
-    q2.push_many([J(f"b{i}", 2.0) for i in range(5)])
-    q2.push_many([J(f"a{i}", 1.0) for i in range(5)])
+    q2.push_many(jobs[5:])
+    q2.push_many(jobs[:5])
     assert [j.name for j in drain(q2)] == [j.name for j in out]
+
+
+def test_tie_order_of_two_jobs_does_not_depend_on_what_else_is_queued():
+    a, b = J("a", 0.0, 11), J("b", 0.0, 12)
+    q1 = ReadyQueue("fifo", np.random.default_rng(4))
+    q1.push_many([a, b])
+    first = q1.pop().name
+    q2 = ReadyQueue("fifo", np.random.default_rng(4))
+    q2.push_many([J("x", 0.0, 99), b, J("y", 0.0, 98), a])
+    order = [j.name for j in drain(q2) if j.name in "ab"]
+    assert order[0] == first
+
+
+def test_tie_keys_are_uniform():
+    from asyncevo.engine.queue import tie_key
+
+    keys = np.array([tie_key(123, i) for i in range(20000)])
+    assert 0.0 <= keys.min() and keys.max() < 1.0
+    assert abs(keys.mean() - 0.5) < 0.01
+    assert np.histogram(keys, bins=10, range=(0, 1))[0].min() > 1800
 
 
 def test_fifo_ties_are_not_always_in_insertion_order():

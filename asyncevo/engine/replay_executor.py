@@ -26,6 +26,18 @@ class _Ready:
         return self._value
 
 
+class _Missing:
+    """A request the records lack: an error only if a virtual core ever takes it."""
+
+    __slots__ = ("_eval_id",)
+
+    def __init__(self, eval_id: int) -> None:
+        self._eval_id = eval_id
+
+    def result(self) -> tuple[EvalResult, float]:
+        raise ReplayMismatch(f"evaluation {self._eval_id} is not in the records")
+
+
 class ReplayExecutor:
     """Recorded results by eval id; ``live`` (or None) computes the rest."""
 
@@ -54,7 +66,9 @@ class ReplayExecutor:
             self.replayed += 1
         if missing:
             if self.live is None:
-                raise ReplayMismatch(f"evaluation {requests[missing[0]].eval_id} is not in the records")
+                for i in missing:
+                    handles[i] = _Missing(requests[i].eval_id)
+                return handles
             for i, handle in zip(missing, self.live.submit([requests[i] for i in missing])):
                 handles[i] = handle
             self.computed += len(missing)

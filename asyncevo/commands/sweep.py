@@ -1,0 +1,25 @@
+"""``asyncevo sweep SWEEP.toml --out DIR [--jobs J]``: run a grid of scenarios over replicate seeds."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("sweep", type=Path, metavar="SWEEP.toml", help="sweep definition (base scenario, grid, seeds)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="sweep directory (one run directory per point)")
+    p.add_argument("--jobs", type=int, default=1, metavar="J", help="runs in parallel, each in its own process (default 1)")
+    p.add_argument("--list", action="store_true", help="list the points and exit")
+
+
+def run(args: argparse.Namespace) -> int:
+    from asyncevo.sweep import Sweep
+
+    sweep = Sweep.from_toml(args.sweep)
+    if args.list:
+        for point in sweep.points():
+            print(point.name)
+        return 0
+    sweep.run(args.out, jobs=args.jobs)
+    return 0

@@ -1,0 +1,189 @@
+"""Re-timing a recorded run's evaluation dependency graph on other clusters.
+
+The recorded *work* is kept fixed: the same robots, each learner's generations with the same
+evaluations and their recorded virtual durations, and the same pool updates. Dependencies: a
+learner's generation becomes ready when its previous generation has completed; a robot is born at the
+pool update that made it; update k waits for the N robots whose finishing triggered it in the records
+(and for update k - 1). The schedule is simulated with the engine's own virtual cluster, ready queue and
+event structure, so on the recorded core count and dispatch order (fifo or lifo) it reproduces the
+recorded schedule exactly; ``random`` dispatch draws anew.
+
+For a synchronous run (N = P) this answers exactly "what would this run have cost on that cluster",
+since its outcome does not depend on timing. For an asynchronous run the real outcome on another
+cluster would differ (other robots would finish first and mate); re-timing shows the cost of the same
+work.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import polars as pl
+import simpy
+
+from asyncevo.engine.cluster import Job, VirtualCluster
+from asyncevo.engine.cost import CostModel
+from asyncevo.engine.queue import ReadyQueue
+from asyncevo.seeding import SeedTree
+
+
+class RecordedDurations(CostModel):
+    def __init__(self, durations: dict[int, float]) -> None:
+        self.durations = durations
+
+    def duration(self, eval_id: int, result: Any, cpu_s: float) -> float:
+        return self.durations[eval_id]
+
+
+class _NoResult:
+    __slots__ = ()
+
+    def result(self) -> tuple[None, float]:
+        return None, 0.0
+
+
+_NO_RESULT = _NoResult()
+
+
+@dataclass(frozen=True)
+class _Cand:
+    id: int
+    generation: int
+    restart: int
+
+
+@dataclass
+class Schedule:
+    """A re-timed schedule: one row per evaluation (core, t_ready, t_start, t_end) and its summary."""
+
+    cores: int
+    dispatch: str
+    jobs: pl.DataFrame
+    makespan_s: float
+    utilisation: float
+    mean_wait_s: float
+    max_wait_s: float
+
+    def summary(self) -> dict[str, float | int | str]:
+        return {
+            "cores": self.cores,
+            "dispatch": self.dispatch,
+            "evaluations": self.jobs.height,
+            "makespan_s": self.makespan_s,
+            "mean_utilisation": self.utilisation,
+            "mean_wait_s": self.mean_wait_s,
+            "max_wait_s": self.max_wait_s,
+        }
+
+
+@dataclass(frozen=True)
+class WorkGraph:
+    """What re-timing needs of a run: evaluations by robot and generation, births, update triggers."""
+
+    seed: int
+    n_sync: int
+    evaluations: pl.DataFrame  # eval_id, robot_id, candidate, generation, restart, duration_s, completed
+    robots: pl.DataFrame  # robot_id, born_update, pool_index
+
+    @classmethod
+    def from_tables(cls, seed: int, n_sync: int, evaluations: pl.DataFrame, unfinished: pl.DataFrame, robots: pl.DataFrame) -> "WorkGraph":
+        cols = ["eval_id", "robot_id", "candidate", "generation", "restart"]
+        done = evaluations.select(*cols, (pl.col("t_end") - pl.col("t_start")).alias("duration_s"), pl.lit(True).alias("completed"))
+        busy = unfinished.select(*cols, (pl.col("t_end") - pl.col("t_start")).alias("duration_s"), pl.lit(False).alias("completed"))
+        return cls(seed, n_sync, pl.concat([done, busy]).sort("eval_id"), robots.select("robot_id", "born_update", "pool_index").sort("robot_id"))
+
+
+def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
+    """Simulate the recorded work on ``cores`` virtual cores with the given dispatch order."""
+    env = simpy.Environment()
+    tree = SeedTree(graph.seed)
+    durations = dict(zip(graph.evaluations["eval_id"].to_list(), graph.evaluations["duration_s"].to_list()))
+    cluster = VirtualCluster(env, cores, ReadyQueue(dispatch, tree.rng("dispatch")), RecordedDurations(durations))
+    generations: dict[int, list[list[tuple[int, int, int]]]] = {}
+    for eid, rid, cand, gen, restart in graph.evaluations.select("eval_id", "robot_id", "candidate", "generation", "restart").iter_rows():
+        gens = generations.setdefault(rid, [])
+        if not gens or gens[-1][0][1] != gen:
+            gens.append([])
+        gens[-1].append((eid, gen, restart, cand))  # type: ignore[arg-type]
+    finished_ids = set(graph.robots.filter(pl.col("pool_index") >= 0)["robot_id"].to_list())
+    trigger = {}  # update index -> robots whose finishing it waits for
+    for rid, index in graph.robots.filter(pl.col("pool_index") >= 0).select("robot_id", "pool_index").iter_rows():
+        trigger.setdefault(index // graph.n_sync, set()).add(rid)
+    trigger = {k: v for k, v in trigger.items() if len(v) == graph.n_sync}
+    children: dict[int, list[int]] = {}
+    for rid, upd in graph.robots.select("robot_id", "born_update").iter_rows():
+        children.setdefault(upd, []).append(rid)
+    done_robots: set[int] = set()
+    state = {"next_update": 0}
+    records: list[Job] = []
+
+    def start(rid: int) -> None:
+        env.process(learn(rid))
+
+    def learn(rid: int):
+        for gen in generations.get(rid, []):
+            event = env.event()
+            remaining = [len(gen)]
+
+            def one_done(job: Job, remaining=remaining, event=event) -> None:
+                remaining[0] -= 1
+                if remaining[0] == 0:
+                    event.succeed()
+
+            jobs = [Job(eid, rid, _Cand(c, g, r), _NO_RESULT, env.now, one_done) for eid, g, r, c in gen]
+            records.extend(jobs)
+            cluster.submit(jobs)
+            yield event
+        if rid in finished_ids:
+            done_robots.add(rid)
+            while state["next_update"] in trigger and trigger[state["next_update"]] <= done_robots:
+                for child in children.get(state["next_update"], []):
+                    start(child)
+                state["next_update"] += 1
+
+    for rid in children.get(-1, []):
+        start(rid)
+    env.run()
+    completed = set(graph.evaluations.filter(pl.col("completed"))["eval_id"].to_list())
+    frame = pl.DataFrame(
+        {
+            "eval_id": [j.eval_id for j in records],
+            "robot_id": [j.robot_id for j in records],
+            "core": [j.core for j in records],
+            "t_ready": [j.t_ready for j in records],
+            "t_start": [j.t_start for j in records],
+            "t_end": [j.t_end for j in records],
+        },
+        schema={"eval_id": pl.Int64, "robot_id": pl.Int64, "core": pl.Int64, "t_ready": pl.Float64, "t_start": pl.Float64, "t_end": pl.Float64},
+    ).sort("eval_id")
+    frame = frame.with_columns(pl.col("eval_id").is_in(list(completed)).alias("completed"))
+    done = frame.filter(pl.col("completed"))
+    makespan = float(done["t_end"].max()) if done.height else 0.0
+    # busy core-seconds within [0, makespan]
+    busy = float((frame["t_end"].clip(upper_bound=makespan) - frame["t_start"].clip(upper_bound=makespan)).sum())
+    wait = (done["t_start"] - done["t_ready"]).to_numpy() if done.height else np.zeros(1)
+    return Schedule(
+        cores=cores,
+        dispatch=dispatch,
+        jobs=frame,
+        makespan_s=makespan,
+        utilisation=busy / (cores * makespan) if makespan > 0 else 0.0,
+        mean_wait_s=float(wait.mean()),
+        max_wait_s=float(wait.max()),
+    )
+
+
+def utilisation_over_time(jobs: pl.DataFrame, cores: int, bins: int = 200) -> pl.DataFrame:
+    """Share of busy cores per time bin: columns t_start_s, t_end_s, utilisation."""
+    end = float(jobs.filter(pl.col("completed"))["t_end"].max() or 0.0) if "completed" in jobs.columns else float(jobs["t_end"].max() or 0.0)
+    if end <= 0:
+        return pl.DataFrame(schema={"t_start_s": pl.Float64, "t_end_s": pl.Float64, "utilisation": pl.Float64})
+    edges = np.linspace(0.0, end, bins + 1)
+    starts, ends = jobs["t_start"].to_numpy(), jobs["t_end"].to_numpy()
+    busy = np.zeros(bins)
+    for i in range(bins):
+        lo, hi = edges[i], edges[i + 1]
+        busy[i] = np.clip(np.minimum(ends, hi) - np.maximum(starts, lo), 0.0, None).sum()
+    return pl.DataFrame({"t_start_s": edges[:-1], "t_end_s": edges[1:], "utilisation": busy / (cores * (edges[1] - edges[0]))})

@@ -1,0 +1,243 @@
+"""Parameter sweeps: a base scenario, a grid over any config keys, named variants, replicate seeds.
+
+```toml
+base = "../paper/ago.toml"          # relative to the sweep file
+seeds = [1, 2, 3]                   # or: replicates = 3  (seeds 1..3)
+levels = [0.1, 0.2]                 # fitness levels for the time-to-reach columns of the summary
+[set]                               # overrides applied to every point
+"task.evaluator" = "kinematic"
+[grid]                              # the cartesian product of these lists
+"evolution.n_sync" = [1, 25]
+"cluster.cores" = [8, 64]
+[variants.sgo]                      # optional named variants (each a table of overrides)
+"evolution.n_sync" = 25
+```
+
+Each point (variant x grid cell x seed) is one run directory under the sweep directory, named after
+its values; ``summary.parquet`` holds one row per run. Re-running the same sweep skips complete runs
+and resumes partial ones (a run resumes from its own records).
+
+The Python API is short on purpose::
+
+    from asyncevo.sweep import Sweep
+    Sweep.from_base("scenarios/paper/ago.toml", grid={"evolution.n_sync": [1, 5, 25]}, seeds=[1, 2]).run("runs/n", jobs=2)
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import polars as pl
+
+from asyncevo.config import RunConfig, apply_sets, config_from_dict, read_toml
+from asyncevo.errors import UserError
+from asyncevo.record import read_manifest
+
+SUMMARY = "summary.parquet"
+
+
+@dataclass(frozen=True)
+class Point:
+    """One run of a sweep: its directory name, overrides, seed and resolved config."""
+
+    name: str
+    variant: str
+    values: dict[str, Any]
+    seed: int
+    config: RunConfig
+
+
+def _slug(value: Any) -> str:
+    return re.sub(r"[^A-Za-z0-9.+-]+", "_", str(value))
+
+
+def _assignment(key: str, value: Any) -> str:
+    if isinstance(value, bool):
+        return f"{key}={'true' if value else 'false'}"
+    if isinstance(value, str):
+        return f'{key}="{value}"'
+    return f"{key}={value!r}"
+
+
+@dataclass
+class Sweep:
+    base: dict[str, Any]
+    grid: dict[str, list[Any]] = field(default_factory=dict)
+    variants: dict[str, dict[str, Any]] = field(default_factory=dict)
+    seeds: list[int] = field(default_factory=lambda: [1])
+    sets: dict[str, Any] = field(default_factory=dict)
+    levels: list[float] = field(default_factory=lambda: [0.1, 0.2, 0.3])
+
+    @classmethod
+    def from_base(cls, base: str | Path, **kwargs: Any) -> "Sweep":
+        return cls(base=read_toml(Path(base)), **kwargs)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "Sweep":
+        path = Path(path)
+        data = read_toml(path)
+        known = {"base", "seeds", "replicates", "levels", "set", "grid", "variants"}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise UserError(f"sweep {path}: unknown key {unknown[0]}; known keys: {', '.join(sorted(known))}")
+        if "base" not in data or not isinstance(data["base"], str):
+            raise UserError(f"sweep {path}: needs base = \"path/to/scenario.toml\" (relative to the sweep file)")
+        if "seeds" in data and "replicates" in data:
+            raise UserError(f"sweep {path}: give seeds or replicates, not both")
+        if "replicates" in data:
+            n = data["replicates"]
+            if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+                raise UserError(f"sweep {path}: replicates = {n!r} must be a positive integer")
+            seeds = list(range(1, n + 1))
+        else:
+            seeds = data.get("seeds", [1])
+            if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
+                raise UserError(f"sweep {path}: seeds must be a non-empty list of non-negative integers")
+        grid = data.get("grid", {})
+        for key, values in grid.items():
+            if not isinstance(values, list) or not values:
+                raise UserError(f"sweep {path}: grid.\"{key}\" must be a non-empty list of values")
+        variants = data.get("variants", {})
+        for name, overrides in variants.items():
+            if not isinstance(overrides, dict):
+                raise UserError(f"sweep {path}: variants.{name} must be a table of overrides")
+        levels = data.get("levels", [0.1, 0.2, 0.3])
+        if not isinstance(levels, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in levels):
+            raise UserError(f"sweep {path}: levels must be a list of fitness values")
+        base_path = (path.parent / data["base"]).resolve()
+        return cls(
+            base=read_toml(base_path),
+            grid=grid,
+            variants=variants,
+            seeds=seeds,
+            sets=data.get("set", {}),
+            levels=[float(v) for v in levels],
+        )
+
+    def points(self) -> list[Point]:
+        """Every run of the sweep, validated (a bad grid value is a UserError naming the point)."""
+        keys = list(self.grid)
+        variants = self.variants or {"": {}}
+        out = []
+        for variant, overrides in variants.items():
+            for combo in itertools.product(*(self.grid[k] for k in keys)):
+                values = dict(zip(keys, combo))
+                assignments = [_assignment(k, v) for k, v in {**self.sets, **overrides, **values}.items()]
+                for seed in self.seeds:
+                    data = apply_sets(self.base, assignments)
+                    data["seed"] = seed
+                    parts = ([variant] if variant else []) + [f"{k.split('.')[-1]}={_slug(v)}" for k, v in values.items()] + [f"s{seed}"]
+                    name = "__".join(parts)
+                    try:
+                        config = config_from_dict(data)
+                    except UserError as exc:
+                        raise UserError(f"sweep point {name}: {exc}") from None
+                    out.append(Point(name, variant, values, seed, config))
+        names = [p.name for p in out]
+        if len(set(names)) != len(names):
+            raise UserError("sweep: two points get the same directory name; make grid values distinct")
+        return out
+
+    def run(self, out: str | Path, jobs: int = 1, progress: bool = True) -> pl.DataFrame:
+        """Run every point (J in parallel), skipping complete runs; returns and writes the summary."""
+        out = Path(out)
+        if out.exists() and not out.is_dir():
+            raise UserError(f"sweep output {out} exists and is not a directory")
+        if jobs < 1:
+            raise UserError(f"--jobs {jobs}: need at least one job")
+        points = self.points()
+        out.mkdir(parents=True, exist_ok=True)
+        todo = [p for p in points if not _complete(out / p.name)]
+        skipped = len(points) - len(todo)
+        t0 = time.monotonic()
+        if progress:
+            print(f"sweep: {len(points)} runs, {skipped} already complete, {len(todo)} to run with {jobs} job(s)", flush=True)
+        done = 0
+        if jobs == 1:
+            for p in todo:
+                _run_point(p.config, str(out / p.name))
+                done += 1
+                if progress:
+                    _report(done, len(todo), t0, p.name)
+        else:
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
+                futures = {pool.submit(_run_point, p.config, str(out / p.name)): p for p in todo}
+                for future in as_completed(futures):
+                    future.result()
+                    done += 1
+                    if progress:
+                        _report(done, len(todo), t0, futures[future].name)
+        summary = summarise(out, points, self.levels)
+        summary.write_parquet(out / SUMMARY)
+        if progress:
+            print(f"summary of {summary.height} runs written to {out / SUMMARY}", flush=True)
+        return summary
+
+
+def _report(done: int, total: int, t0: float, name: str) -> None:
+    spent = time.monotonic() - t0
+    eta = spent / done * (total - done)
+    print(f"  [{done}/{total}] {name} done  (wall {spent:.0f} s, ETA {eta:.0f} s)", flush=True)
+
+
+def _complete(run_dir: Path) -> bool:
+    try:
+        return read_manifest(run_dir).get("status") == "complete"
+    except UserError:
+        return False
+
+
+def _run_point(config: RunConfig, out: str) -> dict[str, Any]:
+    from asyncevo.runner import run
+
+    return run(config, out, executor="inline")
+
+
+def time_to_levels(robots: pl.DataFrame, levels: list[float]) -> dict[str, float | None]:
+    """Virtual seconds until a robot of at least each fitness level entered the parents' pool."""
+    entered = robots.filter(pl.col("pool_index") >= 0).sort("learn_end")
+    out: dict[str, float | None] = {}
+    for level in levels:
+        hit = entered.filter(pl.col("fitness") >= level)
+        out[f"t_to_{level:g}"] = float(hit["learn_end"][0]) if hit.height else None
+    return out
+
+
+def run_summary(run_dir: Path, levels: list[float]) -> dict[str, Any]:
+    """One summary row of a complete run directory."""
+    manifest = read_manifest(run_dir)
+    counts = manifest.get("counts", {})
+    robots = pl.read_parquet(run_dir / "robots.parquet")
+    pool = pl.read_parquet(run_dir / "pool.parquet")
+    final = None
+    if pool.height:
+        last = pool.filter(pl.col("update") == pool["update"].max()).join(robots.select("robot_id", "fitness"), on="robot_id")
+        final = float(last["fitness"].mean())
+    entered = robots.filter(pl.col("pool_index") >= 0)
+    return {
+        "final_fitness": final,
+        "best_fitness": float(entered["fitness"].max()) if entered.height else None,
+        "robots": int(counts.get("robots_finished", entered.height)),
+        "evaluations": int(counts.get("evaluations", 0)),
+        "virtual_makespan_s": float(counts.get("virtual_makespan_s", 0.0)),
+        "mean_core_utilisation": float(counts.get("mean_core_utilisation", 0.0)),
+        "wall_clock_s": float(manifest.get("wall_clock_s", 0.0)),
+        **time_to_levels(robots, levels),
+    }
+
+
+def summarise(out: Path, points: list[Point], levels: list[float]) -> pl.DataFrame:
+    rows = []
+    for p in points:
+        row: dict[str, Any] = {"run": p.name, "variant": p.variant, "seed": p.seed}
+        row.update({k: (v if not isinstance(v, bool) else int(v)) for k, v in p.values.items()})
+        row.update(run_summary(out / p.name, levels))
+        rows.append(row)
+    return pl.DataFrame(rows, infer_schema_length=None)

@@ -1,0 +1,143 @@
+"""replay --verify, re-timing and imported traces."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+import pytest
+
+from asyncevo.cli import main
+from asyncevo.replay import import_times, retime_run, verify
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = [str(ROOT / "scenarios" / "quickstart.toml"), "--set", "task.evaluator=trivial", "--set", "learning.budget=30", "--executor", "inline", "--quiet"]
+
+
+def make_run(out: Path, *sets: str) -> Path:
+    assert main(["run", *BASE, "--out", str(out), *sets]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def sync_run(tmp_path_factory):
+    return make_run(tmp_path_factory.mktemp("sync") / "run", "--set", "evolution.n_sync=8", "--set", "stop.robots=24")
+
+
+@pytest.fixture(scope="module")
+def async_run(tmp_path_factory):
+    return make_run(tmp_path_factory.mktemp("async") / "run", "--set", "stop.robots=20", "--set", "cost.model=lognormal")
+
+
+def test_verify_passes_on_fresh_runs(sync_run, async_run, capsys):
+    for run in (sync_run, async_run):
+        report = verify(run)
+        assert report.ok, report.problems
+        assert report.checked["evaluations"] > 100
+    assert main(["replay", str(async_run), "--verify"]) == 0
+    assert "verified" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("column, change", [("fitness", 1.0 / 64), ("t_end", 0.5), ("moved", None)])
+def test_verify_fails_clearly_on_altered_records(tmp_path, async_run, capsys, column, change):
+    import shutil
+
+    run = tmp_path / "altered"
+    shutil.copytree(async_run, run)
+    ev = pl.read_parquet(run / "evaluations.parquet")
+    i = ev.height // 2
+    col = ev[column].to_list()
+    col[i] = (not col[i]) if change is None else col[i] + change
+    ev.with_columns(pl.Series(column, col, dtype=ev[column].dtype)).write_parquet(run / "evaluations.parquet")
+    report = verify(run)
+    assert not report.ok and report.problems
+    assert main(["replay", str(run), "--verify"]) == 1
+    out = capsys.readouterr().out
+    assert "NOT verified" in out
+
+
+def test_retiming_a_synchronous_run_on_its_own_cores_reproduces_its_schedule(sync_run):
+    schedules, info = retime_run(sync_run, [16])
+    assert info["synchronous"]
+    (s,) = schedules
+    assert s.makespan_s == pytest.approx(info["recorded_makespan_s"], rel=0, abs=1e-9)
+    recorded = pl.read_parquet(sync_run / "evaluations.parquet").select("eval_id", "core", "t_start", "t_end")
+    mine = s.jobs.filter(pl.col("completed")).select("eval_id", "core", "t_start", "t_end")
+    assert recorded.equals(mine)
+
+
+def test_more_cores_never_make_the_makespan_grow(sync_run, async_run):
+    for run in (sync_run, async_run):
+        schedules, _ = retime_run(run, [1, 2, 4, 8, 16, 32, 64, 128])
+        spans = [s.makespan_s for s in schedules]
+        assert all(b <= a + 1e-9 for a, b in zip(spans, spans[1:])), spans
+        assert schedules[0].utilisation == pytest.approx(1.0)
+
+
+def test_retime_cli_writes_schedules_and_says_what_it_means(tmp_path, async_run, capsys):
+    out = tmp_path / "rt"
+    assert main(["replay", str(async_run), "--cores", "4", "64", "--dispatch", "lifo", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "asynchronous" in text and "recorded work fixed" in text
+    summary = json.loads((out / "summary.json").read_text())
+    assert [s["cores"] for s in summary["schedules"]] == [4, 64]
+    sched = pl.read_parquet(out / "schedule_4_lifo.parquet")
+    for _, g in sched.sort("t_start").group_by("core"):
+        assert (g["t_start"][1:].to_numpy() >= g["t_end"][:-1].to_numpy() - 1e-12).all()
+
+
+def write_trace(path: Path, rows: list[tuple]) -> Path:
+    path.write_text("eval,id,start_us,end_us\n" + "".join(f"{a},{b},{c},{d}\n" for a, b, c, d in rows))
+    return path
+
+
+def test_import_times_analyses_a_trace_and_fits_a_cost_model(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    rows, clock = [], [0, 0, 0]
+    for e in range(300):
+        core = e % 3
+        d = int(rng.lognormal(np.log(2e6), 0.3))
+        rows.append((e, core, clock[core], clock[core] + d))
+        clock[core] += d + 1000
+    trace = write_trace(tmp_path / "times.csv", rows)
+    a = import_times(trace)
+    assert a.cores == 3 and a.jobs.height == 300
+    assert 0.95 < a.utilisation <= 1.0
+    assert a.lognormal_sigma == pytest.approx(0.3, abs=0.05)
+    assert a.lognormal_mean_s == pytest.approx(2.0 * np.exp(0.045), rel=0.1)
+    assert main(["replay", "--import-times", str(trace), "--out", str(tmp_path / "imp")]) == 0
+    out = capsys.readouterr().out
+    assert "cost.model=lognormal" in out and (tmp_path / "imp" / "schedule_trace.parquet").is_file()
+    # and the trace works as a cost model
+    run = tmp_path / "traced"
+    assert main(["run", *BASE, "--out", str(run), "--set", "stop.robots=10", "--set", "cost.model=trace", "--set", f"cost.trace={trace}"]) == 0
+    ev = pl.read_parquet(run / "evaluations.parquet").sort("eval_id")
+    durations = (ev["t_end"] - ev["t_start"]).to_numpy()
+    expected = np.array([(r[3] - r[2]) / 1e6 for r in rows])
+    assert np.allclose(durations, expected[ev["eval_id"].to_numpy() % len(rows)])
+
+
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        ("eval,id,start_us,end_us\n0,0,0,100\n1,0,50,200\n", "at the same time"),
+        ("eval,id,start_us\n0,0,0\n", "lacks column(s) end_us"),
+        ("eval,id,start_us,end_us\n0,0,zero,100\n", "non-integer"),
+        ("\x00\x01garbage\xff", ""),
+        ("eval,id,start_us,end_us\n0,0,100,50\n", "end before they start"),
+    ],
+)
+def test_bad_traces_get_a_one_line_error(tmp_path, content, message):
+    path = tmp_path / "t.csv"
+    path.write_bytes(content.encode("latin-1"))
+    proc = subprocess.run([sys.executable, "-m", "asyncevo", "replay", "--import-times", str(path)], capture_output=True, text=True)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and message in proc.stderr
+
+
+def test_replay_needs_a_complete_run(tmp_path, capsys):
+    assert main(["replay", str(tmp_path), "--verify"]) == 2
+    assert "not a run directory" in capsys.readouterr().err
+    assert main(["replay", "--verify"]) == 2

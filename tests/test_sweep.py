@@ -1,0 +1,75 @@
+"""Sweeps: points, parallel runs, skipping complete runs, the summary."""
+
+from pathlib import Path
+
+import polars as pl
+import pytest
+
+from asyncevo.cli import main
+from asyncevo.errors import UserError
+from asyncevo.sweep import Sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def sweep_file(tmp_path: Path, evaluator: str = "trivial", extra: str = "") -> Path:
+    path = tmp_path / "sweep.toml"
+    path.write_text(
+        f'base = "{ROOT / "scenarios" / "quickstart.toml"}"\nseeds = [1, 2]\nlevels = [0.05, 0.5]\n'
+        f'[set]\n"task.evaluator" = "{evaluator}"\n"stop.robots" = 8\n"learning.budget" = 20\n"evolution.pool_size" = 4\n'
+        f'[grid]\n"evolution.n_sync" = [1, 4]\n"cluster.cores" = [2, 8, 16, 64]\n{extra}'
+    )
+    return path
+
+
+def test_points_cover_the_grid_and_seeds(tmp_path):
+    points = Sweep.from_toml(sweep_file(tmp_path)).points()
+    assert len(points) == 16
+    assert {p.seed for p in points} == {1, 2}
+    assert {(p.config.n_sync, p.config.cluster.cores) for p in points} == {(n, m) for n in (1, 4) for m in (2, 8, 16, 64)}
+    assert len({p.name for p in points}) == 16
+
+
+def test_bad_sweep_files(tmp_path):
+    bad = tmp_path / "b.toml"
+    bad.write_text('base = "nope.toml"\n')
+    with pytest.raises(UserError, match="does not exist"):
+        Sweep.from_toml(bad)
+    with pytest.raises(UserError, match="sweep point n_sync=9__s1: .*n_sync = 9 must be <="):
+        Sweep.from_base(ROOT / "scenarios" / "quickstart.toml", sets={"evolution.pool_size": 4}, grid={"evolution.n_sync": [9]}).points()
+    bad.write_text('base = "x.toml"\ncolour = 3\n')
+    with pytest.raises(UserError, match="unknown key colour"):
+        Sweep.from_toml(bad)
+
+
+def test_sweep_runs_in_parallel_resumes_and_summarises(tmp_path, capsys):
+    path = sweep_file(tmp_path, evaluator="kinematic")
+    out = tmp_path / "out"
+    # first only part of it (as if interrupted): run 3 of the points by hand
+    sweep = Sweep.from_toml(path)
+    for p in sweep.points()[:3]:
+        from asyncevo.runner import run
+
+        run(p.config, out / p.name, executor="inline")
+    before = {p: (out / p / "manifest.json").stat().st_mtime_ns for p in [q.name for q in sweep.points()[:3]]}
+    assert main(["sweep", str(path), "--out", str(out), "--jobs", "2"]) == 0
+    text = capsys.readouterr().out
+    assert "3 already complete, 13 to run" in text
+    assert {p: (out / p / "manifest.json").stat().st_mtime_ns for p in before} == before  # not redone
+    summary = pl.read_parquet(out / "summary.parquet")
+    assert summary.height == 16
+    for col in ("evolution.n_sync", "cluster.cores", "seed", "final_fitness", "best_fitness", "robots", "evaluations",
+                "virtual_makespan_s", "mean_core_utilisation", "t_to_0.05", "t_to_0.5", "wall_clock_s"):
+        assert col in summary.columns, col
+    assert (summary["robots"] == 8).all()
+    assert main(["sweep", str(path), "--out", str(out)]) == 0
+    assert "16 already complete, 0 to run" in capsys.readouterr().out
+
+
+def test_shipped_sweeps_are_valid():
+    n_by_m = Sweep.from_toml(ROOT / "scenarios" / "sweeps" / "n_by_cores.toml").points()
+    assert len(n_by_m) == 4 * 4 * 5
+    assert all(p.config.task.evaluator == "kinematic" for p in n_by_m)
+    variants = Sweep.from_toml(ROOT / "scenarios" / "sweeps" / "paper_variants.toml").points()
+    assert len(variants) == 5 * 15
+    assert {p.variant for p in variants} == {"sgo", "ago", "sgw", "agw", "anw"}
