@@ -63,7 +63,7 @@ def test_existing_run_is_never_overwritten(tmp_path, capsys):
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
     capsys.readouterr()
     assert main(args[:-2] + ["--seed", "9"]) == 2
-    assert "already holds a run" in capsys.readouterr().err
+    assert "already holds another run" in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
 
 

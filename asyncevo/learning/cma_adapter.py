@@ -1,0 +1,239 @@
+"""pycma behind a small ask/tell adapter that owns its random source and stays silent.
+
+How pycma is kept in line:
+
+- **Randomness**: pycma draws every normal sample through its ``randn`` option (default
+  ``np.random.randn``, i.e. numpy's global RNG). We pass ``randn=_GeneratorRandn(rng)`` (a callable
+  ``randn(lam, n)`` over our own ``numpy.random.Generator``) and ``seed=nan``, so pycma neither seeds,
+  reads nor draws from the global state (pycma only calls ``np.random.seed`` when ``randn`` is
+  ``np.random.randn``).
+- **Files and output**: ``verbose=-9`` (which also zeroes ``verb_log``, ``verb_disp``, ``verb_plot``),
+  ``verb_log=0``, ``verb_time=False``: no ``outcmaes/`` directory, no console line. pycma's warnings
+  (and the "matplotlib not found" one at import) are suppressed inside this module only.
+- **Bounds**: pycma's bound handling (``BoundTransform``) repairs each solution in a Python loop and
+  caps every coordinate's standard deviation at a third of the range, which costs more than 100 us
+  per evaluation at 120 parameters. Instead the ES runs unbounded in genotype space and
+  :class:`BoxTransform` -- the same piecewise linear/quadratic periodic map as pycma's
+  ``BoxConstraintsLinQuadTransformation`` (and libcmaes' ``pwqBoundStrategy`` used by the reference
+  framework), vectorised over the population -- maps genotypes into ``[lower, upper]``.
+- **Cost**: pycma evaluates ~160 option strings at construction; the evaluated options are cached per
+  (dimension, population size) so that restarts are cheaper (tested equal to a fresh evaluation).
+- **Eigendecompositions**: pycma decomposes the covariance matrix every ``1 / (10 n (c1 + cmu))``
+  iterations (about every 2-3 iterations for an Elman controller of 67-170 parameters at population
+  10); at n = 120 one ``eigh`` costs as much as the rest of an iteration. The learner's default is 5
+  times that interval (``NIPESConfig.cma_lazy_factor``; 1 restores pycma's schedule exactly): with
+  ``c1 + cmu`` of 3e-4 .. 1e-3 per iteration, C moves by well under 1% between two decompositions
+  either way, and learning runs of 200 evaluations showed no difference in outcome.
+- **BLAS threads**: the eigendecompositions and products go through numpy's BLAS. Its default
+  multi-threading can be many times slower when the cores are busy (measured 1.4 ms instead of
+  0.17 ms of learner overhead per evaluation on a loaded 2-core machine): processes that run learners
+  should set ``OPENBLAS_NUM_THREADS=1`` (before numpy is imported).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")  # "Could not import matplotlib.pyplot" and similar import-time notes
+    import cma
+
+_QUIET: dict[str, Any] = {
+    "verbose": -9,
+    "verb_log": 0,
+    "verb_disp": 0,
+    "verb_plot": 0,
+    "verb_time": False,
+    "seed": math.nan,  # seeding is ours: see _GeneratorRandn
+    "maxiter": math.inf,  # stopping is the learner's business
+    "maxfevals": math.inf,
+}
+
+
+class _GeneratorRandn:
+    """``randn(lam, n)`` for pycma, drawing from one ``numpy.random.Generator``."""
+
+    __slots__ = ("rng",)
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
+    def __call__(self, *shape: int) -> np.ndarray:
+        return self.rng.standard_normal(shape)
+
+
+class BoxTransform:
+    """Bijective-on-a-band, periodic, C^1 map from R onto ``[lower, upper]`` (pycma's LinQuad transform).
+
+    Identity on ``[lower + a, upper - a]``, quadratic in margins of width ``a = max(1, |bound|) / 20``
+    (capped at half the range) next to each bound, mirrored and periodic outside.
+    """
+
+    def __init__(self, lower: float, upper: float) -> None:
+        if not (math.isfinite(lower) and math.isfinite(upper) and lower < upper):
+            raise ValueError(f"BoxTransform needs finite lower < upper, got {lower}, {upper}")
+        self.lower = float(lower)
+        self.upper = float(upper)
+        half = (self.upper - self.lower) / 2
+        self.al = min(half, max(1.0, abs(self.lower)) / 20)
+        self.au = min(half, max(1.0, abs(self.upper)) / 20)
+        self._period = 2 * (self.upper - self.lower + self.al + self.au)
+        self._far_low = self.lower - 2 * self.al - (self.upper - self.lower) / 2.0  # also the period's start
+        self._far_high = self.upper + 2 * self.au + (self.upper - self.lower) / 2.0
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Phenotype (in bounds) of genotype array ``x`` (any shape); a new array."""
+        # the same arithmetic, in the same order, as pycma's per-vector implementation (tested equal),
+        # applied only to the values outside the identity band [lb + al, ub - au]
+        lb, ub, al, au = self.lower, self.upper, self.al, self.au
+        y = np.array(x, dtype=np.float64, copy=True)
+        flat = y.reshape(-1)
+        out = np.flatnonzero((flat < lb + al) | (flat > ub - au))
+        if out.size == 0:
+            return y
+        v = flat[out]
+        m = (v < self._far_low) | (v > self._far_high)
+        if m.any():
+            v[m] -= self._period * np.floor_divide(v[m] - self._far_low, self._period)
+        m = v > ub + au
+        if m.any():
+            v[m] -= 2 * (v[m] - ub - au)
+        m = v < lb - al
+        if m.any():
+            v[m] += 2 * (lb - al - v[m])
+        m = v < lb + al
+        v[m] = lb + (v[m] - (lb - al)) ** 2 / 4 / al
+        m = v > ub - au
+        v[m] = ub - (v[m] - (ub + au)) ** 2 / 4 / au
+        flat[out] = v
+        return y
+
+    def inverse(self, y: np.ndarray) -> np.ndarray:
+        """The genotype in ``[lower - al, upper + au]`` mapping to phenotype ``y`` (must be in bounds)."""
+        lb, ub, al, au = self.lower, self.upper, self.al, self.au
+        y = np.asarray(y, dtype=np.float64)
+        if not np.all((y >= lb) & (y <= ub)):
+            raise ValueError(f"BoxTransform.inverse needs values in [{lb}, {ub}]")
+        x = y.copy()
+        low = y < lb + al
+        x[low] = (lb - al) + 2 * np.sqrt(al * (y[low] - lb))
+        high = y >= ub - au
+        x[high] = (ub + au) - 2 * np.sqrt(au * (ub - y[high]))
+        return x
+
+
+@functools.lru_cache(maxsize=256)
+def _evaluated_options(n: int, popsize: int) -> tuple[tuple[str, Any], ...]:
+    """pycma's full option set for dimension ``n`` and ``popsize``, every string already evaluated."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        opts = cma.CMAOptions(dict(_QUIET, popsize=popsize)).complement()
+        opts.evalall({"N": n})
+    return tuple((k, v) for k, v in opts.items() if k != "randn")
+
+
+@functools.lru_cache(maxsize=256)
+def pycma_lazy_gap(n: int, popsize: int) -> float:
+    """pycma's default number of iterations between two eigendecompositions of the covariance matrix:
+    ``1 / (10 n (c1 + cmu))`` (Hansen's tutorial; the sampler's ``lazy_update_gap``)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sp = cma.options_parameters.CMAParameters(n, cma.CMAOptions(dict(_evaluated_options(n, popsize))),
+                                                  verbose=False)
+    return 1.0 / (sp.c1 + sp.cmu + 1e-23) / n / 10
+
+
+def resolve_lazy_gap(n: int, popsize: int, lazy_gap: float | None, lazy_factor: float) -> float:
+    """The ``updatecovwait`` given to pycma: ``lazy_gap`` if set, else ``lazy_factor`` x pycma's default."""
+    return float(lazy_gap) if lazy_gap is not None else lazy_factor * pycma_lazy_gap(n, popsize)
+
+
+def cma_options(n: int, popsize: int, rng: np.random.Generator, lazy_gap: float,
+                cached: bool = True) -> dict[str, Any]:
+    """The options the adapter gives pycma (a fresh dict; ``cached=False`` lets pycma evaluate them)."""
+    if cached:
+        opts = {k: (v.copy() if isinstance(v, (list, dict, np.ndarray)) else v)
+                for k, v in _evaluated_options(n, popsize)}
+    else:
+        opts = dict(_QUIET, popsize=popsize)
+    opts["updatecovwait"] = float(lazy_gap)
+    opts["randn"] = _GeneratorRandn(rng)
+    return opts
+
+
+class CMAAdapter:
+    """One CMA-ES run (pycma) on ``[lower, upper]^n``: ``ask() -> (genotypes, phenotypes)``, ``tell``.
+
+    ``mean``: the initial mean as a point inside the bounds (phenotype). ``lazy_gap``: iterations
+    between two eigendecompositions of the covariance matrix; ``None``: ``lazy_factor`` times pycma's
+    default (1.0: pycma's own schedule). ``tell(ranks)`` takes a rank per asked solution (0 = best, all
+    distinct): pycma's update depends on the ordering only, so passing ranks makes ties impossible and
+    keeps the update independent of how values are scaled.
+    """
+
+    def __init__(self, mean: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
+                 lower: float = -1.0, upper: float = 1.0, lazy_gap: float | None = None,
+                 lazy_factor: float = 1.0, cached_options: bool = True) -> None:
+        mean = np.asarray(mean, dtype=np.float64)
+        if mean.ndim != 1 or mean.size < 2:
+            raise ValueError(f"the CMA-ES mean must be a vector of >= 2 parameters, got shape {mean.shape}")
+        self.box = BoxTransform(lower, upper)
+        self.popsize = int(popsize)
+        self.lazy_gap = resolve_lazy_gap(mean.size, self.popsize, lazy_gap, lazy_factor)
+        opts = cma_options(mean.size, self.popsize, rng, self.lazy_gap, cached_options)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self._es = cma.CMAEvolutionStrategy(self.box.inverse(mean), float(sigma0), opts)
+        self._asked: list[np.ndarray] | None = None
+
+    @property
+    def n(self) -> int:
+        return int(self._es.N)
+
+    @property
+    def iterations(self) -> int:
+        """Number of completed ask/tell iterations."""
+        return int(self._es.countiter)
+
+    @property
+    def sigma(self) -> float:
+        return float(self._es.sigma)
+
+    @property
+    def mean(self) -> np.ndarray:
+        """The distribution mean mapped into the bounds (a copy)."""
+        return self.box(self._es.mean)
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """pycma's covariance matrix (genotype space, without sigma; a copy)."""
+        return np.array(self._es.sm.C, copy=True)
+
+    def ask(self) -> tuple[np.ndarray, np.ndarray]:
+        """Sample one generation: ``(genotypes, phenotypes)``, both ``(popsize, n)``."""
+        if self._asked is not None:
+            raise RuntimeError("CMAAdapter.ask() called twice without tell()")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            asked = self._es.ask()
+        self._asked = asked
+        geno = np.asarray(asked)
+        return geno, self.box(geno)
+
+    def tell(self, ranks: Sequence[int] | np.ndarray) -> None:
+        """Update with ``ranks[i]`` of asked solution ``i`` (a permutation of ``0..popsize-1``)."""
+        if self._asked is None:
+            raise RuntimeError("CMAAdapter.tell() before ask()")
+        values = [float(r) for r in ranks]
+        if sorted(values) != list(range(self.popsize)):
+            raise ValueError(f"tell() needs a permutation of 0..{self.popsize - 1}, got {list(ranks)}")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self._es.tell(self._asked, values)
+        self._asked = None

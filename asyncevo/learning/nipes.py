@@ -1,0 +1,359 @@
+"""NIP-ES: novelty-driven increasing-population evolution strategy, as ask/tell over single evaluations.
+
+The learner holds no clock. The engine calls:
+
+- ``ask() -> list[Candidate]``: the candidates of the current generation, the *first* time it is called
+  for that generation; afterwards ``[]`` until every one of them has been told (asking again never
+  samples anything new), and ``[]`` forever once ``done``. The next generation is sampled by the
+  first ``ask()`` after the current one closed.
+- ``tell(candidate_id, result) -> tuple[Scored, ...]``: one ``EvalResult``, in any order. The call
+  that delivers the generation's last result closes it and returns one :class:`Scored` per candidate
+  (novelty, objective, rank -- what the engine records); other calls return ``()``.
+
+Closing a generation processes its candidates in candidate-id order, so the learner's state does not
+depend on the order of the tells. In that order it:
+
+1. counts the evaluations (``n_evals``, the budget) and the run of consecutive not-moved ones;
+2. computes the novelty of the *moving* candidates against the novelty archive + the other moving
+   candidates of the generation, then applies the archive's add rule (draws from the learner's own
+   generator); objective = ``r * novelty + (1 - r) * fitness``;
+3. ranks the candidates -- moving ones by objective (highest first, ties by id), then the dropped
+   ones in id order -- and tells pycma the ranks;
+4. updates the best controller (highest fitness among moving evaluations, first one wins ties);
+5. applies the stop rules, then, if not done, the stagnation tests (restart) or lowers ``r``.
+
+Dropped evaluations (``result.moved`` false) are exactly: counted in ``n_evals`` (the budget) and in the
+not-moved run; ranked below every moving candidate of their generation (the "worst objective") in
+CMA-ES; not scored (novelty and objective NaN), never neighbours, never in the novelty archive, never
+the best. Their descriptor still counts in the population-descriptor stagnation test (a generation in
+which nothing moved is behaviourally stagnant); a generation with no moving candidate has best
+fitness 0 in the fitness-stagnation history. A moving evaluation resets the not-moved run.
+
+Stop rules, checked when a generation closes (``stop_reason`` is the first that holds, in this order):
+``"target"`` best fitness > ``target_fitness``; ``"not_moved"`` ``max_not_moved`` consecutive
+not-moved evaluations (in candidate-id order, counted across generations) were reached during this
+generation; ``"budget"`` ``n_evals >= budget``. A generation is only started while
+``n_evals < budget``, so at most ``budget + popsize - 1`` evaluations happen.
+
+Stagnation (restart with the population multiplied by ``pop_factor``, capped at ``pop_max``, a fresh
+CMA-ES from a new uniform random point -- or the best controller if ``elitist_restart`` -- and ``r``
+reset): sample standard deviation (ddof 1) of the per-generation best fitness over the last
+``stagnation_length`` generations of the current restart (only once that many exist), or every
+dimension of the generation's descriptors (ddof 1). The fitness test is checked first.
+
+Best controller: ``best_params`` / ``best_descriptor`` / ``best_trajectory`` / ``best_id`` are those of
+the highest-fitness moving evaluation so far; ``None`` (and ``best_fitness`` 0.0) until one moved.
+Descriptors are flattened (an 8 x 8 matrix is a 64-vector; Euclidean distance); novelty uses the
+``novelty_k`` nearest, or all neighbours when fewer exist. Novelty is not rescaled: with binary 8 x 8
+descriptors it lies in [0, 8] while fitness lies in [0, 1], as in the reference.
+
+Randomness: from a :class:`SeedTree`, CMA-ES samples from ``tree.rng("cma")`` and everything else (start
+and restart points, the archive's add rule) from ``tree.rng("nipes")``; from a ``Generator``, from its
+two ``spawn``-ed children. Equal seeds give equal candidate streams; numpy's global state is never used.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from asyncevo.evaluators.protocol import EvalResult
+from asyncevo.learning.cma_adapter import CMAAdapter
+from asyncevo.learning.config import NIPESConfig
+from asyncevo.learning.novelty import NoveltyArchive
+from asyncevo.seeding import SeedTree
+
+
+@dataclass(frozen=True, eq=False)
+class Candidate:
+    """One controller to evaluate: ``id`` (unique in the learner, increasing), ``params`` (read-only,
+    in the bounds), the learner's ``generation`` (0-based, counted across restarts) and ``restart``
+    (0 = first CMA-ES run)."""
+
+    id: int
+    params: np.ndarray
+    generation: int
+    restart: int
+
+
+class Scored(NamedTuple):
+    """How the learner scored one candidate when its generation closed (``rank`` 0 = best; novelty and
+    objective are NaN for a dropped evaluation)."""
+
+    id: int
+    moved: bool
+    fitness: float
+    novelty: float
+    objective: float
+    rank: int
+
+
+class NIPESLearner:
+    """One body's controller learning run (see the module docstring for the exact rules)."""
+
+    def __init__(self, n_params: int, rng_or_seedtree: np.random.Generator | SeedTree,
+                 config: NIPESConfig = NIPESConfig(), start: np.ndarray | None = None) -> None:
+        if isinstance(n_params, bool) or not isinstance(n_params, (int, np.integer)) or n_params < 2:
+            raise ValueError(f"n_params must be an integer >= 2, got {n_params!r}")
+        if not isinstance(config, NIPESConfig):
+            raise TypeError(f"config must be a NIPESConfig, got {type(config).__name__}")
+        if isinstance(rng_or_seedtree, SeedTree):
+            self._cma_rng = rng_or_seedtree.rng("cma")
+            self._rng = rng_or_seedtree.rng("nipes")
+        elif isinstance(rng_or_seedtree, np.random.Generator):
+            self._cma_rng, self._rng = rng_or_seedtree.spawn(2)
+        else:
+            raise TypeError("rng_or_seedtree must be a numpy Generator or a SeedTree, "
+                            f"got {type(rng_or_seedtree).__name__}")
+        self.config = config
+        self.n_params = int(n_params)
+        if start is not None:
+            start = np.array(start, dtype=np.float64, copy=True)
+            if start.shape != (self.n_params,) or not np.all(np.isfinite(start)):
+                raise ValueError(f"start must be a finite vector of {self.n_params} parameters, "
+                                 f"got shape {start.shape}")
+            if np.any(start < config.lower) or np.any(start > config.upper):
+                raise ValueError(f"start must lie in [{config.lower}, {config.upper}]")
+        self.novelty_archive = NoveltyArchive(config.novelty_k, threshold=config.archive_threshold,
+                                              probability=config.archive_probability)
+        self._popsize = config.pop_size
+        self._restart = 0
+        self._generation = 0
+        self._gen_in_restart = 0
+        self._history: list[float] = []
+        self._restart_log: list[tuple[int, str]] = []
+        self._next_id = 0
+        self._current: list[Candidate] = []
+        self._results: dict[int, EvalResult] = {}
+        self._descriptors: dict[int, np.ndarray] = {}
+        self._desc_size: int | None = None
+        self._n_evals = 0
+        self._not_moved_run = 0
+        self._done = False
+        self._stop_reason: str | None = None
+        self._best_id: int | None = None
+        self._best_params: np.ndarray | None = None
+        self._best_fitness = 0.0
+        self._best_descriptor: np.ndarray | None = None
+        self._best_trajectory: np.ndarray | None = None
+        self._last_scores: tuple[Scored, ...] = ()
+        mean = start if start is not None else self._rng.uniform(config.lower, config.upper, self.n_params)
+        self.cma = self._new_cma(mean)
+
+    def _new_cma(self, mean: np.ndarray) -> CMAAdapter:
+        c = self.config
+        return CMAAdapter(mean, c.sigma0, self._popsize, self._cma_rng, c.lower, c.upper, c.cma_lazy_gap,
+                          c.cma_lazy_factor)
+
+    # ----------------------------------------------------------------- state the engine reads
+    @property
+    def done(self) -> bool:
+        """True once a stop rule fired (set when a generation closes; ``ask()`` then returns ``[]``)."""
+        return self._done
+
+    @property
+    def stop_reason(self) -> str | None:
+        """``"target"``, ``"not_moved"`` or ``"budget"`` once done, else None."""
+        return self._stop_reason
+
+    @property
+    def n_evals(self) -> int:
+        """Evaluations told so far (moving and dropped)."""
+        return self._n_evals + len(self._results)
+
+    @property
+    def generation(self) -> int:
+        """Index of the current (open or next) generation, counted across restarts."""
+        return self._generation
+
+    @property
+    def restart(self) -> int:
+        """Number of restarts so far (index of the current CMA-ES run)."""
+        return self._restart
+
+    @property
+    def restart_log(self) -> list[tuple[int, str]]:
+        """``(generation that triggered it, "fitness" | "descriptor")`` per restart."""
+        return list(self._restart_log)
+
+    @property
+    def popsize(self) -> int:
+        """Population size of the current CMA-ES run."""
+        return self._popsize
+
+    @property
+    def novelty_ratio(self) -> float:
+        """``r`` of the current generation."""
+        c = self.config
+        return max(0.0, c.novelty_ratio - c.novelty_decrement * self._gen_in_restart)
+
+    @property
+    def not_moved_run(self) -> int:
+        """Consecutive not-moved evaluations at the end of the last closed generation."""
+        return self._not_moved_run
+
+    @property
+    def best_id(self) -> int | None:
+        return self._best_id
+
+    @property
+    def best_params(self) -> np.ndarray | None:
+        """Parameters of the best moving evaluation so far (None until one moved)."""
+        return self._best_params
+
+    @property
+    def best_fitness(self) -> float:
+        """Its fitness (0.0 until an evaluation moved)."""
+        return self._best_fitness
+
+    @property
+    def best_descriptor(self) -> np.ndarray | None:
+        return self._best_descriptor
+
+    @property
+    def best_trajectory(self) -> np.ndarray | None:
+        return self._best_trajectory
+
+    @property
+    def last_scores(self) -> tuple[Scored, ...]:
+        """The :class:`Scored` records of the last closed generation."""
+        return self._last_scores
+
+    def outstanding(self) -> list[Candidate]:
+        """Candidates handed out by ``ask()`` whose results have not been told yet."""
+        return [c for c in self._current if c.id not in self._results]
+
+    # ----------------------------------------------------------------- ask / tell
+    def ask(self) -> list[Candidate]:
+        """The current generation's candidates on the first call; ``[]`` while they are out, or when done."""
+        if self._done or self._current:
+            return []
+        _, pheno = self.cma.ask()
+        pheno.flags.writeable = False
+        first = self._next_id
+        self._next_id += len(pheno)
+        self._current = [Candidate(first + i, pheno[i], self._generation, self._restart) for i in range(len(pheno))]
+        return list(self._current)
+
+    def tell(self, candidate_id: int, result: EvalResult) -> tuple[Scored, ...]:
+        """Record one result (any order); returns the generation's scores if this closed it, else ``()``."""
+        if isinstance(candidate_id, bool) or not isinstance(candidate_id, (int, np.integer)):
+            raise TypeError(f"candidate ids are integers, got {candidate_id!r}")
+        candidate_id = int(candidate_id)
+        cur = self._current
+        if not cur or not cur[0].id <= candidate_id <= cur[-1].id:
+            raise KeyError(f"candidate {candidate_id} is not out for evaluation (outstanding: "
+                           f"{[c.id for c in self.outstanding()]})")
+        if candidate_id in self._results:
+            raise ValueError(f"candidate {candidate_id} was already told")
+        fitness = float(result.fitness)
+        if not math.isfinite(fitness):
+            raise ValueError(f"candidate {candidate_id}: fitness must be finite, got {result.fitness!r}")
+        desc = np.asarray(result.descriptor, dtype=np.float64).ravel()
+        if self._desc_size is None:
+            self._desc_size = desc.size
+        elif desc.size != self._desc_size:
+            raise ValueError(f"candidate {candidate_id}: descriptor has {desc.size} values, "
+                             f"earlier ones {self._desc_size}")
+        self._results[candidate_id] = result
+        self._descriptors[candidate_id] = desc
+        if len(self._results) < len(cur):
+            return ()
+        return self._close()
+
+    # ----------------------------------------------------------------- generation close
+    def _close(self) -> tuple[Scored, ...]:
+        c = self.config
+        cands = self._current
+        lam = len(cands)
+        results = [self._results[x.id] for x in cands]
+        moved = [bool(r.moved) for r in results]
+        fitness = [float(r.fitness) for r in results]
+        descs = [self._descriptors[x.id] for x in cands]
+
+        run, reached = self._not_moved_run, False
+        for m in moved:
+            run = 0 if m else run + 1
+            reached = reached or run >= c.max_not_moved
+        self._not_moved_run = run
+        self._n_evals += lam
+
+        ratio = self.novelty_ratio
+        novelty = [math.nan] * lam
+        objective = [math.nan] * lam
+        live = [i for i in range(lam) if moved[i]]
+        if live:
+            nov = self.novelty_archive.score_and_update(
+                np.stack([descs[i] for i in live]), self._rng).tolist()
+            for i, v in zip(live, nov):
+                novelty[i] = v
+                objective[i] = ratio * v + (1.0 - ratio) * fitness[i]
+        # moving candidates by objective (highest first), then the dropped ones; ties by candidate id
+        order = sorted(range(lam), key=lambda i: (0, -objective[i], i) if moved[i] else (1, 0.0, i))
+        ranks = [0] * lam
+        for rank, i in enumerate(order):
+            ranks[i] = rank
+        self.cma.tell(ranks)
+
+        for i in live:
+            if self._best_params is None or fitness[i] > self._best_fitness:
+                r = results[i]
+                self._best_id = cands[i].id
+                self._best_params = cands[i].params
+                self._best_fitness = fitness[i]
+                self._best_descriptor = np.array(r.descriptor, copy=True)
+                self._best_trajectory = np.array(r.trajectory, copy=True)
+        self._history.append(max(fitness[i] for i in live) if live else 0.0)
+
+        scores = tuple(Scored(cands[i].id, moved[i], fitness[i], novelty[i], objective[i], ranks[i])
+                       for i in range(lam))
+        self._last_scores = scores
+        self._current = []
+        self._results = {}
+        self._descriptors = {}
+        closed = self._generation
+        self._generation += 1
+
+        if self._best_params is not None and self._best_fitness > c.target_fitness:
+            self._stop("target")
+        elif reached:
+            self._stop("not_moved")
+        elif self._n_evals >= c.budget:
+            self._stop("budget")
+        if self._done:
+            return scores
+
+        reason = None
+        window = self._history[-c.stagnation_length:]
+        if (c.fitness_stagnation_std is not None and len(window) == c.stagnation_length
+                and np.std(window, ddof=1) <= c.fitness_stagnation_std):
+            reason = "fitness"
+        elif (c.descriptor_stagnation_std is not None
+              and np.std(np.stack(descs), axis=0, ddof=1).max()
+              <= c.descriptor_stagnation_std):
+            reason = "descriptor"
+        if reason is None:
+            self._gen_in_restart += 1
+        else:
+            self._restart_now(closed, reason)
+        return scores
+
+    def _stop(self, reason: str) -> None:
+        self._done = True
+        self._stop_reason = reason
+
+    def _restart_now(self, generation: int, reason: str) -> None:
+        c = self.config
+        self._restart += 1
+        self._restart_log.append((generation, reason))
+        self._popsize = min(self._popsize * c.pop_factor, c.pop_max)
+        if c.elitist_restart and self._best_params is not None:
+            mean = self._best_params
+        else:
+            mean = self._rng.uniform(c.lower, c.upper, self.n_params)
+        self.cma = self._new_cma(mean)
+        self._history = []
+        self._gen_in_restart = 0

@@ -1,0 +1,202 @@
+"""Generic k-nearest-neighbour novelty with an archive.
+
+Novelty of a member of a population = mean distance to its ``k`` nearest neighbours among the
+archive and the *other* members of the population (itself excluded; an identical other member counts
+at distance 0). With fewer than ``k`` neighbours available the mean is over all of them; with none at
+all the novelty is 0.
+
+The distance is a parameter:
+
+- default: Euclidean distance between rows of float arrays, vectorised (``(n, d)`` population,
+  ``(m, d)`` archive);
+- ``distance=f``: any pairwise function ``f(a, b) -> float`` of two items (e.g. the morphological
+  distance between two body-plans); it need not be symmetric: ``f(member, other)`` is what counts;
+- ``matrix=g``: a vectorised metric ``g(items_a, items_b) -> (len(a), len(b))`` array.
+
+:class:`NoveltyArchive` also holds the add rule: after scoring a population, each member (in
+population order) joins the archive if its novelty exceeds ``threshold``; otherwise it joins with
+probability ``probability`` (one uniform draw from the caller's generator, drawn only when the
+threshold test failed and ``probability > 0``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from scipy.spatial.distance import cdist
+
+PairDistance = Callable[[Any, Any], float]
+MatrixDistance = Callable[[Sequence[Any], Sequence[Any]], np.ndarray]
+
+
+def euclidean_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Euclidean distances between the rows of ``a (n, d)`` and ``b (m, d)``: an ``(n, m)`` array.
+
+    Direct differences (scipy's ``cdist``): exact 0 for identical rows, no BLAS threads."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1]:
+        raise ValueError(f"euclidean_matrix needs (n, d) and (m, d) arrays, got {a.shape} and {b.shape}")
+    return cdist(a, b)
+
+
+def knn_mean(distances: np.ndarray, k: int) -> np.ndarray:
+    """Row-wise mean of the ``k`` smallest finite entries (``inf`` marks "not a neighbour"; 0 if none)."""
+    if k < 1:
+        raise ValueError(f"k must be >= 1, got {k}")
+    d = np.asarray(distances, dtype=np.float64)
+    if d.ndim != 2:
+        raise ValueError(f"knn_mean needs a 2-D distance matrix, got shape {d.shape}")
+    n, m = d.shape
+    out = np.zeros(n)
+    if m == 0 or n == 0:
+        return out
+    finite = np.isfinite(d)
+    counts = finite.sum(axis=1)
+    if counts.min() == counts.max():  # the usual case: every row has the same number of neighbours
+        kk = min(k, int(counts[0]))
+        if kk == 0:
+            return out
+        nearest = np.partition(d, kk - 1, axis=1)[:, :kk] if kk < m else d
+        return nearest.mean(axis=1)
+    for i in range(n):
+        row = np.sort(d[i][finite[i]])[:k]
+        out[i] = row.mean() if row.size else 0.0
+    return out
+
+
+def _distance_block(pop: Sequence[Any] | np.ndarray, others: Sequence[Any] | np.ndarray,
+                    distance: PairDistance | None, matrix: MatrixDistance | None) -> np.ndarray:
+    if matrix is not None:
+        block = np.asarray(matrix(pop, others), dtype=np.float64)
+        if block.shape != (len(pop), len(others)):
+            raise ValueError(f"matrix distance returned shape {block.shape}, expected {(len(pop), len(others))}")
+        return block
+    if distance is not None:
+        return np.array([[float(distance(p, o)) for o in others] for p in pop], dtype=np.float64).reshape(
+            len(pop), len(others))
+    return euclidean_matrix(np.asarray(pop), np.asarray(others))
+
+
+def novelty_scores(population: Sequence[Any] | np.ndarray, archive: Sequence[Any] | np.ndarray = (),
+                   k: int = 15, *, distance: PairDistance | None = None,
+                   matrix: MatrixDistance | None = None) -> np.ndarray:
+    """Novelty of every member of ``population`` against ``archive`` + the other members (see module doc)."""
+    if distance is not None and matrix is not None:
+        raise ValueError("give at most one of distance= and matrix=")
+    if k < 1:
+        raise ValueError(f"k must be >= 1, got {k}")
+    n = len(population)
+    if n == 0:
+        return np.zeros(0)
+    if distance is None and matrix is None:  # fast path: one distance matrix against pop + archive
+        pop = np.asarray(population, dtype=np.float64).reshape(n, -1)
+        others = pop
+        if len(archive):
+            others = np.concatenate([pop, np.asarray(archive, dtype=np.float64).reshape(len(archive), -1)])
+        d = euclidean_matrix(pop, others)
+    else:
+        d = _distance_block(population, population, distance, matrix)
+        if len(archive):
+            d = np.concatenate([d, _distance_block(population, archive, distance, matrix)], axis=1)
+    kk = min(k, d.shape[1] - 1)  # every row has d.shape[1] - 1 neighbours (all but itself)
+    if kk == 0:
+        return np.zeros(n)
+    if kk == d.shape[1] - 1:  # all of them: the row sum without the diagonal
+        np.fill_diagonal(d[:, :n], 0.0)
+        return d.sum(axis=1) / kk
+    np.fill_diagonal(d[:, :n], np.inf)  # not its own neighbour
+    return np.partition(d, kk - 1, axis=1)[:, :kk].sum(axis=1) / kk
+
+
+class NoveltyArchive:
+    """An archive of items (descriptors, body-plans...) scoring populations by k-NN novelty.
+
+    ``threshold``: novelty above which a member always joins (``None``: never by threshold);
+    ``probability``: chance that any other member joins. Euclidean items are kept in one growing
+    float array (``items`` is a ``(m, d)`` view); other metrics keep a list of the items.
+    """
+
+    def __init__(self, k: int = 15, *, distance: PairDistance | None = None,
+                 matrix: MatrixDistance | None = None, threshold: float | None = 0.9,
+                 probability: float = 0.4) -> None:
+        if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 1:
+            raise ValueError(f"k must be an integer >= 1, got {k!r}")
+        if distance is not None and matrix is not None:
+            raise ValueError("give at most one of distance= and matrix=")
+        if not 0.0 <= probability <= 1.0:
+            raise ValueError(f"probability must be in [0, 1], got {probability}")
+        self.k = int(k)
+        self.distance = distance
+        self.matrix = matrix
+        self.threshold = threshold
+        self.probability = float(probability)
+        self._euclid = distance is None and matrix is None
+        self._buf: np.ndarray | None = None
+        self._list: list[Any] = []
+        self._size = 0
+
+    def __len__(self) -> int:
+        return self._size
+
+    @property
+    def items(self) -> np.ndarray | list[Any]:
+        """The archived items, oldest first (Euclidean: a read-only ``(m, d)`` view)."""
+        if self._euclid:
+            if self._buf is None:
+                return np.zeros((0, 0))
+            view = self._buf[: self._size]
+            view.flags.writeable = False
+            return view
+        return list(self._list)
+
+    def add(self, item: Any) -> None:
+        """Append one item unconditionally."""
+        if not self._euclid:
+            self._list.append(item)
+            self._size += 1
+            return
+        row = np.asarray(item, dtype=np.float64).ravel()
+        if self._buf is None:
+            self._buf = np.empty((16, row.size))
+        elif row.size != self._buf.shape[1]:
+            raise ValueError(f"descriptor of size {row.size} does not match the archive's {self._buf.shape[1]}")
+        if self._size == len(self._buf):
+            grown = np.empty((2 * len(self._buf), row.size))
+            grown[: self._size] = self._buf[: self._size]
+            self._buf = grown
+        self._buf[self._size] = row
+        self._size += 1
+
+    def scores(self, population: Sequence[Any] | np.ndarray) -> np.ndarray:
+        """Novelty of each member against the archive + the rest of ``population`` (archive unchanged)."""
+        archive: Any = self._buf[: self._size] if self._euclid and self._buf is not None else (
+            [] if self._euclid else self._list)
+        if self._euclid and len(population) and len(archive):
+            width = np.asarray(population[0]).size
+            if width != archive.shape[1]:
+                raise ValueError(f"descriptor of size {width} does not match the archive's {archive.shape[1]}")
+        return novelty_scores(population, archive, self.k, distance=self.distance, matrix=self.matrix)
+
+    def update(self, population: Sequence[Any] | np.ndarray, scores: np.ndarray,
+               rng: np.random.Generator) -> list[int]:
+        """Apply the add rule to each member in order; returns the indices that joined."""
+        if len(scores) != len(population):
+            raise ValueError(f"{len(scores)} scores for {len(population)} members")
+        added = []
+        for i, score in enumerate(scores):
+            join = self.threshold is not None and score > self.threshold
+            if not join and self.probability > 0.0:
+                join = bool(rng.random() < self.probability)
+            if join:
+                self.add(population[i])
+                added.append(i)
+        return added
+
+    def score_and_update(self, population: Sequence[Any] | np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """:meth:`scores` then :meth:`update` (novelty is computed before any member joins)."""
+        s = self.scores(population)
+        self.update(population, s, rng)
+        return s

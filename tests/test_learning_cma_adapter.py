@@ -1,0 +1,124 @@
+"""The pycma adapter: bounds map equal to pycma's, own random source, cached options, silence."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from asyncevo.learning import BoxTransform, CMAAdapter
+from asyncevo.learning.cma_adapter import _QUIET, _GeneratorRandn, cma, pycma_lazy_gap
+
+
+@settings(deadline=None, max_examples=60)
+@given(x=arrays(np.float64, st.integers(1, 30), elements=st.floats(-50, 50, allow_nan=False)),
+       bounds=st.sampled_from([(-1.0, 1.0), (-3.0, 2.0), (0.0, 0.5), (-20.0, 30.0)]))
+def test_box_transform_equals_pycma_linquad_transform(x, bounds) -> None:
+    ours = BoxTransform(*bounds)
+    theirs = cma.transformations.BoxConstraintsLinQuadTransformation([list(bounds)])
+    y = ours(x)
+    np.testing.assert_array_equal(y, np.asarray(theirs(x.copy()), dtype=np.float64))
+    assert np.all((y >= bounds[0]) & (y <= bounds[1]))
+    np.testing.assert_allclose(ours(ours.inverse(y)), y, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ours.inverse(y), np.asarray(theirs.inverse(list(y))), rtol=0, atol=1e-12)
+
+
+def test_box_transform_is_identity_inside_and_validates() -> None:
+    t = BoxTransform(-1.0, 1.0)
+    inner = np.linspace(-0.95, 0.95, 41)
+    np.testing.assert_array_equal(t(inner), inner)
+    np.testing.assert_array_equal(t.inverse(inner), inner)
+    assert t(np.array([1.05]))[0] == 1.0 and t(np.array([-1.05]))[0] == -1.0
+    with pytest.raises(ValueError):
+        t.inverse(np.array([1.01]))
+    with pytest.raises(ValueError):
+        BoxTransform(1.0, 1.0)
+
+
+def stream(adapter: CMAAdapter, iters: int) -> list[np.ndarray]:
+    out = []
+    for _ in range(iters):
+        geno, pheno = adapter.ask()
+        out.append(pheno)
+        f = np.sum((pheno - 0.3) ** 2, axis=1)
+        adapter.tell(np.argsort(np.argsort(f, kind="stable"), kind="stable"))
+    return out
+
+
+def test_cached_options_give_the_same_run_as_a_fresh_evaluation() -> None:
+    mean = np.linspace(-0.5, 0.5, 12)
+    a = CMAAdapter(mean, 1.0, 10, np.random.default_rng(5), cached_options=True)
+    b = CMAAdapter(mean, 1.0, 10, np.random.default_rng(5), cached_options=False)
+    for x, y in zip(stream(a, 25), stream(b, 25)):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(a.covariance, b.covariance)
+    assert a.sigma == b.sigma
+    c = CMAAdapter(mean, 1.0, 10, np.random.default_rng(5), lazy_gap=3)  # a set option is honoured too
+    d = CMAAdapter(mean, 1.0, 10, np.random.default_rng(5), lazy_gap=3, cached_options=False)
+    for x, y in zip(stream(c, 10), stream(d, 10)):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_samples_come_from_the_given_generator_only(monkeypatch) -> None:
+    def boom(*args, **kwargs):
+        raise AssertionError("numpy's global RNG was used")
+
+    for name in ("seed", "randn", "rand", "random", "normal", "uniform", "randint", "get_state", "set_state",
+                 "standard_normal", "permutation", "shuffle", "choice"):
+        monkeypatch.setattr(np.random, name, boom)
+    mean = np.zeros(8)
+    a = stream(CMAAdapter(mean, 1.0, 10, np.random.default_rng(1)), 15)
+    b = stream(CMAAdapter(mean, 1.0, 10, np.random.default_rng(1)), 15)
+    c = stream(CMAAdapter(mean, 1.0, 10, np.random.default_rng(2)), 15)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not np.array_equal(a[0], c[0])
+    # the first sample is mean + sigma0 * N(0, I) drawn from the generator, mapped into bounds (pycma
+    # perturbs its initial eigenvalues by ~1e-4 to keep them distinct, hence the tolerance)
+    rng = np.random.default_rng(1)
+    np.testing.assert_allclose(a[0], BoxTransform(-1, 1)(rng.standard_normal((10, 8))), rtol=0, atol=1e-3)
+
+
+def test_converges_on_a_bounded_sphere_silently(tmp_path, capfd, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    state = np.random.get_state()
+    adapter = CMAAdapter(np.full(10, -0.8), 1.0, 10, np.random.default_rng(0))
+    phenos = stream(adapter, 200)
+    assert adapter.iterations == 200
+    np.testing.assert_allclose(adapter.mean, 0.3, atol=1e-3)
+    assert np.sum((phenos[-1] - 0.3) ** 2, axis=1).min() < 1e-5
+    after = np.random.get_state()
+    assert state[0] == after[0] and np.array_equal(state[1], after[1]) and state[2:] == after[2:]
+    assert os.listdir(tmp_path) == []
+    assert capfd.readouterr() == ("", "")
+
+
+def test_protocol_errors() -> None:
+    adapter = CMAAdapter(np.zeros(5), 0.5, 6, np.random.default_rng(0))
+    with pytest.raises(RuntimeError):
+        adapter.tell(np.arange(6))
+    adapter.ask()
+    with pytest.raises(RuntimeError):
+        adapter.ask()
+    with pytest.raises(ValueError):
+        adapter.tell(np.array([0, 0, 1, 2, 3, 4]))
+    adapter.tell(np.arange(6)[::-1])
+    with pytest.raises(ValueError):
+        CMAAdapter(np.zeros(1), 0.5, 6, np.random.default_rng(0))
+    with pytest.raises(ValueError):
+        CMAAdapter(np.full(3, 2.0), 0.5, 6, np.random.default_rng(0))  # mean outside the bounds
+
+
+@pytest.mark.parametrize("n, popsize", [(10, 10), (67, 10), (120, 10), (120, 40)])
+def test_lazy_gap_is_pycmas_own_default_times_the_factor(n: int, popsize: int) -> None:
+    es = cma.CMAEvolutionStrategy(np.zeros(n), 1.0, dict(_QUIET, popsize=popsize,
+                                                          randn=_GeneratorRandn(np.random.default_rng(0))))
+    assert pycma_lazy_gap(n, popsize) == es.sm.lazy_update_gap
+    mean = np.zeros(n)
+    assert CMAAdapter(mean, 1.0, popsize, np.random.default_rng(0)).lazy_gap == es.sm.lazy_update_gap
+    five = CMAAdapter(mean, 1.0, popsize, np.random.default_rng(0), lazy_factor=5.0)
+    assert five.lazy_gap == 5.0 * es.sm.lazy_update_gap and five._es.sm.lazy_update_gap == five.lazy_gap
+    assert CMAAdapter(mean, 1.0, popsize, np.random.default_rng(0), lazy_gap=7, lazy_factor=5.0).lazy_gap == 7.0
