@@ -11,11 +11,15 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from asyncevo.config import RunConfig, config_from_dict, read_toml, to_toml
 from asyncevo.engine import Engine, make_executor
+from asyncevo.engine.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
+from asyncevo.engine.pool import EvaluationFailed
 from asyncevo.engine.replay_executor import ReplayExecutor, ReplayMismatch
 from asyncevo.errors import UserError
 from asyncevo.record import RunStore, read_manifest
@@ -24,7 +28,18 @@ from asyncevo.record.store import CONFIG, MANIFEST
 
 
 def make_evaluator(name: str) -> Any:
-    """The evaluator called ``name``: pybullet, kinematic, or trivial (a synthetic one for engine tests)."""
+    """The evaluator called ``name``: pybullet, kinematic, or trivial (a synthetic one for engine tests).
+    With ``ASYNCEVO_INJECT_FAULTS`` set it is wrapped in a fault injector (:mod:`asyncevo.engine.faults`)."""
+    faults = os.environ.get("ASYNCEVO_INJECT_FAULTS")
+    if faults:
+        from asyncevo.engine.faults import FaultyEvaluator, parse_faults
+
+        marker_dir = os.environ.get("ASYNCEVO_FAULT_DIR") or "."
+        return FaultyEvaluator(functools.partial(_plain_evaluator, name), marker_dir, parse_faults(faults))
+    return _plain_evaluator(name)
+
+
+def _plain_evaluator(name: str) -> Any:
     if name == "trivial":
         from asyncevo.engine.trivial import TrivialEvaluator
 
@@ -34,6 +49,25 @@ def make_evaluator(name: str) -> Any:
     return evaluator_for(name)
 
 
+@dataclass(frozen=True)
+class ExecutorSpec:
+    """Where evaluations really run: ``kind`` inline | process | ray; workers (None: one per core);
+    retries of a failed evaluation; real-time limit per evaluation chunk (s); Ray address."""
+
+    kind: str = "inline"
+    workers: int | None = None
+    retries: int = DEFAULT_RETRIES
+    timeout_s: float | None = DEFAULT_TIMEOUT_S
+    ray_address: str | None = None
+
+    def make(self, config: RunConfig) -> Any:
+        return make_executor(self.kind, evaluator_factory(config), self.workers, self.retries, self.timeout_s, self.ray_address)
+
+
+def _spec(executor: "str | ExecutorSpec", workers: int | None) -> ExecutorSpec:
+    return executor if isinstance(executor, ExecutorSpec) else ExecutorSpec(executor, workers)
+
+
 def evaluator_factory(config: RunConfig):
     """A picklable zero-argument factory of the config's evaluator (for worker processes)."""
     return functools.partial(make_evaluator, config.task.evaluator)
@@ -41,10 +75,17 @@ def evaluator_factory(config: RunConfig):
 
 def _finish(store: RunStore, engine_run, progress: Any) -> dict[str, Any]:
     status, counts = "failed", {}
+    failures: list = []
     try:
-        outcome = engine_run()
+        outcome, failures = engine_run()
         status, counts = outcome.status, outcome.counts
+    except EvaluationFailed as exc:
+        raise UserError(
+            f"{exc}; the run stopped and its records are kept: fix the cause and run asyncevo resume {store.dir}"
+        ) from None
     finally:
+        if failures:
+            store.manifest["failures"] = store.manifest.get("failures", []) + failures
         store.finalize(status, counts)
         if progress is not None and hasattr(progress, "close"):
             progress.close()
@@ -54,7 +95,7 @@ def _finish(store: RunStore, engine_run, progress: Any) -> dict[str, Any]:
 def run(
     config: RunConfig,
     out: str | Path,
-    executor: str = "inline",
+    executor: "str | ExecutorSpec" = "inline",
     workers: int | None = None,
     progress: Any = None,
     flush_rows: int = 2000,
@@ -73,17 +114,18 @@ def run(
         return resume(out, executor=executor, workers=workers, progress=progress, flush_rows=flush_rows)
     if config.cost.model == "trace" and not Path(config.cost.trace).is_file():
         raise UserError(f"cost.trace = {config.cost.trace!r}: no such file")
+    spec = _spec(executor, workers)
     store = RunStore(out, flush_rows=flush_rows)
     store.create(
         text,
         seed=config.seed,
         deterministic=config.cost.model != "measured",
-        extra={"executor": executor, "workers": workers or 0},
+        extra={"executor": spec.kind, "workers": spec.workers or 0},
     )
 
     def go():
-        with make_executor(executor, evaluator_factory(config), workers) as ex:
-            return Engine(config, ex, store=store, progress=progress).run()
+        with spec.make(config) as ex:
+            return Engine(config, ex, store=store, progress=progress).run(), list(getattr(ex, "failures", []))
 
     return _finish(store, go, progress)
 
@@ -103,7 +145,7 @@ def load_run_config(run_dir: Path) -> RunConfig:
 
 def resume(
     run_dir: str | Path,
-    executor: str = "inline",
+    executor: "str | ExecutorSpec" = "inline",
     workers: int | None = None,
     progress: Any = None,
     flush_rows: int = 2000,
@@ -118,12 +160,13 @@ def resume(
     checkpoint = load_checkpoint(run_dir)
     store = RunStore(run_dir, flush_rows=flush_rows)
     store.reopen(set(checkpoint.evaluations))
+    spec = _spec(executor, workers)
 
     def go():
-        with make_executor(executor, evaluator_factory(config), workers) as live:
+        with spec.make(config) as live:
             replay = ReplayExecutor(checkpoint.evaluations, live)
             try:
-                return Engine(config, replay, store=store, progress=progress).run()
+                return Engine(config, replay, store=store, progress=progress).run(), list(getattr(live, "failures", []))
             except ReplayMismatch as exc:
                 raise UserError(f"cannot resume {run_dir}: its records do not match its config ({exc})") from None
 

@@ -145,8 +145,11 @@ class Sweep:
             raise UserError("sweep: two points get the same directory name; make grid values distinct")
         return out
 
-    def run(self, out: str | Path, jobs: int = 1, progress: bool = True) -> pl.DataFrame:
-        """Run every point (J in parallel), skipping complete runs; returns and writes the summary."""
+    def run(self, out: str | Path, jobs: int = 1, progress: bool = True, executor: str = "local", ray_address: str | None = None) -> pl.DataFrame:
+        """Run every point, skipping complete runs; returns and writes the summary.
+
+        ``executor="local"``: ``jobs`` runs at a time in local processes; ``"ray"``: every run is a Ray
+        task (one CPU each) on a local Ray or the cluster at ``ray_address``."""
         out = Path(out)
         if out.exists() and not out.is_dir():
             raise UserError(f"sweep output {out} exists and is not a directory")
@@ -160,7 +163,23 @@ class Sweep:
         if progress:
             print(f"sweep: {len(points)} runs, {skipped} already complete, {len(todo)} to run with {jobs} job(s)", flush=True)
         done = 0
-        if jobs == 1:
+        if executor == "ray":
+            from asyncevo.engine.ray_executor import init_ray
+
+            ray = init_ray(ray_address, None if ray_address else jobs)
+            remote = ray.remote(num_cpus=1)(_run_point)
+            refs = {remote.remote(p.config, str((out / p.name).resolve())): p for p in todo}
+            while refs:
+                ready, _ = ray.wait(list(refs), num_returns=1)
+                for ref in ready:
+                    ray.get(ref)
+                    done += 1
+                    if progress:
+                        _report(done, len(todo), t0, refs[ref].name)
+                    del refs[ref]
+        elif executor != "local":
+            raise UserError(f"unknown sweep executor {executor!r}; choose local or ray")
+        elif jobs == 1:
             for p in todo:
                 _run_point(p.config, str(out / p.name))
                 done += 1

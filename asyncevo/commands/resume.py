@@ -5,22 +5,20 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from asyncevo.commands.executor_args import add_executor_arguments, executor_spec
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", type=Path, metavar="RUN", help="run directory to finish")
-    p.add_argument("--executor", choices=("inline", "process", "ray"), default="process", help="where new evaluations run (default process)")
-    p.add_argument("--workers", type=int, default=None, metavar="K", help="worker processes (default: one per core)")
+    add_executor_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress display")
 
 
 def run(args: argparse.Namespace) -> int:
-    from asyncevo.errors import UserError
     from asyncevo.progress import ProgressLine
     from asyncevo.runner import resume
 
-    if args.workers is not None and args.workers < 1:
-        raise UserError(f"--workers {args.workers}: need at least one worker")
-    counts = resume(args.run_dir, executor=args.executor, workers=args.workers, progress=None if args.quiet else ProgressLine("resume: "))
+    counts = resume(args.run_dir, executor=executor_spec(args), progress=None if args.quiet else ProgressLine("resume: "))
     if counts.get("already_complete"):
         print(f"{args.run_dir} is already complete; nothing to do")
         return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from asyncevo.commands.executor_args import add_executor_arguments, executor_spec
 from asyncevo.config import load_config
 from asyncevo.errors import UserError
 
@@ -14,8 +15,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="run directory to create (default runs/<config name>-s<seed>)")
     p.add_argument("--seed", type=int, default=None, help="override the config's seed")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set cluster.cores=32 (repeatable)")
-    p.add_argument("--executor", choices=("inline", "process", "ray"), default="process", help="where evaluations run (default process)")
-    p.add_argument("--workers", type=int, default=None, metavar="K", help="worker processes (default: one per core)")
+    add_executor_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.add_argument("--flush-rows", type=int, default=2000, metavar="N", help="write a records segment (a checkpoint) every N rows of a table (default 2000; also every 10 s)")
 
@@ -26,14 +26,13 @@ def run(args: argparse.Namespace) -> int:
 
     if args.seed is not None and args.seed < 0:
         raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
-    if args.workers is not None and args.workers < 1:
-        raise UserError(f"--workers {args.workers}: need at least one worker")
+    spec = executor_spec(args)
     config = load_config(args.config, sets=args.sets, seed=args.seed)
     out = args.out or Path("runs") / f"{args.config.stem}-s{config.seed}"
     progress = None if args.quiet else ProgressLine()
     if args.flush_rows < 1:
         raise UserError(f"--flush-rows {args.flush_rows}: must be at least 1")
-    counts = run_study(config, out, executor=args.executor, workers=args.workers, progress=progress, flush_rows=args.flush_rows)
+    counts = run_study(config, out, executor=spec, progress=progress, flush_rows=args.flush_rows)
     if counts.get("already_complete"):
         print(f"{out} already holds this run, complete; nothing to do")
         return 0

@@ -18,6 +18,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="draw genomes from the seed until one decodes into a viable body",
     )
+    robot = sub.add_parser(
+        "robot",
+        help="PNG of a random viable robot with a random controller in the arena, and its trajectory",
+        description="Evaluate a random viable body with a random controller (both from --seed) in PyBullet "
+        "and render the robot at its final pose, the tiles it visited and its trajectory with PyBullet's "
+        "own renderer (DIRECT mode). --gui also replays the evaluation live in a window.",
+    )
+    robot.add_argument("--seed", type=int, default=0, help="seed of the random body and controller (default 0)")
+    robot.add_argument("--out", type=Path, required=True, metavar="FILE.png", help="PNG file to write")
+    robot.add_argument("--arena", default="side_obstacles", help="arena name or TOML path (default side_obstacles)")
+    robot.add_argument("--size", type=int, default=800, metavar="PX", help="image width and height in pixels (default 800)")
+    robot.add_argument("--gui", action="store_true", help="also replay the evaluation live in a PyBullet window (needs a display)")
 
 
 def _check_out(path: Path, suffixes: tuple[str, ...]) -> None:
@@ -30,6 +42,8 @@ def _check_out(path: Path, suffixes: tuple[str, ...]) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.what == "body":
         return _show_body(args)
+    if args.what == "robot":
+        return _show_robot(args)
     raise UserError(f"unknown thing to show: {args.what}")
 
 
@@ -58,4 +72,53 @@ def _show_body(args: argparse.Namespace) -> int:
         f"{args.out}: {plan.n_voxels} voxels, {counts}, mass {plan.mass:.3f} kg, "
         f"{'viable' if plan.viable else 'not viable'}"
     )
+    return 0
+
+
+def _show_robot(args: argparse.Namespace) -> int:
+    import os
+    import sys
+
+    from asyncevo.body import decode, random_genome
+    from asyncevo.control.elman import n_params
+    from asyncevo.evaluators.protocol import TaskSettings
+    from asyncevo.seeding import SeedTree
+    from asyncevo.task.arena import load_arena
+
+    _check_out(args.out, (".png",))
+    if args.seed < 0:
+        raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
+    if not 64 <= args.size <= 4096:
+        raise UserError(f"--size {args.size}: choose between 64 and 4096 pixels")
+    try:
+        load_arena(args.arena)
+    except ValueError as exc:
+        raise UserError(f"--arena: {exc}") from exc
+    if args.gui and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise UserError("--gui needs a display, and DISPLAY is not set here; drop --gui to write the PNG only")
+    from asyncevo.evaluators.pybullet.render import gui_replay, robot_picture, write_png
+
+    rng = SeedTree(args.seed).rng("show", "robot")
+    plan = decode(random_genome(rng))
+    tries = 1
+    while not plan.viable:
+        if tries >= 1000:
+            raise UserError(f"no viable body in 1000 genomes from seed {args.seed}; try another seed")
+        plan = decode(random_genome(rng))
+        tries += 1
+    params = rng.uniform(-1.0, 1.0, n_params(*plan.controller_shape))
+    task = TaskSettings(arena=args.arena)
+    counts = ", ".join(f"{plan.count(k)} {k}s" for k in ("wheel", "sensor", "leg", "caster"))
+    caption = f"seed {args.seed}: {counts}"
+    img, res = robot_picture(plan, params, args.seed, task, size=args.size, caption=caption)
+    write_png(args.out, img)
+    state = "moved" if res.moved else f"did not move (stopped after {res.sim_time:.0f} s)"
+    print(f"{args.out}: {counts}; fitness {res.fitness:.3f} ({int(res.descriptor.sum())} tiles), {state}")
+    if args.gui:
+        import pybullet as p
+
+        try:
+            gui_replay(plan, params, args.seed, task)
+        except (RuntimeError, p.error) as exc:
+            raise UserError(f"--gui: {exc}; the PNG was written") from exc
     return 0

@@ -10,6 +10,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("sweep", type=Path, metavar="SWEEP.toml", help="sweep definition (base scenario, grid, seeds)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="sweep directory (one run directory per point)")
     p.add_argument("--jobs", type=int, default=1, metavar="J", help="runs in parallel, each in its own process (default 1)")
+    p.add_argument("--executor", choices=("local", "ray"), default="local", help="local: J processes here; ray: every run a Ray task")
+    p.add_argument("--ray-address", default=None, metavar="auto|HOST:PORT", help="with --executor ray: join this cluster (default: a local Ray)")
     p.add_argument("--list", action="store_true", help="list the points and exit")
 
 
@@ -21,5 +23,9 @@ def run(args: argparse.Namespace) -> int:
         for point in sweep.points():
             print(point.name)
         return 0
-    sweep.run(args.out, jobs=args.jobs)
+    if args.ray_address and args.executor != "ray":
+        from asyncevo.errors import UserError
+
+        raise UserError("--ray-address needs --executor ray")
+    sweep.run(args.out, jobs=args.jobs, executor=args.executor, ray_address=args.ray_address)
     return 0

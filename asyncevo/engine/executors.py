@@ -8,8 +8,10 @@ workers change speed, never results.
 - ``inline``: computes in this process, lazily, when a result is first needed (a batching evaluator
   computes the whole submitted group then).
 - ``process``: a pool of local worker processes (default: one per core), each building its evaluator
-  once and keeping it warm. Evaluators that batch (``batch_size > 1``, e.g. the kinematic one) get
-  requests in chunks of that size; others one request per task.
+  once and keeping it warm, retrying evaluations whose worker failed (:mod:`asyncevo.engine.pool`).
+  Evaluators that batch (``batch_size > 1``, e.g. the kinematic one) get requests in chunks of that
+  size; others one request per task.
+- ``ray``: the same over a Ray cluster (:mod:`asyncevo.engine.ray_executor`, optional extra).
 """
 
 from __future__ import annotations
@@ -17,8 +19,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable
-from concurrent.futures import Future, ProcessPoolExecutor
-from multiprocessing import get_context
+from concurrent.futures import Future
 from typing import Any
 
 from asyncevo.errors import UserError
@@ -96,18 +97,6 @@ class InlineExecutor:
 
 
 # -- process pool --------------------------------------------------------------------------------
-_WORKER_EVALUATOR: Any = None
-
-
-def _init_worker(make_evaluator: EvaluatorFactory) -> None:
-    global _WORKER_EVALUATOR
-    _WORKER_EVALUATOR = make_evaluator()
-
-
-def _work(requests: list[EvalRequest]) -> list[tuple[EvalResult, float]]:
-    return evaluate_group(_WORKER_EVALUATOR, requests)
-
-
 class _FromFuture:
     __slots__ = ("_future", "_index")
 
@@ -118,12 +107,26 @@ class _FromFuture:
         return self._future.result()[self._index]
 
 
+DEFAULT_RETRIES = 2
+DEFAULT_TIMEOUT_S = 600.0
+
+
 class ProcessExecutor:
-    """A pool of ``workers`` local processes (spawned, so nothing leaks from the parent's state)."""
+    """A pool of ``workers`` local processes (spawned, so nothing leaks from the parent's state) that
+    retries evaluations whose worker raised, died or exceeded ``timeout_s`` (see :mod:`.pool`)."""
 
     name = "process"
 
-    def __init__(self, make_evaluator: EvaluatorFactory, workers: int | None = None, batch_size: int | None = None) -> None:
+    def __init__(
+        self,
+        make_evaluator: EvaluatorFactory,
+        workers: int | None = None,
+        batch_size: int | None = None,
+        retries: int = DEFAULT_RETRIES,
+        timeout_s: float | None = DEFAULT_TIMEOUT_S,
+    ) -> None:
+        from asyncevo.engine.pool import WorkerPool
+
         workers = workers or os.cpu_count() or 1
         if workers < 1:
             raise UserError(f"--workers {workers}: need at least one worker")
@@ -131,23 +134,22 @@ class ProcessExecutor:
         probe = make_evaluator()
         self.batch_size = int(batch_size or getattr(probe, "batch_size", 1))
         del probe
-        self._pool = ProcessPoolExecutor(
-            max_workers=workers,
-            mp_context=get_context("spawn"),
-            initializer=_init_worker,
-            initargs=(make_evaluator,),
-        )
+        self._pool = WorkerPool(make_evaluator, workers, retries=retries, timeout_s=timeout_s)
+
+    @property
+    def failures(self) -> list[dict[str, Any]]:
+        return self._pool.failures
 
     def submit(self, requests: list[EvalRequest]) -> list[Any]:
         handles = []
         for start in range(0, len(requests), self.batch_size):
             chunk = requests[start : start + self.batch_size]
-            future = self._pool.submit(_work, chunk)
+            future = self._pool.submit(chunk)
             handles.extend(_FromFuture(future, i) for i in range(len(chunk)))
         return handles
 
     def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool.close()
 
     def __enter__(self) -> "ProcessExecutor":
         return self
@@ -156,12 +158,21 @@ class ProcessExecutor:
         self.close()
 
 
-def make_executor(kind: str, make_evaluator: EvaluatorFactory, workers: int | None = None):
-    """The executor named ``kind`` (inline | process)."""
+def make_executor(
+    kind: str,
+    make_evaluator: EvaluatorFactory,
+    workers: int | None = None,
+    retries: int = DEFAULT_RETRIES,
+    timeout_s: float | None = DEFAULT_TIMEOUT_S,
+    ray_address: str | None = None,
+):
+    """The executor named ``kind`` (inline | process | ray)."""
     if kind == "inline":
         return InlineExecutor(make_evaluator)
     if kind == "process":
-        return ProcessExecutor(make_evaluator, workers)
+        return ProcessExecutor(make_evaluator, workers, retries=retries, timeout_s=timeout_s)
     if kind == "ray":
-        raise UserError("the ray executor is not available yet; use --executor inline or process")
-    raise UserError(f"unknown executor {kind!r}; choose inline or process")
+        from asyncevo.engine.ray_executor import RayExecutor
+
+        return RayExecutor(make_evaluator, workers, retries=retries, timeout_s=timeout_s, address=ray_address)
+    raise UserError(f"unknown executor {kind!r}; choose inline, process or ray")

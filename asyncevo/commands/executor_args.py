@@ -1,0 +1,34 @@
+"""Command-line options shared by the commands that evaluate: where and how evaluations really run."""
+
+from __future__ import annotations
+
+import argparse
+
+from asyncevo.errors import UserError
+
+
+def add_executor_arguments(p: argparse.ArgumentParser, default: str = "process") -> None:
+    p.add_argument("--executor", choices=("inline", "process", "ray"), default=default, help=f"where evaluations run (default {default})")
+    p.add_argument("--workers", type=int, default=None, metavar="K", help="worker processes or Ray actors (default: one per core)")
+    p.add_argument("--retries", type=int, default=2, metavar="R", help="retries of an evaluation whose worker raised, died or hung (default 2)")
+    p.add_argument("--eval-timeout", type=float, default=600.0, metavar="S", help="real-time limit of one evaluation chunk, seconds (default 600; 0 = none)")
+    p.add_argument("--ray-address", default=None, metavar="auto|HOST:PORT", help="join this Ray cluster (default: start a local Ray)")
+
+
+def executor_spec(args: argparse.Namespace):
+    """The ExecutorSpec the options describe (validated)."""
+    from asyncevo.runner import ExecutorSpec
+
+    if args.workers is not None and args.workers < 1:
+        raise UserError(f"--workers {args.workers}: need at least one worker")
+    if args.retries < 0:
+        raise UserError(f"--retries {args.retries}: must be >= 0")
+    if args.eval_timeout < 0:
+        raise UserError(f"--eval-timeout {args.eval_timeout}: must be >= 0 (0 = no limit)")
+    if args.ray_address and args.executor != "ray":
+        raise UserError("--ray-address needs --executor ray")
+    if args.executor == "ray":
+        from asyncevo.engine.ray_executor import import_ray
+
+        import_ray()
+    return ExecutorSpec(args.executor, args.workers, args.retries, args.eval_timeout or None, args.ray_address)

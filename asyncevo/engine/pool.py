@@ -1,0 +1,248 @@
+"""A pool of local worker processes that survives failing workers.
+
+Each worker is a spawned process that builds its evaluator once and then evaluates the chunks of
+requests it is sent over a pipe. A feeder thread in the parent keeps every worker busy, collects
+results, and handles faults:
+
+- an evaluation that raises: the chunk is retried (on any worker);
+- a worker that dies (segfault, SIGKILL, out of memory): it is replaced and its chunk retried;
+- a chunk that runs longer than ``timeout_s`` real seconds: its worker is killed and replaced, the
+  chunk retried.
+
+A chunk is tried at most ``1 + retries`` times; after that its handles raise :class:`EvaluationFailed`
+with every reason. Every failure is kept in ``failures`` (the manifest records them). Results depend
+only on the requests, so a retry gives the result the first attempt would have given.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import Future
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+from asyncevo.evaluators.protocol import EvalRequest
+
+
+class EvaluationFailed(RuntimeError):
+    """A request failed every attempt; the message lists the eval ids and the reasons."""
+
+
+@dataclass
+class _Task:
+    task_id: int
+    requests: list[EvalRequest]
+    future: Future
+    attempts: int = 0
+    reasons: list[str] = field(default_factory=list)
+
+
+def _worker_main(conn: Connection, make_evaluator: Callable[[], Any]) -> None:
+    from asyncevo.engine.executors import evaluate_group
+
+    try:
+        evaluator = make_evaluator()
+    except Exception as exc:  # reported: the parent cannot use this worker at all
+        conn.send(("failed", f"{type(exc).__name__}: {exc}"))
+        return
+    conn.send(("ready", ""))
+    while True:
+        try:
+            message = conn.recv()
+        except EOFError:
+            return
+        if message is None:
+            return
+        task_id, requests = message
+        try:
+            results = evaluate_group(evaluator, requests)
+        except Exception as exc:  # reported to the parent, which retries or fails the task
+            conn.send((task_id, False, f"{type(exc).__name__}: {exc} [{traceback.format_exc(limit=3).splitlines()[-1]}]"))
+        else:
+            conn.send((task_id, True, results))
+
+
+class _Worker:
+    def __init__(self, ctx: Any, make_evaluator: Callable[[], Any], index: int) -> None:
+        parent, child = ctx.Pipe(duplex=True)
+        self.index = index
+        self.conn = parent
+        self.process = ctx.Process(target=_worker_main, args=(child, make_evaluator), daemon=True, name=f"asyncevo-worker-{index}")
+        self.process.start()
+        child.close()
+        self.task: _Task | None = None
+        self.started = 0.0
+        self.ready = False  # the evaluator is built; the real-time limit counts from here
+        self.dead = False  # given up on: never restarted
+
+    def kill(self) -> None:
+        if self.process.is_alive():
+            self.process.kill()
+        self.process.join(timeout=5)
+        self.conn.close()
+
+
+class WorkerPool:
+    """``submit(requests) -> Future`` of ``[(EvalResult, cpu_s), ...]``; see the module docstring."""
+
+    def __init__(
+        self,
+        make_evaluator: Callable[[], Any],
+        workers: int,
+        retries: int = 2,
+        timeout_s: float | None = None,
+    ) -> None:
+        if workers < 1:
+            raise ValueError(f"a worker pool needs at least one worker, got {workers}")
+        self._ctx = get_context("spawn")
+        self._make = make_evaluator
+        self.retries = retries
+        self.timeout_s = timeout_s
+        self.failures: list[dict[str, Any]] = []
+        self._lock = threading.Lock()
+        self._pending: deque[_Task] = deque()
+        self._next_id = 0
+        self._closed = False
+        self._startup_failures = 0
+        self._wake_r, self._wake_w = self._ctx.Pipe(duplex=False)
+        self._workers = [_Worker(self._ctx, make_evaluator, i) for i in range(workers)]
+        self._thread = threading.Thread(target=self._loop, name="asyncevo-pool-feeder", daemon=True)
+        self._thread.start()
+
+    # -- API --------------------------------------------------------------------------------------
+    def submit(self, requests: list[EvalRequest]) -> Future:
+        future: Future = Future()
+        with self._lock:
+            if self._closed:
+                raise RuntimeError("the worker pool is closed")
+            self._pending.append(_Task(self._next_id, list(requests), future))
+            self._next_id += 1
+        self._wake_w.send(b"")
+        return future
+
+    def close(self) -> None:
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+        self._wake_w.send(b"")
+        self._thread.join(timeout=30)
+        for w in self._workers:
+            try:
+                w.conn.send(None)
+            except (BrokenPipeError, OSError):
+                pass
+            w.process.join(timeout=2)
+            w.kill()
+        with self._lock:
+            for task in self._pending:
+                task.future.cancel()
+
+    # -- the feeder thread ------------------------------------------------------------------------
+    def _loop(self) -> None:
+        while True:
+            with self._lock:
+                if self._closed:
+                    return
+                for w in self._workers:
+                    if w.ready and w.task is None and self._pending:
+                        self._start(w, self._pending.popleft())
+            starting = [w for w in self._workers if not w.ready and not w.dead]
+            for w in starting:
+                if w.conn.poll():
+                    self._hello(w)
+                elif not w.process.is_alive():
+                    self._broken(w, f"worker {w.index} died while starting (exit code {w.process.exitcode})")
+            busy = [w for w in self._workers if w.task is not None]
+            starting = [w for w in self._workers if not w.ready and not w.dead]
+            waitables: list[Any] = [self._wake_r] + [w.conn for w in busy + starting] + [w.process.sentinel for w in busy + starting]
+            timeout = None
+            if self.timeout_s is not None and busy:
+                now = time.monotonic()
+                timeout = max(0.0, min(w.started + self.timeout_s - now for w in busy))
+            ready = wait(waitables, timeout=timeout)
+            if self._wake_r in ready:
+                while self._wake_r.poll():
+                    self._wake_r.recv_bytes()
+            for w in busy:
+                if w.conn in ready:
+                    self._receive(w)
+                elif w.process.sentinel in ready:
+                    self._fail(w, f"worker {w.index} died (exit code {w.process.exitcode})")
+                elif self.timeout_s is not None and time.monotonic() - w.started >= self.timeout_s:
+                    self._fail(w, f"evaluation exceeded the real-time limit of {self.timeout_s:g} s")
+
+    def _hello(self, worker: _Worker) -> None:
+        try:
+            kind, detail = worker.conn.recv()
+        except (EOFError, OSError):
+            self._broken(worker, f"worker {worker.index} died while starting (exit code {worker.process.exitcode})")
+            return
+        if kind == "ready":
+            worker.ready = True
+            self._startup_failures = 0
+        else:
+            self._broken(worker, f"worker {worker.index} could not build its evaluator: {detail}")
+
+    def _broken(self, worker: _Worker, reason: str) -> None:
+        """A worker that never became ready: replace it, unless workers keep failing to start."""
+        self._startup_failures += 1
+        self.failures.append({"eval_ids": [], "attempt": self._startup_failures, "reason": reason})
+        worker.kill()
+        if self._startup_failures > 3 * len(self._workers):
+            with self._lock:
+                pending, self._pending = list(self._pending), deque()
+            for task in pending:
+                task.future.set_exception(EvaluationFailed(f"no worker could start: {reason}"))
+            worker.dead = True  # nothing more is sent to it
+            return
+        self._workers[worker.index] = _Worker(self._ctx, self._make, worker.index)
+
+    def _start(self, worker: _Worker, task: _Task) -> None:
+        task.attempts += 1
+        worker.task = task
+        worker.started = time.monotonic()
+        try:
+            worker.conn.send((task.task_id, task.requests))
+        except (BrokenPipeError, OSError):
+            self._fail(worker, f"worker {worker.index} could not be reached")
+
+    def _receive(self, worker: _Worker) -> None:
+        try:
+            task_id, ok, payload = worker.conn.recv()
+        except (EOFError, OSError):
+            self._fail(worker, f"worker {worker.index} died (exit code {worker.process.exitcode})")
+            return
+        task = worker.task
+        worker.task = None
+        assert task is not None and task.task_id == task_id
+        if ok:
+            task.future.set_result(payload)
+        else:
+            self._retry(task, payload)
+
+    def _fail(self, worker: _Worker, reason: str) -> None:
+        task = worker.task
+        worker.task = None
+        worker.kill()
+        self._workers[worker.index] = _Worker(self._ctx, self._make, worker.index)
+        if task is not None:
+            self._retry(task, reason)
+
+    def _retry(self, task: _Task, reason: str) -> None:
+        ids = [r.eval_id for r in task.requests]
+        task.reasons.append(reason)
+        self.failures.append({"eval_ids": ids, "attempt": task.attempts, "reason": reason})
+        if task.attempts > self.retries:
+            task.future.set_exception(
+                EvaluationFailed(f"evaluation(s) {ids} failed {task.attempts} time(s): {'; '.join(task.reasons)}")
+            )
+            return
+        with self._lock:
+            self._pending.appendleft(task)

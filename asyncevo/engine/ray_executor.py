@@ -1,0 +1,201 @@
+"""The Ray executor: evaluation requests go to Ray actors that each keep a warm evaluator.
+
+Optional (``pip install 'asyncevo[ray]'``). Without an address it starts a local Ray on this
+machine's cores; with ``--ray-address auto`` it joins the cluster this machine belongs to (started with
+``ray start --head`` on the head node and ``ray start --address HEAD:6379`` on the others), or give
+``HOST:PORT`` of the head node. Every node needs the same asyncevo installed.
+
+Faults are handled as in the process pool (:mod:`asyncevo.engine.pool`): a chunk whose actor raised,
+died (node lost, process killed) or ran longer than ``timeout_s`` is retried on a fresh actor, at most
+``retries`` times; its handles then raise :class:`EvaluationFailed`. Results depend only on the
+requests, so where they were computed never changes them.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import Future
+from typing import Any
+
+from asyncevo.engine.pool import EvaluationFailed, _Task
+from asyncevo.errors import UserError
+from asyncevo.evaluators.protocol import EvalRequest
+
+
+def import_ray() -> Any:
+    try:
+        import ray
+    except ImportError:
+        raise UserError("the ray executor needs Ray: pip install 'asyncevo[ray]' (or use --executor process)") from None
+    return ray
+
+
+def init_ray(address: str | None, cpus: int | None) -> Any:
+    """Connect to (``address``) or start (None) Ray, once per process."""
+    ray = import_ray()
+    if not ray.is_initialized():
+        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
+        if address:
+            kwargs["address"] = address
+        else:
+            kwargs["num_cpus"] = cpus or os.cpu_count() or 1
+        try:
+            ray.init(**kwargs)
+        except (ConnectionError, ValueError, RuntimeError) as exc:
+            raise UserError(f"cannot start or reach Ray{' at ' + address if address else ''}: {str(exc).splitlines()[0]}") from None
+    return ray
+
+
+class _Evaluating:
+    """The actor's body: one warm evaluator."""
+
+    def __init__(self, make_evaluator: Callable[[], Any]) -> None:
+        self.evaluator = make_evaluator()
+
+    def evaluate(self, requests: list[EvalRequest]) -> list[Any]:
+        from asyncevo.engine.executors import evaluate_group
+
+        return evaluate_group(self.evaluator, requests)
+
+    def pid(self) -> int:
+        return os.getpid()
+
+
+class _FromFuture:
+    __slots__ = ("_future", "_index")
+
+    def __init__(self, future: Future, index: int) -> None:
+        self._future, self._index = future, index
+
+    def result(self) -> Any:
+        return self._future.result()[self._index]
+
+
+class RayExecutor:
+    """``workers`` Ray actors (default: the cluster's CPUs) fed by a thread, with retries."""
+
+    name = "ray"
+
+    def __init__(
+        self,
+        make_evaluator: Callable[[], Any],
+        workers: int | None = None,
+        retries: int = 2,
+        timeout_s: float | None = 600.0,
+        address: str | None = None,
+        batch_size: int | None = None,
+    ) -> None:
+        self.ray = init_ray(address, workers)
+        probe = make_evaluator()
+        self.batch_size = int(batch_size or getattr(probe, "batch_size", 1))
+        del probe
+        self.workers = workers or max(1, int(self.ray.cluster_resources().get("CPU", 1)))
+        self.retries = retries
+        self.timeout_s = timeout_s
+        self.failures: list[dict[str, Any]] = []
+        self._make = make_evaluator
+        self._actor_cls = self.ray.remote(num_cpus=1, max_restarts=0)(_Evaluating)
+        self._actors = [self._new_actor() for _ in range(self.workers)]
+        self._busy: dict[Any, tuple[int, _Task, float]] = {}  # object ref -> (actor index, task, start)
+        self._idle = deque(range(self.workers))
+        self._pending: deque[_Task] = deque()
+        self._lock = threading.Lock()
+        self._wake = threading.Event()
+        self._closed = False
+        self._next_id = 0
+        self._thread = threading.Thread(target=self._loop, name="asyncevo-ray-feeder", daemon=True)
+        self._thread.start()
+
+    def _new_actor(self) -> Any:
+        return self._actor_cls.remote(self._make)
+
+    def submit(self, requests: list[EvalRequest]) -> list[Any]:
+        handles = []
+        with self._lock:
+            for start in range(0, len(requests), self.batch_size):
+                chunk = requests[start : start + self.batch_size]
+                future: Future = Future()
+                self._pending.append(_Task(self._next_id, list(chunk), future))
+                self._next_id += 1
+                handles.extend(_FromFuture(future, i) for i in range(len(chunk)))
+        self._wake.set()
+        return handles
+
+    def _loop(self) -> None:
+        ray = self.ray
+        while not self._closed:
+            with self._lock:
+                while self._idle and self._pending:
+                    index = self._idle.popleft()
+                    task = self._pending.popleft()
+                    task.attempts += 1
+                    ref = self._actors[index].evaluate.remote(task.requests)
+                    self._busy[ref] = (index, task, time.monotonic())
+            if not self._busy:
+                self._wake.wait(timeout=0.5)
+                self._wake.clear()
+                continue
+            ready, _ = ray.wait(list(self._busy), num_returns=1, timeout=0.2)
+            for ref in ready:
+                index, task, _ = self._busy.pop(ref)
+                try:
+                    task.future.set_result(ray.get(ref))
+                    with self._lock:
+                        self._idle.append(index)
+                except ray.exceptions.RayActorError as exc:
+                    self._replace(index)
+                    self._retry(task, f"ray actor died ({type(exc).__name__})")
+                except ray.exceptions.RayTaskError as exc:
+                    with self._lock:
+                        self._idle.append(index)
+                    cause = exc.cause if getattr(exc, "cause", None) is not None else exc
+                    self._retry(task, f"{type(cause).__name__}: {str(cause).splitlines()[0] if str(cause) else ''}")
+            if self.timeout_s is not None:
+                now = time.monotonic()
+                for ref, (index, task, started) in list(self._busy.items()):
+                    if now - started >= self.timeout_s:
+                        self._busy.pop(ref)
+                        ray.kill(self._actors[index])
+                        self._replace(index)
+                        self._retry(task, f"evaluation exceeded the real-time limit of {self.timeout_s:g} s")
+
+    def _replace(self, index: int) -> None:
+        self._actors[index] = self._new_actor()
+        with self._lock:
+            self._idle.append(index)
+
+    def _retry(self, task: _Task, reason: str) -> None:
+        ids = [r.eval_id for r in task.requests]
+        task.reasons.append(reason)
+        self.failures.append({"eval_ids": ids, "attempt": task.attempts, "reason": reason})
+        if task.attempts > self.retries:
+            task.future.set_exception(EvaluationFailed(f"evaluation(s) {ids} failed {task.attempts} time(s): {'; '.join(task.reasons)}"))
+            return
+        with self._lock:
+            self._pending.appendleft(task)
+
+    def actor_pids(self) -> list[int]:
+        """Process ids of the actors (for fault-injection tests)."""
+        return self.ray.get([a.pid.remote() for a in self._actors])
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._wake.set()
+        self._thread.join(timeout=10)
+        for actor in self._actors:
+            try:
+                self.ray.kill(actor)
+            except Exception:  # an actor already gone is fine at shutdown  # noqa: BLE001
+                pass
+
+    def __enter__(self) -> "RayExecutor":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,72 @@
+"""Failing workers cost a retry, never the run (process executor; Ray in test_ray_executor.py)."""
+
+import functools
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import polars as pl
+import pytest
+
+from asyncevo.engine import Engine, InlineExecutor, ProcessExecutor
+from asyncevo.engine.faults import FaultyEvaluator
+from asyncevo.engine.trivial import TrivialEvaluator, trivial_factory
+from engine_helpers import small_config
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def records(engine_run):
+    return engine_run
+
+
+def run_engine(executor):
+    cfg = small_config(stop={"robots": 10})
+    with executor as ex:
+        engine = Engine(cfg, ex, learner_factory=trivial_factory(budget=20))
+        outcome = engine.run()
+    return outcome
+
+
+def test_injected_faults_are_retried_and_change_nothing(tmp_path):
+    clean = run_engine(InlineExecutor(TrivialEvaluator))
+    faults = {3: "raise", 25: "kill", 60: "hang", 61: "raise"}
+    factory = functools.partial(FaultyEvaluator, TrivialEvaluator, tmp_path, faults)
+    ex = ProcessExecutor(factory, workers=2, timeout_s=3.0, retries=2)
+    faulty = run_engine(ex)
+    assert faulty.counts == clean.counts
+    reasons = [f["reason"] for f in ex.failures]
+    assert any("injected fault" in r for r in reasons)
+    assert any("died" in r for r in reasons)
+    assert any("real-time limit" in r for r in reasons)
+    assert len(ex.failures) == 4
+
+
+def test_cli_run_with_faults_gives_identical_records_and_notes_failures(tmp_path):
+    args = [sys.executable, "-m", "asyncevo", "run", str(ROOT / "scenarios" / "quickstart.toml"), "--set", "task.evaluator=trivial",
+            "--set", "stop.robots=10", "--set", "learning.budget=20", "--quiet", "--workers", "2"]
+    subprocess.run([*args, "--out", str(tmp_path / "clean")], check=True, capture_output=True)
+    env = dict(os.environ, ASYNCEVO_INJECT_FAULTS="5:raise,30:kill,70:hang", ASYNCEVO_FAULT_DIR=str(tmp_path))
+    subprocess.run([*args, "--out", str(tmp_path / "faulty"), "--eval-timeout", "3"], check=True, capture_output=True, env=env)
+    for table in ("evaluations", "robots", "pool", "trajectories"):
+        assert pl.read_parquet(tmp_path / "clean" / f"{table}.parquet").equals(pl.read_parquet(tmp_path / "faulty" / f"{table}.parquet"))
+    manifest = json.loads((tmp_path / "faulty" / "manifest.json").read_text())
+    assert len(manifest["failures"]) == 3 and manifest["status"] == "complete"
+
+
+def test_a_request_failing_every_retry_stops_the_run_resumably(tmp_path):
+    args = [sys.executable, "-m", "asyncevo", "run", str(ROOT / "scenarios" / "quickstart.toml"), "--set", "task.evaluator=trivial",
+            "--set", "stop.robots=10", "--set", "learning.budget=20", "--quiet", "--workers", "2", "--retries", "1", "--out", str(tmp_path / "r")]
+    env = dict(os.environ, ASYNCEVO_INJECT_FAULTS="50:always", ASYNCEVO_FAULT_DIR=str(tmp_path))
+    proc = subprocess.run(args, capture_output=True, text=True, env=env)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "failed 2 time(s)" in proc.stderr and "asyncevo resume" in proc.stderr
+    manifest = json.loads((tmp_path / "r" / "manifest.json").read_text())
+    assert manifest["status"] == "failed"
+    # the cause fixed (no more faults), resume finishes it to the records of a clean run
+    subprocess.run([sys.executable, "-m", "asyncevo", "resume", str(tmp_path / "r"), "--quiet"], check=True, capture_output=True)
+    subprocess.run(args[:-1] + [str(tmp_path / "clean")], check=True, capture_output=True)
+    for table in ("evaluations", "robots", "pool", "trajectories"):
+        assert pl.read_parquet(tmp_path / "clean" / f"{table}.parquet").equals(pl.read_parquet(tmp_path / "r" / f"{table}.parquet"))
