@@ -1,0 +1,64 @@
+"""The Ray executor: same records as inline/process, faults retried, clear message without Ray."""
+
+import functools
+import sys
+from pathlib import Path
+
+import pytest
+
+from asyncevo.cli import main
+from asyncevo.engine import Engine, InlineExecutor, ProcessExecutor
+from asyncevo.engine.faults import FaultyEvaluator
+from asyncevo.engine.trivial import TrivialEvaluator, trivial_factory
+from asyncevo.errors import UserError
+from engine_helpers import small_config
+
+
+def outcome(executor):
+    with executor as ex:
+        engine = Engine(small_config(stop={"robots": 8}), ex, learner_factory=trivial_factory(budget=20))
+        result = engine.run()
+    rows = sorted((r.robot_id, r.fitness, r.n_evals, r.learn_end) for r in engine.robots.values() if r.finished)
+    return result.counts, rows
+
+
+@pytest.fixture(scope="module")
+def ray():
+    ray = pytest.importorskip("ray")
+    from asyncevo.engine.ray_executor import init_ray
+
+    init_ray(None, 2)
+    yield ray
+    ray.shutdown()
+
+
+@pytest.mark.slow
+def test_ray_gives_the_same_results_as_inline_and_processes(ray):
+    from asyncevo.engine.ray_executor import RayExecutor
+
+    inline = outcome(InlineExecutor(TrivialEvaluator))
+    assert outcome(ProcessExecutor(TrivialEvaluator, workers=2)) == inline
+    assert outcome(RayExecutor(TrivialEvaluator, workers=2)) == inline
+
+
+@pytest.mark.slow
+def test_ray_retries_raising_dying_and_hanging_evaluations(ray, tmp_path):
+    from asyncevo.engine.ray_executor import RayExecutor
+
+    clean = outcome(InlineExecutor(TrivialEvaluator))
+    factory = functools.partial(FaultyEvaluator, TrivialEvaluator, tmp_path, {4: "raise", 20: "kill", 45: "hang"})
+    ex = RayExecutor(factory, workers=2, timeout_s=4.0)
+    assert outcome(ex) == clean
+    reasons = " | ".join(f["reason"] for f in ex.failures)
+    assert "injected fault" in reasons and "died" in reasons and "real-time limit" in reasons
+
+
+def test_without_ray_the_executor_says_how_to_install_it(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
+    from asyncevo.engine.ray_executor import import_ray
+
+    with pytest.raises(UserError, match=r"pip install 'asyncevo\[ray\]'"):
+        import_ray()
+    code = main(["run", str(Path(__file__).resolve().parents[1] / "scenarios" / "quickstart.toml"), "--executor", "ray", "--out", str(tmp_path / "r")])
+    assert code == 2 and "pip install 'asyncevo[ray]'" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
