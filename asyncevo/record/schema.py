@@ -49,7 +49,7 @@ _BIT_WEIGHTS = (np.uint64(1) << np.arange(64, dtype=np.uint64)).astype(np.uint64
 def pack_descriptor(descriptor: np.ndarray) -> int:
     """8x8 visited matrix -> 64-bit integer (bit ``8 * ix + iy``)."""
     bits = np.asarray(descriptor, dtype=bool).reshape(64)
-    return int(np.bitwise_or.reduce(_BIT_WEIGHTS[bits])) if bits.any() else 0
+    return int.from_bytes(np.packbits(bits, bitorder="little").tobytes(), "little")
 
 
 def unpack_descriptor(value: int) -> np.ndarray:

@@ -144,7 +144,8 @@ class RunStore:
         rows = self._buffers[table]
         if not rows:
             return
-        frame = pl.DataFrame(rows, schema=TABLES[table], orient="row")
+        schema = TABLES[table]
+        frame = pl.DataFrame({name: [row[name] for row in rows] for name in schema}, schema=schema)
         name = f"{table}-{self._seq[table]:06d}.parquet"
         tmp = self.dir / SEGMENTS / (name + ".tmp")
         frame.write_parquet(tmp, statistics=False)

@@ -1,0 +1,76 @@
+import json
+
+import numpy as np
+import polars as pl
+import pytest
+
+from asyncevo.errors import UserError
+from asyncevo.record import RunStore, read_manifest
+from asyncevo.record.checkpoint import load_checkpoint
+from asyncevo.record.schema import pack_descriptor, pack_voxels, unpack_descriptor, unpack_voxels
+
+
+def test_descriptor_and_voxel_packing_round_trip():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        d = rng.random((8, 8)) < 0.3
+        assert np.array_equal(unpack_descriptor(pack_descriptor(d)), d)
+        v = rng.random((11, 11, 11)) < 0.5
+        assert np.array_equal(unpack_voxels(pack_voxels(v)), v)
+    one = np.zeros((8, 8), bool)
+    one[1, 2] = True
+    assert pack_descriptor(one) == 1 << 10
+    assert pack_descriptor(np.ones((8, 8), bool)) == 2**64 - 1
+
+
+def eval_row(i):
+    return {"eval_id": i, "robot_id": 0, "candidate": i, "generation": 0, "restart": 0, "core": 0, "t_ready": 0.0,
+            "t_start": float(i), "t_end": float(i) + 1, "sim_time": 60.0, "steps": 10, "moved": True, "fitness": 0.5,
+            "descriptor": 3, "seed": 7}
+
+
+def test_store_writes_segments_and_consolidates(tmp_path):
+    store = RunStore(tmp_path / "run", flush_rows=3)
+    store.create("seed = 1\n", seed=1, deterministic=True)
+    for i in range(7):
+        store.add("evaluations", eval_row(i))
+    assert len(list((tmp_path / "run" / "segments").glob("evaluations-*.parquet"))) == 2
+    store.add_many("scores", [{"eval_id": i, "novelty": 0.1 * i, "objective": 1.0} for i in range(5)])
+    store.finalize("complete", {"evaluations": 7})
+    ev = pl.read_parquet(tmp_path / "run" / "evaluations.parquet")
+    assert ev["eval_id"].to_list() == list(range(7))
+    assert ev["novelty"].null_count() == 2
+    manifest = read_manifest(tmp_path / "run")
+    assert manifest["status"] == "complete" and manifest["counts"] == {"evaluations": 7}
+
+
+def test_store_refuses_to_overwrite(tmp_path):
+    RunStore(tmp_path / "run").create("x = 1\n", seed=1, deterministic=True)
+    with pytest.raises(UserError, match="already holds a run"):
+        RunStore(tmp_path / "run").create("x = 2\n", seed=2, deterministic=True)
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    with pytest.raises(UserError, match="not empty"):
+        RunStore(tmp_path / "other").create("x = 1\n", seed=1, deterministic=True)
+    assert (tmp_path / "other" / "notes.txt").read_text() == "mine"
+
+
+def test_checkpoint_drops_torn_segments(tmp_path):
+    store = RunStore(tmp_path / "run", flush_rows=2)
+    store.create("x = 1\n", seed=1, deterministic=True)
+    for i in range(4):
+        store.add("evaluations", eval_row(i))
+    seg = tmp_path / "run" / "segments"
+    (seg / "evaluations-000002.parquet").write_bytes(b"PAR1 torn write")
+    (seg / "robots-000000.parquet.tmp").write_bytes(b"half")
+    cp = load_checkpoint(tmp_path / "run")
+    assert sorted(cp.evaluations) == [0, 1, 2, 3]
+    assert sorted(cp.dropped) == ["evaluations-000002.parquet", "robots-000000.parquet.tmp"]
+    assert not (seg / "evaluations-000002.parquet").exists()
+    assert cp.evaluations[2].duration_s == pytest.approx(1.0)
+
+
+def test_bad_manifest_is_a_clear_error(tmp_path):
+    (tmp_path / "manifest.json").write_text("{ not json")
+    with pytest.raises(UserError, match="not valid JSON"):
+        read_manifest(tmp_path)
