@@ -147,18 +147,17 @@ class WorkerPool:
     # -- the feeder thread ------------------------------------------------------------------------
     def _loop(self) -> None:
         while True:
+            for w in [w for w in self._workers if not w.ready and not w.dead]:
+                if w.conn.poll():
+                    self._hello(w)
+                elif not w.process.is_alive():
+                    self._broken(w, f"worker {w.index} died while starting (exit code {w.process.exitcode})")
             with self._lock:
                 if self._closed:
                     return
                 for w in self._workers:
                     if w.ready and w.task is None and self._pending:
                         self._start(w, self._pending.popleft())
-            starting = [w for w in self._workers if not w.ready and not w.dead]
-            for w in starting:
-                if w.conn.poll():
-                    self._hello(w)
-                elif not w.process.is_alive():
-                    self._broken(w, f"worker {w.index} died while starting (exit code {w.process.exitcode})")
             busy = [w for w in self._workers if w.task is not None]
             starting = [w for w in self._workers if not w.ready and not w.dead]
             waitables: list[Any] = [self._wake_r] + [w.conn for w in busy + starting] + [w.process.sentinel for w in busy + starting]
