@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from asyncevo.errors import UserError
 
@@ -30,6 +31,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     robot.add_argument("--arena", default="side_obstacles", help="arena name or TOML path (default side_obstacles)")
     robot.add_argument("--size", type=int, default=800, metavar="PX", help="image width and height in pixels (default 800)")
     robot.add_argument("--gui", action="store_true", help="also replay the evaluation live in a PyBullet window (needs a display)")
+    robot.add_argument("--moving", action="store_true",
+                       help="draw robots from the seed until one moves (many random robots stand still)")
+    robot.add_argument("--run", type=Path, metavar="RUN_DIR",
+                       help="show a recorded robot of this finished run (with --robot) instead of a random one; "
+                       "it is re-evaluated in PyBullet with --seed for the sensor noise")
+    robot.add_argument("--robot", type=int, metavar="ID", help="robot_id in RUN_DIR/robots.parquet (its best controller)")
 
 
 def _check_out(path: Path, suffixes: tuple[str, ...]) -> None:
@@ -79,10 +86,6 @@ def _show_robot(args: argparse.Namespace) -> int:
     import os
     import sys
 
-    from asyncevo.body import decode, random_genome
-    from asyncevo.control.elman import n_params
-    from asyncevo.evaluators.protocol import TaskSettings
-    from asyncevo.seeding import SeedTree
     from asyncevo.task.arena import load_arena
 
     _check_out(args.out, (".png",))
@@ -98,19 +101,14 @@ def _show_robot(args: argparse.Namespace) -> int:
         raise UserError("--gui needs a display, and DISPLAY is not set here; drop --gui to write the PNG only")
     from asyncevo.evaluators.pybullet.render import gui_replay, robot_picture, write_png
 
-    rng = SeedTree(args.seed).rng("show", "robot")
-    plan = decode(random_genome(rng))
-    tries = 1
-    while not plan.viable:
-        if tries >= 1000:
-            raise UserError(f"no viable body in 1000 genomes from seed {args.seed}; try another seed")
-        plan = decode(random_genome(rng))
-        tries += 1
-    params = rng.uniform(-1.0, 1.0, n_params(*plan.controller_shape))
-    task = TaskSettings(arena=args.arena)
-    counts = ", ".join(f"{plan.count(k)} {k}s" for k in ("wheel", "sensor", "leg", "caster"))
-    caption = f"seed {args.seed}: {counts}"
-    img, res = robot_picture(plan, params, args.seed, task, size=args.size, caption=caption)
+    if (args.run is None) != (args.robot is None):
+        raise UserError("--run and --robot go together: --run RUN_DIR --robot ID")
+    if args.run is not None:
+        plan, params, task, caption = _recorded_robot(args.run, args.robot)
+        img, res = robot_picture(plan, params, args.seed, task, size=args.size, caption=caption)
+        counts = ", ".join(f"{plan.count(k)} {k}s" for k in ("wheel", "sensor", "leg", "caster"))
+    else:
+        plan, params, task, img, res, counts = _random_robot(args)
     write_png(args.out, img)
     state = "moved" if res.moved else f"did not move (stopped after {res.sim_time:.0f} s)"
     print(f"{args.out}: {counts}; fitness {res.fitness:.3f} ({int(res.descriptor.sum())} tiles), {state}")
@@ -122,3 +120,58 @@ def _show_robot(args: argparse.Namespace) -> int:
         except (RuntimeError, p.error) as exc:
             raise UserError(f"--gui: {exc}; the PNG was written") from exc
     return 0
+
+
+def _random_robot(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, Any, str]:
+    """(plan, params, task, image, result, organ counts) of the first random robot (that moves, with --moving)."""
+    from asyncevo.body import decode, random_genome
+    from asyncevo.control.elman import n_params
+    from asyncevo.evaluators.protocol import TaskSettings
+    from asyncevo.evaluators.pybullet.render import robot_picture
+    from asyncevo.seeding import SeedTree
+
+    rng = SeedTree(args.seed).rng("show", "robot")
+    task = TaskSettings(arena=args.arena)
+    for attempt in range(1, 51):
+        plan = decode(random_genome(rng))
+        tries = 1
+        while not plan.viable:
+            if tries >= 1000:
+                raise UserError(f"no viable body in 1000 genomes from seed {args.seed}; try another seed")
+            plan = decode(random_genome(rng))
+            tries += 1
+        params = rng.uniform(-1.0, 1.0, n_params(*plan.controller_shape))
+        counts = ", ".join(f"{plan.count(k)} {k}s" for k in ("wheel", "sensor", "leg", "caster"))
+        caption = f"seed {args.seed}" + (f" (robot {attempt})" if attempt > 1 else "") + f": {counts}"
+        img, res = robot_picture(plan, params, args.seed, task, size=args.size, caption=caption)
+        if res.moved or not args.moving:
+            return plan, params, task, img, res, counts
+    raise UserError(f"--moving: none of 50 random robots from seed {args.seed} moved; try another seed")
+
+
+def _recorded_robot(run: Path, robot_id: int) -> tuple[Any, Any, Any, str]:
+    """(plan, best controller parameters, the run's task settings, caption) of a recorded robot."""
+    import numpy as np
+    import polars as pl
+
+    from asyncevo.body import decode, genome_from_json
+    from asyncevo.config import load_config
+    from asyncevo.evaluators.protocol import TaskSettings
+
+    table = run / "robots.parquet"
+    if not table.is_file():
+        raise UserError(f"--run {run}: no robots.parquet there (is it a finished run directory?)")
+    rows = pl.read_parquet(table).filter(pl.col("robot_id") == robot_id)
+    if rows.height == 0:
+        raise UserError(f"--robot {robot_id}: no such robot_id in {table}")
+    row = rows.row(0, named=True)
+    if row.get("best_params") is None:
+        raise UserError(f"--robot {robot_id}: it has no learned controller recorded (it never finished an evaluation)")
+    task_cfg = load_config(run / "config.toml").task if (run / "config.toml").is_file() else None
+    task = TaskSettings() if task_cfg is None else TaskSettings(
+        arena=task_cfg.arena, duration=task_cfg.duration, control_period=task_cfg.control_period,
+        stop_if_still_after=task_cfg.stop_if_still_after, move_threshold=task_cfg.move_threshold)
+    plan = decode(genome_from_json(row["genome"]))
+    fit = row.get("fitness")
+    caption = f"run {run.name} robot {robot_id}" + ("" if fit is None else f": recorded fitness {fit:.3f}")
+    return plan, np.asarray(row["best_params"], dtype=np.float64), task, caption

@@ -1,0 +1,198 @@
+"""How a body-plan meets the task, identically in every evaluator.
+
+Controller I/O ordering (one Elman network per evaluation, shape ``plan.controller_shape``):
+
+- inputs: one per proximity sensor, in organ order (the order of ``plan.organs``); each is the
+  time-of-flight distance in metres, or 0 when nothing is within ``SENSOR_RANGE``;
+- outputs: first one per wheel, in organ order; then two per leg, in organ order, ``(yaw, pitch)``
+  for each leg. So output ``n_wheels + 2*k`` is leg k's yaw joint and ``n_wheels + 2*k + 1`` its pitch.
+
+Actuation:
+
+- wheel: target angular velocity ``out * WHEEL_MAX_SPEED`` rad/s about the face's outward normal
+  (right-hand rule; mirror-mounted motors, so equal outputs on opposite faces turn the body);
+- leg joint: an oscillator whose frequency the output sets, ``f = 1.5 * (out + 1)`` Hz (0..3 Hz); its
+  phase integrates ``2 pi f`` over time (frequency held over each control period) from 0, and the
+  target angle is ``LEG_MAX_ANGLE * sin(phase)`` (a cosine shifted a quarter period so each leg starts
+  at its rest pose; the amplitude is the +-80 degree limit). The servo command follows that target at
+  most ``LEG_MAX_VELOCITY`` (7 rad/s) fast (:func:`servo_command`, at every physics or model step).
+  Yaw turns about the face's (rolled) up axis; positive pitch turns the leg tip down. A body at rest
+  with zero outputs therefore still moves its legs (1.5 Hz): only wheel-only bodies stand still.
+
+Sensors: a ray from the front of the sensor board (``SENSOR_BOARD`` out of the face) along the outward
+normal, ``SENSOR_RANGE`` long, against walls and obstacles (never the robot itself). A reading in
+range is ``clip(distance + noise, 0, SENSOR_RANGE)`` with noise ~ N(0, ``SENSOR_NOISE_SD``) drawn for
+each control step and sensor from ``SeedTree(request.seed).rng("sensor_noise")`` as an array
+``(n_control_steps, n_sensors)``: both evaluators draw the same noise for the same request.
+
+The robot's tracked point is its chassis centre (the body-frame origin, the grid centre). It starts at
+``Arena.start_pose(footprint(plan))``: the arena's start, nudged clear of walls and blocks for big bodies.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from asyncevo.body.geometry import (
+    HALF,
+    HEAD_SIZE,
+    LEG_MAX_ANGLE,
+    ORGAN_SPECS,
+    SENSOR_NOISE_SD,
+    SENSOR_RANGE,
+    VOXEL_SIZE,
+)
+from asyncevo.body.plan import BodyPlan, Organ
+from asyncevo.seeding import SeedTree
+
+# Organ geometry used by every evaluator (metres), inside the envelopes of asyncevo.body.geometry:
+WHEEL_RADIUS, WHEEL_WIDTH, WHEEL_OFFSET = 0.03, 0.01, 0.025  # OFFSET: disc centre out of the face
+CASTER_RADIUS, CASTER_OUT, CASTER_DOWN = 0.012, 0.016, 0.018  # ball centre out of / below the face centre
+LEG_SEG1, LEG_SEG2, LEG_HALF = 0.03, 0.04, 0.015  # yaw segment, pitch segment, half cross-section
+SENSOR_BOARD = 0.01  # board thickness: rays start this far out of the face
+
+LEG_BASE_FREQUENCY = 1.5  # Hz: f = LEG_BASE_FREQUENCY * (out + 1)
+LEG_MAX_VELOCITY = 7.0  # rad/s: a hobby servo's ~0.15 s per 60 degrees; commands follow targets no faster
+
+
+@dataclass(frozen=True)
+class ControllerLayout:
+    """Which organ feeds which controller input and takes which output (indices into ``plan.organs``)."""
+
+    sensors: tuple[int, ...]
+    wheels: tuple[int, ...]
+    legs: tuple[int, ...]
+
+    @classmethod
+    def of(cls, plan: BodyPlan) -> "ControllerLayout":
+        kinds = [o.kind for o in plan.organs]
+        return cls(
+            sensors=tuple(i for i, k in enumerate(kinds) if k == "sensor"),
+            wheels=tuple(i for i, k in enumerate(kinds) if k == "wheel"),
+            legs=tuple(i for i, k in enumerate(kinds) if k == "leg"),
+        )
+
+    @property
+    def n_in(self) -> int:
+        return len(self.sensors)
+
+    @property
+    def n_out(self) -> int:
+        return len(self.wheels) + 2 * len(self.legs)
+
+    @property
+    def wheel_slice(self) -> slice:
+        return slice(0, len(self.wheels))
+
+    @property
+    def leg_slice(self) -> slice:
+        """Outputs of the leg joints, ``(yaw, pitch)`` per leg, legs in organ order."""
+        return slice(len(self.wheels), self.n_out)
+
+
+def leg_frequency(out: np.ndarray) -> np.ndarray:
+    """Oscillator frequency (Hz) for leg outputs in (-1, 1)."""
+    return LEG_BASE_FREQUENCY * (np.asarray(out, dtype=np.float64) + 1.0)
+
+
+def leg_target(phase: np.ndarray) -> np.ndarray:
+    """Target joint angle (radians, within +-LEG_MAX_ANGLE) for an oscillator phase (radians).
+
+    The sine is taken in float32 (error ~1e-7 rad, far below any servo's resolution): numpy's float64
+    sine costs ~10x more and this runs for every leg joint at every physics or model step."""
+    return LEG_MAX_ANGLE * np.sin(np.asarray(phase, dtype=np.float32)).astype(np.float64)
+
+
+def servo_command(previous: np.ndarray, target: np.ndarray, dt: float) -> np.ndarray:
+    """The next servo command (radians): ``previous`` moved toward ``target`` by at most
+    ``LEG_MAX_VELOCITY * dt`` (``dt`` in seconds)."""
+    step = LEG_MAX_VELOCITY * dt
+    return previous + np.clip(target - previous, -step, step)
+
+
+def leg_commands(phase: np.ndarray, command: np.ndarray, out: np.ndarray, n_sub: int, dt: float
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Servo commands for the ``n_sub`` physics steps (``dt`` s each) of one control period.
+
+    ``phase``, ``command`` (radians) and the leg outputs ``out`` have shape ``(..., J)``; returns the
+    commands ``(..., n_sub, J)`` and the phase (wrapped to [0, 2 pi)) and command after the period.
+    Element-wise only, so a batch gives bit-identical results to its members run alone.
+    """
+    step = leg_frequency(out) * (2.0 * math.pi * dt)
+    k = np.arange(1, n_sub + 1, dtype=np.float64)[:, None]
+    phases = phase[..., None, :] + step[..., None, :] * k
+    targets = leg_target(phases)
+    commands = np.empty_like(targets)
+    c = command
+    for s in range(n_sub):
+        c = servo_command(c, targets[..., s, :], dt)
+        commands[..., s, :] = c
+    return commands, np.mod(phases[..., -1, :], 2.0 * math.pi), c
+
+
+def sensor_noise(seed: int, n_steps: int, n_sensors: int) -> np.ndarray:
+    """Noise (metres) ``(n_steps, n_sensors)`` for one request: the same in every evaluator."""
+    return SeedTree(seed).rng("sensor_noise").normal(0.0, SENSOR_NOISE_SD, size=(n_steps, n_sensors))
+
+
+def sensor_reading(distance: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    """Readings (metres) from true distances (``inf`` or > range: nothing in range -> 0) and noise."""
+    d = np.asarray(distance, dtype=np.float64)
+    hit = d <= SENSOR_RANGE
+    return np.where(hit, np.clip(np.where(hit, d, 0.0) + noise, 0.0, SENSOR_RANGE), 0.0)
+
+
+def organ_axes(organ: Organ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit vectors (body frame) of an organ: outward normal ``n``, across ``a`` and up ``u``, the
+    last two turned by the organ's roll about ``n`` (``Organ.axes``); ``(n, a, u)`` is right-handed."""
+    n, a, u = organ.axes
+    return np.asarray(n, dtype=np.float64), np.asarray(a, dtype=np.float64), np.asarray(u, dtype=np.float64)
+
+
+def sensor_rays(plan: BodyPlan, layout: ControllerLayout) -> tuple[np.ndarray, np.ndarray]:
+    """Body-frame ray origins ``(n_sensors, 3)`` (front of each board) and unit directions."""
+    origins, dirs = [], []
+    reach = SENSOR_BOARD
+    for i in layout.sensors:
+        organ = plan.organs[i]
+        n = np.asarray(organ.normal, dtype=np.float64)
+        origins.append(np.asarray(organ.position) + reach * n)
+        dirs.append(n)
+    return np.array(origins).reshape(-1, 3), np.array(dirs).reshape(-1, 3)
+
+
+def footprint(plan: BodyPlan) -> tuple[float, float, float, float]:
+    """Body-frame rectangle ``(xmin, xmax, ymin, ymax)`` (metres) holding the chassis, the head and
+    every organ envelope at rest."""
+    idx = np.argwhere(plan.voxels)
+    lo = [-HEAD_SIZE[0] / 2, -HEAD_SIZE[1] / 2]
+    hi = [HEAD_SIZE[0] / 2, HEAD_SIZE[1] / 2]
+    if idx.size:
+        cells = idx[:, :2] - HALF
+        lo = np.minimum(lo, (cells.min(axis=0) - 0.5) * VOXEL_SIZE)
+        hi = np.maximum(hi, (cells.max(axis=0) + 0.5) * VOXEL_SIZE)
+    lo, hi = np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
+    for organ in plan.organs:
+        spec = ORGAN_SPECS[organ.kind]
+        n = np.asarray(organ.normal[:2], dtype=np.float64)
+        side = abs(spec.half_width * math.cos(organ.roll)) + abs(spec.half_height * math.sin(organ.roll))
+        p = np.asarray(organ.position[:2], dtype=np.float64)
+        across = np.array([-n[1], n[0]])
+        for pt in (p - side * across, p + side * across, p + spec.reach * n - side * across, p + spec.reach * n + side * across):
+            lo, hi = np.minimum(lo, pt), np.maximum(hi, pt)
+    return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
+
+
+def as_plan(body: object) -> BodyPlan:
+    """The request's body as a :class:`BodyPlan` (a genome is decoded with ``asyncevo.body.decode``)."""
+    if isinstance(body, BodyPlan):
+        return body
+    from asyncevo.body import decode  # the decoder is only needed for genome requests
+
+    plan = decode(body)
+    if not isinstance(plan, BodyPlan):
+        raise TypeError(f"decode() returned {type(plan).__name__}, expected a BodyPlan")
+    return plan

@@ -1,0 +1,108 @@
+"""``asyncevo show robot``: a PNG rendered by PyBullet, and clean errors."""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from asyncevo.cli import main
+from asyncevo.evaluators.pybullet.render import draw_text, write_png
+
+
+def read_png(path: Path) -> np.ndarray:
+    """Decode the PNGs that write_png makes (8-bit RGB, filter 0)."""
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, size = 8, b"", None
+    while pos < len(data):
+        (length,) = struct.unpack(">I", data[pos : pos + 4])
+        kind, body = data[pos + 4 : pos + 8], data[pos + 8 : pos + 8 + length]
+        assert struct.unpack(">I", data[pos + 8 + length : pos + 12 + length])[0] == zlib.crc32(kind + body) & 0xFFFFFFFF
+        if kind == b"IHDR":
+            size = struct.unpack(">II", body[:8])
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + length
+    w, h = size
+    raw = np.frombuffer(zlib.decompress(idat), dtype=np.uint8).reshape(h, 1 + 3 * w)
+    assert np.all(raw[:, 0] == 0)
+    return raw[:, 1:].reshape(h, w, 3)
+
+
+def test_png_writer_round_trips(tmp_path: Path) -> None:
+    img = np.random.default_rng(0).integers(0, 256, (7, 5, 3), dtype=np.uint8)
+    write_png(tmp_path / "x.png", img)
+    assert np.array_equal(read_png(tmp_path / "x.png"), img)
+
+
+def test_text_is_drawn() -> None:
+    img = np.zeros((20, 100, 3), dtype=np.uint8)
+    draw_text(img, "SEED 12: OK", 1, 1, scale=2)
+    assert img.any() and img[:, :, 0].max() == 255
+
+
+@pytest.mark.slow
+def test_show_robot_writes_a_picture(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "robot.png"
+    assert main(["show", "robot", "--seed", "6", "--out", str(out), "--size", "240"]) == 0
+    img = read_png(out)
+    assert img.shape == (240, 240, 3)
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 50  # a rendered scene, not a blank
+    assert (img[..., 1] > 150).sum() > 0 and "fitness" in capsys.readouterr().out
+
+
+def test_gui_without_display_is_a_clean_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["show", "robot", "--seed", "1", "--out", str(tmp_path / "r.png"), "--gui"]) == 2
+    assert "display" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--out", "robot.jpg"], ".png"),
+    (["--out", "/no/such/dir/r.png"], "does not exist"),
+    (["--out", "r.png", "--arena", "moon"], "known arenas"),
+    (["--out", "r.png", "--seed", "-1"], "non-negative"),
+])
+def test_bad_arguments(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+                       args: list[str], fragment: str) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(["show", "robot", *args]) == 2
+    assert fragment in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_show_robot_moving_draws_until_a_robot_moves(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "robot.png"
+    assert main(["show", "robot", "--seed", "12", "--moving", "--out", str(out), "--size", "128"]) == 0
+    assert read_png(out).shape == (128, 128, 3) and ", moved" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_show_recorded_robot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import polars as pl
+
+    from asyncevo.body import decode, genome_to_json, random_genome
+    from asyncevo.control.elman import n_params
+    from asyncevo.seeding import SeedTree
+
+    rng = SeedTree(9).rng("test", "recorded")
+    genome = random_genome(rng)
+    while not decode(genome).viable:
+        genome = random_genome(rng)
+    params = rng.uniform(-1, 1, n_params(*decode(genome).controller_shape)).tolist()
+    run = tmp_path / "run"
+    run.mkdir()
+    pl.DataFrame({"robot_id": [4], "genome": [genome_to_json(genome)], "best_params": [params], "fitness": [0.1]}).write_parquet(
+        run / "robots.parquet")
+    out = tmp_path / "r.png"
+    assert main(["show", "robot", "--run", str(run), "--robot", "4", "--out", str(out), "--size", "128"]) == 0
+    assert read_png(out).shape == (128, 128, 3)
+    assert main(["show", "robot", "--run", str(run), "--robot", "5", "--out", str(out)]) == 2
+    assert "no such robot_id" in capsys.readouterr().err
+    assert main(["show", "robot", "--run", str(run), "--out", str(out)]) == 2
