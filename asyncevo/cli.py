@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import sys
-from collections.abc import Sequence
+import os
 
-from asyncevo import __version__
-from asyncevo.errors import UserError
+# One BLAS thread per process, set before numpy loads: the virtual cluster's real parallelism comes
+# from worker processes, and multi-threaded BLAS on small CMA-ES matrices only fights them for the
+# cores (measured: up to 8x slower learner steps on a loaded 2-core machine). Users can override it.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import importlib  # noqa: E402
+import sys  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
+
+from asyncevo import __version__  # noqa: E402
+from asyncevo.errors import UserError  # noqa: E402
 
 # subcommand -> (module under asyncevo.commands, one-line help). Modules define
 # ``add_arguments(parser)`` and ``run(args) -> int`` and are imported only when needed for speed.
@@ -18,6 +26,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "sweep": ("sweep", "run a grid of scenarios over replicate seeds into one sweep directory"),
     "replay": ("replay", "verify a run, re-time it on other clusters, or analyse a trace"),
     "show": ("show", "look at a body, a robot or a recorded run"),
+    "report": ("report", "write an interactive HTML report of a run, several runs or a sweep"),
     "bench": ("bench", "run benchmarks, print their figures and write them as JSON"),
 }
 

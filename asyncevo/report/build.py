@@ -1,0 +1,55 @@
+"""Choosing and writing a report from what ``asyncevo report`` is given."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from asyncevo.errors import UserError
+from asyncevo.report.compare_report import compare_sections
+from asyncevo.report.html import write_page
+from asyncevo.report.inputs import classify, load_run, variant_order
+from asyncevo.report.run_report import run_sections, run_title
+
+
+def check_out(out: Path) -> Path:
+    """``out`` must name an ``.html`` file in an existing directory."""
+    out = Path(out)
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise UserError(f"--out {out}: expected a file name ending in .html")
+    if out.is_dir():
+        raise UserError(f"--out {out} is a directory; give a file name ending in .html")
+    if not out.parent.exists():
+        raise UserError(f"--out {out}: directory {out.parent} does not exist")
+    return out
+
+
+def write_run_report(run_dir: Path, out: Path | None = None) -> Path:
+    """Write the report of one complete run directory (default ``RUN/report.html``); returns its path."""
+    run = load_run(run_dir)
+    out = check_out(Path(out) if out is not None else Path(run_dir) / "report.html")
+    title, lines = run_title(run)
+    return write_page(out, title, lines, run_sections(run))
+
+
+def default_out(kind: str, paths: list[Path]) -> Path:
+    """RUN/report.html for a run, SWEEP/report.html for a sweep, ./report.html for several runs."""
+    return paths[0] / "report.html" if kind in ("run", "sweep") else Path("report.html")
+
+
+def write_report(paths: list[Path], out: Path | None = None) -> tuple[Path, str]:
+    """Write the report fitting ``paths`` (one run, several runs, one sweep); returns (path, kind)."""
+    paths = [Path(p) for p in paths]
+    kind, runs, sweep = classify(paths)
+    target = check_out(Path(out) if out is not None else default_out(kind, paths))
+    if kind == "run":
+        title, lines = run_title(runs[0])
+        return write_page(target, title, lines, run_sections(runs[0])), kind
+    variants = variant_order(runs, sweep)
+    if sweep is not None:
+        title = f"asyncevo sweep report: {sweep.path.resolve().name}"
+        grid = ", ".join(sweep.grid_keys) if sweep.grid_keys else "no grid"
+        lines = [str(sweep.path.resolve()), f"{len(runs)} runs, {len(variants)} variants; grid over {grid}"]
+    else:
+        title = f"asyncevo report: {len(runs)} runs, {len(variants)} variants"
+        lines = [", ".join(str(p) for p in paths[:6]) + (" ..." if len(paths) > 6 else "")]
+    return write_page(target, title, lines, compare_sections(runs, variants, sweep)), kind

@@ -1,0 +1,263 @@
+"""What a report is given: run directories and sweep directories, read and checked.
+
+A *run directory* has ``manifest.json`` (status ``complete``), ``config.toml`` and the parquet tables
+of the run-directory contract; a *sweep directory* has ``summary.parquet`` and one run directory per
+row (its ``run`` column). Several run directories are grouped into *variants* by the config keys in
+which they differ (the seed aside). Every problem is a one-line :class:`~asyncevo.errors.UserError`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import polars as pl
+
+from asyncevo.config import RunConfig, config_from_dict, read_toml
+from asyncevo.errors import UserError
+
+TABLES = ("evaluations", "unfinished", "robots", "pool", "trajectories")
+# columns the report reads from each table (the run-directory contract has more)
+REQUIRED = {
+    "evaluations": ("eval_id", "robot_id", "candidate", "generation", "restart", "core", "t_ready", "t_start", "t_end"),
+    "unfinished": ("eval_id", "robot_id", "generation", "restart", "core", "t_ready", "t_start", "t_end"),
+    "robots": ("robot_id", "parent_a", "parent_b", "learn_start", "learn_end", "pool_index", "fitness", "genome", "width", "depth",
+               "height", "n_wheels", "n_sensors", "n_leg_joints", "n_casters"),
+    "pool": ("update", "time", "robot_id"),
+    "trajectories": ("robot_id", "point", "x", "y"),
+}
+SUMMARY = "summary.parquet"
+SHORT_NAMES = {"evolution.n_sync": "N", "cluster.cores": "M"}
+IGNORED_KEYS = {"seed"}
+SUMMARY_FIXED = {
+    "run", "variant", "seed", "final_fitness", "best_fitness", "robots", "evaluations", "virtual_makespan_s",
+    "mean_core_utilisation", "wall_clock_s",
+}
+
+
+@dataclass
+class Run:
+    """One complete run directory; its tables are read when first asked for and kept."""
+
+    path: Path
+    manifest: dict[str, Any]
+    raw_config: dict[str, Any]
+    config: RunConfig
+    config_text: str
+    label: str = ""
+    _tables: dict[str, pl.DataFrame] = field(default_factory=dict, repr=False)
+
+    @property
+    def name(self) -> str:
+        return self.path.name
+
+    @property
+    def n_sync(self) -> int:
+        return self.config.n_sync
+
+    @property
+    def cores(self) -> int:
+        return self.config.cluster.cores
+
+    @property
+    def seed(self) -> int:
+        return self.config.seed
+
+    def table(self, name: str) -> pl.DataFrame:
+        """The run's ``<name>.parquet`` (UserError when missing or unreadable)."""
+        if name not in self._tables:
+            frame = read_parquet(self.path / f"{name}.parquet", f"{self.path} has no {name}.parquet; is the run complete?")
+            missing = [c for c in REQUIRED.get(name, ()) if c not in frame.columns]
+            if missing:
+                raise UserError(f"{self.path / (name + '.parquet')} has no column {missing[0]}; was it written by another asyncevo version?")
+            self._tables[name] = frame
+        return self._tables[name]
+
+    def drop_tables(self, *names: str) -> None:
+        """Forget tables read so far (to keep memory low over many runs)."""
+        for name in names or tuple(self._tables):
+            self._tables.pop(name, None)
+
+
+@dataclass
+class SweepInput:
+    path: Path
+    summary: pl.DataFrame
+    runs: list[Run]
+    grid_keys: list[str]
+
+
+def read_parquet(path: Path, missing: str) -> pl.DataFrame:
+    if not path.is_file():
+        raise UserError(missing)
+    try:
+        return pl.read_parquet(path)
+    except (pl.exceptions.PolarsError, OSError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UserError(f"{path} is not a readable parquet file ({first})") from None
+
+
+def is_run_dir(path: Path) -> bool:
+    return (path / "manifest.json").is_file()
+
+
+def is_sweep_dir(path: Path) -> bool:
+    return (path / SUMMARY).is_file()
+
+
+def load_run(path: str | Path) -> Run:
+    """Read and check one run directory (complete, with its config and every table present)."""
+    path = Path(path)
+    if not path.is_dir():
+        raise UserError(f"{path} does not exist or is not a directory")
+    manifest_path = path / "manifest.json"
+    if not manifest_path.is_file():
+        raise UserError(f"{path} is not a run directory (no manifest.json)")
+    try:
+        manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise UserError(f"{manifest_path} is not valid JSON ({exc}); the run directory is damaged") from None
+    if not isinstance(manifest, dict):
+        raise UserError(f"{manifest_path} is not a JSON object; the run directory is damaged")
+    status = manifest.get("status")
+    if status != "complete":
+        raise UserError(f"{path} is not a complete run (status {status!r}); finish it first with: asyncevo resume {path}")
+    config_path = path / "config.toml"
+    if not config_path.is_file():
+        raise UserError(f"{path} has no config.toml; the run directory is damaged")
+    raw = read_toml(config_path)
+    text = config_path.read_text(encoding="utf-8")
+    config = config_from_dict(raw)
+    for name in TABLES:
+        if not (path / f"{name}.parquet").is_file():
+            raise UserError(f"{path} has no {name}.parquet; is the run complete? (asyncevo resume {path})")
+    return Run(path=path, manifest=manifest, raw_config=raw, config=config, config_text=text)
+
+
+def load_sweep(path: str | Path) -> SweepInput:
+    """Read a sweep directory: its summary and every run it lists."""
+    path = Path(path)
+    summary = read_parquet(path / SUMMARY, f"{path} has no {SUMMARY}")
+    if "run" not in summary.columns:
+        raise UserError(f"{path / SUMMARY} has no 'run' column; is it a sweep summary?")
+    if summary.height == 0:
+        raise UserError(f"{path / SUMMARY} lists no runs")
+    runs = []
+    for name in summary["run"].to_list():
+        run_dir = path / str(name)
+        if not run_dir.is_dir():
+            raise UserError(f"sweep {path}: run {name} listed in {SUMMARY} is missing; re-run the sweep to finish it")
+        runs.append(load_run(run_dir))
+    grid_keys = [c for c in summary.columns if c not in SUMMARY_FIXED and not c.startswith("t_to_")]
+    labels = sweep_labels(summary, grid_keys)
+    for run, label in zip(runs, labels):
+        run.label = label
+    return SweepInput(path=path, summary=summary, runs=runs, grid_keys=grid_keys)
+
+
+def short_key(key: str) -> str:
+    return SHORT_NAMES.get(key, key.split(".")[-1])
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float) and value.is_integer():
+        return str(int(value))
+    return str(value)
+
+
+def sweep_labels(summary: pl.DataFrame, grid_keys: list[str]) -> list[str]:
+    labels = []
+    for row in summary.iter_rows(named=True):
+        parts = [str(row["variant"])] if row.get("variant") else []
+        parts += [f"{short_key(k)}={_fmt(row[k])}" for k in grid_keys]
+        labels.append(", ".join(parts) if parts else "all runs")
+    return labels
+
+
+def flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested config tables as dotted keys."""
+    out: dict[str, Any] = {}
+    for key, value in data.items():
+        full = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten(value, full + "."))
+        else:
+            out[full] = value
+    return out
+
+
+def differing_keys(runs: list[Run]) -> list[str]:
+    """Config keys (dotted) whose value is not the same in every run, the seed aside, in config order."""
+    flats = [flatten(r.raw_config) for r in runs]
+    keys = list(dict.fromkeys(k for f in flats for k in f))
+    return [k for k in keys if k not in IGNORED_KEYS and len({json.dumps(f.get(k), sort_keys=True, default=str) for f in flats}) > 1]
+
+
+def _sort_value(value: Any) -> tuple[int, float, str]:
+    if isinstance(value, bool) or value is None:
+        return (1, 0.0, str(value))
+    if isinstance(value, (int, float)) and not (isinstance(value, float) and math.isnan(value)):
+        return (0, float(value), "")
+    return (1, 0.0, str(value))
+
+
+def label_runs(runs: list[Run]) -> list[str]:
+    """Give every run a variant label from the config keys that differ between runs (the seed aside):
+    the config ``name`` when it alone tells the groups apart, else ``key=value`` pairs. Returns the
+    variant labels in a natural order (numbers ascending)."""
+    keys = differing_keys(runs)
+    flats = [flatten(r.raw_config) for r in runs]
+    others = [k for k in keys if k != "name"]
+    by_name = "name" in keys and len({f.get("name") for f in flats}) == len({tuple(json.dumps(f.get(k), default=str) for k in keys) for f in flats})
+    if by_name or (keys and not others):
+        for run, f in zip(runs, flats):
+            run.label = str(f.get("name") or run.name)
+        order_keys = {r.label: (0, 0.0, r.label) for r in runs}
+        return sorted(dict.fromkeys(r.label for r in runs), key=lambda lab: order_keys[lab])
+    shorts = [short_key(k) for k in others]
+    names = [s if shorts.count(s) == 1 else k for s, k in zip(shorts, others)]
+    sort_of: dict[str, tuple] = {}
+    for run, f in zip(runs, flats):
+        run.label = ", ".join(f"{n}={_fmt(f.get(k))}" for n, k in zip(names, others)) if others else str(f.get("name") or "all runs")
+        sort_of[run.label] = tuple(_sort_value(f.get(k)) for k in others)
+    return sorted(dict.fromkeys(r.label for r in runs), key=lambda lab: sort_of[lab])
+
+
+def classify(paths: list[str | Path]) -> tuple[str, list[Run], SweepInput | None]:
+    """``("run", [run], None)``, ``("runs", runs, None)`` or ``("sweep", runs, sweep)`` for the paths
+    given to ``asyncevo report``."""
+    if not paths:
+        raise UserError("give a run directory, several run directories or a sweep directory")
+    paths = [Path(p) for p in paths]
+    for p in paths:
+        if not p.exists():
+            raise UserError(f"{p} does not exist")
+        if not p.is_dir():
+            raise UserError(f"{p} is not a directory (give a run directory or a sweep directory)")
+        if not is_run_dir(p) and not is_sweep_dir(p):
+            raise UserError(f"{p} is neither a run directory (manifest.json) nor a sweep directory (summary.parquet)")
+    sweeps = [p for p in paths if is_sweep_dir(p) and not is_run_dir(p)]
+    if sweeps:
+        if len(paths) > 1:
+            raise UserError(f"give one sweep directory on its own ({sweeps[0]} is a sweep, with {len(paths) - 1} other path(s))")
+        sweep = load_sweep(sweeps[0])
+        return "sweep", sweep.runs, sweep
+    runs = [load_run(p) for p in paths]
+    resolved = [r.path.resolve() for r in runs]
+    if len(set(resolved)) != len(resolved):
+        raise UserError("the same run directory is given twice")
+    if len(runs) == 1:
+        runs[0].label = runs[0].config.name or runs[0].name
+        return "run", runs, None
+    label_runs(runs)
+    return "runs", runs, None
+
+
+def variant_order(runs: list[Run], sweep: SweepInput | None = None) -> list[str]:
+    """Variant labels in display order (a sweep's own order; else as :func:`label_runs` sorted them)."""
+    if sweep is not None:
+        return list(dict.fromkeys(r.label for r in runs))
+    return label_runs(runs) if len(runs) > 1 else [runs[0].label]

@@ -1,0 +1,120 @@
+"""The report of one run: evolution curves, the virtual cluster, the top robots, the run's records."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import polars as pl
+
+from asyncevo.report import metrics
+from asyncevo.report.figures import time_unit
+from asyncevo.report.html import Html, Section, pre_block, table_html
+from asyncevo.report.inputs import Run
+from asyncevo.report.robot_figures import gallery_figure, trajectories_figure
+from asyncevo.report.run_figures import (
+    bias_figure,
+    gantt_figure,
+    learner_growth_figure,
+    morph_variance_figure,
+    pool_fitness_figure,
+    pool_fitness_time_figure,
+    waiting_figure,
+)
+from asyncevo.task import Arena, load_arena
+
+
+def run_arena(run: Run) -> Arena | None:
+    """The run's arena (a packaged name, or a TOML path as given or relative to the run directory)."""
+    name = run.config.task.arena
+    for candidate in (name, str(run.path / name)):
+        try:
+            return load_arena(candidate)
+        except (ValueError, OSError):
+            continue
+    return None
+
+
+def run_summary_rows(run: Run) -> list[list[object]]:
+    """Headline numbers of a run as (what, value) rows."""
+    robots, pool, ev, unf, traj = (run.table(t) for t in ("robots", "pool", "evaluations", "unfinished", "trajectories"))
+    stats = metrics.pool_stats(pool, robots, run.n_sync)
+    top = metrics.top_summary(robots, traj)
+    wait = metrics.waiting_summary(ev)
+    bias = metrics.evaluation_time_bias(robots, pool, run.n_sync)
+    span = metrics.makespan(ev)
+    cfg = run.config
+    final = float(stats["mean_fitness"][-1]) if stats.height else float("nan")
+    return [
+        ["variant", f"P = {cfg.evolution.pool_size}, N = {run.n_sync}, removal {cfg.evolution.removal}, objective {cfg.evolution.objective}"],
+        ["cluster", f"M = {run.cores} virtual cores, dispatch {cfg.cluster.dispatch}, cost model {cfg.cost.model}"],
+        ["task", f"evaluator {cfg.task.evaluator}, arena {cfg.task.arena}, {cfg.task.duration:g} s per evaluation"],
+        ["robots entered the parents' pool", metrics.entered(robots).height],
+        ["robots born", robots.height],
+        ["evaluations", ev.height],
+        ["pool updates", stats.height],
+        ["final pool mean fitness", final],
+        ["best fitness", float(robots["fitness"].max()) if robots.height and robots["fitness"].max() is not None else float("nan")],
+        [f"top {metrics.TOP_K}: mean fitness", top["top_fitness"]],
+        [f"top {metrics.TOP_K}: morphological variance", top["top_morph_variance"]],
+        [f"top {metrics.TOP_K}: behavioural variance (m)", top["top_behaviour_variance"]],
+        ["final pool morphological variance", float(stats["morph_variance"][-1]) if stats.height else float("nan")],
+        ["virtual makespan (s)", span],
+        ["virtual makespan (h)", span / 3600.0],
+        ["mean core utilisation (%)", metrics.mean_utilisation(ev, unf, run.cores) * 100.0],
+        ["mean / max waiting time (virtual s)", f"{wait['wait_mean_s']:.3g} / {wait['wait_max_s']:.3g}"],
+        ["evaluation-time bias ratio (parents / entrants)", bias["bias_ratio"]],
+        ["real wall-clock of the run (s)", float(run.manifest.get("wall_clock_s", float("nan")))],
+    ]
+
+
+def top_table(robots: pl.DataFrame) -> str:
+    top = metrics.top_robots(robots).with_columns(metrics.LEARN_TIME, metrics.MORPH_VALUE)
+    rows = [
+        [rank, r["robot_id"], r["fitness"], r["pool_index"], r["n_evals"], r["learn_time"], r["n_wheels"], r["n_sensors"], r["n_legs"], r["n_casters"],
+         f"{r['width']} x {r['depth']} x {r['height']}", r["n_voxels"], r["morph_value"], r["stop_reason"]]
+        for rank, r in enumerate(top.iter_rows(named=True), start=1)
+    ]
+    cols = ["rank", "robot", "fitness", "pool index", "evaluations", "learning time (virtual s)", "wheels", "sensors", "legs", "casters",
+            "chassis w x d x h (voxels)", "voxels", "morph value", "stop"]
+    return table_html(cols, rows, text_columns=0)
+
+
+def run_sections(run: Run) -> list[Section]:
+    """Every section of a one-run report."""
+    robots, pool, ev, unf, traj = (run.table(t) for t in ("robots", "pool", "evaluations", "unfinished", "trajectories"))
+    stats = metrics.pool_stats(pool, robots, run.n_sync)
+    unit = time_unit(max(metrics.makespan(ev), float(stats["time"].max() or 0.0) if stats.height else 0.0))
+    pool_size = run.config.evolution.pool_size
+    evolution = Section("evolution", "Evolution", [
+        pool_fitness_figure(stats, run.n_sync, pool_size),
+        pool_fitness_time_figure(stats, unit),
+        morph_variance_figure(stats),
+    ], intro="How the parents' pool improves and diversifies as robots finish learning and the pool is updated.")
+    cluster = Section("cluster", "Virtual cluster", [
+        gantt_figure(ev, unf, run.cores, unit),
+        learner_growth_figure(ev, unf, robots, run.cores, unit),
+        waiting_figure(ev, unit),
+    ], intro="Where the virtual cores spent their time: each evaluation's place on the cluster, the demand the learners created and how long it waited.")
+    robots_section = Section("robots", f"Top {metrics.TOP_K} robots", [
+        Html(top_table(robots)),
+        trajectories_figure(robots, traj, run_arena(run)),
+        gallery_figure(robots),
+    ], intro=f"The {metrics.TOP_K} fittest robots that entered the parents' pool during the run.")
+    bias = Section("bias", "Evaluation-time bias", [bias_figure(robots, stats, pool, run.n_sync)],
+                   intro="In an asynchronous EA, individuals that are evaluated faster can reproduce more often; here the question is asked of learning time.")
+    records = Section("records", "Run records", [
+        Html(table_html(["what", "value"], run_summary_rows(run), text_columns=2)),
+        Html(pre_block("config.toml (resolved)", run.config_text, open_=False)),
+        Html(pre_block("manifest.json", json.dumps(run.manifest, indent=2, sort_keys=True), open_=False)),
+    ])
+    return [evolution, cluster, robots_section, bias, records]
+
+
+def run_title(run: Run) -> tuple[str, list[str]]:
+    cfg = run.config
+    title = f"asyncevo run report: {cfg.name or run.name} (seed {cfg.seed})"
+    lines = [f"{Path(run.path).resolve()}",
+             f"P = {cfg.evolution.pool_size}, N = {run.n_sync}, removal {cfg.evolution.removal}, objective {cfg.evolution.objective}; "
+             f"M = {run.cores} virtual cores; evaluator {cfg.task.evaluator}"]
+    return title, lines

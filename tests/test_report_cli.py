@@ -1,0 +1,166 @@
+"""``asyncevo report``: what it decides from its input, the page it writes, one-line errors."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import polars as pl
+import pytest
+from plotly.offline import get_plotlyjs
+from test_report_data import copy_run, report_data
+
+from asyncevo.cli import main
+from asyncevo.errors import UserError
+from asyncevo.report import write_report, write_run_report
+from asyncevo.report.inputs import classify, label_runs, load_run
+
+MAX_MB = 8.0
+
+
+@pytest.fixture(scope="module")
+def data():
+    return report_data()
+
+
+def figure_ids(text: str) -> list[str]:
+    return re.findall(r'<script type="application/json" data-figure="([^"]+)">', text)
+
+
+def check_page(path: Path) -> str:
+    text = path.read_text(encoding="utf-8")
+    assert text.startswith("<!DOCTYPE html>")
+    head = get_plotlyjs()[:200]
+    assert text.count(head) == 1, "plotly.js is embedded exactly once"
+    rest = text.replace(get_plotlyjs(), "")
+    assert "<script src" not in rest and "<link" not in rest, "nothing is loaded from elsewhere"
+    assert not re.search(r"https?://", rest), "no URL outside plotly.js itself"
+    assert path.stat().st_size < MAX_MB * 1e6
+    ids = figure_ids(text)
+    assert len(ids) == len(set(ids)) and ids
+    for fid in ids:
+        assert f'id="{fid}"' in text
+    assert text.count("<figcaption>") == len(ids)
+    return text
+
+
+def test_one_run(data, tmp_path, capsys):
+    out = tmp_path / "r.html"
+    assert main(["report", str(data.run_async), "--out", str(out)]) == 0
+    assert "report of the run written" in capsys.readouterr().out
+    text = check_page(out)
+    ids = figure_ids(text)
+    for key in ("pool-fitness", "pool-fitness-time", "morph-variance", "gantt", "learner-growth", "waiting", "trajectories", "gallery", "bias"):
+        assert f"fig-{key}" in ids
+    assert "config.toml (resolved)" in text and "manifest.json" in text
+    assert 'evaluator = &quot;trivial&quot;' in text
+
+
+def test_write_run_report_defaults_to_the_run_directory(data, tmp_path):
+    run = copy_run(data.run_sync, tmp_path / "sync")
+    out = write_run_report(run)
+    assert out == run / "report.html"
+    check_page(out)
+    assert write_run_report(run, tmp_path / "elsewhere.html") == tmp_path / "elsewhere.html"
+
+
+def test_several_runs_are_grouped_by_their_differences(data, tmp_path):
+    out, kind = write_report([data.run_async, data.run_sync, data.run_async_2], tmp_path / "m.html")
+    assert kind == "runs"
+    text = check_page(out)
+    ids = figure_ids(text)
+    for key in ("variant-fitness", "variant-fitness-time", "variant-morph", "boxes", "fitness-time-per-n", "gallery"):
+        assert f"fig-{key}" in ids
+    assert "fig-heat-fitness" not in ids  # only N varies
+    assert "Mann-Whitney" in text and "A12" in text
+    runs = [load_run(p) for p in (data.run_async, data.run_sync, data.run_async_2)]
+    assert label_runs(runs) == ["N=1", "N=6"]
+    assert [r.label for r in runs] == ["N=1", "N=6", "N=1"]
+
+
+def test_runs_that_differ_only_by_seed_are_one_variant(data):
+    runs = [load_run(data.run_async), load_run(data.run_async_2)]
+    assert label_runs(runs) == ["quickstart"]
+
+
+def test_sweep_gets_heatmaps(data, tmp_path):
+    out, kind = write_report([data.sweep], tmp_path / "s.html")
+    assert kind == "sweep"
+    text = check_page(out)
+    ids = figure_ids(text)
+    for key in ("heat-fitness", "heat-time", "heat-util", "fitness-time-per-n", "boxes"):
+        assert f"fig-{key}" in ids
+    kind, runs, sweep = classify([data.sweep])
+    assert {r.label for r in runs} == {"N=1, M=4", "N=1, M=8", "N=6, M=4", "N=6, M=8"}
+    assert sweep is not None and sweep.grid_keys == ["evolution.n_sync", "cluster.cores"]
+    # heatmap cells: N rows x M columns, median of the final fitness over the two seeds
+    spec = json.loads(re.search(r'data-figure="fig-heat-fitness">(.*?)</script>', text).group(1))
+    assert spec["data"][0]["type"] == "heatmap"
+    assert spec["data"][0]["x"] == ["4", "8"] and spec["data"][0]["y"] == ["1", "6"]
+
+
+def test_sweep_default_out(data, tmp_path):
+    sweep = tmp_path / "sweep"
+    import shutil
+
+    shutil.copytree(data.sweep, sweep)
+    assert main(["report", str(sweep)]) == 0
+    assert (sweep / "report.html").is_file()
+
+
+def one_line_error(capsys, argv: list[str], message: str) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert message in err, err
+
+
+def test_neither_run_nor_sweep(tmp_path, capsys):
+    one_line_error(capsys, ["report", str(tmp_path)], "neither a run directory")
+    one_line_error(capsys, ["report", str(tmp_path / "missing")], "does not exist")
+    (tmp_path / "f.txt").write_text("x")
+    one_line_error(capsys, ["report", str(tmp_path / "f.txt")], "is not a directory")
+
+
+def test_incomplete_run(data, tmp_path, capsys):
+    run = copy_run(data.run_async, tmp_path / "r")
+    manifest = json.loads((run / "manifest.json").read_text())
+    manifest["status"] = "running"
+    (run / "manifest.json").write_text(json.dumps(manifest))
+    one_line_error(capsys, ["report", str(run)], "is not a complete run (status 'running')")
+    (run / "manifest.json").write_text("{not json")
+    one_line_error(capsys, ["report", str(run)], "not valid JSON")
+
+
+def test_missing_or_damaged_parquet(data, tmp_path, capsys):
+    run = copy_run(data.run_async, tmp_path / "r")
+    (run / "pool.parquet").unlink()
+    one_line_error(capsys, ["report", str(run)], "has no pool.parquet")
+    run2 = copy_run(data.run_async, tmp_path / "r2")
+    (run2 / "robots.parquet").write_bytes(b"not a parquet file")
+    one_line_error(capsys, ["report", str(run2)], "is not a readable parquet file")
+    run3 = copy_run(data.run_async, tmp_path / "r3")
+    pl.read_parquet(run3 / "pool.parquet").drop("time").write_parquet(run3 / "pool.parquet")
+    one_line_error(capsys, ["report", str(run3)], "has no column time")
+
+
+def test_bad_sweeps(data, tmp_path, capsys):
+    import shutil
+
+    sweep = tmp_path / "s"
+    shutil.copytree(data.sweep, sweep)
+    victim = pl.read_parquet(sweep / "summary.parquet")["run"][0]
+    shutil.rmtree(sweep / victim)
+    one_line_error(capsys, ["report", str(sweep)], f"run {victim} listed in summary.parquet is missing")
+    (sweep / "summary.parquet").write_bytes(b"garbage")
+    one_line_error(capsys, ["report", str(sweep)], "is not a readable parquet file")
+    one_line_error(capsys, ["report", str(data.sweep), str(data.run_async)], "give one sweep directory on its own")
+
+
+def test_bad_out_and_duplicates(data, tmp_path, capsys):
+    one_line_error(capsys, ["report", str(data.run_async), "--out", str(tmp_path / "r.txt")], "expected a file name ending in .html")
+    one_line_error(capsys, ["report", str(data.run_async), "--out", str(tmp_path / "no" / "r.html")], "does not exist")
+    one_line_error(capsys, ["report", str(data.run_async), str(data.run_async), "--out", str(tmp_path / "r.html")], "given twice")
+    with pytest.raises(UserError):
+        write_run_report(tmp_path)
