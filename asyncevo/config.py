@@ -89,8 +89,9 @@ class ClusterConfig:
 @dataclass(frozen=True)
 class CostConfig:
     model: str = _f("sim_time", _choice("sim_time", "lognormal", "fixed", "measured", "trace"), "virtual duration of an evaluation")
-    setup_s: float = _f(0.5, _at_least(0.0), "sim_time: seconds of set-up per evaluation")
-    s_per_sim_s: float = _f(0.005, _at_least(0.0), "sim_time: virtual seconds per simulated second (calibrated by the pybullet bench)")
+    # defaults: `asyncevo bench pybullet` (calibrated_setup_s, calibrated_s_per_sim_s) on the reference 2-core machine
+    setup_s: float = _f(0.04, _at_least(0.0), "sim_time: seconds of set-up per evaluation (connect, build, settle)")
+    s_per_sim_s: float = _f(0.0043, _at_least(0.0), "sim_time: virtual seconds per simulated second (calibrated by the pybullet bench)")
     mean_s: float = _f(0.8, _positive, "lognormal: mean duration in seconds")
     sigma: float = _f(0.3, _at_least(0.0), "lognormal: sigma of the underlying normal")
     duration_s: float = _f(0.8, _positive, "fixed: seconds per evaluation")

@@ -17,7 +17,9 @@ def run(quick: bool) -> dict[str, float]:
 
     Figures: ``median_s_per_eval`` (wall-clock s per evaluation, connect/build/settle included),
     ``p90_s_per_eval``, ``median_cpu_s_per_eval`` (process CPU time: less sensitive to a shared machine),
-    ``steps_per_s`` (physics steps per wall-clock second over all evaluations), ``moved_share``.
+    ``steps_per_s`` (physics steps per wall-clock second over all evaluations), ``moved_share``, and
+    ``calibrated_setup_s`` / ``calibrated_s_per_sim_s``: the ``sim_time`` cost model's two constants
+    (the defaults in ``asyncevo.config.CostConfig`` come from this benchmark).
     """
     n = 6 if quick else 30
     task = TaskSettings(stop_if_still_after=60.0)
@@ -33,8 +35,21 @@ def run(quick: bool) -> dict[str, float]:
         cpu.append(time.process_time() - c0)
         steps += result.steps
         moved += result.moved
+    # calibration of the sim_time cost model: the same robots for 5 simulated seconds give the set-up
+    # cost (connect, build, settle) by linear extrapolation; the slope is the cost per simulated second
+    short_task = TaskSettings(duration=5.0, stop_if_still_after=60.0)
+    short = []
+    for i, plan in enumerate(bodies):
+        request = EvalRequest(plan, random_controllers(plan, 1, "pybullet", i)[0], seed=i, task=short_task)
+        t0 = time.perf_counter()
+        evaluator.evaluate(request)
+        short.append(time.perf_counter() - t0)
+    slope = (float(np.median(wall)) - float(np.median(short))) / (task.duration - short_task.duration)
+    setup = max(float(np.median(short)) - slope * short_task.duration, 0.0)
     return {
         "median_s_per_eval": float(np.median(wall)),
+        "calibrated_setup_s": setup,
+        "calibrated_s_per_sim_s": slope,
         "p90_s_per_eval": float(np.percentile(wall, 90)),
         "median_cpu_s_per_eval": float(np.median(cpu)),
         "steps_per_s": steps / float(np.sum(wall)),

@@ -17,6 +17,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE", help="override a config key, e.g. --set cluster.cores=32 (repeatable)")
     add_executor_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--no-report", action="store_true", help="do not write RUN/report.html at the end")
     p.add_argument("--flush-rows", type=int, default=2000, metavar="N", help="write a records segment (a checkpoint) every N rows of a table (default 2000; also every 10 s)")
 
 
@@ -41,4 +42,8 @@ def run(args: argparse.Namespace) -> int:
         f"virtual makespan {counts['virtual_makespan_s'] / 3600:.2f} h, "
         f"mean core utilisation {counts['mean_core_utilisation']:.1%})"
     )
+    if not args.no_report:
+        from asyncevo.report import write_run_report
+
+        print(f"report: {write_run_report(out)}")
     return 0

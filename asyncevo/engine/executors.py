@@ -45,7 +45,7 @@ def evaluate_group(evaluator: Any, requests: list[EvalRequest]) -> list[tuple[Ev
 
 
 class _Lazy:
-    """A handle whose group is computed on first use (inline executor)."""
+    """A handle whose request is computed on first use (inline executor)."""
 
     __slots__ = ("_group", "_index")
 
@@ -57,20 +57,24 @@ class _Lazy:
 
 
 class _LazyGroup:
-    __slots__ = ("_evaluator", "_requests", "_results")
+    __slots__ = ("_owner", "requests", "_results")
 
-    def __init__(self, evaluator: Any, requests: list[EvalRequest]) -> None:
-        self._evaluator, self._requests, self._results = evaluator, requests, None
+    def __init__(self, owner: "InlineExecutor", requests: list[EvalRequest]) -> None:
+        self._owner, self.requests, self._results = owner, requests, None
 
     def results(self) -> list[tuple[EvalResult, float]]:
         if self._results is None:
-            self._results = evaluate_group(self._evaluator, self._requests)
-            self._requests = []
-        return self._results
+            self._owner._compute(self)
+        return self._results  # type: ignore[return-value]
+
+    def set(self, results: list[tuple[EvalResult, float]]) -> None:
+        self._results, self.requests = results, []
 
 
 class InlineExecutor:
-    """Evaluates in this process when a virtual core takes the evaluation."""
+    """Evaluates in this process when a virtual core takes the evaluation. A batching evaluator
+    (``batch_size > 1``) then computes the needed group together with other pending groups, up to
+    ``batch_size`` requests, so its numpy batches span many learners."""
 
     name = "inline"
 
@@ -78,16 +82,36 @@ class InlineExecutor:
         self.evaluator = make_evaluator()
         self.batch_size = int(getattr(self.evaluator, "batch_size", 1))
         self.workers = 1
+        self.failures: list[dict[str, Any]] = []
+        self._waiting: dict[int, _LazyGroup] = {}  # insertion-ordered: oldest first
 
     def submit(self, requests: list[EvalRequest]) -> list[Any]:
-        handles = []
-        for start in range(0, len(requests), self.batch_size):
-            group = _LazyGroup(self.evaluator, requests[start : start + self.batch_size])
-            handles.extend(_Lazy(group, i) for i in range(len(requests[start : start + self.batch_size])))
+        handles: list[Any] = []
+        step = self.batch_size if self.batch_size > 1 else 1
+        for start in range(0, len(requests), step):
+            group = _LazyGroup(self, requests[start : start + step])
+            self._waiting[id(group)] = group
+            handles.extend(_Lazy(group, i) for i in range(len(group.requests)))
         return handles
 
+    def _compute(self, needed: _LazyGroup) -> None:
+        groups = [self._waiting.pop(id(needed))]
+        size = len(needed.requests)
+        if self.batch_size > 1:
+            for key in list(self._waiting):
+                group = self._waiting[key]
+                if size + len(group.requests) > self.batch_size:
+                    break
+                groups.append(self._waiting.pop(key))
+                size += len(group.requests)
+        results = evaluate_group(self.evaluator, [r for g in groups for r in g.requests])
+        start = 0
+        for group in groups:
+            group.set(results[start : start + len(group.requests)])
+            start += len(group.requests)
+
     def close(self) -> None:
-        pass
+        self._waiting.clear()
 
     def __enter__(self) -> "InlineExecutor":
         return self
@@ -134,7 +158,7 @@ class ProcessExecutor:
         probe = make_evaluator()
         self.batch_size = int(batch_size or getattr(probe, "batch_size", 1))
         del probe
-        self._pool = WorkerPool(make_evaluator, workers, retries=retries, timeout_s=timeout_s)
+        self._pool = WorkerPool(make_evaluator, workers, retries=retries, timeout_s=timeout_s, max_batch=self.batch_size)
 
     @property
     def failures(self) -> list[dict[str, Any]]:

@@ -9,7 +9,9 @@ results, and handles faults:
 - a chunk that runs longer than ``timeout_s`` real seconds: its worker is killed and replaced, the
   chunk retried.
 
-A chunk is tried at most ``1 + retries`` times; after that its handles raise :class:`EvaluationFailed`
+For a batching evaluator (``max_batch > 1``) an idle worker gets several pending chunks at once (up to
+``max_batch`` requests, a fair share of what waits), so that e.g. the kinematic model's numpy batches
+span many learners' generations; a chunk that failed once is retried on its own. A chunk is tried at most ``1 + retries`` times; after that its handles raise :class:`EvaluationFailed`
 with every reason. Every failure is kept in ``failures`` (the manifest records them). Results depend
 only on the requests, so a retry gives the result the first attempt would have given.
 """
@@ -76,7 +78,7 @@ class _Worker:
         self.process = ctx.Process(target=_worker_main, args=(child, make_evaluator), daemon=True, name=f"asyncevo-worker-{index}")
         self.process.start()
         child.close()
-        self.task: _Task | None = None
+        self.tasks: list[_Task] = []  # what it is evaluating now (several tasks when coalesced)
         self.started = 0.0
         self.ready = False  # the evaluator is built; the real-time limit counts from here
         self.dead = False  # given up on: never restarted
@@ -97,6 +99,7 @@ class WorkerPool:
         workers: int,
         retries: int = 2,
         timeout_s: float | None = None,
+        max_batch: int = 1,
     ) -> None:
         if workers < 1:
             raise ValueError(f"a worker pool needs at least one worker, got {workers}")
@@ -104,8 +107,9 @@ class WorkerPool:
         self._make = make_evaluator
         self.retries = retries
         self.timeout_s = timeout_s
+        self.max_batch = max(1, int(max_batch))
         self.failures: list[dict[str, Any]] = []
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()
         self._pending: deque[_Task] = deque()
         self._next_id = 0
         self._closed = False
@@ -155,10 +159,12 @@ class WorkerPool:
             with self._lock:
                 if self._closed:
                     return
-                for w in self._workers:
-                    if w.ready and w.task is None and self._pending:
-                        self._start(w, self._pending.popleft())
-            busy = [w for w in self._workers if w.task is not None]
+                idle = [w for w in self._workers if w.ready and not w.tasks]
+                for i, w in enumerate(idle):
+                    if not self._pending:
+                        break
+                    self._start(w, self._take(len(idle) - i))
+            busy = [w for w in self._workers if w.tasks]
             starting = [w for w in self._workers if not w.ready and not w.dead]
             waitables: list[Any] = [self._wake_r] + [w.conn for w in busy + starting] + [w.process.sentinel for w in busy + starting]
             timeout = None
@@ -203,12 +209,31 @@ class WorkerPool:
             return
         self._workers[worker.index] = _Worker(self._ctx, self._make, worker.index)
 
-    def _start(self, worker: _Worker, task: _Task) -> None:
-        task.attempts += 1
-        worker.task = task
+    def _take(self, idle_workers: int) -> list[_Task]:
+        """Pending tasks for one idle worker. A batching evaluator gets first-attempt tasks coalesced,
+        up to ``max_batch`` requests and a fair share of what is pending; a retried task goes alone,
+        so a failing request never costs its neighbours an attempt. Caller holds the lock."""
+        first = self._pending.popleft()
+        taken = [first]
+        if self.max_batch == 1 or first.attempts:
+            return taken
+        waiting = len(first.requests) + sum(len(t.requests) for t in self._pending)
+        share = max(len(first.requests), min(self.max_batch, -(-waiting // idle_workers)))
+        size = len(first.requests)
+        while self._pending and not self._pending[0].attempts and size + len(self._pending[0].requests) <= share:
+            task = self._pending.popleft()
+            taken.append(task)
+            size += len(task.requests)
+        return taken
+
+    def _start(self, worker: _Worker, tasks: list[_Task]) -> None:
+        for task in tasks:
+            task.attempts += 1
+        worker.tasks = tasks
         worker.started = time.monotonic()
+        requests = [r for task in tasks for r in task.requests]
         try:
-            worker.conn.send((task.task_id, task.requests))
+            worker.conn.send((tasks[0].task_id, requests))
         except (BrokenPipeError, OSError):
             self._fail(worker, f"worker {worker.index} could not be reached")
 
@@ -218,20 +243,22 @@ class WorkerPool:
         except (EOFError, OSError):
             self._fail(worker, f"worker {worker.index} died (exit code {worker.process.exitcode})")
             return
-        task = worker.task
-        worker.task = None
-        assert task is not None and task.task_id == task_id
+        tasks, worker.tasks = worker.tasks, []
+        assert tasks and tasks[0].task_id == task_id
         if ok:
-            task.future.set_result(payload)
+            start = 0
+            for task in tasks:
+                task.future.set_result(payload[start : start + len(task.requests)])
+                start += len(task.requests)
         else:
-            self._retry(task, payload)
+            for task in reversed(tasks):
+                self._retry(task, payload)
 
     def _fail(self, worker: _Worker, reason: str) -> None:
-        task = worker.task
-        worker.task = None
+        tasks, worker.tasks = worker.tasks, []
         worker.kill()
         self._workers[worker.index] = _Worker(self._ctx, self._make, worker.index)
-        if task is not None:
+        for task in reversed(tasks):
             self._retry(task, reason)
 
     def _retry(self, task: _Task, reason: str) -> None:
