@@ -107,8 +107,9 @@ class InlineExecutor:
         results = evaluate_group(self.evaluator, [r for g in groups for r in g.requests])
         start = 0
         for group in groups:
-            group.set(results[start : start + len(group.requests)])
-            start += len(group.requests)
+            size = len(group.requests)
+            group.set(results[start : start + size])
+            start += size
 
     def close(self) -> None:
         self._waiting.clear()
