@@ -45,6 +45,18 @@ class _Task:
     reasons: list[str] = field(default_factory=list)
 
 
+def note_failure(task: _Task, reason: str, failures: list[dict[str, Any]], retries: int) -> bool:
+    """Record a failed attempt of ``task``; True if it may be retried, else its future gets
+    :class:`EvaluationFailed` listing every reason."""
+    ids = [r.eval_id for r in task.requests]
+    task.reasons.append(reason)
+    failures.append({"eval_ids": ids, "attempt": task.attempts, "reason": reason})
+    if task.attempts > retries:
+        task.future.set_exception(EvaluationFailed(f"evaluation(s) {ids} failed {task.attempts} time(s): {'; '.join(task.reasons)}"))
+        return False
+    return True
+
+
 def _worker_main(conn: Connection, make_evaluator: Callable[[], Any]) -> None:
     from asyncevo.engine.executors import evaluate_group
 
@@ -262,13 +274,6 @@ class WorkerPool:
             self._retry(task, reason)
 
     def _retry(self, task: _Task, reason: str) -> None:
-        ids = [r.eval_id for r in task.requests]
-        task.reasons.append(reason)
-        self.failures.append({"eval_ids": ids, "attempt": task.attempts, "reason": reason})
-        if task.attempts > self.retries:
-            task.future.set_exception(
-                EvaluationFailed(f"evaluation(s) {ids} failed {task.attempts} time(s): {'; '.join(task.reasons)}")
-            )
-            return
-        with self._lock:
-            self._pending.appendleft(task)
+        if note_failure(task, reason, self.failures, self.retries):
+            with self._lock:
+                self._pending.appendleft(task)

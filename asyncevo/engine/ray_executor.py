@@ -21,7 +21,8 @@ from collections.abc import Callable
 from concurrent.futures import Future
 from typing import Any
 
-from asyncevo.engine.pool import EvaluationFailed, _Task
+from asyncevo.engine.executors import _FromFuture
+from asyncevo.engine.pool import _Task, note_failure
 from asyncevo.errors import UserError
 from asyncevo.evaluators.protocol import EvalRequest
 
@@ -63,16 +64,6 @@ class _Evaluating:
 
     def pid(self) -> int:
         return os.getpid()
-
-
-class _FromFuture:
-    __slots__ = ("_future", "_index")
-
-    def __init__(self, future: Future, index: int) -> None:
-        self._future, self._index = future, index
-
-    def result(self) -> Any:
-        return self._future.result()[self._index]
 
 
 class RayExecutor:
@@ -169,14 +160,9 @@ class RayExecutor:
             self._idle.append(index)
 
     def _retry(self, task: _Task, reason: str) -> None:
-        ids = [r.eval_id for r in task.requests]
-        task.reasons.append(reason)
-        self.failures.append({"eval_ids": ids, "attempt": task.attempts, "reason": reason})
-        if task.attempts > self.retries:
-            task.future.set_exception(EvaluationFailed(f"evaluation(s) {ids} failed {task.attempts} time(s): {'; '.join(task.reasons)}"))
-            return
-        with self._lock:
-            self._pending.appendleft(task)
+        if note_failure(task, reason, self.failures, self.retries):
+            with self._lock:
+                self._pending.appendleft(task)
 
     def actor_pids(self) -> list[int]:
         """Process ids of the actors (for fault-injection tests)."""
