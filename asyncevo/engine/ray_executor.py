@@ -91,7 +91,9 @@ class RayExecutor:
         self._make = make_evaluator
         self._actor_cls = self.ray.remote(num_cpus=1, max_restarts=0)(_Evaluating)
         self._actors = [self._new_actor() for _ in range(self.workers)]
+        self.ray.get([a.pid.remote() for a in self._actors])  # built and warm: the time limit starts now
         self._busy: dict[Any, tuple[int, _Task, float]] = {}  # object ref -> (actor index, task, start)
+        self._starting: dict[Any, int] = {}  # readiness ref of a replacement actor -> its index
         self._idle = deque(range(self.workers))
         self._pending: deque[_Task] = deque()
         self._lock = threading.Lock()
@@ -126,12 +128,21 @@ class RayExecutor:
                     task.attempts += 1
                     ref = self._actors[index].evaluate.remote(task.requests)
                     self._busy[ref] = (index, task, time.monotonic())
-            if not self._busy:
+            if not self._busy and not self._starting:
                 self._wake.wait(timeout=0.5)
                 self._wake.clear()
                 continue
-            ready, _ = ray.wait(list(self._busy), num_returns=1, timeout=0.2)
+            ready, _ = ray.wait(list(self._busy) + list(self._starting), num_returns=1, timeout=0.2)
             for ref in ready:
+                if ref in self._starting:
+                    index = self._starting.pop(ref)
+                    try:
+                        ray.get(ref)
+                        with self._lock:
+                            self._idle.append(index)
+                    except ray.exceptions.RayError:
+                        self._replace(index)
+                    continue
                 index, task, _ = self._busy.pop(ref)
                 try:
                     task.future.set_result(ray.get(ref))
@@ -155,9 +166,9 @@ class RayExecutor:
                         self._retry(task, f"evaluation exceeded the real-time limit of {self.timeout_s:g} s")
 
     def _replace(self, index: int) -> None:
+        """A fresh actor in place of a dead or killed one; it takes work once it is built."""
         self._actors[index] = self._new_actor()
-        with self._lock:
-            self._idle.append(index)
+        self._starting[self._actors[index].pid.remote()] = index
 
     def _retry(self, task: _Task, reason: str) -> None:
         if note_failure(task, reason, self.failures, self.retries):
