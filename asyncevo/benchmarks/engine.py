@@ -1,8 +1,11 @@
 """``engine`` benchmark: microseconds of engine overhead per evaluation (M = 64, P = 25).
 
-The evaluator returns one precomputed result and the learner is random search, so nearly all the
-time measured is the engine's: SimPy events, the ready queue, dispatch, the evolution policy's
-updates (decoding children included) and, for ``with_store``, building and writing the records.
+The evaluator returns one precomputed result and the learner is random search. The time of a whole
+run is split, per evaluation, into the learner's ask/tell (``learner_us_per_eval``), the evolution
+policy's pool updates — mating, mutating and decoding children — (``policy_us_per_eval``) and the rest,
+the engine's own work: SimPy events, ready queue, dispatch, cost model, executor hand-off and, for
+``overhead_us_per_eval``, building and writing the records (``..._no_store`` without a run store).
+``total_us_per_eval`` is everything.
 """
 
 from __future__ import annotations
@@ -15,7 +18,9 @@ import numpy as np
 
 from asyncevo.config import config_from_dict, to_toml
 from asyncevo.engine import Engine, InlineExecutor
-from asyncevo.engine.trivial import TrivialEvaluator, trivial_factory
+from asyncevo.engine.trivial import TrivialEvaluator, TrivialLearner
+from asyncevo.evolution import EvolutionPolicy
+from asyncevo.seeding import SeedTree
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult, TaskSettings
 from asyncevo.record import RunStore
 
@@ -36,7 +41,44 @@ class ConstantEvaluator:
         return [self._result] * len(requests)
 
 
-def _once(robots: int, store_dir: Path | None) -> tuple[float, int]:
+class _Clock:
+    """Accumulates the real time spent inside wrapped calls."""
+
+    def __init__(self) -> None:
+        self.spent = 0.0
+
+    def wrap(self, fn):
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.spent += time.perf_counter() - t0
+
+        return timed
+
+
+class _TimedLearner(TrivialLearner):
+    clock = _Clock()
+
+    def ask(self):
+        return self.clock.wrap(super().ask)()
+
+    def tell(self, candidate_id, result):
+        return self.clock.wrap(super().tell)(candidate_id, result)
+
+
+def _timed_factory(budget: int, population: int):
+    from asyncevo.control import n_params
+
+    def make(robot, start, tree):
+        return _TimedLearner(n_params(*robot.plan.controller_shape), tree, budget=budget, population=population)
+
+    return make
+
+
+def _once(robots: int, store_dir: Path | None) -> tuple[float, int, float, float]:
+    """(seconds, evaluations, policy seconds, learner seconds) of one run."""
     config = config_from_dict(
         {
             "seed": 1,
@@ -51,29 +93,40 @@ def _once(robots: int, store_dir: Path | None) -> tuple[float, int]:
     if store_dir is not None:
         store = RunStore(store_dir)
         store.create(to_toml(config.to_dict()), seed=1, deterministic=True)
+    policy_clock = _Clock()
+    policy = EvolutionPolicy(config.evolution, SeedTree(config.seed))
+    policy.finished = policy_clock.wrap(policy.finished)  # type: ignore[method-assign]
+    policy.initial_population = policy_clock.wrap(policy.initial_population)  # type: ignore[method-assign]
+    _TimedLearner.clock = _Clock()
     t0 = time.perf_counter()
     with InlineExecutor(ConstantEvaluator) as ex:
-        engine = Engine(config, ex, store=store, learner_factory=trivial_factory(budget=200, population=10))
+        engine = Engine(config, ex, store=store, learner_factory=_timed_factory(200, 10), policy=policy)
         outcome = engine.run()
     if store is not None:
         store.finalize(outcome.status, outcome.counts)
-    return time.perf_counter() - t0, outcome.counts["evaluations"]
+    return time.perf_counter() - t0, outcome.counts["evaluations"], policy_clock.spent, _TimedLearner.clock.spent
 
 
 def run(quick: bool = False) -> dict[str, float]:
     robots = 50 if quick else 200
     repeats = 1 if quick else 3
-    bare = []
+    bare, stored = [], []
     for _ in range(repeats):
-        spent, evals = _once(robots, None)
-        bare.append(spent / evals)
-    stored = []
-    for _ in range(repeats):
+        bare.append(_once(robots, None))
         with tempfile.TemporaryDirectory() as tmp:
-            spent, evals = _once(robots, Path(tmp) / "run")
-            stored.append(spent / evals)
+            stored.append(_once(robots, Path(tmp) / "run"))
+
+    def engine_us(sample: tuple[float, int, float, float]) -> float:
+        spent, evals, policy_s, learner_s = sample
+        return (spent - policy_s - learner_s) / evals * 1e6
+
+    best = min(stored, key=engine_us)
+    spent, evals, policy_s, learner_s = best
     return {
-        "overhead_us_per_eval": min(stored) * 1e6,
-        "overhead_us_per_eval_no_store": min(bare) * 1e6,
+        "overhead_us_per_eval": engine_us(best),
+        "overhead_us_per_eval_no_store": min(engine_us(b) for b in bare),
+        "policy_us_per_eval": policy_s / evals * 1e6,
+        "learner_us_per_eval": learner_s / evals * 1e6,
+        "total_us_per_eval": spent / evals * 1e6,
         "evaluations": float(evals),
     }

@@ -50,6 +50,27 @@ def _same(a, b) -> bool:
     )
 
 
+def _spin(n: int) -> float:
+    t0 = time.perf_counter()
+    x = 0
+    for i in range(n):
+        x += i
+    return time.perf_counter() - t0
+
+
+def parallel_ceiling(workers: int = 2, n: int = 6_000_000) -> float:
+    """Throughput of ``workers`` processes spinning at once over one process alone: what this
+    machine's cores can give at best (shared or hyper-threaded vCPUs give less than ``workers``)."""
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    alone = min(_spin(n) for _ in range(2))
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+        list(pool.map(_spin, [1000] * workers))  # start the processes
+        together = max(pool.map(_spin, [n] * workers))
+    return workers * alone / together
+
+
 def run(quick: bool = False) -> dict[str, float]:
     requests = bench_requests(2 if quick else 6, 10)
     factory = functools.partial(make_evaluator, "pybullet")
@@ -57,12 +78,14 @@ def run(quick: bool = False) -> dict[str, float]:
     inline.submit(requests[:1])[0].result()  # warm-up
     t_inline, r_inline = _timed(inline, requests)
     with ProcessExecutor(factory, workers=2) as pool:
-        _timed(pool, requests[:2])  # start and warm the workers
+        pool.wait_ready()
+        _timed(pool, requests[:2])  # warm the workers
         t_pool, r_pool = _timed(pool, requests)
     if not _same(r_inline, r_pool):
         raise RuntimeError("executor benchmark: process results differ from inline results")
     return {
         "speedup_2_workers": t_inline / t_pool,
+        "machine_parallel_ceiling_2": parallel_ceiling(2),
         "inline_s_per_eval": t_inline / len(requests),
         "process_s_per_eval": t_pool / len(requests),
         "identical_results": 1.0,

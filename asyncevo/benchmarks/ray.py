@@ -32,6 +32,7 @@ def run(quick: bool = False) -> dict[str, float]:
             requests = bench_requests(robots, per_robot, seed=3)
             factory = functools.partial(make_evaluator, name)
             with ProcessExecutor(factory, workers=workers) as pool:
+                pool.wait_ready()
                 process_rate, process_results = _rate(pool, requests)
             with RayExecutor(factory, workers=workers) as rex:
                 ray_rate, ray_results = _rate(rex, requests)

@@ -18,7 +18,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_executor_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.add_argument("--no-report", action="store_true", help="do not write RUN/report.html at the end")
-    p.add_argument("--flush-rows", type=int, default=2000, metavar="N", help="write a records segment (a checkpoint) every N rows of a table (default 2000; also every 10 s)")
+    p.add_argument("--flush-rows", type=int, default=2000, metavar="N", help="write the records as segments (a checkpoint) every N evaluations (default 2000; also every 10 s)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -165,6 +165,10 @@ class ProcessExecutor:
     def failures(self) -> list[dict[str, Any]]:
         return self._pool.failures
 
+    def wait_ready(self, timeout_s: float = 120.0) -> bool:
+        """Block until every worker is warm (for benchmarks: start-up is not part of throughput)."""
+        return self._pool.wait_ready(timeout_s)
+
     def submit(self, requests: list[EvalRequest]) -> list[Any]:
         handles = []
         for start in range(0, len(requests), self.batch_size):

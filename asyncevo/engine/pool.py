@@ -142,6 +142,15 @@ class WorkerPool:
         self._wake_w.send(b"")
         return future
 
+    def wait_ready(self, timeout_s: float = 120.0) -> bool:
+        """Block until every worker has built its evaluator (True) or ``timeout_s`` passed (False)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if all(w.ready or w.dead for w in self._workers):
+                return True
+            time.sleep(0.02)
+        return False
+
     def close(self) -> None:
         with self._lock:
             if self._closed:

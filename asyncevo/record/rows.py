@@ -10,26 +10,27 @@ from asyncevo.body import genome_to_json
 from asyncevo.record.schema import pack_descriptor, pack_voxels
 
 
-def evaluation_row(job: Any) -> dict[str, Any]:
+def evaluation_row(job: Any) -> tuple:
+    """A row of the evaluations table, as a tuple in schema order (the hot path: one per evaluation)."""
     result = job.result
     cand = job.candidate
-    return {
-        "eval_id": job.eval_id,
-        "robot_id": job.robot_id,
-        "candidate": int(cand.id),
-        "generation": int(cand.generation),
-        "restart": int(cand.restart),
-        "core": job.core,
-        "t_ready": float(job.t_ready),
-        "t_start": float(job.t_start),
-        "t_end": float(job.t_end),
-        "sim_time": float(result.sim_time),
-        "steps": int(result.steps),
-        "moved": bool(result.moved),
-        "fitness": float(result.fitness),
-        "descriptor": pack_descriptor(result.descriptor),
-        "seed": int(job.seed),
-    }
+    return (
+        job.eval_id,
+        job.robot_id,
+        cand.id,
+        cand.generation,
+        cand.restart,
+        job.core,
+        job.t_ready,
+        job.t_start,
+        job.t_end,
+        float(result.sim_time),
+        int(result.steps),
+        bool(result.moved),
+        float(result.fitness),
+        pack_descriptor(result.descriptor),
+        job.seed,
+    )
 
 
 def robot_row(robot: Any) -> dict[str, Any]:

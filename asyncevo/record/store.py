@@ -48,10 +48,12 @@ class RunStore:
     """Writes one run directory. ``flush_rows``: buffered rows per table before a segment is written."""
 
     def __init__(self, run_dir: Path, flush_rows: int = 2000, flush_seconds: float = 10.0) -> None:
+        """``flush_rows``: evaluations buffered before every table is written as a segment (also
+        every ``flush_seconds``)."""
         self.dir = Path(run_dir)
         self.flush_rows = flush_rows
         self.flush_seconds = flush_seconds
-        self._buffers: dict[str, list[dict[str, Any]]] = {t: [] for t in TABLES}
+        self._buffers: dict[str, list[tuple]] = {t: [] for t in TABLES}
         self._seq: dict[str, int] = {t: 0 for t in TABLES}
         self._last_flush = time.monotonic()
         self.manifest: dict[str, Any] = {}
@@ -117,18 +119,22 @@ class RunStore:
         _atomic_write_text(self.dir / MANIFEST, json.dumps(self.manifest, indent=2, sort_keys=True) + "\n")
 
     # -- rows -------------------------------------------------------------------------------------
-    def add(self, table: str, row: dict[str, Any]) -> None:
-        if table == "evaluations" and row["eval_id"] in self._skip_evals:
-            return  # already in the checkpoint
-        buf = self._buffers[table]
-        buf.append(row)
-        if len(buf) >= self.flush_rows:
-            self.flush()
+    def add(self, table: str, row: "dict[str, Any] | tuple") -> None:
+        """Buffer one row: a dict by column name, or a tuple in the table's schema order."""
+        if isinstance(row, dict):
+            row = tuple(row[name] for name in TABLES[table])
+        if table == "evaluations":
+            if row[0] in self._skip_evals:
+                return  # already in the checkpoint
+            self._buffers[table].append(row)
+            if len(self._buffers[table]) >= self.flush_rows:
+                self.flush()  # every table at once: what is on disk stays a consistent prefix
+            return
+        self._buffers[table].append(row)
 
-    def add_many(self, table: str, rows: list[dict[str, Any]]) -> None:
-        self._buffers[table].extend(rows)
-        if len(self._buffers[table]) >= self.flush_rows:
-            self.flush()
+    def add_many(self, table: str, rows: "list[dict[str, Any]] | list[tuple]") -> None:
+        for row in rows:
+            self.add(table, row)
 
     def maybe_flush(self) -> None:
         """Write every buffer as a segment when ``flush_seconds`` have passed since the last flush."""
@@ -145,7 +151,7 @@ class RunStore:
         if not rows:
             return
         schema = TABLES[table]
-        frame = pl.DataFrame({name: [row[name] for row in rows] for name in schema}, schema=schema)
+        frame = pl.DataFrame(dict(zip(schema, map(list, zip(*rows)))), schema=schema)
         name = f"{table}-{self._seq[table]:06d}.parquet"
         tmp = self.dir / SEGMENTS / (name + ".tmp")
         frame.write_parquet(tmp, statistics=False)
