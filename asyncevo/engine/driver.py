@@ -164,9 +164,10 @@ class Engine:
         robot.best_params = None if learner.best_params is None else np.asarray(learner.best_params)
         robot.best_descriptor = learner.best_descriptor
         robot.best_trajectory = learner.best_trajectory
-        if _missing(robot.best_trajectory) and learner.best_id is not None:
+        best_id = getattr(learner, "best_id", None)
+        if _missing(robot.best_trajectory) and best_id is not None:
             # the best result was replayed from records, which keep no per-evaluation trajectory
-            robot.best_trajectory = self.trajectory_source(robot, requests[learner.best_id])
+            robot.best_trajectory = self.trajectory_source(robot, requests[best_id])
         robot.stop_reason = str(learner.stop_reason)
         update = self.policy.finished(robot, self.env.now)
         if self.store is not None:
