@@ -9,7 +9,8 @@ from typing import TextIO
 from asyncevo.engine.driver import Progress
 
 
-def _hms(seconds: float) -> str:
+def hms(seconds: float) -> str:
+    """``h:mm:ss`` of a duration in seconds."""
     seconds = max(0, int(seconds))
     h, rem = divmod(seconds, 3600)
     m, s = divmod(rem, 60)
@@ -33,11 +34,11 @@ class ProgressLine:
         eta = ""
         if p.robots_target and p.robots_done and p.wall_s > 0:
             left = p.wall_s * (p.robots_target - p.robots_done) / p.robots_done
-            eta = f"  ETA {_hms(left)}"
+            eta = f"  ETA {hms(left)}"
         target = f"/{p.robots_target}" if p.robots_target else ""
         return (
-            f"{self.label}robots {p.robots_done}{target}  virtual {p.virtual_time / 3600:.2f} h  "
-            f"evals {p.evaluations} ({rate:.1f}/s)  wall {_hms(p.wall_s)}{eta}"
+            f"{self.label}robots {p.robots_done}{target}  virtual {hms(p.virtual_time)}  "
+            f"evals {p.evaluations} ({rate:.1f}/s)  wall {hms(p.wall_s)}{eta}"
         )
 
     def __call__(self, p: Progress) -> None:

@@ -22,7 +22,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from asyncevo.progress import ProgressLine
+    from asyncevo.progress import ProgressLine, hms
     from asyncevo.runner import run as run_study
 
     if args.seed is not None and args.seed < 0:
@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(
         f"run complete: {out}  ({counts['robots_finished']} robots, {counts['evaluations']} evaluations, "
-        f"virtual makespan {counts['virtual_makespan_s'] / 3600:.2f} h, "
+        f"virtual makespan {hms(counts['virtual_makespan_s'])} on {config.cluster.cores} cores, "
         f"mean core utilisation {counts['mean_core_utilisation']:.1%})"
     )
     if not args.no_report:
