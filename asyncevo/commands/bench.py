@@ -32,7 +32,13 @@ def run(args: argparse.Namespace) -> int:
     results: dict[str, dict[str, float]] = {}
     for name in names:
         t0 = time.perf_counter()
-        figures = benchmarks.get(name)(args.quick)
+        try:
+            figures = benchmarks.get(name)(args.quick)
+        except UserError as exc:
+            if args.names:
+                raise
+            print(f"{name}: skipped ({exc})", flush=True)  # e.g. an optional extra is not installed
+            continue
         results[name] = {k: float(v) for k, v in figures.items()}
         spent = time.perf_counter() - t0
         for fig, value in results[name].items():
