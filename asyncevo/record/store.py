@@ -45,7 +45,7 @@ def read_manifest(run_dir: Path) -> dict[str, Any]:
 
 
 class RunStore:
-    """Writes one run directory. ``flush_rows``: buffered rows per table before a segment is written."""
+    """Writes one run directory; every table is buffered and written as segments together."""
 
     def __init__(self, run_dir: Path, flush_rows: int = 2000, flush_seconds: float = 10.0) -> None:
         """``flush_rows``: evaluations buffered before every table is written as a segment (also
