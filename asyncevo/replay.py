@@ -25,6 +25,7 @@ from asyncevo.engine.cost import cost_model
 from asyncevo.engine.replay_executor import ReplayExecutor, ReplayMismatch
 from asyncevo.engine.retime import Schedule, WorkGraph, retime, utilisation_over_time
 from asyncevo.errors import UserError
+from asyncevo.evaluators.protocol import EvalResult
 from asyncevo.record import RunStore, read_manifest
 from asyncevo.record.checkpoint import recorded_from_frame
 from asyncevo.record.schema import unpack_descriptor
@@ -85,8 +86,6 @@ def _self_consistency(run_dir: Path, config, evaluations: pl.DataFrame) -> list[
     if config.cost.model != "measured":
         cost = cost_model(config.cost, SeedTree(config.seed))
         for row in evaluations.select("eval_id", "t_start", "t_end", "sim_time", "fitness", "moved", "steps").iter_rows(named=True):
-            from asyncevo.evaluators.protocol import EvalResult
-
             result = EvalResult(row["fitness"], None, None, row["moved"], row["sim_time"], row["steps"])  # type: ignore[arg-type]
             expected = max(cost.duration(row["eval_id"], result, 0.0), 1e-9)
             if abs((row["t_end"] - row["t_start"]) - expected) > 1e-9 * max(1.0, expected):

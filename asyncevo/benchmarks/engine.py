@@ -18,7 +18,7 @@ import numpy as np
 
 from asyncevo.config import config_from_dict, to_toml
 from asyncevo.engine import Engine, InlineExecutor
-from asyncevo.engine.trivial import TrivialEvaluator, TrivialLearner
+from asyncevo.engine.trivial import TrivialEvaluator, TrivialLearner, trivial_factory
 from asyncevo.evolution import EvolutionPolicy
 from asyncevo.seeding import SeedTree
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult, TaskSettings
@@ -68,15 +68,6 @@ class _TimedLearner(TrivialLearner):
         return self.clock.wrap(super().tell)(candidate_id, result)
 
 
-def _timed_factory(budget: int, population: int):
-    from asyncevo.control import n_params
-
-    def make(robot, start, tree):
-        return _TimedLearner(n_params(*robot.plan.controller_shape), tree, budget=budget, population=population)
-
-    return make
-
-
 def _once(robots: int, store_dir: Path | None) -> tuple[float, int, float, float]:
     """(seconds, evaluations, policy seconds, learner seconds) of one run."""
     config = config_from_dict(
@@ -100,7 +91,7 @@ def _once(robots: int, store_dir: Path | None) -> tuple[float, int, float, float
     _TimedLearner.clock = _Clock()
     t0 = time.perf_counter()
     with InlineExecutor(ConstantEvaluator) as ex:
-        engine = Engine(config, ex, store=store, learner_factory=_timed_factory(200, 10), policy=policy)
+        engine = Engine(config, ex, store=store, learner_factory=trivial_factory(200, 10, _TimedLearner), policy=policy)
         outcome = engine.run()
     if store is not None:
         store.finalize(outcome.status, outcome.counts)

@@ -98,12 +98,13 @@ class InlineExecutor:
         groups = [self._waiting.pop(id(needed))]
         size = len(needed.requests)
         if self.batch_size > 1:
-            for key in list(self._waiting):
-                group = self._waiting[key]
+            taken = []
+            for key, group in self._waiting.items():  # oldest first; stop at the first that overflows
                 if size + len(group.requests) > self.batch_size:
                     break
-                groups.append(self._waiting.pop(key))
+                taken.append(key)
                 size += len(group.requests)
+            groups.extend(self._waiting.pop(key) for key in taken)
         results = evaluate_group(self.evaluator, [r for g in groups for r in g.requests])
         start = 0
         for group in groups:

@@ -104,11 +104,11 @@ class TrivialLearner:
             self.stop_reason = "budget"
 
 
-def trivial_factory(budget: int = 40, population: int = 10):
-    def make(robot, start, tree):
-        n_in, n_out = robot.plan.controller_shape
-        from asyncevo.control import n_params
+def trivial_factory(budget: int = 40, population: int = 10, learner_cls: type = TrivialLearner):
+    """An engine learner factory making ``learner_cls`` (a TrivialLearner) learners sized for each body."""
+    from asyncevo.control import n_params
 
-        return TrivialLearner(n_params(n_in, n_out), tree, budget=budget, population=population, start=start)
+    def make(robot, start, tree):
+        return learner_cls(n_params(*robot.plan.controller_shape), tree, budget=budget, population=population, start=start)
 
     return make
