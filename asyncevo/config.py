@@ -7,9 +7,11 @@ The resolved config (every default filled in) is what a run directory's ``config
 ```toml
 seed = 1
 name = "my study"
-[evolution]   pool_size, n_sync | sync_ratio, removal, objective, novelty_k, novelty_archive, tournament_size, nonviable
+[evolution]   pool_size, n_sync | sync_ratio, removal, objective, novelty_k, novelty_archive, novelty_archive_probability,
+              morph_distance, tournament_size, nonviable, warmup
 [learning]    the fields of asyncevo.learning.NIPESConfig, plus use_archive
-[task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, move_threshold
+[task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, move_threshold,
+              still_moves
 [cluster]     cores, dispatch (fifo | lifo | random)
 [cost]        model (sim_time | lognormal | fixed | measured | trace) and its parameters
 [stop]        robots, evaluations, virtual_time (0 = no limit; at least one must be set)
@@ -64,10 +66,13 @@ class EvolutionConfig:
     sync_ratio: float = _f(-1.0, None, "alternative to n_sync: N = max(1, int(P * ratio)), ratio in [0, 1]")
     removal: str = _f("oldest", _choice("oldest", "worst"), "which parents leave the pool")
     objective: str = _f("goal", _choice("goal", "novelty"), "tournament ranking: task performance or morphological novelty")
-    novelty_k: int = _f(15, _at_least(1), "k nearest neighbours of morphological novelty")
-    novelty_archive: bool = _f(False, None, "also measure novelty against every body that ever entered the pool")
+    novelty_k: int = _f(15, _at_least(1), "k nearest neighbours of morphological novelty (the body itself counts, at distance 0)")
+    novelty_archive: bool = _f(False, None, "also measure novelty against an archive of bodies (each pool member joins it with novelty_archive_probability per mating round)")
+    novelty_archive_probability: float = _f(0.4, _between(0.0, 1.0), "probability that a pool member joins the morphological archive at each mating round")
+    morph_distance: str = _f("positional", _choice("positional", "matching"), "organ distance: positional (each organ of the larger set to its nearest, the reference) or matching (one-to-one greedy pairs)")
     tournament_size: int = _f(4, _at_least(2), "robots drawn per tournament (the best two mate)")
     nonviable: str = _f("random", _choice("random", "retry"), "a non-viable child is replaced by a random viable genome, or mating is retried")
+    warmup: str = _f("fill", _choice("fill", "breed"), "start-up: fill = no removal or mating until all P initial robots entered the pool, then P children (the reference); breed = the N rule from the first robot on")
 
 
 @dataclass(frozen=True)
@@ -77,7 +82,14 @@ class TaskConfig:
     duration: float = _f(60.0, _positive, "simulated seconds per evaluation")
     control_period: float = _f(0.1, _positive, "seconds between controller updates")
     stop_if_still_after: float = _f(10.0, _at_least(0.0), "seconds after which a still robot is stopped")
-    move_threshold: float = _f(0.001, _at_least(0.0), "metres a control step must move the body to count as moving")
+    move_threshold: float = _f(0.001, _at_least(0.0), "metres a control step must move the body (in x, y or z) to count as moving")
+    still_moves: int = _f(10, _at_least(0), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
+
+    def settings(self):
+        """The evaluators' :class:`~asyncevo.evaluators.protocol.TaskSettings` of this config."""
+        from asyncevo.evaluators.protocol import TaskSettings
+
+        return TaskSettings(**{f.name: getattr(self, f.name) for f in fields(TaskSettings)})
 
 
 @dataclass(frozen=True)

@@ -18,14 +18,15 @@ def hms(seconds: float) -> str:
 
 
 class ProgressLine:
-    """Redraws one line on a terminal; on a pipe or file prints a line every ``every_s`` seconds."""
+    """Redraws one line on a terminal; on a pipe or file prints the first update at once, then a line
+    at most every ``every_s`` seconds (never depends on how long the machine has been up)."""
 
     def __init__(self, label: str = "", stream: TextIO | None = None, every_s: float = 10.0) -> None:
         self.stream = stream or sys.stderr
         self.tty = self.stream.isatty()
         self.every_s = every_s
         self.label = label
-        self._last = 0.0
+        self._last: float | None = None  # monotonic time of the last printed line (None: none yet)
         self._shown = False
         self._latest: Progress | None = None
 
@@ -48,7 +49,7 @@ class ProgressLine:
             self.stream.write("\r" + self.format(p).ljust(100))
             self.stream.flush()
             self._shown = True
-        elif now - self._last >= self.every_s:
+        elif self._last is None or now - self._last >= self.every_s:
             self._last = now
             print(self.format(p), file=self.stream, flush=True)
 

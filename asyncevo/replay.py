@@ -138,7 +138,8 @@ def work_graph(run_dir: str | Path) -> tuple[WorkGraph, dict]:
     manifest = _complete_run(run_dir)
     config = load_run_config(run_dir)
     graph = WorkGraph.from_tables(
-        config.seed, config.n_sync, read_table(run_dir, "evaluations"), read_table(run_dir, "unfinished"), read_table(run_dir, "robots")
+        config.seed, read_table(run_dir, "evaluations"), read_table(run_dir, "unfinished"), read_table(run_dir, "robots"),
+        read_table(run_dir, "pool")
     )
     return graph, {"config": config, "manifest": manifest}
 

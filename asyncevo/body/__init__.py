@@ -15,6 +15,7 @@ from asyncevo.body.descriptor import (
     morph_features,
     morph_variance,
     morph_variance_value,
+    positional_distance,
 )
 from asyncevo.body.genome import (
     Genome,
@@ -45,6 +46,7 @@ __all__ = [
     "morph_variance",
     "morph_variance_value",
     "mutate",
+    "positional_distance",
     "random_genome",
     "validate_genome",
 ]

@@ -5,7 +5,18 @@ attached to the chassis voxel, else the organ's code (``geometry.ORGAN_CODE``: w
 leg 3, caster 4). When two organs sit on different faces of the same voxel, the cell holds the larger
 code (a rule that does not depend on the order of ``plan.organs``).
 
-The *distance* works on descriptors (so it only sees organs, not the chassis, as in the reference):
+Two *distances* work on descriptors (so they only see organs, not the chassis, as in the reference).
+Both start alike: cells holding an organ in both bodies add 11 when the codes differ, 0 otherwise;
+when one body has no organ left, each remaining organ of the other adds 11.
+
+:func:`positional_distance` (the reference's ``Novelty::distance_fcts::positional``, the default):
+the remaining organs of the body with more of them (A on a tie) are each matched to the *nearest*
+remaining organ of the other (Manhattan grid distance; the first in the reference's cell order, x
+fastest then y then z, on a tie), adding that distance, +11 if the kinds differ. The matching is not
+one-to-one: an organ of the smaller set can be the nearest of several, and organs of the smaller set
+that are nobody's nearest add nothing. With equal counts the distance need not be symmetric.
+
+:func:`morph_distance` (one-to-one matching, ``evolution.morph_distance = "matching"``):
 
 1. cells holding an organ in both bodies are paired with each other: +11 if the codes differ, else 0;
 2. the remaining organs of A and of B are paired greedily, globally, by increasing Manhattan grid
@@ -84,6 +95,35 @@ def morph_distance(a: BodyPlan | np.ndarray, b: BodyPlan | np.ndarray) -> float:
         cost += dist + MISMATCH_COST * differ
     unpaired = len(cells_a) + len(cells_b) - 2 * len(used_a)
     return float(cost + MISMATCH_COST * unpaired)
+
+
+def _remaining_cells(desc: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cells of ``mask`` in the reference's order (x fastest, then y, then z) as (z, y, x) rows, and
+    their organ codes."""
+    cells = np.argwhere(mask.transpose(2, 1, 0))  # C order over (z, y, x): x varies fastest
+    return cells, desc.transpose(2, 1, 0)[mask.transpose(2, 1, 0)].astype(np.int64)
+
+
+def positional_distance(a: BodyPlan | np.ndarray, b: BodyPlan | np.ndarray) -> float:
+    """The reference's positional distance from ``a`` to ``b`` (see the module docstring)."""
+    da, db = _as_descriptor(a), _as_descriptor(b)
+    in_a, in_b = da != 0, db != 0
+    both = in_a & in_b
+    cost = MISMATCH_COST * int(np.count_nonzero(da[both] != db[both]))
+    cells_a, code_a = _remaining_cells(da, in_a & ~in_b)
+    cells_b, code_b = _remaining_cells(db, in_b & ~in_a)
+    if len(cells_a) == 0 or len(cells_b) == 0:
+        return float(cost + MISMATCH_COST * (len(cells_a) + len(cells_b)))
+    if len(cells_a) < len(cells_b):
+        cells_a, code_a, cells_b, code_b = cells_b, code_b, cells_a, code_a
+    manhattan = np.abs(cells_a[:, None, :] - cells_b[None, :, :]).sum(axis=2)
+    nearest = np.argmin(manhattan, axis=1)  # the first minimum: the reference's strict "<" scan
+    rows = np.arange(len(cells_a))
+    cost += int(manhattan[rows, nearest].sum()) + MISMATCH_COST * int(np.count_nonzero(code_a != code_b[nearest]))
+    return float(cost)
+
+
+MORPH_DISTANCES = {"positional": positional_distance, "matching": morph_distance}
 
 
 def morph_features(plan: BodyPlan) -> np.ndarray:

@@ -168,9 +168,7 @@ def _recorded_robot(run: Path, robot_id: int) -> tuple[Any, Any, Any, str]:
     if row.get("best_params") is None:
         raise UserError(f"--robot {robot_id}: it has no learned controller recorded (it never finished an evaluation)")
     task_cfg = load_config(run / "config.toml").task if (run / "config.toml").is_file() else None
-    task = TaskSettings() if task_cfg is None else TaskSettings(
-        arena=task_cfg.arena, duration=task_cfg.duration, control_period=task_cfg.control_period,
-        stop_if_still_after=task_cfg.stop_if_still_after, move_threshold=task_cfg.move_threshold)
+    task = TaskSettings() if task_cfg is None else task_cfg.settings()
     plan = decode(genome_from_json(row["genome"]))
     fit = row.get("fitness")
     caption = f"run {run.name} robot {robot_id}" + ("" if fit is None else f": recorded fitness {fit:.3f}")

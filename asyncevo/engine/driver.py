@@ -22,7 +22,7 @@ from asyncevo.config import RunConfig
 from asyncevo.engine.cluster import Job, VirtualCluster
 from asyncevo.engine.cost import CostModel, cost_model
 from asyncevo.engine.queue import ReadyQueue
-from asyncevo.evaluators.protocol import EvalRequest, TaskSettings
+from asyncevo.evaluators.protocol import EvalRequest
 from asyncevo.evolution import EvolutionPolicy, PoolUpdate, Robot
 from asyncevo.record import rows
 from asyncevo.seeding import SeedTree
@@ -90,13 +90,7 @@ class Engine:
         queue = ReadyQueue(config.cluster.dispatch, self.tree.rng("dispatch"))
         self.cluster = VirtualCluster(self.env, config.cluster.cores, queue, self.cost)
         self.make_learner = learner_factory or nipes_factory(config)
-        self.task = TaskSettings(
-            arena=config.task.arena,
-            duration=config.task.duration,
-            control_period=config.task.control_period,
-            stop_if_still_after=config.task.stop_if_still_after,
-            move_threshold=config.task.move_threshold,
-        )
+        self.task = config.task.settings()
         self._progress_cb = progress
         self.trajectory_source = trajectory_source or self._live_trajectory
         self._next_eval_id = 0
@@ -104,7 +98,7 @@ class Engine:
         self.stop_reason = ""
         self.robots: dict[int, Robot] = {}
         self._t0 = time.monotonic()
-        self._last_progress = 0.0
+        self._last_progress: float | None = None  # monotonic time of the last report (None: none yet)
 
     # -- life of a robot --------------------------------------------------------------------------
     def _start_robot(self, robot: Robot) -> None:
@@ -241,7 +235,7 @@ class Engine:
         if self._progress_cb is None:
             return
         now = time.monotonic()
-        if now - self._last_progress >= 0.5:
+        if self._last_progress is None or now - self._last_progress >= 0.5:
             self._last_progress = now
             self._progress_cb(self.progress())
 

@@ -83,16 +83,19 @@ class WorkGraph:
     """What re-timing needs of a run: evaluations by robot and generation, births, update triggers."""
 
     seed: int
-    n_sync: int
     evaluations: pl.DataFrame  # eval_id, robot_id, candidate, generation, restart, duration_s, completed
     robots: pl.DataFrame  # robot_id, born_update, pool_index
+    entered: tuple[int, ...]  # per pool update: robots that had entered the pool when it happened
 
     @classmethod
-    def from_tables(cls, seed: int, n_sync: int, evaluations: pl.DataFrame, unfinished: pl.DataFrame, robots: pl.DataFrame) -> "WorkGraph":
+    def from_tables(cls, seed: int, evaluations: pl.DataFrame, unfinished: pl.DataFrame, robots: pl.DataFrame,
+                    pool: pl.DataFrame) -> "WorkGraph":
         cols = ["eval_id", "robot_id", "candidate", "generation", "restart"]
         done = evaluations.select(*cols, (pl.col("t_end") - pl.col("t_start")).alias("duration_s"), pl.lit(True).alias("completed"))
         busy = unfinished.select(*cols, (pl.col("t_end") - pl.col("t_start")).alias("duration_s"), pl.lit(False).alias("completed"))
-        return cls(seed, n_sync, pl.concat([done, busy]).sort("eval_id"), robots.select("robot_id", "born_update", "pool_index").sort("robot_id"))
+        entered = pool.group_by("update").agg(pl.col("entered").first()).sort("update")["entered"].to_list()
+        return cls(seed, pl.concat([done, busy]).sort("eval_id"), robots.select("robot_id", "born_update", "pool_index").sort("robot_id"),
+                   tuple(int(e) for e in entered))
 
 
 def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
@@ -108,10 +111,11 @@ def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
             gens.append([])
         gens[-1].append((eid, gen, restart, cand))  # type: ignore[arg-type]
     finished_ids = set(graph.robots.filter(pl.col("pool_index") >= 0)["robot_id"].to_list())
-    trigger = {}  # update index -> robots whose finishing it waits for
-    for rid, index in graph.robots.filter(pl.col("pool_index") >= 0).select("robot_id", "pool_index").iter_rows():
-        trigger.setdefault(index // graph.n_sync, set()).add(rid)
-    trigger = {k: v for k, v in trigger.items() if len(v) == graph.n_sync}
+    # update k waits for the robots that entered the pool since update k - 1 (as recorded: the start-up
+    # update waits for the whole initial population, later ones for N robots)
+    by_index = dict(graph.robots.filter(pl.col("pool_index") >= 0).select("pool_index", "robot_id").iter_rows())
+    trigger = {k: {by_index[i] for i in range(graph.entered[k - 1] if k else 0, graph.entered[k])}
+               for k in range(len(graph.entered))}
     children: dict[int, list[int]] = {}
     for rid, upd in graph.robots.select("robot_id", "born_update").iter_rows():
         children.setdefault(upd, []).append(rid)

@@ -23,7 +23,7 @@ are reached at once), wheel slip and the Coulomb-friction "jamming" of wheels th
 (PyBullet's many-wheeled bodies often stand still where the model moves), the body tipping or bouncing
 during motion, legs lifting the body, joint tracking lag, the legs' swing beyond the footprint, contact
 with the walls by anything but the footprint, and friction against walls (a blocked body slides
-freely). The not-moved rule uses x and y only (the model has no z). Trigonometry runs in float32
+freely). The not-moved rule counts moves in x and y only (the model has no z). Trigonometry runs in float32
 (~1e-7 relative; deterministic). Legged bodies take 3 model steps per control period, others one.
 
 Batched: ``evaluate_many(requests)`` runs requests as numpy batches of up to ``batch_size`` members --
@@ -184,8 +184,9 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
     xy[:, 0] = pose[:, :2]
     visited = np.zeros((n_b, arena.tiles, arena.tiles), dtype=bool)
     mark_visited(visited, pose[:, :2], arena)
-    moved = np.zeros(n_b, dtype=bool)
+    moves = np.zeros(n_b, dtype=np.int64)  # control steps that moved the body
     n_rec = np.full(n_b, n_ctrl + 1)
+    dropped = np.zeros(n_b, dtype=bool)
     alive = np.arange(n_b)  # original index of each row still in the batch
     phase = np.zeros((n_b, bt.leg_src.shape[1]))
     command = np.zeros_like(phase)
@@ -227,10 +228,11 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
         pose = move(arena, bt, pose, new, rows)
         xy[alive, k + 1] = pose[:, :2]
         visited[alive, tile_index(pose[:, 0], arena), tile_index(pose[:, 1], arena)] = True
-        moved[alive] |= (np.abs(xy[alive, k + 1] - xy[alive, k]) > task.move_threshold).any(axis=1)
-        if k + 1 == n_still and not moved[alive].all():
-            keep = moved[alive]
+        moves[alive] += (np.abs(xy[alive, k + 1] - xy[alive, k]) > task.move_threshold).any(axis=1)
+        if k + 1 == n_still and not (moves[alive] > task.still_moves).all():
+            keep = moves[alive] > task.still_moves
             n_rec[alive[~keep]] = k + 2
+            dropped[alive[~keep]] = True
             if not keep.any():
                 break
             alive, bt, net = alive[keep], bt.take(keep), take_controllers(net, keep)
@@ -244,7 +246,7 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
             fitness=float(visited[b].sum()) / visited[b].size,
             descriptor=visited[b].copy(),
             trajectory=resample_trajectory(np.arange(m) * task.control_period, xy[b, :m], task.duration),
-            moved=bool(moved[b]),
+            moved=not bool(dropped[b]),
             sim_time=(m - 1) * task.control_period,
             steps=(m - 1) * int(steps[b]),
         ))

@@ -1,53 +1,86 @@
-"""Morphological novelty of body-plans: mean morphological distance to the k nearest neighbours
-among the parents' pool (the body itself excluded) and, optionally, an archive of every body that
-ever entered the pool."""
+"""Morphological novelty of the parents' pool (the reference's ``M_NIPES::compute_novelty_scores``).
+
+At every mating round (one pool update) each member of the parents' pool is scored once, before any
+tournament of that round: its novelty is the mean distance to its ``k`` nearest neighbours among the
+whole pool -- *itself included*, at distance 0, as in the reference -- and, when the archive is on,
+the archive. Then, with the archive on, every pool member joins the archive with probability
+``archive_probability`` (one draw per member, in pool order, from the caller's generator); a body can
+join it at several rounds and then counts once per time it joined, as in the reference. (The
+reference also adds a body whose novelty exceeds 11^4 = 14641; no distance between two bodies of at
+most 8 organs comes near it, so that test is left out.)
+
+With fewer than ``k`` neighbours available the mean is over all of them (the reference scores 0
+then, which only happens for pools smaller than k, where it would make novelty selection a no-op).
+
+The distance is ``distance(member, other)`` (``positional`` by default: it need not be symmetric);
+distances are cached per ordered pair of bodies while both are in the pool or the archive.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-from asyncevo.body import morph_distance
+from asyncevo.body.descriptor import MORPH_DISTANCES
 from asyncevo.body.plan import BodyPlan
-from asyncevo.learning.novelty import novelty_scores
+from asyncevo.learning.novelty import knn_mean
 
 
 class MorphNovelty:
-    """Scores contestants against the pool (+ archive); distances are cached per pair of bodies."""
+    """Scores the parents' pool against itself and the archive (see the module docstring)."""
 
-    def __init__(self, k: int = 15, use_archive: bool = False) -> None:
+    def __init__(self, k: int = 15, use_archive: bool = False, archive_probability: float = 0.4,
+                 distance: str | Callable[[BodyPlan, BodyPlan], float] = "positional") -> None:
         self.k = k
         self.use_archive = use_archive
-        self.archive: list[BodyPlan] = []
+        self.archive_probability = archive_probability
+        self.distance = MORPH_DISTANCES[distance] if isinstance(distance, str) else distance
+        self.archive: dict[int, list] = {}  # id(plan) -> [plan, times it joined]
         self._cache: dict[tuple[int, int], float] = {}
         self._alive: dict[int, BodyPlan] = {}  # keeps cached bodies alive so ids stay unique
 
-    def entered(self, plan: BodyPlan) -> None:
-        """A body entered the parents' pool (joins the archive when the archive is on)."""
-        if self.use_archive:
-            self.archive.append(plan)
+    @property
+    def archive_size(self) -> int:
+        """Entries in the archive, counting a body once per time it joined."""
+        return sum(count for _, count in self.archive.values())
 
     def _distance(self, a: BodyPlan, b: BodyPlan) -> float:
-        ka, kb = id(a), id(b)
-        key = (ka, kb) if ka <= kb else (kb, ka)
+        key = (id(a), id(b))
         value = self._cache.get(key)
         if value is None:
-            value = float(morph_distance(a, b))
+            value = 0.0 if a is b else float(self.distance(a, b))
             self._cache[key] = value
-            self._alive[ka], self._alive[kb] = a, b
+            self._alive[key[0]], self._alive[key[1]] = a, b
         return value
 
     def forget(self, keep: list[BodyPlan]) -> None:
         """Drop cached distances of bodies no longer in ``keep`` or the archive."""
-        live = {id(p) for p in keep} | {id(p) for p in self.archive}
+        live = {id(p) for p in keep} | set(self.archive)
         self._cache = {k: v for k, v in self._cache.items() if k[0] in live and k[1] in live}
         self._alive = {k: v for k, v in self._alive.items() if k in live}
 
-    def scores(self, contestants: list[BodyPlan], pool: list[BodyPlan]) -> np.ndarray:
-        """Novelty of each contestant (all members of ``pool``) against the rest of the pool and the
-        archive; 0 when it has no neighbour at all."""
-        ids = {id(p) for p in contestants}
-        others = [p for p in pool if id(p) not in ids]
+    def pool_scores(self, pool: list[BodyPlan], rng: np.random.Generator | None = None) -> np.ndarray:
+        """Novelty of every member of ``pool`` (pool order); then the archive's add rule (needs ``rng``
+        when the archive is on)."""
+        if not pool:
+            return np.zeros(0)
+        others = list(pool)
+        weights = [1] * len(pool)
         if self.use_archive:
-            seen = ids | {id(p) for p in others}
-            others += [p for p in self.archive if id(p) not in seen]
-        return novelty_scores(contestants, others, self.k, distance=self._distance)
+            for plan, count in self.archive.values():
+                others.append(plan)
+                weights.append(count)
+        d = np.array([[self._distance(m, o) for o in others] for m in pool], dtype=np.float64)
+        if any(w > 1 for w in weights):
+            d = np.repeat(d, weights, axis=1)
+        scores = knn_mean(d, self.k)
+        if self.use_archive:
+            if rng is None:
+                raise ValueError("the morphological archive's add rule needs a generator")
+            joins = rng.random(len(pool)) < self.archive_probability
+            for plan, joined in zip(pool, joins):
+                if joined:
+                    entry = self.archive.setdefault(id(plan), [plan, 0])
+                    entry[1] += 1
+        return scores

@@ -1,20 +1,27 @@
 """The evolutionary loop as a plain object (no clock inside): pools, removal, mating, the N knob.
 
 Two pools of size P: the learning pool (robots waiting to learn or learning) and the parents' pool
-(robots that finished learning). A finished robot enters the parents' pool with age 0. After N robots
-have finished since the last update, the pool is updated:
+(robots that finished learning). A finished robot enters the parents' pool with age 0.
+
+*Start-up* (``warmup``): with ``"fill"`` (the reference's ``warming_up`` phase in ``M_NIPES::update``)
+nothing is removed and nobody mates until all P initial robots have entered the parents' pool; that
+P-th entry triggers the first update: ages + 1, then P children (full tournaments). From then on the N
+rule applies. With ``"breed"`` the N rule applies from the first robot on: early updates remove
+nothing (the pool holds fewer than P) and a tournament takes all parents while there are fewer than
+``tournament_size`` (a single parent gives a mutated copy).
+
+*The N rule*: after N robots have entered the pool since the last update, the pool is updated:
 
 1. *removal*: while the parents' pool holds more than P robots, remove by ``oldest`` (highest age
    first, ties in a seeded random order) or ``worst`` (lowest fitness first, ties oldest first, then
    by robot id);
 2. every parent's age increases by one;
 3. *mating*: N children, each from a tournament of ``tournament_size`` distinct parents drawn at
-   random, ranked by ``goal`` (fitness) or ``novelty`` (morphological novelty, k nearest neighbours in
-   the pool and, optionally, an archive of every body that entered the pool); the best two are crossed
-   over and the child mutated. While the pool holds fewer parents than the tournament size, the
-   tournament takes all of them (a single parent gives a mutated copy). A non-viable child is replaced
-   by a random viable genome (``nonviable = "random"``, the reference framework's rule) or mating is
-   retried up to 20 times first (``"retry"``).
+   random, ranked by ``goal`` (fitness) or ``novelty`` (morphological novelty of the pool, scored once
+   per update before its tournaments: :mod:`asyncevo.evolution.morph_novelty`); the best two are
+   crossed over and the child mutated. A non-viable child is replaced by a random viable genome
+   (``nonviable = "random"``, the reference framework's rule) or mating is retried up to 20 times
+   first (``"retry"``).
 
 N = P is generational (the 2P are ranked), N = 1 is steady state. The controller archive shared by
 all learners lives here too.
@@ -46,6 +53,7 @@ class PoolUpdate:
     removed: tuple[int, ...]
     children: tuple[Robot, ...]
     members: tuple[int, ...]  # the parents' pool after the update, in pool order
+    entered: int  # robots that had entered the parents' pool when it happened (its trigger)
 
 
 class EvolutionPolicy:
@@ -59,7 +67,12 @@ class EvolutionPolicy:
         self.parents: list[Robot] = []
         self.learning: list[Robot] = []
         self.archive = ControllerArchive()
-        self.novelty = MorphNovelty(k=config.novelty_k, use_archive=config.novelty_archive)
+        self._archive_rng = tree.rng("evolution", "morph_archive")
+        self.novelty = MorphNovelty(k=config.novelty_k, use_archive=config.novelty_archive,
+                                    archive_probability=config.novelty_archive_probability,
+                                    distance=config.morph_distance)
+        self._scores: dict[int, float] = {}  # robot id -> morphological novelty at this update
+        self.warming_up = config.warmup == "fill"
         self._next_id = 0
         self._finished_since_update = 0
         self._entered = 0
@@ -103,28 +116,37 @@ class EvolutionPolicy:
         robot.pool_index = self._entered
         self._entered += 1
         self.parents.append(robot)
-        self.novelty.entered(robot.plan)
         if robot.best_params is not None:
             self.archive.offer(robot.plan.archive_key, robot.best_params, robot.fitness)
         self._finished_since_update += 1
+        if self.warming_up:
+            if len(self.parents) < self.config.pool_size:
+                return None
+            self.warming_up = False
+            self._finished_since_update = 0
+            return self._update(now, self.config.pool_size)
         if self._finished_since_update < self.n_sync:
             return None
         self._finished_since_update = 0
-        return self._update(now)
+        return self._update(now, self.n_sync)
 
-    def _update(self, now: float) -> PoolUpdate:
+    def _update(self, now: float, n_children: int) -> PoolUpdate:
         removed = self._remove(now)
         if removed:
             self.novelty.forget([r.plan for r in self.parents])
         for parent in self.parents:
             parent.age += 1
-        children = tuple(self._mate(now) for _ in range(self.n_sync))
+        if self.config.objective == "novelty":
+            scores = self.novelty.pool_scores([r.plan for r in self.parents], self._archive_rng)
+            self._scores = {r.robot_id: float(v) for r, v in zip(self.parents, scores)}
+        children = tuple(self._mate(now) for _ in range(n_children))
         update = PoolUpdate(
             index=self.updates,
             time=now,
             removed=tuple(r.robot_id for r in removed),
             children=children,
             members=tuple(r.robot_id for r in self.parents),
+            entered=self._entered,
         )
         self.updates += 1
         return update
@@ -151,9 +173,7 @@ class EvolutionPolicy:
     def _rank(self, contestants: list[Robot]) -> list[Robot]:
         if self.config.objective == "goal":
             return sorted(contestants, key=lambda r: (-r.fitness, r.robot_id))
-        scores = self.novelty.scores([r.plan for r in contestants], [r.plan for r in self.parents])
-        order = sorted(range(len(contestants)), key=lambda i: (-scores[i], contestants[i].robot_id))
-        return [contestants[i] for i in order]
+        return sorted(contestants, key=lambda r: (-self._scores[r.robot_id], r.robot_id))
 
     def _mate(self, now: float) -> Robot:
         tries = RETRY_MATINGS if self.config.nonviable == "retry" else 1

@@ -21,9 +21,12 @@ class NIPESConfig:
     """Settings of one NIP-ES learning run (defaults: the reference algorithm).
 
     Population and restarts (IPOP): ``pop_size`` candidates per generation at first, multiplied by
-    ``pop_factor`` at each restart up to ``pop_max``. ``sigma0``: initial CMA-ES step size; the
-    parameters are bounded in ``[lower, upper]``. ``elitist_restart``: a restart starts from the best
-    controller found so far instead of a new uniform random point.
+    ``pop_factor`` at each restart up to ``pop_max``. ``sigma0``: initial CMA-ES step size (a restart
+    resets it, with the covariance, as libcmaes' IPOP does); the parameters are bounded in
+    ``[lower, upper]``. ``restart_point``: where a restart's mean starts -- ``"start"`` the learner's
+    initial point x0 (the archive controller when one was inherited, else its first uniform draw;
+    libcmaes IPOP, the reference), ``"random"`` a new uniform point, ``"best"`` the best controller so
+    far (the reference's ``#elitistRestart``; x0 while none).
 
     Objective: ``r * novelty + (1 - r) * fitness``; ``r`` is ``novelty_ratio`` in the first generation
     of every restart and decreases by ``novelty_decrement`` per generation (never below 0).
@@ -36,8 +39,14 @@ class NIPESConfig:
     <= ``fitness_stagnation_std``; or every descriptor dimension has standard deviation
     <= ``descriptor_stagnation_std`` across the generation. ``None`` disables a test.
 
+    Dropped evaluations (the evaluator's not-moved rule stopped them at 10 s): ``dropped =
+    "ordinary"`` tells them like any other, with their own fitness and descriptor (the reference);
+    ``"worst"`` ranks them below every moving candidate, unscored, never the best nor in the archive.
+
     Stop: ``budget`` evaluations (the generation in progress is finished); best fitness above
-    ``target_fitness``; ``max_not_moved`` consecutive evaluations that did not move.
+    ``target_fitness``; more than ``max_not_moved`` dropped evaluations, counted over the whole
+    learning run (``not_moved_count = "total"``, what the reference's ``CMAESLearner::is_learning_finish``
+    compares) or in a row (``"consecutive"``).
 
     ``cma_lazy_gap``: iterations between two eigendecompositions of the covariance matrix (pycma's
     ``updatecovwait``); ``None``: ``cma_lazy_factor`` times pycma's default ``1 / (10 n (c1 + cmu))``
@@ -50,7 +59,7 @@ class NIPESConfig:
     sigma0: float = 1.0
     lower: float = -1.0
     upper: float = 1.0
-    elitist_restart: bool = False
+    restart_point: str = "start"
     novelty_ratio: float = 1.0
     novelty_decrement: float = 0.05
     novelty_k: int = 15
@@ -62,6 +71,8 @@ class NIPESConfig:
     budget: int = 200
     target_fitness: float = 0.95
     max_not_moved: int = 50
+    not_moved_count: str = "total"
+    dropped: str = "ordinary"
     cma_lazy_gap: float | None = None
     cma_lazy_factor: float = 5.0
 
@@ -79,7 +90,9 @@ class NIPESConfig:
         need(_is_real(self.lower) and math.isfinite(self.lower), "lower", "a finite number")
         need(_is_real(self.upper) and math.isfinite(self.upper) and self.upper > self.lower, "upper",
              "a finite number > lower")
-        need(isinstance(self.elitist_restart, bool), "elitist_restart", "a bool")
+        for name, options in (("restart_point", ("start", "random", "best")), ("not_moved_count", ("total", "consecutive")),
+                              ("dropped", ("ordinary", "worst"))):
+            need(getattr(self, name) in options, name, "one of " + ", ".join(options))
         for name in ("novelty_ratio", "novelty_decrement", "archive_probability"):
             value = getattr(self, name)
             need(_is_real(value) and 0 <= value <= 1, name, "a number in [0, 1]")

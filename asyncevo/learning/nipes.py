@@ -13,36 +13,42 @@ The learner holds no clock. The engine calls:
 Closing a generation processes its candidates in candidate-id order, so the learner's state does not
 depend on the order of the tells. In that order it:
 
-1. counts the evaluations (``n_evals``, the budget) and the run of consecutive not-moved ones;
-2. computes the novelty of the *moving* candidates against the novelty archive + the other moving
+1. counts the evaluations (``n_evals``, the budget) and the dropped ones (``result.moved`` false: the
+   evaluator's not-moved rule stopped them at 10 s);
+2. computes the novelty of the *scored* candidates against the novelty archive + the other scored
    candidates of the generation, then applies the archive's add rule (draws from the learner's own
    generator); objective = ``r * novelty + (1 - r) * fitness``;
-3. ranks the candidates -- moving ones by objective (highest first, ties by id), then the dropped
+3. ranks the candidates -- scored ones by objective (highest first, ties by id), then any unscored
    ones in id order -- and tells pycma the ranks;
-4. updates the best controller (highest fitness among moving evaluations, first one wins ties);
+4. updates the best controller (highest fitness among scored evaluations, first one wins ties);
 5. applies the stop rules, then, if not done, the stagnation tests (restart) or lowers ``r``.
 
-Dropped evaluations (``result.moved`` false) are exactly: counted in ``n_evals`` (the budget) and in the
-not-moved run; ranked below every moving candidate of their generation (the "worst objective") in
-CMA-ES; not scored (novelty and objective NaN), never neighbours, never in the novelty archive, never
-the best. Their descriptor still counts in the population-descriptor stagnation test (a generation in
-which nothing moved is behaviourally stagnant); a generation with no moving candidate has best
-fitness 0 in the fitness-stagnation history. A moving evaluation resets the not-moved run.
+With ``dropped = "ordinary"`` (the reference: ``M_NIPES::update`` tells a dropped evaluation to its
+learner like any other) every candidate is scored: a dropped evaluation has its own fitness and
+descriptor, is a neighbour, may join the archive and may be the best. With ``dropped = "worst"`` the
+dropped ones are unscored: ranked below every moving candidate of their generation, novelty and
+objective NaN, never neighbours, never in the archive, never the best (a generation with no moving
+candidate then has best fitness 0 in the fitness-stagnation history). Either way dropped evaluations
+count for the budget and the not-moved stop, and their descriptors count in the population-descriptor
+stagnation test.
 
 Stop rules, checked when a generation closes (``stop_reason`` is the first that holds, in this order):
-``"target"`` best fitness > ``target_fitness``; ``"not_moved"`` ``max_not_moved`` consecutive
-not-moved evaluations (in candidate-id order, counted across generations) were reached during this
+``"target"`` best fitness > ``target_fitness``; ``"not_moved"`` more than ``max_not_moved`` dropped
+evaluations -- in the whole run (``not_moved_count = "total"``) or in a row (``"consecutive"``, in
+candidate-id order across generations; a moving evaluation resets it) -- at some point of this
 generation; ``"budget"`` ``n_evals >= budget``. A generation is only started while
 ``n_evals < budget``, so at most ``budget + popsize - 1`` evaluations happen.
 
-Stagnation (restart with the population multiplied by ``pop_factor``, capped at ``pop_max``, a fresh
-CMA-ES from a new uniform random point -- or the best controller if ``elitist_restart`` -- and ``r``
-reset): sample standard deviation (ddof 1) of the per-generation best fitness over the last
-``stagnation_length`` generations of the current restart (only once that many exist), or every
-dimension of the generation's descriptors (ddof 1). The fitness test is checked first.
+Stagnation (a restart, libcmaes' IPOP as the reference uses it: the population multiplied by
+``pop_factor``, capped at ``pop_max``; a fresh CMA-ES with step size ``sigma0`` and identity
+covariance whose mean is ``restart_point``: the learner's initial point x0 by default, the inherited
+archive controller when there was one; ``r`` reset): sample standard deviation (ddof 1) of the
+per-generation best fitness over the last ``stagnation_length`` generations of the current restart
+(only once that many exist), or every dimension of the generation's descriptors (ddof 1). The fitness
+test is checked first.
 
 Best controller: ``best_params`` / ``best_descriptor`` / ``best_trajectory`` / ``best_id`` are those of
-the highest-fitness moving evaluation so far; ``None`` (and ``best_fitness`` 0.0) until one moved.
+the highest-fitness scored evaluation so far; ``None`` (and ``best_fitness`` 0.0) until there is one.
 Descriptors are flattened (an 8 x 8 matrix is a 64-vector; Euclidean distance); novelty uses the
 ``novelty_k`` nearest, or all neighbours when fewer exist. Novelty is not rescaled: with binary 8 x 8
 descriptors it lies in [0, 8] while fitness lies in [0, 1], as in the reference.
@@ -81,7 +87,7 @@ class Candidate:
 
 class Scored(NamedTuple):
     """How the learner scored one candidate when its generation closed (``rank`` 0 = best; novelty and
-    objective are NaN for a dropped evaluation)."""
+    objective are NaN for an unscored dropped evaluation, ``dropped = "worst"``)."""
 
     id: int
     moved: bool
@@ -131,7 +137,7 @@ class NIPESLearner:
         self._descriptors: dict[int, np.ndarray] = {}
         self._desc_size: int | None = None
         self._n_evals = 0
-        self._not_moved_run = 0
+        self._dropped = 0  # what the not-moved stop compares: dropped evaluations in total or in a row
         self._done = False
         self._stop_reason: str | None = None
         self._best_id: int | None = None
@@ -140,8 +146,9 @@ class NIPESLearner:
         self._best_descriptor: np.ndarray | None = None
         self._best_trajectory: np.ndarray | None = None
         self._last_scores: tuple[Scored, ...] = ()
-        mean = start if start is not None else self._rng.uniform(config.lower, config.upper, self.n_params)
-        self.cma = self._new_cma(mean)
+        self._x0 = start if start is not None else self._rng.uniform(config.lower, config.upper, self.n_params)
+        self._x0.flags.writeable = False
+        self.cma = self._new_cma(self._x0)
 
     def _new_cma(self, mean: np.ndarray) -> CMAAdapter:
         c = self.config
@@ -191,9 +198,15 @@ class NIPESLearner:
         return max(0.0, c.novelty_ratio - c.novelty_decrement * self._gen_in_restart)
 
     @property
-    def not_moved_run(self) -> int:
-        """Consecutive not-moved evaluations at the end of the last closed generation."""
-        return self._not_moved_run
+    def x0(self) -> np.ndarray:
+        """The learner's initial point (read-only): the inherited start, or its first uniform draw."""
+        return self._x0
+
+    @property
+    def dropped_count(self) -> int:
+        """Dropped evaluations as the not-moved stop counts them (total, or the current run in a row)
+        at the end of the last closed generation."""
+        return self._dropped
 
     @property
     def best_id(self) -> int | None:
@@ -274,25 +287,27 @@ class NIPESLearner:
         fitness = [float(r.fitness) for r in results]
         descs = [self._descriptors[x.id] for x in cands]
 
-        run, reached = self._not_moved_run, False
+        count, reached = self._dropped, False
+        consecutive = c.not_moved_count == "consecutive"
         for m in moved:
-            run = 0 if m else run + 1
-            reached = reached or run >= c.max_not_moved
-        self._not_moved_run = run
+            count = 0 if (m and consecutive) else count + (not m)
+            reached = reached or count > c.max_not_moved
+        self._dropped = count
         self._n_evals += lam
 
         ratio = self.novelty_ratio
         novelty = [math.nan] * lam
         objective = [math.nan] * lam
-        live = [i for i in range(lam) if moved[i]]
+        live = list(range(lam)) if c.dropped == "ordinary" else [i for i in range(lam) if moved[i]]
+        scored = [i in live for i in range(lam)] if len(live) < lam else [True] * lam
         if live:
             nov = self.novelty_archive.score_and_update(
                 np.stack([descs[i] for i in live]), self._rng).tolist()
             for i, v in zip(live, nov):
                 novelty[i] = v
                 objective[i] = ratio * v + (1.0 - ratio) * fitness[i]
-        # moving candidates by objective (highest first), then the dropped ones; ties by candidate id
-        order = sorted(range(lam), key=lambda i: (0, -objective[i], i) if moved[i] else (1, 0.0, i))
+        # scored candidates by objective (highest first), then the unscored ones; ties by candidate id
+        order = sorted(range(lam), key=lambda i: (0, -objective[i], i) if scored[i] else (1, 0.0, i))
         ranks = [0] * lam
         for rank, i in enumerate(order):
             ranks[i] = rank
@@ -350,10 +365,12 @@ class NIPESLearner:
         self._restart += 1
         self._restart_log.append((generation, reason))
         self._popsize = min(self._popsize * c.pop_factor, c.pop_max)
-        if c.elitist_restart and self._best_params is not None:
+        if c.restart_point == "random":
+            mean = self._rng.uniform(c.lower, c.upper, self.n_params)
+        elif c.restart_point == "best" and self._best_params is not None:
             mean = self._best_params
         else:
-            mean = self._rng.uniform(c.lower, c.upper, self.n_params)
+            mean = self._x0
         self.cma = self._new_cma(mean)
         self._history = []
         self._gen_in_restart = 0

@@ -73,6 +73,6 @@ def trajectory_rows(robot: Any) -> list[dict[str, Any]]:
 
 def pool_rows(update: Any) -> list[dict[str, Any]]:
     return [
-        {"update": update.index, "time": float(update.time), "robot_id": rid, "position": pos}
+        {"update": update.index, "time": float(update.time), "entered": update.entered, "robot_id": rid, "position": pos}
         for pos, rid in enumerate(update.members)
     ]

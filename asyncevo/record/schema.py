@@ -21,7 +21,7 @@ ROBOTS = {
     "voxels": pl.Binary, "genome": pl.String, "best_params": pl.List(pl.Float64),
 }
 REMOVALS = {"robot_id": pl.Int64, "removed_at": pl.Float64}
-POOL = {"update": pl.Int64, "time": pl.Float64, "robot_id": pl.Int64, "position": pl.Int64}
+POOL = {"update": pl.Int64, "time": pl.Float64, "entered": pl.Int64, "robot_id": pl.Int64, "position": pl.Int64}
 TRAJECTORIES = {"robot_id": pl.Int64, "point": pl.Int64, "x": pl.Float64, "y": pl.Float64}
 
 TABLES: dict[str, dict[str, pl.DataType]] = {

@@ -50,7 +50,7 @@ def levels_of(sweep: SweepInput | None) -> list[float]:
 def run_row(run: Run, levels: list[float]) -> tuple[dict[str, Any], pl.DataFrame, dict[str, Any] | None]:
     """One run's numbers, pool curve and best robot (its tables are dropped afterwards)."""
     robots, pool, ev, unf, traj = (run.table(t) for t in ("robots", "pool", "evaluations", "unfinished", "trajectories"))
-    stats = metrics.pool_stats(pool, robots, run.n_sync)
+    stats = metrics.pool_stats(pool, robots)
     row: dict[str, Any] = {"run": run.name, "variant": run.label, "seed": run.seed, "n_sync": run.n_sync, "cores": run.cores}
     row["final_fitness"] = float(stats["mean_fitness"][-1]) if stats.height else math.nan
     row["final_morph_variance"] = float(stats["morph_variance"][-1]) if stats.height else math.nan
@@ -60,7 +60,7 @@ def run_row(run: Run, levels: list[float]) -> tuple[dict[str, Any], pl.DataFrame
     row["makespan_s"] = metrics.makespan(ev)
     row["mean_utilisation"] = metrics.mean_utilisation(ev, unf, run.cores)
     row["wait_mean_s"] = metrics.waiting_summary(ev)["wait_mean_s"]
-    row["bias_ratio"] = metrics.evaluation_time_bias(robots, pool, run.n_sync)["bias_ratio"]
+    row["bias_ratio"] = metrics.evaluation_time_bias(robots, pool)["bias_ratio"]
     for key, value in time_to_levels(robots, levels).items():
         row[key] = math.nan if value is None else float(value)
     curve = stats.select("update", "time", "robots_entered", "mean_fitness", "morph_variance").with_columns(

@@ -26,7 +26,7 @@ REQUIRED = {
     "unfinished": ("eval_id", "robot_id", "generation", "restart", "core", "t_ready", "t_start", "t_end"),
     "robots": ("robot_id", "parent_a", "parent_b", "learn_start", "learn_end", "pool_index", "fitness", "genome", "width", "depth",
                "height", "n_wheels", "n_sensors", "n_leg_joints", "n_casters"),
-    "pool": ("update", "time", "robot_id"),
+    "pool": ("update", "time", "entered", "robot_id"),
     "trajectories": ("robot_id", "point", "x", "y"),
 }
 SUMMARY = "summary.parquet"

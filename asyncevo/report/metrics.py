@@ -57,11 +57,10 @@ def entered(robots: pl.DataFrame) -> pl.DataFrame:
 # -- the parents' pool --------------------------------------------------------------------------------
 
 
-def pool_stats(pool: pl.DataFrame, robots: pl.DataFrame, n_sync: int) -> pl.DataFrame:
+def pool_stats(pool: pl.DataFrame, robots: pl.DataFrame) -> pl.DataFrame:
     """One row per pool update: ``update, time, robots_entered, size, mean_fitness, min_fitness,
-    max_fitness, morph_variance, mean_learn_time, entered_mean_learn_time, learn_time_ratio``."""
-    if n_sync < 1:
-        raise ValueError(f"n_sync must be >= 1, got {n_sync}")
+    max_fitness, morph_variance, mean_learn_time, entered_mean_learn_time, learn_time_ratio``
+    (``robots_entered``: how many robots had entered the pool at the update, as recorded)."""
     schema = {
         "update": pl.Int64, "time": pl.Float64, "robots_entered": pl.Int64, "size": pl.UInt32,
         "mean_fitness": pl.Float64, "min_fitness": pl.Float64, "max_fitness": pl.Float64,
@@ -76,6 +75,7 @@ def pool_stats(pool: pl.DataFrame, robots: pl.DataFrame, n_sync: int) -> pl.Data
         .group_by("update")
         .agg(
             pl.col("time").first(),
+            pl.col("entered").first().alias("robots_entered"),
             pl.len().alias("size"),
             pl.col("fitness").mean().alias("mean_fitness"),
             pl.col("fitness").min().alias("min_fitness"),
@@ -84,7 +84,6 @@ def pool_stats(pool: pl.DataFrame, robots: pl.DataFrame, n_sync: int) -> pl.Data
             pl.col("learn_time").mean().alias("mean_learn_time"),
         )
         .sort("update")
-        .with_columns(((pl.col("update") + 1) * n_sync).alias("robots_entered"))
     )
     times = entered(robots).select(LEARN_TIME)["learn_time"].to_numpy().astype(float)
     cum = np.cumsum(times)
@@ -265,7 +264,7 @@ def offspring_counts(robots: pl.DataFrame) -> pl.DataFrame:
     return parents.filter(pl.col("robot_id") >= 0).group_by("robot_id").agg(pl.len().alias("children")).sort("robot_id")
 
 
-def evaluation_time_bias(robots: pl.DataFrame, pool: pl.DataFrame, n_sync: int) -> dict[str, float]:
+def evaluation_time_bias(robots: pl.DataFrame, pool: pl.DataFrame) -> dict[str, float]:
     """Are robots that learn in less virtual time over-represented among parents? (module docstring)
 
     Returns ``parent_learn_time`` (mean over children of their parents' learning time, s),
@@ -276,7 +275,7 @@ def evaluation_time_bias(robots: pl.DataFrame, pool: pl.DataFrame, n_sync: int) 
     nan = {k: math.nan for k in ("parent_learn_time", "entered_learn_time", "bias_ratio", "spearman_rho", "spearman_p")}
     if pool.height == 0:
         return nan
-    chance = (int(pool["update"].max()) + 1) * n_sync
+    chance = int(pool["entered"].max())
     eligible = entered(robots).filter(pl.col("pool_index") < chance).select("robot_id", LEARN_TIME)
     if eligible.height == 0:
         return nan

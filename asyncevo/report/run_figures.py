@@ -46,7 +46,7 @@ def pool_fitness_figure(stats: pl.DataFrame, n_sync: int, pool_size: int) -> Rep
     if stats.height == 0:
         return empty_figure("pool-fitness", "Parents' pool fitness", "no pool update in this run", ROBOTS_AXIS, FITNESS_AXIS)
     fig = go.Figure(_pool_line(stats, stats["robots_entered"].to_numpy().astype(float), "robots"))
-    base_layout(fig, "Parents' pool fitness over robots", f"P = {pool_size}, N = {n_sync}: the pool is updated every {n_sync} robot{'s' if n_sync > 1 else ''}",
+    base_layout(fig, "Parents' pool fitness over robots", f"P = {pool_size}, N = {n_sync}: after the start-up update, the pool is updated every {n_sync} robot{'s' if n_sync > 1 else ''}",
                 xaxis_title=ROBOTS_AXIS, yaxis_title=FITNESS_AXIS, legend=BOTTOM_LEGEND, margin=dict(b=95))
     return ReportFigure("pool-fitness", fig, "Mean task performance of the parents' pool after each update (dots) against the number of robots that had finished learning, with the pool's range shaded.")
 
@@ -201,9 +201,9 @@ def waiting_figure(evaluations: pl.DataFrame, unit: TimeUnit) -> ReportFigure:
     return ReportFigure("waiting", fig, "Mean and longest time evaluations spent between being asked for and starting on a core, by the time they became ready.")
 
 
-def bias_figure(robots: pl.DataFrame, stats: pl.DataFrame, pool: pl.DataFrame, n_sync: int) -> ReportFigure:
+def bias_figure(robots: pl.DataFrame, stats: pl.DataFrame, pool: pl.DataFrame) -> ReportFigure:
     """Evaluation-time bias: learning time against children, and the pool's learning-time ratio."""
-    bias = metrics.evaluation_time_bias(robots, pool, n_sync)
+    bias = metrics.evaluation_time_bias(robots, pool)
     done = metrics.entered(robots).select("robot_id", "fitness", "pool_index", metrics.LEARN_TIME)
     done = done.join(metrics.offspring_counts(robots), on="robot_id", how="left").with_columns(pl.col("children").fill_null(0))
     fig = make_subplots(rows=1, cols=2, horizontal_spacing=0.12, column_widths=[0.5, 0.5],

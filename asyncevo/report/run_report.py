@@ -38,10 +38,10 @@ def run_arena(run: Run) -> Arena | None:
 def run_summary_rows(run: Run) -> list[list[object]]:
     """Headline numbers of a run as (what, value) rows."""
     robots, pool, ev, unf, traj = (run.table(t) for t in ("robots", "pool", "evaluations", "unfinished", "trajectories"))
-    stats = metrics.pool_stats(pool, robots, run.n_sync)
+    stats = metrics.pool_stats(pool, robots)
     top = metrics.top_summary(robots, traj)
     wait = metrics.waiting_summary(ev)
-    bias = metrics.evaluation_time_bias(robots, pool, run.n_sync)
+    bias = metrics.evaluation_time_bias(robots, pool)
     span = metrics.makespan(ev)
     cfg = run.config
     final = float(stats["mean_fitness"][-1]) if stats.height else float("nan")
@@ -83,7 +83,7 @@ def top_table(robots: pl.DataFrame) -> str:
 def run_sections(run: Run) -> list[Section]:
     """Every section of a one-run report."""
     robots, pool, ev, unf, traj = (run.table(t) for t in ("robots", "pool", "evaluations", "unfinished", "trajectories"))
-    stats = metrics.pool_stats(pool, robots, run.n_sync)
+    stats = metrics.pool_stats(pool, robots)
     unit = time_unit(max(metrics.makespan(ev), float(stats["time"].max() or 0.0) if stats.height else 0.0))
     pool_size = run.config.evolution.pool_size
     evolution = Section("evolution", "Evolution", [
@@ -101,7 +101,7 @@ def run_sections(run: Run) -> list[Section]:
         trajectories_figure(robots, traj, run_arena(run)),
         gallery_figure(robots),
     ], intro=f"The {metrics.TOP_K} fittest robots that entered the parents' pool during the run.")
-    bias = Section("bias", "Evaluation-time bias", [bias_figure(robots, stats, pool, run.n_sync)],
+    bias = Section("bias", "Evaluation-time bias", [bias_figure(robots, stats, pool)],
                    intro="In an asynchronous EA, individuals that are evaluated faster can reproduce more often; here the question is asked of learning time.")
     records = Section("records", "Run records", [
         Html(table_html(["what", "value"], run_summary_rows(run), text_columns=2)),

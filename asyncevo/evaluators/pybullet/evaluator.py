@@ -12,8 +12,9 @@ in ``steps`` but not in ``sim_time``). Then, every control period (0.1 s): read 
 ``rayTestBatch``), step the Elman network, set the wheel velocities, and run the physics steps of the
 period, moving each leg joint's target along its oscillator at every physics step. After each control
 step the chassis centre is recorded; the step "moved" the robot when it went more than
-``move_threshold`` (1 mm) in x, y or z. A robot with no moving control step in the first
-``stop_if_still_after`` (10 s) is stopped there: ``moved=False``, ``sim_time=10``.
+``move_threshold`` (1 mm) in x, y or z (the reference's ``move_counter`` in ``M_NIPES::finish_eval``).
+A robot with at most ``still_moves`` (10) moving control steps in the first ``stop_if_still_after``
+(10 s) is stopped there and dropped: ``moved=False``, ``sim_time=10``.
 
 Physics settings (defaults of :class:`PyBulletEvaluator`), chosen on measurements on this machine
 (24 random viable robots with random controllers, 60 s each, against a 1/240 s, 50-iteration reference;
@@ -169,7 +170,8 @@ def run_episode(
     outputs = np.zeros((n_ctrl, layout.n_out))
     phase = np.zeros(len(legs))
     command = np.zeros(len(legs))
-    moved = False
+    moves = 0  # control steps that moved the body
+    moved = True  # until the not-moved rule drops the evaluation
     k = 0
     while k < n_ctrl:
         if layout.n_in:
@@ -189,11 +191,11 @@ def run_episode(
             physics_steps += 1
         k += 1
         xyz[k] = body_origin(client, robot)
-        if not moved and np.any(np.abs(xyz[k] - xyz[k - 1]) > task.move_threshold):
-            moved = True
+        moves += bool(np.any(np.abs(xyz[k] - xyz[k - 1]) > task.move_threshold))
         if on_control_step is not None:
             on_control_step(k, xyz[k])
-        if not moved and k >= n_still:
+        if k == n_still and moves <= task.still_moves:
+            moved = False
             break
     base = p.getBasePositionAndOrientation(robot.body, physicsClientId=client)
     joints = tuple(state[0] for state in p.getJointStates(robot.body, range(p.getNumJoints(robot.body, physicsClientId=client)),
