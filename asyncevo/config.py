@@ -100,8 +100,15 @@ class ClusterConfig:
 
 @dataclass(frozen=True)
 class CostConfig:
-    model: str = _f("sim_time", _choice("sim_time", "lognormal", "fixed", "measured", "trace"), "virtual duration of an evaluation")
-    # defaults: `asyncevo bench pybullet` (calibrated_setup_s, calibrated_s_per_sim_s) on the reference 2-core machine
+    model: str = _f("body", _choice("body", "sim_time", "lognormal", "fixed", "measured", "trace"), "virtual duration of an evaluation (body: set-up + simulated seconds x a linear function of the body, fitted to PyBullet)")
+    # body defaults: `asyncevo bench cost` on the reference 2-core machine (see asyncevo/engine/cost.py)
+    body_setup_s: float = _f(0.03, _at_least(0.0), "body: seconds of set-up per evaluation (connect, build, settle)")
+    body_s_per_sim_s: float = _f(0.002, _at_least(0.0), "body: virtual seconds per simulated second, before the organs below")
+    body_s_per_sim_s_per_leg: float = _f(0.0005, None, "body: added virtual seconds per simulated second per leg")
+    body_s_per_sim_s_per_wheel: float = _f(0.0001, None, "body: added virtual seconds per simulated second per wheel")
+    body_s_per_sim_s_per_caster: float = _f(0.0001, None, "body: added virtual seconds per simulated second per caster")
+    body_s_per_sim_s_per_sensor: float = _f(0.0001, None, "body: added virtual seconds per simulated second per proximity sensor")
+    # sim_time defaults: `asyncevo bench pybullet` (calibrated_setup_s, calibrated_s_per_sim_s) on the reference 2-core machine
     setup_s: float = _f(0.04, _at_least(0.0), "sim_time: seconds of set-up per evaluation (connect, build, settle)")
     s_per_sim_s: float = _f(0.0043, _at_least(0.0), "sim_time: virtual seconds per simulated second (calibrated by the pybullet bench)")
     mean_s: float = _f(0.8, _positive, "lognormal: mean duration in seconds")

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import polars as pl
 
+from asyncevo.body import decode, genome_from_json
 from asyncevo.config import to_toml
 from asyncevo.engine import Engine
 from asyncevo.engine.cost import cost_model
@@ -77,17 +78,31 @@ def _first_difference(table: str, recorded: pl.DataFrame, replayed: pl.DataFrame
     return f"{table}: rows differ"
 
 
-def _self_consistency(run_dir: Path, config, evaluations: pl.DataFrame) -> list[str]:
+def _self_consistency(run_dir: Path, config, evaluations: pl.DataFrame, robots: pl.DataFrame) -> list[str]:
     problems = []
     visited = np.array([unpack_descriptor(v).sum() for v in evaluations["descriptor"].to_list()], dtype=float)
     bad = np.flatnonzero(np.abs(visited / 64.0 - evaluations["fitness"].to_numpy()) > 1e-12)
     if bad.size:
         problems.append(f"evaluations: eval {evaluations['eval_id'][int(bad[0])]} has fitness {evaluations['fitness'][int(bad[0])]} but visited {int(visited[bad[0]])} tiles ({bad.size} such rows)")
+    # the not-moved rule: a dropped evaluation stopped at stop_if_still_after, the others ran the whole task
+    task = config.task
+    if task.duration > task.stop_if_still_after:
+        expected_time = np.where(evaluations["moved"].to_numpy(), task.duration, task.stop_if_still_after)
+        bad = np.flatnonzero(np.abs(evaluations["sim_time"].to_numpy() - expected_time) > 1e-6)
+        if bad.size:
+            row = evaluations.row(int(bad[0]), named=True)
+            problems.append(f"evaluations: eval {row['eval_id']} has moved={row['moved']} but ran {row['sim_time']:.6g} simulated s "
+                            f"({bad.size} such rows)")
     if config.cost.model != "measured":
         cost = cost_model(config.cost, SeedTree(config.seed))
-        for row in evaluations.select("eval_id", "t_start", "t_end", "sim_time", "fitness", "moved", "steps").iter_rows(named=True):
+        genomes = dict(robots.select("robot_id", "genome").iter_rows())
+        bodies: dict[int, object] = {}
+        for row in evaluations.select("eval_id", "robot_id", "t_start", "t_end", "sim_time", "fitness", "moved", "steps").iter_rows(named=True):
+            rid = row["robot_id"]
+            if rid not in bodies:
+                bodies[rid] = decode(genome_from_json(genomes[rid])) if rid in genomes else None
             result = EvalResult(row["fitness"], None, None, row["moved"], row["sim_time"], row["steps"])  # type: ignore[arg-type]
-            expected = max(cost.duration(row["eval_id"], result, 0.0), 1e-9)
+            expected = max(cost.duration(row["eval_id"], bodies[rid], result, 0.0), 1e-9)
             if abs((row["t_end"] - row["t_start"]) - expected) > 1e-9 * max(1.0, expected):
                 problems.append(f"evaluations: eval {row['eval_id']} took {row['t_end'] - row['t_start']:.6g} s, the cost model gives {expected:.6g} s")
                 break
@@ -101,7 +116,7 @@ def verify(run_dir: str | Path) -> VerifyReport:
     config = load_run_config(run_dir)
     recorded = {t: read_table(run_dir, t) for t in COMPARED}
     report = VerifyReport(ok=True)
-    report.problems += _self_consistency(run_dir, config, recorded["evaluations"])
+    report.problems += _self_consistency(run_dir, config, recorded["evaluations"], recorded["robots"])
     results = recorded_from_frame(pl.concat([recorded["evaluations"].select(recorded["unfinished"].columns), recorded["unfinished"]]))
     trajectories = {
         rid: frame.sort("point").select("x", "y").to_numpy()

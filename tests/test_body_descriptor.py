@@ -9,7 +9,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from asyncevo.body import decode, morph_descriptor, morph_distance, morph_features, morph_variance, morph_variance_value, mutate, random_genome
+from asyncevo.body import (decode, morph_descriptor, morph_distance, morph_features, morph_variance, morph_variance_value, mutate,
+                           positional_distance, random_genome)
 from asyncevo.body.decode import BASE_RING_MASK
 from asyncevo.body.geometry import ORGAN_CODE, VOXEL_SIZE
 from asyncevo.body.plan import BodyPlan, Organ
@@ -66,6 +67,38 @@ def test_pairing_is_global_and_symmetric_where_a_one_sided_greedy_is_not() -> No
     a = body(organ("wheel", (3, 0, -5)), organ("wheel", (3, 3, -5)))
     b = body(organ("wheel", (3, 2, -5)), organ("wheel", (3, -5, -5)))
     assert morph_distance(a, b) == morph_distance(b, a) == 1 + 5
+
+
+def test_positional_distance_matches_each_organ_of_the_larger_set_to_its_nearest() -> None:
+    empty = body()
+    wheel = body(organ("wheel", (3, 0, -5)))
+    assert positional_distance(wheel, wheel) == 0
+    assert positional_distance(wheel, empty) == positional_distance(empty, wheel) == 11
+    assert positional_distance(wheel, body(organ("sensor", (3, 0, -5)))) == 11  # same cell, other type
+    assert positional_distance(wheel, body(organ("leg", (3, 2, -5)))) == 2 + 11
+    # not one-to-one: both wheels of A take B's single leg as their nearest (2 + 11 and 4 + 11), where
+    # the one-to-one matching pairs one and charges 11 for the other
+    a = body(organ("wheel", (3, 0, -5)), organ("wheel", (3, 4, -5)))
+    leg = body(organ("leg", (3, 2, -5)))
+    assert positional_distance(a, leg) == positional_distance(leg, a) == (2 + 11) + (2 + 11)
+    assert morph_distance(a, leg) == 2 + 11 + 11
+    # the same example as the global-pairing test: A's organs each take their nearest in B
+    # (0 -> 2: 2, 3 -> 2: 1); with equal counts the first argument's organs are matched, so B -> A
+    # gives 2 -> 3: 1, -5 -> 0: 5
+    a = body(organ("wheel", (3, 0, -5)), organ("wheel", (3, 3, -5)))
+    b = body(organ("wheel", (3, 2, -5)), organ("wheel", (3, -5, -5)))
+    assert positional_distance(a, b) == 2 + 1
+    assert positional_distance(b, a) == 1 + 5
+
+
+def test_positional_distance_breaks_ties_by_the_reference_cell_order() -> None:
+    # B: a leg at (3, -1) and a wheel at (3, 1). A's wheel at (-3, 0) is 7 from both; the reference
+    # scans cells x fastest, then y, then z, so the leg (y = -1) comes first: 7 + 11, not 7 + 0
+    a = body(organ("sensor", (3, 0, -5)), organ("wheel", (-3, 0, -5), (-1, 0, 0)), organ("sensor", (0, 3, -5), (0, 1, 0)))
+    b = body(organ("leg", (3, -1, -5)), organ("wheel", (3, 1, -5)))
+    # (3, 0) sensor -> leg at 1 (tie with the wheel, either kind differs): 1 + 11; (-3, 0) wheel -> leg
+    # at 7: 7 + 11; (0, 3) sensor -> wheel at 5: 5 + 11
+    assert positional_distance(a, b) == (1 + 11) + (7 + 11) + (5 + 11)
 
 
 def test_distance_accepts_descriptors() -> None:

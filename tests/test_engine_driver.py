@@ -45,19 +45,36 @@ def test_each_robot_respects_its_budget(async_run):
     assert per_robot["len"].max() <= 30 + 20 - 1
 
 
-def test_asynchronous_updates_remove_one_and_add_one(async_run):
+def test_asynchronous_updates_wait_for_the_warm_up_then_remove_one_and_add_one(async_run):
     out, engine, _ = async_run
-    pool = tables(out)["pool"]
-    sizes = pool.group_by("update").len().sort("update")["len"].to_list()
+    t = tables(out)
+    pool, robots = t["pool"], t["robots"]
     P = 6
-    assert sizes[:P] == list(range(1, P + 1))  # filling phase: nothing to remove yet
-    assert all(s == P for s in sizes[P:])
-    robots = tables(out)["robots"]
+    sizes = pool.group_by("update").len().sort("update")["len"].to_list()
+    assert all(s == P for s in sizes)  # the warm-up update sees exactly P; later ones remove one of P + 1
+    entered = pool.group_by("update").agg(pl.col("entered").first()).sort("update")["entered"].to_list()
+    assert entered == list(range(P, P + len(entered)))
+    # no child is born before all P initial robots entered the pool; then exactly P at once
+    last_initial = robots.filter(pl.col("born_update") == -1)["learn_end"].max()
+    children = robots.filter(pl.col("born_update") >= 0)
+    assert children["born_at"].min() == last_initial
+    assert children.filter(pl.col("born_update") == 0).height == P
     members = pool.group_by("update", maintain_order=True).agg(pl.col("robot_id")).sort("update")["robot_id"].to_list()
-    for before, after in zip(members[P - 1 :], members[P:]):
+    for before, after in zip(members, members[1:]):
         assert len(set(before) - set(after)) == 1 and len(set(after) - set(before)) == 1
-    born = robots.filter(pl.col("parent_a") >= 0)
-    assert born.height >= 12  # one child per finished robot
+    assert children.filter(pl.col("born_update") >= 1).group_by("born_update").len()["len"].to_list() == [1] * (len(entered) - 1)
+
+
+def test_children_of_the_update_that_ended_the_run_are_recorded_never_learning(async_run):
+    out, engine, outcome = async_run
+    t = tables(out)
+    robots, pool = t["robots"], t["pool"]
+    last = pool["update"].max()
+    born_last = robots.filter(pl.col("born_update") == last)
+    assert born_last.height == 1  # N = 1: the update triggered by the 18th robot made one child
+    assert born_last["learn_start"].is_nan().all() and born_last["pool_index"].to_list() == [-1]
+    assert not t["evaluations"]["robot_id"].is_in(born_last["robot_id"].to_list()).any()
+    assert outcome.counts["robots_born"] == robots.height == robots["robot_id"].max() + 1
 
 
 @pytest.mark.parametrize("removal", ["worst", "oldest"])

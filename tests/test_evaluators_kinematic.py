@@ -127,3 +127,36 @@ def test_genome_requests_are_decoded() -> None:
     params = rng.uniform(-1, 1, n_params(*plan.controller_shape))
     ev = evaluator_for("kinematic")
     assert same(ev.evaluate(EvalRequest(genome, params, seed=2)), ev.evaluate(EvalRequest(plan, params, seed=2)))
+
+
+def moving_steps(xyz: np.ndarray, threshold: float, steps: int) -> int:
+    """Independent count of the control steps among the first ``steps`` that moved the body more than
+    ``threshold`` in some coordinate."""
+    d = np.abs(np.diff(np.asarray(xyz)[: steps + 1], axis=0))
+    return int((d > threshold).any(axis=1).sum())
+
+
+def test_not_moved_rule_drops_at_most_still_moves_moving_steps_in_the_first_ten_seconds() -> None:
+    from asyncevo.evaluators.kinematic import simulate
+
+    plan = examples.two_wheeler()
+    params = examples.constant_output_params(plan, [1, -1])  # drives into the wall ahead, then stands
+    base = TaskSettings(stop_if_still_after=60.0)  # no drop: record the whole path
+    positions: list[np.ndarray] = []
+    simulate([plan], [params], [0], base, positions=positions)
+    m = moving_steps(positions[0], base.move_threshold, 100)
+    assert 10 < m < 100  # it moved, then stood still against the wall within the first 10 s
+    for still_moves, dropped in ((m, True), (m - 1, False), (10, False)):
+        res = evaluator_for("kinematic").evaluate(EvalRequest(plan, params, seed=0, task=TaskSettings(still_moves=still_moves)))
+        assert res.moved is not dropped
+        assert res.sim_time == pytest.approx(10.0 if dropped else 60.0)
+    # the default: 10 moving steps of the first 10 s are dropped, 11 are not
+    assert TaskSettings().still_moves == 10 and TaskSettings().stop_if_still_after == 10.0
+
+
+def test_a_dropped_evaluation_keeps_its_own_fitness_and_descriptor() -> None:
+    plan = examples.two_wheeler()
+    params = examples.constant_output_params(plan, [1, -1])
+    res = evaluator_for("kinematic").evaluate(EvalRequest(plan, params, seed=0, task=TaskSettings(still_moves=99)))
+    assert not res.moved and res.sim_time == pytest.approx(10.0)
+    assert res.fitness > 1 / 64 and res.fitness == res.descriptor.sum() / 64  # the tiles it crossed before it stopped

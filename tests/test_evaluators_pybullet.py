@@ -86,3 +86,24 @@ def test_nothing_leaves_the_arena_or_enters_an_obstacle() -> None:
     for req in reqs:
         res = ev.evaluate(req)
         assert clearance(res.trajectory, "side_obstacles").min() > HEAD_HALF - 0.01
+
+
+def test_not_moved_rule_drops_at_most_still_moves_moving_steps_in_the_first_ten_seconds() -> None:
+    import pybullet as pb
+
+    from asyncevo.evaluators.pybullet.evaluator import PhysicsSettings, run_episode
+    from test_evaluators_kinematic import moving_steps
+
+    plan = examples.two_wheeler()
+    params = examples.constant_output_params(plan, [1, -1])
+    client = pb.connect(pb.DIRECT)
+    try:
+        episode = run_episode(plan, params, 0, TaskSettings(duration=12.0, stop_if_still_after=60.0), client, PhysicsSettings())
+    finally:
+        pb.disconnect(client)
+    m = moving_steps(episode.xyz, 0.001, 100)  # x, y or z, as the reference's move_counter
+    assert 10 < m <= 100
+    for still_moves, dropped in ((m, True), (m - 1, False)):
+        res = evaluator_for("pybullet").evaluate(EvalRequest(plan, params, seed=0, task=TaskSettings(still_moves=still_moves)))
+        assert res.moved is not dropped
+        assert res.sim_time == pytest.approx(10.0 if dropped else 60.0)

@@ -29,19 +29,67 @@ def test_initial_population_is_p_viable_random_robots():
         policy.initial_population()
 
 
-def test_asynchronous_policy_replaces_one_by_one():
+def test_asynchronous_policy_replaces_one_by_one_after_the_warm_up():
     P = 6
     policy = EvolutionPolicy(EvolutionConfig(pool_size=P, n_sync=1, removal="oldest"), SeedTree(2))
+    rng = np.random.default_rng(0)
+    learning = policy.initial_population()
+    updates = finish_all(policy, learning[:-1], 1.0, rng)
+    assert updates == [] and policy.updates == 0 and len(policy.learning) == 1  # no child before P entered
+    assert all(r.age == 0 for r in policy.parents)
+    (warm,) = finish_all(policy, learning[-1:], 1.5, rng)
+    assert warm.index == 0 and warm.removed == () and len(warm.children) == P and warm.entered == P
+    assert all(r.age == 1 for r in policy.parents) and len(policy.learning) == P
+    children = list(warm.children)
+    updates = finish_all(policy, children, 2.0, rng)
+    assert len(updates) == P and all(len(u.children) == 1 for u in updates)
+    assert all(len(u.removed) == 1 and len(u.members) == P for u in updates)
+    assert [u.entered for u in updates] == list(range(P + 1, 2 * P + 1))
+    assert len(policy.learning) == P  # the learning pool stays at P
+    assert all(c.parents[0] >= 0 or c.parents == (-1, -1) for c in children)
+
+
+def test_breed_warm_up_applies_the_n_rule_from_the_first_robot():
+    P = 6
+    policy = EvolutionPolicy(EvolutionConfig(pool_size=P, n_sync=1, removal="oldest", warmup="breed"), SeedTree(2))
     rng = np.random.default_rng(0)
     learning = policy.initial_population()
     updates = finish_all(policy, learning, 1.0, rng)
     assert len(updates) == P and all(len(u.children) == 1 for u in updates)
     assert [len(u.removed) for u in updates] == [0] * P
-    children = [c for u in updates for c in u.children]
-    updates = finish_all(policy, children, 2.0, rng)
-    assert all(len(u.removed) == 1 and len(u.members) == P for u in updates)
-    assert len(policy.learning) == P  # the learning pool stays at P
-    assert all(c.parents[0] >= 0 or c.parents == (-1, -1) for c in children)
+    assert [len(u.members) for u in updates] == list(range(1, P + 1))
+    assert [u.entered for u in updates] == list(range(1, P + 1))
+    first_child = updates[0].children[0]
+    assert first_child.parents == (learning[0].robot_id, learning[0].robot_id) or first_child.parents == (-1, -1)
+
+
+@pytest.mark.parametrize("n_sync", [1, 3, 6])
+def test_the_warm_up_makes_exactly_p_children_whatever_n(n_sync):
+    P = 6
+    policy = EvolutionPolicy(EvolutionConfig(pool_size=P, n_sync=n_sync), SeedTree(4))
+    rng = np.random.default_rng(1)
+    learning = policy.initial_population()
+    updates = finish_all(policy, learning, 1.0, rng)
+    assert len(updates) == 1 and len(updates[0].children) == P and updates[0].entered == P
+    updates = finish_all(policy, list(updates[0].children), 2.0, rng)
+    assert len(updates) == P // n_sync and all(len(u.children) == n_sync for u in updates)
+
+
+def test_novelty_tournaments_use_scores_of_the_whole_pool_computed_once_per_update():
+    P = 8
+    policy = EvolutionPolicy(EvolutionConfig(pool_size=P, n_sync=P, objective="novelty", novelty_k=3,
+                                             novelty_archive=True, novelty_archive_probability=0.5), SeedTree(7))
+    rng = np.random.default_rng(2)
+    (u0,) = finish_all(policy, policy.initial_population(), 1.0, rng)
+    plans = [r.plan for r in policy.parents]
+    from asyncevo.body import positional_distance
+
+    expected = []
+    for a in plans:  # self included at distance 0, k = 3 nearest (the archive was empty when scored)
+        d = sorted(positional_distance(a, b) for b in plans)
+        expected.append(sum(d[:3]) / 3)
+    assert [policy._scores[r.robot_id] for r in policy.parents] == pytest.approx(expected)
+    assert 0 < policy.novelty.archive_size <= P  # each member joined with probability 0.5
 
 
 def test_synchronous_worst_removal_keeps_the_best_p():

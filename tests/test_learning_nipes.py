@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 from asyncevo.benchmarks.learner import synthetic_result
 from asyncevo.evaluators.protocol import EvalResult
 from asyncevo.learning import BoxTransform, Candidate, NIPESConfig, NIPESLearner, Scored
-from asyncevo.learning.cma_adapter import cma, pycma_lazy_gap
+from asyncevo.learning.cma_adapter import CMAAdapter, cma, pycma_lazy_gap
 from asyncevo.seeding import SeedTree
 
 Problem = Callable[[Candidate], EvalResult]
@@ -31,6 +31,8 @@ class Gen:
     batch: list[Candidate]
     results: list[EvalResult]
     scores: tuple[Scored, ...]
+    mean_after: np.ndarray  # the learner's CMA-ES mean (in the bounds) once this generation closed
+    sigma_after: float  # and its step size (a restart's fresh CMA-ES when this generation triggered one)
 
 
 def drive(learner: NIPESLearner, problem: Problem, order_rng: np.random.Generator | None = None) -> list[Gen]:
@@ -50,7 +52,7 @@ def drive(learner: NIPESLearner, problem: Problem, order_rng: np.random.Generato
             assert not learner.done
             scores = learner.tell(batch[i].id, results[i])
             assert (scores != ()) == (n == len(batch) - 1)
-        gens.append(Gen(batch, results, scores))
+        gens.append(Gen(batch, results, scores, learner.cma.mean, learner.cma.sigma))
 
 
 def walk(c: Candidate) -> EvalResult:
@@ -84,7 +86,7 @@ def state(learner: NIPESLearner) -> dict:
 
     return {
         "counts": (learner.n_evals, learner.generation, learner.restart, learner.popsize, learner.novelty_ratio,
-                   learner.not_moved_run, learner.done, learner.stop_reason, tuple(learner.restart_log)),
+                   learner.dropped_count, learner.done, learner.stop_reason, tuple(learner.restart_log)),
         "best": (learner.best_id, learner.best_fitness, arr(learner.best_params), arr(learner.best_descriptor),
                  arr(learner.best_trajectory)),
         "archive": arr(learner.novelty_archive.items),
@@ -137,7 +139,8 @@ def test_constructor_validation() -> None:
 @settings(deadline=None, max_examples=5)
 @given(order_seed=st.integers(0, 2**32 - 1))
 def test_shuffled_tells_give_exactly_the_same_learner(order_seed: int) -> None:
-    config = NIPESConfig(budget=300)  # includes a restart (fitness stagnation at generation 19)
+    # a restart (fitness stagnation at generation 19), then the 51st dropped evaluation (total) stops it
+    config = NIPESConfig(budget=300)
     a, b = NIPESLearner(16, SeedTree(11), config), NIPESLearner(16, SeedTree(11), config)
     order_rng = np.random.default_rng(order_seed)
     restarts = 0
@@ -153,7 +156,8 @@ def test_shuffled_tells_give_exactly_the_same_learner(order_seed: int) -> None:
             b.tell(batch_b[i].id, results[i])
         assert state(a) == state(b)
         restarts = a.restart
-    assert restarts == 1 and a.done and a.n_evals == 300
+    assert restarts == 1 and a.done and a.stop_reason == "not_moved" and a.n_evals == 220
+    assert a.dropped_count > 50
 
 
 def test_same_seed_same_stream_and_different_seed_different_stream() -> None:
@@ -167,24 +171,46 @@ def test_same_seed_same_stream_and_different_seed_different_stream() -> None:
 
 # ----------------------------------------------------------------------------- restarts
 
-def test_restart_decisions_match_an_independent_oracle() -> None:
-    config = NIPESConfig(budget=1500, target_fitness=1.0)
-    learner = NIPESLearner(12, SeedTree(2), config)
+@pytest.mark.parametrize("restart_point, dropped, max_not_moved", [
+    ("start", "ordinary", 10_000), ("best", "ordinary", 10_000), ("best", "worst", 10_000), ("start", "ordinary", 410),
+])
+def test_restart_decisions_match_an_independent_oracle(restart_point: str, dropped: str, max_not_moved: int) -> None:
+    config = NIPESConfig(budget=1500, target_fitness=1.0, restart_point=restart_point, dropped=dropped,
+                         max_not_moved=max_not_moved)
+    tree = SeedTree(2)
+    learner = NIPESLearner(12, tree, config)
+    x0 = tree.rng("nipes").uniform(-1.0, 1.0, 12)  # the learner's first draw from its own generator
     gens = drive(learner, walk_some_dropped)
     history: list[float] = []
     popsize, restart, gen_in_restart, log = 10, 0, 0, []
+    n_evals, n_dropped, best_fit, best_params, stop = 0, 0, 0.0, None, None
+    np.testing.assert_allclose(learner.x0, x0, rtol=0, atol=0)
     for g in gens:
+        assert stop is None  # the learner asked for no generation after the oracle's stop
         assert len(g.batch) == popsize and all(c.restart == restart for c in g.batch)
         moved = np.array([r.moved for r in g.results])
+        scored = np.ones_like(moved) if dropped == "ordinary" else moved
         fit = np.array([r.fitness for r in g.results])
         r_now = max(0.0, 1.0 - 0.05 * gen_in_restart)
-        for s, res in zip(g.scores, g.results):
-            if res.moved:
+        for s, res, sc in zip(g.scores, g.results, scored):
+            if sc:
+                assert np.isfinite(s.novelty)
                 np.testing.assert_allclose(s.objective, r_now * s.novelty + (1 - r_now) * s.fitness)
-        history.append(float(fit[moved].max()) if moved.any() else 0.0)
+            else:
+                assert np.isnan(s.novelty) and np.isnan(s.objective)
+        for c, res, sc in zip(g.batch, g.results, scored):
+            if sc and (best_params is None or res.fitness > best_fit):
+                best_fit, best_params = res.fitness, c.params
+        history.append(float(fit[scored].max()) if scored.any() else 0.0)
+        n_evals += len(g.batch)
+        n_dropped += int((~moved).sum())
+        if n_dropped > max_not_moved:
+            stop = "not_moved"
+        elif n_evals >= 1500:
+            stop = "budget"
+        if stop:
+            continue  # stopped: no stagnation test
         desc = np.stack([np.asarray(r.descriptor, float).ravel() for r in g.results])
-        if g is gens[-1]:
-            break  # the budget stopped it before any stagnation test
         reason = None
         if len(history) >= 20 and np.std(history[-20:], ddof=1) <= 0.05:
             reason = "fitness"
@@ -193,11 +219,21 @@ def test_restart_decisions_match_an_independent_oracle() -> None:
         if reason:
             log.append((g.batch[0].generation, reason))
             popsize, restart, gen_in_restart, history = min(2 * popsize, 40), restart + 1, 0, []
+            # the fresh CMA-ES: mean x0 (or the best so far), step size sigma0
+            expected = x0 if restart_point == "start" or best_params is None else best_params
+            np.testing.assert_allclose(g.mean_after, expected, rtol=0, atol=1e-12)
+            assert g.sigma_after == 1.0
         else:
             gen_in_restart += 1
+            assert not np.allclose(g.mean_after, x0, atol=1e-3)  # the mean moved on within a restart
     assert learner.restart_log == log
     assert len(log) >= 3 and learner.popsize == 40  # 10 -> 20 -> 40 -> 40 ...
-    assert learner.stop_reason == "budget" and 1500 <= learner.n_evals <= 1500 + 40 - 1
+    assert learner.stop_reason == stop and learner.n_evals == n_evals
+    assert learner.best_fitness == best_fit and np.array_equal(learner.best_params, best_params)
+    if max_not_moved == 10_000:
+        assert stop == "budget" and 1500 <= learner.n_evals <= 1500 + 40 - 1
+    else:
+        assert stop == "not_moved" and learner.dropped_count == n_dropped and n_evals < 1500
 
 
 def test_descriptor_stagnation_restarts_every_generation_and_doubles_up_to_the_cap() -> None:
@@ -216,15 +252,71 @@ def test_fitness_stagnation_restarts_after_20_generations() -> None:
     assert [len(g.batch) for g in gens] == [4] * 20 + [8] * 23  # 80 + 160 + 3 * 8 (the cap) >= 260
 
 
-def test_elitist_restart_starts_from_the_best_and_random_restart_does_not() -> None:
-    elitist = NIPESLearner(8, SeedTree(3), NIPESConfig(elitist_restart=True))
-    plain = NIPESLearner(8, SeedTree(3))
-    for learner in (elitist, plain):
+@pytest.mark.parametrize("inherited", [False, True])
+def test_a_restart_starts_again_from_x0_with_sigma0(inherited: bool) -> None:
+    """Default restart_point "start": each restart's fresh CMA-ES has mean x0 (the inherited start, else
+    the learner's first uniform draw), step size sigma0, and twice the population."""
+    tree = SeedTree(3)
+    start = np.linspace(-0.8, 0.7, 8) if inherited else None
+    given_start = None if start is None else start.copy()
+    learner = NIPESLearner(8, tree, NIPESConfig(sigma0=0.6), start=start)
+    expected_x0 = given_start if inherited else tree.rng("nipes").uniform(-1.0, 1.0, 8)
+    np.testing.assert_array_equal(learner.x0, expected_x0)
+    with pytest.raises(ValueError):
+        learner.x0[0] = 0.0  # read-only
+    if start is not None:
+        start[:] = 0.0  # the learner keeps its own copy
+        np.testing.assert_array_equal(learner.x0, given_start)
+    np.testing.assert_allclose(learner.cma.mean, expected_x0, rtol=0, atol=1e-12)
+    assert learner.cma.sigma == 0.6 and learner.popsize == 10
+    for restart, popsize in ((1, 20), (2, 40), (3, 40)):
+        batch = learner.ask()
+        assert all(c.restart == restart - 1 for c in batch)
+        for c in batch:
+            learner.tell(c.id, constant_descriptor(c))  # identical descriptors: descriptor stagnation
+        assert learner.restart == restart and learner.restart_log[-1][1] == "descriptor"
+        assert learner.popsize == popsize and learner.novelty_ratio == 1.0
+        np.testing.assert_allclose(learner.cma.mean, expected_x0, rtol=0, atol=1e-12)
+        assert learner.cma.sigma == 0.6 and learner.cma.iterations == 0
+        fresh = CMAAdapter(expected_x0, 0.6, popsize, np.random.default_rng(0))  # pycma's initial C
+        np.testing.assert_array_equal(learner.cma.covariance, fresh.covariance)
+        assert not np.allclose(learner.cma.mean, learner.best_params, atol=0.05)  # not the best
+    nxt = learner.ask()
+    assert len(nxt) == 40 and all(c.restart == 3 for c in nxt)
+
+
+def test_without_a_restart_the_mean_moves_away_from_x0() -> None:
+    """What the restart test above resets: after an ordinary generation the mean is no longer x0."""
+    learner = NIPESLearner(8, SeedTree(3), NIPESConfig(sigma0=0.6))
+    for c in learner.ask():
+        learner.tell(c.id, walk(c))
+    assert learner.restart == 0 and learner.cma.iterations == 1 and learner.cma.sigma != 0.6
+    assert not np.allclose(learner.cma.mean, learner.x0, atol=1e-3)
+
+
+def test_restart_point_best_starts_from_the_best_and_random_from_neither() -> None:
+    best = NIPESLearner(8, SeedTree(3), NIPESConfig(restart_point="best"))
+    rand = NIPESLearner(8, SeedTree(3), NIPESConfig(restart_point="random"))
+    for learner in (best, rand):
         for c in learner.ask():
             learner.tell(c.id, constant_descriptor(c))
-        assert learner.restart == 1 and learner.novelty_ratio == 1.0
-    np.testing.assert_allclose(elitist.cma.mean, elitist.best_params, atol=1e-12)
-    assert not np.allclose(plain.cma.mean, plain.best_params, atol=0.05)
+        assert learner.restart == 1 and learner.novelty_ratio == 1.0 and learner.popsize == 20
+        assert learner.cma.sigma == 1.0
+    np.testing.assert_allclose(best.cma.mean, best.best_params, rtol=0, atol=1e-12)
+    assert not np.allclose(best.cma.mean, best.x0, atol=0.05)
+    np.testing.assert_array_equal(rand.x0, best.x0)  # the same seed: the same x0 ...
+    assert not np.allclose(rand.cma.mean, rand.x0, atol=0.05)  # ... but a random restart leaves it
+    assert not np.allclose(rand.cma.mean, rand.best_params, atol=0.05)
+    assert np.all(np.abs(rand.cma.mean) <= 1.0)
+
+
+def test_restart_point_best_uses_x0_while_there_is_no_best() -> None:
+    config = NIPESConfig(restart_point="best", dropped="worst")  # nothing moves: nothing scored, no best
+    learner = NIPESLearner(8, SeedTree(4), config)
+    for c in learner.ask():
+        learner.tell(c.id, make(0.9, START_TILE, moved=False))
+    assert learner.restart == 1 and learner.best_params is None
+    np.testing.assert_allclose(learner.cma.mean, learner.x0, rtol=0, atol=1e-12)
 
 
 # ----------------------------------------------------------------------------- stop rules, dropped
@@ -260,12 +352,43 @@ def test_target_fitness_stops_after_finishing_the_generation() -> None:
     np.testing.assert_array_equal(learner.best_params, gens[1].batch[3].params)
 
 
-def test_never_moving_robot_stops_after_50_not_moved() -> None:
+def never_moving_walk(c: Candidate) -> EvalResult:
+    """Dropped at 10 s, but with the fitness and (differing) descriptor of its walk so far."""
+    return dataclasses.replace(synthetic_result(c.params), moved=False)
+
+
+@pytest.mark.parametrize("max_not_moved, n_evals", [(50, 60), (49, 50), (59, 60), (60, 70)])
+def test_never_moving_robot_stops_once_more_than_max_not_moved_were_dropped(max_not_moved: int,
+                                                                          n_evals: int) -> None:
+    # defaults: total count, stop when it *exceeds* max_not_moved (50 dropped of 50 evaluations: not yet)
+    learner = NIPESLearner(16, SeedTree(0), NIPESConfig(max_not_moved=max_not_moved))
+    gens = drive(learner, never_moving_walk)
+    assert [len(g.batch) for g in gens] == [10] * (n_evals // 10) and learner.restart == 0
+    assert learner.stop_reason == "not_moved" and learner.n_evals == n_evals and learner.dropped_count == n_evals
+    # dropped evaluations are ordinary: scored, and the best controller is one of them
+    assert all(np.isfinite(s.novelty) and np.isfinite(s.objective) and not s.moved for g in gens for s in g.scores)
+    assert learner.best_params is not None and learner.best_fitness == max(r.fitness for g in gens for r in g.results)
+
+
+def test_never_moving_robot_with_identical_descriptors_restarts_and_stops_in_the_third_generation() -> None:
     learner = NIPESLearner(8, SeedTree(0))
     gens = drive(learner, lambda c: make(0.9, START_TILE, moved=False))
-    # 10 (restart: identical descriptors) + 20 (restart) + 40: the 50th not-moved evaluation is in gen 2
+    # 10 (restart: identical descriptors) + 20 (restart) + 40: the 51st dropped evaluation is in gen 2
     assert [len(g.batch) for g in gens] == [10, 20, 40]
-    assert learner.stop_reason == "not_moved" and learner.n_evals == 70 and learner.not_moved_run == 70
+    assert learner.stop_reason == "not_moved" and learner.n_evals == 70 and learner.dropped_count == 70
+    assert learner.best_id == 0 and learner.best_fitness == 0.9  # ordinary: the first one wins the tie
+    np.testing.assert_array_equal(learner.best_params, gens[0].batch[0].params)
+    for g in gens:
+        assert [s.rank for s in g.scores] == list(range(len(g.batch)))  # equal objectives: id order
+        assert all(s.novelty == 0.0 and s.objective == 0.0 and not s.moved for s in g.scores)  # r = 1
+
+
+def test_never_moving_robot_with_dropped_worst_is_never_scored() -> None:
+    config = NIPESConfig(dropped="worst", not_moved_count="consecutive")  # the former behaviour
+    learner = NIPESLearner(8, SeedTree(0), config)
+    gens = drive(learner, lambda c: make(0.9, START_TILE, moved=False))
+    assert [len(g.batch) for g in gens] == [10, 20, 40]  # 51 in a row in generation 2 as well
+    assert learner.stop_reason == "not_moved" and learner.n_evals == 70 and learner.dropped_count == 70
     assert learner.best_params is None and learner.best_fitness == 0.0 and learner.best_trajectory is None
     assert len(learner.novelty_archive) == 0
     for g in gens:
@@ -273,27 +396,85 @@ def test_never_moving_robot_stops_after_50_not_moved() -> None:
         assert all(np.isnan(s.novelty) and np.isnan(s.objective) and not s.moved for s in g.scores)
 
 
-@pytest.mark.parametrize("period, reason", [(49, "budget"), (51, "not_moved")])
-def test_a_moving_evaluation_resets_the_not_moved_run(period: int, reason: str) -> None:
+@pytest.mark.parametrize("period, reason", [(49, "budget"), (51, "budget"), (52, "not_moved")])
+def test_a_moving_evaluation_resets_the_consecutive_not_moved_count(period: int, reason: str) -> None:
     def problem(c: Candidate) -> EvalResult:  # moves only once every `period` evaluations (by id)
         return dataclasses.replace(synthetic_result(c.params), moved=c.id % period == period - 1)
 
-    config = NIPESConfig(descriptor_stagnation_std=None, budget=300)
+    config = NIPESConfig(descriptor_stagnation_std=None, budget=300, not_moved_count="consecutive")
     learner = NIPESLearner(16, SeedTree(0), config)
     gens = drive(learner, problem, np.random.default_rng(1))
     assert learner.stop_reason == reason
     last_id = gens[-1].batch[-1].id
-    assert learner.not_moved_run == (last_id + 1) % period
+    assert learner.dropped_count == (last_id + 1) % period
     if reason == "not_moved":
-        assert learner.n_evals == 50  # ids 0..49 are 50 in a row (id 50 moves): generation 4 closes it
+        assert learner.n_evals == 60  # ids 0..50 are 51 in a row (id 51 moves): generation 5 closes it
+    else:
+        assert learner.n_evals >= 300  # runs of period - 1 <= 50 never exceed max_not_moved
 
 
-def test_dropped_evaluations_rank_last_are_unscored_and_never_best() -> None:
+def test_total_count_stops_on_dropped_evaluations_that_are_never_51_in_a_row() -> None:
+    def problem(c: Candidate) -> EvalResult:  # even ids move, odd ids are dropped: never 2 in a row
+        return dataclasses.replace(synthetic_result(c.params), moved=c.id % 2 == 0)
+
+    total = NIPESLearner(16, SeedTree(0), NIPESConfig())
+    drive(total, problem, np.random.default_rng(4))
+    # the 51st dropped evaluation is id 101, in generation 10 (ids 100..109)
+    assert total.stop_reason == "not_moved" and total.n_evals == 110 and total.dropped_count == 55
+    consecutive = NIPESLearner(16, SeedTree(0), NIPESConfig(not_moved_count="consecutive"))
+    drive(consecutive, problem, np.random.default_rng(4))
+    assert consecutive.stop_reason == "budget" and consecutive.n_evals == 200
+    assert consecutive.dropped_count == 1  # id 199 (dropped) ends the last generation
+
+
+def test_dropped_evaluations_are_told_with_their_fitness_by_default() -> None:
+    fits = [0.30, 0.72, 0.05, 0.61, 0.44, 0.18, 0.83, 0.27, 0.56, 0.39]  # best: candidate 6
+    descs = np.zeros((10, 64), dtype=bool)
+    for i in range(10):
+        descs[i, [i, 2 * i + 20, 63 - 3 * i]] = True  # distinct, so novelties differ
+
+    def first_generation(config: NIPESConfig) -> tuple[NIPESLearner, list[Candidate], tuple[Scored, ...]]:
+        learner = NIPESLearner(16, SeedTree(6), config)
+        batch = learner.ask()
+        scores: tuple[Scored, ...] = ()
+        for k in np.random.default_rng(0).permutation(10):
+            scores = learner.tell(batch[k].id, make(fits[k], descs[k], moved=False)) or scores
+        return learner, batch, scores
+
+    # novelty against the other nine (fewer than k = 15 neighbours: all of them), computed here
+    dist = np.linalg.norm(descs[:, None, :].astype(float) - descs[None, :, :].astype(float), axis=2)
+    expected_novelty = dist.sum(axis=1) / 9
+
+    learner, batch, scores = first_generation(NIPESConfig())  # r = 1: objective = novelty
+    assert [s.id for s in scores] == [c.id for c in batch] and not any(s.moved for s in scores)
+    np.testing.assert_allclose([s.novelty for s in scores], expected_novelty, rtol=1e-12)
+    np.testing.assert_allclose([s.objective for s in scores], expected_novelty, rtol=1e-12)
+    assert [s.fitness for s in scores] == fits
+    by_objective = sorted(range(10), key=lambda i: (-scores[i].objective, i))
+    assert [scores[i].rank for i in by_objective] == list(range(10))
+    assert learner.best_id == batch[6].id and learner.best_fitness == 0.83
+    np.testing.assert_array_equal(learner.best_params, batch[6].params)
+    np.testing.assert_array_equal(learner.best_descriptor, descs[6].reshape(8, 8))
+    assert len(learner.novelty_archive) == 10  # every novelty >= 2 > 0.9: all join the archive
+    assert learner.dropped_count == 10 and not learner.done
+
+    learner, batch, scores = first_generation(NIPESConfig(novelty_ratio=0.0))  # objective = fitness
+    np.testing.assert_allclose([s.objective for s in scores], fits, rtol=0, atol=0)
+    assert [s.rank for s in scores] == [int(np.sum(np.array(fits) > f)) for f in fits]  # by fitness
+    assert learner.best_id == batch[6].id
+
+    learner, batch, scores = first_generation(NIPESConfig(dropped="worst"))  # the former behaviour
+    assert all(np.isnan(s.novelty) and np.isnan(s.objective) for s in scores)
+    assert [s.rank for s in scores] == list(range(10)) and learner.best_params is None
+    assert len(learner.novelty_archive) == 0
+
+
+def test_dropped_worst_ranks_them_last_unscored_and_never_best() -> None:
     def problem(c: Candidate) -> EvalResult:
         r = synthetic_result(c.params)
         return dataclasses.replace(r, moved=c.id % 3 != 0, fitness=0.99 if c.id % 3 == 0 else r.fitness)
 
-    config = NIPESConfig(budget=60, descriptor_stagnation_std=None)
+    config = NIPESConfig(budget=60, descriptor_stagnation_std=None, dropped="worst")
     learner = NIPESLearner(16, SeedTree(5), config)
     gens = drive(learner, problem, np.random.default_rng(2))
     n_moved = 0
@@ -310,16 +491,42 @@ def test_dropped_evaluations_rank_last_are_unscored_and_never_best() -> None:
     assert 0 < len(learner.novelty_archive) <= n_moved
 
 
-def test_best_controller_is_the_highest_fitness_moving_evaluation() -> None:
-    learner = NIPESLearner(16, SeedTree(8), NIPESConfig(budget=100))
+def test_dropped_ordinary_ranks_them_by_objective_and_they_can_be_best() -> None:
+    def problem(c: Candidate) -> EvalResult:  # the same problem as above, default config
+        r = synthetic_result(c.params)
+        return dataclasses.replace(r, moved=c.id % 3 != 0, fitness=0.99 if c.id % 3 == 0 else r.fitness)
+
+    config = NIPESConfig(budget=60, descriptor_stagnation_std=None, target_fitness=1.0)
+    learner = NIPESLearner(16, SeedTree(5), config)
+    gens = drive(learner, problem, np.random.default_rng(2))
+    assert len(gens) == 6 and learner.stop_reason == "budget"
+    dropped_above_moving = 0
+    for g in gens:
+        assert all(np.isfinite(s.novelty) and np.isfinite(s.objective) for s in g.scores)
+        by_rank = sorted(g.scores, key=lambda s: s.rank)
+        assert [s.rank for s in by_rank] == list(range(len(g.scores)))
+        assert all((x.objective, -x.id) > (y.objective, -y.id) for x, y in zip(by_rank, by_rank[1:]))
+        dropped_above_moving += sum(not x.moved and y.moved for i, x in enumerate(by_rank) for y in by_rank[i + 1:])
+    assert dropped_above_moving > 0  # not ranked last any more
+    assert learner.best_fitness == 0.99 and learner.best_id == 0  # dropped (id % 3 == 0); the first wins ties
+
+
+@pytest.mark.parametrize("dropped", ["ordinary", "worst"])
+def test_best_controller_is_the_highest_fitness_scored_evaluation(dropped: str) -> None:
+    learner = NIPESLearner(16, SeedTree(8), NIPESConfig(budget=100, dropped=dropped))
     gens = drive(learner, walk_some_dropped, np.random.default_rng(3))
-    pairs = [(r.fitness, c, r) for g in gens for c, r in zip(g.batch, g.results) if r.moved]
+    pairs = [(r.fitness, c, r) for g in gens for c, r in zip(g.batch, g.results)
+             if r.moved or dropped == "ordinary"]
     best_fit = max(p[0] for p in pairs)
     fit, cand, res = next(p for p in pairs if p[0] == best_fit)  # the first one (lowest id) wins ties
     assert learner.best_fitness == fit and learner.best_id == cand.id
     np.testing.assert_array_equal(learner.best_params, cand.params)
     np.testing.assert_array_equal(learner.best_descriptor, res.descriptor)
     np.testing.assert_array_equal(learner.best_trajectory, res.trajectory)
+    if dropped == "ordinary":  # this run's best is a dropped evaluation: "worst" must pick another one
+        assert not res.moved
+    else:
+        assert res.moved
 
 
 # ----------------------------------------------------------------------------- CMA-ES behaviour
@@ -402,10 +609,10 @@ def test_full_run_leaves_global_rng_files_and_output_untouched(tmp_path, capfd, 
     np_state, py_state = np.random.get_state(), random.getstate()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        learner = NIPESLearner(120, SeedTree(9), NIPESConfig(budget=300))
+        learner = NIPESLearner(120, SeedTree(9), NIPESConfig(budget=300, max_not_moved=300))
         drive(learner, lambda c: constant_descriptor(c) if c.generation < 2 else walk_some_dropped(c),
               np.random.default_rng(0))
-    assert learner.restart >= 2 and learner.n_evals >= 300
+    assert learner.restart >= 2 and learner.n_evals >= 300 and learner.stop_reason == "budget"
     after = np.random.get_state()
     assert np_state[0] == after[0] and np.array_equal(np_state[1], after[1]) and np_state[2:] == after[2:]
     assert random.getstate() == py_state

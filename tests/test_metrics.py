@@ -29,7 +29,8 @@ ROBOTS = robots_frame([
     {"robot_id": 3, "parent_a": 0, "parent_b": 2, "learn_start": 14.0},
     {"robot_id": 4, "parent_a": 0, "parent_b": 0, "learn_start": 20.0},
 ])
-POOL = pl.DataFrame({"update": [0, 1, 1, 2, 2], "time": [10.0, 14.0, 14.0, 20.0, 20.0], "robot_id": [0, 0, 2, 2, 1], "position": [0, 0, 1, 0, 1]})
+POOL = pl.DataFrame({"update": [0, 1, 1, 2, 2], "time": [10.0, 14.0, 14.0, 20.0, 20.0], "entered": [1, 2, 2, 3, 3],
+                     "robot_id": [0, 0, 2, 2, 1], "position": [0, 0, 1, 0, 1]})
 MORPH = {0: 3.5, 1: 15 / 11 + 2 / 16, 2: 20 / 11 + 2 / 16}
 
 
@@ -52,7 +53,7 @@ def test_morph_value_agrees_with_the_body_package():
 
 
 def test_pool_stats_by_hand():
-    s = m.pool_stats(POOL, ROBOTS, n_sync=1)
+    s = m.pool_stats(POOL, ROBOTS)
     assert s["update"].to_list() == [0, 1, 2]
     assert s["robots_entered"].to_list() == [1, 2, 3]
     assert s["size"].to_list() == [1, 2, 2]
@@ -67,13 +68,12 @@ def test_pool_stats_by_hand():
     assert s["learn_time_ratio"].to_list() == pytest.approx([1.0, 1.0, 12 / (34 / 3)])
 
 
-def test_pool_stats_counts_robots_by_n():
-    s = m.pool_stats(POOL.filter(pl.col("update") == 0), ROBOTS, n_sync=2)
+def test_pool_stats_counts_robots_as_recorded():
+    # an update recorded after two robots had entered (N = 2, or a start-up update of P = 2)
+    s = m.pool_stats(POOL.filter(pl.col("update") == 0).with_columns(pl.lit(2).alias("entered")), ROBOTS)
     assert s["robots_entered"].to_list() == [2]
     assert s["entered_mean_learn_time"].to_list() == pytest.approx([7.0])  # robots 0 and 2
-    assert m.pool_stats(POOL.clear(), ROBOTS, 1).height == 0
-    with pytest.raises(ValueError):
-        m.pool_stats(POOL, ROBOTS, 0)
+    assert m.pool_stats(POOL.clear(), ROBOTS).height == 0
 
 
 def test_final_pool_and_entered():
@@ -177,17 +177,17 @@ def test_offspring_counts_by_hand():
 
 
 def test_evaluation_time_bias_by_hand():
-    b = m.evaluation_time_bias(ROBOTS, POOL, n_sync=1)
+    b = m.evaluation_time_bias(ROBOTS, POOL)
     # children: robot 0 (10 s) three, robot 2 (4 s) one, robot 1 (20 s) none
     assert b["parent_learn_time"] == pytest.approx((3 * 10 + 1 * 4) / 4)
     assert b["entered_learn_time"] == pytest.approx(34 / 3)
     assert b["bias_ratio"] == pytest.approx(8.5 / (34 / 3))
     # ranks of time (2, 1, 3) against children (3, 2, 1): d = (-1, -1, 2), rho = 1 - 6 * 6 / (3 * 8)
     assert b["spearman_rho"] == pytest.approx(-0.5)
-    # with N = 2 only two updates' worth of robots had a chance: robots 0 and 2 (pool index < 2)
-    b2 = m.evaluation_time_bias(ROBOTS, POOL.filter(pl.col("update") == 0), n_sync=2)
+    # when the last update came after two robots had entered, only robots 0 and 2 (pool index < 2) had a chance
+    b2 = m.evaluation_time_bias(ROBOTS, POOL.filter(pl.col("update") == 0).with_columns(pl.lit(2).alias("entered")))
     assert b2["entered_learn_time"] == pytest.approx(7.0)
-    assert math.isnan(m.evaluation_time_bias(ROBOTS, POOL.clear(), 1)["bias_ratio"])
+    assert math.isnan(m.evaluation_time_bias(ROBOTS, POOL.clear())["bias_ratio"])
 
 
 def test_step_sample_and_replicate_bands_by_hand():

@@ -14,6 +14,7 @@ REGISTRY: dict[str, tuple[str, str]] = {
     "decode": ("asyncevo.benchmarks.decode:run", "milliseconds to decode a random CPPN genome"),
     "executor": ("asyncevo.benchmarks.executor:run", "speed-up of the process executor (2 workers) over inline on PyBullet"),
     "pybullet": ("asyncevo.benchmarks.pybullet:run", "real seconds per 60 s PyBullet evaluation of random viable robots; steps/s"),
+    "cost": ("asyncevo.benchmarks.cost:run", "fit of the body cost model to PyBullet CPU time; R^2 and error on held-out bodies"),
     "kinematic": ("asyncevo.benchmarks.kinematic:run", "real seconds per 60 s kinematic evaluation, batched per body"),
     "fidelity": ("asyncevo.benchmarks.fidelity:run", "PyBullet vs kinematic on the same 200 pairs: Spearman of fitness, speed ratio"),
     "ray": ("asyncevo.benchmarks.ray:run", "evaluations/s of the Ray executor against process (kinematic, PyBullet); needs asyncevo[ray]"),

@@ -80,7 +80,8 @@ class VirtualCluster:
         job.core = core
         job.t_start = self.env.now
         job.result, job.cpu_s = job.pending.result()  # real wait: the only place real compute is awaited
-        duration = max(self.cost.duration(job.eval_id, job.result, job.cpu_s), MIN_DURATION)
+        body = job.request.body if job.request is not None else None
+        duration = max(self.cost.duration(job.eval_id, body, job.result, job.cpu_s), MIN_DURATION)
         job.t_end = self.env.now + duration  # planned; the completion event fires then
         self._running[job.eval_id] = job
         event = self.env.timeout(duration, value=job)

@@ -1,5 +1,15 @@
 """Cost models: the virtual duration (seconds) an evaluation occupies one virtual core.
 
+Every model answers ``duration(eval_id, body, result, cpu_s)``: the evaluation's id, the body it
+evaluated (the request's ``BodyPlan``; None where no body is known), its result and the real CPU
+seconds its worker spent.
+
+- ``body`` (the default): ``body_setup_s + sim_time * (body_s_per_sim_s + sum of per-organ terms)``,
+  the organs being the body's legs, wheels, casters and proximity sensors. The coefficients are a
+  least-squares fit of PyBullet CPU time (``asyncevo bench cost``): a PyBullet evaluation costs
+  0.15-0.38 CPU s on this machine depending on the body (legs are the most expensive part), and that
+  spread is what lets fast bodies out-breed slow ones in an asynchronous run. The time per simulated
+  second is never taken below 0.
 - ``sim_time``: ``setup_s + sim_time * s_per_sim_s`` — the simulated seconds the evaluation really ran
   (a still robot is stopped after 10 s, so it is cheap) at a calibrated speed. The default calibration
   is the ``pybullet`` benchmark's median on this project's reference machine.
@@ -16,6 +26,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -26,19 +37,52 @@ from asyncevo.seeding import SeedTree
 
 
 class CostModel:
-    """``duration(eval_id, result, cpu_s) -> virtual seconds``."""
+    """``duration(eval_id, body, result, cpu_s) -> virtual seconds``."""
 
     deterministic = True
 
-    def duration(self, eval_id: int, result: EvalResult, cpu_s: float) -> float:
+    def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         raise NotImplementedError
+
+
+BODY_FEATURES = ("n_legs", "n_wheels", "n_casters", "n_sensors")  # the organ counts the body model uses
+
+
+def body_features(body: Any) -> np.ndarray:
+    """The organ counts of ``body`` (a BodyPlan, or a genome decoded here) in :data:`BODY_FEATURES` order."""
+    from asyncevo.task.robot_io import as_plan
+
+    plan = as_plan(body)
+    cached = plan._cache.get("cost_features")
+    if cached is None:
+        cached = plan._cache["cost_features"] = np.array([getattr(plan, f) for f in BODY_FEATURES], dtype=np.float64)
+    return cached
+
+
+class BodyCost(CostModel):
+    """``setup_s + sim_time * max(s_per_sim_s + per_organ . organ counts, 0)`` (seconds)."""
+
+    def __init__(self, setup_s: float, s_per_sim_s: float, per_organ: tuple[float, ...]) -> None:
+        if len(per_organ) != len(BODY_FEATURES):
+            raise ValueError(f"the body cost model needs {len(BODY_FEATURES)} per-organ terms ({', '.join(BODY_FEATURES)})")
+        self.setup_s, self.s_per_sim_s = float(setup_s), float(s_per_sim_s)
+        self.per_organ = np.asarray(per_organ, dtype=np.float64)
+
+    def rate(self, body: Any) -> float:
+        """Virtual seconds per simulated second for ``body``."""
+        return max(self.s_per_sim_s + float(self.per_organ @ body_features(body)), 0.0)
+
+    def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
+        if body is None:
+            raise ValueError(f"evaluation {eval_id}: the body cost model needs the evaluated body")
+        return self.setup_s + result.sim_time * self.rate(body)
 
 
 class SimTimeCost(CostModel):
     def __init__(self, setup_s: float, s_per_sim_s: float) -> None:
         self.setup_s, self.s_per_sim_s = setup_s, s_per_sim_s
 
-    def duration(self, eval_id: int, result: EvalResult, cpu_s: float) -> float:
+    def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         return self.setup_s + result.sim_time * self.s_per_sim_s
 
 
@@ -54,7 +98,7 @@ class LognormalCost(CostModel):
         self.tree = tree.child("cost", "lognormal")
         self._blocks: dict[int, np.ndarray] = {}
 
-    def duration(self, eval_id: int, result: EvalResult, cpu_s: float) -> float:
+    def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         block, offset = divmod(eval_id, self.BLOCK)
         values = self._blocks.get(block)
         if values is None:
@@ -67,14 +111,14 @@ class FixedCost(CostModel):
     def __init__(self, duration_s: float) -> None:
         self.duration_s = duration_s
 
-    def duration(self, eval_id: int, result: EvalResult, cpu_s: float) -> float:
+    def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         return self.duration_s
 
 
 class MeasuredCost(CostModel):
     deterministic = False
 
-    def duration(self, eval_id: int, result: EvalResult, cpu_s: float) -> float:
+    def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         return max(cpu_s, 1e-6)
 
 
@@ -84,7 +128,7 @@ class TraceCost(CostModel):
             raise UserError("the cost trace holds no evaluation")
         self.durations_s = durations_s
 
-    def duration(self, eval_id: int, result: EvalResult, cpu_s: float) -> float:
+    def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         return float(self.durations_s[eval_id % self.durations_s.size])
 
 
@@ -97,6 +141,9 @@ def read_trace_durations(path: Path) -> np.ndarray:
 
 def cost_model(config: CostConfig, tree: SeedTree) -> CostModel:
     """The cost model a config names."""
+    if config.model == "body":
+        return BodyCost(config.body_setup_s, config.body_s_per_sim_s,
+                        tuple(getattr(config, f"body_s_per_sim_s_per_{f[2:-1]}") for f in BODY_FEATURES))
     if config.model == "sim_time":
         return SimTimeCost(config.setup_s, config.s_per_sim_s)
     if config.model == "lognormal":

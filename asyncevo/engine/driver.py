@@ -186,10 +186,11 @@ class Engine:
             self.store.add_many("pool", rows.pool_rows(update))
             for rid in update.removed:
                 self.store.add("removals", {"robot_id": rid, "removed_at": update.time})
-        if self._stop.triggered:
-            return
         for child in update.children:
-            self._start_robot(child)
+            if self._stop.triggered:  # born at the update that ended the run: recorded, never learning
+                self.robots[child.robot_id] = child
+            else:
+                self._start_robot(child)
 
     # -- records ----------------------------------------------------------------------------------
     def _record_evaluation(self, job: Job) -> None:

@@ -33,7 +33,7 @@ class RecordedDurations(CostModel):
     def __init__(self, durations: dict[int, float]) -> None:
         self.durations = durations
 
-    def duration(self, eval_id: int, result: Any, cpu_s: float) -> float:
+    def duration(self, eval_id: int, body: Any, result: Any, cpu_s: float) -> float:
         return self.durations[eval_id]
 
 

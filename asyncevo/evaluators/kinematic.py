@@ -160,10 +160,13 @@ def leg_tips(bt: Batch, commands: np.ndarray) -> np.ndarray:
     return face + reach * (fcos(yaw) * n + fsin(yaw) * a) - LEG_SEG2 * fsin(pitch) * u
 
 
-def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], task: TaskSettings) -> list[EvalResult]:
+def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], task: TaskSettings,
+             positions: list[np.ndarray] | None = None) -> list[EvalResult]:
     """Evaluate members ``(plans[i], params[i], seeds[i])`` as one batch (see the module docstring).
 
-    Members stopped by the not-moved rule leave the batch at that point (the others go on unchanged)."""
+    Members stopped by the not-moved rule leave the batch at that point (the others go on unchanged).
+    ``positions``, if given, receives each member's recorded (x, y) positions (metres, at t = 0 and
+    after every control step it ran)."""
     arena = load_arena(task.arena)
     models: dict[int, tuple[KinematicBody, tuple[float, float, float]]] = {}
     for pl in plans:
@@ -242,6 +245,8 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
     results = []
     for b in range(n_b):
         m = int(n_rec[b])
+        if positions is not None:
+            positions.append(xy[b, :m].copy())
         results.append(EvalResult(
             fitness=float(visited[b].sum()) / visited[b].size,
             descriptor=visited[b].copy(),

@@ -214,12 +214,12 @@ class NIPESLearner:
 
     @property
     def best_params(self) -> np.ndarray | None:
-        """Parameters of the best moving evaluation so far (None until one moved)."""
+        """Parameters of the best scored evaluation so far (None until there is one)."""
         return self._best_params
 
     @property
     def best_fitness(self) -> float:
-        """Its fitness (0.0 until an evaluation moved)."""
+        """Its fitness (0.0 until there is one)."""
         return self._best_fitness
 
     @property
