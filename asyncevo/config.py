@@ -101,13 +101,14 @@ class ClusterConfig:
 @dataclass(frozen=True)
 class CostConfig:
     model: str = _f("body", _choice("body", "sim_time", "lognormal", "fixed", "measured", "trace"), "virtual duration of an evaluation (body: set-up + simulated seconds x a linear function of the body, fitted to PyBullet)")
-    # body defaults: `asyncevo bench cost` on the reference 2-core machine (see asyncevo/engine/cost.py)
-    body_setup_s: float = _f(0.03, _at_least(0.0), "body: seconds of set-up per evaluation (connect, build, settle)")
-    body_s_per_sim_s: float = _f(0.002, _at_least(0.0), "body: virtual seconds per simulated second, before the organs below")
-    body_s_per_sim_s_per_leg: float = _f(0.0005, None, "body: added virtual seconds per simulated second per leg")
-    body_s_per_sim_s_per_wheel: float = _f(0.0001, None, "body: added virtual seconds per simulated second per wheel")
-    body_s_per_sim_s_per_caster: float = _f(0.0001, None, "body: added virtual seconds per simulated second per caster")
-    body_s_per_sim_s_per_sensor: float = _f(0.0001, None, "body: added virtual seconds per simulated second per proximity sensor")
+    # body defaults: `asyncevo bench cost` on the reference 2-core machine, quiet, at commit f9e964d
+    # (r2_holdout 0.91, median_rel_error_holdout 0.039; see asyncevo/benchmarks/cost.py)
+    body_setup_s: float = _f(0.027, _at_least(0.0), "body: seconds of set-up per evaluation (connect, build, settle)")
+    body_s_per_sim_s: float = _f(0.00029, _at_least(0.0), "body: virtual seconds per simulated second, before the organs below")
+    body_s_per_sim_s_per_leg: float = _f(0.00047, None, "body: added virtual seconds per simulated second per leg")
+    body_s_per_sim_s_per_wheel: float = _f(0.00019, None, "body: added virtual seconds per simulated second per wheel")
+    body_s_per_sim_s_per_caster: float = _f(0.000053, None, "body: added virtual seconds per simulated second per caster")
+    body_s_per_sim_s_per_sensor: float = _f(0.000059, None, "body: added virtual seconds per simulated second per proximity sensor")
     # sim_time defaults: `asyncevo bench pybullet` (calibrated_setup_s, calibrated_s_per_sim_s) on the reference 2-core machine
     setup_s: float = _f(0.04, _at_least(0.0), "sim_time: seconds of set-up per evaluation (connect, build, settle)")
     s_per_sim_s: float = _f(0.0043, _at_least(0.0), "sim_time: virtual seconds per simulated second (calibrated by the pybullet bench)")

@@ -39,6 +39,7 @@ def test_bench_writes_json(tmp_path, capsys):
     assert main(["bench", "decode", "--quick", "--json", str(out)]) == 0
     figures = json.loads(out.read_text())
     assert figures["decode"]["median_ms"] > 0
+    assert figures["machine"]["cores"] >= 1 and figures["machine"]["commit"]
     assert "decode.median_ms" in capsys.readouterr().out
 
 
