@@ -1,0 +1,60 @@
+"""The config reference (``docs/config.md``), written from the config classes themselves.
+
+    python -m asyncevo.config_reference > docs/config.md
+
+Every key of every section with its default and what it means, so the reference cannot drift from
+the code (``tests/test_config_reference.py`` checks that the file is current).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from asyncevo.config import _SECTIONS, _toml_value
+from asyncevo.learning import NIPESConfig
+
+INTRO = """# Config reference
+
+A run config is a TOML file with the sections below (`asyncevo run CONFIG.toml`, `--set
+section.key=value`). Every key has a default; unknown keys and bad values are rejected with a
+one-line error. A run directory's `config.toml` holds the resolved config, every default filled in.
+Top level: `seed` (integer, default 0) and `name` (string). The defaults follow the reference
+framework; where an option keeps another behaviour, docs/architecture.md ("Where we follow the
+reference, where we do not") says why.
+
+This file is generated: `python -m asyncevo.config_reference > docs/config.md`.
+"""
+
+LEARNING = """NIP-ES, the controller learner (`asyncevo.learning.NIPESConfig`; the rules are in
+`asyncevo/learning/nipes.py`), plus `use_archive` (default true: a new learner starts from the
+controller archive's entry for its body's wheels, leg joints and sensors, when there is one)."""
+
+
+def _default(value: object) -> str:
+    return "none" if value is None else f"`{_toml_value(value)}`"
+
+
+def markdown() -> str:
+    """The whole reference as Markdown."""
+    out = [INTRO]
+    for name, cls in _SECTIONS.items():
+        out.append(f"\n## [{name}]\n")
+        out.append("| key | default | meaning |\n| --- | --- | --- |")
+        for f in dataclasses.fields(cls):
+            if name == "evolution" and f.name == "sync_ratio":
+                out.append("| sync_ratio | unset | instead of n_sync: N = max(1, int(P * ratio)), ratio in [0, 1] (the reference's `#synchronicity`) |")
+                continue
+            out.append(f"| {f.name} | {_default(f.default)} | {f.metadata.get('doc', '')} |")
+    out.append("\n## [learning]\n")
+    out.append(LEARNING + "\n")
+    doc = " ".join(line.strip() for line in (NIPESConfig.__doc__ or "").splitlines()[2:] if line.strip())
+    out.append("| key | default |\n| --- | --- |")
+    for f in dataclasses.fields(NIPESConfig):
+        out.append(f"| {f.name} | {_default(f.default)} |")
+    out.append("| use_archive | `true` |")
+    out.append("\n" + doc + "\n")
+    return "\n".join(out)
+
+
+if __name__ == "__main__":
+    print(markdown(), end="")
