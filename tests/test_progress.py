@@ -21,3 +21,31 @@ def test_on_a_pipe_it_prints_now_and_then_and_the_final_state():
     show.close()
     lines = out.getvalue().splitlines()
     assert len(lines) == 2 and "robots 1/4" in lines[0] and "robots 2/4" in lines[1]
+
+
+def test_the_first_line_comes_at_once_even_just_after_a_boot(monkeypatch):
+    # time.monotonic() starts near 0 after a boot: the display must not wait for every_s to pass first
+    import asyncevo.progress as progress
+
+    clock = iter([0.001, 0.002, 5.0, 11.0])
+    monkeypatch.setattr(progress.time, "monotonic", lambda: next(clock))
+    out = io.StringIO()
+    show = ProgressLine(stream=out, every_s=10.0)
+    for i in range(4):
+        show(Progress(robots_done=i, robots_target=4, evaluations=10 * i, wall_s=1.0 + i))
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 2 and "robots 0/4" in lines[0] and "robots 3/4" in lines[1]
+
+
+def test_the_engine_reports_progress_at_once_even_just_after_a_boot(monkeypatch):
+    import asyncevo.engine.driver as driver
+    from engine_helpers import small_config
+    from asyncevo.engine.trivial import TrivialEvaluator, trivial_factory
+    from asyncevo.engine.executors import InlineExecutor
+
+    monkeypatch.setattr(driver.time, "monotonic", lambda: 0.0)  # a clock frozen near 0
+    seen = []
+    engine = driver.Engine(small_config(stop={"robots": 2}), InlineExecutor(TrivialEvaluator),
+                           learner_factory=trivial_factory(), progress=seen.append)
+    engine.run()
+    assert len(seen) >= 2 and seen[0].evaluations <= 1  # the first report came with the first completion
