@@ -19,6 +19,7 @@ REGISTRY: dict[str, tuple[str, str]] = {
     "fidelity": ("asyncevo.benchmarks.fidelity:run", "PyBullet vs kinematic on the same 200 pairs: Spearman of fitness, speed ratio"),
     "ray": ("asyncevo.benchmarks.ray:run", "evaluations/s of the Ray executor against process (kinematic, PyBullet); needs asyncevo[ray]"),
     "engine": ("asyncevo.benchmarks.engine:run", "microseconds of engine overhead per evaluation (M = 64, P = 25)"),
+    "study": ("asyncevo.benchmarks.study:run", "all-in CPU microseconds per evaluation of a fixed AGW kinematic run, split into its parts"),
     "learner": ("asyncevo.benchmarks.learner:run", "microseconds of NIP-ES learner overhead per evaluation (ask + tell, 120 parameters)"),
 }
 
