@@ -98,7 +98,7 @@ def run(
     executor: "str | ExecutorSpec" = "inline",
     workers: int | None = None,
     progress: Any = None,
-    flush_rows: int = 2000,
+    flush_rows: int | None = None,
 ) -> dict[str, Any]:
     """Run ``config`` into ``out``; returns the manifest's counts. ``flush_rows``: rows buffered per
     table before a segment (a checkpoint) is written.
@@ -148,7 +148,7 @@ def resume(
     executor: "str | ExecutorSpec" = "inline",
     workers: int | None = None,
     progress: Any = None,
-    flush_rows: int = 2000,
+    flush_rows: int | None = None,
 ) -> dict[str, Any]:
     """Finish an interrupted run: replay its recorded evaluations (no physics), then go on live.
     A complete run is left as it is. Returns the counts."""

@@ -8,6 +8,7 @@ from pathlib import Path
 from asyncevo.commands.executor_args import add_executor_arguments, executor_spec
 from asyncevo.config import load_config
 from asyncevo.errors import UserError
+from asyncevo.record.store import FLUSH_ROWS, FLUSH_SECONDS
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -18,7 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_executor_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.add_argument("--no-report", action="store_true", help="do not write RUN/report.html at the end")
-    p.add_argument("--flush-rows", type=int, default=2000, metavar="N", help="write the records as segments (a checkpoint) every N evaluations (default 2000; also every 10 s)")
+    p.add_argument("--flush-rows", type=int, default=FLUSH_ROWS, metavar="N", help=f"write the records as segments (a checkpoint) every N evaluations (default {FLUSH_ROWS}; also every {FLUSH_SECONDS:g} s)")
 
 
 def run(args: argparse.Namespace) -> int:

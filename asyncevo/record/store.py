@@ -44,12 +44,19 @@ def read_manifest(run_dir: Path) -> dict[str, Any]:
         raise UserError(f"{path} is not valid JSON ({exc.msg}); the run directory is damaged") from None
 
 
+# Segments are written every FLUSH_ROWS evaluations or FLUSH_SECONDS of real time, whichever comes
+# first: the time bound limits what a crash can lose; the row bound only limits memory, and each
+# segment costs a file per table (at 2000 rows, writing segments was 40 % of the engine's overhead).
+FLUSH_ROWS = 20_000
+FLUSH_SECONDS = 10.0
+
 class RunStore:
     """Writes one run directory; every table is buffered and written as segments together."""
 
-    def __init__(self, run_dir: Path, flush_rows: int = 2000, flush_seconds: float = 10.0) -> None:
-        """``flush_rows``: evaluations buffered before every table is written as a segment (also
-        every ``flush_seconds``)."""
+    def __init__(self, run_dir: Path, flush_rows: int | None = None, flush_seconds: float = FLUSH_SECONDS) -> None:
+        """``flush_rows``: evaluations buffered before every table is written as a segment (default
+        :data:`FLUSH_ROWS`; also every ``flush_seconds``)."""
+        flush_rows = FLUSH_ROWS if flush_rows is None else flush_rows
         self.dir = Path(run_dir)
         self.flush_rows = flush_rows
         self.flush_seconds = flush_seconds
