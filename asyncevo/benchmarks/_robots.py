@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from asyncevo.body import decode, random_genome
+from asyncevo.body import random_viable
 from asyncevo.body.plan import BodyPlan
 from asyncevo.control.elman import n_params
 from asyncevo.seeding import SeedTree
@@ -13,12 +13,7 @@ from asyncevo.seeding import SeedTree
 def random_bodies(n: int, stream: str, seed: int = 2024) -> list[BodyPlan]:
     """``n`` viable decoded random bodies from the named seed stream (non-viable ones skipped)."""
     rng = SeedTree(seed).rng("bench", stream, "bodies")
-    out: list[BodyPlan] = []
-    while len(out) < n:
-        plan = decode(random_genome(rng))
-        if plan.viable:
-            out.append(plan)
-    return out
+    return [random_viable(rng)[1] for _ in range(n)]
 
 
 def random_controllers(plan: BodyPlan, k: int, stream: str, index: int, seed: int = 2024) -> np.ndarray:

@@ -28,11 +28,13 @@ from asyncevo.body.genome import (
     validate_genome,
 )
 from asyncevo.body.plan import BodyPlan, Organ
+from asyncevo.body.viable import NoViableBody, random_viable
 
 __all__ = [
     "BodyPlan",
     "CompiledCPPN",
     "Genome",
+    "NoViableBody",
     "Organ",
     "compile_cppn",
     "crossover",
@@ -48,5 +50,6 @@ __all__ = [
     "mutate",
     "positional_distance",
     "random_genome",
+    "random_viable",
     "validate_genome",
 ]

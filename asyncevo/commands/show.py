@@ -63,15 +63,11 @@ def _show_body(args: argparse.Namespace) -> int:
     if args.seed < 0:
         raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
     rng = SeedTree(args.seed).rng("show", "body")
-    genome = random_genome(rng)
-    plan = decode(genome)
-    tries = 1
-    while args.viable and not plan.viable:
-        if tries >= 1000:
-            raise UserError(f"no viable body in 1000 genomes from seed {args.seed}; try another seed")
-        genome = random_genome(rng)
+    if args.viable:
+        genome, plan, tries = _random_viable(rng, args.seed)
+    else:
+        genome, tries = random_genome(rng), 1
         plan = decode(genome)
-        tries += 1
     fig = body_figure(plan, title=f"random body, seed {args.seed}" + (f" (genome {tries})" if tries > 1 else ""))
     fig.write_html(args.out, include_plotlyjs=True, full_html=True)
     counts = ", ".join(f"{plan.count(k)} {k}{'' if plan.count(k) == 1 else 's'}" for k in ("wheel", "sensor", "leg", "caster"))
@@ -80,6 +76,16 @@ def _show_body(args: argparse.Namespace) -> int:
         f"{'viable' if plan.viable else 'not viable'}"
     )
     return 0
+
+
+def _random_viable(rng: Any, seed: int, max_tries: int = 1000) -> tuple[Any, Any, int]:
+    """A random viable body from ``rng`` (genome, plan, tries), or a UserError naming the seed."""
+    from asyncevo.body import NoViableBody, random_viable
+
+    try:
+        return random_viable(rng, max_tries)
+    except NoViableBody:
+        raise UserError(f"no viable body in {max_tries} genomes from seed {seed}; try another seed") from None
 
 
 def _show_robot(args: argparse.Namespace) -> int:
@@ -124,7 +130,6 @@ def _show_robot(args: argparse.Namespace) -> int:
 
 def _random_robot(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, Any, str]:
     """(plan, params, task, image, result, organ counts) of the first random robot (that moves, with --moving)."""
-    from asyncevo.body import decode, random_genome
     from asyncevo.control.elman import n_params
     from asyncevo.evaluators.protocol import TaskSettings
     from asyncevo.evaluators.pybullet.render import robot_picture
@@ -133,13 +138,7 @@ def _random_robot(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, Any, st
     rng = SeedTree(args.seed).rng("show", "robot")
     task = TaskSettings(arena=args.arena)
     for attempt in range(1, 51):
-        plan = decode(random_genome(rng))
-        tries = 1
-        while not plan.viable:
-            if tries >= 1000:
-                raise UserError(f"no viable body in 1000 genomes from seed {args.seed}; try another seed")
-            plan = decode(random_genome(rng))
-            tries += 1
+        _, plan, _ = _random_viable(rng, args.seed)
         params = rng.uniform(-1.0, 1.0, n_params(*plan.controller_shape))
         counts = ", ".join(f"{plan.count(k)} {k}s" for k in ("wheel", "sensor", "leg", "caster"))
         caption = f"seed {args.seed}" + (f" (robot {attempt})" if attempt > 1 else "") + f": {counts}"

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from asyncevo.body import crossover, decode, mutate, random_genome
+from asyncevo.body import crossover, decode, mutate, random_viable
 from asyncevo.config import EvolutionConfig
 from asyncevo.evolution.morph_novelty import MorphNovelty
 from asyncevo.evolution.robot import Robot
@@ -86,12 +86,8 @@ class EvolutionPolicy:
         return robot
 
     def _random_viable(self):
-        for _ in range(MAX_RANDOM_TRIES):
-            genome = random_genome(self._genome_rng)
-            plan = decode(genome)
-            if plan.viable:
-                return genome, plan
-        raise RuntimeError(f"no viable random genome in {MAX_RANDOM_TRIES} draws")
+        genome, plan, _ = random_viable(self._genome_rng, MAX_RANDOM_TRIES)
+        return genome, plan
 
     def initial_population(self, now: float = 0.0) -> list[Robot]:
         """P random viable robots, all in the learning pool."""
