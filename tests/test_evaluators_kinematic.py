@@ -160,3 +160,10 @@ def test_a_dropped_evaluation_keeps_its_own_fitness_and_descriptor() -> None:
     res = evaluator_for("kinematic").evaluate(EvalRequest(plan, params, seed=0, task=TaskSettings(still_moves=99)))
     assert not res.moved and res.sim_time == pytest.approx(10.0)
     assert res.fitness > 1 / 64 and res.fitness == res.descriptor.sum() / 64  # the tiles it crossed before it stopped
+
+
+def test_one_request_alone_equals_it_inside_a_mixed_batch_of_300_through_the_evaluator() -> None:
+    reqs = random_requests(60, 5, seed=21)
+    batch = evaluator_for("kinematic").evaluate_many(reqs)
+    for i in (0, 33, 150, 299):
+        assert same(evaluator_for("kinematic").evaluate(reqs[i]), batch[i])

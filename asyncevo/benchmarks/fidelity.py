@@ -27,6 +27,8 @@ def pairs(n_bodies: int, stream: str = "fidelity", seed: int = 2024) -> list[Eva
 def compare(requests: list[EvalRequest]) -> dict[str, float]:
     """Score ``requests`` with both evaluators (the kinematic one batched per body); the figures."""
     pb, kin = PyBulletEvaluator(), KinematicEvaluator()
+    warm = random_bodies(1, "fidelity-warm-up")[0]  # load the compiled kernel before timing it (compile: `kinematic` bench)
+    KinematicEvaluator().evaluate(EvalRequest(warm, random_controllers(warm, 1, "fidelity-warm-up", 0)[0], 0))
     t0 = time.perf_counter()
     fast = kin.evaluate_many(requests)
     t_kin = time.perf_counter() - t0

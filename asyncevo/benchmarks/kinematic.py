@@ -1,7 +1,13 @@
-"""Benchmark ``kinematic``: real seconds per 60 s evaluation with the planar model, batched."""
+"""Benchmark ``kinematic``: real seconds per 60 s evaluation with the planar model (the compiled
+kernel), alone and in batches, and what compiling the kernel costs."""
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
@@ -19,24 +25,34 @@ def run(quick: bool) -> dict[str, float]:
 
     Figures: ``median_s_per_eval`` (median over bodies of one body's batch wall-clock time / ``BATCH``:
     what a learner's generation costs), ``s_per_eval_mixed`` (all bodies' requests in one
-    ``evaluate_many`` call, which batches across bodies), ``s_per_eval_unbatched`` (median of single
-    requests), ``cpu_s_per_eval_mixed``, ``batch``, ``moved_share``.
+    ``evaluate_many`` call), ``s_per_eval_single`` (median of one request alone, its body seen before:
+    the usual case, a learner evaluates one body 200 times), ``s_per_eval_single_new_body`` (one
+    request of a body never seen: building the body's model included), ``cpu_s_per_eval_mixed``,
+    ``batch``, ``moved_share``; and, in fresh processes, ``compile_s_first_call`` (the first evaluation
+    with an empty numba cache: compiling), ``cached_first_call_s`` (the first evaluation in a new
+    process with the cache filled) and ``cached_import_s`` (importing the kernel then).
     """
     n = 4 if quick else 20
     task = TaskSettings(stop_if_still_after=60.0)
+    compile_figures = _fresh_process_figures()
     evaluator = KinematicEvaluator()
     bodies = random_bodies(n, "kinematic")
+    warm = random_bodies(1, "kinematic-warm-up")[0]
+    evaluator.evaluate(EvalRequest(warm, random_controllers(warm, 1, "kinematic-warm-up", 0)[0], 0, task))
     requests = []
-    per_eval, alone, moved = [], [], 0
+    per_eval, alone, new_body, moved = [], [], [], 0
     for i, plan in enumerate(bodies):
         params = random_controllers(plan, BATCH, "kinematic", i)
         group = [EvalRequest(plan, params[j], seed=j, task=task) for j in range(BATCH)]
         requests += group
         t0 = time.perf_counter()
+        KinematicEvaluator().evaluate(group[0])  # a fresh model cache: the body is new to it
+        new_body.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
         results = evaluator.evaluate_many(group)
         per_eval.append((time.perf_counter() - t0) / BATCH)
         t0 = time.perf_counter()
-        evaluator.evaluate(group[0])
+        evaluator.evaluate(group[1])
         alone.append(time.perf_counter() - t0)
         moved += sum(r.moved for r in results)
     t0, c0 = time.perf_counter(), time.process_time()
@@ -46,7 +62,37 @@ def run(quick: bool) -> dict[str, float]:
         "median_s_per_eval": float(np.median(per_eval)),
         "s_per_eval_mixed": mixed / len(requests),
         "cpu_s_per_eval_mixed": mixed_cpu / len(requests),
-        "s_per_eval_unbatched": float(np.median(alone)),
+        "s_per_eval_single": float(np.median(alone)),
+        "s_per_eval_single_new_body": float(np.median(new_body)),
         "batch": float(BATCH),
         "moved_share": moved / len(requests),
+        **compile_figures,
     }
+
+
+_FIRST_CALL = """
+import json, time
+t0 = time.perf_counter()
+from asyncevo.benchmarks._robots import random_bodies, random_controllers
+from asyncevo.evaluators.kinematic import KinematicEvaluator
+from asyncevo.evaluators.protocol import EvalRequest
+import asyncevo.evaluators.kinematic_jit
+t1 = time.perf_counter()
+plan = random_bodies(1, "kinematic-warm-up")[0]
+KinematicEvaluator().evaluate(EvalRequest(plan, random_controllers(plan, 1, "kinematic-warm-up", 0)[0], 0))
+print(json.dumps({"import_s": t1 - t0, "first_call_s": time.perf_counter() - t1}))
+"""
+
+
+def _fresh_process_figures() -> dict[str, float]:
+    """The kernel's first call in new processes: with an empty numba cache, then with it filled."""
+    with tempfile.TemporaryDirectory(prefix="asyncevo-numba-cache-") as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+
+        def once() -> dict[str, float]:
+            done = subprocess.run([sys.executable, "-c", _FIRST_CALL], env=env, capture_output=True, text=True, check=True)
+            return json.loads(done.stdout.strip().splitlines()[-1])
+
+        cold, warm = once(), once()
+    return {"compile_s_first_call": cold["first_call_s"], "cached_first_call_s": warm["first_call_s"],
+            "cached_import_s": warm["import_s"]}

@@ -26,10 +26,13 @@ with the walls by anything but the footprint, and friction against walls (a bloc
 freely). The not-moved rule counts moves in x and y only (the model has no z). Trigonometry runs in float32
 (~1e-7 relative; deterministic). Legged bodies take 3 model steps per control period, others one.
 
-Batched: ``evaluate_many(requests)`` runs requests as numpy batches of up to ``batch_size`` members --
+The evaluator runs the compiled kernel (:mod:`kinematic_jit`, numba): each member alone through one
+compiled control loop, 0.2-0.6 ms per 60 s evaluation, so a single request costs what a batch member
+does. :func:`simulate` below is the same model as numpy batches of up to ``batch_size`` members --
 controllers of one body, or of many bodies (:mod:`kinematic_batch` pads every member to the same fixed
-shapes); results equal those of single evaluations bit for bit, since every operation is element-wise
-over the members and every member has the same shapes whatever batch it is in.
+shapes); it is kept as the readable definition of the model and the kernel's test oracle (the kernel
+reproduces its arithmetic bit for bit). Either way a result equals that of a single evaluation bit for
+bit, whatever the batch.
 """
 
 from __future__ import annotations
@@ -259,33 +262,37 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
 
 
 class KinematicEvaluator:
-    """``evaluate(request)``; ``evaluate_many(requests)`` runs them in batches of ``batch_size``."""
+    """``evaluate(request)``; ``evaluate_many(requests)`` (any number, any mix of bodies and tasks)
+    through the compiled kernel. Body models (~1.5 ms to build, more than an evaluation) are kept for
+    the bodies seen last, at most ``MODEL_CACHE`` of them."""
 
     name = "kinematic"
     batch_size = 256  # executors hand it requests in chunks of this size
+    MODEL_CACHE = 4096
+
+    def __init__(self) -> None:
+        self._models: dict = {}
 
     def evaluate(self, request: EvalRequest) -> EvalResult:
         return self.evaluate_many([request])[0]
 
     def evaluate_many(self, requests: list[EvalRequest]) -> list[EvalResult]:
-        """Results in request order. Requests run ``batch_size`` at a time, grouped by task and by
-        whether the body has legs (bodies without legs need one model step per control period, not
-        three); any mix of bodies otherwise. A body given as a genome is decoded once per object."""
+        """Results in request order. A body given as a genome is decoded once per object."""
+        from asyncevo.evaluators.kinematic_jit import simulate_jit
+
         decoded: dict[int, BodyPlan] = {}
-        groups: dict[tuple[TaskSettings, bool], list[int]] = {}
+        groups: dict[TaskSettings, list[int]] = {}
         for i, r in enumerate(requests):
             if id(r.body) not in decoded:
                 decoded[id(r.body)] = as_plan(r.body)
-            plan = decoded[id(r.body)]
-            groups.setdefault((r.task, plan.n_legs > 0), []).append(i)
+            groups.setdefault(r.task, []).append(i)
+        if len(self._models) > self.MODEL_CACHE:
+            self._models.clear()
         out: list[EvalResult] = [None] * len(requests)  # type: ignore[list-item]
-        for (task, _), members in groups.items():
-            members.sort(key=lambda i: decoded[id(requests[i].body)].n_sensors)  # similar padding per chunk
-            for start in range(0, len(members), self.batch_size):
-                chunk = members[start : start + self.batch_size]
-                results = simulate([decoded[id(requests[i].body)] for i in chunk],
-                                   [np.asarray(requests[i].params, dtype=np.float64) for i in chunk],
-                                   [requests[i].seed for i in chunk], task)
-                for i, res in zip(chunk, results):
-                    out[i] = res
+        for task, members in groups.items():
+            results = simulate_jit([decoded[id(requests[i].body)] for i in members],
+                                   [np.asarray(requests[i].params, dtype=np.float64) for i in members],
+                                   [requests[i].seed for i in members], task, models=self._models)
+            for i, res in zip(members, results):
+                out[i] = res
         return out

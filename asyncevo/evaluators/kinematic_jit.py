@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
@@ -42,11 +41,10 @@ from numba.extending import intrinsic
 from asyncevo.body.geometry import LEG_MAX_ANGLE, MAX_ORGANS, SENSOR_RANGE, WHEEL_MAX_SPEED
 from asyncevo.body.plan import BodyPlan
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN, unpack
-from asyncevo.evaluators.kinematic import LEG_SUBSTEPS
-from asyncevo.evaluators.kinematic_batch import MAX_OUT, N_SLOTS
+from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
 from asyncevo.evaluators.protocol import EvalResult, TaskSettings
-from asyncevo.task.arena import Arena, load_arena
+from asyncevo.task.arena import START_CLEARANCE, Arena, _offsets, load_arena
 from asyncevo.task.robot_io import (
     LEG_BASE_FREQUENCY,
     LEG_HALF,
@@ -59,6 +57,8 @@ from asyncevo.task.robot_io import (
 )
 from asyncevo.task.scoring import resample_trajectory
 
+LEG_SUBSTEPS = 3  # model steps per control period for legged bodies: kinematic.LEG_SUBSTEPS (not imported,
+# so that kinematic.py can import this module)
 assert N_HIDDEN == 6 and N_CONTEXT == 6 and MAX_ORGANS == 8 and N_SLOTS == 16  # the unrolled dot products
 
 # --------------------------------------------------------------------------------------------------
@@ -124,7 +124,7 @@ _S5, _S3 = _F(float.fromhex("0x1.11119ap-07")), _F(float.fromhex("-0x1.555556p-0
 _ZERO32 = _F(0.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sincos32(x64):
     """``(sin, cos)`` of ``float32(x64)`` as numpy's float32 SIMD kernel computes them (for
     ``|x| <= 71476``: Cody-Waite reduction by pi/2, then polynomials), returned as float64."""
@@ -213,7 +213,7 @@ _TANH_LUT = _tanh_table()
 _SIGN_BIT = np.int64(-0x8000000000000000)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _tanh(x):
     """``np.tanh(x)`` (float64) as numpy's SIMD kernel computes it."""
     bits = _bits(x)
@@ -230,13 +230,13 @@ def _tanh(x):
     return _from_bits(_bits(r) | (bits & _SIGN_BIT))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _act(x):
     """The Elman activation ``tanh(0.5 x)``."""
     return _tanh(0.5 * x)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _fmin(a, b):
     if a != a:
         return b
@@ -245,7 +245,7 @@ def _fmin(a, b):
     return a if a < b else b
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _fmax(a, b):
     if a != a:
         return b
@@ -254,14 +254,14 @@ def _fmax(a, b):
     return a if a > b else b
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _clip(x, lo, hi):
     """``np.clip`` of a float (numpy's ``_NPY_MIN(_NPY_MAX(x, lo), hi)``)."""
     v = x if (x != x or x > lo) else lo
     return v if (v != v or v < hi) else hi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _mod(a, b):
     """``np.mod(a, b)`` for floats (numpy's ``npy_divmod``), b > 0."""
     m = np.fmod(a, b)
@@ -274,7 +274,7 @@ def _mod(a, b):
 
 
 # np.einsum("bhi,bi->bh", ...) etc.: two lane accumulators, four products per lane per round, from the back.
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _dot6(a, b):
     l0 = a[0] * b[0] + 0.0
     l1 = a[1] * b[1] + 0.0
@@ -285,14 +285,14 @@ def _dot6(a, b):
     return 0.0 + (l0 + l1)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _dot8(a, b):
     l0 = a[0] * b[0] + (a[2] * b[2] + (a[4] * b[4] + (a[6] * b[6] + 0.0)))
     l1 = a[1] * b[1] + (a[3] * b[3] + (a[5] * b[5] + (a[7] * b[7] + 0.0)))
     return 0.0 + (l0 + l1)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _dot16(a, b):
     l0 = a[0] * b[0] + (a[2] * b[2] + (a[4] * b[4] + (a[6] * b[6] + 0.0)))
     l1 = a[1] * b[1] + (a[3] * b[3] + (a[5] * b[5] + (a[7] * b[7] + 0.0)))
@@ -314,7 +314,7 @@ _WHEEL_GAIN = WHEEL_MAX_SPEED * WHEEL_RADIUS
 _TOUCH = TOL  # a stance leg: tip z - LEG_HALF <= ground + TOL
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _collides_exact(x, y, yaw, body_f, obs, half):
     """``kinematic.collides_exact`` for one pose."""
     sin, cos = _sincos32(yaw)
@@ -335,7 +335,7 @@ def _collides_exact(x, y, yaw, body_f, obs, half):
     return False
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _collides(x, y, yaw, body_f, obs, half):
     """``kinematic.collides`` for one pose: the radius pre-check, then the exact test."""
     r = body_f[_B_R]
@@ -348,7 +348,7 @@ def _collides(x, y, yaw, body_f, obs, half):
     return near and _collides_exact(x, y, yaw, body_f, obs, half)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _advance(pose, vx, vy, w, dt):
     """``kinematic_model.advance`` in place on ``pose`` (3,)."""
     th = w * dt
@@ -363,7 +363,7 @@ def _advance(pose, vx, vy, w, dt):
     pose[2] = _mod(pose[2] + th + math.pi, _TWO_PI) - math.pi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _leg_tips(cmd, legs, n_l, tips):
     """``kinematic.leg_tips`` for one set of joint commands ``cmd`` (2L,) into ``tips`` (L, 3)."""
     for j in range(n_l):
@@ -542,11 +542,44 @@ def _controller_arrays(params: np.ndarray, n_in: int, n_out: int) -> tuple:
             ctrl_v, np.ascontiguousarray(w.b_out).reshape(n_out))
 
 
+def start_pose(arena: Arena, fp: tuple[float, float, float, float]) -> tuple[float, float, float]:
+    """``arena.start_pose(fp)`` with the candidate offsets tested all at once (the same float
+    operations, so the same pose; the Python loop costs ~1 ms for big bodies that need a nudge)."""
+    corners = np.array([[fp[0], fp[2]], [fp[0], fp[3]], [fp[1], fp[2]], [fp[1], fp[3]]])
+    c, s = math.cos(arena.start_heading), math.sin(arena.start_heading)
+    world = corners @ np.array([[c, s], [-s, c]])
+    lo, hi = world.min(axis=0), world.max(axis=0)
+    all_off = _offsets()
+    m, h = START_CLEARANCE, arena.half
+    for off in (all_off[:256], all_off[256:4096], all_off[4096:]):  # nearest first: the few nearest usually do
+        x, y = arena.start_xy[0] + off[:, 0], arena.start_xy[1] + off[:, 1]
+        lo_x, lo_y, hi_x, hi_y = lo[0] + x, lo[1] + y, hi[0] + x, hi[1] + y
+        ok = ~((lo_x - m < -h) | (lo_y - m < -h) | (hi_x + m > h) | (hi_y + m > h))
+        for ob in arena.obstacles:
+            ok &= ~((lo_x - m < ob.x[1]) & (hi_x + m > ob.x[0]) & (lo_y - m < ob.y[1]) & (hi_y + m > ob.y[0]))
+        if ok.any():
+            i = int(np.argmax(ok))
+            return float(x[i]), float(y[i]), arena.start_heading
+    return arena.start_pose(fp)  # nowhere: the arena's own error
+
+
+def _model(plan: BodyPlan, arena: Arena) -> tuple:
+    """Everything the kernel needs of one body in one arena (built once per plan object)."""
+    body = build_body(plan, arena)
+    start = np.array(start_pose(arena, footprint(plan)), dtype=np.float64)
+    return body, start, _body_arrays(body, len(arena.obstacles))
+
+
 def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], task: TaskSettings,
-                 positions: list[np.ndarray] | None = None) -> list[EvalResult]:
+                 positions: list[np.ndarray] | None = None, models: dict | None = None) -> list[EvalResult]:
     """:func:`asyncevo.evaluators.kinematic.simulate`, compiled: the same results for the members
     ``(plans[i], params[i], seeds[i])``, each computed alone (a result never depends on the batch).
-    ``positions``, if given, receives each member's recorded (x, y) positions."""
+
+    ``positions``, if given, receives each member's recorded (x, y) positions (metres, at t = 0 and
+    after every control step it ran). The body models (``build_body`` and the start pose, ~1.5 ms a
+    body: more than the compiled evaluation) are built once per distinct body per call; ``models``, a
+    dict the caller owns, keeps them across calls (keyed by the body's voxels and organs and the
+    arena, so equal bodies decoded twice share one entry; the caller bounds its size)."""
     arena = load_arena(task.arena)
     obs = _obstacles(arena)
     n_ctrl = int(round(task.duration / task.control_period))
@@ -557,14 +590,14 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE] = task.control_period, dt_leg, task.move_threshold
     consts[_C_PHASE_RATE] = 2.0 * math.pi * dt_leg  # leg_frequency(out) * (2 pi dt)
     consts[_C_SERVO_STEP] = LEG_MAX_VELOCITY * dt_leg
-    models: dict[int, tuple] = {}
+    cache: dict = {} if models is None else models
     results = []
     for plan, p, seed in zip(plans, params, seeds):
-        if id(plan) not in models:
-            body = build_body(plan, arena)
-            models[id(plan)] = (body, np.array(arena.start_pose(footprint(plan)), dtype=np.float64),
-                                _body_arrays(body, len(arena.obstacles)))
-        body, start, (body_f, rays, below, legs, gains, n_w, n_l) = models[id(plan)]
+        key = (plan.voxels.shape, plan.voxels.tobytes(), plan.organs, arena)  # what the model depends on
+        entry = cache.get(key)
+        if entry is None:
+            entry = cache[key] = _model(plan, arena)
+        body, start, (body_f, rays, below, legs, gains, n_w, n_l) = entry
         n_in, n_out = body.layout.n_in, body.layout.n_out
         w_in, w_ctx, w_out, ctrl_v, b_out = _controller_arrays(np.asarray(p, dtype=np.float64), n_in, n_out)
         noise = np.ascontiguousarray(sensor_noise(seed, n_ctrl, n_in)).reshape(n_ctrl, n_in)

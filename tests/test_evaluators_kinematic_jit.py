@@ -1,0 +1,196 @@
+"""The compiled kinematic kernel: equal to the numpy evaluator, batch-independent, deterministic."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+
+import numpy as np
+import pytest
+
+from asyncevo.body import decode, random_genome
+from asyncevo.body.plan import BodyPlan
+from asyncevo.control.elman import activation, n_params
+from asyncevo.evaluators import EvalRequest, EvalResult, TaskSettings
+from asyncevo.evaluators import kinematic_jit as kj
+from asyncevo.evaluators.kinematic import simulate
+from asyncevo.evaluators.kinematic_jit import simulate_jit
+from asyncevo.evaluators.kinematic_model import fcos, fsin
+from asyncevo.seeding import SeedTree
+from asyncevo.task import examples
+from asyncevo.task.arena import load_arena
+from asyncevo.task.robot_io import footprint, leg_target
+
+
+def same(a: EvalResult, b: EvalResult) -> bool:
+    return (
+        a.fitness == b.fitness and a.moved == b.moved and a.sim_time == b.sim_time and a.steps == b.steps
+        and np.array_equal(a.descriptor, b.descriptor) and np.array_equal(a.trajectory, b.trajectory)
+    )
+
+
+def random_requests(n_bodies: int, per_body: int, seed: int, task: TaskSettings | None = None) -> list[EvalRequest]:
+    rng = SeedTree(seed).rng("test", "bodies")
+    out: list[EvalRequest] = []
+    while len(out) < n_bodies * per_body:
+        plan = decode(random_genome(rng))
+        if not plan.viable:
+            continue
+        size = n_params(*plan.controller_shape)
+        out += [EvalRequest(plan, rng.uniform(-1, 1, size), seed=len(out) + j, task=task or TaskSettings())
+                for j in range(per_body)]
+    return out
+
+
+def example_requests(task: TaskSettings | None = None) -> list[EvalRequest]:
+    task = task or TaskSettings()
+    out = []
+    for k, make in enumerate(examples.EXAMPLES.values()):
+        plan = make()
+        n_out = plan.controller_shape[1]
+        out.append(EvalRequest(plan, examples.constant_output_params(plan, [1 - 2 * (i % 2) for i in range(n_out)]), k, task))
+        out.append(EvalRequest(plan, np.full(n_params(*plan.controller_shape), 0.3), 10 + k, task))
+    return out
+
+
+def numpy_results(reqs: list[EvalRequest]) -> list[EvalResult]:
+    """``kinematic.simulate`` in batches of one task and legged-ness (as its evaluator runs them)."""
+    out: list[EvalResult] = [None] * len(reqs)  # type: ignore[list-item]
+    groups: dict[tuple, list[int]] = {}
+    for i, r in enumerate(reqs):
+        groups.setdefault((r.task, r.body.n_legs > 0), []).append(i)
+    for (task, _), idx in groups.items():
+        res = simulate([reqs[i].body for i in idx], [np.asarray(reqs[i].params, dtype=np.float64) for i in idx],
+                       [reqs[i].seed for i in idx], task)
+        for i, r in zip(idx, res):
+            out[i] = r
+    return out
+
+
+def jit_results(reqs: list[EvalRequest]) -> list[EvalResult]:
+    out = []
+    for r in reqs:  # any tasks: one call per request
+        out += simulate_jit([r.body], [r.params], [r.seed], r.task)
+    return out
+
+
+def test_equal_to_the_numpy_evaluator_on_random_and_example_requests() -> None:
+    reqs = random_requests(28, 1, seed=3) + random_requests(4, 3, seed=4) + example_requests()
+    reqs += random_requests(6, 1, seed=5, task=TaskSettings(arena="empty"))
+    reqs += random_requests(6, 1, seed=6, task=TaskSettings(still_moves=40, stop_if_still_after=5.0, duration=20.0))
+    ref = numpy_results(reqs)
+    got = jit_results(reqs)
+    legs = [r.body.n_legs for r in reqs]
+    assert any(n == 0 for n in legs) and any(n > 0 for n in legs) and max(legs) == 4
+    assert any(not r.moved for r in ref) and any(r.moved for r in ref)
+    bad = [i for i, (a, b) in enumerate(zip(ref, got)) if not same(a, b)]
+    assert not bad, f"{len(bad)} of {len(reqs)} differ: {bad}"
+
+
+def test_positions_are_those_of_the_numpy_evaluator() -> None:
+    plan = examples.two_wheeler()
+    params = examples.constant_output_params(plan, [1, -1])
+    task = TaskSettings(stop_if_still_after=60.0)
+    a: list[np.ndarray] = []
+    b: list[np.ndarray] = []
+    simulate([plan], [params], [0], task, positions=a)
+    simulate_jit([plan], [params], [0], task, positions=b)
+    assert a[0].shape == (601, 2) and np.array_equal(a[0], b[0])
+
+
+def test_one_request_alone_equals_it_inside_a_mixed_batch_of_300() -> None:
+    reqs = random_requests(60, 5, seed=8)
+    assert len(reqs) == 300
+    batch = simulate_jit([r.body for r in reqs], [r.params for r in reqs], [r.seed for r in reqs], TaskSettings())
+    for i in (0, 1, 77, 150, 299):
+        alone = simulate_jit([reqs[i].body], [reqs[i].params], [reqs[i].seed], TaskSettings())[0]
+        assert same(alone, batch[i])
+    assert sum(not r.moved for r in batch) > 0 and sum(r.moved for r in batch) > 0
+
+
+def test_repeated_calls_and_a_kept_model_cache_give_the_same_results() -> None:
+    reqs = random_requests(5, 2, seed=9)
+    args = ([r.body for r in reqs], [r.params for r in reqs], [r.seed for r in reqs], TaskSettings())
+    first = simulate_jit(*args)
+    models: dict = {}
+    again = simulate_jit(*args, models=models)
+    cached = simulate_jit(*args, models=models)
+    assert len(models) == 5
+    assert all(same(a, b) and same(a, c) for a, b, c in zip(first, again, cached))
+    twin = BodyPlan(voxels=reqs[0].body.voxels.copy(), organs=reqs[0].body.organs)  # equal body, new object
+    assert same(simulate_jit([twin], [reqs[0].params], [reqs[0].seed], TaskSettings(), models=models)[0], first[0])
+    assert len(models) == 5
+
+
+def _in_fresh_process(request: EvalRequest) -> EvalResult:
+    return simulate_jit([request.body], [request.params], [request.seed], request.task)[0]
+
+
+def test_same_request_in_a_fresh_process_is_identical() -> None:
+    (req,) = random_requests(1, 1, seed=5)
+    with mp.get_context("spawn").Pool(1) as pool:
+        other = pool.map(_in_fresh_process, [req])[0]
+    assert same(other, _in_fresh_process(req))
+
+
+def test_two_wheeler_driven_forward_moves_forward() -> None:
+    plan = examples.two_wheeler()
+    res = simulate_jit([plan], [examples.constant_output_params(plan, [1, -1])], [0], TaskSettings())[0]
+    assert res.moved and res.sim_time == pytest.approx(60.0) and res.steps == 600
+    five_s = res.trajectory[int(round(5 / (60 / 179)))]
+    assert five_s[0] < 0.6 - 0.5 and abs(five_s[1] + 0.61) < 0.02  # body +x = world -x at heading 180 degrees
+    assert res.descriptor.sum() > 1 and res.fitness == res.descriptor.sum() / 64
+
+
+def test_zero_outputs_are_dropped_at_ten_seconds() -> None:
+    plan = examples.two_wheeler()
+    res = simulate_jit([plan], [np.zeros(n_params(*plan.controller_shape))], [1], TaskSettings())[0]
+    assert not res.moved and res.sim_time == pytest.approx(10.0) and res.steps == 100 and res.fitness == 1 / 64
+    assert np.all(res.trajectory == res.trajectory[0])
+
+
+def test_the_kernel_takes_the_numpy_models_constants() -> None:
+    from asyncevo.evaluators import kinematic
+
+    assert kj.LEG_SUBSTEPS == kinematic.LEG_SUBSTEPS
+
+
+def test_wrong_parameter_count_is_a_clear_error() -> None:
+    with pytest.raises(ValueError, match="parameters"):
+        simulate_jit([examples.two_wheeler()], [np.zeros(3)], [0], TaskSettings())
+
+
+def test_start_pose_equals_the_arenas() -> None:
+    reqs = random_requests(150, 1, seed=12)
+    for name in ("side_obstacles", "empty"):
+        arena = load_arena(name)
+        for r in reqs:
+            fp = footprint(r.body)
+            assert kj.start_pose(arena, fp) == arena.start_pose(fp)
+
+
+# numpy's own arithmetic, which the kernel reproduces (on a machine whose numpy uses other SIMD
+# kernels these fail first, and tell which operation differs)
+
+@pytest.mark.parametrize("lo, hi", [(-8.5, 8.5), (-1e-3, 1e-3), (-100.0, 100.0)])
+def test_float32_sin_and_cos_are_numpys(lo: float, hi: float) -> None:
+    x = np.random.default_rng(0).uniform(lo, hi, 20_000)
+    x = np.concatenate([x, (np.arange(-12, 13) * (np.pi / 4))])  # the ties of the quadrant rounding
+    s, c = np.array([kj._sincos32(v) for v in x]).T
+    assert np.array_equal(s, fsin(x)) and np.array_equal(c, fcos(x))
+    assert np.array_equal(1.3962634015954636 * s, leg_target(x))
+
+
+def test_tanh_is_numpys() -> None:
+    rng = np.random.default_rng(1)
+    x = np.concatenate([rng.uniform(-8, 8, 20_000), np.exp(rng.uniform(-30, 3, 5_000)) * rng.choice([-1, 1], 5_000),
+                        [0.0, -0.0, 30.0, -30.0, 1e300]])
+    assert np.array_equal(np.array([kj._tanh(v) for v in x]), np.tanh(x))
+    assert np.array_equal(np.array([kj._act(v) for v in x]), activation(x))
+
+
+def test_dot_products_sum_in_einsums_order() -> None:
+    rng = np.random.default_rng(2)
+    for n, dot in ((6, kj._dot6), (8, kj._dot8), (16, kj._dot16)):
+        a, b = rng.normal(size=(500, 3, n)), rng.normal(size=(500, n))
+        ref = np.einsum("bij,bj->bi", a, b)
+        assert np.array_equal(np.array([[dot(a[k, i], b[k]) for i in range(3)] for k in range(500)]), ref)
