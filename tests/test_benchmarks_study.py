@@ -12,8 +12,10 @@ def test_study_breakdown_covers_every_part_and_adds_up():
     assert figures["evaluations"] > 0 and figures["robots"] >= 6
     for part in parts[:-1]:
         assert figures[f"{part}_us_per_eval"] > 0, part
-    assert sum(figures[f"{p}_us_per_eval"] for p in parts) == pytest.approx(figures["cpu_us_per_eval"])
-    assert figures["engine_us_per_eval"] >= -0.1 * figures["cpu_us_per_eval"]  # timed parts never exceed the total by much
+    assert sum(figures[f"{p}_us_per_eval"] for p in parts) == pytest.approx(figures["timed_cpu_us_per_eval"])
+    assert figures["engine_us_per_eval"] > 0
+    # the timed run costs more than the plain one only by its timers (no wall-clock bound: a ratio of CPU times)
+    assert figures["cpu_us_per_eval"] > 0 and figures["timed_cpu_us_per_eval"] > 0.5 * figures["cpu_us_per_eval"]
     assert figures["evaluator_us_per_eval"] > figures["records_us_per_eval"]  # the kinematic model dominates
 
 

@@ -15,9 +15,12 @@ The breakdown, in CPU microseconds per evaluation, times the calls into each par
 - ``records_us_per_eval``: building the record rows, the run store's buffering, segment writes and the
   final consolidation;
 - ``engine_us_per_eval``: the rest of the run -- SimPy, the driver, ready queue, dispatch, cost model,
-  executor hand-off. It is what the timed parts leave, so the parts add up to the total by
-  construction; ``timed_calls`` says how many calls were timed (each costs a few tenths of a
-  microsecond of timer overhead, counted in the part it wraps).
+  executor hand-off: what the timed parts leave of the timed run's CPU time.
+
+The run is made twice: once plainly (``cpu_us_per_eval``) and once with the parts timed
+(``timed_cpu_us_per_eval``, which the five parts add up to). Their difference is the timers' own
+cost (``timed_calls`` of them, about a microsecond each), so the breakdown is checked against an
+untimed total instead of adding up by construction.
 """
 
 from __future__ import annotations
@@ -98,8 +101,23 @@ def run(quick: bool = False) -> dict[str, float]:
     return measure(study_config(30 if quick else 100))
 
 
+def plain_cpu_s(config) -> tuple[float, int]:
+    """(process CPU seconds, evaluations) of ``config`` run inline with records and nothing timed."""
+    with tempfile.TemporaryDirectory(prefix="asyncevo-bench-study-") as tmp:
+        store = RunStore(Path(tmp) / "run")
+        store.create(to_toml(config.to_dict()), seed=config.seed, deterministic=True)
+        c0 = time.process_time()
+        with InlineExecutor(lambda: evaluator_for(config.task.evaluator)) as executor:
+            outcome = Engine(config, executor, store=store).run()
+        store.finalize(outcome.status, outcome.counts)
+        return time.process_time() - c0, outcome.counts["evaluations"]
+
+
 def measure(config) -> dict[str, float]:
-    """Run ``config`` (kinematic, inline) into a temporary directory; its CPU time per evaluation, split."""
+    """Run ``config`` (kinematic, inline) into a temporary directory twice: plainly, for the all-in CPU
+    time per evaluation, and with its parts timed, for the breakdown."""
+    plain_cpu_s(study_config(robots=2, pool_size=4, budget=20))  # warm-up: load the kernel, fill caches
+    plain_s, plain_evals = plain_cpu_s(config)
     clocks = {name: CpuClock() for name in ("evaluator", "learner", "policy", "records")}
     policy = EvolutionPolicy(config.evolution, SeedTree(config.seed))
     for method in ("initial_population", "finished", "start_point"):
@@ -131,9 +149,12 @@ def measure(config) -> dict[str, float]:
                 setattr(rows, name, fn)
     evals = outcome.counts["evaluations"]
     per = {name: clock.spent / evals * 1e6 for name, clock in clocks.items()}
-    out = {"cpu_us_per_eval": cpu / evals * 1e6}
+    if plain_evals != evals:
+        raise RuntimeError(f"the timed run made {evals} evaluations, the plain one {plain_evals}: not deterministic")
+    out = {"cpu_us_per_eval": plain_s / evals * 1e6}
     out.update({f"{name}_us_per_eval": value for name, value in per.items()})
-    out["engine_us_per_eval"] = out["cpu_us_per_eval"] - sum(per.values())
+    out["engine_us_per_eval"] = cpu / evals * 1e6 - sum(per.values())
+    out["timed_cpu_us_per_eval"] = cpu / evals * 1e6  # the timed run: parts add up to this
     out["wall_us_per_eval"] = wall / evals * 1e6
     out["evaluations"] = float(evals)
     out["robots"] = float(outcome.counts["robots_finished"])

@@ -92,9 +92,10 @@ def _split(params: np.ndarray, n_in: int, n_out: int) -> ElmanWeights:
         )
     w = np.tanh(params.astype(np.float64, copy=False))
     lead = w.shape[:-1]
-    sizes = [h * n_in, h, h * c, n_out * h, n_out, c, c, c]
-    cuts = np.cumsum(sizes)[:-1]
-    parts = np.split(w, cuts, axis=-1)
+    parts, start = [], 0
+    for size in (h * n_in, h, h * c, n_out * h, n_out, c, c, c):  # plain slices: np.split costs ~10 us
+        parts.append(w[..., start : start + size])
+        start += size
     return ElmanWeights(
         w_in=parts[0].reshape(*lead, h, n_in),
         b_hidden=parts[1],
