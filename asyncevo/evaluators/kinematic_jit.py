@@ -43,7 +43,7 @@ from asyncevo.body.plan import BodyPlan
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN, unpack
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
-from asyncevo.evaluators.protocol import EvalResult, TaskSettings
+from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
 from asyncevo.task.arena import START_CLEARANCE, Arena, _offsets, load_arena
 from asyncevo.task.robot_io import (
     LEG_BASE_FREQUENCY,
@@ -55,7 +55,6 @@ from asyncevo.task.robot_io import (
     footprint,
     sensor_noise,
 )
-from asyncevo.task.scoring import resample_trajectory
 
 LEG_SUBSTEPS = 3  # model steps per control period for legged bodies: kinematic.LEG_SUBSTEPS (not imported,
 # so that kinematic.py can import this module)
@@ -508,6 +507,30 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
 # Python side: per-body and per-member arrays, results
 
 
+@njit(cache=True, error_model="numpy")
+def _resample(xy, m, period, query, out):
+    """``resample_trajectory(arange(m) * period, xy[:m], ...)`` at the times ``query`` into ``out``
+    (n, 2): numpy's ``interp`` (``arr_interp``: the interval by search, exact at a sample time, the last
+    sample held after the end), column by column as ``resample_trajectory`` calls it."""
+    last = (m - 1) * period
+    for c in range(2):
+        j = 0
+        for i in range(query.shape[0]):
+            x = query[i]
+            if x >= last:
+                out[i, c] = xy[m - 1, c]
+                continue
+            while (j + 1) * period <= x:
+                j += 1
+            xj, xj1 = j * period, (j + 1) * period
+            if x == xj:
+                out[i, c] = xy[j, c]
+            else:
+                slope = (xy[j + 1, c] - xy[j, c]) / (xj1 - xj)
+                out[i, c] = slope * (x - xj) + xy[j, c]
+    return out
+
+
 def _obstacles(arena: Arena) -> np.ndarray:
     """(O, 8): x0, x1, y0, y1, centre x, y, half sizes x, y (as ``kinematic._obstacle_arrays``)."""
     rows = [(o.x[0], o.x[1], o.y[0], o.y[1], o.centre[0], o.centre[1], o.half_extents[0], o.half_extents[1])
@@ -591,12 +614,17 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     consts[_C_PHASE_RATE] = 2.0 * math.pi * dt_leg  # leg_frequency(out) * (2 pi dt)
     consts[_C_SERVO_STEP] = LEG_MAX_VELOCITY * dt_leg
     cache: dict = {} if models is None else models
+    query = np.linspace(0.0, task.duration, N_TRAJECTORY_POINTS)  # resample_trajectory's times
+    this_call: dict[int, tuple] = {}  # id(plan) -> model, so each plan object is keyed once per call
     results = []
     for plan, p, seed in zip(plans, params, seeds):
-        key = (plan.voxels.shape, plan.voxels.tobytes(), plan.organs, arena)  # what the model depends on
-        entry = cache.get(key)
+        entry = this_call.get(id(plan))
         if entry is None:
-            entry = cache[key] = _model(plan, arena)
+            key = (plan.voxels.shape, plan.voxels.tobytes(), plan.organs, arena)  # what the model depends on
+            entry = cache.get(key)
+            if entry is None:
+                entry = cache[key] = _model(plan, arena)
+            this_call[id(plan)] = entry
         body, start, (body_f, rays, below, legs, gains, n_w, n_l) = entry
         n_in, n_out = body.layout.n_in, body.layout.n_out
         w_in, w_ctx, w_out, ctrl_v, b_out = _controller_arrays(np.asarray(p, dtype=np.float64), n_in, n_out)
@@ -611,7 +639,7 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
         results.append(EvalResult(
             fitness=float(visited.sum()) / visited.size,
             descriptor=visited,
-            trajectory=resample_trajectory(np.arange(m) * task.control_period, xy[:m], task.duration),
+            trajectory=_resample(xy, m, task.control_period, query, np.empty((N_TRAJECTORY_POINTS, 2))),
             moved=not dropped,
             sim_time=(m - 1) * task.control_period,
             steps=(m - 1) * (LEG_SUBSTEPS if n_l > 0 else 1),
