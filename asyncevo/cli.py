@@ -19,7 +19,8 @@ from asyncevo import __version__  # noqa: E402
 from asyncevo.errors import UserError  # noqa: E402
 
 # subcommand -> (module under asyncevo.commands, one-line help). Modules define
-# ``add_arguments(parser)`` and ``run(args) -> int`` and are imported only when needed for speed.
+# ``add_arguments(parser)`` and ``run(args) -> int``; all are imported when the parser is built, so
+# each keeps its heavy imports (the engine, PyBullet, numba, plotly) inside ``run``.
 COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("run", "run one study (a scenario TOML) into a run directory"),
     "resume": ("resume", "finish an interrupted run from its records"),

@@ -37,6 +37,19 @@ def _choice(*options: str):
     return check
 
 
+def _registered(module: str, registry: str):
+    """A check that the value names an entry of ``module.registry`` (imported when first checked, so
+    that the registry's module may import this one)."""
+
+    def check(v: Any) -> str | None:
+        import importlib
+
+        names = getattr(importlib.import_module(module), registry)
+        return None if v in names else f"must be one of {', '.join(names)}"
+
+    return check
+
+
 def _at_least(lo: float):
     def check(v: Any) -> str | None:
         return None if v >= lo else f"must be >= {lo}"
@@ -77,7 +90,7 @@ class EvolutionConfig:
 
 @dataclass(frozen=True)
 class TaskConfig:
-    evaluator: str = _f("pybullet", _choice("pybullet", "kinematic", "trivial"), "which evaluator computes fitness (trivial: a synthetic one for testing the engine)")
+    evaluator: str = _f("pybullet", _registered("asyncevo.evaluators", "EVALUATORS"), "which evaluator computes fitness (trivial: a synthetic one for testing the engine)")
     arena: str = _f("side_obstacles", None, "arena name or path to an arena TOML")
     duration: float = _f(60.0, _positive, "simulated seconds per evaluation")
     control_period: float = _f(0.1, _positive, "seconds between controller updates")
@@ -100,7 +113,7 @@ class ClusterConfig:
 
 @dataclass(frozen=True)
 class CostConfig:
-    model: str = _f("body", _choice("body", "sim_time", "lognormal", "fixed", "measured", "trace"), "virtual duration of an evaluation (body: set-up + simulated seconds x a linear function of the body, fitted to PyBullet)")
+    model: str = _f("body", _registered("asyncevo.engine.cost", "COST_MODELS"), "virtual duration of an evaluation (body: set-up + simulated seconds x a linear function of the body, fitted to PyBullet)")
     # body defaults: `asyncevo bench cost` on the reference 2-core machine, quiet, at commit f9e964d
     # (r2_holdout 0.91, median_rel_error_holdout 0.039; see asyncevo/benchmarks/cost.py)
     body_setup_s: float = _f(0.027, _at_least(0.0), "body: seconds of set-up per evaluation (connect, build, settle)")

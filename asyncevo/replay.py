@@ -22,7 +22,7 @@ import polars as pl
 from asyncevo.body import decode, genome_from_json
 from asyncevo.config import to_toml
 from asyncevo.engine import Engine
-from asyncevo.engine.cost import cost_model
+from asyncevo.engine.cost import cost_model, is_deterministic
 from asyncevo.engine.replay_executor import ReplayExecutor, ReplayMismatch
 from asyncevo.engine.retime import Schedule, WorkGraph, retime, utilisation_over_time
 from asyncevo.errors import UserError
@@ -93,7 +93,7 @@ def _self_consistency(run_dir: Path, config, evaluations: pl.DataFrame, robots: 
             row = evaluations.row(int(bad[0]), named=True)
             problems.append(f"evaluations: eval {row['eval_id']} has moved={row['moved']} but ran {row['sim_time']:.6g} simulated s "
                             f"({bad.size} such rows)")
-    if config.cost.model != "measured":
+    if is_deterministic(config.cost.model):
         cost = cost_model(config.cost, SeedTree(config.seed))
         genomes = dict(robots.select("robot_id", "genome").iter_rows())
         bodies: dict[int, object] = {}

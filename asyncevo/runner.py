@@ -18,6 +18,7 @@ from typing import Any
 
 from asyncevo.config import RunConfig, config_from_dict, read_toml, to_toml
 from asyncevo.engine import Engine, make_executor
+from asyncevo.engine.cost import is_deterministic
 from asyncevo.engine.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
 from asyncevo.engine.pool import EvaluationFailed
 from asyncevo.engine.replay_executor import ReplayExecutor, ReplayMismatch
@@ -40,10 +41,6 @@ def make_evaluator(name: str) -> Any:
 
 
 def _plain_evaluator(name: str) -> Any:
-    if name == "trivial":
-        from asyncevo.engine.trivial import TrivialEvaluator
-
-        return TrivialEvaluator()
     from asyncevo.evaluators import evaluator_for
 
     return evaluator_for(name)
@@ -119,7 +116,7 @@ def run(
     store.create(
         text,
         seed=config.seed,
-        deterministic=config.cost.model != "measured",
+        deterministic=is_deterministic(config.cost.model),
         extra={"executor": spec.kind, "workers": spec.workers or 0},
     )
 

@@ -104,3 +104,31 @@ def test_bench_cost_prints_the_holdout_figures(capsys):
     out = capsys.readouterr().out
     for figure in ("cost.r2_holdout", "cost.median_rel_error_holdout", "cost.setup_s", "cost.s_per_sim_s_per_leg"):
         assert figure in out
+
+
+def test_a_new_cost_model_is_one_class_and_one_registration(monkeypatch):
+    from asyncevo.engine import cost
+
+    monkeypatch.setattr(cost, "COST_MODELS", dict(cost.COST_MODELS))
+
+    @cost.register("per_leg_second")
+    class PerLegSecond(cost.CostModel):
+        @classmethod
+        def from_config(cls, config, tree):
+            return cls()
+
+        def duration(self, eval_id, body, result, cpu_s):
+            return 1.0 + body.n_legs
+
+    config = config_from_dict({"stop": {"robots": 1}, "cost": {"model": "per_leg_second"}})  # validation reads the registry
+    model = cost_model(config.cost, SeedTree(0))
+    plan = viable_bodies(1, seed=4)[0]
+    assert isinstance(model, PerLegSecond) and model.duration(0, plan, result(60.0), 0.0) == 1.0 + plan.n_legs
+    assert cost.is_deterministic("per_leg_second") and not cost.is_deterministic("measured")
+
+
+def test_an_unregistered_cost_model_is_rejected_naming_the_registered_ones():
+    from asyncevo.errors import UserError
+
+    with pytest.raises(UserError, match="must be one of body, sim_time, lognormal, fixed, measured, trace"):
+        config_from_dict({"stop": {"robots": 1}, "cost": {"model": "moon"}})

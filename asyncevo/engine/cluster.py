@@ -1,4 +1,5 @@
-"""M virtual cores taking evaluations from the ready queue (the only SimPy user besides the driver).
+"""M virtual cores taking evaluations from the ready queue (SimPy is used only here, in the driver and
+in the re-timer, :mod:`asyncevo.engine.retime`).
 
 A job holds an evaluation's request, its pending real result and its virtual times. When a core takes
 a job, the cluster waits in real time for the job's result, asks the cost model for the virtual

@@ -37,12 +37,30 @@ from asyncevo.seeding import SeedTree
 
 
 class CostModel:
-    """``duration(eval_id, body, result, cpu_s) -> virtual seconds``."""
+    """``duration(eval_id, body, result, cpu_s) -> virtual seconds``; ``from_config`` builds one from
+    its settings in ``[cost]``; ``deterministic`` is False when durations depend on real timing."""
 
     deterministic = True
 
+    @classmethod
+    def from_config(cls, config: CostConfig, tree: SeedTree) -> "CostModel":
+        raise NotImplementedError
+
     def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         raise NotImplementedError
+
+
+COST_MODELS: dict[str, type[CostModel]] = {}  # the registry: cost.model name -> class
+
+
+def register(name: str):
+    """Class decorator: ``@register("name")`` makes a cost model available as ``cost.model = "name"``."""
+
+    def add(cls: type[CostModel]) -> type[CostModel]:
+        COST_MODELS[name] = cls
+        return cls
+
+    return add
 
 
 BODY_FEATURES = ("n_legs", "n_wheels", "n_casters", "n_sensors")  # the organ counts the body model uses
@@ -59,8 +77,14 @@ def body_features(body: Any) -> np.ndarray:
     return cached
 
 
+@register("body")
 class BodyCost(CostModel):
     """``setup_s + sim_time * max(s_per_sim_s + per_organ . organ counts, 0)`` (seconds)."""
+
+    @classmethod
+    def from_config(cls, config: CostConfig, tree: SeedTree) -> "BodyCost":
+        return cls(config.body_setup_s, config.body_s_per_sim_s,
+                   tuple(getattr(config, f"body_s_per_sim_s_per_{f[2:-1]}") for f in BODY_FEATURES))
 
     def __init__(self, setup_s: float, s_per_sim_s: float, per_organ: tuple[float, ...]) -> None:
         if len(per_organ) != len(BODY_FEATURES):
@@ -78,7 +102,12 @@ class BodyCost(CostModel):
         return self.setup_s + result.sim_time * self.rate(body)
 
 
+@register("sim_time")
 class SimTimeCost(CostModel):
+    @classmethod
+    def from_config(cls, config: CostConfig, tree: SeedTree) -> "SimTimeCost":
+        return cls(config.setup_s, config.s_per_sim_s)
+
     def __init__(self, setup_s: float, s_per_sim_s: float) -> None:
         self.setup_s, self.s_per_sim_s = setup_s, s_per_sim_s
 
@@ -86,11 +115,16 @@ class SimTimeCost(CostModel):
         return self.setup_s + result.sim_time * self.s_per_sim_s
 
 
+@register("lognormal")
 class LognormalCost(CostModel):
     """Durations drawn in blocks of ``BLOCK`` evaluation ids, each block from its own named stream, so
     an evaluation's duration depends only on its id."""
 
     BLOCK = 1024
+
+    @classmethod
+    def from_config(cls, config: CostConfig, tree: SeedTree) -> "LognormalCost":
+        return cls(config.mean_s, config.sigma, tree)
 
     def __init__(self, mean_s: float, sigma: float, tree: SeedTree) -> None:
         self.mu = math.log(mean_s) - 0.5 * sigma * sigma  # so that the mean is mean_s
@@ -107,7 +141,12 @@ class LognormalCost(CostModel):
         return float(values[offset])
 
 
+@register("fixed")
 class FixedCost(CostModel):
+    @classmethod
+    def from_config(cls, config: CostConfig, tree: SeedTree) -> "FixedCost":
+        return cls(config.duration_s)
+
     def __init__(self, duration_s: float) -> None:
         self.duration_s = duration_s
 
@@ -115,14 +154,24 @@ class FixedCost(CostModel):
         return self.duration_s
 
 
+@register("measured")
 class MeasuredCost(CostModel):
     deterministic = False
+
+    @classmethod
+    def from_config(cls, config: CostConfig, tree: SeedTree) -> "MeasuredCost":
+        return cls()
 
     def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         return max(cpu_s, 1e-6)
 
 
+@register("trace")
 class TraceCost(CostModel):
+    @classmethod
+    def from_config(cls, config: CostConfig, tree: SeedTree) -> "TraceCost":
+        return cls(read_trace_durations(Path(config.trace)))
+
     def __init__(self, durations_s: np.ndarray) -> None:
         if durations_s.size == 0:
             raise UserError("the cost trace holds no evaluation")
@@ -141,17 +190,12 @@ def read_trace_durations(path: Path) -> np.ndarray:
 
 def cost_model(config: CostConfig, tree: SeedTree) -> CostModel:
     """The cost model a config names."""
-    if config.model == "body":
-        return BodyCost(config.body_setup_s, config.body_s_per_sim_s,
-                        tuple(getattr(config, f"body_s_per_sim_s_per_{f[2:-1]}") for f in BODY_FEATURES))
-    if config.model == "sim_time":
-        return SimTimeCost(config.setup_s, config.s_per_sim_s)
-    if config.model == "lognormal":
-        return LognormalCost(config.mean_s, config.sigma, tree)
-    if config.model == "fixed":
-        return FixedCost(config.duration_s)
-    if config.model == "measured":
-        return MeasuredCost()
-    if config.model == "trace":
-        return TraceCost(read_trace_durations(Path(config.trace)))
-    raise UserError(f"unknown cost model {config.model!r}")
+    cls = COST_MODELS.get(config.model)
+    if cls is None:
+        raise UserError(f"unknown cost model {config.model!r}; choose from {', '.join(COST_MODELS)}")
+    return cls.from_config(config, tree)
+
+
+def is_deterministic(model: str) -> bool:
+    """Whether the named cost model's durations depend only on the run (not on real timing)."""
+    return COST_MODELS[model].deterministic
