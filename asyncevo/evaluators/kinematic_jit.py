@@ -64,28 +64,20 @@ assert N_HIDDEN == 6 and N_CONTEXT == 6 and MAX_ORGANS == 8 and N_SLOTS == 16  #
 # numpy's arithmetic, scalar
 
 
-@intrinsic
-def _fma32(typingctx, a, b, c):
-    """Fused multiply-add in float32 (one rounding)."""
-    sig = types.float32(types.float32, types.float32, types.float32)
+def _fma_intrinsic(nb_type, ir_type):
+    """A fused multiply-add (one rounding) in one float type, as a numba intrinsic (LLVM's ``fma``)."""
 
-    def codegen(context, builder, signature, args):
-        t = ir.FloatType()
-        return builder.call(builder.module.declare_intrinsic("llvm.fma", [t], ir.FunctionType(t, [t, t, t])), args)
+    def fma(typingctx, a, b, c):
+        def codegen(context, builder, signature, args):
+            return builder.call(builder.module.declare_intrinsic("llvm.fma", [ir_type], ir.FunctionType(ir_type, [ir_type] * 3)), args)
 
-    return sig, codegen
+        return nb_type(nb_type, nb_type, nb_type), codegen
+
+    return intrinsic(fma)
 
 
-@intrinsic
-def _fma64(typingctx, a, b, c):
-    """Fused multiply-add in float64 (one rounding)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        t = ir.DoubleType()
-        return builder.call(builder.module.declare_intrinsic("llvm.fma", [t], ir.FunctionType(t, [t, t, t])), args)
-
-    return sig, codegen
+_fma32 = _fma_intrinsic(types.float32, ir.FloatType())
+_fma64 = _fma_intrinsic(types.float64, ir.DoubleType())
 
 
 @intrinsic
