@@ -108,7 +108,7 @@ class TaskConfig:
 @dataclass(frozen=True)
 class ClusterConfig:
     cores: int = _f(8, _at_least(1), "M: virtual cores")
-    dispatch: str = _f("fifo", _choice("fifo", "lifo", "random"), "order in which ready evaluations take free cores")
+    dispatch: str = _f("fifo", _registered("asyncevo.engine.queue", "DISPATCH_ORDERS"), "order in which ready evaluations take free cores")
 
 
 @dataclass(frozen=True)

@@ -86,3 +86,38 @@ def test_random_is_uniform_enough_and_seeded():
 def test_unknown_order_is_rejected():
     with pytest.raises(ValueError, match="unknown dispatch order"):
         ReadyQueue("sjf", np.random.default_rng(0))
+
+
+def test_a_new_dispatch_order_is_one_class_and_one_registration(monkeypatch, tmp_path):
+    import heapq
+
+    from asyncevo.engine import queue
+    from engine_helpers import run_trivial, small_config
+
+    monkeypatch.setattr(queue, "DISPATCH_ORDERS", dict(queue.DISPATCH_ORDERS))
+
+    @queue.register("lowest_id")
+    class LowestId(queue.DispatchOrder):
+        def __init__(self, rng):
+            super().__init__(rng)
+            self._heap = []
+
+        def __len__(self):
+            return len(self._heap)
+
+        def push_many(self, jobs):
+            for job in jobs:
+                heapq.heappush(self._heap, (job.eval_id, job))
+
+        def pop(self):
+            return heapq.heappop(self._heap)[1]
+
+    config = small_config(cluster={"dispatch": "lowest_id", "cores": 2}, stop={"robots": 8})  # validation reads the registry
+    engine, outcome = run_trivial(config, tmp_path / "run")
+    assert outcome.counts["robots_finished"] >= 8
+    assert isinstance(engine.cluster.queue, LowestId)
+
+
+def test_unknown_dispatch_order_names_the_registered_ones():
+    with pytest.raises(ValueError, match="choose from fifo, lifo, random"):
+        ReadyQueue("sideways", np.random.default_rng(0))

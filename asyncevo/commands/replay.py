@@ -11,6 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
+from asyncevo.engine.queue import DISPATCH_ORDERS
 from asyncevo.errors import UserError
 
 
@@ -18,7 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", type=Path, nargs="?", metavar="RUN", help="a complete run directory")
     p.add_argument("--verify", action="store_true", help="re-run from the config with results from the records; check every record")
     p.add_argument("--cores", type=int, nargs="+", metavar="M", help="re-time the run's work on these core counts")
-    p.add_argument("--dispatch", choices=("fifo", "lifo", "random"), default=None, help="dispatch order for re-timing (default: the run's)")
+    p.add_argument("--dispatch", choices=tuple(DISPATCH_ORDERS), default=None, help="dispatch order for re-timing (default: the run's)")
     p.add_argument("--import-times", type=Path, metavar="FILE.csv", help="analyse a trace eval,id,start_us,end_us (id = worker)")
     p.add_argument("--out", type=Path, metavar="DIR", help="where schedules and the summary are written")
 

@@ -17,7 +17,7 @@ from typing import Any
 import simpy
 
 from asyncevo.engine.cost import CostModel
-from asyncevo.engine.queue import ReadyQueue
+from asyncevo.engine.queue import DispatchOrder
 from asyncevo.evaluators.protocol import EvalResult
 
 MIN_DURATION = 1e-9  # seconds: an evaluation always takes some virtual time (t_start < t_end)
@@ -43,9 +43,9 @@ class Job:
 
 
 class VirtualCluster:
-    """``cores`` virtual cores fed by a :class:`ReadyQueue`."""
+    """``cores`` virtual cores fed by a ready queue (a :class:`DispatchOrder`)."""
 
-    def __init__(self, env: simpy.Environment, cores: int, queue: ReadyQueue, cost: CostModel) -> None:
+    def __init__(self, env: simpy.Environment, cores: int, queue: DispatchOrder, cost: CostModel) -> None:
         if cores < 1:
             raise ValueError(f"a cluster needs at least one core, got {cores}")
         self.env = env

@@ -7,6 +7,10 @@
   re-timed exactly).
 - ``lifo``: the latest-ready first, same tie rule.
 - ``random``: a uniformly random waiting evaluation, drawn from the dispatch stream when a core frees.
+
+``DISPATCH_ORDERS`` is the registry (name -> class, filled by ``@register``): a new order is one
+class with ``push_many(jobs)``, ``pop()`` and ``__len__`` taking the run's dispatch generator, plus
+its decorator; config validation and ``replay --dispatch`` read the names from it.
 """
 
 from __future__ import annotations
@@ -28,34 +32,89 @@ def tie_key(seed: int, eval_id: int) -> float:
     return ((z ^ (z >> 31)) >> 11) / float(1 << 53)
 
 
-class ReadyQueue:
-    """Holds waiting jobs (objects with ``t_ready`` and ``eval_id``) and pops them in dispatch order."""
+class DispatchOrder:
+    """Waiting jobs (objects with ``t_ready`` and ``eval_id``), popped in this order's sequence."""
 
-    def __init__(self, order: str, rng: np.random.Generator) -> None:
-        if order not in ("fifo", "lifo", "random"):
-            raise ValueError(f"unknown dispatch order {order!r}; choose fifo, lifo or random")
-        self.order = order
+    def __init__(self, rng: np.random.Generator) -> None:
         self._rng = rng
-        self._tie_seed = int(rng.integers(0, 2**63 - 1)) if order != "random" else 0
+
+    def __len__(self) -> int:
+        raise NotImplementedError
+
+    def push_many(self, jobs: list[Any]) -> None:
+        raise NotImplementedError
+
+    def pop(self) -> Any:
+        raise NotImplementedError
+
+
+DISPATCH_ORDERS: dict[str, type[DispatchOrder]] = {}
+
+
+def register(name: str):
+    """Class decorator: ``@register("name")`` makes a dispatch order available as ``cluster.dispatch``."""
+
+    def add(cls: type[DispatchOrder]) -> type[DispatchOrder]:
+        DISPATCH_ORDERS[name] = cls
+        return cls
+
+    return add
+
+
+@register("fifo")
+class EarliestReady(DispatchOrder):
+    """Earliest ``t_ready`` first; ties by :func:`tie_key` of the run's tie seed and the eval id."""
+
+    sign = 1.0
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        super().__init__(rng)
+        self._tie_seed = int(rng.integers(0, 2**63 - 1))
         self._heap: list[tuple[float, float, int, Any]] = []
-        self._bag: list[Any] = []
         self._seq = 0
 
     def __len__(self) -> int:
-        return len(self._bag) if self.order == "random" else len(self._heap)
+        return len(self._heap)
 
     def push_many(self, jobs: list[Any]) -> None:
-        if self.order == "random":
-            self._bag.extend(jobs)
-            return
-        sign = 1.0 if self.order == "fifo" else -1.0
         for job in jobs:
-            heapq.heappush(self._heap, (sign * job.t_ready, tie_key(self._tie_seed, job.eval_id), self._seq, job))
+            heapq.heappush(self._heap, (self.sign * job.t_ready, tie_key(self._tie_seed, job.eval_id), self._seq, job))
             self._seq += 1
 
     def pop(self) -> Any:
-        if self.order == "random":
-            i = int(self._rng.integers(len(self._bag)))
-            self._bag[i], self._bag[-1] = self._bag[-1], self._bag[i]
-            return self._bag.pop()
         return heapq.heappop(self._heap)[3]
+
+
+@register("lifo")
+class LatestReady(EarliestReady):
+    """Latest ``t_ready`` first, the same tie rule."""
+
+    sign = -1.0
+
+
+@register("random")
+class RandomWaiting(DispatchOrder):
+    """A uniformly random waiting job, drawn from the dispatch stream at each pop."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        super().__init__(rng)
+        self._bag: list[Any] = []
+
+    def __len__(self) -> int:
+        return len(self._bag)
+
+    def push_many(self, jobs: list[Any]) -> None:
+        self._bag.extend(jobs)
+
+    def pop(self) -> Any:
+        i = int(self._rng.integers(len(self._bag)))
+        self._bag[i], self._bag[-1] = self._bag[-1], self._bag[i]
+        return self._bag.pop()
+
+
+def ReadyQueue(order: str, rng: np.random.Generator) -> DispatchOrder:  # noqa: N802 (the engine's name for it)
+    """The ready queue of dispatch order ``order`` (a key of ``DISPATCH_ORDERS``) on the generator ``rng``."""
+    cls = DISPATCH_ORDERS.get(order)
+    if cls is None:
+        raise ValueError(f"unknown dispatch order {order!r}; choose from {', '.join(DISPATCH_ORDERS)}")
+    return cls(rng)
