@@ -24,7 +24,8 @@ from asyncevo.config import to_toml
 from asyncevo.engine import Engine
 from asyncevo.engine.cost import cost_model, is_deterministic
 from asyncevo.engine.replay_executor import ReplayExecutor, ReplayMismatch
-from asyncevo.engine.retime import Schedule, WorkGraph, retime, utilisation_over_time
+from asyncevo.engine.retime import Schedule, WorkGraph, retime
+from asyncevo.report.utilisation import utilisation_over_time
 from asyncevo.errors import UserError
 from asyncevo.evaluators.protocol import EvalResult
 from asyncevo.record import RunStore, read_manifest

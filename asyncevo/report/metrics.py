@@ -38,7 +38,7 @@ from scipy import stats
 
 from asyncevo.body.descriptor import COUNT_SCALE
 from asyncevo.body.geometry import GRID
-from asyncevo.engine.retime import utilisation_over_time
+from asyncevo.report.utilisation import utilisation_over_time
 
 TOP_K = 20
 
