@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import argparse
 
+from asyncevo.engine.limits import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
 from asyncevo.errors import UserError
 
 
 def add_executor_arguments(p: argparse.ArgumentParser, default: str = "process") -> None:
     p.add_argument("--executor", choices=("inline", "process", "ray"), default=default, help=f"where evaluations run (default {default})")
     p.add_argument("--workers", type=int, default=None, metavar="K", help="worker processes or Ray actors (default: one per core)")
-    p.add_argument("--retries", type=int, default=2, metavar="R", help="retries of an evaluation whose worker raised, died or hung (default 2)")
-    p.add_argument("--eval-timeout", type=float, default=600.0, metavar="S", help="real-time limit of one evaluation chunk, seconds (default 600; 0 = none)")
+    p.add_argument("--retries", type=int, default=DEFAULT_RETRIES, metavar="R", help=f"retries of an evaluation whose worker raised, died or hung (default {DEFAULT_RETRIES})")
+    p.add_argument("--eval-timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="S", help=f"real-time limit of one evaluation chunk, seconds (default {DEFAULT_TIMEOUT_S:g}; 0 = none)")
     p.add_argument("--ray-address", default=None, metavar="auto|HOST:PORT", help="join this Ray cluster (default: start a local Ray)")
 
 

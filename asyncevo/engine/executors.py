@@ -22,6 +22,7 @@ from collections.abc import Callable
 from concurrent.futures import Future
 from typing import Any
 
+from asyncevo.engine.limits import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S  # re-exported for the runner
 from asyncevo.errors import UserError
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult
 
@@ -131,10 +132,6 @@ class _FromFuture:
 
     def result(self) -> tuple[EvalResult, float]:
         return self._future.result()[self._index]
-
-
-DEFAULT_RETRIES = 2
-DEFAULT_TIMEOUT_S = 600.0
 
 
 class ProcessExecutor:

@@ -29,6 +29,7 @@ from multiprocessing import get_context
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
+from asyncevo.engine.limits import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
 from asyncevo.evaluators.protocol import EvalRequest
 
 
@@ -109,8 +110,8 @@ class WorkerPool:
         self,
         make_evaluator: Callable[[], Any],
         workers: int,
-        retries: int = 2,
-        timeout_s: float | None = None,
+        retries: int = DEFAULT_RETRIES,
+        timeout_s: float | None = DEFAULT_TIMEOUT_S,
         max_batch: int = 1,
     ) -> None:
         if workers < 1:

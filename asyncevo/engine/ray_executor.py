@@ -24,6 +24,7 @@ from typing import Any
 from asyncevo.engine.executors import _FromFuture
 from asyncevo.engine.pool import _Task, note_failure
 from asyncevo.errors import UserError
+from asyncevo.engine.limits import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
 from asyncevo.evaluators.protocol import EvalRequest
 
 
@@ -75,8 +76,8 @@ class RayExecutor:
         self,
         make_evaluator: Callable[[], Any],
         workers: int | None = None,
-        retries: int = 2,
-        timeout_s: float | None = 600.0,
+        retries: int = DEFAULT_RETRIES,
+        timeout_s: float | None = DEFAULT_TIMEOUT_S,
         address: str | None = None,
         batch_size: int | None = None,
     ) -> None:
