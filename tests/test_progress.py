@@ -27,8 +27,10 @@ def test_the_first_line_comes_at_once_even_just_after_a_boot(monkeypatch):
     # time.monotonic() starts near 0 after a boot: the display must not wait for every_s to pass first
     import asyncevo.progress as progress
 
+    from types import SimpleNamespace
+
     clock = iter([0.001, 0.002, 5.0, 11.0])
-    monkeypatch.setattr(progress.time, "monotonic", lambda: next(clock))
+    monkeypatch.setattr(progress, "time", SimpleNamespace(monotonic=lambda: next(clock)))  # this module's clock only
     out = io.StringIO()
     show = ProgressLine(stream=out, every_s=10.0)
     for i in range(4):
@@ -43,7 +45,9 @@ def test_the_engine_reports_progress_at_once_even_just_after_a_boot(monkeypatch)
     from asyncevo.engine.trivial import TrivialEvaluator, trivial_factory
     from asyncevo.engine.executors import InlineExecutor
 
-    monkeypatch.setattr(driver.time, "monotonic", lambda: 0.0)  # a clock frozen near 0
+    from types import SimpleNamespace
+
+    monkeypatch.setattr(driver, "time", SimpleNamespace(monotonic=lambda: 0.0))  # the driver's clock, frozen near 0
     seen = []
     engine = driver.Engine(small_config(stop={"robots": 2}), InlineExecutor(TrivialEvaluator),
                            learner_factory=trivial_factory(), progress=seen.append)
