@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from asyncevo.benchmarks._robots import random_bodies, random_controllers
-from asyncevo.engine.cost import BODY_FEATURES, body_features
+from asyncevo.engine.cost import BODY_ORGANS, body_features
 from asyncevo.evaluators.protocol import EvalRequest, TaskSettings
 from asyncevo.evaluators.pybullet.evaluator import PyBulletEvaluator
 
@@ -92,9 +92,9 @@ def run(quick: bool) -> dict[str, float]:
         "setup_s": float(coef[0]),
         "s_per_sim_s": float(coef[1]),
     }
-    for name, value in zip(BODY_FEATURES, coef[2:]):
-        out[f"s_per_sim_s_per_{name[2:-1]}"] = float(value)
-    candidates = {f[2:]: held_feats[:, j] for j, f in enumerate(BODY_FEATURES)}
+    for organ, value in zip(BODY_ORGANS, coef[2:]):
+        out[f"s_per_sim_s_per_{organ}"] = float(value)
+    candidates = {f"{organ}s": held_feats[:, j] for j, organ in enumerate(BODY_ORGANS)}
     candidates["voxels"] = np.array([plan.n_voxels for plan in held], dtype=np.float64)
     for name, values in candidates.items():
         out[f"corr_{name}"] = float(np.corrcoef(values, held_cpu)[0, 1]) if np.ptp(values) > 0 else float("nan")

@@ -6,8 +6,8 @@ seconds its worker spent.
 
 - ``body`` (the default): ``body_setup_s + sim_time * (body_s_per_sim_s + sum of per-organ terms)``,
   the organs being the body's legs, wheels, casters and proximity sensors. The coefficients are a
-  least-squares fit of PyBullet CPU time (``asyncevo bench cost``): a PyBullet evaluation costs
-  0.15-0.38 CPU s on this machine depending on the body (legs are the most expensive part), and that
+  least-squares fit of PyBullet CPU time (``asyncevo bench cost``): a 60 s PyBullet evaluation costs
+  0.06-0.32 CPU s on the reference machine depending on the body (legs are the most expensive part), and that
   spread is what lets fast bodies out-breed slow ones in an asynchronous run. The time per simulated
   second is never taken below 0.
 - ``sim_time``: ``setup_s + sim_time * s_per_sim_s`` — the simulated seconds the evaluation really ran
@@ -63,7 +63,8 @@ def register(name: str):
     return add
 
 
-BODY_FEATURES = ("n_legs", "n_wheels", "n_casters", "n_sensors")  # the organ counts the body model uses
+BODY_ORGANS = ("leg", "wheel", "caster", "sensor")  # the organs whose counts the body model uses
+BODY_FEATURES = tuple(f"n_{organ}s" for organ in BODY_ORGANS)  # their BodyPlan counts
 
 
 def body_features(body: Any) -> np.ndarray:
@@ -84,7 +85,7 @@ class BodyCost(CostModel):
     @classmethod
     def from_config(cls, config: CostConfig, tree: SeedTree) -> "BodyCost":
         return cls(config.body_setup_s, config.body_s_per_sim_s,
-                   tuple(getattr(config, f"body_s_per_sim_s_per_{f[2:-1]}") for f in BODY_FEATURES))
+                   tuple(getattr(config, f"body_s_per_sim_s_per_{organ}") for organ in BODY_ORGANS))
 
     def __init__(self, setup_s: float, s_per_sim_s: float, per_organ: tuple[float, ...]) -> None:
         if len(per_organ) != len(BODY_FEATURES):

@@ -263,8 +263,8 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
 
 class KinematicEvaluator:
     """``evaluate(request)``; ``evaluate_many(requests)`` (any number, any mix of bodies and tasks)
-    through the compiled kernel. Body models (~1.5 ms to build, more than an evaluation) are kept for
-    the bodies seen last, at most ``MODEL_CACHE`` of them."""
+    through the compiled kernel. Body models (~1.5 ms to build, more than an evaluation) are kept
+    across calls; past ``MODEL_CACHE`` bodies the cache is emptied and starts again."""
 
     name = "kinematic"
     batch_size = 256  # executors hand it requests in chunks of this size

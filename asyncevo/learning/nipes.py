@@ -298,8 +298,8 @@ class NIPESLearner:
         ratio = self.novelty_ratio
         novelty = [math.nan] * lam
         objective = [math.nan] * lam
-        live = list(range(lam)) if c.dropped == "ordinary" else [i for i in range(lam) if moved[i]]
-        scored = [i in live for i in range(lam)] if len(live) < lam else [True] * lam
+        scored = [m or c.dropped == "ordinary" for m in moved]
+        live = [i for i in range(lam) if scored[i]]
         if live:
             nov = self.novelty_archive.score_and_update(
                 np.stack([descs[i] for i in live]), self._rng).tolist()
