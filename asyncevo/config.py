@@ -13,7 +13,7 @@ name = "my study"
 [task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, move_threshold,
               still_moves
 [cluster]     cores, dispatch (fifo | lifo | random)
-[cost]        model (sim_time | lognormal | fixed | measured | trace) and its parameters
+[cost]        model (body | sim_time | lognormal | fixed | measured | trace) and each model's settings
 [stop]        robots, evaluations, virtual_time (0 = no limit; at least one must be set)
 ```
 """
@@ -27,76 +27,22 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from asyncevo.costs import CostConfig
 from asyncevo.errors import UserError
-
-
-def _choice(*options: str):
-    def check(v: Any) -> str | None:
-        return None if v in options else f"must be one of {', '.join(options)}"
-
-    return check
-
-
-def _registered(module: str, registry: str):
-    """A check that the value names an entry of ``module.registry`` (imported when first checked, so
-    that the registry's module may import this one)."""
-
-    def check(v: Any) -> str | None:
-        import importlib
-
-        names = getattr(importlib.import_module(module), registry)
-        return None if v in names else f"must be one of {', '.join(names)}"
-
-    return check
-
-
-def _at_least(lo: float):
-    def check(v: Any) -> str | None:
-        return None if v >= lo else f"must be >= {lo}"
-
-    return check
-
-
-def _between(lo: float, hi: float):
-    def check(v: Any) -> str | None:
-        return None if lo <= v <= hi else f"must be between {lo} and {hi}"
-
-    return check
-
-
-def _positive(v: Any) -> str | None:
-    return None if v > 0 else "must be > 0"
-
-
-def _f(default: Any, check=None, doc: str = ""):
-    return field(default=default, metadata={"check": check, "doc": doc})
-
-
-@dataclass(frozen=True)
-class EvolutionConfig:
-    pool_size: int = _f(25, _at_least(1), "P: size of the parents' pool and of the learning pool")
-    n_sync: int = _f(1, _at_least(1), "N: pool update after N finished robots (1 = asynchronous, P = synchronous)")
-    sync_ratio: float = _f(-1.0, None, "alternative to n_sync: N = max(1, int(P * ratio)), ratio in [0, 1]")
-    removal: str = _f("oldest", _choice("oldest", "worst"), "which parents leave the pool")
-    objective: str = _f("goal", _choice("goal", "novelty"), "tournament ranking: task performance or morphological novelty")
-    novelty_k: int = _f(15, _at_least(1), "k nearest neighbours of morphological novelty (the body itself counts, at distance 0)")
-    novelty_archive: bool = _f(False, None, "also measure novelty against an archive of bodies (each pool member joins it with novelty_archive_probability per mating round)")
-    novelty_archive_probability: float = _f(0.4, _between(0.0, 1.0), "probability that a pool member joins the morphological archive at each mating round")
-    morph_distance: str = _f("positional", _choice("positional", "matching"), "organ distance: positional (each organ of the larger set to its nearest, the reference) or matching (one-to-one greedy pairs)")
-    tournament_size: int = _f(4, _at_least(2), "robots drawn per tournament (the best two mate)")
-    nonviable: str = _f("random", _choice("random", "retry"), "a non-viable child is replaced by a random viable genome, or mating is retried")
-    warmup: str = _f("fill", _choice("fill", "breed"), "start-up: fill = no removal or mating until all P initial robots entered the pool, then P children (the reference); breed = the N rule from the first robot on")
+from asyncevo.evolution.config import EvolutionConfig
+from asyncevo.settings import at_least, positive, registered
+from asyncevo.settings import setting as _f  # short: every field below uses it
 
 
 @dataclass(frozen=True)
 class TaskConfig:
-    evaluator: str = _f("pybullet", _registered("asyncevo.evaluators", "EVALUATORS"), "which evaluator computes fitness (trivial: a synthetic one for testing the engine)")
+    evaluator: str = _f("pybullet", registered("asyncevo.evaluators", "EVALUATORS"), "which evaluator computes fitness (trivial: a synthetic one for testing the engine)")
     arena: str = _f("side_obstacles", None, "arena name or path to an arena TOML")
-    duration: float = _f(60.0, _positive, "simulated seconds per evaluation")
-    control_period: float = _f(0.1, _positive, "seconds between controller updates")
-    stop_if_still_after: float = _f(10.0, _at_least(0.0), "seconds after which a still robot is stopped")
-    move_threshold: float = _f(0.001, _at_least(0.0), "metres a control step must move the body (in x, y or z) to count as moving")
-    still_moves: int = _f(10, _at_least(0), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
+    duration: float = _f(60.0, positive, "simulated seconds per evaluation")
+    control_period: float = _f(0.1, positive, "seconds between controller updates")
+    stop_if_still_after: float = _f(10.0, at_least(0.0), "seconds after which a still robot is stopped")
+    move_threshold: float = _f(0.001, at_least(0.0), "metres a control step must move the body (in x, y or z) to count as moving")
+    still_moves: int = _f(10, at_least(0), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
 
     def settings(self):
         """The evaluators' :class:`~asyncevo.evaluators.protocol.TaskSettings` of this config."""
@@ -107,35 +53,15 @@ class TaskConfig:
 
 @dataclass(frozen=True)
 class ClusterConfig:
-    cores: int = _f(8, _at_least(1), "M: virtual cores")
-    dispatch: str = _f("fifo", _registered("asyncevo.engine.queue", "DISPATCH_ORDERS"), "order in which ready evaluations take free cores")
-
-
-@dataclass(frozen=True)
-class CostConfig:
-    model: str = _f("body", _registered("asyncevo.engine.cost", "COST_MODELS"), "virtual duration of an evaluation (body: set-up + simulated seconds x a linear function of the body, fitted to PyBullet)")
-    # body defaults: `asyncevo bench cost` on the reference 2-core machine, quiet, at commit f9e964d
-    # (r2_holdout 0.91, median_rel_error_holdout 0.039; see asyncevo/benchmarks/cost.py)
-    body_setup_s: float = _f(0.027, _at_least(0.0), "body: seconds of set-up per evaluation (connect, build, settle)")
-    body_s_per_sim_s: float = _f(0.00029, _at_least(0.0), "body: virtual seconds per simulated second, before the organs below")
-    body_s_per_sim_s_per_leg: float = _f(0.00047, None, "body: added virtual seconds per simulated second per leg")
-    body_s_per_sim_s_per_wheel: float = _f(0.00019, None, "body: added virtual seconds per simulated second per wheel")
-    body_s_per_sim_s_per_caster: float = _f(0.000053, None, "body: added virtual seconds per simulated second per caster")
-    body_s_per_sim_s_per_sensor: float = _f(0.000059, None, "body: added virtual seconds per simulated second per proximity sensor")
-    # sim_time defaults: `asyncevo bench pybullet` (calibrated_setup_s, calibrated_s_per_sim_s) on the reference 2-core machine
-    setup_s: float = _f(0.04, _at_least(0.0), "sim_time: seconds of set-up per evaluation (connect, build, settle)")
-    s_per_sim_s: float = _f(0.0043, _at_least(0.0), "sim_time: virtual seconds per simulated second (calibrated by the pybullet bench)")
-    mean_s: float = _f(0.8, _positive, "lognormal: mean duration in seconds")
-    sigma: float = _f(0.3, _at_least(0.0), "lognormal: sigma of the underlying normal")
-    duration_s: float = _f(0.8, _positive, "fixed: seconds per evaluation")
-    trace: str = _f("", None, "trace: path to a times.csv (eval,id,start_us,end_us) whose durations are replayed")
+    cores: int = _f(8, at_least(1), "M: virtual cores")
+    dispatch: str = _f("fifo", registered("asyncevo.engine.queue", "DISPATCH_ORDERS"), "order in which ready evaluations take free cores")
 
 
 @dataclass(frozen=True)
 class StopConfig:
-    robots: int = _f(100, _at_least(0), "stop when this many robots entered the parents' pool (0 = no limit)")
-    evaluations: int = _f(0, _at_least(0), "stop after this many evaluations (0 = no limit)")
-    virtual_time: float = _f(0.0, _at_least(0.0), "stop at this virtual time in seconds (0 = no limit)")
+    robots: int = _f(100, at_least(0), "stop when this many robots entered the parents' pool (0 = no limit)")
+    evaluations: int = _f(0, at_least(0), "stop after this many evaluations (0 = no limit)")
+    virtual_time: float = _f(0.0, at_least(0.0), "stop at this virtual time in seconds (0 = no limit)")
 
 
 def _learning_fields() -> dict[str, Any]:
@@ -280,7 +206,7 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     stop: StopConfig = sections["stop"]
     if stop.robots == 0 and stop.evaluations == 0 and stop.virtual_time == 0:
         raise UserError("config [stop] sets no limit; set stop.robots, stop.evaluations or stop.virtual_time")
-    cost: CostConfig = sections["cost"]
+    cost = sections["cost"]
     if cost.model == "trace" and not cost.trace:
         raise UserError("config cost.model = 'trace' needs cost.trace = 'path/to/times.csv'")
     learning = _build_learning(data.get("learning", {}))

@@ -22,8 +22,8 @@ import polars as pl
 from asyncevo.body import decode, genome_from_json
 from asyncevo.config import to_toml
 from asyncevo.engine import Engine
-from asyncevo.engine.cost import cost_model, is_deterministic
-from asyncevo.engine.replay_executor import ReplayExecutor, ReplayMismatch
+from asyncevo.costs import cost_model, is_deterministic
+from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
 from asyncevo.engine.retime import Schedule, WorkGraph, retime
 from asyncevo.report.utilisation import utilisation_over_time
 from asyncevo.errors import UserError

@@ -17,11 +17,12 @@ from pathlib import Path
 from typing import Any
 
 from asyncevo.config import RunConfig, config_from_dict, read_toml, to_toml
-from asyncevo.engine import Engine, make_executor
-from asyncevo.engine.cost import is_deterministic
-from asyncevo.engine.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
-from asyncevo.engine.pool import EvaluationFailed
-from asyncevo.engine.replay_executor import ReplayExecutor, ReplayMismatch
+from asyncevo.engine import Engine
+from asyncevo.executors import make_executor
+from asyncevo.costs import is_deterministic
+from asyncevo.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, ExecutorOptions
+from asyncevo.executors import EvaluationFailed
+from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
 from asyncevo.errors import UserError
 from asyncevo.record import RunStore, read_manifest
 from asyncevo.record.checkpoint import load_checkpoint
@@ -30,10 +31,10 @@ from asyncevo.record.store import CONFIG, MANIFEST
 
 def make_evaluator(name: str) -> Any:
     """The evaluator called ``name``: pybullet, kinematic, or trivial (a synthetic one for engine tests).
-    With ``ASYNCEVO_INJECT_FAULTS`` set it is wrapped in a fault injector (:mod:`asyncevo.engine.faults`)."""
+    With ``ASYNCEVO_INJECT_FAULTS`` set it is wrapped in a fault injector (:mod:`asyncevo.evaluators.faults`)."""
     faults = os.environ.get("ASYNCEVO_INJECT_FAULTS")
     if faults:
-        from asyncevo.engine.faults import FaultyEvaluator, parse_faults
+        from asyncevo.evaluators.faults import FaultyEvaluator, parse_faults
 
         marker_dir = os.environ.get("ASYNCEVO_FAULT_DIR") or "."
         return FaultyEvaluator(functools.partial(_plain_evaluator, name), marker_dir, parse_faults(faults))
@@ -58,7 +59,8 @@ class ExecutorSpec:
     ray_address: str | None = None
 
     def make(self, config: RunConfig) -> Any:
-        return make_executor(self.kind, evaluator_factory(config), self.workers, self.retries, self.timeout_s, self.ray_address)
+        options = ExecutorOptions(self.workers, self.retries, self.timeout_s, self.ray_address)
+        return make_executor(self.kind, evaluator_factory(config), options)
 
 
 def _spec(executor: "str | ExecutorSpec", workers: int | None) -> ExecutorSpec:
@@ -122,7 +124,7 @@ def run(
 
     def go():
         with spec.make(config) as ex:
-            return Engine(config, ex, store=store, progress=progress).run(), list(getattr(ex, "failures", []))
+            return Engine(config, ex, store=store, progress=progress).run(), list(ex.failures)
 
     return _finish(store, go, progress)
 
@@ -162,8 +164,14 @@ def resume(
     def go():
         with spec.make(config) as live:
             replay = ReplayExecutor(checkpoint.evaluations, live)
+
+            def recompute_trajectory(robot: Any, request: Any) -> Any:
+                # the records keep no per-evaluation trajectory: a replayed best is computed again
+                return live.submit([request])[0].result()[0].trajectory
+
             try:
-                return Engine(config, replay, store=store, progress=progress).run(), list(getattr(live, "failures", []))
+                engine = Engine(config, replay, store=store, progress=progress, trajectory_source=recompute_trajectory)
+                return engine.run(), list(live.failures)
             except ReplayMismatch as exc:
                 raise UserError(f"cannot resume {run_dir}: its records do not match its config ({exc})") from None
 

@@ -164,7 +164,7 @@ class Sweep:
             print(f"sweep: {len(points)} runs, {skipped} already complete, {len(todo)} to run with {jobs} job(s)", flush=True)
         done = 0
         if executor == "ray":
-            from asyncevo.engine.ray_executor import init_ray
+            from asyncevo.executors.ray_actors import init_ray
 
             ray = init_ray(ray_address, None if ray_address else jobs)
             remote = ray.remote(num_cpus=1)(_run_point)

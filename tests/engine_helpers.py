@@ -7,8 +7,11 @@ from pathlib import Path
 import polars as pl
 
 from asyncevo.config import config_from_dict
-from asyncevo.engine import Engine, InlineExecutor, ProcessExecutor
-from asyncevo.engine.trivial import TrivialEvaluator, trivial_factory
+from asyncevo.engine import Engine
+from asyncevo.executors.inline import InlineExecutor
+from asyncevo.executors.process import ProcessExecutor
+from asyncevo.evaluators.trivial import TrivialEvaluator
+from asyncevo.learning.trivial import trivial_factory
 from asyncevo.record import RunStore
 from asyncevo.config import to_toml
 

@@ -6,8 +6,9 @@ import numpy as np
 import polars as pl
 
 from asyncevo.config import load_config
-from asyncevo.engine.executors import InlineExecutor, ProcessExecutor
-from asyncevo.engine.trivial import TrivialEvaluator
+from asyncevo.executors.inline import InlineExecutor
+from asyncevo.executors.process import ProcessExecutor
+from asyncevo.evaluators.trivial import TrivialEvaluator
 from asyncevo.evaluators.protocol import EvalRequest
 from asyncevo.runner import run
 

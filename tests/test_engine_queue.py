@@ -94,12 +94,11 @@ def test_a_new_dispatch_order_is_one_class_and_one_registration(monkeypatch, tmp
     from asyncevo.engine import queue
     from engine_helpers import run_trivial, small_config
 
-    monkeypatch.setattr(queue, "DISPATCH_ORDERS", dict(queue.DISPATCH_ORDERS))
+    monkeypatch.setattr(queue, "DISPATCH_ORDERS", queue.DISPATCH_ORDERS.copy())
 
-    @queue.register("lowest_id")
-    class LowestId(queue.DispatchOrder):
+    @queue.DISPATCH_ORDERS.register("lowest_id")
+    class LowestId:  # no base class: the DispatchOrder protocol is structural
         def __init__(self, rng):
-            super().__init__(rng)
             self._heap = []
 
         def __len__(self):

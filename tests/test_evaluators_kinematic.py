@@ -172,10 +172,10 @@ def test_one_request_alone_equals_it_inside_a_mixed_batch_of_300_through_the_eva
 def test_evaluators_are_a_registry_of_lazy_imports(monkeypatch):
     import asyncevo.evaluators as evaluators
     from asyncevo.config import config_from_dict
-    from asyncevo.engine.trivial import TrivialEvaluator
+    from asyncevo.evaluators.trivial import TrivialEvaluator
 
     assert set(evaluators.EVALUATORS) >= {"pybullet", "kinematic", "trivial"}
     assert isinstance(evaluator_for("trivial"), TrivialEvaluator)
-    monkeypatch.setitem(evaluators.EVALUATORS, "also_trivial", "asyncevo.engine.trivial:TrivialEvaluator")
+    monkeypatch.setitem(evaluators.EVALUATORS, "also_trivial", "asyncevo.evaluators.trivial:TrivialEvaluator")
     assert isinstance(evaluator_for("also_trivial"), TrivialEvaluator)
     assert config_from_dict({"stop": {"robots": 1}, "task": {"evaluator": "also_trivial"}}).task.evaluator == "also_trivial"

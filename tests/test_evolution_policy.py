@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from asyncevo.body import decode
-from asyncevo.config import EvolutionConfig
+from asyncevo.evolution.config import EvolutionConfig
 from asyncevo.evolution import EvolutionPolicy
 from asyncevo.seeding import SeedTree
 

@@ -10,9 +10,12 @@ from pathlib import Path
 import polars as pl
 import pytest
 
-from asyncevo.engine import Engine, InlineExecutor, ProcessExecutor
-from asyncevo.engine.faults import FaultyEvaluator
-from asyncevo.engine.trivial import TrivialEvaluator, trivial_factory
+from asyncevo.engine import Engine
+from asyncevo.executors.inline import InlineExecutor
+from asyncevo.executors.process import ProcessExecutor
+from asyncevo.evaluators.faults import FaultyEvaluator
+from asyncevo.evaluators.trivial import TrivialEvaluator
+from asyncevo.learning.trivial import trivial_factory
 from engine_helpers import small_config
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -42,8 +42,9 @@ def test_the_first_line_comes_at_once_even_just_after_a_boot(monkeypatch):
 def test_the_engine_reports_progress_at_once_even_just_after_a_boot(monkeypatch):
     import asyncevo.engine.driver as driver
     from engine_helpers import small_config
-    from asyncevo.engine.trivial import TrivialEvaluator, trivial_factory
-    from asyncevo.engine.executors import InlineExecutor
+    from asyncevo.evaluators.trivial import TrivialEvaluator
+    from asyncevo.learning.trivial import trivial_factory
+    from asyncevo.executors.inline import InlineExecutor
 
     from types import SimpleNamespace
 

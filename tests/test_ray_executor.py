@@ -7,9 +7,12 @@ from pathlib import Path
 import pytest
 
 from asyncevo.cli import main
-from asyncevo.engine import Engine, InlineExecutor, ProcessExecutor
-from asyncevo.engine.faults import FaultyEvaluator
-from asyncevo.engine.trivial import TrivialEvaluator, trivial_factory
+from asyncevo.engine import Engine
+from asyncevo.executors.inline import InlineExecutor
+from asyncevo.executors.process import ProcessExecutor
+from asyncevo.evaluators.faults import FaultyEvaluator
+from asyncevo.evaluators.trivial import TrivialEvaluator
+from asyncevo.learning.trivial import trivial_factory
 from asyncevo.errors import UserError
 from engine_helpers import small_config
 
@@ -25,7 +28,7 @@ def outcome(executor):
 @pytest.fixture(scope="module")
 def ray():
     ray = pytest.importorskip("ray")
-    from asyncevo.engine.ray_executor import init_ray
+    from asyncevo.executors.ray_actors import init_ray
 
     init_ray(None, 2)
     yield ray
@@ -34,7 +37,7 @@ def ray():
 
 @pytest.mark.slow
 def test_ray_gives_the_same_results_as_inline_and_processes(ray):
-    from asyncevo.engine.ray_executor import RayExecutor
+    from asyncevo.executors.ray_actors import RayExecutor
 
     inline = outcome(InlineExecutor(TrivialEvaluator))
     assert outcome(ProcessExecutor(TrivialEvaluator, workers=2)) == inline
@@ -43,7 +46,7 @@ def test_ray_gives_the_same_results_as_inline_and_processes(ray):
 
 @pytest.mark.slow
 def test_ray_retries_raising_dying_and_hanging_evaluations(ray, tmp_path):
-    from asyncevo.engine.ray_executor import RayExecutor
+    from asyncevo.executors.ray_actors import RayExecutor
 
     clean = outcome(InlineExecutor(TrivialEvaluator))
     factory = functools.partial(FaultyEvaluator, TrivialEvaluator, tmp_path, {4: "raise", 20: "kill", 45: "hang"})
@@ -55,7 +58,7 @@ def test_ray_retries_raising_dying_and_hanging_evaluations(ray, tmp_path):
 
 def test_without_ray_the_executor_says_how_to_install_it(monkeypatch, tmp_path, capsys):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
-    from asyncevo.engine.ray_executor import import_ray
+    from asyncevo.executors.ray_actors import import_ray
 
     with pytest.raises(UserError, match=r"pip install 'asyncevo\[ray\]'"):
         import_ray()

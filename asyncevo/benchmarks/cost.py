@@ -7,7 +7,7 @@ evaluation (less sensitive than wall time to a shared machine) is fitted by leas
 
     cpu_s = setup_s + sim_time * (s_per_sim_s + sum_f c_f * count_f),   f in legs, wheels, casters, sensors
 
-(the :class:`~asyncevo.engine.cost.BodyCost` model). 30 more bodies are held out, each evaluated
+(the :class:`~asyncevo.costs.body.BodyCost` model). 30 more bodies are held out, each evaluated
 for 60 s with 4 random controllers: ``r2_holdout`` and ``median_rel_error_holdout`` compare the
 model's prediction with their mean CPU time (R^2 over bodies: how much of the body-to-body spread the
 model explains; a body-blind model such as ``sim_time`` scores <= 0 there). A cost model sees the
@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from asyncevo.benchmarks._robots import random_bodies, random_controllers
-from asyncevo.engine.cost import BODY_ORGANS, body_features
+from asyncevo.costs import BODY_ORGANS, body_features
 from asyncevo.evaluators.protocol import EvalRequest, TaskSettings
 from asyncevo.evaluators.pybullet.evaluator import PyBulletEvaluator
 

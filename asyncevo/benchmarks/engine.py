@@ -17,8 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from asyncevo.config import config_from_dict, to_toml
-from asyncevo.engine import Engine, InlineExecutor
-from asyncevo.engine.trivial import TrivialEvaluator, TrivialLearner, trivial_factory
+from asyncevo.engine import Engine
+from asyncevo.executors.inline import InlineExecutor
+from asyncevo.evaluators.trivial import TrivialEvaluator
+from asyncevo.learning.trivial import TrivialLearner, trivial_factory
 from asyncevo.evolution import EvolutionPolicy
 from asyncevo.seeding import SeedTree
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult, TaskSettings

@@ -13,7 +13,8 @@ import numpy as np
 
 from asyncevo.body import decode, random_genome
 from asyncevo.control import n_params
-from asyncevo.engine.executors import InlineExecutor, ProcessExecutor
+from asyncevo.executors.inline import InlineExecutor
+from asyncevo.executors.process import ProcessExecutor
 from asyncevo.evaluators.protocol import EvalRequest, TaskSettings
 from asyncevo.runner import make_evaluator
 from asyncevo.seeding import SeedTree

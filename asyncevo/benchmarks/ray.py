@@ -10,7 +10,7 @@ import os
 import time
 
 from asyncevo.benchmarks.executor import _same, bench_requests
-from asyncevo.engine.executors import ProcessExecutor
+from asyncevo.executors.process import ProcessExecutor
 from asyncevo.runner import make_evaluator
 
 
@@ -22,7 +22,7 @@ def _rate(executor, requests) -> tuple[float, list]:
 
 
 def run(quick: bool = False) -> dict[str, float]:
-    from asyncevo.engine.ray_executor import RayExecutor, init_ray
+    from asyncevo.executors.ray_actors import RayExecutor, init_ray
 
     workers = os.cpu_count() or 1
     ray = init_ray(None, workers)

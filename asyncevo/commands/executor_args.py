@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from asyncevo.engine.limits import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
+from asyncevo.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, EXECUTORS
 from asyncevo.errors import UserError
 
 
 def add_executor_arguments(p: argparse.ArgumentParser, default: str = "process") -> None:
-    p.add_argument("--executor", choices=("inline", "process", "ray"), default=default, help=f"where evaluations run (default {default})")
+    p.add_argument("--executor", choices=tuple(EXECUTORS), default=default, help=f"where evaluations run (default {default})")
     p.add_argument("--workers", type=int, default=None, metavar="K", help="worker processes or Ray actors (default: one per core)")
     p.add_argument("--retries", type=int, default=DEFAULT_RETRIES, metavar="R", help=f"retries of an evaluation whose worker raised, died or hung (default {DEFAULT_RETRIES})")
     p.add_argument("--eval-timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="S", help=f"real-time limit of one evaluation chunk, seconds (default {DEFAULT_TIMEOUT_S:g}; 0 = none)")
@@ -29,7 +29,7 @@ def executor_spec(args: argparse.Namespace):
     if args.ray_address and args.executor != "ray":
         raise UserError("--ray-address needs --executor ray")
     if args.executor == "ray":
-        from asyncevo.engine.ray_executor import import_ray
+        from asyncevo.executors.ray_actors import import_ray
 
         import_ray()
     return ExecutorSpec(args.executor, args.workers, args.retries, args.eval_timeout or None, args.ray_address)

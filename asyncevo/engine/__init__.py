@@ -1,21 +1,9 @@
-"""The virtual cluster: SimPy engine, ready queue and dispatch, cost models, executors."""
+"""The virtual cluster: the SimPy engine, the ready queue and its dispatch orders, re-timing. The
+only package that imports SimPy. Executors (real compute) are :mod:`asyncevo.executors`, cost models
+:mod:`asyncevo.costs`."""
 
 from asyncevo.engine.cluster import Job, VirtualCluster
-from asyncevo.engine.cost import CostModel, cost_model
 from asyncevo.engine.driver import Engine, Progress, RunOutcome
-from asyncevo.engine.executors import InlineExecutor, ProcessExecutor, make_executor
 from asyncevo.engine.queue import ReadyQueue
 
-__all__ = [
-    "CostModel",
-    "Engine",
-    "InlineExecutor",
-    "Job",
-    "ProcessExecutor",
-    "Progress",
-    "ReadyQueue",
-    "RunOutcome",
-    "VirtualCluster",
-    "cost_model",
-    "make_executor",
-]
+__all__ = ["Engine", "Job", "Progress", "ReadyQueue", "RunOutcome", "VirtualCluster"]

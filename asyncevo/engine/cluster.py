@@ -16,7 +16,7 @@ from typing import Any
 
 import simpy
 
-from asyncevo.engine.cost import CostModel
+from asyncevo.protocols import CostModel
 from asyncevo.engine.queue import DispatchOrder
 from asyncevo.evaluators.protocol import EvalResult
 

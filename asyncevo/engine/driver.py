@@ -20,18 +20,21 @@ import simpy
 
 from asyncevo.config import RunConfig
 from asyncevo.engine.cluster import Job, VirtualCluster
-from asyncevo.engine.cost import CostModel, cost_model
+from asyncevo.costs import cost_model
+from asyncevo.protocols import CostModel
 from asyncevo.engine.queue import ReadyQueue
 from asyncevo.evaluators.protocol import EvalRequest
 from asyncevo.evolution import EvolutionPolicy, PoolUpdate, Robot
+from asyncevo.protocols import Candidate, Executor, Learner
 from asyncevo.record import rows
+from asyncevo.record.store import RunStore
 from asyncevo.seeding import SeedTree
 
 def _missing(trajectory: Any) -> bool:
     return trajectory is None or (isinstance(trajectory, np.ndarray) and trajectory.dtype == object)
 
 
-LearnerFactory = Callable[[Robot, "np.ndarray | None", SeedTree], Any]
+LearnerFactory = Callable[[Robot, "np.ndarray | None", SeedTree], Learner]
 
 
 def nipes_factory(config: RunConfig) -> LearnerFactory:
@@ -41,7 +44,7 @@ def nipes_factory(config: RunConfig) -> LearnerFactory:
 
     nipes = config.nipes()
 
-    def make(robot: Robot, start: np.ndarray | None, tree: SeedTree) -> Any:
+    def make(robot: Robot, start: np.ndarray | None, tree: SeedTree) -> Learner:
         n_in, n_out = robot.plan.controller_shape
         return NIPESLearner(n_params(n_in, n_out), tree, config=nipes, start=start)
 
@@ -72,8 +75,8 @@ class Engine:
     def __init__(
         self,
         config: RunConfig,
-        executor: Any,
-        store: Any = None,
+        executor: Executor,
+        store: RunStore | None = None,
         learner_factory: LearnerFactory | None = None,
         cost: CostModel | None = None,
         progress: Callable[[Progress], None] | None = None,
@@ -136,7 +139,7 @@ class Engine:
             self._record_scores(learner, jobs)
         self._finish_robot(robot, learner, requests)
 
-    def _submit(self, robot: Robot, candidates: list[Any], seeds: list[int]) -> list[Job]:
+    def _submit(self, robot: Robot, candidates: list[Candidate], seeds: list[int]) -> list[Job]:
         """Requests go to the executor now (real compute starts); jobs wait in virtual time.
         ``seeds``: the evaluations' own seeds, drawn from the robot's stream in ask order."""
         requests = []
@@ -152,16 +155,15 @@ class Engine:
         self._next_eval_id += len(requests)
         return jobs
 
-    def _finish_robot(self, robot: Robot, learner: Any, requests: dict[int, EvalRequest]) -> None:
+    def _finish_robot(self, robot: Robot, learner: Learner, requests: dict[int, EvalRequest]) -> None:
         robot.n_evals = learner.n_evals
         robot.fitness = float(learner.best_fitness)
         robot.best_params = None if learner.best_params is None else np.asarray(learner.best_params)
         robot.best_descriptor = learner.best_descriptor
         robot.best_trajectory = learner.best_trajectory
-        best_id = getattr(learner, "best_id", None)
-        if _missing(robot.best_trajectory) and best_id is not None:
+        if _missing(robot.best_trajectory) and learner.best_id is not None:
             # the best result was replayed from records, which keep no per-evaluation trajectory
-            robot.best_trajectory = self.trajectory_source(robot, requests[best_id])
+            robot.best_trajectory = self.trajectory_source(robot, requests[learner.best_id])
         robot.stop_reason = str(learner.stop_reason)
         update = self.policy.finished(robot, self.env.now)
         if self.store is not None:
@@ -177,8 +179,7 @@ class Engine:
 
     def _live_trajectory(self, robot: Robot, request: EvalRequest) -> np.ndarray:
         """Re-evaluate one request for its trajectory (results depend only on the request)."""
-        submit = getattr(self.executor, "submit_live", self.executor.submit)
-        result, _ = submit([request])[0].result()
+        result, _ = self.executor.submit([request])[0].result()
         return result.trajectory
 
     def _apply_update(self, update: PoolUpdate) -> None:
@@ -203,7 +204,7 @@ class Engine:
             self.store.maybe_flush()
         self._report()
 
-    def _record_scores(self, learner: Any, jobs: list[Job]) -> None:
+    def _record_scores(self, learner: Learner, jobs: list[Job]) -> None:
         if self.store is None:
             return
         scores = {s.id: s for s in learner.last_scores}

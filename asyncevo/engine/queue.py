@@ -8,9 +8,10 @@
 - ``lifo``: the latest-ready first, same tie rule.
 - ``random``: a uniformly random waiting evaluation, drawn from the dispatch stream when a core frees.
 
-``DISPATCH_ORDERS`` is the registry (name -> class, filled by ``@register``): a new order is one
-class with ``push_many(jobs)``, ``pop()`` and ``__len__`` taking the run's dispatch generator, plus
-its decorator; config validation and ``replay --dispatch`` read the names from it.
+``DISPATCH_ORDERS`` is the registry (name -> class, filled by ``@DISPATCH_ORDERS.register``): a new
+order is one class following :class:`~asyncevo.protocols.DispatchOrder` (``push_many(jobs)``,
+``pop()``, ``__len__``, built as ``cls(rng)`` on the run's dispatch generator) plus its decorator;
+config validation and ``replay --dispatch`` read the names from it.
 """
 
 from __future__ import annotations
@@ -19,6 +20,9 @@ import heapq
 from typing import Any
 
 import numpy as np
+
+from asyncevo.protocols import DispatchOrder
+from asyncevo.registry import Registry
 
 
 _MASK = (1 << 64) - 1
@@ -32,43 +36,16 @@ def tie_key(seed: int, eval_id: int) -> float:
     return ((z ^ (z >> 31)) >> 11) / float(1 << 53)
 
 
-class DispatchOrder:
-    """Waiting jobs (objects with ``t_ready`` and ``eval_id``), popped in this order's sequence."""
-
-    def __init__(self, rng: np.random.Generator) -> None:
-        self._rng = rng
-
-    def __len__(self) -> int:
-        raise NotImplementedError
-
-    def push_many(self, jobs: list[Any]) -> None:
-        raise NotImplementedError
-
-    def pop(self) -> Any:
-        raise NotImplementedError
+DISPATCH_ORDERS = Registry("dispatch order")
 
 
-DISPATCH_ORDERS: dict[str, type[DispatchOrder]] = {}
-
-
-def register(name: str):
-    """Class decorator: ``@register("name")`` makes a dispatch order available as ``cluster.dispatch``."""
-
-    def add(cls: type[DispatchOrder]) -> type[DispatchOrder]:
-        DISPATCH_ORDERS[name] = cls
-        return cls
-
-    return add
-
-
-@register("fifo")
-class EarliestReady(DispatchOrder):
+@DISPATCH_ORDERS.register("fifo")
+class EarliestReady:
     """Earliest ``t_ready`` first; ties by :func:`tie_key` of the run's tie seed and the eval id."""
 
     sign = 1.0
 
     def __init__(self, rng: np.random.Generator) -> None:
-        super().__init__(rng)
         self._tie_seed = int(rng.integers(0, 2**63 - 1))
         self._heap: list[tuple[float, float, int, Any]] = []
         self._seq = 0
@@ -85,19 +62,19 @@ class EarliestReady(DispatchOrder):
         return heapq.heappop(self._heap)[3]
 
 
-@register("lifo")
+@DISPATCH_ORDERS.register("lifo")
 class LatestReady(EarliestReady):
     """Latest ``t_ready`` first, the same tie rule."""
 
     sign = -1.0
 
 
-@register("random")
-class RandomWaiting(DispatchOrder):
+@DISPATCH_ORDERS.register("random")
+class RandomWaiting:
     """A uniformly random waiting job, drawn from the dispatch stream at each pop."""
 
     def __init__(self, rng: np.random.Generator) -> None:
-        super().__init__(rng)
+        self._rng = rng
         self._bag: list[Any] = []
 
     def __len__(self) -> int:
@@ -114,7 +91,4 @@ class RandomWaiting(DispatchOrder):
 
 def ReadyQueue(order: str, rng: np.random.Generator) -> DispatchOrder:  # noqa: N802 (the engine's name for it)
     """The ready queue of dispatch order ``order`` (a key of ``DISPATCH_ORDERS``) on the generator ``rng``."""
-    cls = DISPATCH_ORDERS.get(order)
-    if cls is None:
-        raise ValueError(f"unknown dispatch order {order!r}; choose from {', '.join(DISPATCH_ORDERS)}")
-    return cls(rng)
+    return DISPATCH_ORDERS.load(order)(rng)

@@ -24,7 +24,7 @@ import polars as pl
 import simpy
 
 from asyncevo.engine.cluster import Job, VirtualCluster
-from asyncevo.engine.cost import CostModel
+from asyncevo.protocols import CostModel
 from asyncevo.engine.queue import ReadyQueue
 from asyncevo.seeding import SeedTree
 

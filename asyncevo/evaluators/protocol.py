@@ -7,7 +7,7 @@ process it ran in or on what that process evaluated before.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
 import numpy as np
 
@@ -59,11 +59,3 @@ class EvalResult:
     sim_time: float
     steps: int
 
-
-@runtime_checkable
-class Evaluator(Protocol):
-    """``evaluate(request) -> EvalResult``; ``evaluate_many`` may batch (default: one by one)."""
-
-    name: str
-
-    def evaluate(self, request: EvalRequest) -> EvalResult: ...

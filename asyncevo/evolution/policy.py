@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from asyncevo.body import crossover, decode, mutate, random_viable
-from asyncevo.config import EvolutionConfig
+from asyncevo.evolution.config import EvolutionConfig
 from asyncevo.evolution.morph_novelty import MorphNovelty
 from asyncevo.evolution.robot import Robot
 from asyncevo.learning import ControllerArchive

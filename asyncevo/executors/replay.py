@@ -1,7 +1,8 @@
 """An executor that answers from a run's records and sends only what is not recorded to a live one.
 
 Used by resume (records first, then live) and by ``replay --verify`` (records only: a request that
-is not in the records, or whose seed differs, is a mismatch).
+is not in the records, or whose seed differs, is a mismatch). Not in the registry of executors: it is
+built from a run's records, not from a name.
 """
 
 from __future__ import annotations
@@ -9,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult
+from asyncevo.protocols import Executor, Handle
 from asyncevo.record.checkpoint import RecordedEvaluation
 
 
@@ -43,14 +45,19 @@ class ReplayExecutor:
 
     name = "replay"
 
-    def __init__(self, recorded: dict[int, RecordedEvaluation], live: Any = None) -> None:
+    def __init__(self, recorded: dict[int, RecordedEvaluation], live: Executor | None = None) -> None:
         self.recorded = recorded
         self.live = live
         self.replayed = 0
         self.computed = 0
-        self.workers = getattr(live, "workers", 1)
+        self.workers = live.workers if live is not None else 1
 
-    def submit(self, requests: list[EvalRequest]) -> list[Any]:
+    @property
+    def failures(self) -> list[dict[str, Any]]:
+        """The live executor's failed attempts (replayed evaluations never fail)."""
+        return self.live.failures if self.live is not None else []
+
+    def submit(self, requests: list[EvalRequest]) -> list[Handle]:
         handles: list[Any] = [None] * len(requests)
         missing: list[int] = []
         for i, request in enumerate(requests):
@@ -73,12 +80,6 @@ class ReplayExecutor:
                 handles[i] = handle
             self.computed += len(missing)
         return handles
-
-    def submit_live(self, requests: list[EvalRequest]) -> list[Any]:
-        """Compute requests for real even if they are recorded (e.g. for a trajectory the records lack)."""
-        if self.live is None:
-            raise ReplayMismatch(f"evaluation {requests[0].eval_id} needs computing but there is no live executor")
-        return self.live.submit(requests)
 
     def close(self) -> None:
         """Nothing to release: the live executor belongs to the caller."""

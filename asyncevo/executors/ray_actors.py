@@ -5,9 +5,9 @@ machine's cores; with ``--ray-address auto`` it joins the cluster this machine b
 ``ray start --head`` on the head node and ``ray start --address HEAD:6379`` on the others), or give
 ``HOST:PORT`` of the head node. Every node needs the same asyncevo installed.
 
-Faults are handled as in the process pool (:mod:`asyncevo.engine.pool`): a chunk whose actor raised,
+Faults are handled as in the process pool (:mod:`asyncevo.executors.worker_pool`): a chunk whose actor raised,
 died (node lost, process killed) or ran longer than ``timeout_s`` is retried on a fresh actor, at most
-``retries`` times; its handles then raise :class:`EvaluationFailed`. Results depend only on the
+``retries`` times; its handles then raise :class:`~asyncevo.executors.common.EvaluationFailed`. Results depend only on the
 requests, so where they were computed never changes them.
 """
 
@@ -17,15 +17,21 @@ import os
 import threading
 import time
 from collections import deque
-from collections.abc import Callable
-from concurrent.futures import Future
 from typing import Any
 
-from asyncevo.engine.executors import _FromFuture
-from asyncevo.engine.pool import _Task, note_failure
 from asyncevo.errors import UserError
-from asyncevo.engine.limits import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
 from asyncevo.evaluators.protocol import EvalRequest
+from asyncevo.executors.common import (
+    DEFAULT_RETRIES,
+    DEFAULT_TIMEOUT_S,
+    Chunk,
+    ChunkQueue,
+    ExecutorOptions,
+    batch_size_of,
+    evaluate_group,
+    submit_in_chunks,
+)
+from asyncevo.protocols import EvaluatorFactory, Handle
 
 
 def import_ray() -> Any:
@@ -55,12 +61,10 @@ def init_ray(address: str | None, cpus: int | None) -> Any:
 class _Evaluating:
     """The actor's body: one warm evaluator."""
 
-    def __init__(self, make_evaluator: Callable[[], Any]) -> None:
+    def __init__(self, make_evaluator: EvaluatorFactory) -> None:
         self.evaluator = make_evaluator()
 
     def evaluate(self, requests: list[EvalRequest]) -> list[Any]:
-        from asyncevo.engine.executors import evaluate_group
-
         return evaluate_group(self.evaluator, requests)
 
     def pid(self) -> int:
@@ -72,9 +76,13 @@ class RayExecutor:
 
     name = "ray"
 
+    @classmethod
+    def from_options(cls, make_evaluator: EvaluatorFactory, options: ExecutorOptions) -> "RayExecutor":
+        return cls(make_evaluator, options.workers, retries=options.retries, timeout_s=options.timeout_s, address=options.address)
+
     def __init__(
         self,
-        make_evaluator: Callable[[], Any],
+        make_evaluator: EvaluatorFactory,
         workers: int | None = None,
         retries: int = DEFAULT_RETRIES,
         timeout_s: float | None = DEFAULT_TIMEOUT_S,
@@ -82,53 +90,42 @@ class RayExecutor:
         batch_size: int | None = None,
     ) -> None:
         self.ray = init_ray(address, workers)
-        probe = make_evaluator()
-        self.batch_size = int(batch_size or getattr(probe, "batch_size", 1))
-        del probe
+        self.batch_size = int(batch_size or batch_size_of(make_evaluator))
         self.workers = workers or max(1, int(self.ray.cluster_resources().get("CPU", 1)))
-        self.retries = retries
         self.timeout_s = timeout_s
-        self.failures: list[dict[str, Any]] = []
+        self._queue = ChunkQueue(retries)
+        self.failures = self._queue.failures
         self._make = make_evaluator
         self._actor_cls = self.ray.remote(num_cpus=1, max_restarts=0)(_Evaluating)
         self._actors = [self._new_actor() for _ in range(self.workers)]
         self.ray.get([a.pid.remote() for a in self._actors])  # built and warm: the time limit starts now
-        self._busy: dict[Any, tuple[int, _Task, float]] = {}  # object ref -> (actor index, task, start)
+        self._busy: dict[Any, tuple[int, Chunk, float]] = {}  # object ref -> (actor index, chunk, start)
         self._starting: dict[Any, int] = {}  # readiness ref of a replacement actor -> its index
         self._idle = deque(range(self.workers))
-        self._pending: deque[_Task] = deque()
-        self._lock = threading.Lock()
+        self._lock = self._queue.lock
         self._wake = threading.Event()
         self._closed = False
-        self._next_id = 0
         self._thread = threading.Thread(target=self._loop, name="asyncevo-ray-feeder", daemon=True)
         self._thread.start()
 
     def _new_actor(self) -> Any:
         return self._actor_cls.remote(self._make)
 
-    def submit(self, requests: list[EvalRequest]) -> list[Any]:
-        handles = []
-        with self._lock:
-            for start in range(0, len(requests), self.batch_size):
-                chunk = requests[start : start + self.batch_size]
-                future: Future = Future()
-                self._pending.append(_Task(self._next_id, list(chunk), future))
-                self._next_id += 1
-                handles.extend(_FromFuture(future, i) for i in range(len(chunk)))
+    def submit(self, requests: list[EvalRequest]) -> list[Handle]:
+        handles = submit_in_chunks(self._queue.add, requests, self.batch_size)
         self._wake.set()
-        return handles
+        return list(handles)
 
     def _loop(self) -> None:
         ray = self.ray
         while not self._closed:
             with self._lock:
-                while self._idle and self._pending:
+                while self._idle and self._queue.pending:
                     index = self._idle.popleft()
-                    task = self._pending.popleft()
-                    task.attempts += 1
-                    ref = self._actors[index].evaluate.remote(task.requests)
-                    self._busy[ref] = (index, task, time.monotonic())
+                    chunk = self._queue.pending.popleft()
+                    chunk.attempts += 1
+                    ref = self._actors[index].evaluate.remote(chunk.requests)
+                    self._busy[ref] = (index, chunk, time.monotonic())
             if not self._busy and not self._starting:
                 self._wake.wait(timeout=0.5)
                 self._wake.clear()
@@ -144,37 +141,32 @@ class RayExecutor:
                     except ray.exceptions.RayError:
                         self._replace(index)
                     continue
-                index, task, _ = self._busy.pop(ref)
+                index, chunk, _ = self._busy.pop(ref)
                 try:
-                    task.future.set_result(ray.get(ref))
+                    chunk.future.set_result(ray.get(ref))
                     with self._lock:
                         self._idle.append(index)
                 except ray.exceptions.RayActorError as exc:
                     self._replace(index)
-                    self._retry(task, f"ray actor died ({type(exc).__name__})")
+                    self._queue.retry(chunk, f"ray actor died ({type(exc).__name__})")
                 except ray.exceptions.RayTaskError as exc:
                     with self._lock:
                         self._idle.append(index)
                     cause = exc.cause if getattr(exc, "cause", None) is not None else exc
-                    self._retry(task, f"{type(cause).__name__}: {str(cause).splitlines()[0] if str(cause) else ''}")
+                    self._queue.retry(chunk, f"{type(cause).__name__}: {str(cause).splitlines()[0] if str(cause) else ''}")
             if self.timeout_s is not None:
                 now = time.monotonic()
-                for ref, (index, task, started) in list(self._busy.items()):
+                for ref, (index, chunk, started) in list(self._busy.items()):
                     if now - started >= self.timeout_s:
                         self._busy.pop(ref)
                         ray.kill(self._actors[index])
                         self._replace(index)
-                        self._retry(task, f"evaluation exceeded the real-time limit of {self.timeout_s:g} s")
+                        self._queue.retry(chunk, f"evaluation exceeded the real-time limit of {self.timeout_s:g} s")
 
     def _replace(self, index: int) -> None:
         """A fresh actor in place of a dead or killed one; it takes work once it is built."""
         self._actors[index] = self._new_actor()
         self._starting[self._actors[index].pid.remote()] = index
-
-    def _retry(self, task: _Task, reason: str) -> None:
-        if note_failure(task, reason, self.failures, self.retries):
-            with self._lock:
-                self._pending.appendleft(task)
 
     def actor_pids(self) -> list[int]:
         """Process ids of the actors (for fault-injection tests)."""

@@ -11,8 +11,9 @@ results, and handles faults:
 
 For a batching evaluator (``max_batch > 1``) an idle worker gets several pending chunks at once (up to
 ``max_batch`` requests, a fair share of what waits), so that e.g. the kinematic model's numpy batches
-span many learners' generations; a chunk that failed once is retried on its own. A chunk is tried at most ``1 + retries`` times; after that its handles raise :class:`EvaluationFailed`
-with every reason. Every failure is kept in ``failures`` (the manifest records them). Results depend
+span many learners' generations; a chunk that failed once is retried on its own.
+A chunk is tried at most ``1 + retries`` times; after that its handles raise
+:class:`~asyncevo.executors.common.EvaluationFailed` with every reason. Every failure is kept in ``failures`` (the manifest records them). Results depend
 only on the requests, so a retry gives the result the first attempt would have given.
 """
 
@@ -21,46 +22,17 @@ from __future__ import annotations
 import threading
 import time
 import traceback
-from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future
-from dataclasses import dataclass, field
 from multiprocessing import get_context
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from asyncevo.engine.limits import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S
 from asyncevo.evaluators.protocol import EvalRequest
-
-
-class EvaluationFailed(RuntimeError):
-    """A request failed every attempt; the message lists the eval ids and the reasons."""
-
-
-@dataclass
-class _Task:
-    task_id: int
-    requests: list[EvalRequest]
-    future: Future
-    attempts: int = 0
-    reasons: list[str] = field(default_factory=list)
-
-
-def note_failure(task: _Task, reason: str, failures: list[dict[str, Any]], retries: int) -> bool:
-    """Record a failed attempt of ``task``; True if it may be retried, else its future gets
-    :class:`EvaluationFailed` listing every reason."""
-    ids = [r.eval_id for r in task.requests]
-    task.reasons.append(reason)
-    failures.append({"eval_ids": ids, "attempt": task.attempts, "reason": reason})
-    if task.attempts > retries:
-        task.future.set_exception(EvaluationFailed(f"evaluation(s) {ids} failed {task.attempts} time(s): {'; '.join(task.reasons)}"))
-        return False
-    return True
+from asyncevo.executors.common import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, Chunk, ChunkQueue, evaluate_group
 
 
 def _worker_main(conn: Connection, make_evaluator: Callable[[], Any]) -> None:
-    from asyncevo.engine.executors import evaluate_group
-
     try:
         evaluator = make_evaluator()
     except Exception as exc:  # reported: the parent cannot use this worker at all
@@ -74,13 +46,13 @@ def _worker_main(conn: Connection, make_evaluator: Callable[[], Any]) -> None:
             return
         if message is None:
             return
-        task_id, requests = message
+        chunk_id, requests = message
         try:
             results = evaluate_group(evaluator, requests)
-        except Exception as exc:  # reported to the parent, which retries or fails the task
-            conn.send((task_id, False, f"{type(exc).__name__}: {exc} [{traceback.format_exc(limit=3).splitlines()[-1]}]"))
+        except Exception as exc:  # reported to the parent, which retries or fails the chunk
+            conn.send((chunk_id, False, f"{type(exc).__name__}: {exc} [{traceback.format_exc(limit=3).splitlines()[-1]}]"))
         else:
-            conn.send((task_id, True, results))
+            conn.send((chunk_id, True, results))
 
 
 class _Worker:
@@ -91,7 +63,7 @@ class _Worker:
         self.process = ctx.Process(target=_worker_main, args=(child, make_evaluator), daemon=True, name=f"asyncevo-worker-{index}")
         self.process.start()
         child.close()
-        self.tasks: list[_Task] = []  # what it is evaluating now (several tasks when coalesced)
+        self.chunks: list[Chunk] = []  # what it is evaluating now (several chunks when coalesced)
         self.started = 0.0
         self.ready = False  # the evaluator is built; the real-time limit counts from here
         self.dead = False  # given up on: never restarted
@@ -118,13 +90,11 @@ class WorkerPool:
             raise ValueError(f"a worker pool needs at least one worker, got {workers}")
         self._ctx = get_context("spawn")
         self._make = make_evaluator
-        self.retries = retries
         self.timeout_s = timeout_s
         self.max_batch = max(1, int(max_batch))
-        self.failures: list[dict[str, Any]] = []
-        self._lock = threading.RLock()
-        self._pending: deque[_Task] = deque()
-        self._next_id = 0
+        self._queue = ChunkQueue(retries)
+        self.failures = self._queue.failures
+        self._lock = self._queue.lock
         self._closed = False
         self._startup_failures = 0
         self._wake_r, self._wake_w = self._ctx.Pipe(duplex=False)
@@ -134,12 +104,10 @@ class WorkerPool:
 
     # -- API --------------------------------------------------------------------------------------
     def submit(self, requests: list[EvalRequest]) -> Future:
-        future: Future = Future()
         with self._lock:
             if self._closed:
                 raise RuntimeError("the worker pool is closed")
-            self._pending.append(_Task(self._next_id, list(requests), future))
-            self._next_id += 1
+            future = self._queue.add(requests)
         self._wake_w.send(b"")
         return future
 
@@ -166,9 +134,7 @@ class WorkerPool:
                 pass
             w.process.join(timeout=2)
             w.kill()
-        with self._lock:
-            for task in self._pending:
-                task.future.cancel()
+        self._queue.cancel_all()
 
     # -- the feeder thread ------------------------------------------------------------------------
     def _loop(self) -> None:
@@ -181,12 +147,12 @@ class WorkerPool:
             with self._lock:
                 if self._closed:
                     return
-                idle = [w for w in self._workers if w.ready and not w.tasks]
+                idle = [w for w in self._workers if w.ready and not w.chunks]
                 for i, w in enumerate(idle):
-                    if not self._pending:
+                    if not self._queue.pending:
                         break
                     self._start(w, self._take(len(idle) - i))
-            busy = [w for w in self._workers if w.tasks]
+            busy = [w for w in self._workers if w.chunks]
             starting = [w for w in self._workers if not w.ready and not w.dead]
             waitables: list[Any] = [self._wake_r] + [w.conn for w in busy + starting] + [w.process.sentinel for w in busy + starting]
             timeout = None
@@ -223,67 +189,60 @@ class WorkerPool:
         self.failures.append({"eval_ids": [], "attempt": self._startup_failures, "reason": reason})
         worker.kill()
         if self._startup_failures > 3 * len(self._workers):
-            with self._lock:
-                pending, self._pending = list(self._pending), deque()
-            for task in pending:
-                task.future.set_exception(EvaluationFailed(f"no worker could start: {reason}"))
+            self._queue.fail_all(f"no worker could start: {reason}")
             worker.dead = True  # nothing more is sent to it
             return
         self._workers[worker.index] = _Worker(self._ctx, self._make, worker.index)
 
-    def _take(self, idle_workers: int) -> list[_Task]:
-        """Pending tasks for one idle worker. A batching evaluator gets first-attempt tasks coalesced,
-        up to ``max_batch`` requests and a fair share of what is pending; a retried task goes alone,
+    def _take(self, idle_workers: int) -> list[Chunk]:
+        """Pending chunks for one idle worker. A batching evaluator gets first-attempt chunks coalesced,
+        up to ``max_batch`` requests and a fair share of what is pending; a retried chunk goes alone,
         so a failing request never costs its neighbours an attempt. Caller holds the lock."""
-        first = self._pending.popleft()
+        pending = self._queue.pending
+        first = pending.popleft()
         taken = [first]
         if self.max_batch == 1 or first.attempts:
             return taken
-        waiting = len(first.requests) + sum(len(t.requests) for t in self._pending)
+        waiting = len(first.requests) + sum(len(t.requests) for t in pending)
         share = max(len(first.requests), min(self.max_batch, -(-waiting // idle_workers)))
         size = len(first.requests)
-        while self._pending and not self._pending[0].attempts and size + len(self._pending[0].requests) <= share:
-            task = self._pending.popleft()
-            taken.append(task)
-            size += len(task.requests)
+        while pending and not pending[0].attempts and size + len(pending[0].requests) <= share:
+            chunk = pending.popleft()
+            taken.append(chunk)
+            size += len(chunk.requests)
         return taken
 
-    def _start(self, worker: _Worker, tasks: list[_Task]) -> None:
-        for task in tasks:
-            task.attempts += 1
-        worker.tasks = tasks
+    def _start(self, worker: _Worker, chunks: list[Chunk]) -> None:
+        for chunk in chunks:
+            chunk.attempts += 1
+        worker.chunks = chunks
         worker.started = time.monotonic()
-        requests = [r for task in tasks for r in task.requests]
+        requests = [r for chunk in chunks for r in chunk.requests]
         try:
-            worker.conn.send((tasks[0].task_id, requests))
+            worker.conn.send((chunks[0].chunk_id, requests))
         except (BrokenPipeError, OSError):
             self._fail(worker, f"worker {worker.index} could not be reached")
 
     def _receive(self, worker: _Worker) -> None:
         try:
-            task_id, ok, payload = worker.conn.recv()
+            chunk_id, ok, payload = worker.conn.recv()
         except (EOFError, OSError):
             self._fail(worker, f"worker {worker.index} died (exit code {worker.process.exitcode})")
             return
-        tasks, worker.tasks = worker.tasks, []
-        assert tasks and tasks[0].task_id == task_id
+        chunks, worker.chunks = worker.chunks, []
+        assert chunks and chunks[0].chunk_id == chunk_id
         if ok:
             start = 0
-            for task in tasks:
-                task.future.set_result(payload[start : start + len(task.requests)])
-                start += len(task.requests)
+            for chunk in chunks:
+                chunk.future.set_result(payload[start : start + len(chunk.requests)])
+                start += len(chunk.requests)
         else:
-            for task in reversed(tasks):
-                self._retry(task, payload)
+            for chunk in reversed(chunks):
+                self._queue.retry(chunk, payload)
 
     def _fail(self, worker: _Worker, reason: str) -> None:
-        tasks, worker.tasks = worker.tasks, []
+        chunks, worker.chunks = worker.chunks, []
         worker.kill()
         self._workers[worker.index] = _Worker(self._ctx, self._make, worker.index)
-        for task in reversed(tasks):
-            self._retry(task, reason)
-
-    def _retry(self, task: _Task, reason: str) -> None:
-        if note_failure(task, reason, self.failures, self.retries):
-            with self._lock:
-                self._pending.appendleft(task)
+        for chunk in reversed(chunks):
+            self._queue.retry(chunk, reason)

@@ -1,39 +1,20 @@
-"""A trivial evaluator and learner: exercise the engine (benchmarks, tests) without physics or CMA-ES.
+"""A trivial learner: exercises the engine (benchmarks, tests) without CMA-ES.
 
-``TrivialEvaluator``: fitness and descriptor are cheap deterministic functions of the parameters and
-seed; a robot whose first parameter is below ``still_below`` "does not move" (10 s of simulated time).
-``TrivialLearner``: generations of ``population`` uniform random candidates until ``budget``
-evaluations; population doubles every ``double_every`` generations (to exercise growing loads).
+Generations of ``population`` uniform random candidates until ``budget`` evaluations; the population
+doubles every ``double_every`` generations (to exercise growing loads). It has the NIP-ES learner's
+ask/tell surface (:class:`asyncevo.protocols.Learner`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from asyncevo.evaluators.protocol import EvalRequest, EvalResult
+from asyncevo.evaluators.protocol import EvalResult
 from asyncevo.seeding import SeedTree
-
-
-class TrivialEvaluator:
-    name = "trivial"
-    batch_size = 1
-
-    def __init__(self, still_below: float = -0.9) -> None:
-        self.still_below = still_below
-
-    def evaluate(self, request: EvalRequest) -> EvalResult:
-        params = np.asarray(request.params, dtype=float)
-        rng = np.random.default_rng(request.seed)
-        moved = bool(params.size == 0 or params[0] >= self.still_below)
-        level = float(np.clip(0.5 + 0.5 * np.tanh(params).mean() + 0.05 * rng.standard_normal(), 0.0, 1.0)) if params.size else 0.0
-        descriptor = np.zeros((8, 8), dtype=bool)
-        descriptor.reshape(-1)[: int(round(level * 63)) + 1] = moved
-        fitness = float(descriptor.sum()) / 64.0
-        trajectory = np.column_stack([np.linspace(0.6, 0.6 + level, 180), np.full(180, -0.6)])
-        sim_time = request.task.duration if moved else request.task.stop_if_still_after
-        return EvalResult(fitness, descriptor, trajectory, moved, sim_time, int(sim_time / 0.01))
 
 
 @dataclass(frozen=True)
@@ -66,6 +47,7 @@ class TrivialLearner:
         self.best_params = None
         self.best_descriptor = None
         self.best_trajectory = None
+        self.best_id: int | None = None
         self.stop_reason = ""
         self.last_scores: tuple[TrivialScore, ...] = ()
 
@@ -95,7 +77,7 @@ class TrivialLearner:
             self.n_evals += 1
             scores.append(TrivialScore(cid, 0.0, res.fitness))
             if res.fitness > self.best_fitness:
-                self.best_fitness, self.best_params = res.fitness, self._open[cid].params
+                self.best_fitness, self.best_params, self.best_id = res.fitness, self._open[cid].params, cid
                 self.best_descriptor, self.best_trajectory = res.descriptor, res.trajectory
         self.last_scores = tuple(scores)
         self._open, self._told = {}, {}
@@ -104,11 +86,11 @@ class TrivialLearner:
             self.stop_reason = "budget"
 
 
-def trivial_factory(budget: int = 40, population: int = 10, learner_cls: type = TrivialLearner):
+def trivial_factory(budget: int = 40, population: int = 10, learner_cls: type = TrivialLearner) -> Callable[..., TrivialLearner]:
     """An engine learner factory making ``learner_cls`` (a TrivialLearner) learners sized for each body."""
     from asyncevo.control import n_params
 
-    def make(robot, start, tree):
+    def make(robot: Any, start: np.ndarray | None, tree: SeedTree) -> TrivialLearner:
         return learner_cls(n_params(*robot.plan.controller_shape), tree, budget=budget, population=population, start=start)
 
     return make

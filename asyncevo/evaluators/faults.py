@@ -17,7 +17,7 @@ from __future__ import annotations
 import os
 import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +43,7 @@ class FaultyEvaluator:
 
     def __init__(self, inner_factory: Callable[[], Any], marker_dir: str | Path, faults: dict[int, str]) -> None:
         self.inner = inner_factory()
-        self.name = f"faulty-{getattr(self.inner, 'name', 'evaluator')}"
+        self.name = f"faulty-{self.inner.name}"
         self.batch_size = 1
         self.marker_dir = Path(marker_dir)
         self.faults = dict(faults)
@@ -68,3 +68,6 @@ class FaultyEvaluator:
             if kind == "hang":
                 time.sleep(3600)
         return self.inner.evaluate(request)
+
+    def evaluate_many(self, requests: Sequence[EvalRequest]) -> list[EvalResult]:
+        return [self.evaluate(r) for r in requests]

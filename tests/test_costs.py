@@ -7,8 +7,9 @@ import pytest
 
 from asyncevo.benchmarks.cost import design, fit, r_squared
 from asyncevo.body import decode, random_genome
-from asyncevo.config import CostConfig, config_from_dict
-from asyncevo.engine.cost import BODY_FEATURES, BodyCost, SimTimeCost, body_features, cost_model
+from asyncevo.config import config_from_dict
+from asyncevo.costs import CostConfig
+from asyncevo.costs import BODY_FEATURES, BodyCost, SimTimeCost, body_features, cost_model
 from asyncevo.evaluators.protocol import EvalResult
 from asyncevo.seeding import SeedTree
 
@@ -107,24 +108,46 @@ def test_bench_cost_prints_the_holdout_figures(capsys):
 
 
 def test_a_new_cost_model_is_one_class_and_one_registration(monkeypatch):
-    from asyncevo.engine import cost
+    """A model with its own settings class and no base class: registering it is all it takes."""
+    from dataclasses import dataclass
 
-    monkeypatch.setattr(cost, "COST_MODELS", dict(cost.COST_MODELS))
+    from asyncevo import costs
 
-    @cost.register("per_leg_second")
-    class PerLegSecond(cost.CostModel):
+    @dataclass(frozen=True)
+    class NoKeys:
+        pass
+
+    class PerLegSecond:
+        Settings = NoKeys
+        deterministic = True
+
         @classmethod
-        def from_config(cls, config, tree):
+        def from_settings(cls, settings, tree):
             return cls()
 
         def duration(self, eval_id, body, result, cpu_s):
             return 1.0 + body.n_legs
 
+    monkeypatch.setitem(costs.COST_MODELS, "per_leg_second", PerLegSecond)
     config = config_from_dict({"stop": {"robots": 1}, "cost": {"model": "per_leg_second"}})  # validation reads the registry
     model = cost_model(config.cost, SeedTree(0))
     plan = viable_bodies(1, seed=4)[0]
     assert isinstance(model, PerLegSecond) and model.duration(0, plan, result(60.0), 0.0) == 1.0 + plan.n_legs
-    assert cost.is_deterministic("per_leg_second") and not cost.is_deterministic("measured")
+    assert costs.is_deterministic("per_leg_second") and not costs.is_deterministic("measured")
+
+
+def test_each_cost_model_owns_its_settings_and_the_cost_section_is_their_union():
+    from dataclasses import fields
+
+    from asyncevo import costs
+
+    keys = [f.name for f in fields(CostConfig)]
+    assert keys[0] == "model"
+    owned = [f.name for cls in costs.COST_MODELS.values() for f in fields(cls.Settings)]
+    assert keys[1:] == list(dict.fromkeys(owned))
+    assert [f.name for f in fields(costs.BodyCost.Settings)] == [k for k in keys if k.startswith("body_")]
+    cfg = config_from_dict({"stop": {"robots": 1}, "cost": {"model": "fixed", "duration_s": 2.5}})
+    assert costs.model_settings(costs.FixedCost, cfg.cost) == costs.FixedCost.Settings(duration_s=2.5)
 
 
 def test_an_unregistered_cost_model_is_rejected_naming_the_registered_ones():

@@ -1,0 +1,95 @@
+"""Cost models: the virtual duration (seconds) an evaluation occupies one virtual core.
+
+Every model answers ``duration(eval_id, body, result, cpu_s)``: the evaluation's id, the body it
+evaluated (the request's ``BodyPlan``; None where no body is known), its result and the real CPU
+seconds its worker spent (the :class:`~asyncevo.protocols.CostModel` protocol).
+
+- ``body`` (the default, :mod:`.body`): set-up + simulated seconds x a linear function of the body's
+  organ counts, fitted to PyBullet CPU time (``asyncevo bench cost``);
+- ``sim_time``, ``lognormal``, ``fixed``, ``measured`` (:mod:`.simple`): body-blind models; ``measured``
+  (real CPU seconds) makes a run non-deterministic;
+- ``trace`` (:mod:`.trace`): the durations of a recorded ``times.csv``.
+
+Each model owns its settings: a frozen dataclass ``Settings`` whose fields are its keys in ``[cost]``.
+``CostConfig`` (the ``[cost]`` section) is ``model`` plus every registered model's settings, in
+registration order. A new model is one module with a ``@COST_MODELS.register("name")`` class plus its
+import line below.
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields, make_dataclass
+from typing import Any
+
+from asyncevo.costs.registry import COST_MODELS
+from asyncevo.costs import body as _body  # noqa: F401  (registers "body")
+from asyncevo.costs import simple as _simple  # noqa: F401  (registers "sim_time", "lognormal", "fixed", "measured")
+from asyncevo.costs import trace as _trace  # noqa: F401  (registers "trace")
+from asyncevo.costs.body import BODY_FEATURES, BODY_ORGANS, BodyCost, body_features
+from asyncevo.costs.simple import FixedCost, LognormalCost, MeasuredCost, SimTimeCost
+from asyncevo.costs.trace import TraceCost, read_trace_durations
+from asyncevo.errors import UserError
+from asyncevo.protocols import CostModel
+from asyncevo.seeding import SeedTree
+from asyncevo.settings import registered, setting
+
+
+def _cost_config() -> type:
+    """The ``[cost]`` section: ``model`` and each registered model's settings (a key may be shared by
+    two models only with the same default)."""
+    spec: list[tuple[str, Any, Any]] = [
+        ("model", "str", setting("body", registered("asyncevo.costs", "COST_MODELS"),
+                                 "virtual duration of an evaluation (body: set-up + simulated seconds x a linear function of the body, fitted to PyBullet)")),
+    ]
+    seen: set[str] = {"model"}
+    for cls in COST_MODELS.values():
+        for f in fields(cls.Settings):
+            if f.name not in seen:
+                seen.add(f.name)
+                spec.append((f.name, f.type, setting(f.default, f.metadata.get("check"), f.metadata.get("doc", ""))))
+    cls = make_dataclass("CostConfig", spec, frozen=True)
+    cls.__module__ = __name__
+    cls.__doc__ = "The [cost] section: model, then every registered cost model's settings."
+    return cls
+
+
+CostConfig = _cost_config()
+
+
+def model_settings(cls: type, config: Any) -> Any:
+    """The ``Settings`` of cost model ``cls`` taken from a ``[cost]`` section."""
+    return cls.Settings(**{f.name: getattr(config, f.name) for f in fields(cls.Settings)})
+
+
+def cost_model(config: Any, tree: SeedTree) -> CostModel:
+    """The cost model a ``[cost]`` section names, built from its own settings."""
+    try:
+        cls = COST_MODELS.load(config.model)
+    except ValueError as exc:
+        raise UserError(f"cost.model: {exc}") from None
+    return cls.from_settings(model_settings(cls, config), tree)
+
+
+def is_deterministic(model: str) -> bool:
+    """Whether the named cost model's durations depend only on the run (not on real timing)."""
+    return bool(COST_MODELS.load(model).deterministic)
+
+
+__all__ = [
+    "BODY_FEATURES",
+    "BODY_ORGANS",
+    "COST_MODELS",
+    "BodyCost",
+    "CostConfig",
+    "CostModel",
+    "FixedCost",
+    "LognormalCost",
+    "MeasuredCost",
+    "SimTimeCost",
+    "TraceCost",
+    "body_features",
+    "cost_model",
+    "is_deterministic",
+    "model_settings",
+    "read_trace_durations",
+]

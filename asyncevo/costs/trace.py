@@ -1,0 +1,46 @@
+"""The ``trace`` cost model: the durations of a recorded ``times.csv`` (``eval,id,start_us,end_us``),
+the i-th evaluation of the run taking the i-th recorded duration (cycling when the run is longer)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from asyncevo.costs.registry import COST_MODELS
+from asyncevo.errors import UserError
+from asyncevo.evaluators.protocol import EvalResult
+from asyncevo.seeding import SeedTree
+from asyncevo.settings import setting
+
+
+@dataclass(frozen=True)
+class TraceSettings:
+    trace: str = setting("", None, "trace: path to a times.csv (eval,id,start_us,end_us) whose durations are replayed")
+
+
+@COST_MODELS.register("trace")
+class TraceCost:
+    Settings = TraceSettings
+    deterministic = True
+
+    @classmethod
+    def from_settings(cls, settings: TraceSettings, tree: SeedTree) -> "TraceCost":
+        return cls(read_trace_durations(Path(settings.trace)))
+
+    def __init__(self, durations_s: np.ndarray) -> None:
+        if durations_s.size == 0:
+            raise UserError("the cost trace holds no evaluation")
+        self.durations_s = durations_s
+
+    def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
+        return float(self.durations_s[eval_id % self.durations_s.size])
+
+
+def read_trace_durations(path: Path) -> np.ndarray:
+    """Durations in seconds, in file order, from a ``eval,id,start_us,end_us`` trace."""
+    from asyncevo.trace import read_times_csv
+
+    return read_times_csv(Path(path))["duration_s"].to_numpy()

@@ -1,0 +1,23 @@
+"""The ``[evolution]`` settings: the pools, the N knob, removal, mating and morphological novelty."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from asyncevo.settings import at_least, between, choice, setting
+
+
+@dataclass(frozen=True)
+class EvolutionConfig:
+    pool_size: int = setting(25, at_least(1), "P: size of the parents' pool and of the learning pool")
+    n_sync: int = setting(1, at_least(1), "N: pool update after N finished robots (1 = asynchronous, P = synchronous)")
+    sync_ratio: float = setting(-1.0, None, "alternative to n_sync: N = max(1, int(P * ratio)), ratio in [0, 1]")
+    removal: str = setting("oldest", choice("oldest", "worst"), "which parents leave the pool")
+    objective: str = setting("goal", choice("goal", "novelty"), "tournament ranking: task performance or morphological novelty")
+    novelty_k: int = setting(15, at_least(1), "k nearest neighbours of morphological novelty (the body itself counts, at distance 0)")
+    novelty_archive: bool = setting(False, None, "also measure novelty against an archive of bodies (each pool member joins it with novelty_archive_probability per mating round)")
+    novelty_archive_probability: float = setting(0.4, between(0.0, 1.0), "probability that a pool member joins the morphological archive at each mating round")
+    morph_distance: str = setting("positional", choice("positional", "matching"), "organ distance: positional (each organ of the larger set to its nearest, the reference) or matching (one-to-one greedy pairs)")
+    tournament_size: int = setting(4, at_least(2), "robots drawn per tournament (the best two mate)")
+    nonviable: str = setting("random", choice("random", "retry"), "a non-viable child is replaced by a random viable genome, or mating is retried")
+    warmup: str = setting("fill", choice("fill", "breed"), "start-up: fill = no removal or mating until all P initial robots entered the pool, then P children (the reference); breed = the N rule from the first robot on")

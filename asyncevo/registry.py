@@ -1,0 +1,45 @@
+"""Named registries of plug-ins: evaluators, executors, cost models, dispatch orders.
+
+A registry maps a name (what a config or a command-line flag says) to a class, or to a lazy
+``"module:Class"`` string imported only when the name is used (PyBullet, numba and Ray load only in
+the processes that need them). Config validation and the CLI's choice lists read the names from it.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+class Registry(dict[str, Any]):
+    """``name -> class`` (or ``"module:Class"``) of one ``kind`` of plug-in, in registration order."""
+
+    def __init__(self, kind: str, entries: dict[str, Any] | None = None) -> None:
+        super().__init__(entries or {})
+        self.kind = kind
+
+    def register(self, name: str) -> Callable[[T], T]:
+        """Class decorator: ``@REGISTRY.register("name")`` makes the class available by that name."""
+
+        def add(cls: T) -> T:
+            self[name] = cls
+            return cls
+
+        return add
+
+    def copy(self) -> "Registry":  # type: ignore[override]
+        """A registry of the same kind and entries (tests register into a copy)."""
+        return Registry(self.kind, dict(self))
+
+    def load(self, name: str) -> Any:
+        """The class registered as ``name`` (imported now if lazy); ValueError naming the choices."""
+        entry = self.get(name)
+        if entry is None:
+            raise ValueError(f"unknown {self.kind} {name!r}; choose from {', '.join(self)}")
+        if isinstance(entry, str):
+            module, attr = entry.split(":")
+            entry = getattr(importlib.import_module(module), attr)
+        return entry

@@ -1,0 +1,57 @@
+"""How a settings dataclass declares its keys: a default, a check and a one-line doc per field.
+
+Every config section (``[evolution]``, ``[task]``, ``[cost]``, ...) is a frozen dataclass whose fields
+are made with :func:`setting`. The config loader reads the check (a function returning None or what
+is wrong) and the doc (which ``docs/config.md`` shows). A leaf module: it imports nothing of asyncevo,
+so every package can declare its own settings here without import circles.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import field
+from typing import Any
+
+Check = Callable[[Any], "str | None"]
+
+
+def setting(default: Any, check: Check | None = None, doc: str = "") -> Any:
+    """A dataclass field with ``default``, a value ``check`` and a one-line ``doc`` (units included)."""
+    return field(default=default, metadata={"check": check, "doc": doc})
+
+
+def choice(*options: str) -> Check:
+    def check(v: Any) -> str | None:
+        return None if v in options else f"must be one of {', '.join(options)}"
+
+    return check
+
+
+def registered(module: str, registry: str) -> Check:
+    """A check that the value names an entry of ``module.registry`` (imported when first checked, so
+    that the registry's module may import the one declaring the setting)."""
+
+    def check(v: Any) -> str | None:
+        names = getattr(importlib.import_module(module), registry)
+        return None if v in names else f"must be one of {', '.join(names)}"
+
+    return check
+
+
+def at_least(lo: float) -> Check:
+    def check(v: Any) -> str | None:
+        return None if v >= lo else f"must be >= {lo}"
+
+    return check
+
+
+def between(lo: float, hi: float) -> Check:
+    def check(v: Any) -> str | None:
+        return None if lo <= v <= hi else f"must be between {lo} and {hi}"
+
+    return check
+
+
+def positive(v: Any) -> str | None:
+    return None if v > 0 else "must be > 0"
