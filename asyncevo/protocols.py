@@ -20,7 +20,6 @@ if TYPE_CHECKING:
     import numpy as np
 
     from asyncevo.evaluators.protocol import EvalRequest, EvalResult
-    from asyncevo.seeding import SeedTree
 
 
 @runtime_checkable

@@ -28,31 +28,14 @@ from asyncevo.engine.retime import Schedule, WorkGraph, retime
 from asyncevo.report.utilisation import utilisation_over_time
 from asyncevo.errors import UserError
 from asyncevo.evaluators.protocol import EvalResult
-from asyncevo.record import RunStore, read_manifest
+from asyncevo.record import RunStore
+from asyncevo.record.rundir import RunDir
 from asyncevo.record.checkpoint import recorded_from_frame
 from asyncevo.record.schema import unpack_descriptor
-from asyncevo.runner import load_run_config
 from asyncevo.seeding import SeedTree
 from asyncevo.trace import read_times_csv
 
 COMPARED = ("evaluations", "robots", "pool", "trajectories", "unfinished")
-
-
-def read_table(run_dir: Path, table: str) -> pl.DataFrame:
-    path = Path(run_dir) / f"{table}.parquet"
-    if not path.is_file():
-        raise UserError(f"{run_dir} has no {table}.parquet; is the run complete? (asyncevo resume {run_dir})")
-    try:
-        return pl.read_parquet(path)
-    except pl.exceptions.PolarsError as exc:
-        raise UserError(f"{path} is not a readable parquet file ({str(exc).splitlines()[0]})") from None
-
-
-def _complete_run(run_dir: Path) -> dict:
-    manifest = read_manifest(run_dir)
-    if manifest.get("status") != "complete":
-        raise UserError(f"{run_dir} is not complete (status {manifest.get('status')}); finish it with asyncevo resume {run_dir}")
-    return manifest
 
 
 @dataclass
@@ -112,10 +95,9 @@ def _self_consistency(run_dir: Path, config, evaluations: pl.DataFrame, robots: 
 
 def verify(run_dir: str | Path) -> VerifyReport:
     """Re-run ``run_dir`` with results from its records; compare every record."""
-    run_dir = Path(run_dir)
-    _complete_run(run_dir)
-    config = load_run_config(run_dir)
-    recorded = {t: read_table(run_dir, t) for t in COMPARED}
+    run = RunDir(run_dir).require_complete()
+    run_dir, config = run.path, run.config
+    recorded = {t: run.table(t) for t in COMPARED}
     report = VerifyReport(ok=True)
     report.problems += _self_consistency(run_dir, config, recorded["evaluations"], recorded["robots"])
     results = recorded_from_frame(pl.concat([recorded["evaluations"].select(recorded["unfinished"].columns), recorded["unfinished"]]))
@@ -150,21 +132,18 @@ def verify(run_dir: str | Path) -> VerifyReport:
 
 
 def work_graph(run_dir: str | Path) -> tuple[WorkGraph, dict]:
-    run_dir = Path(run_dir)
-    manifest = _complete_run(run_dir)
-    config = load_run_config(run_dir)
+    run = RunDir(run_dir).require_complete()
     graph = WorkGraph.from_tables(
-        config.seed, read_table(run_dir, "evaluations"), read_table(run_dir, "unfinished"), read_table(run_dir, "robots"),
-        read_table(run_dir, "pool")
+        run.config.seed, run.table("evaluations"), run.table("unfinished"), run.table("robots"), run.table("pool")
     )
-    return graph, {"config": config, "manifest": manifest}
+    return graph, {"config": run.config, "manifest": run.manifest, "run": run}
 
 
 def retime_run(run_dir: str | Path, cores: list[int], dispatch: str | None = None) -> tuple[list[Schedule], dict]:
     """Schedules of the run's recorded work on each core count (dispatch: the run's own by default)."""
     graph, info = work_graph(run_dir)
     order = dispatch or info["config"].cluster.dispatch
-    evaluations = read_table(Path(run_dir), "evaluations")
+    evaluations = info["run"].table("evaluations")
     info["recorded_makespan_s"] = float(evaluations["t_end"].max()) if evaluations.height else 0.0
     info["synchronous"] = info["config"].n_sync == info["config"].evolution.pool_size
     return [retime(graph, m, order) for m in cores], info

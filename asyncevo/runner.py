@@ -10,13 +10,12 @@ run(load_config("scenarios/quickstart.toml", sets=["cluster.cores=32"]), "runs/q
 from __future__ import annotations
 
 import functools
-import hashlib
 import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from asyncevo.config import RunConfig, config_from_dict, read_toml, to_toml
+from asyncevo.config import RunConfig, to_toml
 from asyncevo.engine import Engine
 from asyncevo.executors import make_executor
 from asyncevo.costs import is_deterministic
@@ -24,7 +23,8 @@ from asyncevo.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, ExecutorOptio
 from asyncevo.executors import EvaluationFailed
 from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
 from asyncevo.errors import UserError
-from asyncevo.record import RunStore, read_manifest
+from asyncevo.record import RunStore
+from asyncevo.record.rundir import RunDir
 from asyncevo.record.checkpoint import load_checkpoint
 from asyncevo.record.store import CONFIG, MANIFEST
 
@@ -131,15 +131,7 @@ def run(
 
 def load_run_config(run_dir: Path) -> RunConfig:
     """The resolved config of a run directory, checked against the manifest's hash."""
-    run_dir = Path(run_dir)
-    manifest = read_manifest(run_dir)
-    path = run_dir / CONFIG
-    if not path.is_file():
-        raise UserError(f"{run_dir} has no {CONFIG}; the run directory is damaged")
-    text = path.read_text(encoding="utf-8")
-    if hashlib.sha256(text.encode("utf-8")).hexdigest() != manifest.get("config_hash"):
-        raise UserError(f"{path} was changed after the run started (its hash differs from the manifest's)")
-    return config_from_dict(read_toml(path))
+    return RunDir(run_dir).config
 
 
 def resume(
@@ -151,11 +143,11 @@ def resume(
 ) -> dict[str, Any]:
     """Finish an interrupted run: replay its recorded evaluations (no physics), then go on live.
     A complete run is left as it is. Returns the counts."""
-    run_dir = Path(run_dir)
-    manifest = read_manifest(run_dir)
-    if manifest.get("status") == "complete":
-        return dict(manifest.get("counts", {}), already_complete=True)
-    config = load_run_config(run_dir)
+    recorded = RunDir(run_dir)
+    run_dir = recorded.path
+    if recorded.complete:
+        return dict(recorded.manifest.get("counts", {}), already_complete=True)
+    config = recorded.config
     checkpoint = load_checkpoint(run_dir)
     store = RunStore(run_dir, flush_rows=flush_rows)
     store.reopen(set(checkpoint.evaluations))

@@ -38,7 +38,7 @@ import polars as pl
 
 from asyncevo.config import RunConfig, apply_sets, config_from_dict, read_toml
 from asyncevo.errors import UserError
-from asyncevo.record import read_manifest
+from asyncevo.record.rundir import RunDir
 
 SUMMARY = "summary.parquet"
 
@@ -208,7 +208,7 @@ def _report(done: int, total: int, t0: float, name: str) -> None:
 
 def _complete(run_dir: Path) -> bool:
     try:
-        return read_manifest(run_dir).get("status") == "complete"
+        return RunDir(run_dir).complete
     except UserError:
         return False
 
@@ -231,10 +231,11 @@ def time_to_levels(robots: pl.DataFrame, levels: list[float]) -> dict[str, float
 
 def run_summary(run_dir: Path, levels: list[float]) -> dict[str, Any]:
     """One summary row of a complete run directory."""
-    manifest = read_manifest(run_dir)
+    run = RunDir(run_dir).require_complete()
+    manifest = run.manifest
     counts = manifest.get("counts", {})
-    robots = pl.read_parquet(run_dir / "robots.parquet")
-    pool = pl.read_parquet(run_dir / "pool.parquet")
+    robots = run.table("robots")
+    pool = run.table("pool")
     final = None
     if pool.height:
         last = pool.filter(pl.col("update") == pool["update"].max()).join(robots.select("robot_id", "fitness"), on="robot_id")

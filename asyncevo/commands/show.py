@@ -154,20 +154,16 @@ def _recorded_robot(run: Path, robot_id: int) -> tuple[Any, Any, Any, str]:
     import polars as pl
 
     from asyncevo.body import decode, genome_from_json
-    from asyncevo.config import load_config
-    from asyncevo.evaluators.protocol import TaskSettings
+    from asyncevo.record.rundir import RunDir
 
-    table = run / "robots.parquet"
-    if not table.is_file():
-        raise UserError(f"--run {run}: no robots.parquet there (is it a finished run directory?)")
-    rows = pl.read_parquet(table).filter(pl.col("robot_id") == robot_id)
+    recorded = RunDir(run)
+    rows = recorded.table("robots").filter(pl.col("robot_id") == robot_id)
     if rows.height == 0:
-        raise UserError(f"--robot {robot_id}: no such robot_id in {table}")
+        raise UserError(f"--robot {robot_id}: no such robot_id in {run / 'robots.parquet'}")
     row = rows.row(0, named=True)
     if row.get("best_params") is None:
         raise UserError(f"--robot {robot_id}: it has no learned controller recorded (it never finished an evaluation)")
-    task_cfg = load_config(run / "config.toml").task if (run / "config.toml").is_file() else None
-    task = TaskSettings() if task_cfg is None else task_cfg.settings()
+    task = recorded.config.task.settings()
     plan = decode(genome_from_json(row["genome"]))
     fit = row.get("fitness")
     caption = f"run {run.name} robot {robot_id}" + ("" if fit is None else f": recorded fitness {fit:.3f}")

@@ -13,7 +13,7 @@ seconds its worker spent (the :class:`~asyncevo.protocols.CostModel` protocol).
 Each model owns its settings: a frozen dataclass ``Settings`` whose fields are its keys in ``[cost]``.
 ``CostConfig`` (the ``[cost]`` section) is ``model`` plus every registered model's settings, in
 registration order. A new model is one module with a ``@COST_MODELS.register("name")`` class plus its
-import line below.
+import line here.
 """
 
 from __future__ import annotations
@@ -22,9 +22,7 @@ from dataclasses import fields, make_dataclass
 from typing import Any
 
 from asyncevo.costs.registry import COST_MODELS
-from asyncevo.costs import body as _body  # noqa: F401  (registers "body")
-from asyncevo.costs import simple as _simple  # noqa: F401  (registers "sim_time", "lognormal", "fixed", "measured")
-from asyncevo.costs import trace as _trace  # noqa: F401  (registers "trace")
+# each import registers its module's models, in this order (which is the order of [cost]'s keys)
 from asyncevo.costs.body import BODY_FEATURES, BODY_ORGANS, BodyCost, body_features
 from asyncevo.costs.simple import FixedCost, LognormalCost, MeasuredCost, SimTimeCost
 from asyncevo.costs.trace import TraceCost, read_trace_durations

@@ -33,6 +33,15 @@ TABLES: dict[str, dict[str, pl.DataType]] = {
     "pool": POOL,
     "trajectories": TRAJECTORIES,
 }
+# The consolidated tables a finished run directory holds (``<name>.parquet``): evaluations carry their
+# learner's scores, robots their removal time.
+CONSOLIDATED: dict[str, dict[str, pl.DataType]] = {
+    "evaluations": {**EVALUATIONS, **{k: v for k, v in SCORES.items() if k != "eval_id"}},
+    "robots": {**ROBOTS, **{k: v for k, v in REMOVALS.items() if k != "robot_id"}},
+    "pool": POOL,
+    "trajectories": TRAJECTORIES,
+    "unfinished": EVALUATIONS,
+}
 SORT_KEYS = {
     "evaluations": ["eval_id"],
     "unfinished": ["eval_id"],

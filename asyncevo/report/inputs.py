@@ -10,25 +10,17 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import polars as pl
 
-from asyncevo.config import RunConfig, config_from_dict, read_toml
+from asyncevo.config import RunConfig
 from asyncevo.errors import UserError
+from asyncevo.record.rundir import RunDir
 
-TABLES = ("evaluations", "unfinished", "robots", "pool", "trajectories")
-# columns the report reads from each table (the run-directory contract has more)
-REQUIRED = {
-    "evaluations": ("eval_id", "robot_id", "candidate", "generation", "restart", "core", "t_ready", "t_start", "t_end"),
-    "unfinished": ("eval_id", "robot_id", "generation", "restart", "core", "t_ready", "t_start", "t_end"),
-    "robots": ("robot_id", "parent_a", "parent_b", "learn_start", "learn_end", "pool_index", "fitness", "genome", "width", "depth",
-               "height", "n_wheels", "n_sensors", "n_leg_joints", "n_casters"),
-    "pool": ("update", "time", "entered", "robot_id"),
-    "trajectories": ("robot_id", "point", "x", "y"),
-}
+TABLES = ("evaluations", "unfinished", "robots", "pool", "trajectories")  # what a report reads
 SUMMARY = "summary.parquet"
 SHORT_NAMES = {"evolution.n_sync": "N", "cluster.cores": "M"}
 IGNORED_KEYS = {"seed"}
@@ -38,17 +30,33 @@ SUMMARY_FIXED = {
 }
 
 
-@dataclass
 class Run:
-    """One complete run directory; its tables are read when first asked for and kept."""
+    """One complete run directory as a report sees it: its :class:`~asyncevo.record.rundir.RunDir`
+    (tables read when first asked for, checked against the schema, and kept) and a label."""
 
-    path: Path
-    manifest: dict[str, Any]
-    raw_config: dict[str, Any]
-    config: RunConfig
-    config_text: str
-    label: str = ""
-    _tables: dict[str, pl.DataFrame] = field(default_factory=dict, repr=False)
+    def __init__(self, recorded: RunDir, label: str = "") -> None:
+        self.dir = recorded
+        self.label = label
+
+    @property
+    def path(self) -> Path:
+        return self.dir.path
+
+    @property
+    def manifest(self) -> dict[str, Any]:
+        return self.dir.manifest
+
+    @property
+    def raw_config(self) -> dict[str, Any]:
+        return self.dir.raw_config
+
+    @property
+    def config(self) -> RunConfig:
+        return self.dir.config
+
+    @property
+    def config_text(self) -> str:
+        return self.dir.config_text
 
     @property
     def name(self) -> str:
@@ -67,19 +75,12 @@ class Run:
         return self.config.seed
 
     def table(self, name: str) -> pl.DataFrame:
-        """The run's ``<name>.parquet`` (UserError when missing or unreadable)."""
-        if name not in self._tables:
-            frame = read_parquet(self.path / f"{name}.parquet", f"{self.path} has no {name}.parquet; is the run complete?")
-            missing = [c for c in REQUIRED.get(name, ()) if c not in frame.columns]
-            if missing:
-                raise UserError(f"{self.path / (name + '.parquet')} has no column {missing[0]}; was it written by another asyncevo version?")
-            self._tables[name] = frame
-        return self._tables[name]
+        """The run's ``<name>.parquet`` (UserError when missing, unreadable or not of the schema)."""
+        return self.dir.table(name)
 
     def drop_tables(self, *names: str) -> None:
         """Forget tables read so far (to keep memory low over many runs)."""
-        for name in names or tuple(self._tables):
-            self._tables.pop(name, None)
+        self.dir.drop_tables(*names)
 
 
 @dataclass
@@ -109,32 +110,13 @@ def is_sweep_dir(path: Path) -> bool:
 
 
 def load_run(path: str | Path) -> Run:
-    """Read and check one run directory (complete, with its config and every table present)."""
-    path = Path(path)
-    if not path.is_dir():
-        raise UserError(f"{path} does not exist or is not a directory")
-    manifest_path = path / "manifest.json"
-    if not manifest_path.is_file():
-        raise UserError(f"{path} is not a run directory (no manifest.json)")
-    try:
-        manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise UserError(f"{manifest_path} is not valid JSON ({exc}); the run directory is damaged") from None
-    if not isinstance(manifest, dict):
-        raise UserError(f"{manifest_path} is not a JSON object; the run directory is damaged")
-    status = manifest.get("status")
-    if status != "complete":
-        raise UserError(f"{path} is not a complete run (status {status!r}); finish it first with: asyncevo resume {path}")
-    config_path = path / "config.toml"
-    if not config_path.is_file():
-        raise UserError(f"{path} has no config.toml; the run directory is damaged")
-    raw = read_toml(config_path)
-    text = config_path.read_text(encoding="utf-8")
-    config = config_from_dict(raw)
+    """Read and check one run directory (complete, its config hash-checked, every table present)."""
+    recorded = RunDir(path).require_complete()
+    recorded.config  # noqa: B018  (a config that no longer validates is reported now)
     for name in TABLES:
-        if not (path / f"{name}.parquet").is_file():
-            raise UserError(f"{path} has no {name}.parquet; is the run complete? (asyncevo resume {path})")
-    return Run(path=path, manifest=manifest, raw_config=raw, config=config, config_text=text)
+        if not (recorded.path / f"{name}.parquet").is_file():
+            raise UserError(f"{recorded.path} has no {name}.parquet; is the run complete? (asyncevo resume {recorded.path})")
+    return Run(recorded)
 
 
 def load_sweep(path: str | Path) -> SweepInput:

@@ -1,0 +1,115 @@
+"""One reader of a run directory: its manifest, its config (hash-checked) and its tables (schema-checked).
+
+Replay, resume, sweep summaries, reports and ``show --run`` all read through :class:`RunDir`, so a
+damaged or foreign directory gets the same one-line :class:`~asyncevo.errors.UserError` everywhere,
+and the contract (``record/schema.py``) is checked in one place.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import polars as pl
+
+from asyncevo.errors import UserError
+from asyncevo.record.schema import CONSOLIDATED
+from asyncevo.record.store import CONFIG, MANIFEST, read_manifest
+
+
+class RunDir:
+    """A run directory, read lazily: ``.manifest``, ``.config_text`` / ``.config`` (checked against the
+    manifest's hash), ``.table(name)`` (columns and types checked against the schema)."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        if not self.path.is_dir():
+            raise UserError(f"{self.path} does not exist or is not a directory")
+        if not (self.path / MANIFEST).is_file():
+            raise UserError(f"{self.path} is not a run directory (no {MANIFEST})")
+        self._tables: dict[str, pl.DataFrame] = {}
+
+    @property
+    def name(self) -> str:
+        return self.path.name
+
+    @cached_property
+    def manifest(self) -> dict[str, Any]:
+        manifest = read_manifest(self.path)
+        if not isinstance(manifest, dict):
+            raise UserError(f"{self.path / MANIFEST} is not a JSON object; the run directory is damaged")
+        return manifest
+
+    @property
+    def status(self) -> str:
+        return str(self.manifest.get("status"))
+
+    @property
+    def complete(self) -> bool:
+        return self.status == "complete"
+
+    def require_complete(self) -> "RunDir":
+        """This run directory, if its run is complete; else a UserError saying how to finish it."""
+        if not self.complete:
+            raise UserError(f"{self.path} is not a complete run (status {self.status!r}); finish it first with: asyncevo resume {self.path}")
+        return self
+
+    @cached_property
+    def config_text(self) -> str:
+        """The resolved ``config.toml``, checked against the hash the manifest recorded at the start."""
+        path = self.path / CONFIG
+        if not path.is_file():
+            raise UserError(f"{self.path} has no {CONFIG}; the run directory is damaged")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError:
+            raise UserError(f"{path} is not a text file; the run directory is damaged") from None
+        recorded = self.manifest.get("config_hash")
+        if recorded is not None and hashlib.sha256(text.encode("utf-8")).hexdigest() != recorded:
+            raise UserError(f"{path} was changed after the run started (its hash differs from the manifest's)")
+        return text
+
+    @cached_property
+    def raw_config(self) -> dict[str, Any]:
+        from asyncevo.config import read_toml
+
+        self.config_text  # noqa: B018  (checks the hash first)
+        return read_toml(self.path / CONFIG)
+
+    @cached_property
+    def config(self) -> Any:
+        """The run's :class:`~asyncevo.config.RunConfig`."""
+        from asyncevo.config import config_from_dict
+
+        return config_from_dict(self.raw_config)
+
+    def table(self, name: str) -> pl.DataFrame:
+        """The consolidated ``<name>.parquet``, read once and kept; a UserError when it is missing,
+        unreadable, or lacks a column of ``record/schema.py`` (or has it with another type)."""
+        if name in self._tables:
+            return self._tables[name]
+        schema = CONSOLIDATED.get(name)
+        if schema is None:
+            raise ValueError(f"unknown run table {name!r}; the tables are {', '.join(CONSOLIDATED)}")
+        path = self.path / f"{name}.parquet"
+        if not path.is_file():
+            raise UserError(f"{self.path} has no {name}.parquet; is the run complete? (asyncevo resume {self.path})")
+        try:
+            frame = pl.read_parquet(path)
+        except (pl.exceptions.PolarsError, OSError) as exc:
+            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise UserError(f"{path} is not a readable parquet file ({first})") from None
+        for column, dtype in schema.items():
+            if column not in frame.columns:
+                raise UserError(f"{path} has no column {column}; was it written by another asyncevo version?")
+            if frame.schema[column] != dtype:
+                raise UserError(f"{path}: column {column} is {frame.schema[column]}, expected {dtype}; the run directory is damaged")
+        self._tables[name] = frame
+        return frame
+
+    def drop_tables(self, *names: str) -> None:
+        """Forget tables read so far (to keep memory low over many runs)."""
+        for name in names or tuple(self._tables):
+            self._tables.pop(name, None)
