@@ -31,7 +31,7 @@ import plotly.io as pio
 import polars as pl
 
 from asyncevo.errors import UserError
-from asyncevo.report import metrics
+from asyncevo.report import statistics
 from asyncevo.report.compare_figures import END_METRICS
 from asyncevo.report.compare_report import collect, compare_sections, variant_table
 from asyncevo.report.figures import ReportFigure
@@ -82,7 +82,7 @@ def study(paths: list[Path], out: Path, png: bool = False, baseline: str | None 
     table = variant_table(data.per_run, variants, data.levels)
     table.write_csv(out / "tables" / "variants.csv")
     (out / "tables" / "variants.md").write_text(markdown_table(table), encoding="utf-8")
-    tests = metrics.pairwise_tests(data.per_run, list(END_METRICS), baseline=baseline, order=variants)
+    tests = statistics.pairwise_tests(data.per_run, list(END_METRICS), baseline=baseline, order=variants)
     tests.write_csv(out / "tables" / "tests.csv")
     (out / "tables" / "tests.md").write_text(markdown_table(tests), encoding="utf-8")
     sections = compare_sections(runs, variants, sweep, data=data)

@@ -12,6 +12,7 @@ from asyncevo.body.plan import BodyPlan
 from asyncevo.control.elman import activation, n_params
 from asyncevo.evaluators import EvalRequest, EvalResult, TaskSettings
 from asyncevo.evaluators import kinematic_jit as kj
+from asyncevo.evaluators import kinematic_jit_math as km
 from asyncevo.evaluators.kinematic import simulate
 from asyncevo.evaluators.kinematic_jit import simulate_jit
 from asyncevo.evaluators.kinematic_model import fcos, fsin
@@ -175,7 +176,7 @@ def test_start_pose_equals_the_arenas() -> None:
 def test_float32_sin_and_cos_are_numpys(lo: float, hi: float) -> None:
     x = np.random.default_rng(0).uniform(lo, hi, 20_000)
     x = np.concatenate([x, (np.arange(-12, 13) * (np.pi / 4))])  # the ties of the quadrant rounding
-    s, c = np.array([kj._sincos32(v) for v in x]).T
+    s, c = np.array([km.sincos32(v) for v in x]).T
     assert np.array_equal(s, fsin(x)) and np.array_equal(c, fcos(x))
     assert np.array_equal(1.3962634015954636 * s, leg_target(x))
 
@@ -184,13 +185,13 @@ def test_tanh_is_numpys() -> None:
     rng = np.random.default_rng(1)
     x = np.concatenate([rng.uniform(-8, 8, 20_000), np.exp(rng.uniform(-30, 3, 5_000)) * rng.choice([-1, 1], 5_000),
                         [0.0, -0.0, 30.0, -30.0, 1e300]])
-    assert np.array_equal(np.array([kj._tanh(v) for v in x]), np.tanh(x))
-    assert np.array_equal(np.array([kj._act(v) for v in x]), activation(x))
+    assert np.array_equal(np.array([km.tanh(v) for v in x]), np.tanh(x))
+    assert np.array_equal(np.array([km.act(v) for v in x]), activation(x))
 
 
 def test_dot_products_sum_in_einsums_order() -> None:
     rng = np.random.default_rng(2)
-    for n, dot in ((6, kj._dot6), (8, kj._dot8), (16, kj._dot16)):
+    for n, dot in ((6, km.dot6), (8, km.dot8), (16, km.dot16)):
         a, b = rng.normal(size=(500, 3, n)), rng.normal(size=(500, n))
         ref = np.einsum("bij,bj->bi", a, b)
         assert np.array_equal(np.array([[dot(a[k, i], b[k]) for i in range(3)] for k in range(500)]), ref)

@@ -163,90 +163,66 @@ def leg_tips(bt: Batch, commands: np.ndarray) -> np.ndarray:
     return face + reach * (fcos(yaw) * n + fsin(yaw) * a) - LEG_SEG2 * fsin(pitch) * u
 
 
-def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], task: TaskSettings,
-             positions: list[np.ndarray] | None = None) -> list[EvalResult]:
-    """Evaluate members ``(plans[i], params[i], seeds[i])`` as one batch (see the module docstring).
-
-    Members stopped by the not-moved rule leave the batch at that point (the others go on unchanged).
-    ``positions``, if given, receives each member's recorded (x, y) positions (metres, at t = 0 and
-    after every control step it ran)."""
-    arena = load_arena(task.arena)
+def _members(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], task: TaskSettings, arena: Arena):
+    """The batch's per-member set-up: body models, their stacked arrays, the controllers, the sensor
+    noise of every control step and the start poses."""
     models: dict[int, tuple[KinematicBody, tuple[float, float, float]]] = {}
     for pl in plans:
         if id(pl) not in models:
             models[id(pl)] = (build_body(pl, arena), arena.start_pose(footprint(pl)))
     bodies = [models[id(pl)][0] for pl in plans]
     bt = assemble(bodies)
-    n_b = bt.size
     net = padded_controllers(params, bodies)
     n_ctrl = int(round(task.duration / task.control_period))
-    n_still = int(round(task.stop_if_still_after / task.control_period))
-    dt_leg = task.control_period / LEG_SUBSTEPS
-    noise = np.zeros((n_b, n_ctrl, bt.ray_origin.shape[1]))
+    noise = np.zeros((bt.size, n_ctrl, bt.ray_origin.shape[1]))
     for b, (s, body) in enumerate(zip(seeds, bodies)):
         noise[b, :, : body.layout.n_in] = sensor_noise(s, n_ctrl, body.layout.n_in)
-    pose = np.array([models[id(pl)][1] for pl in plans], dtype=np.float64).reshape(n_b, 3)
-    xy = np.empty((n_b, n_ctrl + 1, 2))
-    xy[:, 0] = pose[:, :2]
-    visited = np.zeros((n_b, arena.tiles, arena.tiles), dtype=bool)
-    mark_visited(visited, pose[:, :2], arena)
-    moves = np.zeros(n_b, dtype=np.int64)  # control steps that moved the body
-    n_rec = np.full(n_b, n_ctrl + 1)
-    dropped = np.zeros(n_b, dtype=bool)
-    alive = np.arange(n_b)  # original index of each row still in the batch
-    phase = np.zeros((n_b, bt.leg_src.shape[1]))
-    command = np.zeros_like(phase)
-    steps_per_ctrl = np.where(bt.legged, LEG_SUBSTEPS, 1)
-    for k in range(n_ctrl):
-        rows = np.arange(bt.size)
-        inputs = np.zeros((bt.size, MAX_ORGANS))
-        inputs[:, : bt.ray_origin.shape[1]] = sensor_reading(ray_distances(arena, bt, pose), noise[:, k])
-        out = np.concatenate([net.step(inputs), np.zeros((bt.size, 1))], axis=1)  # column MAX_OUT: "none"
-        rhs = np.zeros((bt.size, N_SLOTS))
-        rhs[:, :MAX_ORGANS] = np.take_along_axis(out, bt.wheel_src, axis=1) * (WHEEL_MAX_SPEED * WHEEL_RADIUS)
-        n_sub = LEG_SUBSTEPS if bt.legged.any() else 1
+    pose = np.array([models[id(pl)][1] for pl in plans], dtype=np.float64).reshape(bt.size, 3)
+    return bodies, bt, net, noise, pose
+
+
+def _motion(bt: Batch, out: np.ndarray, pose: np.ndarray, phase: np.ndarray, command: np.ndarray, steps_per_ctrl: np.ndarray,
+            task: TaskSettings):
+    """One control period's motion from the network outputs ``out``: the wheels' and the legs' twist
+    per model step, advanced from ``pose`` (before collisions). Returns (new pose, phase, command)."""
+    dt_leg = task.control_period / LEG_SUBSTEPS
+    rows = np.arange(bt.size)
+    rhs = np.zeros((bt.size, N_SLOTS))
+    rhs[:, :MAX_ORGANS] = np.take_along_axis(out, bt.wheel_src, axis=1) * (WHEEL_MAX_SPEED * WHEEL_RADIUS)
+    n_sub = LEG_SUBSTEPS if bt.legged.any() else 1
+    if n_sub > 1:
+        legs_out = np.take_along_axis(out, bt.leg_src, axis=1)
+        cmds, phase, new_command = leg_commands(phase, command, legs_out, LEG_SUBSTEPS, dt_leg)
+        tips = leg_tips(bt, np.concatenate([command[:, None], cmds], axis=1))  # (B, 4, L, 3)
+        foot_v = (tips[:, 1:, :, :2] - tips[:, :-1, :, :2]) / dt_leg
+        on = (tips[:, 1:, :, 2] - LEG_HALF <= bt.leg_ground[:, None] + TOL) & bt.leg_valid[:, None]
+        bits = 1 << np.arange(on.shape[2])
+        command = new_command
+    wheel_dt = np.where(bt.legged, dt_leg, task.control_period)
+    new = pose
+    for s in range(n_sub):
         if n_sub > 1:
-            legs_out = np.take_along_axis(out, bt.leg_src, axis=1)
-            cmds, phase, new_command = leg_commands(phase, command, legs_out, LEG_SUBSTEPS, dt_leg)
-            tips = leg_tips(bt, np.concatenate([command[:, None], cmds], axis=1))  # (B, 4, L, 3)
-            foot_v = (tips[:, 1:, :, :2] - tips[:, :-1, :, :2]) / dt_leg
-            on = (tips[:, 1:, :, 2] - LEG_HALF <= bt.leg_ground[:, None] + TOL) & bt.leg_valid[:, None]
-            bits = 1 << np.arange(on.shape[2])
-            command = new_command
-        wheel_dt = np.where(bt.legged, dt_leg, task.control_period)
-        new = pose
-        for s in range(n_sub):
-            if n_sub > 1:
-                rhs[:, MAX_ORGANS : MAX_ORGANS + foot_v.shape[2] * 2] = -foot_v[:, s].reshape(bt.size, -1)
-                pattern = (on[:, s] * bits).sum(axis=1)
-            else:
-                pattern = np.zeros(bt.size, dtype=np.int64)
-            twist = np.einsum("bij,bj->bi", bt.gains[rows, pattern], rhs)
-            twist[:, 2] /= ELL
-            stepping = s < steps_per_ctrl
-            if stepping.all():
-                new = advance(new, twist, wheel_dt)
-            else:
-                idx = np.flatnonzero(stepping)
-                new = new.copy()
-                new[idx] = advance(new[idx], twist[idx], wheel_dt[idx])
-        # one collision check per control step (at most ~2 cm of motion: nothing can be jumped over)
-        pose = move(arena, bt, pose, new, rows)
-        xy[alive, k + 1] = pose[:, :2]
-        visited[alive, tile_index(pose[:, 0], arena), tile_index(pose[:, 1], arena)] = True
-        moves[alive] += (np.abs(xy[alive, k + 1] - xy[alive, k]) > task.move_threshold).any(axis=1)
-        if k + 1 == n_still and not (moves[alive] > task.still_moves).all():
-            keep = moves[alive] > task.still_moves
-            n_rec[alive[~keep]] = k + 2
-            dropped[alive[~keep]] = True
-            if not keep.any():
-                break
-            alive, bt, net = alive[keep], bt.take(keep), take_controllers(net, keep)
-            pose, phase, command, noise = pose[keep], phase[keep], command[keep], noise[keep]
-            steps_per_ctrl = steps_per_ctrl[keep]
+            rhs[:, MAX_ORGANS : MAX_ORGANS + foot_v.shape[2] * 2] = -foot_v[:, s].reshape(bt.size, -1)
+            pattern = (on[:, s] * bits).sum(axis=1)
+        else:
+            pattern = np.zeros(bt.size, dtype=np.int64)
+        twist = np.einsum("bij,bj->bi", bt.gains[rows, pattern], rhs)
+        twist[:, 2] /= ELL
+        stepping = s < steps_per_ctrl
+        if stepping.all():
+            new = advance(new, twist, wheel_dt)
+        else:
+            idx = np.flatnonzero(stepping)
+            new = new.copy()
+            new[idx] = advance(new[idx], twist[idx], wheel_dt[idx])
+    return new, phase, command
+
+
+def _results(bodies: list[KinematicBody], xy: np.ndarray, n_rec: np.ndarray, visited: np.ndarray, dropped: np.ndarray,
+             task: TaskSettings, positions: list[np.ndarray] | None) -> list[EvalResult]:
     steps = np.where(np.array([b.n_legs > 0 for b in bodies]), LEG_SUBSTEPS, 1)
     results = []
-    for b in range(n_b):
+    for b in range(len(bodies)):
         m = int(n_rec[b])
         if positions is not None:
             positions.append(xy[b, :m].copy())
@@ -259,6 +235,51 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
             steps=(m - 1) * int(steps[b]),
         ))
     return results
+
+
+def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], task: TaskSettings,
+             positions: list[np.ndarray] | None = None) -> list[EvalResult]:
+    """Evaluate members ``(plans[i], params[i], seeds[i])`` as one batch (see the module docstring).
+
+    Members stopped by the not-moved rule leave the batch at that point (the others go on unchanged).
+    ``positions``, if given, receives each member's recorded (x, y) positions (metres, at t = 0 and
+    after every control step it ran)."""
+    arena = load_arena(task.arena)
+    bodies, bt, net, noise, pose = _members(plans, params, seeds, task, arena)
+    n_b = bt.size
+    n_ctrl = noise.shape[1]
+    n_still = int(round(task.stop_if_still_after / task.control_period))
+    xy = np.empty((n_b, n_ctrl + 1, 2))
+    xy[:, 0] = pose[:, :2]
+    visited = np.zeros((n_b, arena.tiles, arena.tiles), dtype=bool)
+    mark_visited(visited, pose[:, :2], arena)
+    moves = np.zeros(n_b, dtype=np.int64)  # control steps that moved the body
+    n_rec = np.full(n_b, n_ctrl + 1)
+    dropped = np.zeros(n_b, dtype=bool)
+    alive = np.arange(n_b)  # original index of each row still in the batch
+    phase = np.zeros((n_b, bt.leg_src.shape[1]))
+    command = np.zeros_like(phase)
+    steps_per_ctrl = np.where(bt.legged, LEG_SUBSTEPS, 1)
+    for k in range(n_ctrl):
+        inputs = np.zeros((bt.size, MAX_ORGANS))
+        inputs[:, : bt.ray_origin.shape[1]] = sensor_reading(ray_distances(arena, bt, pose), noise[:, k])
+        out = np.concatenate([net.step(inputs), np.zeros((bt.size, 1))], axis=1)  # column MAX_OUT: "none"
+        new, phase, command = _motion(bt, out, pose, phase, command, steps_per_ctrl, task)
+        # one collision check per control step (at most ~2 cm of motion: nothing can be jumped over)
+        pose = move(arena, bt, pose, new, np.arange(bt.size))
+        xy[alive, k + 1] = pose[:, :2]
+        visited[alive, tile_index(pose[:, 0], arena), tile_index(pose[:, 1], arena)] = True
+        moves[alive] += (np.abs(xy[alive, k + 1] - xy[alive, k]) > task.move_threshold).any(axis=1)
+        if k + 1 == n_still and not (moves[alive] > task.still_moves).all():
+            keep = moves[alive] > task.still_moves
+            n_rec[alive[~keep]] = k + 2
+            dropped[alive[~keep]] = True
+            if not keep.any():
+                break
+            alive, bt, net = alive[keep], bt.take(keep), take_controllers(net, keep)
+            pose, phase, command, noise = pose[keep], phase[keep], command[keep], noise[keep]
+            steps_per_ctrl = steps_per_ctrl[keep]
+    return _results(bodies, xy, n_rec, visited, dropped, task, positions)
 
 
 class KinematicEvaluator:

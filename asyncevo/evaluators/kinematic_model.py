@@ -152,22 +152,25 @@ class KinematicBody:
         return float(np.sqrt((self.corners ** 2).sum(axis=1)).max())
 
 
-def build_body(plan: BodyPlan, arena: Arena) -> KinematicBody:
-    """The planar model of ``plan`` in ``arena`` (see the module docstring)."""
-    layout = ControllerLayout.of(plan)
-    organs = plan.organs
-    # centre of mass of everything (xy)
-    idx = np.argwhere(plan.voxels).astype(np.float64) - HALF
+Feature = tuple[str, int, np.ndarray, float]  # (kind, organ index or -1, contact xy, lowest z at rest)
+
+
+def _centre_of_mass(plan: BodyPlan, idx: np.ndarray) -> np.ndarray:
+    """The xy centre of mass of voxels (``idx``: voxel indices about the centre), head and organs (m)."""
     masses = [np.full(len(idx), VOXEL_MASS + SKELETON_BASE_MASS / max(len(idx), 1)), np.array([HEAD_MASS])]
     points = [idx * VOXEL_SIZE, np.array([HEAD_CENTRE])]
-    for o in organs:
+    for o in plan.organs:
         masses.append(np.array([ORGAN_SPECS[o.kind].mass]))
         points.append(np.asarray(o.position)[None] + ORGAN_SPECS[o.kind].reach / 2 * np.asarray(o.normal)[None])
     m, pts = np.concatenate(masses), np.concatenate(points)
-    com = (m[:, None] * pts).sum(axis=0)[:2] / m.sum()
-    # candidate ground contacts at rest: (kind, organ index, xy, lowest z); chassis: bottom-face corners
-    features: list[tuple[str, int, np.ndarray, float]] = []
-    for i, o in enumerate(organs):
+    return (m[:, None] * pts).sum(axis=0)[:2] / m.sum()
+
+
+def _contact_features(plan: BodyPlan, idx: np.ndarray) -> tuple[list[Feature], np.ndarray]:
+    """Candidate ground contacts at rest (organs, and the chassis' bottom-face corners) and the chassis'
+    drag points (its bottom voxels, or the head's corners when there is no voxel)."""
+    features: list[Feature] = []
+    for i, o in enumerate(plan.organs):
         n, a, u = organ_axes(o)
         face = np.asarray(o.position, dtype=np.float64)
         if o.kind == "wheel":
@@ -186,16 +189,14 @@ def build_body(plan: BodyPlan, arena: Arena) -> KinematicBody:
     else:
         chassis_pts = np.array([[sx * HEAD_SIZE[0] / 2, sy * HEAD_SIZE[1] / 2] for sx in (-1, 1) for sy in (-1, 1)])
         features += [("chassis", -1, c, HEAD_CENTRE[2] - HEAD_SIZE[2] / 2) for c in chassis_pts]
-    plane = _support_plane(np.array([[*f[2], f[3]] for f in features]), com)
-    touching = [f for f in features if f[3] - _height(plane, f[2]) <= TOL]
-    static = [f for f in touching if f[0] in ("wheel", "caster")]
-    chassis_touch = any(f[0] == "chassis" for f in touching)
-    if chassis_touch:  # drag only where the chassis touches
-        chassis_pts = np.array([f[2] for f in touching if f[0] == "chassis"])
-    ground = _height(plane, np.zeros(2))
-    leg_ground = np.array([_height(plane, f[2]) for f in features if f[0] == "leg"])
-    wheel_contact = np.array([any(f[1] == i for f in static) for i in layout.wheels], dtype=bool)
-    # constraint rows
+    return features, chassis_pts
+
+
+def _gains(plan: BodyPlan, layout: ControllerLayout, com: np.ndarray, chassis_pts: np.ndarray, chassis_touch: bool,
+           static_support: list[np.ndarray], wheel_contact: np.ndarray) -> np.ndarray:
+    """The least-squares twist gains ``(2**L, 3, W + 2L)``, one matrix per stance pattern of the L legs:
+    the body twist that best satisfies the rolling wheels, the standing legs and the chassis' drag."""
+    organs = plan.organs
     n_w, n_l = len(layout.wheels), len(layout.legs)
     cp = np.asarray(chassis_pts, dtype=np.float64).reshape(-1, 2)
     rows = np.concatenate([np.stack([np.ones(len(cp)), np.zeros(len(cp)), -cp[:, 1] / ELL], axis=1),   # x
@@ -211,7 +212,6 @@ def build_body(plan: BodyPlan, arena: Arena) -> KinematicBody:
         roll, lat = _row(c, np.array([n[1], -n[0]])), _row(c, n)  # rolling direction n x z
         base = base + W_ROLL * np.outer(roll, roll) + W_LAT * np.outer(lat, lat)
         rhs_cols[:, k] = W_ROLL * roll
-    static_support = [f[2] for f in static]
     leg_rows = []
     for j, i in enumerate(layout.legs):
         n = np.asarray(organs[i].normal, dtype=np.float64)[:2]
@@ -230,6 +230,26 @@ def build_body(plan: BodyPlan, arena: Arena) -> KinematicBody:
         if chassis_touch or not _inside(support, com):
             a_mat += chassis_normal
         gains[pattern] = np.linalg.solve(a_mat, cols)
+    return gains
+
+
+def build_body(plan: BodyPlan, arena: Arena) -> KinematicBody:
+    """The planar model of ``plan`` in ``arena`` (see the module docstring)."""
+    layout = ControllerLayout.of(plan)
+    organs = plan.organs
+    idx = np.argwhere(plan.voxels).astype(np.float64) - HALF
+    com = _centre_of_mass(plan, idx)
+    features, chassis_pts = _contact_features(plan, idx)
+    plane = _support_plane(np.array([[*f[2], f[3]] for f in features]), com)
+    touching = [f for f in features if f[3] - _height(plane, f[2]) <= TOL]
+    static = [f for f in touching if f[0] in ("wheel", "caster")]
+    chassis_touch = any(f[0] == "chassis" for f in touching)
+    if chassis_touch:  # drag only where the chassis touches
+        chassis_pts = np.array([f[2] for f in touching if f[0] == "chassis"])
+    ground = _height(plane, np.zeros(2))
+    leg_ground = np.array([_height(plane, f[2]) for f in features if f[0] == "leg"])
+    wheel_contact = np.array([any(f[1] == i for f in static) for i in layout.wheels], dtype=bool)
+    gains = _gains(plan, layout, com, chassis_pts, chassis_touch, [f[2] for f in static], wheel_contact)
     legs = [organ_axes(organs[i]) for i in layout.legs]
     origins, dirs = sensor_rays(plan, layout)
     fp = footprint(plan)

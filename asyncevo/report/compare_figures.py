@@ -10,7 +10,7 @@ import plotly.graph_objects as go
 import polars as pl
 from plotly.subplots import make_subplots
 
-from asyncevo.report import metrics
+from asyncevo.report import metrics, statistics
 from asyncevo.report.figures import (
     BOTTOM_LEGEND,
     ReportFigure,
@@ -35,7 +35,7 @@ END_METRICS = {
 def curves_figure(key: str, curves: pl.DataFrame, x: str, y: str, variants: list[str], colours: dict[str, str], title: str,
                   xaxis: str, yaxis: str, caption: str, integer: bool = False, unit: TimeUnit | None = None) -> ReportFigure:
     """Median over each variant's replicates of a step curve, with the inter-quartile range shaded."""
-    bands = metrics.replicate_bands(curves.select("variant", "run", x, y).drop_nulls(), x, y, integer=integer)
+    bands = statistics.replicate_bands(curves.select("variant", "run", x, y).drop_nulls(), x, y, integer=integer)
     if bands.height == 0:
         return empty_figure(key, title, "no pool update in these runs", xaxis, yaxis)
     fig = go.Figure()
@@ -92,7 +92,7 @@ def heatmap_figure(key: str, per_run: pl.DataFrame, metric: str, title: str, col
             if not vals:
                 text[i][j] = "no run"
                 continue
-            value = metrics.median_with_unreached(vals) if reducer == "unreached" else float(np.nanmedian(np.array([math.nan if v is None else v for v in vals], dtype=float)))
+            value = statistics.median_with_unreached(vals) if reducer == "unreached" else float(np.nanmedian(np.array([math.nan if v is None else v for v in vals], dtype=float)))
             if math.isinf(value):
                 text[i][j] = f"not reached<br>({len(vals)} runs)"
             elif not math.isnan(value):
@@ -121,7 +121,7 @@ def fitness_time_per_n_figure(curves: pl.DataFrame, per_run: pl.DataFrame, unit:
             part = data.filter((pl.col("cores") == m) & (pl.col("n_sync") == n)).with_columns(pl.lit(str(n)).alias("variant"))
             if part.height == 0:
                 continue
-            b = metrics.replicate_bands(part.select("variant", "run", "time", "mean_fitness"), "time", "mean_fitness")
+            b = statistics.replicate_bands(part.select("variant", "run", "time", "mean_fitness"), "time", "mean_fitness")
             fig.add_trace(go.Scatter(x=f32(unit(b["time"].to_numpy())), y=f32(b["median"].to_numpy()), mode="lines", line=dict(color=colours[n], width=2, shape="hv"),
                                      name=f"N = {n}", legendgroup=str(n), showlegend=(j == 1),
                                      hovertemplate=f"N = {n}, M = {m}<br>" + "%{x:.4g}: median %{y:.4f}<extra></extra>"), 1, j)

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from asyncevo.report import metrics
+from asyncevo.report import metrics, statistics
 from asyncevo.report.compare_figures import END_METRICS, boxes_figure, curves_figure, fitness_time_per_n_figure, heatmap_figure
 from asyncevo.report.figures import FITNESS_AXIS, MORPH_AXIS, ROBOTS_AXIS, ReportFigure, time_unit, variant_colours
 from asyncevo.report.html import Html, Section, table_html
@@ -96,7 +96,7 @@ def heatmap_level(per_run: pl.DataFrame, levels: list[float]) -> float | None:
 
 def tests_section(per_run: pl.DataFrame, variants: list[str]) -> Section:
     baseline = variants[0] if len(variants) > ALL_PAIRS_MAX else None
-    tests = metrics.pairwise_tests(per_run, list(END_METRICS), baseline=baseline, order=variants)
+    tests = statistics.pairwise_tests(per_run, list(END_METRICS), baseline=baseline, order=variants)
     rows, classes = [], []
     for r in tests.iter_rows(named=True):
         rows.append([END_METRICS[r["metric"]].split(" (")[0], r["a"], r["b"], r["n_a"], r["n_b"], r["median_a"], r["median_b"], r["u"], r["p"], r["p_holm"],
@@ -139,7 +139,7 @@ def variant_table(per_run: pl.DataFrame, variants: list[str], levels: list[float
             row[f"{col}_q75"] = float(np.quantile(vals, 0.75)) if len(vals) else math.nan
         for lv in levels:
             key = f"t_to_{lv:g}"
-            row[f"{key}_median"] = metrics.median_with_unreached(part[key].to_list()) if key in part.columns else math.nan
+            row[f"{key}_median"] = statistics.median_with_unreached(part[key].to_list()) if key in part.columns else math.nan
         rows.append(row)
     return pl.DataFrame(rows)
 

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import importlib
 import json
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import polars as pl
 
 from asyncevo.report import metrics
-from asyncevo.report.figures import time_unit
+from asyncevo.report.figures import ReportFigure, TimeUnit, time_unit
 from asyncevo.report.html import Html, Section, pre_block, table_html
 from asyncevo.report.inputs import Run
 from asyncevo.report.robot_figures import gallery_figure, trajectories_figure
@@ -80,35 +83,81 @@ def top_table(robots: pl.DataFrame) -> str:
     return table_html(cols, rows, text_columns=0)
 
 
+@dataclass(frozen=True)
+class RunView:
+    """What a run report's parts read: the run, its tables, the pool statistics and the time unit."""
+
+    run: Run
+    robots: pl.DataFrame
+    pool: pl.DataFrame
+    evaluations: pl.DataFrame
+    unfinished: pl.DataFrame
+    trajectories: pl.DataFrame
+    stats: pl.DataFrame
+    unit: TimeUnit
+
+    @classmethod
+    def of(cls, run: Run) -> "RunView":
+        robots, pool, ev, unf, traj = (run.table(t) for t in ("robots", "pool", "evaluations", "unfinished", "trajectories"))
+        stats = metrics.pool_stats(pool, robots)
+        unit = time_unit(max(metrics.makespan(ev), float(stats["time"].max() or 0.0) if stats.height else 0.0))
+        return cls(run, robots, pool, ev, unf, traj, stats, unit)
+
+
+Part = Callable[[RunView], ReportFigure | Html]
+
+# The run report's parts, section by section: functions of a RunView giving a figure (or HTML), or
+# "module:function" strings naming one (imported when the report is built). A new figure is one module
+# with such a function plus one line here.
+RUN_PARTS: dict[str, list[Part | str]] = {
+    "evolution": [
+        lambda v: pool_fitness_figure(v.stats, v.run.n_sync, v.run.config.evolution.pool_size),
+        lambda v: pool_fitness_time_figure(v.stats, v.unit),
+        lambda v: morph_variance_figure(v.stats),
+    ],
+    "cluster": [
+        lambda v: gantt_figure(v.evaluations, v.unfinished, v.run.cores, v.unit),
+        lambda v: learner_growth_figure(v.evaluations, v.unfinished, v.robots, v.run.cores, v.unit),
+        lambda v: waiting_figure(v.evaluations, v.unit),
+    ],
+    "robots": [
+        lambda v: Html(top_table(v.robots)),
+        lambda v: trajectories_figure(v.robots, v.trajectories, run_arena(v.run)),
+        lambda v: gallery_figure(v.robots),
+    ],
+    "bias": [
+        lambda v: bias_figure(v.robots, v.stats, v.pool),
+    ],
+    "records": [
+        lambda v: Html(table_html(["what", "value"], run_summary_rows(v.run), text_columns=2)),
+        lambda v: Html(pre_block("config.toml (resolved)", v.run.config_text, open_=False)),
+        lambda v: Html(pre_block("manifest.json", json.dumps(v.run.manifest, indent=2, sort_keys=True), open_=False)),
+    ],
+}
+SECTION_TITLES = {
+    "evolution": ("Evolution", "How the parents' pool improves and diversifies as robots finish learning and the pool is updated."),
+    "cluster": ("Virtual cluster", "Where the virtual cores spent their time: each evaluation's place on the cluster, the demand the learners created and how long it waited."),
+    "robots": (f"Top {metrics.TOP_K} robots", f"The {metrics.TOP_K} fittest robots that entered the parents' pool during the run."),
+    "bias": ("Evaluation-time bias", "In an asynchronous EA, individuals that are evaluated faster can reproduce more often; here the question is asked of learning time."),
+    "records": ("Run records", ""),
+}
+
+
+def _part(entry: Part | str) -> Part:
+    if isinstance(entry, str):
+        module, name = entry.split(":")
+        return getattr(importlib.import_module(module), name)
+    return entry
+
+
 def run_sections(run: Run) -> list[Section]:
-    """Every section of a one-run report."""
-    robots, pool, ev, unf, traj = (run.table(t) for t in ("robots", "pool", "evaluations", "unfinished", "trajectories"))
-    stats = metrics.pool_stats(pool, robots)
-    unit = time_unit(max(metrics.makespan(ev), float(stats["time"].max() or 0.0) if stats.height else 0.0))
-    pool_size = run.config.evolution.pool_size
-    evolution = Section("evolution", "Evolution", [
-        pool_fitness_figure(stats, run.n_sync, pool_size),
-        pool_fitness_time_figure(stats, unit),
-        morph_variance_figure(stats),
-    ], intro="How the parents' pool improves and diversifies as robots finish learning and the pool is updated.")
-    cluster = Section("cluster", "Virtual cluster", [
-        gantt_figure(ev, unf, run.cores, unit),
-        learner_growth_figure(ev, unf, robots, run.cores, unit),
-        waiting_figure(ev, unit),
-    ], intro="Where the virtual cores spent their time: each evaluation's place on the cluster, the demand the learners created and how long it waited.")
-    robots_section = Section("robots", f"Top {metrics.TOP_K} robots", [
-        Html(top_table(robots)),
-        trajectories_figure(robots, traj, run_arena(run)),
-        gallery_figure(robots),
-    ], intro=f"The {metrics.TOP_K} fittest robots that entered the parents' pool during the run.")
-    bias = Section("bias", "Evaluation-time bias", [bias_figure(robots, stats, pool)],
-                   intro="In an asynchronous EA, individuals that are evaluated faster can reproduce more often; here the question is asked of learning time.")
-    records = Section("records", "Run records", [
-        Html(table_html(["what", "value"], run_summary_rows(run), text_columns=2)),
-        Html(pre_block("config.toml (resolved)", run.config_text, open_=False)),
-        Html(pre_block("manifest.json", json.dumps(run.manifest, indent=2, sort_keys=True), open_=False)),
-    ])
-    return [evolution, cluster, robots_section, bias, records]
+    """Every section of a one-run report, in :data:`RUN_PARTS` order."""
+    view = RunView.of(run)
+    sections = []
+    for key, parts in RUN_PARTS.items():
+        title, intro = SECTION_TITLES[key]
+        sections.append(Section(key, title, [_part(entry)(view) for entry in parts], intro=intro))
+    return sections
 
 
 def run_title(run: Run) -> tuple[str, list[str]]:

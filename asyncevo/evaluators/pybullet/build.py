@@ -223,10 +223,9 @@ def build_arena(arena: Arena, client: int, visual: bool = False) -> int:
     return walls
 
 
-def build_robot(plan: BodyPlan, pose: tuple[float, float, float], client: int, visual: bool = False) -> RobotModel:
-    """Create ``plan`` with its chassis centre at world (x, y) = ``pose[:2]``, yaw ``pose[2]`` (radians),
-    its lowest point 1 mm above the floor."""
-    layout = ControllerLayout.of(plan)
+def _base(plan: BodyPlan, layout: ControllerLayout, client: int, visual: bool):
+    """The chassis (voxels and head) as the multibody's base: its masses, centre of mass, inertia
+    diagonal, collision shape and visual shapes (the first chunk is the base's, the rest go on links)."""
     centres, halves, masses, colours = base_boxes(plan, layout, merged=visual or COLLISION_MODE == "boxes")
     com = (masses[:, None] * centres).sum(axis=0) / masses.sum()
     d = centres - com
@@ -248,80 +247,108 @@ def build_robot(plan: BodyPlan, pose: tuple[float, float, float], client: int, v
                 visualFramePositions=(centres[part] - com).tolist(),
                 rgbaColors=[list(COLOURS[c]) for c in colours[part]], physicsClientId=client))
         base_vis = extra_vis.pop(0)
-    # --- links ---
-    links: dict[str, list] = {k: [] for k in ("mass", "col", "vis", "pos", "orn", "ipos", "parent", "type", "axis")}
-    friction: list[float] = []
-    wheel_joints: list[int] = []
-    leg_joints: list[int] = []
-    lowest = -(HALF + 0.5) * VOXEL_SIZE if plan.n_voxels else HEAD_CENTRE[2] - HEAD_SIZE[2] / 2
+    return masses, com, inertia, base_col, base_vis, extra_vis
 
-    def add(mass: float, col: int, vis: int, pos: np.ndarray, frame: np.ndarray, ipos: np.ndarray,
+
+class _Links:
+    """The multibody's links as PyBullet's parallel lists, plus each link's friction coefficient."""
+
+    def __init__(self, client: int, visual: bool) -> None:
+        self.client, self.visual = client, visual
+        self.lists: dict[str, list] = {k: [] for k in ("mass", "col", "vis", "pos", "orn", "ipos", "parent", "type", "axis")}
+        self.friction: list[float] = []
+
+    def add(self, mass: float, col: int, vis: int, pos: np.ndarray, frame: np.ndarray, ipos: np.ndarray,
             parent: int, jtype: int, axis: tuple[float, float, float], mu: float) -> int:
+        """One link (position in its parent's frame, metres; ``frame``: its rotation); returns its index."""
+        links = self.lists
         links["mass"].append(mass); links["col"].append(col); links["vis"].append(vis)
         links["pos"].append(list(pos)); links["orn"].append(_quat_from_matrix(frame)); links["ipos"].append(list(ipos))
         links["parent"].append(parent); links["type"].append(jtype); links["axis"].append(list(axis))
-        friction.append(mu)
+        self.friction.append(mu)
         return len(links["mass"]) - 1
 
-    def shape(geom: int, colour: str, **kw) -> tuple[int, int]:
-        col = p.createCollisionShape(geom, physicsClientId=client, **kw)
-        vis = p.createVisualShape(geom, rgbaColor=list(COLOURS[colour]), physicsClientId=client,
-                                  **{("length" if k == "height" else k): v for k, v in kw.items()}) if visual else -1
+    def shape(self, geom: int, colour: str, **kw) -> tuple[int, int]:
+        col = p.createCollisionShape(geom, physicsClientId=self.client, **kw)
+        vis = p.createVisualShape(geom, rgbaColor=list(COLOURS[colour]), physicsClientId=self.client,
+                                  **{("length" if k == "height" else k): v for k, v in kw.items()}) if self.visual else -1
         return col, vis
 
+
+def _add_leg(links: _Links, face: np.ndarray, frame: np.ndarray, com: np.ndarray) -> tuple[int, int]:
+    """A leg's two links (hip yaw, then knee pitch) at ``face``; returns their joint indices."""
+    client = links.client
+    # collision: a sphere (first segment) and a capsule (second), inside the 0.03 x 0.03 section
+    col1 = p.createCollisionShape(p.GEOM_SPHERE, radius=LEG_HALF, collisionFramePosition=[LEG_SEG1 / 2, 0, 0],
+                                  physicsClientId=client)
+    col2 = p.createCollisionShape(p.GEOM_CAPSULE, radius=LEG_HALF, height=LEG_SEG2 - 2 * LEG_HALF,
+                                  collisionFramePosition=[LEG_SEG2 / 2, 0, 0],
+                                  collisionFrameOrientation=[0.0, math.sqrt(0.5), 0.0, math.sqrt(0.5)],
+                                  physicsClientId=client)
+    vis1 = vis2 = -1
+    if links.visual:
+        vis1 = p.createVisualShape(p.GEOM_BOX, halfExtents=[LEG_SEG1 / 2, LEG_HALF, LEG_HALF],
+                                   visualFramePosition=[LEG_SEG1 / 2, 0, 0], rgbaColor=list(COLOURS["leg"]), physicsClientId=client)
+        vis2 = p.createVisualShape(p.GEOM_BOX, halfExtents=[LEG_SEG2 / 2, LEG_HALF * 0.8, LEG_HALF * 0.8],
+                                   visualFramePosition=[LEG_SEG2 / 2, 0, 0], rgbaColor=list(COLOURS["wheel"]), physicsClientId=client)
+    j1 = links.add(LEG_MASSES[0], col1, vis1, face - com, frame, np.array([LEG_SEG1 / 2, 0, 0]), 0,
+                   p.JOINT_REVOLUTE, (0.0, 0.0, 1.0), FRICTION["leg"])
+    j2 = links.add(LEG_MASSES[1], col2, vis2, np.array([LEG_SEG1, 0.0, 0.0]), np.eye(3), np.array([LEG_SEG2 / 2, 0, 0]),
+                   j1 + 1, p.JOINT_REVOLUTE, (0.0, 1.0, 0.0), FRICTION["leg"])
+    return j1, j2
+
+
+def _add_organs(links: _Links, plan: BodyPlan, com: np.ndarray, lowest: float) -> tuple[list[int], list[int], float]:
+    """Every organ's links; returns the wheel joints, the leg joints and the body's lowest point (m)."""
+    wheel_joints: list[int] = []
+    leg_joints: list[int] = []
     for organ in plan.organs:
         n, a, u = organ_axes(organ)
         face = np.asarray(organ.position, dtype=np.float64)
         if organ.kind == "wheel":
-            col, vis = shape(p.GEOM_CYLINDER, "wheel", radius=WHEEL_RADIUS, height=WHEEL_WIDTH)
-            j = add(ORGAN_SPECS["wheel"].mass, col, vis, face + WHEEL_OFFSET * n - com, np.column_stack([a, u, n]),
-                    np.zeros(3), 0, p.JOINT_REVOLUTE, (0.0, 0.0, 1.0), FRICTION["wheel"])
+            col, vis = links.shape(p.GEOM_CYLINDER, "wheel", radius=WHEEL_RADIUS, height=WHEEL_WIDTH)
+            j = links.add(ORGAN_SPECS["wheel"].mass, col, vis, face + WHEEL_OFFSET * n - com, np.column_stack([a, u, n]),
+                          np.zeros(3), 0, p.JOINT_REVOLUTE, (0.0, 0.0, 1.0), FRICTION["wheel"])
             wheel_joints.append(j)
             lowest = min(lowest, face[2] - WHEEL_RADIUS)
         elif organ.kind == "caster":
-            col, vis = shape(p.GEOM_SPHERE, "caster", radius=CASTER_RADIUS)
+            col, vis = links.shape(p.GEOM_SPHERE, "caster", radius=CASTER_RADIUS)
             centre = face + CASTER_OUT * n - np.array([0.0, 0.0, CASTER_DOWN])
             if CASTER_MODE == "spherical":  # the alternative measured in the module docstring
-                add(ORGAN_SPECS["caster"].mass, col, vis, centre - com, np.eye(3), np.zeros(3), 0, p.JOINT_SPHERICAL,
-                    (0.0, 0.0, 1.0), FRICTION["wheel"])
+                links.add(ORGAN_SPECS["caster"].mass, col, vis, centre - com, np.eye(3), np.zeros(3), 0, p.JOINT_SPHERICAL,
+                          (0.0, 0.0, 1.0), FRICTION["wheel"])
             else:
-                add(ORGAN_SPECS["caster"].mass, col, vis, centre - com, np.eye(3), np.zeros(3), 0, p.JOINT_FIXED,
-                    (0.0, 0.0, 1.0), FRICTION["caster"])
+                links.add(ORGAN_SPECS["caster"].mass, col, vis, centre - com, np.eye(3), np.zeros(3), 0, p.JOINT_FIXED,
+                          (0.0, 0.0, 1.0), FRICTION["caster"])
             lowest = min(lowest, centre[2] - CASTER_RADIUS)
         elif organ.kind == "leg":
-            frame = np.column_stack([n, a, u])
-            # collision: a sphere (first segment) and a capsule (second), inside the 0.03 x 0.03 section
-            col1 = p.createCollisionShape(p.GEOM_SPHERE, radius=LEG_HALF, collisionFramePosition=[LEG_SEG1 / 2, 0, 0],
-                                          physicsClientId=client)
-            col2 = p.createCollisionShape(p.GEOM_CAPSULE, radius=LEG_HALF, height=LEG_SEG2 - 2 * LEG_HALF,
-                                          collisionFramePosition=[LEG_SEG2 / 2, 0, 0],
-                                          collisionFrameOrientation=[0.0, math.sqrt(0.5), 0.0, math.sqrt(0.5)],
-                                          physicsClientId=client)
-            vis1 = vis2 = -1
-            if visual:
-                vis1 = p.createVisualShape(p.GEOM_BOX, halfExtents=[LEG_SEG1 / 2, LEG_HALF, LEG_HALF],
-                                           visualFramePosition=[LEG_SEG1 / 2, 0, 0], rgbaColor=list(COLOURS["leg"]), physicsClientId=client)
-                vis2 = p.createVisualShape(p.GEOM_BOX, halfExtents=[LEG_SEG2 / 2, LEG_HALF * 0.8, LEG_HALF * 0.8],
-                                           visualFramePosition=[LEG_SEG2 / 2, 0, 0], rgbaColor=list(COLOURS["wheel"]), physicsClientId=client)
-            j1 = add(LEG_MASSES[0], col1, vis1, face - com, frame, np.array([LEG_SEG1 / 2, 0, 0]), 0,
-                     p.JOINT_REVOLUTE, (0.0, 0.0, 1.0), FRICTION["leg"])
-            j2 = add(LEG_MASSES[1], col2, vis2, np.array([LEG_SEG1, 0.0, 0.0]), np.eye(3), np.array([LEG_SEG2 / 2, 0, 0]),
-                     j1 + 1, p.JOINT_REVOLUTE, (0.0, 1.0, 0.0), FRICTION["leg"])
-            leg_joints.extend((j1, j2))
+            leg_joints.extend(_add_leg(links, face, np.column_stack([n, a, u]), com))
             lowest = min(lowest, face[2] - LEG_HALF * (abs(u[2]) + abs(a[2])))
+    return wheel_joints, leg_joints, lowest
+
+
+def build_robot(plan: BodyPlan, pose: tuple[float, float, float], client: int, visual: bool = False) -> RobotModel:
+    """Create ``plan`` with its chassis centre at world (x, y) = ``pose[:2]``, yaw ``pose[2]`` (radians),
+    its lowest point 1 mm above the floor."""
+    layout = ControllerLayout.of(plan)
+    masses, com, inertia, base_col, base_vis, extra_vis = _base(plan, layout, client, visual)
+    links = _Links(client, visual)
+    lowest = -(HALF + 0.5) * VOXEL_SIZE if plan.n_voxels else HEAD_CENTRE[2] - HEAD_SIZE[2] / 2
+    wheel_joints, leg_joints, lowest = _add_organs(links, plan, com, lowest)
     for vis in extra_vis:  # further chunks of the base's visual boxes, on massless-ish fixed links
-        add(1e-6, -1, vis, np.zeros(3), np.eye(3), np.zeros(3), 0, p.JOINT_FIXED, (0.0, 0.0, 1.0), FRICTION["chassis"])
+        links.add(1e-6, -1, vis, np.zeros(3), np.eye(3), np.zeros(3), 0, p.JOINT_FIXED, (0.0, 0.0, 1.0), FRICTION["chassis"])
     x, y, yaw = pose
     c, s = math.cos(yaw), math.sin(yaw)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     origin = np.array([x, y, -lowest + 0.001])
+    lists, friction = links.lists, links.friction
     body = p.createMultiBody(
         baseMass=float(masses.sum()), baseCollisionShapeIndex=base_col, baseVisualShapeIndex=base_vis,
         basePosition=list(origin + rot @ com), baseOrientation=[0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)],
-        linkMasses=links["mass"], linkCollisionShapeIndices=links["col"], linkVisualShapeIndices=links["vis"],
-        linkPositions=links["pos"], linkOrientations=links["orn"], linkInertialFramePositions=links["ipos"],
-        linkInertialFrameOrientations=[[0.0, 0.0, 0.0, 1.0]] * len(links["mass"]), linkParentIndices=links["parent"],
-        linkJointTypes=links["type"], linkJointAxis=links["axis"], physicsClientId=client)
+        linkMasses=lists["mass"], linkCollisionShapeIndices=lists["col"], linkVisualShapeIndices=lists["vis"],
+        linkPositions=lists["pos"], linkOrientations=lists["orn"], linkInertialFramePositions=lists["ipos"],
+        linkInertialFrameOrientations=[[0.0, 0.0, 0.0, 1.0]] * len(lists["mass"]), linkParentIndices=lists["parent"],
+        linkJointTypes=lists["type"], linkJointAxis=lists["axis"], physicsClientId=client)
     p.changeDynamics(body, -1, lateralFriction=FRICTION["chassis"], localInertiaDiagonal=list(inertia), physicsClientId=client)
     for link, mu in enumerate(friction):
         p.changeDynamics(body, link, lateralFriction=mu, physicsClientId=client)

@@ -111,6 +111,49 @@ def sensor_readings(hits: tuple, noise: np.ndarray) -> list[float]:
     return out
 
 
+class _Motors:
+    """The robot's motors: every joint's default velocity motor switched off, then wheels driven by
+    velocity and leg joints by position (torque-limited)."""
+
+    def __init__(self, robot: RobotModel, client: int) -> None:
+        self.body, self.client = robot.body, client
+        self.wheels, self.legs = list(robot.wheel_joints), list(robot.leg_joints)
+        self.leg_forces = [LEG_TORQUES[1], LEG_TORQUES[2]] * (len(self.legs) // 2)
+        self.gains = [LEG_POSITION_GAIN] * len(self.legs)
+        for j in range(p.getNumJoints(robot.body, physicsClientId=client)):
+            p.setJointMotorControl2(robot.body, j, p.VELOCITY_CONTROL, targetVelocity=0.0, force=0.0, physicsClientId=client)
+
+    def drive_wheels(self, speed: np.ndarray) -> None:
+        """Wheel speeds in rad/s."""
+        if self.wheels:
+            p.setJointMotorControlArray(self.body, self.wheels, p.VELOCITY_CONTROL, targetVelocities=list(speed),
+                                        forces=[WHEEL_TORQUE] * len(self.wheels), physicsClientId=self.client)
+
+    def drive_legs(self, target: list[float]) -> None:
+        """Leg joint angles in radians."""
+        if self.legs:
+            p.setJointMotorControlArray(self.body, self.legs, p.POSITION_CONTROL, targetPositions=target,
+                                        forces=self.leg_forces, positionGains=self.gains, physicsClientId=self.client)
+
+
+def _world(plan: BodyPlan, task: TaskSettings, client: int, physics: PhysicsSettings, visual: bool) -> RobotModel:
+    """The physics settings, the arena and the robot at its start pose in ``client``."""
+    arena = load_arena(task.arena)
+    p.setPhysicsEngineParameter(fixedTimeStep=physics.time_step, numSolverIterations=physics.solver_iterations,
+                                numSubSteps=0, deterministicOverlappingPairs=1, physicsClientId=client)
+    p.setGravity(0.0, 0.0, -9.81, physicsClientId=client)
+    build_arena(arena, client, visual=visual)
+    return build_robot(plan, arena.start_pose(footprint(plan)), client, visual=visual)
+
+
+def _substeps(task: TaskSettings, physics: PhysicsSettings) -> int:
+    """Physics steps per control period (the period must be a whole number of steps)."""
+    sub = int(round(task.control_period / physics.time_step))
+    if sub < 1 or abs(sub * physics.time_step - task.control_period) > 1e-9:
+        raise ValueError(f"the control period {task.control_period} s must be a multiple of the physics step {physics.time_step} s")
+    return sub
+
+
 def run_episode(
     plan: BodyPlan,
     params: np.ndarray,
@@ -124,41 +167,16 @@ def run_episode(
     """Run one episode in ``client``, a freshly connected (empty) physics client; see the module docstring.
     ``visual`` adds colours (for GUI replays); ``on_control_step(k, xyz)`` is called after each control
     step with the chassis centre's position (metres)."""
-    arena = load_arena(task.arena)
     layout = ControllerLayout.of(plan)
     net = unpack(np.asarray(params, dtype=np.float64), layout.n_in, layout.n_out).instance()
     n_ctrl = int(round(task.duration / task.control_period))
     n_still = int(round(task.stop_if_still_after / task.control_period))
-    sub = int(round(task.control_period / physics.time_step))
-    if sub < 1 or abs(sub * physics.time_step - task.control_period) > 1e-9:
-        raise ValueError(f"the control period {task.control_period} s must be a multiple of the physics step {physics.time_step} s")
+    sub = _substeps(task, physics)
     noise = sensor_noise(seed, n_ctrl, layout.n_in)
-
-    p.setPhysicsEngineParameter(fixedTimeStep=physics.time_step, numSolverIterations=physics.solver_iterations,
-                                numSubSteps=0, deterministicOverlappingPairs=1, physicsClientId=client)
-    p.setGravity(0.0, 0.0, -9.81, physicsClientId=client)
-    build_arena(arena, client, visual=visual)
-    robot = build_robot(plan, arena.start_pose(footprint(plan)), client, visual=visual)
-    wheels, legs = list(robot.wheel_joints), list(robot.leg_joints)
-    n_legs = len(legs) // 2
-    leg_forces = [LEG_TORQUES[1], LEG_TORQUES[2]] * n_legs
-    for j in range(p.getNumJoints(robot.body, physicsClientId=client)):
-        p.setJointMotorControl2(robot.body, j, p.VELOCITY_CONTROL, targetVelocity=0.0, force=0.0, physicsClientId=client)
-
-    def drive_wheels(speed: np.ndarray) -> None:
-        if wheels:
-            p.setJointMotorControlArray(robot.body, wheels, p.VELOCITY_CONTROL, targetVelocities=list(speed),
-                                        forces=[WHEEL_TORQUE] * len(wheels), physicsClientId=client)
-
-    gains = [LEG_POSITION_GAIN] * len(legs)
-
-    def drive_legs(target: list[float]) -> None:
-        if legs:
-            p.setJointMotorControlArray(robot.body, legs, p.POSITION_CONTROL, targetPositions=target,
-                                        forces=leg_forces, positionGains=gains, physicsClientId=client)
-
-    drive_wheels(np.zeros(len(wheels)))
-    drive_legs([0.0] * len(legs))
+    robot = _world(plan, task, client, physics, visual)
+    motors = _Motors(robot, client)
+    motors.drive_wheels(np.zeros(len(motors.wheels)))
+    motors.drive_legs([0.0] * len(motors.legs))
     physics_steps = 0
     for _ in range(int(round(SETTLE_TIME / physics.time_step))):
         p.stepSimulation(physicsClientId=client)
@@ -168,8 +186,8 @@ def run_episode(
     xyz[0] = body_origin(client, robot)
     inputs = np.zeros((n_ctrl, layout.n_in))
     outputs = np.zeros((n_ctrl, layout.n_out))
-    phase = np.zeros(len(legs))
-    command = np.zeros(len(legs))
+    phase = np.zeros(len(motors.legs))
+    command = np.zeros(len(motors.legs))
     moves = 0  # control steps that moved the body
     moved = True  # until the not-moved rule drops the evaluation
     k = 0
@@ -180,13 +198,13 @@ def run_episode(
             inputs[k] = sensor_readings(hits, noise[k])
         out = net.step(inputs[k])
         outputs[k] = out
-        drive_wheels(out[layout.wheel_slice] * WHEEL_MAX_SPEED)
-        if legs:
+        motors.drive_wheels(out[layout.wheel_slice] * WHEEL_MAX_SPEED)
+        if motors.legs:
             commands, phase, command = leg_commands(phase, command, out[layout.leg_slice], sub, physics.time_step)
             rows = commands.tolist()
         for s in range(sub):
-            if legs:
-                drive_legs(rows[s])
+            if motors.legs:
+                motors.drive_legs(rows[s])
             p.stepSimulation(physicsClientId=client)
             physics_steps += 1
         k += 1
