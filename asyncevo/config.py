@@ -30,25 +30,24 @@ from typing import Any
 from asyncevo.costs import CostConfig
 from asyncevo.errors import UserError
 from asyncevo.evolution.config import EvolutionConfig
-from asyncevo.settings import at_least, positive, registered
+from asyncevo.evaluators.protocol import TaskSettings
+from asyncevo.settings import at_least, registered, section
 from asyncevo.settings import setting as _f  # short: every field below uses it
 
 
-@dataclass(frozen=True)
-class TaskConfig:
-    evaluator: str = _f("pybullet", registered("asyncevo.evaluators", "EVALUATORS"), "which evaluator computes fitness (trivial: a synthetic one for testing the engine)")
-    arena: str = _f("side_obstacles", None, "arena name or path to an arena TOML")
-    duration: float = _f(60.0, positive, "simulated seconds per evaluation")
-    control_period: float = _f(0.1, positive, "seconds between controller updates")
-    stop_if_still_after: float = _f(10.0, at_least(0.0), "seconds after which a still robot is stopped")
-    move_threshold: float = _f(0.001, at_least(0.0), "metres a control step must move the body (in x, y or z) to count as moving")
-    still_moves: int = _f(10, at_least(0), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
+def _task_settings(self: Any) -> TaskSettings:
+    """The evaluators' :class:`~asyncevo.evaluators.protocol.TaskSettings` of this ``[task]`` section."""
+    return TaskSettings(**{f.name: getattr(self, f.name) for f in fields(TaskSettings)})
 
-    def settings(self):
-        """The evaluators' :class:`~asyncevo.evaluators.protocol.TaskSettings` of this config."""
-        from asyncevo.evaluators.protocol import TaskSettings
 
-        return TaskSettings(**{f.name: getattr(self, f.name) for f in fields(TaskSettings)})
+TaskConfig = section(
+    "TaskConfig",
+    [("evaluator", "str", _f("pybullet", registered("asyncevo.evaluators", "EVALUATORS"), "which evaluator computes fitness (trivial: a synthetic one for testing the engine)"))],
+    [TaskSettings],
+    namespace={"settings": _task_settings},
+    module=__name__,
+    doc="The [task] section: the evaluator, then the task settings every evaluator reads.",
+)
 
 
 @dataclass(frozen=True)
@@ -102,7 +101,7 @@ class RunConfig:
         return out
 
 
-_SECTIONS = {
+SECTIONS = {
     "evolution": EvolutionConfig,
     "task": TaskConfig,
     "cluster": ClusterConfig,
@@ -176,11 +175,11 @@ def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
 
 def config_from_dict(data: dict[str, Any]) -> RunConfig:
     """Validate a nested dict (as read from TOML) into a :class:`RunConfig`; raises UserError."""
-    top_known = {"seed", "name", "learning", *_SECTIONS}
+    top_known = {"seed", "name", "learning", *SECTIONS}
     for key in data:
         if key not in top_known:
             raise UserError(f"unknown config key {key}; known top-level keys: {', '.join(sorted(top_known))}")
-    for key in ("learning", *_SECTIONS):
+    for key in ("learning", *SECTIONS):
         if key in data and not isinstance(data[key], dict):
             raise UserError(f"config key {key} must be a [{key}] table")
     seed = data.get("seed", 0)
@@ -189,7 +188,7 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     name = data.get("name", "")
     if not isinstance(name, str):
         raise UserError(f"config key name = {name!r} must be a string")
-    sections = {k: _build_section(k, cls, data.get(k, {})) for k, cls in _SECTIONS.items()}
+    sections = {k: _build_section(k, cls, data.get(k, {})) for k, cls in SECTIONS.items()}
     evo_data = data.get("evolution", {})
     evo: EvolutionConfig = sections["evolution"]
     if "sync_ratio" in evo_data:
@@ -269,7 +268,7 @@ def load_config(path: Path, sets: list[str] | None = None, seed: int | None = No
     return config_from_dict(data)
 
 
-def _toml_value(v: Any) -> str:
+def toml_value(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, int):
@@ -279,16 +278,16 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")
 
 
 def to_toml(data: dict[str, Any]) -> str:
     """A TOML text for a dict of scalars and one level of tables (what configs are); None values
     (TOML has no null) are left out, so they read back as their defaults."""
-    lines = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, dict) and v is not None]
+    lines = [f"{k} = {toml_value(v)}" for k, v in data.items() if not isinstance(v, dict) and v is not None]
     for k, v in data.items():
         if isinstance(v, dict):
             lines.append(f"\n[{k}]")
-            lines.extend(f"{kk} = {_toml_value(vv)}" for kk, vv in v.items() if vv is not None)
+            lines.extend(f"{kk} = {toml_value(vv)}" for kk, vv in v.items() if vv is not None)
     return "\n".join(lines) + "\n"

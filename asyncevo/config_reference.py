@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from asyncevo.config import _SECTIONS, _toml_value
+from asyncevo.config import SECTIONS, toml_value
 from asyncevo.learning import NIPESConfig
 
 INTRO = """# Config reference
@@ -31,13 +31,13 @@ controller archive's entry for its body's wheels, leg joints and sensors, when t
 
 
 def _default(value: object) -> str:
-    return "none" if value is None else f"`{_toml_value(value)}`"
+    return "none" if value is None else f"`{toml_value(value)}`"
 
 
 def markdown() -> str:
     """The whole reference as Markdown."""
     out = [INTRO]
-    for name, cls in _SECTIONS.items():
+    for name, cls in SECTIONS.items():
         out.append(f"\n## [{name}]\n")
         out.append("| key | default | meaning |\n| --- | --- | --- |")
         for f in dataclasses.fields(cls):

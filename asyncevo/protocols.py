@@ -38,12 +38,14 @@ class Evaluator(Protocol):
 EvaluatorFactory = Callable[[], Evaluator]  # picklable, zero-argument: workers build their own
 
 
+@runtime_checkable
 class Handle(Protocol):
     """The future result of one submitted request: ``(result, cpu seconds)``, blocking until ready."""
 
     def result(self) -> tuple[EvalResult, float]: ...
 
 
+@runtime_checkable
 class Executor(Protocol):
     """Where requests really run. ``submit`` is called the moment a learner asks (a whole generation at
     once) and must not block; ``failures`` lists every failed attempt (the manifest records them)."""
@@ -76,6 +78,7 @@ class Score(Protocol):
     objective: float
 
 
+@runtime_checkable
 class Learner(Protocol):
     """A controller learner: ``ask()`` a generation (every candidate is then told once), ``tell`` each
     result; ``best_*`` describe the best evaluation so far (``best_id``: its candidate id, None before
@@ -98,6 +101,7 @@ class Learner(Protocol):
     def tell(self, candidate_id: int, result: EvalResult) -> None: ...
 
 
+@runtime_checkable
 class CostModel(Protocol):
     """``duration(eval_id, body, result, cpu_s)``: virtual seconds one evaluation holds a core.
     ``Settings``: the dataclass of its ``[cost]`` keys, ``from_settings`` builds the model from them;
@@ -108,6 +112,7 @@ class CostModel(Protocol):
     def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float: ...
 
 
+@runtime_checkable
 class DispatchOrder(Protocol):
     """The ready queue: waiting jobs (with ``t_ready`` and ``eval_id``) popped in this order's sequence.
     Built as ``cls(rng)`` on the run's dispatch stream."""

@@ -9,8 +9,8 @@ so every package can declare its own settings here without import circles.
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable
-from dataclasses import field
+from collections.abc import Callable, Iterable
+from dataclasses import field, fields, make_dataclass
 from typing import Any
 
 Check = Callable[[Any], "str | None"]
@@ -55,3 +55,20 @@ def between(lo: float, hi: float) -> Check:
 
 def positive(v: Any) -> str | None:
     return None if v > 0 else "must be > 0"
+
+
+def section(name: str, leading: list[tuple[str, str, Any]], owners: Iterable[type], namespace: dict[str, Any] | None = None,
+            module: str = __name__, doc: str = "") -> type:
+    """A frozen config-section dataclass: the ``leading`` fields ``(name, type, setting(...))``, then every
+    field of each settings dataclass in ``owners`` in order (a key two owners share is taken once), so
+    each key is declared once, by the part of the code it belongs to."""
+    spec: list[tuple[str, Any, Any]] = list(leading)
+    seen = {key for key, _, _ in spec}
+    for owner in owners:
+        for f in fields(owner):
+            if f.name not in seen:
+                seen.add(f.name)
+                spec.append((f.name, f.type, setting(f.default, f.metadata.get("check"), f.metadata.get("doc", ""))))
+    cls = make_dataclass(name, spec, frozen=True, namespace=namespace)
+    cls.__module__, cls.__doc__ = module, doc or cls.__doc__
+    return cls

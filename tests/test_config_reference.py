@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from asyncevo.config import _SECTIONS
+from asyncevo.config import SECTIONS
 from asyncevo.config_reference import markdown
 from asyncevo.learning import NIPESConfig
 
@@ -17,7 +17,7 @@ def test_every_key_is_in_the_reference_with_a_meaning():
     import dataclasses
 
     text = markdown()
-    for name, cls in _SECTIONS.items():
+    for name, cls in SECTIONS.items():
         for f in dataclasses.fields(cls):
             assert f"| {f.name} |" in text
             assert f.name == "sync_ratio" or f.metadata.get("doc"), f"{name}.{f.name} has no doc"

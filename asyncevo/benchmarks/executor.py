@@ -44,7 +44,8 @@ def _timed(executor, requests: list[EvalRequest]) -> tuple[float, list]:
     return time.perf_counter() - t0, results
 
 
-def _same(a, b) -> bool:
+def same_results(a: list, b: list) -> bool:
+    """Whether two result lists agree (fitness, moved, steps and trajectory, in order)."""
     return all(
         x.fitness == y.fitness and x.moved == y.moved and x.steps == y.steps and np.array_equal(x.trajectory, y.trajectory)
         for x, y in zip(a, b)
@@ -82,7 +83,7 @@ def run(quick: bool = False) -> dict[str, float]:
         pool.wait_ready()
         _timed(pool, requests[:2])  # warm the workers
         t_pool, r_pool = _timed(pool, requests)
-    if not _same(r_inline, r_pool):
+    if not same_results(r_inline, r_pool):
         raise RuntimeError("executor benchmark: process results differ from inline results")
     return {
         "speedup_2_workers": t_inline / t_pool,

@@ -9,7 +9,7 @@ import functools
 import os
 import time
 
-from asyncevo.benchmarks.executor import _same, bench_requests
+from asyncevo.benchmarks.executor import same_results, bench_requests
 from asyncevo.executors.process import ProcessExecutor
 from asyncevo.runner import make_evaluator
 
@@ -36,7 +36,7 @@ def run(quick: bool = False) -> dict[str, float]:
                 process_rate, process_results = _rate(pool, requests)
             with RayExecutor(factory, workers=workers) as rex:
                 ray_rate, ray_results = _rate(rex, requests)
-            if not _same(process_results, ray_results):
+            if not same_results(process_results, ray_results):
                 raise RuntimeError(f"ray benchmark: {name} results differ between ray and process")
             figures[f"{name}_process_evals_per_s"] = process_rate
             figures[f"{name}_ray_evals_per_s"] = ray_rate

@@ -18,7 +18,7 @@ import line here.
 
 from __future__ import annotations
 
-from dataclasses import fields, make_dataclass
+from dataclasses import fields
 from typing import Any
 
 from asyncevo.costs.registry import COST_MODELS
@@ -29,29 +29,17 @@ from asyncevo.costs.trace import TraceCost, read_trace_durations
 from asyncevo.errors import UserError
 from asyncevo.protocols import CostModel
 from asyncevo.seeding import SeedTree
-from asyncevo.settings import registered, setting
+from asyncevo.settings import registered, section, setting
 
 
-def _cost_config() -> type:
-    """The ``[cost]`` section: ``model`` and each registered model's settings (a key may be shared by
-    two models only with the same default)."""
-    spec: list[tuple[str, Any, Any]] = [
-        ("model", "str", setting("body", registered("asyncevo.costs", "COST_MODELS"),
-                                 "virtual duration of an evaluation (body: set-up + simulated seconds x a linear function of the body, fitted to PyBullet)")),
-    ]
-    seen: set[str] = {"model"}
-    for cls in COST_MODELS.values():
-        for f in fields(cls.Settings):
-            if f.name not in seen:
-                seen.add(f.name)
-                spec.append((f.name, f.type, setting(f.default, f.metadata.get("check"), f.metadata.get("doc", ""))))
-    cls = make_dataclass("CostConfig", spec, frozen=True)
-    cls.__module__ = __name__
-    cls.__doc__ = "The [cost] section: model, then every registered cost model's settings."
-    return cls
-
-
-CostConfig = _cost_config()
+CostConfig = section(
+    "CostConfig",
+    [("model", "str", setting("body", registered("asyncevo.costs", "COST_MODELS"),
+                              "virtual duration of an evaluation (body: set-up + simulated seconds x a linear function of the body, fitted to PyBullet)"))],
+    (cls.Settings for cls in COST_MODELS.values()),
+    module=__name__,
+    doc="The [cost] section: model, then every registered cost model's settings.",
+)
 
 
 def model_settings(cls: type, config: Any) -> Any:

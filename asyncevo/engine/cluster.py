@@ -16,8 +16,7 @@ from typing import Any
 
 import simpy
 
-from asyncevo.protocols import CostModel
-from asyncevo.engine.queue import DispatchOrder
+from asyncevo.protocols import CostModel, DispatchOrder
 from asyncevo.evaluators.protocol import EvalResult
 
 MIN_DURATION = 1e-9  # seconds: an evaluation always takes some virtual time (t_start < t_end)

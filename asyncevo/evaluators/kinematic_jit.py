@@ -25,7 +25,7 @@ from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_jit_math import act, clip, dot6, dot8, dot16, fmax, fmin, mod, resample, sincos32
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
-from asyncevo.task.arena import START_CLEARANCE, Arena, _offsets, load_arena
+from asyncevo.task.arena import START_CLEARANCE, Arena, start_offsets, load_arena
 from asyncevo.task.robot_io import (
     LEG_BASE_FREQUENCY,
     LEG_HALF,
@@ -315,7 +315,7 @@ def start_pose(arena: Arena, fp: tuple[float, float, float, float]) -> tuple[flo
     c, s = math.cos(arena.start_heading), math.sin(arena.start_heading)
     world = corners @ np.array([[c, s], [-s, c]])
     lo, hi = world.min(axis=0), world.max(axis=0)
-    all_off = _offsets()
+    all_off = start_offsets()
     m, h = START_CLEARANCE, arena.half
     for off in (all_off[:256], all_off[256:4096], all_off[4096:]):  # nearest first: the few nearest usually do
         x, y = arena.start_xy[0] + off[:, 0], arena.start_xy[1] + off[:, 1]

@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from asyncevo.settings import at_least, positive, setting
+
 N_TRAJECTORY_POINTS = 180
 
 
@@ -19,14 +21,15 @@ class TaskSettings:
     """The exploration task: arena name, simulated duration (s), control period (s), and the not-moved
     rule (the reference's ``M_NIPES::finish_eval``): a control step "moved" when it moved the body more
     than ``move_threshold`` metres in x, y or z; an evaluation whose first ``stop_if_still_after``
-    seconds hold at most ``still_moves`` moving control steps is stopped there and dropped."""
+    seconds hold at most ``still_moves`` moving control steps is stopped there and dropped. These are
+    also the ``[task]`` config keys (with ``evaluator``): each is declared here only."""
 
-    arena: str = "side_obstacles"
-    duration: float = 60.0
-    control_period: float = 0.1
-    stop_if_still_after: float = 10.0
-    move_threshold: float = 0.001  # metres: a control step that moves the body more than this in x, y or z "moved"
-    still_moves: int = 10  # at most this many moving control steps in the first stop_if_still_after s: dropped
+    arena: str = setting("side_obstacles", None, "arena name or path to an arena TOML")
+    duration: float = setting(60.0, positive, "simulated seconds per evaluation")
+    control_period: float = setting(0.1, positive, "seconds between controller updates")
+    stop_if_still_after: float = setting(10.0, at_least(0.0), "seconds after which a still robot is stopped")
+    move_threshold: float = setting(0.001, at_least(0.0), "metres a control step must move the body (in x, y or z) to count as moving")
+    still_moves: int = setting(10, at_least(0), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
 
 
 @dataclass(frozen=True, eq=False)

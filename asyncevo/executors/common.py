@@ -53,6 +53,19 @@ def batch_size_of(make_evaluator: EvaluatorFactory) -> int:
     return int(make_evaluator().batch_size)
 
 
+class ClosingContext:
+    """``with executor:`` closes it at the end (an executor defines ``close``)."""
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def __enter__(self) -> Any:  # the executor itself
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
 class FutureHandle:
     """The handle of request ``index`` of a chunk whose results a future will hold."""
 

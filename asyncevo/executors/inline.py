@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult
-from asyncevo.executors.common import ExecutorOptions, evaluate_group
+from asyncevo.executors.common import ClosingContext, ExecutorOptions, evaluate_group
 from asyncevo.protocols import EvaluatorFactory, Handle
 
 
@@ -44,7 +44,7 @@ class LazyHandle:
         return self._group.results()[self._index]
 
 
-class InlineExecutor:
+class InlineExecutor(ClosingContext):
     """Evaluates in this process when a virtual core takes the evaluation (see the module docstring)."""
 
     name = "inline"
@@ -90,9 +90,3 @@ class InlineExecutor:
 
     def close(self) -> None:
         self._waiting.clear()
-
-    def __enter__(self) -> "InlineExecutor":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

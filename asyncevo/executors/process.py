@@ -12,12 +12,19 @@ from typing import Any
 
 from asyncevo.errors import UserError
 from asyncevo.evaluators.protocol import EvalRequest
-from asyncevo.executors.common import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, ExecutorOptions, batch_size_of, submit_in_chunks
+from asyncevo.executors.common import (
+    DEFAULT_RETRIES,
+    DEFAULT_TIMEOUT_S,
+    ClosingContext,
+    ExecutorOptions,
+    batch_size_of,
+    submit_in_chunks,
+)
 from asyncevo.executors.worker_pool import WorkerPool
 from asyncevo.protocols import EvaluatorFactory, Handle
 
 
-class ProcessExecutor:
+class ProcessExecutor(ClosingContext):
     """A pool of ``workers`` local processes (spawned, so nothing leaks from the parent's state) that
     retries evaluations whose worker raised, died or exceeded ``timeout_s``."""
 
@@ -55,9 +62,3 @@ class ProcessExecutor:
 
     def close(self) -> None:
         self._pool.close()
-
-    def __enter__(self) -> "ProcessExecutor":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

@@ -26,6 +26,7 @@ from asyncevo.executors.common import (
     DEFAULT_TIMEOUT_S,
     Chunk,
     ChunkQueue,
+    ClosingContext,
     ExecutorOptions,
     batch_size_of,
     evaluate_group,
@@ -71,7 +72,7 @@ class _Evaluating:
         return os.getpid()
 
 
-class RayExecutor:
+class RayExecutor(ClosingContext):
     """``workers`` Ray actors (default: the cluster's CPUs) fed by a thread, with retries."""
 
     name = "ray"
@@ -183,9 +184,3 @@ class RayExecutor:
                 self.ray.kill(actor)
             except Exception:  # an actor already gone is fine at shutdown  # noqa: BLE001
                 pass
-
-    def __enter__(self) -> "RayExecutor":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

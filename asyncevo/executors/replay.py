@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult
+from asyncevo.executors.common import ClosingContext
 from asyncevo.protocols import Executor, Handle
 from asyncevo.record.checkpoint import RecordedEvaluation
 
@@ -40,7 +41,7 @@ class _Missing:
         raise ReplayMismatch(f"evaluation {self._eval_id} is not in the records")
 
 
-class ReplayExecutor:
+class ReplayExecutor(ClosingContext):
     """Recorded results by eval id; ``live`` (or None) computes the rest."""
 
     name = "replay"
@@ -83,9 +84,3 @@ class ReplayExecutor:
 
     def close(self) -> None:
         """Nothing to release: the live executor belongs to the caller."""
-
-    def __enter__(self) -> "ReplayExecutor":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

@@ -144,7 +144,7 @@ class Arena:
         c, s = math.cos(self.start_heading), math.sin(self.start_heading)
         world = corners @ np.array([[c, s], [-s, c]])
         lo, hi = world.min(axis=0), world.max(axis=0)
-        for offset in _offsets():  # nearest first: usually the first few are tried
+        for offset in start_offsets():  # nearest first: usually the first few are tried
             x, y = self.start_xy[0] + float(offset[0]), self.start_xy[1] + float(offset[1])
             if self.rect_clear(lo + (x, y), hi + (x, y), START_CLEARANCE):
                 return x, y, self.start_heading
@@ -152,7 +152,7 @@ class Arena:
 
 
 @lru_cache(maxsize=1)
-def _offsets() -> np.ndarray:
+def start_offsets() -> np.ndarray:
     """Offsets (metres, ``(N, 2)``) on a 5 mm grid within 0.5 m, nearest first (ties in a fixed order)."""
     k = np.arange(-100, 101)
     gx, gy = (a.ravel() for a in np.meshgrid(k, k, indexing="ij"))
