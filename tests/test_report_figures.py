@@ -101,3 +101,28 @@ def test_time_units_and_steps():
     x, y = step_xy(np.array([1.0, 2.0, 4.0]), np.array([5.0, 6.0, 7.0]), end=5.0)
     assert x.tolist() == [1.0, 2.0, 2.0, 4.0, 4.0, 5.0]
     assert y.tolist() == [5.0, 5.0, 6.0, 6.0, 7.0, 7.0]
+
+
+def evaluations_per_core_figure(view) -> ReportFigure:
+    """A figure added the way docs/architecture.md says: a function of the RunView."""
+    import plotly.graph_objects as go
+
+    from asyncevo.report.figures import base_layout
+
+    counts = view.evaluations.group_by("core").len().sort("core")
+    fig = go.Figure(go.Bar(x=counts["core"].to_list(), y=counts["len"].to_list()))
+    base_layout(fig, "Evaluations per virtual core", xaxis_title="core", yaxis_title="evaluations (count)")
+    return ReportFigure("per-core", fig, "How many evaluations each virtual core ran.")
+
+
+def test_a_new_run_figure_is_one_function_and_one_line(monkeypatch):
+    from asyncevo.report import run_report
+
+    parts = {k: list(v) for k, v in run_report.RUN_PARTS.items()}
+    parts["cluster"].append("test_report_figures:evaluations_per_core_figure")
+    monkeypatch.setattr(run_report, "RUN_PARTS", parts)
+    kind, runs, _ = classify([report_data().run_async])
+    cluster = next(s for s in run_sections(runs[0]) if s.key == "cluster")
+    added = cluster.items[-1]
+    assert isinstance(added, ReportFigure) and added.key == "per-core"
+    assert sum(added.fig.data[0].y) == runs[0].table("evaluations").height
