@@ -87,22 +87,16 @@ def test_show_robot_moving_draws_until_a_robot_moves(tmp_path: Path, capsys: pyt
 def test_show_recorded_robot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import polars as pl
 
-    from asyncevo.body import decode, genome_to_json, random_genome
-    from asyncevo.control.elman import n_params
-    from asyncevo.seeding import SeedTree
+    from engine_helpers import run_trivial, small_config
 
-    rng = SeedTree(9).rng("test", "recorded")
-    genome = random_genome(rng)
-    while not decode(genome).viable:
-        genome = random_genome(rng)
-    params = rng.uniform(-1, 1, n_params(*decode(genome).controller_shape)).tolist()
     run = tmp_path / "run"
-    run.mkdir()
-    pl.DataFrame({"robot_id": [4], "genome": [genome_to_json(genome)], "best_params": [params], "fitness": [0.1]}).write_parquet(
-        run / "robots.parquet")
+    run_trivial(small_config(stop={"robots": 4}), run)
+    robots = pl.read_parquet(run / "robots.parquet").filter(pl.col("best_params").is_not_null())
+    robot_id = int(robots["robot_id"][0])
+    missing = int(pl.read_parquet(run / "robots.parquet")["robot_id"].max()) + 1
     out = tmp_path / "r.png"
-    assert main(["show", "robot", "--run", str(run), "--robot", "4", "--out", str(out), "--size", "128"]) == 0
+    assert main(["show", "robot", "--run", str(run), "--robot", str(robot_id), "--out", str(out), "--size", "128"]) == 0
     assert read_png(out).shape == (128, 128, 3)
-    assert main(["show", "robot", "--run", str(run), "--robot", "5", "--out", str(out)]) == 2
+    assert main(["show", "robot", "--run", str(run), "--robot", str(missing), "--out", str(out)]) == 2
     assert "no such robot_id" in capsys.readouterr().err
     assert main(["show", "robot", "--run", str(run), "--out", str(out)]) == 2

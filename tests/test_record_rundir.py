@@ -20,6 +20,15 @@ def finished(tmp_path_factory):
     return out
 
 
+def copy_files(run, to):
+    """A copy of the run directory's files (not its segments)."""
+    to.mkdir()
+    for f in run.iterdir():
+        if f.is_file():
+            (to / f.name).write_bytes(f.read_bytes())
+    return to
+
+
 def test_a_finished_run_reads_through_rundir(finished):
     run = RunDir(finished)
     assert run.complete and run.require_complete() is run
@@ -33,22 +42,14 @@ def test_a_finished_run_reads_through_rundir(finished):
 
 
 def test_a_changed_config_is_refused(finished, tmp_path):
-    copy = tmp_path / "copy"
-    copy.mkdir()
-    for f in finished.iterdir():
-        if f.is_file():
-            (copy / f.name).write_bytes(f.read_bytes())
+    copy = copy_files(finished, tmp_path / "copy")
     (copy / "config.toml").write_text((finished / "config.toml").read_text() + "\n# edited\n")
     with pytest.raises(UserError, match="changed after the run started"):
         RunDir(copy).config
 
 
 def test_a_missing_or_foreign_table_gets_one_clear_error(finished, tmp_path):
-    copy = tmp_path / "copy"
-    copy.mkdir()
-    for f in finished.iterdir():
-        if f.is_file():
-            (copy / f.name).write_bytes(f.read_bytes())
+    copy = copy_files(finished, tmp_path / "copy")
     (copy / "pool.parquet").unlink()
     with pytest.raises(UserError, match="has no pool.parquet; is the run complete"):
         RunDir(copy).table("pool")
