@@ -31,7 +31,7 @@ from asyncevo.costs import CostConfig
 from asyncevo.errors import UserError
 from asyncevo.evolution.config import EvolutionConfig
 from asyncevo.evaluators.protocol import TaskSettings
-from asyncevo.settings import at_least, registered, section
+from asyncevo.settings import MAX_VIRTUAL_S, at_least, between, registered, section
 from asyncevo.settings import setting as _f  # short: every field below uses it
 
 
@@ -52,7 +52,7 @@ TaskConfig = section(
 
 @dataclass(frozen=True)
 class ClusterConfig:
-    cores: int = _f(8, at_least(1), "M: virtual cores")
+    cores: int = _f(8, between(1, 10**7), "M: virtual cores")
     dispatch: str = _f("fifo", registered("asyncevo.engine.queue", "DISPATCH_ORDERS"), "order in which ready evaluations take free cores")
 
 
@@ -60,7 +60,7 @@ class ClusterConfig:
 class StopConfig:
     robots: int = _f(100, at_least(0), "stop when this many robots entered the parents' pool (0 = no limit)")
     evaluations: int = _f(0, at_least(0), "stop after this many evaluations (0 = no limit)")
-    virtual_time: float = _f(0.0, at_least(0.0), "stop at this virtual time in seconds (0 = no limit)")
+    virtual_time: float = _f(0.0, between(0.0, MAX_VIRTUAL_S), "stop at this virtual time in seconds (0 = no limit)")
 
 
 def _learning_fields() -> dict[str, Any]:
@@ -110,16 +110,32 @@ SECTIONS = {
 }
 
 
-def _type_ok(value: Any, expected: type) -> bool:
+INT64_MAX = 2**63 - 1
+_KIND_NAMES = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
+
+
+def _type_problem(value: Any, expected: type, finite: bool = True) -> str | None:
+    """What is wrong with ``value`` as a value of type ``expected`` (None if nothing): the kind of
+    value, an integer past 64 bits, or (``finite``) an infinite or NaN number."""
     if expected is bool:
-        return isinstance(value, bool)
-    if expected is int:
-        return isinstance(value, int) and not isinstance(value, bool)
-    if expected is float:
-        return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if expected is str:
-        return isinstance(value, str)
-    return isinstance(value, expected)
+        ok = isinstance(value, bool)
+    elif expected is int:
+        ok = isinstance(value, int) and not isinstance(value, bool)
+        if ok and abs(value) > INT64_MAX:
+            return "is past the 64-bit integer range"
+    elif expected is float:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if ok and finite and not math.isfinite(value):
+            return "must be finite"
+    elif expected is str:
+        ok = isinstance(value, str)
+    else:
+        ok = isinstance(value, expected)
+    return None if ok else f"must be {_KIND_NAMES.get(expected, getattr(expected, '__name__', str(expected)))}"
+
+
+def _type_ok(value: Any, expected: type) -> bool:
+    return _type_problem(value, expected) is None
 
 
 _TYPES = {"int": int, "float": float, "str": str, "bool": bool}
@@ -133,8 +149,9 @@ def _build_section(name: str, cls: type, data: dict[str, Any]) -> Any:
             raise UserError(f"unknown config key {name}.{key}; known keys in [{name}]: {', '.join(known)}")
         f = known[key]
         expected = _TYPES.get(f.type, f.type) if isinstance(f.type, str) else f.type
-        if not _type_ok(value, expected):
-            raise UserError(f"config key {name}.{key} = {value!r} must be a {getattr(expected, '__name__', expected)}")
+        problem = _type_problem(value, expected)
+        if problem:
+            raise UserError(f"config key {name}.{key} = {value!r} {problem}")
         if expected is float:
             value = float(value)
         check = f.metadata.get("check")
@@ -161,8 +178,9 @@ def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
             )
         default = getattr(NIPESConfig(), key)
         expected = float if default is None or isinstance(default, float) else type(default)
-        if not _type_ok(value, expected):
-            raise UserError(f"config key learning.{key} = {value!r} must be a {expected.__name__}")
+        problem = _type_problem(value, expected, finite=False)  # NIPESConfig says which may be infinite
+        if problem:
+            raise UserError(f"config key learning.{key} = {value!r} {problem}")
         out[key] = float(value) if expected is float else value
     try:
         resolved = NIPESConfig(**out)
@@ -202,6 +220,9 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
             f"config key evolution.n_sync = {evo.n_sync} must be <= evolution.pool_size = {evo.pool_size} (N is at most P)"
         )
     sections["evolution"] = evo
+    task = sections["task"]
+    if task.control_period > task.duration:
+        raise UserError(f"config key task.control_period = {task.control_period} must be <= task.duration = {task.duration}")
     stop: StopConfig = sections["stop"]
     if stop.robots == 0 and stop.evaluations == 0 and stop.virtual_time == 0:
         raise UserError("config [stop] sets no limit; set stop.robots, stop.evaluations or stop.virtual_time")

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import functools
 import os
+import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,6 +26,7 @@ from asyncevo.executors import EvaluationFailed
 from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
 from asyncevo.errors import UserError
 from asyncevo.record import RunStore
+from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
 from asyncevo.record.checkpoint import load_checkpoint
 from asyncevo.record.store import CONFIG, MANIFEST
@@ -72,11 +75,13 @@ def evaluator_factory(config: RunConfig):
     return functools.partial(make_evaluator, config.task.evaluator)
 
 
-def _finish(store: RunStore, engine_run, progress: Any) -> dict[str, Any]:
+def _finish(store: RunStore, engine_run: Callable[[list], Any], progress: Any) -> dict[str, Any]:
+    """Run ``engine_run(failures)`` and finalize the store whatever happens: the status, the counts and
+    every failed evaluation attempt the executor logged (into ``failures``) reach the manifest."""
     status, counts = "failed", {}
     failures: list = []
     try:
-        outcome, failures = engine_run()
+        outcome = engine_run(failures)
         status, counts = outcome.status, outcome.counts
     except EvaluationFailed as exc:
         raise UserError(
@@ -91,6 +96,49 @@ def _finish(store: RunStore, engine_run, progress: Any) -> dict[str, Any]:
     return counts
 
 
+def _writable(out: Path) -> None:
+    """A UserError unless ``out`` can be created (or is a directory) and written: tried with a file in
+    its nearest existing ancestor, which is then removed (nothing is left behind)."""
+    out = out.absolute()
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: it exists and is not a directory; choose another --out")
+    ancestor = out
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise UserError(f"--out {out}: {ancestor} is a file, not a directory; choose another --out")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".asyncevo-probe-", dir=ancestor)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UserError(f"--out {out}: cannot write in {ancestor} ({exc.strerror}); choose another --out") from None
+
+
+def check_before_start(config: RunConfig, out: Path) -> None:
+    """Every input a run reads besides its config, checked before anything is created: the arena,
+    a cost trace, an injected-fault spec, and that ``out`` can be written. One UserError each."""
+    from asyncevo.task.arena import load_arena
+
+    try:
+        load_arena(config.task.arena)
+    except ValueError as exc:
+        raise UserError(f"task.arena = {config.task.arena!r}: {exc}") from None
+    if config.cost.model == "trace":
+        from asyncevo.costs import read_trace_durations
+
+        if not Path(config.cost.trace).is_file():
+            raise UserError(f"cost.trace = {config.cost.trace!r}: no such file")
+        if read_trace_durations(Path(config.cost.trace)).size == 0:
+            raise UserError(f"cost.trace = {config.cost.trace!r}: the trace holds no evaluation")
+    faults = os.environ.get("ASYNCEVO_INJECT_FAULTS")
+    if faults:
+        from asyncevo.evaluators.faults import parse_faults
+
+        parse_faults(faults)
+    _writable(out)
+
+
 def run(
     config: RunConfig,
     out: str | Path,
@@ -103,16 +151,22 @@ def run(
     table before a segment (a checkpoint) is written.
 
     ``out`` new or empty: a new run. ``out`` holding a run of the same resolved config: that run is
-    resumed (or, if complete, left as it is). Any other run there: a UserError, nothing touched."""
+    resumed (or, if complete, left as it is). Any other run there: a UserError, nothing touched.
+    The run directory has one writer: while this runs, another ``run`` or ``resume`` of it is refused."""
     out = Path(out)
+    check_before_start(config, out)
+    with RunLock(out):
+        return _run_locked(config, out, executor, workers, progress, flush_rows)
+
+
+def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", workers: int | None, progress: Any,
+                flush_rows: int | None) -> dict[str, Any]:
     text = to_toml(config.to_dict())
     if (out / MANIFEST).exists():
         recorded = (out / CONFIG).read_text(encoding="utf-8") if (out / CONFIG).exists() else ""
         if recorded != text:
             raise UserError(f"output directory {out} already holds another run; choose another --out")
-        return resume(out, executor=executor, workers=workers, progress=progress, flush_rows=flush_rows)
-    if config.cost.model == "trace" and not Path(config.cost.trace).is_file():
-        raise UserError(f"cost.trace = {config.cost.trace!r}: no such file")
+        return _resume_locked(out, executor, workers, progress, flush_rows)
     spec = _spec(executor, workers)
     store = RunStore(out, flush_rows=flush_rows)
     store.create(
@@ -122,9 +176,12 @@ def run(
         extra={"executor": spec.kind, "workers": spec.workers or 0},
     )
 
-    def go():
+    def go(failures: list) -> Any:
         with spec.make(config) as ex:
-            return Engine(config, ex, store=store, progress=progress).run(), list(ex.failures)
+            try:
+                return Engine(config, ex, store=store, progress=progress).run()
+            finally:
+                failures.extend(ex.failures)
 
     return _finish(store, go, progress)
 
@@ -132,6 +189,21 @@ def run(
 def load_run_config(run_dir: Path) -> RunConfig:
     """The resolved config of a run directory, checked against the manifest's hash."""
     return RunDir(run_dir).config
+
+
+def _check_complete(recorded: RunDir) -> dict[str, Any]:
+    """A complete run is left as it is, unless its tables disagree with its manifest: then they are
+    written again from the segments (the checkpoint), or, if those disagree too, a UserError."""
+    counts = dict(recorded.manifest.get("counts", {}), already_complete=True)
+    problems = recorded.count_mismatches()
+    if not problems:
+        return counts
+    RunStore(recorded.path).consolidate()
+    still = RunDir(recorded.path).count_mismatches()
+    if still:
+        raise UserError(f"{recorded.path} is marked complete but {still[0]}, and its segments cannot restore it; the run directory is damaged")
+    counts["repaired"] = problems
+    return counts
 
 
 def resume(
@@ -142,18 +214,26 @@ def resume(
     flush_rows: int | None = None,
 ) -> dict[str, Any]:
     """Finish an interrupted run: replay its recorded evaluations (no physics), then go on live.
-    A complete run is left as it is. Returns the counts."""
+    A complete run is left as it is. Returns the counts. Refused while another process writes it."""
+    run_dir = Path(run_dir)
+    RunDir(run_dir)  # a clear error for what is not a run directory, before any lock file is made
+    with RunLock(run_dir):
+        return _resume_locked(run_dir, executor, workers, progress, flush_rows)
+
+
+def _resume_locked(run_dir: Path, executor: "str | ExecutorSpec", workers: int | None, progress: Any,
+                   flush_rows: int | None) -> dict[str, Any]:
     recorded = RunDir(run_dir)
     run_dir = recorded.path
     if recorded.complete:
-        return dict(recorded.manifest.get("counts", {}), already_complete=True)
+        return _check_complete(recorded)
     config = recorded.config
     checkpoint = load_checkpoint(run_dir)
     store = RunStore(run_dir, flush_rows=flush_rows)
     store.reopen(set(checkpoint.evaluations))
     spec = _spec(executor, workers)
 
-    def go():
+    def go(failures: list) -> Any:
         with spec.make(config) as live:
             replay = ReplayExecutor(checkpoint.evaluations, live)
 
@@ -163,9 +243,11 @@ def resume(
 
             try:
                 engine = Engine(config, replay, store=store, progress=progress, trajectory_source=recompute_trajectory)
-                return engine.run(), list(live.failures)
+                return engine.run()
             except ReplayMismatch as exc:
                 raise UserError(f"cannot resume {run_dir}: its records do not match its config ({exc})") from None
+            finally:
+                failures.extend(live.failures)
 
     counts = _finish(store, go, progress)
     counts["replayed"] = len(checkpoint.evaluations)

@@ -48,13 +48,29 @@ def at_least(lo: float) -> Check:
 
 def between(lo: float, hi: float) -> Check:
     def check(v: Any) -> str | None:
-        return None if lo <= v <= hi else f"must be between {lo} and {hi}"
+        return None if lo <= v <= hi else f"must be between {lo:g} and {hi:g}"
 
     return check
 
 
 def positive(v: Any) -> str | None:
     return None if v > 0 else "must be > 0"
+
+
+def above(lo: float, hi: float) -> Check:
+    """``lo < v <= hi``."""
+
+    def check(v: Any) -> str | None:
+        return None if lo < v <= hi else f"must be > {lo:g} and <= {hi:g}"
+
+    return check
+
+
+# upper bounds of time settings (seconds): far past any study, and finite, so that no virtual clock
+# can overflow into inf
+MAX_SIM_S = 86_400.0  # simulated seconds of one evaluation (a day)
+MAX_EVAL_S = 86_400.0  # virtual seconds one evaluation may occupy a core
+MAX_VIRTUAL_S = 1e10  # virtual seconds of a whole run (over 300 years)
 
 
 def section(name: str, leading: list[tuple[str, str, Any]], owners: Iterable[type], namespace: dict[str, Any] | None = None,

@@ -100,6 +100,9 @@ class Sweep:
             seeds = data.get("seeds", [1])
             if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
                 raise UserError(f"sweep {path}: seeds must be a non-empty list of non-negative integers")
+        for table in ("grid", "set", "variants"):
+            if table in data and not isinstance(data[table], dict):
+                raise UserError(f"sweep {path}: {table} must be a table ([{table}] with key = value lines)")
         grid = data.get("grid", {})
         for key, values in grid.items():
             if not isinstance(values, list) or not values:
@@ -125,6 +128,11 @@ class Sweep:
         """Every run of the sweep, validated (a bad grid value is a UserError naming the point)."""
         keys = list(self.grid)
         variants = self.variants or {"": {}}
+        for where, keys_of in (("grid", list(self.grid)), ("set", list(self.sets)),
+                               *((f"variants.{name}", list(o)) for name, o in self.variants.items())):
+            if "seed" in keys_of:
+                raise UserError(f"sweep: seed in [{where}] would label runs with seeds they do not use; "
+                                "give the replicate seeds as seeds = [...] or replicates = N instead")
         out = []
         for variant, overrides in variants.items():
             for combo in itertools.product(*(self.grid[k] for k in keys)):

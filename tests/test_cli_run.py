@@ -35,9 +35,9 @@ def test_run_makes_a_complete_run_directory(tmp_path, capsys):
     [
         (["--set", "evolution.bogus=1"], "unknown config key evolution.bogus"),
         (["--set", "evolution.n_sync=30", "--set", "evolution.pool_size=25"], "n_sync = 30 must be <="),
-        (["--set", "cluster.cores=0"], "cluster.cores = 0 must be >= 1"),
+        (["--set", "cluster.cores=0"], "cluster.cores = 0 must be between 1 and 1e+07"),
         (["--set", "learning.budget=-3"], "budget"),
-        (["--set", "cluster.cores=lots"], "cluster.cores = 'lots' must be a int"),
+        (["--set", "cluster.cores=lots"], "cluster.cores = 'lots' must be an integer"),
         (["--seed", "-4"], "--seed -4"),
         (["--workers", "0"], "--workers 0"),
     ],
@@ -72,4 +72,4 @@ def test_errors_have_no_traceback_in_a_real_process(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "asyncevo", "run", str(bad), "--quiet"], capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
-    assert proc.stderr.strip() == "asyncevo run: error: config key cluster.cores = -2 must be >= 1"
+    assert proc.stderr.strip() == "asyncevo run: error: config key cluster.cores = -2 must be between 1 and 1e+07"

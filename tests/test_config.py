@@ -20,8 +20,8 @@ def test_defaults_resolve_and_round_trip_through_toml():
     [
         ({"evolution": {"poolsize": 3}}, "unknown config key evolution.poolsize"),
         ({"bogus": 1}, "unknown config key bogus"),
-        ({"cluster": {"cores": 0}}, "cluster.cores = 0 must be >= 1"),
-        ({"cluster": {"cores": "many"}}, "cluster.cores = 'many' must be a int"),
+        ({"cluster": {"cores": 0}}, "cluster.cores = 0 must be between 1 and 1e+07"),
+        ({"cluster": {"cores": "many"}}, "cluster.cores = 'many' must be an integer"),
         ({"evolution": {"pool_size": 5, "n_sync": 6}}, "n_sync = 6 must be <= evolution.pool_size = 5"),
         ({"evolution": {"removal": "youngest"}}, "must be one of oldest, worst"),
         ({"task": {"evaluator": "mujoco"}}, "task.evaluator = 'mujoco' must be one of"),
@@ -33,7 +33,7 @@ def test_defaults_resolve_and_round_trip_through_toml():
         ({"cluster": "big"}, "must be a [cluster] table"),
         ({"seed": -1}, "seed = -1"),
         ({"cost": {"model": "trace"}}, "needs cost.trace"),
-        ({"evolution": {"pool_size": True}}, "must be a int"),
+        ({"evolution": {"pool_size": True}}, "must be an integer"),
     ],
 )
 def test_bad_values_give_one_line_errors(data, message):

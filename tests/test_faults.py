@@ -73,3 +73,40 @@ def test_a_request_failing_every_retry_stops_the_run_resumably(tmp_path):
     subprocess.run(args[:-1] + [str(tmp_path / "clean")], check=True, capture_output=True)
     for table in ("evaluations", "robots", "pool", "trajectories"):
         assert pl.read_parquet(tmp_path / "clean" / f"{table}.parquet").equals(pl.read_parquet(tmp_path / "r" / f"{table}.parquet"))
+
+
+def test_the_give_up_path_records_its_failures_in_the_manifest(tmp_path):
+    """The failures of a run that gave up reach the manifest, and a clean resume keeps them."""
+    args = [sys.executable, "-m", "asyncevo", "run", str(ROOT / "scenarios" / "quickstart.toml"), "--set", "task.evaluator=trivial",
+            "--set", "stop.robots=10", "--set", "learning.budget=20", "--quiet", "--workers", "2", "--retries", "1", "--out", str(tmp_path / "r")]
+    env = dict(os.environ, ASYNCEVO_INJECT_FAULTS="50:always", ASYNCEVO_FAULT_DIR=str(tmp_path))
+    assert subprocess.run(args, capture_output=True, text=True, env=env).returncode == 2
+    failures = json.loads((tmp_path / "r" / "manifest.json").read_text())["failures"]
+    assert [f["eval_ids"] for f in failures] == [[50], [50]] and all("permanent fault" in f["reason"] for f in failures)
+    subprocess.run([sys.executable, "-m", "asyncevo", "resume", str(tmp_path / "r"), "--quiet"], check=True, capture_output=True)
+    manifest = json.loads((tmp_path / "r" / "manifest.json").read_text())
+    assert manifest["status"] == "complete" and manifest["failures"] == failures
+
+
+def test_the_inline_executor_retries_and_gives_up_like_the_pool(tmp_path):
+    clean = run_engine(InlineExecutor(TrivialEvaluator))
+    ex = InlineExecutor(functools.partial(FaultyEvaluator, TrivialEvaluator, tmp_path, {3: "raise", 40: "raise"}), retries=1)
+    assert run_engine(ex).counts == clean.counts
+    assert [f["eval_ids"] for f in ex.failures] == [[3], [40]]
+    from asyncevo.executors import EvaluationFailed
+
+    always = InlineExecutor(functools.partial(FaultyEvaluator, TrivialEvaluator, tmp_path, {7: "always"}), retries=2)
+    with pytest.raises(EvaluationFailed, match=r"evaluation\(s\) \[7\] failed 3 time\(s\)"):
+        run_engine(always)
+    assert len(always.failures) == 3
+
+
+def test_cli_inline_gives_up_in_one_line_and_resumably(tmp_path):
+    args = [sys.executable, "-m", "asyncevo", "run", str(ROOT / "scenarios" / "quickstart.toml"), "--set", "task.evaluator=trivial",
+            "--set", "stop.robots=10", "--set", "learning.budget=20", "--quiet", "--executor", "inline", "--out", str(tmp_path / "r")]
+    env = dict(os.environ, ASYNCEVO_INJECT_FAULTS="50:always", ASYNCEVO_FAULT_DIR=str(tmp_path))
+    proc = subprocess.run(args, capture_output=True, text=True, env=env)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert "failed 3 time(s)" in proc.stderr and "asyncevo resume" in proc.stderr
+    assert subprocess.run([sys.executable, "-m", "asyncevo", "resume", str(tmp_path / "r"), "--quiet", "--executor", "inline"],
+                          capture_output=True).returncode == 0

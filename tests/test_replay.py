@@ -124,7 +124,7 @@ def test_import_times_analyses_a_trace_and_fits_a_cost_model(tmp_path, capsys):
     [
         ("eval,id,start_us,end_us\n0,0,0,100\n1,0,50,200\n", "at the same time"),
         ("eval,id,start_us\n0,0,0\n", "lacks column(s) end_us"),
-        ("eval,id,start_us,end_us\n0,0,zero,100\n", "non-integer"),
+        ("eval,id,start_us,end_us\n0,0,zero,100\n", "line 2: start_us = 'zero' is not an integer"),
         ("\x00\x01garbage\xff", ""),
         ("eval,id,start_us,end_us\n0,0,100,50\n", "end before they start"),
     ],

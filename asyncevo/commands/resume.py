@@ -20,6 +20,8 @@ def run(args: argparse.Namespace) -> int:
 
     counts = resume(args.run_dir, executor=executor_spec(args), progress=None if args.quiet else ProgressLine("resume: "))
     if counts.get("already_complete"):
+        for problem in counts.get("repaired", []):
+            print(f"{args.run_dir}: {problem}; rewritten from its segments")
         print(f"{args.run_dir} is already complete; nothing to do")
         return 0
     dropped = counts.get("dropped_segments") or []

@@ -36,6 +36,8 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--flush-rows {args.flush_rows}: must be at least 1")
     counts = run_study(config, out, executor=spec, progress=progress, flush_rows=args.flush_rows)
     if counts.get("already_complete"):
+        for problem in counts.get("repaired", []):
+            print(f"{out}: {problem}; rewritten from its segments")
         print(f"{out} already holds this run, complete; nothing to do")
         return 0
     print(

@@ -17,7 +17,7 @@ import numpy as np
 from asyncevo.costs.registry import COST_MODELS
 from asyncevo.evaluators.protocol import EvalResult
 from asyncevo.seeding import SeedTree
-from asyncevo.settings import at_least, setting
+from asyncevo.settings import MAX_EVAL_S, between, setting
 
 BODY_ORGANS = ("leg", "wheel", "caster", "sensor")  # the organs whose counts the body model uses
 BODY_FEATURES = tuple(f"n_{organ}s" for organ in BODY_ORGANS)  # their BodyPlan counts
@@ -27,12 +27,12 @@ BODY_FEATURES = tuple(f"n_{organ}s" for organ in BODY_ORGANS)  # their BodyPlan 
 class BodyCostSettings:
     # defaults: `asyncevo bench cost` on the reference 2-core machine, quiet, at commit f9e964d
     # (r2_holdout 0.91, median_rel_error_holdout 0.039; see asyncevo/benchmarks/cost.py)
-    body_setup_s: float = setting(0.027, at_least(0.0), "body: seconds of set-up per evaluation (connect, build, settle)")
-    body_s_per_sim_s: float = setting(0.00029, at_least(0.0), "body: virtual seconds per simulated second, before the organs below")
-    body_s_per_sim_s_per_leg: float = setting(0.00047, None, "body: added virtual seconds per simulated second per leg")
-    body_s_per_sim_s_per_wheel: float = setting(0.00019, None, "body: added virtual seconds per simulated second per wheel")
-    body_s_per_sim_s_per_caster: float = setting(0.000053, None, "body: added virtual seconds per simulated second per caster")
-    body_s_per_sim_s_per_sensor: float = setting(0.000059, None, "body: added virtual seconds per simulated second per proximity sensor")
+    body_setup_s: float = setting(0.027, between(0.0, MAX_EVAL_S), "body: seconds of set-up per evaluation (connect, build, settle)")
+    body_s_per_sim_s: float = setting(0.00029, between(0.0, 100.0), "body: virtual seconds per simulated second, before the organs below")
+    body_s_per_sim_s_per_leg: float = setting(0.00047, between(-100.0, 100.0), "body: added virtual seconds per simulated second per leg")
+    body_s_per_sim_s_per_wheel: float = setting(0.00019, between(-100.0, 100.0), "body: added virtual seconds per simulated second per wheel")
+    body_s_per_sim_s_per_caster: float = setting(0.000053, between(-100.0, 100.0), "body: added virtual seconds per simulated second per caster")
+    body_s_per_sim_s_per_sensor: float = setting(0.000059, between(-100.0, 100.0), "body: added virtual seconds per simulated second per proximity sensor")
 
     def per_organ(self) -> tuple[float, ...]:
         """The per-organ rates in :data:`BODY_ORGANS` order (virtual s per simulated s per organ)."""

@@ -21,14 +21,14 @@ import numpy as np
 from asyncevo.costs.registry import COST_MODELS
 from asyncevo.evaluators.protocol import EvalResult
 from asyncevo.seeding import SeedTree
-from asyncevo.settings import at_least, positive, setting
+from asyncevo.settings import MAX_EVAL_S, above, between, setting
 
 
 @dataclass(frozen=True)
 class SimTimeSettings:
     # defaults: `asyncevo bench pybullet` (calibrated_setup_s, calibrated_s_per_sim_s) on the reference 2-core machine
-    setup_s: float = setting(0.04, at_least(0.0), "sim_time: seconds of set-up per evaluation (connect, build, settle)")
-    s_per_sim_s: float = setting(0.0043, at_least(0.0), "sim_time: virtual seconds per simulated second (calibrated by the pybullet bench)")
+    setup_s: float = setting(0.04, between(0.0, MAX_EVAL_S), "sim_time: seconds of set-up per evaluation (connect, build, settle)")
+    s_per_sim_s: float = setting(0.0043, between(0.0, 100.0), "sim_time: virtual seconds per simulated second (calibrated by the pybullet bench)")
 
 
 @COST_MODELS.register("sim_time")
@@ -49,8 +49,8 @@ class SimTimeCost:
 
 @dataclass(frozen=True)
 class LognormalSettings:
-    mean_s: float = setting(0.8, positive, "lognormal: mean duration in seconds")
-    sigma: float = setting(0.3, at_least(0.0), "lognormal: sigma of the underlying normal")
+    mean_s: float = setting(0.8, above(0.0, MAX_EVAL_S), "lognormal: mean duration in seconds")
+    sigma: float = setting(0.3, between(0.0, 5.0), "lognormal: sigma of the underlying normal")
 
 
 @COST_MODELS.register("lognormal")
@@ -83,7 +83,7 @@ class LognormalCost:
 
 @dataclass(frozen=True)
 class FixedSettings:
-    duration_s: float = setting(0.8, positive, "fixed: seconds per evaluation")
+    duration_s: float = setting(0.8, above(0.0, MAX_EVAL_S), "fixed: seconds per evaluation")
 
 
 @COST_MODELS.register("fixed")

@@ -6,7 +6,9 @@ evaluation ids in ``faults``, which fail on their *first* attempt only (a marker
 
 - ``"raise"``: raises RuntimeError;
 - ``"kill"``: the worker process kills itself with SIGKILL (as a segfaulting physics engine would);
-- ``"hang"``: sleeps for an hour (the per-evaluation real-time limit must catch it).
+- ``"hang"``: sleeps for an hour (the per-evaluation real-time limit must catch it);
+- ``"wait"``: touches ``waiting-ID`` in ``marker_dir``, waits (at most ``WAIT_LIMIT_S``) until a file
+  ``release`` appears there, then evaluates normally: a test holds a run at a known point this way, without timing.
 
 From the command line: ``ASYNCEVO_INJECT_FAULTS="12:raise,40:kill,77:hang"`` and
 ``ASYNCEVO_FAULT_DIR=/some/dir`` make every evaluator of ``asyncevo run`` such a wrapper.
@@ -24,7 +26,8 @@ from typing import Any
 from asyncevo.errors import UserError
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult
 
-FAULT_KINDS = ("raise", "kill", "hang", "always")
+FAULT_KINDS = ("raise", "kill", "hang", "always", "wait")
+WAIT_LIMIT_S = 300.0  # real seconds a "wait" fault waits for its release file at most
 
 
 def parse_faults(text: str) -> dict[int, str]:
@@ -58,9 +61,15 @@ class FaultyEvaluator:
 
     def evaluate(self, request: EvalRequest) -> EvalResult:
         kind = self.faults.get(request.eval_id)
+        if kind == "wait":
+            (self.marker_dir / f"waiting-{request.eval_id}").touch()  # the test sees the run is held here
+            release, waited = self.marker_dir / "release", 0.0
+            while not release.exists() and waited < WAIT_LIMIT_S:
+                time.sleep(0.02)
+                waited += 0.02
         if kind == "always":
             raise RuntimeError(f"injected permanent fault in evaluation {request.eval_id}")
-        if kind is not None and self._first_attempt(request.eval_id):
+        if kind in ("raise", "kill", "hang") and self._first_attempt(request.eval_id):
             if kind == "raise":
                 raise RuntimeError(f"injected fault in evaluation {request.eval_id}")
             if kind == "kill":

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from asyncevo.settings import at_least, positive, setting
+from asyncevo.settings import MAX_SIM_S, above, between, setting
 
 N_TRAJECTORY_POINTS = 180
 
@@ -25,11 +25,11 @@ class TaskSettings:
     also the ``[task]`` config keys (with ``evaluator``): each is declared here only."""
 
     arena: str = setting("side_obstacles", None, "arena name or path to an arena TOML")
-    duration: float = setting(60.0, positive, "simulated seconds per evaluation")
-    control_period: float = setting(0.1, positive, "seconds between controller updates")
-    stop_if_still_after: float = setting(10.0, at_least(0.0), "seconds after which a still robot is stopped")
-    move_threshold: float = setting(0.001, at_least(0.0), "metres a control step must move the body (in x, y or z) to count as moving")
-    still_moves: int = setting(10, at_least(0), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
+    duration: float = setting(60.0, above(0.0, MAX_SIM_S), "simulated seconds per evaluation")
+    control_period: float = setting(0.1, above(0.0, 60.0), "seconds between controller updates (at most the duration)")
+    stop_if_still_after: float = setting(10.0, between(0.0, MAX_SIM_S), "seconds after which a still robot is stopped")
+    move_threshold: float = setting(0.001, between(0.0, 1.0), "metres a control step must move the body (in x, y or z) to count as moving")
+    still_moves: int = setting(10, between(0, 10**9), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
 
 
 @dataclass(frozen=True, eq=False)

@@ -82,6 +82,11 @@ class EvaluationFailed(RuntimeError):
     """A request failed every attempt; the message lists the eval ids and the reasons."""
 
 
+def gave_up(eval_ids: list[int], reasons: list[str]) -> EvaluationFailed:
+    """The error of requests that failed every attempt, with every reason."""
+    return EvaluationFailed(f"evaluation(s) {eval_ids} failed {len(reasons)} time(s): {'; '.join(reasons)}")
+
+
 @dataclass
 class Chunk:
     """Requests evaluated together by one worker, the future of their results and their attempts."""
@@ -120,7 +125,7 @@ class ChunkQueue:
         chunk.reasons.append(reason)
         self.failures.append({"eval_ids": ids, "attempt": chunk.attempts, "reason": reason})
         if chunk.attempts > self.retries:
-            chunk.future.set_exception(EvaluationFailed(f"evaluation(s) {ids} failed {chunk.attempts} time(s): {'; '.join(chunk.reasons)}"))
+            chunk.future.set_exception(gave_up(ids, chunk.reasons))
             return
         with self.lock:
             self.pending.appendleft(chunk)

@@ -1,7 +1,11 @@
 """The inline executor: evaluations computed in this process, lazily, when a virtual core takes one.
 
 A batching evaluator (``batch_size > 1``) computes the needed group together with other pending groups,
-up to ``batch_size`` requests, so its numpy batches span many learners.
+up to ``batch_size`` requests, so its numpy batches span many learners. An evaluation that raises is
+retried as in the process pool (a failed batch is retried group by group, each at most ``1 + retries``
+times); one that fails every attempt makes its handles raise
+:class:`~asyncevo.executors.common.EvaluationFailed`, and every attempt is logged in ``failures``. (A
+crash or a hang of the evaluator itself takes this process with it: use ``process`` for those.)
 """
 
 from __future__ import annotations
@@ -9,27 +13,34 @@ from __future__ import annotations
 from typing import Any
 
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult
-from asyncevo.executors.common import ClosingContext, ExecutorOptions, evaluate_group
+from asyncevo.executors.common import DEFAULT_RETRIES, ClosingContext, EvaluationFailed, ExecutorOptions, evaluate_group, gave_up
 from asyncevo.protocols import EvaluatorFactory, Handle
 
 
 class _LazyGroup:
     """Requests computed together the first time one of their handles is asked for its result."""
 
-    __slots__ = ("_owner", "requests", "_results")
+    __slots__ = ("_owner", "requests", "_results", "_error")
 
     def __init__(self, owner: "InlineExecutor", requests: list[EvalRequest]) -> None:
         self._owner, self.requests = owner, requests
         self._results: list[tuple[EvalResult, float]] | None = None
+        self._error: EvaluationFailed | None = None
 
     def results(self) -> list[tuple[EvalResult, float]]:
-        if self._results is None:
+        if self._results is None and self._error is None:
             self._owner.compute(self)
+        if self._error is not None:
+            raise self._error
         assert self._results is not None
         return self._results
 
-    def set(self, results: list[tuple[EvalResult, float]]) -> None:
-        self._results, self.requests = results, []
+    def set(self, results: "list[tuple[EvalResult, float]] | EvaluationFailed") -> None:
+        if isinstance(results, EvaluationFailed):
+            self._error = results
+        else:
+            self._results = results
+        self.requests = [] if self._error is None else self.requests
 
 
 class LazyHandle:
@@ -51,10 +62,11 @@ class InlineExecutor(ClosingContext):
 
     @classmethod
     def from_options(cls, make_evaluator: EvaluatorFactory, options: ExecutorOptions) -> "InlineExecutor":
-        return cls(make_evaluator)
+        return cls(make_evaluator, retries=options.retries)
 
-    def __init__(self, make_evaluator: EvaluatorFactory) -> None:
+    def __init__(self, make_evaluator: EvaluatorFactory, retries: int = DEFAULT_RETRIES) -> None:
         self.evaluator = make_evaluator()
+        self.retries = retries
         self.batch_size = int(self.evaluator.batch_size)
         self.workers = 1
         self.failures: list[dict[str, Any]] = []
@@ -81,12 +93,30 @@ class InlineExecutor(ClosingContext):
                 taken.append(key)
                 size += len(group.requests)
             groups.extend(self._waiting.pop(key) for key in taken)
-        results = evaluate_group(self.evaluator, [r for g in groups for r in g.requests])
+        if len(groups) == 1:
+            needed.set(self._attempts(needed.requests, self.retries + 1))
+            return
+        results = self._attempts([r for g in groups for r in g.requests], 1)
+        if isinstance(results, EvaluationFailed):  # a failed batch: each group on its own, with retries
+            for group in groups:
+                group.set(self._attempts(group.requests, self.retries + 1))
+            return
         start = 0
         for group in groups:
             size = len(group.requests)
             group.set(results[start : start + size])
             start += size
+
+    def _attempts(self, requests: list[EvalRequest], attempts: int) -> "list[tuple[EvalResult, float]] | EvaluationFailed":
+        """The requests' results, trying at most ``attempts`` times; every failure is logged."""
+        ids, reasons = [r.eval_id for r in requests], []
+        for attempt in range(1, attempts + 1):
+            try:
+                return evaluate_group(self.evaluator, requests)
+            except Exception as exc:  # logged and retried; the last failure reaches the run as one line
+                reasons.append(f"{type(exc).__name__}: {exc}")
+                self.failures.append({"eval_ids": ids, "attempt": attempt, "reason": reasons[-1]})
+        return gave_up(ids, reasons)
 
     def close(self) -> None:
         self._waiting.clear()

@@ -15,6 +15,7 @@ from typing import Any
 import polars as pl
 
 from asyncevo.errors import UserError
+from asyncevo.record.lock import writer_of
 from asyncevo.record.schema import CONSOLIDATED
 from asyncevo.record.store import CONFIG, MANIFEST, read_manifest
 
@@ -53,8 +54,29 @@ class RunDir:
     def require_complete(self) -> "RunDir":
         """This run directory, if its run is complete; else a UserError saying how to finish it."""
         if not self.complete:
+            writer = writer_of(self.path)
+            if writer is not None:
+                raise UserError(f"{self.path} is still being written by process {writer or '?'} (status {self.status!r}); "
+                                "its records are incomplete: read it once the run has finished")
             raise UserError(f"{self.path} is not a complete run (status {self.status!r}); finish it first with: asyncevo resume {self.path}")
         return self
+
+    def count_mismatches(self) -> list[str]:
+        """Where the consolidated tables disagree with the manifest's counts (a truncated or replaced
+        table), as 'table: rows, manifest: n' strings; empty when they agree."""
+        counts = self.manifest.get("counts", {})
+        expected = {"evaluations": counts.get("evaluations"), "robots": counts.get("robots_born")}
+        out = []
+        for table, n in expected.items():
+            if n is None:
+                continue
+            try:
+                rows = pl.scan_parquet(self.path / f"{table}.parquet").select(pl.len()).collect().item()
+            except (pl.exceptions.PolarsError, OSError):
+                rows = None
+            if rows != n:
+                out.append(f"{table}.parquet holds {'no readable table' if rows is None else f'{rows} rows'}, the manifest counts {n}")
+        return out
 
     @cached_property
     def config_text(self) -> str:

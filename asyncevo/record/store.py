@@ -170,6 +170,13 @@ class RunStore:
     def finalize(self, status: str, counts: dict[str, Any]) -> None:
         """Flush, consolidate every table into ``<table>.parquet`` and mark the run ``status``."""
         self.flush()
+        self.consolidate()
+        self.manifest["status"] = status
+        self.manifest["counts"] = counts
+        self.write_manifest()
+
+    def consolidate(self) -> None:
+        """Write every ``<table>.parquet`` from the segments (atomically, one table at a time)."""
         frames = {t: read_segments(self.dir, t) for t in TABLES}
         evals = frames["evaluations"].join(frames["scores"], on="eval_id", how="left")
         robots = frames["robots"].join(frames["removals"], on="robot_id", how="left")
@@ -184,9 +191,6 @@ class RunStore:
             tmp = self.dir / f"{table}.parquet.tmp"
             frame.write_parquet(tmp, statistics=False)
             os.replace(tmp, self.dir / f"{table}.parquet")
-        self.manifest["status"] = status
-        self.manifest["counts"] = counts
-        self.write_manifest()
 
 
 def read_segments(run_dir: Path, table: str) -> pl.DataFrame:

@@ -179,8 +179,13 @@ def _load_cached(key: str) -> Arena:
     if key in known_arenas():
         text = (resources.files("asyncevo.task") / "arenas" / f"{key}.toml").read_text()
         source = f"packaged arena {key}"
+    elif path.is_dir():
+        raise ValueError(f"arena file {key} is a directory; give an arena .toml file")
     elif path.is_file():
-        text = path.read_text()
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ValueError(f"arena file {key} cannot be read as text ({type(exc).__name__})") from None
         source = str(path)
     elif key.endswith(".toml") or "/" in key:
         raise ValueError(f"arena file {key} does not exist")
@@ -189,7 +194,11 @@ def _load_cached(key: str) -> Arena:
             f"unknown arena {key!r}: known arenas are {', '.join(known_arenas())}; "
             "a path to your own arena TOML file works too"
         )
-    return arena_from_dict(tomllib.loads(text), source)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{source} is not valid TOML ({exc})") from None
+    return arena_from_dict(data, source)
 
 
 def arena_from_dict(data: dict, source: str = "arena") -> Arena:

@@ -1,0 +1,117 @@
+"""One writer per run directory: a second writer is refused at once, readers say the run is going, and
+a killed writer leaves no stale lock. The first run is held at a known evaluation by the fault
+injector's ``wait`` fault (no timing involved)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import polars as pl
+import pytest
+
+from asyncevo.record.lock import RunLock, writer_of
+
+CONFIG = """seed = 5
+[evolution]
+pool_size = 8
+n_sync = 1
+[learning]
+pop_size = 6
+budget = 30
+[task]
+evaluator = "trivial"
+[cluster]
+cores = 4
+[cost]
+model = "lognormal"
+[stop]
+robots = 40
+"""
+TABLES = ("evaluations", "robots", "pool", "trajectories", "unfinished")
+HOLD_AT = 300  # the evaluation the first writer waits at
+
+
+def cli(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "asyncevo", *args], capture_output=True, text=True, env=env, timeout=600)
+
+
+def start_held(tmp_path: Path, out: Path) -> tuple[subprocess.Popen, Path]:
+    """A run held at evaluation HOLD_AT until ``faults/release`` exists."""
+    faults = tmp_path / "faults"
+    faults.mkdir(exist_ok=True)
+    env = dict(os.environ, ASYNCEVO_INJECT_FAULTS=f"{HOLD_AT}:wait", ASYNCEVO_FAULT_DIR=str(faults))
+    proc = subprocess.Popen([sys.executable, "-m", "asyncevo", "run", str(tmp_path / "cfg.toml"), "--out", str(out), "--quiet",
+                             "--no-report", "--executor", "inline"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 300  # a generous bound against a hung test, not a timing check
+    while not (faults / f"waiting-{HOLD_AT}").exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the held run never reached its wait point"
+        time.sleep(0.05)
+    return proc, faults
+
+
+@pytest.fixture
+def setup(tmp_path):
+    (tmp_path / "cfg.toml").write_text(CONFIG)
+    reference = tmp_path / "reference"
+    assert cli("run", str(tmp_path / "cfg.toml"), "--out", str(reference), "--quiet", "--no-report", "--executor", "inline").returncode == 0
+    return tmp_path, reference
+
+
+def same_tables(a: Path, b: Path) -> bool:
+    return all(pl.read_parquet(a / f"{t}.parquet").equals(pl.read_parquet(b / f"{t}.parquet")) for t in TABLES)
+
+
+@pytest.mark.slow
+def test_a_second_writer_is_refused_while_the_first_finishes_unharmed(setup):
+    tmp_path, reference = setup
+    out = tmp_path / "run"
+    first, faults = start_held(tmp_path, out)
+    try:
+        assert writer_of(out) == first.pid
+        for attempt in (("resume", str(out)), ("run", str(tmp_path / "cfg.toml"), "--out", str(out), "--quiet", "--no-report")):
+            second = cli(*attempt)
+            assert second.returncode == 2
+            assert second.stderr.strip().splitlines() == [f"asyncevo {attempt[0]}: error: {out} is being written by process {first.pid}; wait or stop it"]
+        report = cli("report", str(out))
+        assert report.returncode == 2 and f"is still being written by process {first.pid}" in report.stderr
+        assert first.poll() is None  # refused while the first was going
+    finally:
+        (faults / "release").touch()
+        first.communicate(timeout=600)
+    assert first.returncode == 0
+    assert writer_of(out) is None
+    assert same_tables(out, reference)
+
+
+@pytest.mark.slow
+def test_a_killed_writer_leaves_no_lock(setup):
+    tmp_path, reference = setup
+    out = tmp_path / "run"
+    first, _ = start_held(tmp_path, out)
+    first.send_signal(signal.SIGKILL)
+    first.wait()
+    assert writer_of(out) is None
+    with RunLock(out):  # at once, no stale lock
+        pass
+    resumed = cli("resume", str(out), "--quiet", "--executor", "inline")
+    assert resumed.returncode == 0, resumed.stderr
+    assert same_tables(out, reference)
+
+
+def test_the_lock_is_exclusive_and_names_its_holder(tmp_path):
+    from asyncevo.errors import UserError
+
+    run = tmp_path / "r"
+    with RunLock(run):
+        assert writer_of(run) == os.getpid()
+        with pytest.raises(UserError, match=f"{run} is being written by process {os.getpid()}; wait or stop it"):
+            RunLock(run).acquire()
+        assert not run.exists()  # the lock lives next to the run directory, not in it
+    assert writer_of(run) is None
+    RunLock(run).acquire().release()
