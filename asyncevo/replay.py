@@ -1,8 +1,6 @@
-"""Replaying recorded runs: verification of determinism, re-timing on other clusters, external traces.
+"""Replaying recorded runs: re-timing on other clusters, external traces (verification:
+:mod:`asyncevo.verify`).
 
-- :func:`verify` re-runs a run from its config with every evaluation's result taken from its records
-  and checks that every record comes out the same, plus each record's own consistency (fitness agrees
-  with the visited tiles, durations agree with the cost model, nothing overlaps on a core).
 - :func:`retime_run` re-times the run's evaluation dependency graph on other core counts / dispatch
   orders (see :mod:`asyncevo.engine.retime`).
 - :func:`import_times` analyses an external ``eval,id,start_us,end_us`` trace (``id``: the worker) and
@@ -12,123 +10,17 @@
 from __future__ import annotations
 
 import math
-import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import polars as pl
 
-from asyncevo.body import decode, genome_from_json
-from asyncevo.config import to_toml
-from asyncevo.engine import Engine
-from asyncevo.costs import cost_model, is_deterministic
-from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
 from asyncevo.engine.retime import Schedule, WorkGraph, retime
-from asyncevo.report.utilisation import utilisation_over_time
 from asyncevo.errors import UserError
-from asyncevo.evaluators.protocol import EvalResult
-from asyncevo.record import RunStore
 from asyncevo.record.rundir import RunDir
-from asyncevo.record.checkpoint import recorded_from_frame
-from asyncevo.record.schema import unpack_descriptor
-from asyncevo.seeding import SeedTree
+from asyncevo.report.utilisation import utilisation_over_time
 from asyncevo.trace import read_times_csv
-
-COMPARED = ("evaluations", "robots", "pool", "trajectories", "unfinished")
-
-
-@dataclass
-class VerifyReport:
-    ok: bool
-    checked: dict[str, int] = field(default_factory=dict)  # table -> rows compared
-    problems: list[str] = field(default_factory=list)
-
-
-def _first_difference(table: str, recorded: pl.DataFrame, replayed: pl.DataFrame) -> str:
-    if recorded.columns != replayed.columns:
-        return f"{table}: columns differ ({recorded.columns} vs {replayed.columns})"
-    if recorded.height != replayed.height:
-        return f"{table}: {recorded.height} recorded rows, {replayed.height} on replay"
-    for col in recorded.columns:
-        a, b = recorded[col], replayed[col]
-        same = (a == b) | (a.is_null() & b.is_null())
-        if a.dtype.is_float():
-            same = same | (a.is_nan() & b.is_nan())
-        same = same.fill_null(False)
-        if not same.all():
-            i = int(np.flatnonzero(~same.to_numpy())[0])
-            return f"{table}: row {i}, column {col}: recorded {a[i]!r}, replay gives {b[i]!r}"
-    return f"{table}: rows differ"
-
-
-def _self_consistency(run_dir: Path, config, evaluations: pl.DataFrame, robots: pl.DataFrame) -> list[str]:
-    problems = []
-    visited = np.array([unpack_descriptor(v).sum() for v in evaluations["descriptor"].to_list()], dtype=float)
-    bad = np.flatnonzero(np.abs(visited / 64.0 - evaluations["fitness"].to_numpy()) > 1e-12)
-    if bad.size:
-        problems.append(f"evaluations: eval {evaluations['eval_id'][int(bad[0])]} has fitness {evaluations['fitness'][int(bad[0])]} but visited {int(visited[bad[0]])} tiles ({bad.size} such rows)")
-    # the not-moved rule: a dropped evaluation stopped at stop_if_still_after, the others ran the whole task
-    task = config.task
-    if task.duration > task.stop_if_still_after:
-        expected_time = np.where(evaluations["moved"].to_numpy(), task.duration, task.stop_if_still_after)
-        bad = np.flatnonzero(np.abs(evaluations["sim_time"].to_numpy() - expected_time) > 1e-6)
-        if bad.size:
-            row = evaluations.row(int(bad[0]), named=True)
-            problems.append(f"evaluations: eval {row['eval_id']} has moved={row['moved']} but ran {row['sim_time']:.6g} simulated s "
-                            f"({bad.size} such rows)")
-    if is_deterministic(config.cost.model):
-        cost = cost_model(config.cost, SeedTree(config.seed))
-        genomes = dict(robots.select("robot_id", "genome").iter_rows())
-        bodies: dict[int, object] = {}
-        for row in evaluations.select("eval_id", "robot_id", "t_start", "t_end", "sim_time", "fitness", "moved", "steps").iter_rows(named=True):
-            rid = row["robot_id"]
-            if rid not in bodies:
-                bodies[rid] = decode(genome_from_json(genomes[rid])) if rid in genomes else None
-            result = EvalResult(row["fitness"], None, None, row["moved"], row["sim_time"], row["steps"])  # type: ignore[arg-type]
-            expected = max(cost.duration(row["eval_id"], bodies[rid], result, 0.0), 1e-9)
-            if abs((row["t_end"] - row["t_start"]) - expected) > 1e-9 * max(1.0, expected):
-                problems.append(f"evaluations: eval {row['eval_id']} took {row['t_end'] - row['t_start']:.6g} s, the cost model gives {expected:.6g} s")
-                break
-    return problems
-
-
-def verify(run_dir: str | Path) -> VerifyReport:
-    """Re-run ``run_dir`` with results from its records; compare every record."""
-    run = RunDir(run_dir).require_complete()
-    run_dir, config = run.path, run.config
-    recorded = {t: run.table(t) for t in COMPARED}
-    report = VerifyReport(ok=True)
-    report.problems += _self_consistency(run_dir, config, recorded["evaluations"], recorded["robots"])
-    results = recorded_from_frame(pl.concat([recorded["evaluations"].select(recorded["unfinished"].columns), recorded["unfinished"]]))
-    trajectories = {
-        rid: frame.sort("point").select("x", "y").to_numpy()
-        for (rid,), frame in recorded["trajectories"].group_by("robot_id")
-    }
-
-    def trajectory_of(robot, request):
-        if robot.robot_id not in trajectories:
-            raise ReplayMismatch(f"robot {robot.robot_id} has no recorded trajectory")
-        return trajectories[robot.robot_id]
-
-    with tempfile.TemporaryDirectory(prefix="asyncevo-verify-") as tmp:
-        out = Path(tmp) / "replay"
-        store = RunStore(out, flush_rows=10**9, flush_seconds=math.inf)
-        store.create(to_toml(config.to_dict()), seed=config.seed, deterministic=True)
-        try:
-            outcome = Engine(config, ReplayExecutor(results), store=store, trajectory_source=trajectory_of).run()
-        except ReplayMismatch as exc:
-            report.problems.append(f"replay diverged from the records: {exc}")
-            report.ok = False
-            return report
-        store.finalize(outcome.status, outcome.counts)
-        for table in COMPARED:
-            replayed = pl.read_parquet(out / f"{table}.parquet")
-            report.checked[table] = recorded[table].height
-            if not recorded[table].equals(replayed):
-                report.problems.append(_first_difference(table, recorded[table], replayed))
-    report.ok = not report.problems
-    return report
 
 
 def work_graph(run_dir: str | Path) -> tuple[WorkGraph, dict]:

@@ -10,7 +10,8 @@ import polars as pl
 import pytest
 
 from asyncevo.cli import main
-from asyncevo.replay import import_times, retime_run, verify
+from asyncevo.replay import import_times, retime_run
+from asyncevo.verify import verify
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = [str(ROOT / "scenarios" / "quickstart.toml"), "--set", "task.evaluator=trivial", "--set", "learning.budget=30", "--executor", "inline", "--quiet"]
@@ -141,3 +142,51 @@ def test_replay_needs_a_complete_run(tmp_path, capsys):
     assert main(["replay", str(tmp_path), "--verify"]) == 2
     assert "not a run directory" in capsys.readouterr().err
     assert main(["replay", "--verify"]) == 2
+
+
+def _tamper(frame: pl.DataFrame, eval_id: int) -> pl.DataFrame:
+    """One more visited tile and the fitness that goes with it: a change every record check accepts."""
+    row = frame.filter(pl.col("eval_id") == eval_id).row(0, named=True)
+    free = next(b for b in range(64) if not (row["descriptor"] >> b) & 1)
+    return frame.with_columns(
+        pl.when(pl.col("eval_id") == eval_id).then(pl.col("descriptor") | (1 << free)).otherwise(pl.col("descriptor")).alias("descriptor"),
+        pl.when(pl.col("eval_id") == eval_id).then(pl.col("fitness") + 1 / 64).otherwise(pl.col("fitness")).alias("fitness"),
+    )
+
+
+def test_verify_catches_a_consistent_change_to_a_dropped_evaluation(tmp_path, async_run, capsys):
+    import shutil
+
+    ev = pl.read_parquet(async_run / "evaluations.parquet")
+    dropped = ev.filter(~pl.col("moved"))
+    assert dropped.height > 0
+    eid = int(dropped["eval_id"][dropped.height // 2])
+    run = tmp_path / "tampered"
+    shutil.copytree(async_run, run)
+    _tamper(ev, eid).write_parquet(run / "evaluations.parquet")
+    report = verify(run, recompute=0)  # the table alone changed: the segments give it away
+    assert not report.ok and any(p.startswith("segments disagree with the table: evaluations") for p in report.problems)
+    for segment in sorted((run / "segments").glob("evaluations-*.parquet")):
+        frame = pl.read_parquet(segment)
+        if eid in frame["eval_id"].to_list():
+            _tamper(frame, eid).write_parquet(segment)
+    report = verify(run, recompute=0)  # table and segments changed alike: the segments agree now
+    assert report.recomputed == 0 and report.not_recomputed == ev.height
+    assert not any(p.startswith("segments") for p in report.problems)  # (the learner may still tell, if the change moved its ranking)
+    report = verify(run, recompute=None)  # evaluating it again always tells
+    assert not report.ok and report.recomputed == ev.height and report.recomputed_dropped == dropped.height
+    fitness = ev.filter(pl.col("eval_id") == eid)["fitness"][0]
+    assert f"evaluations: eval {eid} recorded fitness = {fitness + 1 / 64!r}, evaluating it again gives {fitness!r}" in report.problems
+    assert main(["replay", str(async_run), "--verify", "--recompute", "all"]) == 0
+    out = capsys.readouterr().out
+    assert f"{ev.height} results evaluated again and identical ({dropped.height} of them dropped evaluations); 0 results" in out
+
+
+def test_the_default_sample_takes_dropped_evaluations_first():
+    from asyncevo.verify import recompute_sample
+
+    frame = pl.DataFrame({"eval_id": list(range(100)), "moved": [i % 10 != 0 for i in range(100)]})
+    sample = recompute_sample(frame, 20)  # half of it: the 10 dropped ones
+    assert len(sample) == 20 and {i for i in sample if i % 10 == 0} == set(range(0, 100, 10))
+    assert len({i for i in recompute_sample(frame, 16) if i % 10 == 0}) == 8  # at most half
+    assert recompute_sample(frame, None) == set(range(100)) and recompute_sample(frame, 0) == set()

@@ -18,6 +18,8 @@ from asyncevo.errors import UserError
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", type=Path, nargs="?", metavar="RUN", help="a complete run directory")
     p.add_argument("--verify", action="store_true", help="re-run from the config with results from the records; check every record")
+    p.add_argument("--recompute", default="32", metavar="N|all",
+                   help="with --verify: evaluate this many recorded results again (dropped ones first), or all (default 32)")
     p.add_argument("--cores", type=int, nargs="+", metavar="M", help="re-time the run's work on these core counts")
     p.add_argument("--dispatch", choices=tuple(DISPATCH_ORDERS), default=None, help="dispatch order for re-timing (default: the run's)")
     p.add_argument("--import-times", type=Path, metavar="FILE.csv", help="analyse a trace eval,id,start_us,end_us (id = worker)")
@@ -37,13 +39,25 @@ def run(args: argparse.Namespace) -> int:
     return _retime(args)
 
 
-def _verify(args: argparse.Namespace) -> int:
-    from asyncevo.replay import verify
+def _recompute(text: str) -> int | None:
+    if text.strip().lower() == "all":
+        return None
+    if not text.strip().isdigit():
+        raise UserError(f"--recompute {text}: give a number of evaluations (0 or more) or all")
+    return int(text)
 
-    report = verify(args.run_dir)
+
+def _verify(args: argparse.Namespace) -> int:
+    from asyncevo.verify import verify
+
+    report = verify(args.run_dir, recompute=_recompute(args.recompute))
     rows = ", ".join(f"{n} {t}" for t, n in report.checked.items())
     if report.ok:
-        print(f"verified: {args.run_dir} replays to identical records ({rows})")
+        print(f"verified: {args.run_dir} replays to identical records ({rows}); its segments ({report.segments} rows) "
+              f"consolidate to its tables; every record is self-consistent")
+        print(f"  {report.recomputed} results evaluated again and identical ({report.recomputed_dropped} of them dropped evaluations); "
+              f"{report.not_recomputed} results checked for consistency only, not recomputed"
+              + (" (--recompute all evaluates every one)" if report.not_recomputed else ""))
         return 0
     print(f"NOT verified: {args.run_dir} does not replay to its records:")
     for problem in report.problems:

@@ -177,20 +177,23 @@ class RunStore:
 
     def consolidate(self) -> None:
         """Write every ``<table>.parquet`` from the segments (atomically, one table at a time)."""
-        frames = {t: read_segments(self.dir, t) for t in TABLES}
-        evals = frames["evaluations"].join(frames["scores"], on="eval_id", how="left")
-        robots = frames["robots"].join(frames["removals"], on="robot_id", how="left")
-        out = {
-            "evaluations": evals,
-            "robots": robots,
-            "pool": frames["pool"],
-            "trajectories": frames["trajectories"],
-            "unfinished": frames["unfinished"],
-        }
-        for table, frame in out.items():
+        for table, frame in consolidated_frames(self.dir).items():
             tmp = self.dir / f"{table}.parquet.tmp"
             frame.write_parquet(tmp, statistics=False)
             os.replace(tmp, self.dir / f"{table}.parquet")
+
+
+def consolidated_frames(run_dir: Path) -> dict[str, pl.DataFrame]:
+    """The consolidated tables as the segments make them: evaluations with their scores, robots with
+    their removal times (``record/schema.py``'s ``CONSOLIDATED``)."""
+    frames = {t: read_segments(run_dir, t) for t in TABLES}
+    return {
+        "evaluations": frames["evaluations"].join(frames["scores"], on="eval_id", how="left"),
+        "robots": frames["robots"].join(frames["removals"], on="robot_id", how="left"),
+        "pool": frames["pool"],
+        "trajectories": frames["trajectories"],
+        "unfinished": frames["unfinished"],
+    }
 
 
 def read_segments(run_dir: Path, table: str) -> pl.DataFrame:
