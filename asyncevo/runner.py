@@ -26,6 +26,7 @@ from asyncevo.executors import EvaluationFailed
 from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
 from asyncevo.errors import UserError
 from asyncevo.record import RunStore
+from asyncevo.record.store import consolidated_frames
 from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
 from asyncevo.record.checkpoint import load_checkpoint
@@ -198,10 +199,11 @@ def _check_complete(recorded: RunDir) -> dict[str, Any]:
     problems = recorded.count_mismatches()
     if not problems:
         return counts
-    RunStore(recorded.path).consolidate()
-    still = RunDir(recorded.path).count_mismatches()
-    if still:
-        raise UserError(f"{recorded.path} is marked complete but {still[0]}, and its segments cannot restore it; the run directory is damaged")
+    frames = consolidated_frames(recorded.path)
+    if recorded.count_mismatches(frames):
+        raise UserError(f"{recorded.path} is marked complete but {problems[0]}, and its segments cannot restore it "
+                        "(nothing was changed); the run directory is damaged")
+    RunStore(recorded.path).consolidate(frames)
     counts["repaired"] = problems
     return counts
 

@@ -97,6 +97,25 @@ def test_resume_of_a_complete_run_does_nothing(tmp_path, reference):
     assert {p.name: p.read_bytes() for p in ref.iterdir() if p.is_file()} == before
 
 
+def test_resume_of_a_complete_run_with_a_truncated_table_repairs_it_from_the_segments(tmp_path, reference):
+    import shutil
+
+    ref, _ = reference
+    run = tmp_path / "run"
+    shutil.copytree(ref, run)
+    evaluations = pl.read_parquet(run / "evaluations.parquet")
+    evaluations.head(evaluations.height // 2).write_parquet(run / "evaluations.parquet")
+    proc = cli("resume", str(run), "--executor", "inline")
+    assert f"evaluations.parquet holds {evaluations.height // 2} rows, the manifest counts {evaluations.height}; rewritten from its segments" in proc.stdout
+    same_records(run, ref)
+    for segment in (run / "segments").glob("evaluations-*.parquet"):  # and with the checkpoint gone too: damaged, said so
+        segment.unlink()
+    evaluations.head(3).write_parquet(run / "evaluations.parquet")
+    proc = cli("resume", str(run), "--executor", "inline", check=False)
+    assert proc.returncode == 2 and "is marked complete but evaluations.parquet holds 3 rows" in proc.stderr and "damaged" in proc.stderr
+    assert pl.read_parquet(run / "evaluations.parquet").equals(evaluations.head(3))  # nothing overwritten
+
+
 def test_resume_of_a_non_run_is_a_one_line_error(tmp_path):
     proc = cli("resume", str(tmp_path), check=False)
     assert proc.returncode == 2 and "not a run directory" in proc.stderr and "Traceback" not in proc.stderr

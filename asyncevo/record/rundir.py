@@ -61,9 +61,9 @@ class RunDir:
             raise UserError(f"{self.path} is not a complete run (status {self.status!r}); finish it first with: asyncevo resume {self.path}")
         return self
 
-    def count_mismatches(self) -> list[str]:
-        """Where the consolidated tables disagree with the manifest's counts (a truncated or replaced
-        table), as 'table: rows, manifest: n' strings; empty when they agree."""
+    def count_mismatches(self, frames: dict[str, pl.DataFrame] | None = None) -> list[str]:
+        """Where the consolidated tables (or ``frames``, tables made from the segments) disagree with the
+        manifest's counts (a truncated or replaced table), one sentence each; empty when they agree."""
         counts = self.manifest.get("counts", {})
         expected = {"evaluations": counts.get("evaluations"), "robots": counts.get("robots_born")}
         out = []
@@ -71,7 +71,8 @@ class RunDir:
             if n is None:
                 continue
             try:
-                rows = pl.scan_parquet(self.path / f"{table}.parquet").select(pl.len()).collect().item()
+                rows = frames[table].height if frames is not None else (
+                    pl.scan_parquet(self.path / f"{table}.parquet").select(pl.len()).collect().item())
             except (pl.exceptions.PolarsError, OSError):
                 rows = None
             if rows != n:

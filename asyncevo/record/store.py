@@ -175,9 +175,10 @@ class RunStore:
         self.manifest["counts"] = counts
         self.write_manifest()
 
-    def consolidate(self) -> None:
-        """Write every ``<table>.parquet`` from the segments (atomically, one table at a time)."""
-        for table, frame in consolidated_frames(self.dir).items():
+    def consolidate(self, frames: dict[str, pl.DataFrame] | None = None) -> None:
+        """Write every ``<table>.parquet`` from the segments, or from ``frames`` already made from them
+        (atomically, one table at a time)."""
+        for table, frame in (frames or consolidated_frames(self.dir)).items():
             tmp = self.dir / f"{table}.parquet.tmp"
             frame.write_parquet(tmp, statistics=False)
             os.replace(tmp, self.dir / f"{table}.parquet")

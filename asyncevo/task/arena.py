@@ -224,5 +224,7 @@ def arena_from_dict(data: dict, source: str = "arena") -> Arena:
             start_xy=(float(start["x"]), float(start["y"])),
             start_heading=math.radians(float(start.get("heading_deg", 0.0))),
         )
-    except (KeyError, IndexError, TypeError) as exc:
-        raise ValueError(f"{source}: malformed arena table ({type(exc).__name__}: {exc})") from exc
+    except KeyError as exc:
+        raise ValueError(f"{source}: the arena needs the key {exc.args[0]!r} (name, start.x, start.y; obstacles need x, y, height)") from None
+    except (IndexError, TypeError, ValueError) as exc:
+        raise ValueError(f"{source}: malformed arena table ({type(exc).__name__}: {exc})") from None
