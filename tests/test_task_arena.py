@@ -61,7 +61,7 @@ def test_user_toml_file(tmp_path: Path) -> None:
         ('name = "x"\n[start]\nx = 0.6\ny = -0.6\n[[obstacles]]\nx = [0.5, 1.2]\ny = [0, 0.5]\nheight = 0.1\n', "outside"),
         ('name = "x"\n[start]\nx = 0.7\ny = 0.0\n[[obstacles]]\nx = [0.5, 1.0]\ny = [-0.5, 0.5]\nheight = 0.1\n', "start"),
         ('name = "x"\ncolour = "red"\n[start]\nx = 0\ny = 0\n', "unknown keys"),
-        ('name = "x"\n', "malformed"),
+        ('name = "x"\n', "needs the key 'start'"),
     ],
 )
 def test_bad_arena_files_fail_loudly(tmp_path: Path, body: str, fragment: str) -> None:
