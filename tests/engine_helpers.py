@@ -52,3 +52,23 @@ def run_trivial(config, out: Path | None, executor: str = "inline", workers: int
 
 def tables(run_dir: Path) -> dict[str, pl.DataFrame]:
     return {t: pl.read_parquet(run_dir / f"{t}.parquet") for t in TABLES}
+
+
+def trivial_toml(robots: int) -> str:
+    """A small scenario on the trivial evaluator (NIP-ES learners, a virtual cluster of 4 cores)."""
+    return f"""seed = 1
+[evolution]
+pool_size = 8
+n_sync = 1
+[learning]
+pop_size = 6
+budget = 12
+[task]
+evaluator = "trivial"
+[cluster]
+cores = 4
+[cost]
+model = "lognormal"
+[stop]
+robots = {robots}
+"""

@@ -12,23 +12,9 @@ from pathlib import Path
 import pytest
 
 from asyncevo.cli import main
+from engine_helpers import trivial_toml
 
-GOOD = """seed = 1
-[evolution]
-pool_size = 8
-n_sync = 1
-[learning]
-pop_size = 6
-budget = 12
-[task]
-evaluator = "trivial"
-[cluster]
-cores = 4
-[cost]
-model = "lognormal"
-[stop]
-robots = 10
-"""
+GOOD = trivial_toml(10)
 RUN = ["run", "{ws}/good.toml", "--quiet", "--no-report", "--executor", "inline"]
 NEW = ["--out", "{ws}/new"]
 

@@ -15,23 +15,9 @@ import polars as pl
 import pytest
 
 from asyncevo.record.lock import RunLock, writer_of
+from engine_helpers import trivial_toml
 
-CONFIG = """seed = 5
-[evolution]
-pool_size = 8
-n_sync = 1
-[learning]
-pop_size = 6
-budget = 30
-[task]
-evaluator = "trivial"
-[cluster]
-cores = 4
-[cost]
-model = "lognormal"
-[stop]
-robots = 40
-"""
+CONFIG = trivial_toml(40).replace("budget = 12", "budget = 30").replace("seed = 1", "seed = 5")
 TABLES = ("evaluations", "robots", "pool", "trajectories", "unfinished")
 HOLD_AT = 300  # the evaluation the first writer waits at
 
