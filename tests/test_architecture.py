@@ -94,6 +94,12 @@ def test_the_engine_is_the_only_simpy_importer():
     assert users and all(m.startswith("asyncevo.engine.") for m in users), users
 
 
+# Functions allowed past 80 lines, each with the measured reason (see its docstring).
+LONG_FUNCTIONS = {
+    "asyncevo.evaluators.kinematic_jit._run_member": "the compiled control loop: split into per-step functions it ran 20-25 % slower",
+}
+
+
 @pytest.mark.parametrize("module", sorted(MODULES))
 def test_modules_and_functions_stay_small(module):
     source = MODULES[module].read_text(encoding="utf-8")
@@ -101,4 +107,12 @@ def test_modules_and_functions_stay_small(module):
     for node in ast.walk(ast.parse(source)):
         if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
             length = node.end_lineno - node.lineno + 1
-            assert length <= 80, f"{module}.{node.name} has {length} lines"
+            assert length <= 80 or f"{module}.{node.name}" in LONG_FUNCTIONS, f"{module}.{node.name} has {length} lines"
+
+
+def test_every_allowed_long_function_still_needs_its_exception():
+    for qualified in LONG_FUNCTIONS:
+        module, _, name = qualified.rpartition(".")
+        tree = ast.parse(MODULES[module].read_text(encoding="utf-8"))
+        lengths = [n.end_lineno - n.lineno + 1 for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and n.name == name]
+        assert lengths and max(lengths) > 80, f"{qualified} is gone or short now: drop it from LONG_FUNCTIONS"

@@ -116,153 +116,133 @@ def _leg_tips(cmd, legs, n_l, tips):
 
 
 @njit(cache=True, error_model="numpy")
-def _sense(pose, rays, obs, ray_below, half, noise_k, inputs):
-    """The proximity sensors' readings at ``pose`` into ``inputs`` (kinematic.ray_distances,
-    robot_io.sensor_reading; ``noise_k``: this control step's noise, one value per sensor)."""
-    sin, cos = sincos32(pose[2])
-    for s in range(rays.shape[0]):
-        rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
-        ox = pose[0] + cos * rox - sin * roy
-        oy = pose[1] + sin * rox + cos * roy
-        dx = cos * rdx - sin * rdy
-        dy = sin * rdx + cos * rdy
-        inv_x, inv_y = 1.0 / dx, 1.0 / dy
-        best = fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
-        for o in range(obs.shape[0]):
-            t1, t2 = (obs[o, 0] - ox) * inv_x, (obs[o, 1] - ox) * inv_x
-            t3, t4 = (obs[o, 2] - oy) * inv_y, (obs[o, 3] - oy) * inv_y
-            t_in = fmax(fmin(t1, t2), fmin(t3, t4))
-            t_out = fmin(fmax(t1, t2), fmax(t3, t4))
-            if t_out >= t_in and t_in >= 0.0 and ray_below[o, s]:
-                best = fmin(best, t_in)
-        if best <= SENSOR_RANGE:
-            inputs[s] = clip(best + noise_k[s], 0.0, SENSOR_RANGE)
-        else:
-            inputs[s] = 0.0
-
-
-@njit(cache=True)
-def _network(inputs, ctx, ctx_new, hidden, out, w_in, w_ctx, w_out, ctrl_v, b_out):
-    """One Elman step (elman.ElmanBatch.step): ``out`` from ``inputs``, the context updated in place."""
-    for h in range(N_HIDDEN):
-        hidden[h] = act(dot8(w_in[h], inputs) + ctrl_v[0, h] + dot6(w_ctx[h], ctx))
-    for o in range(out.shape[0]):
-        out[o] = act(dot6(w_out[o], hidden) + b_out[o])
-    for c in range(N_CONTEXT):
-        ctx_new[c] = act(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c])
-    ctx[:] = ctx_new
-
-
-@njit(cache=True)
-def _legs(out, n_w, n_l, phase_rate, servo_step, legs, phase, command, targets, cmds, tips, patterns):
-    """One control period of the legs (robot_io.leg_commands, kinematic.leg_tips): oscillator phases,
-    rate-limited joint commands per model sub-step, the tips they put the legs at and which legs stand."""
-    n_j = 2 * n_l
-    for j in range(n_j):
-        step = LEG_BASE_FREQUENCY * (out[n_w + j] + 1.0) * phase_rate
-        for s in range(LEG_SUBSTEPS):
-            p = phase[j] + step * (s + 1.0)
-            targets[s, j] = LEG_MAX_ANGLE * sincos32(p)[0]
-            if s == LEG_SUBSTEPS - 1:
-                phase[j] = mod(p, _TWO_PI)
-        c = command[j]
-        for s in range(LEG_SUBSTEPS):
-            c = c + clip(targets[s, j] - c, -servo_step, servo_step)
-            cmds[s, j] = c
-        command[j] = c
-    for s in range(LEG_SUBSTEPS):
-        _leg_tips(cmds[s], legs, n_l, tips[s + 1])
-        pat = 0
-        for j in range(n_l):
-            if tips[s + 1, j, 2] - LEG_HALF <= legs[j, 12] + _TOUCH:
-                pat += 1 << j
-        patterns[s] = pat
-
-
-@njit(cache=True, error_model="numpy")
-def _drive(new, rhs, gains, tips, patterns, n_l, dt_leg, period):
-    """The twist of each model step (wheels in ``rhs``, legs from their tips' motion), advancing ``new``."""
-    legged = n_l > 0
-    n_sub = LEG_SUBSTEPS if legged else 1
-    dt = dt_leg if legged else period
-    for s in range(n_sub):
-        if legged:
-            for j in range(n_l):
-                rhs[MAX_ORGANS + 2 * j] = -((tips[s + 1, j, 0] - tips[s, j, 0]) / dt_leg)
-                rhs[MAX_ORGANS + 2 * j + 1] = -((tips[s + 1, j, 1] - tips[s, j, 1]) / dt_leg)
-        g = gains[patterns[s] if legged else 0]
-        vx = dot16(g[0], rhs)
-        vy = dot16(g[1], rhs)
-        w = dot16(g[2], rhs) / ELL
-        _advance(new, vx, vy, w, dt)
-
-
-@njit(cache=True)
-def _move(pose, new, cand, body_f, obs, half):
-    """kinematic.move: ``pose`` becomes ``new`` where free, else a slide (x+yaw, y+yaw, x, y, yaw), else stays."""
-    if not _collides(new[0], new[1], new[2], body_f, obs, half):
-        pose[:] = new
-        return
-    for m in range(5):  # blocked everywhere: the pose stays
-        cand[0] = new[0] if (m == 0 or m == 2) else pose[0]
-        cand[1] = new[1] if (m == 1 or m == 3) else pose[1]
-        cand[2] = new[2] if (m == 0 or m == 1 or m == 4) else pose[2]
-        if not _collides_exact(cand[0], cand[1], cand[2], body_f, obs, half):
-            pose[:] = cand
-            return
-
-
-@njit(cache=True)
-def _visit(pose, tile, tiles_half, visited):
-    """Mark the tile under ``pose`` as visited."""
-    max_tile = visited.shape[0] - 1
-    ix = int(min(max(math.floor(pose[0] / tile + tiles_half), 0.0), max_tile))
-    iy = int(min(max(math.floor(pose[1] / tile + tiles_half), 0.0), max_tile))
-    visited[ix, iy] = True
-
-
-@njit(cache=True, error_model="numpy")
-def _run_member(consts, n_ctrl, n_still, still_moves, n_w, n_l,
+def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                 obs, ray_below, body_f, rays, legs, gains,
                 w_in, w_ctx, w_out, ctrl_v, b_out, noise, start, xy, visited):
     """One member's whole evaluation (``kinematic.simulate`` for a batch of one). Fills ``xy``
-    (n_ctrl + 1, 2) and ``visited`` (tiles, tiles); returns (recorded positions, dropped)."""
+    (n_ctrl + 1, 2) and ``visited`` (tiles, tiles); returns (recorded positions, dropped).
+
+    One function on purpose (the house's one exception to "no function over 80 lines", listed in
+    tests/test_architecture.py): split into per-step njit functions (sense, network, legs, drive,
+    move; inlined or not) the kernel took 543-687 us per evaluation instead of 452-509 (quiet 2-core
+    machine, min of 9 batches of 150 bodies, interleaved runs), because every call passes a dozen
+    arrays. Its steps are marked by comments in the order of ``kinematic.simulate``."""
     half, tile, tiles_half = consts[_C_HALF], consts[_C_TILE], consts[_C_TILES_HALF]
     period, dt_leg, move_thr = consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE]
     phase_rate, servo_step = consts[_C_PHASE_RATE], consts[_C_SERVO_STEP]
+    n_s = rays.shape[0]
+    n_out = w_out.shape[0]
     n_j = 2 * n_l
     legged = n_l > 0
     pose = start.copy()
-    new, cand = np.empty(3), np.empty(3)
+    new = np.empty(3)
+    cand = np.empty(3)
     inputs = np.zeros(MAX_ORGANS)
     hidden = np.empty(N_HIDDEN)
-    ctx, ctx_new = np.zeros(N_CONTEXT), np.empty(N_CONTEXT)
-    out = np.empty(w_out.shape[0])
+    ctx = np.zeros(N_CONTEXT)
+    ctx_new = np.empty(N_CONTEXT)
+    out = np.empty(n_out)
     rhs = np.zeros(N_SLOTS)
-    phase, command = np.zeros(max(n_j, 1)), np.zeros(max(n_j, 1))
-    targets, cmds = np.empty((LEG_SUBSTEPS, max(n_j, 1))), np.empty((LEG_SUBSTEPS, max(n_j, 1)))
+    phase = np.zeros(max(n_j, 1))
+    command = np.zeros(max(n_j, 1))
+    targets = np.empty((LEG_SUBSTEPS, max(n_j, 1)))
+    cmds = np.empty((LEG_SUBSTEPS, max(n_j, 1)))
     tips = np.empty((LEG_SUBSTEPS + 1, max(n_l, 1), 3))
     patterns = np.zeros(LEG_SUBSTEPS, dtype=np.int64)
+    max_tile = tiles - 1
     if legged:
         _leg_tips(command, legs, n_l, tips[0])
+
     xy[0, 0], xy[0, 1] = pose[0], pose[1]
-    _visit(pose, tile, tiles_half, visited)
+    ix = int(min(max(math.floor(pose[0] / tile + tiles_half), 0.0), max_tile))
+    iy = int(min(max(math.floor(pose[1] / tile + tiles_half), 0.0), max_tile))
+    visited[ix, iy] = True
     moves = 0
     for k in range(n_ctrl):
-        _sense(pose, rays, obs, ray_below, half, noise[k], inputs)
-        _network(inputs, ctx, ctx_new, hidden, out, w_in, w_ctx, w_out, ctrl_v, b_out)
+        # sensing (kinematic.ray_distances, robot_io.sensor_reading)
+        sin, cos = sincos32(pose[2])
+        for s in range(n_s):
+            rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
+            ox = pose[0] + cos * rox - sin * roy
+            oy = pose[1] + sin * rox + cos * roy
+            dx = cos * rdx - sin * rdy
+            dy = sin * rdx + cos * rdy
+            inv_x, inv_y = 1.0 / dx, 1.0 / dy
+            best = fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
+            for o in range(obs.shape[0]):
+                t1, t2 = (obs[o, 0] - ox) * inv_x, (obs[o, 1] - ox) * inv_x
+                t3, t4 = (obs[o, 2] - oy) * inv_y, (obs[o, 3] - oy) * inv_y
+                t_in = fmax(fmin(t1, t2), fmin(t3, t4))
+                t_out = fmin(fmax(t1, t2), fmax(t3, t4))
+                if t_out >= t_in and t_in >= 0.0 and ray_below[o, s]:
+                    best = fmin(best, t_in)
+            if best <= SENSOR_RANGE:
+                inputs[s] = clip(best + noise[k, s], 0.0, SENSOR_RANGE)
+            else:
+                inputs[s] = 0.0
+        # the Elman network (elman.ElmanBatch.step)
+        for h in range(N_HIDDEN):
+            hidden[h] = act(dot8(w_in[h], inputs) + ctrl_v[0, h] + dot6(w_ctx[h], ctx))
+        for o in range(n_out):
+            out[o] = act(dot6(w_out[o], hidden) + b_out[o])
+        for c in range(N_CONTEXT):
+            ctx_new[c] = act(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c])
+        ctx[:] = ctx_new
         for i in range(n_w):
             rhs[i] = out[i] * _WHEEL_GAIN
+        # legs (robot_io.leg_commands, kinematic.leg_tips)
         if legged:
-            _legs(out, n_w, n_l, phase_rate, servo_step, legs, phase, command, targets, cmds, tips, patterns)
+            for j in range(n_j):
+                step = LEG_BASE_FREQUENCY * (out[n_w + j] + 1.0) * phase_rate
+                for s in range(LEG_SUBSTEPS):
+                    p = phase[j] + step * (s + 1.0)
+                    targets[s, j] = LEG_MAX_ANGLE * sincos32(p)[0]
+                    if s == LEG_SUBSTEPS - 1:
+                        phase[j] = mod(p, _TWO_PI)
+                c = command[j]
+                for s in range(LEG_SUBSTEPS):
+                    c = c + clip(targets[s, j] - c, -servo_step, servo_step)
+                    cmds[s, j] = c
+                command[j] = c
+            for s in range(LEG_SUBSTEPS):
+                _leg_tips(cmds[s], legs, n_l, tips[s + 1])
+                pat = 0
+                for j in range(n_l):
+                    if tips[s + 1, j, 2] - LEG_HALF <= legs[j, 12] + _TOUCH:
+                        pat += 1 << j
+                patterns[s] = pat
+        # motion: the twist per model step, advance, then one collision check
         new[:] = pose
-        _drive(new, rhs, gains, tips, patterns, n_l, dt_leg, period)
+        n_sub = LEG_SUBSTEPS if legged else 1
+        dt = dt_leg if legged else period
+        for s in range(n_sub):
+            if legged:
+                for j in range(n_l):
+                    rhs[MAX_ORGANS + 2 * j] = -((tips[s + 1, j, 0] - tips[s, j, 0]) / dt_leg)
+                    rhs[MAX_ORGANS + 2 * j + 1] = -((tips[s + 1, j, 1] - tips[s, j, 1]) / dt_leg)
+            g = gains[patterns[s] if legged else 0]
+            vx = dot16(g[0], rhs)
+            vy = dot16(g[1], rhs)
+            w = dot16(g[2], rhs) / ELL
+            _advance(new, vx, vy, w, dt)
         if legged:
             tips[0] = tips[LEG_SUBSTEPS]
-        _move(pose, new, cand, body_f, obs, half)
+        # kinematic.move: the new pose where free, else slide (x+yaw, y+yaw, x, y, yaw), else stay
+        if _collides(new[0], new[1], new[2], body_f, obs, half):
+            for m in range(5):  # blocked everywhere: the pose stays
+                cand[0] = new[0] if (m == 0 or m == 2) else pose[0]
+                cand[1] = new[1] if (m == 1 or m == 3) else pose[1]
+                cand[2] = new[2] if (m == 0 or m == 1 or m == 4) else pose[2]
+                if not _collides_exact(cand[0], cand[1], cand[2], body_f, obs, half):
+                    pose[:] = cand
+                    break
+        else:
+            pose[:] = new
         # recording, tiles, the not-moved rule
         xy[k + 1, 0], xy[k + 1, 1] = pose[0], pose[1]
-        _visit(pose, tile, tiles_half, visited)
+        ix = int(min(max(math.floor(pose[0] / tile + tiles_half), 0.0), max_tile))
+        iy = int(min(max(math.floor(pose[1] / tile + tiles_half), 0.0), max_tile))
+        visited[ix, iy] = True
         if abs(xy[k + 1, 0] - xy[k, 0]) > move_thr or abs(xy[k + 1, 1] - xy[k, 1]) > move_thr:
             moves += 1
         if k + 1 == n_still and not moves > still_moves:
@@ -374,7 +354,7 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
         noise = np.ascontiguousarray(sensor_noise(seed, n_ctrl, n_in)).reshape(n_ctrl, n_in)
         xy = np.empty((n_ctrl + 1, 2))
         visited = np.zeros((arena.tiles, arena.tiles), dtype=np.bool_)
-        m, dropped = _run_member(consts, n_ctrl, n_still, task.still_moves, n_w, n_l,
+        m, dropped = _run_member(consts, n_ctrl, n_still, task.still_moves, arena.tiles, n_w, n_l,
                                  obs, below, body_f, rays, legs, gains,
                                  w_in, w_ctx, w_out, ctrl_v, b_out, noise, start, xy, visited)
         if positions is not None:
