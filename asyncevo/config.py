@@ -274,11 +274,18 @@ def read_toml(path: Path) -> dict[str, Any]:
     if path.is_dir():
         raise UserError(f"config file {path} is a directory; give a .toml file")
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise UserError(f"config file {path} is not valid TOML: {exc}") from None
+        text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise UserError(f"config file {path} is not a text file") from None
+    return parse_toml(text, path)
+
+
+def parse_toml(text: str, path: Path) -> dict[str, Any]:
+    """The TOML ``text`` read from ``path``; malformed TOML is a UserError naming the file."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(f"config file {path} is not valid TOML: {exc}") from None
 
 
 def load_config(path: Path, sets: list[str] | None = None, seed: int | None = None) -> RunConfig:

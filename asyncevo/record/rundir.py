@@ -8,6 +8,7 @@ and the contract (``record/schema.py``) is checked in one place.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Iterable
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -96,10 +97,9 @@ class RunDir:
 
     @cached_property
     def raw_config(self) -> dict[str, Any]:
-        from asyncevo.config import read_toml
+        from asyncevo.config import parse_toml
 
-        self.config_text  # noqa: B018  (checks the hash first)
-        return read_toml(self.path / CONFIG)
+        return parse_toml(self.config_text, self.path / CONFIG)
 
     @cached_property
     def config(self) -> Any:
@@ -116,9 +116,8 @@ class RunDir:
         schema = CONSOLIDATED.get(name)
         if schema is None:
             raise ValueError(f"unknown run table {name!r}; the tables are {', '.join(CONSOLIDATED)}")
+        self.require_tables([name])
         path = self.path / f"{name}.parquet"
-        if not path.is_file():
-            raise UserError(f"{self.path} has no {name}.parquet; is the run complete? (asyncevo resume {self.path})")
         try:
             frame = pl.read_parquet(path)
         except (pl.exceptions.PolarsError, OSError) as exc:
@@ -131,6 +130,12 @@ class RunDir:
                 raise UserError(f"{path}: column {column} is {frame.schema[column]}, expected {dtype}; the run directory is damaged")
         self._tables[name] = frame
         return frame
+
+    def require_tables(self, names: Iterable[str]) -> None:
+        """A UserError naming the first of ``names`` whose ``<name>.parquet`` is missing."""
+        for name in names:
+            if not (self.path / f"{name}.parquet").is_file():
+                raise UserError(f"{self.path} has no {name}.parquet; is the run complete? (asyncevo resume {self.path})")
 
     def drop_tables(self, *names: str) -> None:
         """Forget tables read so far (to keep memory low over many runs)."""

@@ -16,7 +16,6 @@ from typing import Any
 
 import polars as pl
 
-from asyncevo.config import RunConfig
 from asyncevo.errors import UserError
 from asyncevo.record.rundir import RunDir
 
@@ -30,37 +29,13 @@ SUMMARY_FIXED = {
 }
 
 
-class Run:
-    """One complete run directory as a report sees it: its :class:`~asyncevo.record.rundir.RunDir`
-    (tables read when first asked for, checked against the schema, and kept) and a label."""
+class Run(RunDir):
+    """One complete run directory as a report sees it: a :class:`~asyncevo.record.rundir.RunDir`
+    (tables read when first asked for, checked against the schema, and kept) with a label."""
 
-    def __init__(self, recorded: RunDir, label: str = "") -> None:
-        self.dir = recorded
+    def __init__(self, path: str | Path, label: str = "") -> None:
+        super().__init__(path)
         self.label = label
-
-    @property
-    def path(self) -> Path:
-        return self.dir.path
-
-    @property
-    def manifest(self) -> dict[str, Any]:
-        return self.dir.manifest
-
-    @property
-    def raw_config(self) -> dict[str, Any]:
-        return self.dir.raw_config
-
-    @property
-    def config(self) -> RunConfig:
-        return self.dir.config
-
-    @property
-    def config_text(self) -> str:
-        return self.dir.config_text
-
-    @property
-    def name(self) -> str:
-        return self.path.name
 
     @property
     def n_sync(self) -> int:
@@ -73,14 +48,6 @@ class Run:
     @property
     def seed(self) -> int:
         return self.config.seed
-
-    def table(self, name: str) -> pl.DataFrame:
-        """The run's ``<name>.parquet`` (UserError when missing, unreadable or not of the schema)."""
-        return self.dir.table(name)
-
-    def drop_tables(self, *names: str) -> None:
-        """Forget tables read so far (to keep memory low over many runs)."""
-        self.dir.drop_tables(*names)
 
 
 @dataclass
@@ -111,12 +78,11 @@ def is_sweep_dir(path: Path) -> bool:
 
 def load_run(path: str | Path) -> Run:
     """Read and check one run directory (complete, its config hash-checked, every table present)."""
-    recorded = RunDir(path).require_complete()
-    recorded.config  # noqa: B018  (a config that no longer validates is reported now)
-    for name in TABLES:
-        if not (recorded.path / f"{name}.parquet").is_file():
-            raise UserError(f"{recorded.path} has no {name}.parquet; is the run complete? (asyncevo resume {recorded.path})")
-    return Run(recorded)
+    run = Run(path)
+    run.require_complete()
+    run.config  # noqa: B018  (a config that no longer validates is reported now)
+    run.require_tables(TABLES)
+    return run
 
 
 def load_sweep(path: str | Path) -> SweepInput:
