@@ -18,19 +18,15 @@ from pathlib import Path
 from typing import Any
 
 from asyncevo.config import RunConfig, to_toml
-from asyncevo.engine import Engine
-from asyncevo.executors import make_executor
 from asyncevo.costs import is_deterministic
-from asyncevo.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, ExecutorOptions
-from asyncevo.executors import EvaluationFailed
-from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
+from asyncevo.engine import Engine
 from asyncevo.errors import UserError
-from asyncevo.record import RunStore
-from asyncevo.record.store import consolidated_frames
+from asyncevo.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, EvaluationFailed, ExecutorOptions, make_executor
+from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
+from asyncevo.record.checkpoint import load_checkpoint
 from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
-from asyncevo.record.checkpoint import load_checkpoint
-from asyncevo.record.store import CONFIG, MANIFEST
+from asyncevo.record.store import CONFIG, MANIFEST, RunStore, consolidated_frames
 
 
 def make_evaluator(name: str) -> Any:

@@ -204,9 +204,8 @@ def verify(run_dir: str | Path, recompute: int | None = DEFAULT_RECOMPUTE) -> Ve
             if not recorded[table].equals(replayed):
                 report.problems.append(_first_difference(table, recorded[table], replayed))
     report.problems += executor.problems
-    moved = dict(recorded["evaluations"].select("eval_id", "moved").iter_rows())
     report.recomputed = len(executor.done)
-    report.recomputed_dropped = sum(1 for e in executor.done if not moved.get(e, True))
+    report.recomputed_dropped = sum(1 for e in executor.done if not executor.rows[e]["moved"])
     report.not_recomputed = recorded["evaluations"].height - report.recomputed
     report.ok = not report.problems
     return report

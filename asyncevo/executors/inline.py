@@ -39,8 +39,7 @@ class _LazyGroup:
         if isinstance(results, EvaluationFailed):
             self._error = results
         else:
-            self._results = results
-        self.requests = [] if self._error is None else self.requests
+            self._results, self.requests = results, []
 
 
 class LazyHandle:
