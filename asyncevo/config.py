@@ -8,7 +8,7 @@ The resolved config (every default filled in) is what a run directory's ``config
 seed = 1
 name = "my study"
 [evolution]   pool_size, n_sync | sync_ratio, removal, objective, novelty_k, novelty_archive, novelty_archive_probability,
-              morph_distance, tournament_size, nonviable, warmup
+              morph_distance, tournament_size, nonviable, warmup, body_encoding, morph_extent
 [learning]    the fields of asyncevo.learning.NIPESConfig, plus use_archive
 [task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, move_threshold,
               still_moves

@@ -164,7 +164,7 @@ def envelope_boxes(positions: np.ndarray, normals: np.ndarray, kinds: np.ndarray
     return lo, hi
 
 
-def _hits_voxels(voxels: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+def hits_voxels(voxels: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """For each box, whether it overlaps a filled voxel with positive volume (summed-area table)."""
     table = np.zeros((GRID + 1,) * 3, dtype=np.int32)
     table[1:, 1:, 1:] = voxels.cumsum(0).cumsum(1).cumsum(2)
@@ -187,7 +187,7 @@ def _hits_voxels(voxels: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarr
     return total > 0
 
 
-def _hits_head(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+def hits_head(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.all((lo < _HEAD_HI - _OVERLAP_EPS) & (hi > _HEAD_LO + _OVERLAP_EPS), axis=1)
 
 
@@ -206,7 +206,7 @@ def place_organs(voxels: np.ndarray, cppn: CompiledCPPN) -> tuple[Organ, ...]:
     rolls = np.clip(out[_OUT["roll"], proposed], -1.0, 1.0) * MAX_ROLL
     positions = faces[proposed] * VOXEL_SIZE
     lo, hi = envelope_boxes(positions, normals[proposed], kinds, rolls)
-    free = ~(_hits_voxels(voxels, lo, hi) | _hits_head(lo, hi))
+    free = ~(hits_voxels(voxels, lo, hi) | hits_head(lo, hi))
     candidates = np.flatnonzero(free)
     order = candidates[np.argsort(-presence[proposed][candidates], kind="stable")]
 
@@ -218,7 +218,7 @@ def place_organs(voxels: np.ndarray, cppn: CompiledCPPN) -> tuple[Organ, ...]:
         if kind == leg and legs >= MAX_LEGS:
             continue
         a_lo, a_hi = lo_list[i], hi_list[i]
-        if any(_overlap(a_lo, a_hi, lo_list[j], hi_list[j]) for j in kept):
+        if any(boxes_overlap(a_lo, a_hi, lo_list[j], hi_list[j]) for j in kept):
             continue
         kept.append(i)
         legs += kind == leg
@@ -238,7 +238,7 @@ def place_organs(voxels: np.ndarray, cppn: CompiledCPPN) -> tuple[Organ, ...]:
     )
 
 
-def _overlap(a_lo: list[float], a_hi: list[float], b_lo: list[float], b_hi: list[float]) -> bool:
+def boxes_overlap(a_lo: list[float], a_hi: list[float], b_lo: list[float], b_hi: list[float]) -> bool:
     e = _OVERLAP_EPS
     return (
         a_lo[0] < b_hi[0] - e

@@ -153,7 +153,7 @@ def _recorded_robot(run: Path, robot_id: int) -> tuple[Any, Any, Any, str]:
     import numpy as np
     import polars as pl
 
-    from asyncevo.body import decode, genome_from_json
+    from asyncevo.body.encoding import plan_from_json
     from asyncevo.record.rundir import RunDir
 
     recorded = RunDir(run)
@@ -164,7 +164,7 @@ def _recorded_robot(run: Path, robot_id: int) -> tuple[Any, Any, Any, str]:
     if row.get("best_params") is None:
         raise UserError(f"--robot {robot_id}: it has no learned controller recorded (it never finished an evaluation)")
     task = recorded.config.task.settings()
-    plan = decode(genome_from_json(row["genome"]))
+    plan = plan_from_json(row["genome"], recorded.config.evolution.body_encoding)
     fit = row.get("fitness")
     caption = f"run {run.name} robot {robot_id}" + ("" if fit is None else f": recorded fitness {fit:.3f}")
     return plan, np.asarray(row["best_params"], dtype=np.float64), task, caption

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from asyncevo.settings import at_least, between, choice, setting
+from asyncevo.settings import at_least, between, choice, registered, setting
 
 
 @dataclass(frozen=True)
@@ -21,3 +21,5 @@ class EvolutionConfig:
     tournament_size: int = setting(4, at_least(2), "robots drawn per tournament (the best two mate)")
     nonviable: str = setting("random", choice("random", "retry"), "a non-viable child is replaced by a random viable genome, or mating is retried")
     warmup: str = setting("fill", choice("fill", "breed"), "start-up: fill = no removal or mating until all P initial robots entered the pool, then P children (the reference); breed = the N rule from the first robot on")
+    body_encoding: str = setting("asyncevo", registered("asyncevo.body.encoding", "BODY_ENCODINGS"), "body genome, decoder, mutation and crossover: asyncevo (normalised inputs + bias, presence output) or reference (the reference framework's nn2 CPPN as it ran for the paper)")
+    morph_extent: str = setting("voxels", choice("voxels", "connectors"), "width, depth, height of the morphological features: voxels (chassis voxel extent / 11) or connectors (bounding box of the organ connectors and the origin, metres / 0.55, the reference)")

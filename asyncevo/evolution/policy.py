@@ -23,7 +23,8 @@ nothing (the pool holds fewer than P) and a tournament takes all parents while t
    (``nonviable = "random"``, the reference framework's rule) or mating is retried up to 20 times
    first (``"retry"``).
 
-N = P is generational (the 2P are ranked), N = 1 is steady state. The controller archive shared by
+Genomes are made, varied and decoded by the run's body encoding (``body_encoding``,
+:mod:`asyncevo.body.encoding`). N = P is generational (the 2P are ranked), N = 1 is steady state. The controller archive shared by
 all learners lives here too.
 """
 
@@ -33,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from asyncevo.body import crossover, decode, mutate, random_viable
+from asyncevo.body.encoding import encoding, random_viable_with
 from asyncevo.evolution.config import EvolutionConfig
 from asyncevo.evolution.morph_novelty import MorphNovelty
 from asyncevo.evolution.robot import Robot
@@ -62,6 +63,7 @@ class EvolutionPolicy:
     def __init__(self, config: EvolutionConfig, tree: SeedTree) -> None:
         self.config = config
         self.n_sync = config.n_sync
+        self.encoding = encoding(config.body_encoding)
         self._rng = tree.rng("evolution", "choices")
         self._genome_rng = tree.rng("evolution", "genomes")
         self.parents: list[Robot] = []
@@ -86,7 +88,7 @@ class EvolutionPolicy:
         return robot
 
     def _random_viable(self):
-        genome, plan, _ = random_viable(self._genome_rng, MAX_RANDOM_TRIES)
+        genome, plan, _ = random_viable_with(self.encoding, self._genome_rng, MAX_RANDOM_TRIES)
         return genome, plan
 
     def initial_population(self, now: float = 0.0) -> list[Robot]:
@@ -179,8 +181,9 @@ class EvolutionPolicy:
             ranked = self._rank([self.parents[i] for i in sorted(picks)])
             first = ranked[0]
             second = ranked[1] if len(ranked) > 1 else ranked[0]
-            genome = mutate(crossover(first.genome, second.genome, self._genome_rng), self._genome_rng)
-            plan = decode(genome)
+            enc = self.encoding
+            genome = enc.mutate(enc.crossover(first.genome, second.genome, self._genome_rng), self._genome_rng)
+            plan = enc.decode(genome)
             if plan.viable:
                 return self._new_robot(genome, plan, (first.robot_id, second.robot_id), now, self.updates)
         return self._new_robot(*self._random_viable(), (-1, -1), now, self.updates)

@@ -6,7 +6,6 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-import networkx as nx
 import numpy as np
 
 from asyncevo.body.plan import BodyPlan
@@ -17,7 +16,7 @@ class Robot:
     """One body-plan and what happened to it. Times are virtual seconds; ``age`` counts pool updates."""
 
     robot_id: int
-    genome: nx.DiGraph
+    genome: Any  # the body encoding's genome (asyncevo: a networkx.DiGraph)
     plan: BodyPlan
     parents: tuple[int, int] = (-1, -1)  # (-1, -1): a random genome
     born_at: float = 0.0

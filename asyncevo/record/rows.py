@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from asyncevo.body import genome_to_json
+from asyncevo.body.encoding import genome_to_json_any
 from asyncevo.record.schema import pack_descriptor, pack_voxels
 
 
@@ -59,7 +59,7 @@ def robot_row(robot: Any) -> dict[str, Any]:
         "n_voxels": plan.n_voxels,
         "mass": float(plan.mass),
         "voxels": pack_voxels(plan.voxels),
-        "genome": genome_to_json(robot.genome),
+        "genome": genome_to_json_any(robot.genome),
         "best_params": None if robot.best_params is None else [float(v) for v in robot.best_params],
     }
 

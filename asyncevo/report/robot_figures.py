@@ -6,7 +6,7 @@ import numpy as np
 import plotly.graph_objects as go
 import polars as pl
 
-from asyncevo.body import decode, genome_from_json
+from asyncevo.body.encoding import plan_from_json
 from asyncevo.body.figure import KIND_COLOURS, body_figure
 from asyncevo.report import metrics
 from asyncevo.report.figures import ReportFigure, base_layout, compact_mesh, empty_figure, f32, sequential
@@ -96,7 +96,7 @@ def gallery_figure(robots: pl.DataFrame, n: int = GALLERY_SIZE, title: str = "3D
     fig = go.Figure()
     label_x, label_y, label_z = [], [], []
     for i, genome in enumerate(best["genome"].to_list()):
-        plan = decode(genome_from_json(genome))
+        plan = plan_from_json(genome)  # the JSON's format names its body encoding (runs of a study may differ)
         body = body_figure(plan, names[i])
         r, c = divmod(i, cols)
         dx, dy = c * GALLERY_SPACING, -r * GALLERY_ROW_SPACING

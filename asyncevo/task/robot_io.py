@@ -187,12 +187,12 @@ def footprint(plan: BodyPlan) -> tuple[float, float, float, float]:
 
 
 def as_plan(body: object) -> BodyPlan:
-    """The request's body as a :class:`BodyPlan` (a genome is decoded with ``asyncevo.body.decode``)."""
+    """The request's body as a :class:`BodyPlan` (a genome is decoded by its body encoding)."""
     if isinstance(body, BodyPlan):
         return body
-    from asyncevo.body import decode  # the decoder is only needed for genome requests
+    from asyncevo.body.encoding import decode_any  # the decoders are only needed for genome requests
 
-    plan = decode(body)
+    plan = decode_any(body)
     if not isinstance(plan, BodyPlan):
         raise TypeError(f"decode() returned {type(plan).__name__}, expected a BodyPlan")
     return plan
