@@ -35,7 +35,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from asyncevo.body.geometry import GRID, ORGAN_CODE
+from asyncevo.body.geometry import GRID, HALF, ORGAN_CODE, VOXEL_SIZE
 from asyncevo.body.plan import BodyPlan
 
 MISMATCH_COST = 11  # a different organ kind, or an organ with nothing to pair with
@@ -126,15 +126,47 @@ def positional_distance(a: BodyPlan | np.ndarray, b: BodyPlan | np.ndarray) -> f
 MORPH_DISTANCES = {"positional": positional_distance, "matching": morph_distance}
 
 
-def morph_features(plan: BodyPlan) -> np.ndarray:
-    """Feature vector (8,) in :data:`FEATURE_NAMES` order: width, depth, height / 11, voxels / 1331,
-    and the numbers of wheels, sensors, leg joints, casters / 16."""
-    width, depth, height = plan.extent()
+CONNECTOR_SCALE = 0.55  # metres: the reference's morph_const::dimension_limit (skeleton 0.23 m + legs)
+MORPH_EXTENTS = ("voxels", "connectors")
+
+
+def connector_extent(plan: BodyPlan) -> tuple[float, float, float]:
+    """Width, depth, height (metres) of the bounding box of the organs' connectors *and the origin*
+    (the reference's ``getRobotDimensions``: its min / max start at 0).
+
+    A connector is the organ's mounting-face centre (``Organ.position``) with z measured from the
+    reference's origin height, the centre of the bottom layer (``generateOrgans`` adds 5 voxels to z).
+    The reference reads V-REP's connector model after ``Organ::createOrgan`` moved it by per-kind
+    offsets; that model is not reproduced, so the point is the face centre.
+    """
+    lo, hi = np.zeros(3), np.zeros(3)
+    for organ in plan.organs:
+        p = np.array(organ.position) + (0.0, 0.0, HALF * VOXEL_SIZE)
+        lo, hi = np.minimum(lo, p), np.maximum(hi, p)
+    w, d, h = (hi - lo).tolist()
+    return w, d, h
+
+
+def _dimensions(plan: BodyPlan, extent: str) -> tuple[float, float, float]:
+    if extent == "voxels":
+        w, d, h = plan.extent()
+        return w / GRID, d / GRID, h / GRID
+    if extent == "connectors":
+        w, d, h = connector_extent(plan)
+        return w / CONNECTOR_SCALE, d / CONNECTOR_SCALE, h / CONNECTOR_SCALE
+    raise ValueError(f"unknown morph_extent {extent!r}; choose from {', '.join(MORPH_EXTENTS)}")
+
+
+def morph_features(plan: BodyPlan, extent: str = "voxels") -> np.ndarray:
+    """Feature vector (8,) in :data:`FEATURE_NAMES` order: width, depth, height (``extent``: ``voxels``
+    = chassis voxel extent / 11, ``connectors`` = :func:`connector_extent` / 0.55, the reference's
+    ``CartDesc::getCartDesc``), voxels / 1331, and the numbers of wheels, sensors, leg joints, casters / 16."""
+    width, depth, height = _dimensions(plan, extent)
     return np.array(
         [
-            width / GRID,
-            depth / GRID,
-            height / GRID,
+            width,
+            depth,
+            height,
             plan.n_voxels / GRID**3,
             plan.n_wheels / COUNT_SCALE,
             plan.n_sensors / COUNT_SCALE,
@@ -144,18 +176,17 @@ def morph_features(plan: BodyPlan) -> np.ndarray:
     )
 
 
-def morph_variance_value(plan: BodyPlan) -> float:
-    """One number per robot for the study's morphological variance: width/11 + depth/11 + height/11 +
-    (wheels + sensors + leg joints + casters)/16, i.e. :func:`morph_features` without the voxel count,
-    summed (legs are counted by their joints, as in the feature vector)."""
-    f = morph_features(plan)
+def morph_variance_value(plan: BodyPlan, extent: str = "voxels") -> float:
+    """One number per robot for the study's morphological variance: the three dimensions (see
+    :func:`morph_features`) + (wheels + sensors + leg joints + casters)/16, i.e. the feature vector
+    without the voxel count, summed (legs are counted by their joints, as in the feature vector)."""
+    f = morph_features(plan, extent)
     return float(f[[0, 1, 2, 4, 5, 6, 7]].sum())
 
 
-def morph_variance(plans: Iterable[BodyPlan]) -> float:
+def morph_variance(plans: Iterable[BodyPlan], extent: str = "voxels") -> float:
     """Population variance (ddof 0) of :func:`morph_variance_value` over ``plans`` (e.g. the parents' pool)."""
-    values = np.array([morph_variance_value(p) for p in plans])
+    values = np.array([morph_variance_value(p, extent) for p in plans])
     if values.size == 0:
         raise ValueError("morph_variance needs at least one body-plan")
     return float(values.var())
-

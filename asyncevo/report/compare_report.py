@@ -50,6 +50,7 @@ def levels_of(sweep: SweepInput | None) -> list[float]:
 def run_row(run: Run, levels: list[float]) -> tuple[dict[str, Any], pl.DataFrame, dict[str, Any] | None]:
     """One run's numbers, pool curve and best robot (its tables are dropped afterwards)."""
     robots, pool, ev, unf, traj = (run.table(t) for t in ("robots", "pool", "evaluations", "unfinished", "trajectories"))
+    robots = metrics.with_morph_value(robots, run.config.evolution)
     stats = metrics.pool_stats(pool, robots)
     row: dict[str, Any] = {"run": run.name, "variant": run.label, "seed": run.seed, "n_sync": run.n_sync, "cores": run.cores}
     row["final_fitness"] = float(stats["mean_fitness"][-1]) if stats.height else math.nan

@@ -8,7 +8,9 @@ Definitions (where the reference leaves a choice, the choice is stated here):
 - *pool fitness*: mean task performance of the parents' pool after each update (its members as
   written in ``pool.parquet``).
 - *morphological value* of a robot: ``(width + depth + height) / 11 + (wheels + sensors + leg joints +
-  casters) / 16`` (:func:`asyncevo.body.morph_variance_value`, from the robots table's columns);
+  casters) / 16`` (:func:`asyncevo.body.morph_variance_value`, from the robots table's columns); with
+  ``evolution.morph_extent = "connectors"`` the three dimensions are the reference's, the organ
+  connectors' bounding box / 0.55 m (:func:`with_morph_value` re-decodes the genomes);
   *morphological variance* of a set of robots: the population variance (ddof 0) of that value.
 - *top k robots* of a run (k = 20): the k fittest of all robots that entered the parents' pool during
   the run, ties to the earlier entrant. Their *behavioural variance*: mean over all pairs of the mean
@@ -28,6 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 
 import numpy as np
@@ -45,6 +48,26 @@ MORPH_VALUE: pl.Expr = (
     + (pl.col("n_wheels") + pl.col("n_sensors") + pl.col("n_leg_joints") + pl.col("n_casters")).cast(pl.Float64) / COUNT_SCALE
 ).alias("morph_value")
 LEARN_TIME: pl.Expr = (pl.col("learn_end") - pl.col("learn_start")).alias("learn_time")
+
+
+def with_morph_value(robots: pl.DataFrame, evolution: Any = None) -> pl.DataFrame:
+    """``robots`` plus its ``morph_value`` column, measured as the run's ``evolution.morph_extent`` says:
+    ``voxels`` from the table's columns (:data:`MORPH_VALUE`); ``connectors`` (the reference's
+    descriptor) by re-decoding each genome with the run's ``evolution.body_encoding``."""
+    if getattr(evolution, "morph_extent", "voxels") == "voxels" or robots.height == 0:
+        return robots.with_columns(MORPH_VALUE)
+    from asyncevo.body.descriptor import morph_variance_value
+    from asyncevo.body.encoding import plan_from_json
+
+    cache: dict[str, float] = {}
+    for text in robots["genome"].unique().to_list():
+        cache[text] = morph_variance_value(plan_from_json(text, evolution.body_encoding), "connectors")
+    return robots.with_columns(pl.Series("morph_value", [cache[t] for t in robots["genome"].to_list()], dtype=pl.Float64))
+
+
+def morph_value(robots: pl.DataFrame) -> pl.Expr:
+    """The robots' morphological value: the column :func:`with_morph_value` added, else :data:`MORPH_VALUE`."""
+    return pl.col("morph_value") if "morph_value" in robots.columns else MORPH_VALUE
 
 
 def entered(robots: pl.DataFrame) -> pl.DataFrame:
@@ -67,7 +90,7 @@ def pool_stats(pool: pl.DataFrame, robots: pl.DataFrame) -> pl.DataFrame:
     }
     if pool.height == 0:
         return pl.DataFrame(schema=schema)
-    traits = robots.select("robot_id", "fitness", MORPH_VALUE, LEARN_TIME)
+    traits = robots.select("robot_id", "fitness", morph_value(robots), LEARN_TIME)
     per_update = (
         pool.join(traits, on="robot_id", how="left")
         .group_by("update")
@@ -138,7 +161,7 @@ def morph_variance(robots: pl.DataFrame) -> float:
     """Population variance (ddof 0) of the morphological value over the robots given; NaN if none."""
     if robots.height == 0:
         return math.nan
-    return float(robots.select(MORPH_VALUE)["morph_value"].to_numpy().var())
+    return float(robots.select(morph_value(robots))["morph_value"].to_numpy().var())
 
 
 def top_summary(robots: pl.DataFrame, trajectories: pl.DataFrame, k: int = TOP_K) -> dict[str, float]:

@@ -41,6 +41,7 @@ def run_arena(run: Run) -> Arena | None:
 def run_summary_rows(run: Run) -> list[list[object]]:
     """Headline numbers of a run as (what, value) rows."""
     robots, pool, ev, unf, traj = (run.table(t) for t in ("robots", "pool", "evaluations", "unfinished", "trajectories"))
+    robots = metrics.with_morph_value(robots, run.config.evolution)
     stats = metrics.pool_stats(pool, robots)
     top = metrics.top_summary(robots, traj)
     wait = metrics.waiting_summary(ev)
@@ -72,7 +73,7 @@ def run_summary_rows(run: Run) -> list[list[object]]:
 
 
 def top_table(robots: pl.DataFrame) -> str:
-    top = metrics.top_robots(robots).with_columns(metrics.LEARN_TIME, metrics.MORPH_VALUE)
+    top = metrics.top_robots(robots).with_columns(metrics.LEARN_TIME, metrics.morph_value(robots))
     rows = [
         [rank, r["robot_id"], r["fitness"], r["pool_index"], r["n_evals"], r["learn_time"], r["n_wheels"], r["n_sensors"], r["n_legs"], r["n_casters"],
          f"{r['width']} x {r['depth']} x {r['height']}", r["n_voxels"], r["morph_value"], r["stop_reason"]]
@@ -99,6 +100,7 @@ class RunView:
     @classmethod
     def of(cls, run: Run) -> "RunView":
         robots, pool, ev, unf, traj = (run.table(t) for t in ("robots", "pool", "evaluations", "unfinished", "trajectories"))
+        robots = metrics.with_morph_value(robots, run.config.evolution)
         stats = metrics.pool_stats(pool, robots)
         unit = time_unit(max(metrics.makespan(ev), float(stats["time"].max() or 0.0) if stats.height else 0.0))
         return cls(run, robots, pool, ev, unf, traj, stats, unit)
