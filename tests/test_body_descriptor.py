@@ -157,3 +157,23 @@ def test_features_and_variance_value() -> None:
     assert morph_variance([plan, ring]) == pytest.approx(np.var(values))
     with pytest.raises(ValueError):
         morph_variance([])
+
+
+def test_connector_extent_is_the_organs_bounding_box_with_the_origin() -> None:
+    from asyncevo.body.descriptor import CONNECTOR_SCALE, connector_extent
+
+    wheel = organ("wheel", (3, 0, -5))  # face centre x = 3.5 voxels, z = -5 voxels (0 in the reference's frame)
+    sensor = organ("sensor", (-3, 1, 0), normal=(0, 1, 0))  # y = 1.5 voxels, z = 0 (+5 voxels)
+    plan = body(wheel, sensor)
+    w, d, h = connector_extent(plan)
+    assert w == pytest.approx(6.5 * VOXEL_SIZE)  # from x = -3 to 3.5
+    assert d == pytest.approx(1.5 * VOXEL_SIZE)  # from the origin (y = 0) to 1.5
+    assert h == pytest.approx(5 * VOXEL_SIZE)  # from the origin height (the bottom layer's centre) to z = 0
+    assert connector_extent(body()) == (0.0, 0.0, 0.0)
+    f = morph_features(plan, "connectors")
+    assert f[:3] == pytest.approx(np.array([w, d, h]) / CONNECTOR_SCALE)
+    assert f[3:] == pytest.approx(morph_features(plan)[3:])  # only the dimensions change
+    assert morph_features(plan)[0] == pytest.approx(7 / 11)  # voxels: the base ring spans 7 cells
+    assert morph_variance_value(plan, "connectors") == pytest.approx(sum(f[[0, 1, 2, 4, 5, 6, 7]]))
+    with pytest.raises(ValueError, match="voxels, connectors"):
+        morph_features(plan, "boxes")

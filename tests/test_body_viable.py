@@ -16,9 +16,9 @@ def test_random_viable_takes_the_first_viable_genome_of_the_stream():
 
 
 def test_random_viable_gives_up_after_max_tries(monkeypatch):
-    import asyncevo.body.viable as viable
+    from asyncevo.body.encoding import encoding
 
-    monkeypatch.setattr(viable, "decode", lambda g: type("Plan", (), {"viable": False})())
+    monkeypatch.setattr(encoding("asyncevo"), "decode", lambda g: type("Plan", (), {"viable": False})())
     with pytest.raises(NoViableBody, match="3 draws") as info:
         random_viable(np.random.default_rng(0), max_tries=3)
     assert info.value.tries == 3

@@ -188,3 +188,24 @@ def test_evaluation_time_bias_by_hand():
     b2 = m.evaluation_time_bias(ROBOTS, POOL.filter(pl.col("update") == 0).with_columns(pl.lit(2).alias("entered")))
     assert b2["entered_learn_time"] == pytest.approx(7.0)
     assert math.isnan(m.evaluation_time_bias(ROBOTS, POOL.clear())["bias_ratio"])
+
+
+def test_morph_value_follows_the_runs_morph_extent():
+    from types import SimpleNamespace
+
+    from asyncevo.body.descriptor import morph_variance_value
+    from asyncevo.body.encoding import encoding, plan_from_json
+
+    enc = encoding("reference")
+    rng = np.random.default_rng(2)
+    texts = [enc.to_json(enc.random(rng)) for _ in range(3)]
+    plans = [plan_from_json(t, "reference") for t in texts]
+    cols = {"width": [p.extent()[0] for p in plans], "depth": [p.extent()[1] for p in plans], "height": [p.extent()[2] for p in plans],
+            "n_wheels": [p.n_wheels for p in plans], "n_sensors": [p.n_sensors for p in plans],
+            "n_leg_joints": [p.n_leg_joints for p in plans], "n_casters": [p.n_casters for p in plans], "genome": texts}
+    robots = pl.DataFrame(cols)
+    voxels = m.with_morph_value(robots, SimpleNamespace(morph_extent="voxels", body_encoding="reference"))
+    assert voxels["morph_value"].to_list() == pytest.approx([morph_variance_value(p) for p in plans])
+    conn = m.with_morph_value(robots, SimpleNamespace(morph_extent="connectors", body_encoding="reference"))
+    assert conn["morph_value"].to_list() == pytest.approx([morph_variance_value(p, "connectors") for p in plans])
+    assert m.morph_variance(conn) == pytest.approx(float(np.var([morph_variance_value(p, "connectors") for p in plans])))

@@ -1,0 +1,93 @@
+"""The body-encoding registry (asyncevo.body.encoding): both encodings, JSON by config, today's unchanged."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import polars as pl
+import pytest
+
+from asyncevo.body import crossover, decode, genome_to_json, mutate, random_genome
+from asyncevo.body.encoding import (
+    BODY_ENCODINGS,
+    NoViableBody,
+    decode_any,
+    encoding,
+    genome_from_json_as,
+    genome_to_json_any,
+    plan_from_json,
+    random_viable_with,
+)
+
+
+def test_both_encodings_are_registered_and_the_config_accepts_them():
+    assert list(BODY_ENCODINGS) == ["asyncevo", "reference"]
+    from asyncevo.config import config_from_dict
+    from asyncevo.errors import UserError
+
+    base = {"stop": {"robots": 5}}
+    assert config_from_dict(base).evolution.body_encoding == "asyncevo"
+    assert config_from_dict(base).evolution.morph_extent == "voxels"
+    assert config_from_dict({**base, "evolution": {"body_encoding": "reference"}}).evolution.body_encoding == "reference"
+    with pytest.raises(UserError, match="asyncevo, reference"):
+        config_from_dict({**base, "evolution": {"body_encoding": "nn2"}})
+
+
+def test_asyncevo_encoding_is_todays_functions():
+    enc = encoding("asyncevo")
+    a, b = np.random.default_rng(4), np.random.default_rng(4)
+    g1, g2 = enc.random(a), random_genome(b)
+    assert genome_to_json(g1) == genome_to_json(g2)
+    h = random_genome(b)
+    assert enc.to_json(enc.mutate(enc.crossover(g1, enc.random(a), a), a)) == genome_to_json(mutate(crossover(g2, h, b), b))
+    assert enc.decode(g1).same_as(decode(g2))
+
+
+@pytest.mark.parametrize("name", ["asyncevo", "reference"])
+def test_genomes_round_trip_through_json_and_re_decode(name):
+    enc = encoding(name)
+    rng = np.random.default_rng(11)
+    genome, plan, tries = random_viable_with(enc, rng)
+    assert plan.viable and tries >= 1
+    child = enc.mutate(enc.crossover(genome, enc.random(rng), rng), rng)
+    text = genome_to_json_any(child)
+    assert enc.equal(genome_from_json_as(text, name), child)
+    assert plan_from_json(text, name).same_as(enc.decode(child)) and plan_from_json(text).same_as(decode_any(child))
+    other = "reference" if name == "asyncevo" else "asyncevo"
+    with pytest.raises(ValueError, match=f"set evolution.body_encoding to '{name}'"):
+        genome_from_json_as(text, other)
+
+
+def test_random_viable_gives_up_with_the_count():
+    class Never:
+        def random(self, rng):
+            return None
+
+        def decode(self, genome):
+            class P:
+                viable = False
+            return P()
+
+    with pytest.raises(NoViableBody, match="3 draws"):
+        random_viable_with(Never(), np.random.default_rng(0), max_tries=3)
+
+
+def test_a_short_kinematic_study_runs_with_each_encoding(tmp_path):
+    for name in BODY_ENCODINGS:
+        out = tmp_path / name
+        cmd = [sys.executable, "-m", "asyncevo", "run", "scenarios/quickstart.toml", "--out", str(out), "--executor", "inline",
+               "--quiet", "--no-report", "--set", "task.evaluator=kinematic", "--set", "stop.robots=12", "--set", "learning.budget=6",
+               "--set", f"evolution.body_encoding={name}", "--set", "evolution.morph_extent=connectors"]
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stderr
+        assert f'body_encoding = "{name}"' in (out / "config.toml").read_text()
+        robots = pl.read_parquet(out / "robots.parquet")
+        assert robots.height >= 12 and (robots["parent_a"] >= 0).any()
+        for text in robots["genome"].to_list():
+            plan = plan_from_json(text, name)
+            assert plan.n_wheels == robots.filter(pl.col("genome") == text)["n_wheels"][0]
+    bad = subprocess.run([sys.executable, "-m", "asyncevo", "run", "scenarios/quickstart.toml", "--out", str(tmp_path / "bad"),
+                          "--set", "evolution.body_encoding=nn2"], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "body_encoding" in bad.stderr and "Traceback" not in bad.stderr
