@@ -37,6 +37,17 @@ def test_show_body_writes_an_interactive_html_figure(tmp_path: Path, capsys: pyt
     assert any(re.match(r"(wheel|leg) \(\d\)", n) for n in names), "a viable body shows its actuators"
 
 
+def test_show_body_draws_a_body_of_the_chosen_encoding(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from asyncevo.body.encoding import encoding
+
+    out = tmp_path / "body.html"
+    assert main(["show", "body", "--seed", "3", "--encoding", "reference", "--out", str(out)]) == 0
+    plan = encoding("reference").decode(encoding("reference").random(SeedTree(3).rng("show", "body")))
+    assert capsys.readouterr().out.startswith(f"{out}: {plan.n_voxels} voxels")
+    assert main(["show", "body", "--encoding", "nn2", "--out", str(out)]) == 2
+    assert "choose from asyncevo, reference" in capsys.readouterr().err
+
+
 def test_show_body_refuses_a_bad_output_path(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["show", "body", "--out", str(tmp_path / "body.png")]) == 2
     assert "expected a file ending in .html" in capsys.readouterr().err

@@ -19,6 +19,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="draw genomes from the seed until one decodes into a viable body",
     )
+    body.add_argument("--encoding", default="asyncevo", metavar="NAME",
+                      help="body encoding of the random genome (evolution.body_encoding; default asyncevo)")
     robot = sub.add_parser(
         "robot",
         help="PNG of a random viable robot with a random controller in the arena, and its trajectory",
@@ -55,19 +57,22 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _show_body(args: argparse.Namespace) -> int:
-    from asyncevo.body import decode, random_genome
+    from asyncevo.body.encoding import BODY_ENCODINGS, encoding
     from asyncevo.body.figure import body_figure
     from asyncevo.seeding import SeedTree
 
     _check_out(args.out, (".html", ".htm"))
     if args.seed < 0:
         raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
+    if args.encoding not in BODY_ENCODINGS:
+        raise UserError(f"--encoding {args.encoding}: choose from {', '.join(BODY_ENCODINGS)}")
+    enc = encoding(args.encoding)
     rng = SeedTree(args.seed).rng("show", "body")
     if args.viable:
-        genome, plan, tries = _random_viable(rng, args.seed)
+        genome, plan, tries = _random_viable(rng, args.seed, enc=enc)
     else:
-        genome, tries = random_genome(rng), 1
-        plan = decode(genome)
+        genome, tries = enc.random(rng), 1
+        plan = enc.decode(genome)
     fig = body_figure(plan, title=f"random body, seed {args.seed}" + (f" (genome {tries})" if tries > 1 else ""))
     fig.write_html(args.out, include_plotlyjs=True, full_html=True)
     counts = ", ".join(f"{plan.count(k)} {k}{'' if plan.count(k) == 1 else 's'}" for k in ("wheel", "sensor", "leg", "caster"))
@@ -78,12 +83,13 @@ def _show_body(args: argparse.Namespace) -> int:
     return 0
 
 
-def _random_viable(rng: Any, seed: int, max_tries: int = 1000) -> tuple[Any, Any, int]:
-    """A random viable body from ``rng`` (genome, plan, tries), or a UserError naming the seed."""
-    from asyncevo.body import NoViableBody, random_viable
+def _random_viable(rng: Any, seed: int, max_tries: int = 1000, enc: Any = None) -> tuple[Any, Any, int]:
+    """A random viable body from ``rng`` (genome, plan, tries) of ``enc`` (default asyncevo's), or a
+    UserError naming the seed."""
+    from asyncevo.body.encoding import NoViableBody, encoding, random_viable_with
 
     try:
-        return random_viable(rng, max_tries)
+        return random_viable_with(enc or encoding("asyncevo"), rng, max_tries)
     except NoViableBody:
         raise UserError(f"no viable body in {max_tries} genomes from seed {seed}; try another seed") from None
 
