@@ -9,7 +9,9 @@ Sources (paper era): AREFramework ``simulation/src/GenomeDecoder.cpp`` @4ef0f145
 sources had after the previous step (only the inputs are current), and the decoder calls ``step``
 once per query, never resetting the state in between. So an output reached through k hidden nodes
 reflects the query made k steps earlier, and a body depends on the order of the queries. We keep
-that: :class:`StatefulCPPN` starts at 0 (``NN::init``) and the queries run in the reference's order:
+that: :class:`StatefulCPPN` starts at 0 (``Individual::init``, ``EAFramework/include/ARE/Individual.h``
+@4ef0f145, calls the genome's ``init``, i.e. ``NN::init``, before every decoding) and the queries run in
+the reference's order:
 
 1. **Material**, one step per cell, z slowest, then y, x fastest, inputs the integer cell
    coordinates -5..5 and d = sqrt(x^2 + y^2 + z^2) (no normalisation, no bias input); a cell is
