@@ -23,7 +23,7 @@ from asyncevo.body.encoding import (
 
 
 def test_both_encodings_are_registered_and_the_config_accepts_them():
-    assert list(BODY_ENCODINGS) == ["asyncevo", "reference"]
+    assert list(BODY_ENCODINGS) == ["asyncevo", "reference", "reference_crossover"]
     from asyncevo.config import config_from_dict
     from asyncevo.errors import UserError
 
@@ -31,7 +31,7 @@ def test_both_encodings_are_registered_and_the_config_accepts_them():
     assert config_from_dict(base).evolution.body_encoding == "asyncevo"
     assert config_from_dict(base).evolution.morph_extent == "voxels"
     assert config_from_dict({**base, "evolution": {"body_encoding": "reference"}}).evolution.body_encoding == "reference"
-    with pytest.raises(UserError, match="asyncevo, reference"):
+    with pytest.raises(UserError, match="asyncevo, reference, reference_crossover"):
         config_from_dict({**base, "evolution": {"body_encoding": "nn2"}})
 
 
@@ -45,7 +45,7 @@ def test_asyncevo_encoding_is_todays_functions():
     assert enc.decode(g1).same_as(decode(g2))
 
 
-@pytest.mark.parametrize("name", ["asyncevo", "reference"])
+@pytest.mark.parametrize("name", ["asyncevo", "reference", "reference_crossover"])
 def test_genomes_round_trip_through_json_and_re_decode(name):
     enc = encoding(name)
     rng = np.random.default_rng(11)
@@ -55,9 +55,21 @@ def test_genomes_round_trip_through_json_and_re_decode(name):
     text = genome_to_json_any(child)
     assert enc.equal(genome_from_json_as(text, name), child)
     assert plan_from_json(text, name).same_as(enc.decode(child)) and plan_from_json(text).same_as(decode_any(child))
-    other = "reference" if name == "asyncevo" else "asyncevo"
-    with pytest.raises(ValueError, match=f"set evolution.body_encoding to '{name}'"):
+    other, writer = ("reference", "asyncevo") if name == "asyncevo" else ("asyncevo", "reference")
+    with pytest.raises(ValueError, match=f"set evolution.body_encoding to '{writer}'"):
         genome_from_json_as(text, other)
+
+
+def test_the_reference_crossover_as_it_ran_returns_parent_1_and_the_written_rule_is_its_own_encoding():
+    rng = np.random.default_rng(6)
+    ran, written = encoding("reference"), encoding("reference_crossover")
+    a, b = ran.random(rng), ran.random(rng)
+    a_text, b_text = ran.to_json(a), ran.to_json(b)
+    assert ran.to_json(ran.crossover(a, b, rng)) == a_text
+    children = [written.crossover(a, b, np.random.default_rng(s)) for s in range(20)]
+    assert any(ran.to_json(c) != a_text for c in children)  # activations taken from parent 2
+    assert all(c.edges == a.edges for c in children)
+    assert (ran.to_json(a), ran.to_json(b)) == (a_text, b_text)  # parents untouched
 
 
 def test_random_viable_gives_up_with_the_count():

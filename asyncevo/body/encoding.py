@@ -11,7 +11,10 @@ the run's ``config.toml``.
 
 - ``asyncevo`` (the default): :mod:`asyncevo.body.genome` + :mod:`asyncevo.body.decode`.
 - ``reference``: the reference framework's nn2 CPPN as it ran for the paper
-  (:mod:`asyncevo.body.nn2_genome` + :mod:`asyncevo.body.nn2_decode`).
+  (:mod:`asyncevo.body.nn2_genome` + :mod:`asyncevo.body.nn2_decode`); its crossover leaves the child
+  equal to parent 1, as the reference's did.
+- ``reference_crossover``: the same with nn2's crossover rule as written (activations copied between
+  nodes of equal degree).
 
 A new encoding is one module with a class like :class:`AsyncevoEncoding` plus one registration line.
 """
@@ -77,6 +80,7 @@ class AsyncevoEncoding:
 BODY_ENCODINGS = Registry("body encoding", {
     "asyncevo": AsyncevoEncoding,
     "reference": "asyncevo.body.nn2_decode:ReferenceEncoding",
+    "reference_crossover": "asyncevo.body.nn2_decode:ReferenceCrossoverEncoding",
 })
 
 _INSTANCES: dict[str, Any] = {}
@@ -121,7 +125,9 @@ def genome_from_json_as(text: str, name: str | None = None) -> Any:
         fmt = json.loads(text).get("format")
     except (json.JSONDecodeError, TypeError, AttributeError) as exc:
         raise ValueError(f"genome JSON is not a JSON object: {exc}") from exc
-    by_format = {encoding(n).json_format: n for n in BODY_ENCODINGS}
+    by_format: dict[str, str] = {}
+    for n in BODY_ENCODINGS:  # encodings sharing a genome (reference, reference_crossover) decode alike
+        by_format.setdefault(encoding(n).json_format, n)
     if name is None:
         if fmt not in by_format:
             raise ValueError(f"genome JSON format {fmt!r} is none of the body encodings' ({', '.join(by_format)})")

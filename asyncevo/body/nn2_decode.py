@@ -45,6 +45,7 @@ from asyncevo.body.nn2_genome import (
     JSON_FORMAT,
     N_IN,
     NN2Genome,
+    crossover_as_run,
     crossover_nn2,
     mutate_nn2,
     nn2_equal,
@@ -179,7 +180,8 @@ class ReferenceEncoding:
         return mutate_nn2(genome, rng)
 
     def crossover(self, parent1: NN2Genome, parent2: NN2Genome, rng: np.random.Generator) -> NN2Genome:
-        return crossover_nn2(parent1, parent2, rng)
+        """As it ran: the child is parent 1 (``nn2_genome.crossover_as_run``)."""
+        return crossover_as_run(parent1, parent2, rng)
 
     def to_json(self, genome: NN2Genome) -> str:
         return nn2_to_json(genome)
@@ -189,3 +191,13 @@ class ReferenceEncoding:
 
     def equal(self, a: Any, b: Any) -> bool:
         return nn2_equal(a, b)
+
+
+class ReferenceCrossoverEncoding(ReferenceEncoding):
+    """The reference encoding with nn2's crossover rule as written (``nn2_genome.crossover_nn2``):
+    ``evolution.body_encoding = "reference_crossover"``."""
+
+    name = "reference_crossover"
+
+    def crossover(self, parent1: NN2Genome, parent2: NN2Genome, rng: np.random.Generator) -> NN2Genome:
+        return crossover_nn2(parent1, parent2, rng)

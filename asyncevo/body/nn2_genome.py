@@ -25,9 +25,15 @@ from March 2022 until 697131f, 2024-10-30). Our own code; the rules:
   random node) and the scan stops -- so at most one rewire, with probability 1 - 0.9^E; every node's
   p0 and p1 mutated, each with p = 0.1; then add connection, delete connection, add node (on a random
   edge: both halves keep its weight), delete node (a random hidden one), each with p = 0.1.
-- **Crossover** (``CPPN::crossover``): a copy of parent 1; for every pair (node of parent 1, node of
-  parent 2) of equal degree (in + out, in node order), with p = 0.5 the child's node takes parent 2's
-  activation (type, p0, p1); later pairs overwrite earlier ones.
+- **Crossover as written** (``CPPN::crossover``, :func:`crossover_nn2`): a copy of parent 1; for every
+  pair (node of parent 1, node of parent 2) of equal degree (in + out, in node order), with p = 0.5
+  the child's node takes parent 2's activation (type, p0, p1); later pairs overwrite earlier ones.
+- **Crossover as it ran**: the copy is made first (``offspring = *this``), and the candidate pairs hold
+  vertex descriptors of parent 1's graph; with ``listS`` vertex storage a descriptor is a pointer to
+  the vertex itself, so ``offspring.get_graph()[c.first].get_af() = ...`` writes into *parent 1* (in
+  ``SelectionFunctions::two_best_of_subset``, M_NIPES.cpp@4ef0f145, a local copy that is then
+  dropped) and the child is parent 1 unchanged. The ``reference`` encoding does that (the child of
+  a crossover is a copy of the tournament's best); ``reference_crossover`` applies the written rule.
 
 Every random choice draws from the caller's ``numpy.random.Generator`` (distributions as in nn2; the
 stream itself cannot be nn2's ``std::mt19937``).
@@ -145,8 +151,10 @@ def add_connection(g: NN2Genome, rng: np.random.Generator) -> None:
     max_tries, tries = len(g.nodes) ** 2, 0
     while True:
         s, t = _random_source(g, rng), _random_target(g, rng)
-        tries += 1
-        if not (s == t and _adjacent(g, s, t) and tries < max_tries):
+        if not (s == t and _adjacent(g, s, t)):
+            break
+        tries += 1  # nn2 counts a try only when both tests held (short-circuit ``&&``)
+        if tries >= max_tries:
             break
     if tries < max_tries:
         g.edges.append([s, t, evo_random(rng)])
@@ -272,7 +280,7 @@ def mutate_nn2(genome: NN2Genome, rng: np.random.Generator, trace: dict[str, int
 
 
 def crossover_nn2(parent1: NN2Genome, parent2: NN2Genome, rng: np.random.Generator) -> NN2Genome:
-    """``CPPN::crossover`` (see the module docstring); neither parent is modified."""
+    """``CPPN::crossover`` as written (see the module docstring); neither parent is modified."""
     child = parent1.copy()
     deg1, deg2 = parent1.degree(), parent2.degree()
     for node in child.nodes:
@@ -280,6 +288,11 @@ def crossover_nn2(parent1: NN2Genome, parent2: NN2Genome, rng: np.random.Generat
             if deg1[node.nid] == deg2[donor.nid] and rng.random() < CROSSOVER_RATE:
                 node.activation, node.p0, node.p1 = donor.activation, donor.p0, donor.p1
     return child
+
+
+def crossover_as_run(parent1: NN2Genome, parent2: NN2Genome, rng: np.random.Generator) -> NN2Genome:
+    """``CPPN::crossover`` as it ran in the reference (see the module docstring): a copy of parent 1."""
+    return parent1.copy()
 
 
 # ------------------------------------------------------------------------------------------ JSON
