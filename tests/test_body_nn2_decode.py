@@ -48,13 +48,19 @@ def test_material_is_queried_z_slowest_x_fastest_with_integer_coordinates():
 
 
 def test_every_site_proposes_an_organ_and_a_fifth_leg_is_skipped():
-    # material from d (every cell but the centre), legs from d: every proposal is a leg
-    plan = decode_nn2(_linear_genome([(3, OUT["material"], 1.0), (3, OUT["leg"], 1.0)]))
+    # material = sin(x) > 1e-5: slabs x in {-5, -4} and {1, 2, 3}, with inner faces; legs from d: every proposal is a leg
+    def genome(organ_output: str, extra=()):
+        g = _linear_genome([(0, OUT["material"], 1.0), (3, OUT[organ_output], 1.0), *extra])
+        g.nodes[OUT["material"]].activation = 0  # sine
+        return g
+
+    plan = decode_nn2(genome("leg"))
     assert plan.n_legs == MAX_LEGS and len(plan.organs) == MAX_LEGS
     assert all(o.roll == 0.0 for o in plan.organs)
     zs = [o.cell[2] for o in plan.organs]
     assert zs == sorted(zs) and zs[0] == -5  # bottom-up
-    wheels = decode_nn2(_linear_genome([(3, OUT["material"], 1.0), (3, OUT["wheel"], 1.0), (2, OUT["roll"], 1.0)]))
+    assert all(abs(c + n) <= 5 for o in plan.organs for c, n in zip(o.cell, o.normal))  # none on the grid's outer faces
+    wheels = decode_nn2(genome("wheel", [(2, OUT["roll"], 1.0)]))
     assert wheels.n_wheels == len(wheels.organs) > MAX_LEGS and len(wheels.organs) <= MAX_ORGANS
     assert all(abs(o.roll) <= MAX_ROLL + 1e-12 for o in wheels.organs)
     assert any(o.roll != 0.0 for o in wheels.organs)  # the roll query: output 0 x 30 degrees

@@ -19,9 +19,11 @@ the reference's order:
 2. **Repair**: asyncevo's :func:`~asyncevo.body.decode.repair_chassis` (the existing invariant; it
    follows ``generateSkeleton`` / ``createSkeletonBase`` / ``emptySpaceForHead`` /
    ``removeSkeletonRegions`` / ``removeOverhangs``).
-3. **Organ types**: one step per organ site -- every +-x / +-y face whose neighbour is empty -- taken
-   bottom-up (sorted by z; within a layer in asyncevo's site order, because the reference's is a
-   depth-first walk through an unstable ``std::sort``), inputs the cell's integer coordinates; the
+3. **Organ types**: one step per organ site -- every +-x / +-y face whose neighbour is an empty cell
+   of the grid (``exploreSkeleton`` never looks beyond it, so the grid's outer faces carry no organ)
+   and not the head column -- taken bottom-up (sorted by z; within a layer in asyncevo's site order:
+   the reference's is a depth-first walk, 6-connected and seeded on every second cell, through an
+   unstable ``std::sort``, which we do not reproduce), inputs the cell's integer coordinates; the
    kind is the argmax of outputs 2..5 (wheel, sensor, leg, caster; first wins). There is no presence
    output: every site proposes an organ.
 4. **Placement** in that order: a fifth leg is skipped (no query); otherwise one more step at the same
@@ -131,6 +133,8 @@ def _material(net: StatefulCPPN) -> np.ndarray:
 
 def _place(voxels: np.ndarray, net: StatefulCPPN) -> tuple[Organ, ...]:
     cells, normals = surface_sites(voxels)
+    inside = np.all(np.abs(cells + normals) <= HALF, axis=1)  # exploreSkeleton looks at neighbours inside the grid only
+    cells, normals = cells[inside], normals[inside]
     order = np.argsort(cells[:, 2], kind="stable")
     cells, normals = cells[order], normals[order]
     kinds = np.argmax(net.steps(cells)[:, 2:6], axis=1).tolist() if len(cells) else []
