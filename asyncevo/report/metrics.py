@@ -21,6 +21,18 @@ Definitions (where the reference leaves a choice, the choice is stated here):
   in less virtual time are over-represented among parents. Per update, ``learn_time_ratio`` is the
   pool's mean learning time over the mean of all robots entered so far (the same question for the
   pool's make-up).
+- *time to target* F of a run (:func:`time_to_target`), for two signals: ``mean`` (the parents' pool
+  mean fitness after an update) and ``best`` (the fittest member of the pool after an update). The
+  first update at which the signal is >= F gives three costs: its virtual time (s), the *CPU-seconds*
+  spent by then (virtual core-seconds of evaluation work up to that time, evaluations still running
+  counted for the part they ran) and the *evaluations* completed by then. A run whose signal never
+  reaches F is *censored*: its costs are +inf (not NaN, never dropped) and the run's end (makespan,
+  CPU-seconds, evaluations at the stop) is kept beside them. Medians count +inf (so a group's median
+  is "not reached" when half its runs or more never got there) and the fraction of runs that reached F
+  by a cost (the ECDF, :func:`reached_fraction`) counts a censored run as "not reached" at every cost,
+  its whole run long and after its end (the COCO / IOHprofiler convention of budget-bounded runs).
+  Rank tests treat +inf as worse than every reached value and ties among censored runs as ties (a
+  Gehan-style rank rule), which is exact when the groups' runs end at comparable costs.
 - the statistics over replicate runs (bands, Mann-Whitney U, A12, Holm) are :mod:`.statistics`.
 """
 
@@ -39,6 +51,8 @@ from asyncevo.body.geometry import GRID
 from asyncevo.report.utilisation import utilisation_over_time
 
 TOP_K = 20
+SIGNALS = {"mean": "mean_fitness", "best": "max_fitness"}  # time-to-target signal -> pool_stats column
+COSTS = ("time_s", "cpu_s", "evaluations")  # what reaching a target cost: virtual s, core-s, evaluations
 
 MORPH_VALUE: pl.Expr = (
     (pl.col("width") + pl.col("depth") + pl.col("height")).cast(pl.Float64) / GRID
@@ -289,3 +303,71 @@ def evaluation_time_bias(robots: pl.DataFrame, pool: pl.DataFrame) -> dict[str, 
         rho = stats.spearmanr(times, weights)
         out["spearman_rho"], out["spearman_p"] = float(rho.statistic), float(rho.pvalue)
     return out
+
+
+# -- time to target -------------------------------------------------------------------------------------
+
+
+def spent_by(evaluations: pl.DataFrame, unfinished: pl.DataFrame | None, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """At each virtual time in ``times`` (s): the core-seconds of evaluation work done so far (an
+    evaluation counted for the part it had run) and the evaluations completed so far."""
+    jobs = _jobs(evaluations, unfinished)
+    times = np.asarray(times, dtype=float)
+    start = jobs["t_start"].to_numpy().astype(float)
+    end = jobs["t_end"].fill_null(np.inf).to_numpy().astype(float)
+    if start.size == 0:
+        return np.zeros(times.shape), np.zeros(times.shape)
+    by_start, by_end = np.argsort(start, kind="stable"), np.argsort(end, kind="stable")
+    n_started = np.searchsorted(start[by_start], times, side="left")  # started before t
+    n_ended = np.searchsorted(end[by_end], times, side="right")  # ended by t
+    starts_cum = np.concatenate([[0.0], np.cumsum(start[by_start])])
+    ended_starts_cum = np.concatenate([[0.0], np.cumsum(start[by_end])])
+    ended_work_cum = np.concatenate([[0.0], np.cumsum(np.nan_to_num(end[by_end] - start[by_end], posinf=0.0))])
+    # finished work + (t - start) for every job started before t and not ended by t
+    cpu = ended_work_cum[n_ended] + (n_started * times - starts_cum[n_started]) - (n_ended * times - ended_starts_cum[n_ended])
+    done = np.searchsorted(np.sort(evaluations["t_end"].to_numpy().astype(float)), times, side="right")
+    return cpu, done.astype(float)
+
+
+def progress_curve(stats: pl.DataFrame, evaluations: pl.DataFrame, unfinished: pl.DataFrame | None) -> pl.DataFrame:
+    """:func:`pool_stats` with, at each update, ``cpu_s`` and ``evaluations`` spent by its time, plus a
+    last row ``update = -1`` at the run's end (its makespan) holding the totals (for censoring)."""
+    times = stats["time"].to_numpy().astype(float)
+    end = max(makespan(evaluations), float(times.max()) if times.size else 0.0)
+    cpu, done = spent_by(evaluations, unfinished, np.append(times, end))
+    curve = stats.select("update", "time", "mean_fitness", "max_fitness").with_columns(
+        pl.Series("cpu_s", cpu[:-1], dtype=pl.Float64), pl.Series("evaluations", done[:-1], dtype=pl.Float64))
+    last = pl.DataFrame({"update": [-1], "time": [end], "mean_fitness": [None], "max_fitness": [None], "cpu_s": [cpu[-1]], "evaluations": [done[-1]]},
+                        schema=curve.schema)
+    return pl.concat([curve, last])
+
+
+def time_to_target(curve: pl.DataFrame, targets: Sequence[float]) -> pl.DataFrame:
+    """Per signal (``mean``, ``best``) and target F: ``signal, target, reached`` and the costs
+    (``time_s, cpu_s, evaluations``; +inf when censored) of the first update whose signal >= F, and
+    the run's end (``end_time_s, end_cpu_s, end_evaluations``). ``curve``: :func:`progress_curve`."""
+    updates = curve.filter(pl.col("update") >= 0).sort("time")
+    end = curve.filter(pl.col("update") < 0)
+    ends = [float(end[c][0]) if end.height else math.nan for c in ("time", "cpu_s", "evaluations")]
+    rows = []
+    for signal, col in SIGNALS.items():
+        values = updates[col].fill_null(-math.inf).to_numpy().astype(float)
+        for target in targets:
+            hit = np.flatnonzero(values >= target)
+            row: dict[str, object] = {"signal": signal, "target": float(target), "reached": bool(hit.size)}
+            for cost, src in zip(COSTS, ("time", "cpu_s", "evaluations")):
+                row[cost] = float(updates[src][int(hit[0])]) if hit.size else math.inf
+            row.update(dict(zip(("end_time_s", "end_cpu_s", "end_evaluations"), ends)))
+            rows.append(row)
+    schema = {"signal": pl.String, "target": pl.Float64, "reached": pl.Boolean, **{c: pl.Float64 for c in COSTS},
+              "end_time_s": pl.Float64, "end_cpu_s": pl.Float64, "end_evaluations": pl.Float64}
+    return pl.DataFrame(rows, schema=schema)
+
+
+def reached_fraction(costs: Sequence[float], grid: np.ndarray) -> np.ndarray:
+    """Share of the runs whose cost to a target is <= each grid value (a censored run, +inf, never
+    counts): the empirical cumulative distribution of runs' costs, as in COCO / IOHprofiler."""
+    arr = np.sort(np.asarray(costs, dtype=float))
+    if arr.size == 0:
+        return np.full(np.shape(grid), np.nan)
+    return np.searchsorted(arr, np.asarray(grid, dtype=float), side="right") / arr.size

@@ -2,8 +2,13 @@
 pairwise tests between variants.
 
 - *Mann-Whitney U* (two-sided, scipy) between two variants' end-point values, with the Vargha-Delaney
-  A12 (probability that a run of the first variant beats one of the second, ties counted half) and
-  the rank-biserial correlation ``2 A12 - 1``; p-values are Holm-adjusted within each metric.
+  A12 (probability that a run of the first variant beats one of the second, ties counted half), its
+  95 % bootstrap confidence interval (both groups resampled, :data:`BOOTSTRAP` times, a generator
+  seeded with :data:`BOOTSTRAP_SEED`) and the rank-biserial correlation ``2 A12 - 1``.
+- Only groups that differ in one factor are compared (:func:`one_factor_pairs`: N within one M,
+  variants of one design). With fewer than :data:`MIN_N_TEST` runs in a group no test is made (a
+  two-sided Mann-Whitney test cannot reach p < 0.05; the row says so). p-values are Holm-adjusted over
+  a named *family*: one metric's tests.
 """
 
 from __future__ import annotations
@@ -16,6 +21,12 @@ from typing import Any
 import numpy as np
 import polars as pl
 from scipy import stats
+
+from asyncevo.design import MIN_REPLICATES as MIN_N_TEST
+
+BOOTSTRAP = 2000  # resamples of the bootstrap confidence intervals
+BOOTSTRAP_SEED = 18  # the bootstrap's generator seed: the same data give the same intervals
+TOO_FEW = f"no test: fewer than {MIN_N_TEST} runs in a group (a two-sided Mann-Whitney test cannot reach p < 0.05)"
 
 
 def step_sample(x: np.ndarray, y: np.ndarray, grid: np.ndarray) -> np.ndarray:
@@ -70,18 +81,54 @@ def mann_whitney(a: Sequence[float], b: Sequence[float]) -> dict[str, Any]:
     (U of ``a``), ``p``, ``a12`` (P(a > b) + P(a = b) / 2), ``rank_biserial`` (2 A12 - 1), ``magnitude``."""
     x = np.asarray([v for v in a if v is not None and not math.isnan(v)], dtype=float)
     y = np.asarray([v for v in b if v is not None and not math.isnan(v)], dtype=float)
-    out: dict[str, Any] = {"n_a": int(x.size), "n_b": int(y.size), "u": math.nan, "p": math.nan, "a12": math.nan, "rank_biserial": math.nan, "magnitude": ""}
+    out: dict[str, Any] = {"n_a": int(x.size), "n_b": int(y.size), "u": math.nan, "p": math.nan, "a12": math.nan, "a12_lo": math.nan, "a12_hi": math.nan,
+                           "rank_biserial": math.nan, "magnitude": "", "note": ""}
     if x.size == 0 or y.size == 0:
+        out["note"] = "no runs in a group"
         return out
-    greater = (x[:, None] > y[None, :]).sum() + 0.5 * (x[:, None] == y[None, :]).sum()
-    out["u"] = float(greater)
-    out["a12"] = float(greater / (x.size * y.size))
+    out["a12"] = a12(x, y)
+    out["u"] = out["a12"] * x.size * y.size
+    out["a12_lo"], out["a12_hi"] = a12_interval(x, y)
     out["rank_biserial"] = 2.0 * out["a12"] - 1.0
     out["magnitude"] = a12_magnitude(out["a12"])
-    if np.ptp(np.concatenate([x, y])) == 0:
+    if min(x.size, y.size) < MIN_N_TEST:
+        out["note"] = TOO_FEW
+        return out
+    both = np.concatenate([x, y])
+    if np.all(both == both[0]):
         out["p"] = 1.0  # every value equal: no evidence of a difference
     else:
         out["p"] = float(stats.mannwhitneyu(x, y, alternative="two-sided").pvalue)
+    return out
+
+
+def a12(x: np.ndarray, y: np.ndarray) -> float:
+    """Vargha-Delaney A12: P(x > y) + P(x = y) / 2 over all pairs (+inf compares as larger than any
+    finite value, and equal to +inf)."""
+    return float(((x[:, None] > y[None, :]).sum() + 0.5 * (x[:, None] == y[None, :]).sum()) / (x.size * y.size))
+
+
+def a12_interval(x: np.ndarray, y: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Percentile bootstrap interval of A12 (both groups resampled with replacement)."""
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    xi = rng.integers(0, x.size, size=(BOOTSTRAP, x.size))
+    yi = rng.integers(0, y.size, size=(BOOTSTRAP, y.size))
+    xs, ys = x[xi][:, :, None], y[yi][:, None, :]
+    values = ((xs > ys).sum(axis=(1, 2)) + 0.5 * (xs == ys).sum(axis=(1, 2))) / (x.size * y.size)
+    lo, hi = np.quantile(values, [(1 - level) / 2, (1 + level) / 2])
+    return float(lo), float(hi)
+
+
+def one_factor_pairs(factors: dict[str, dict[str, Any]], order: Sequence[str] | None = None) -> list[tuple[str, str, str]]:
+    """Pairs of groups (``label -> {factor: value}``) that differ in exactly one factor, with that
+    factor's name: ``(a, b, factor)`` in ``order``."""
+    labels = list(order) if order is not None else list(factors)
+    out = []
+    for a, b in itertools.combinations(labels, 2):
+        keys = set(factors[a]) | set(factors[b])
+        diff = [k for k in keys if factors[a].get(k) != factors[b].get(k)]
+        if len(diff) == 1:
+            out.append((a, b, diff[0]))
     return out
 
 
@@ -99,13 +146,18 @@ def holm(pvalues: Sequence[float]) -> list[float]:
     return out.tolist()
 
 
-def pairwise_tests(values: pl.DataFrame, metrics: Sequence[str], by: str = "variant", baseline: str | None = None, order: Sequence[str] | None = None) -> pl.DataFrame:
+def pairwise_tests(values: pl.DataFrame, metrics: Sequence[str], by: str = "variant", baseline: str | None = None, order: Sequence[str] | None = None,
+                   pairs: Sequence[tuple[str, str]] | None = None) -> pl.DataFrame:
     """Mann-Whitney U tests between the groups of ``values`` (one row per run) for each metric.
 
-    All pairs, or each group against ``baseline`` when given. Returns ``metric, a, b, n_a, n_b,
-    median_a, median_b, u, p, p_holm, a12, rank_biserial, magnitude``."""
+    ``pairs`` when given (e.g. :func:`one_factor_pairs`), else each group against ``baseline``, else
+    all pairs. The family of Holm's adjustment is one metric's tests. Returns ``metric, a, b, n_a, n_b,
+    median_a, median_b, u, p, p_holm, a12, a12_lo, a12_hi, rank_biserial, magnitude, note`` (``note``:
+    why no test was made)."""
     groups = list(order) if order is not None else list(dict.fromkeys(values[by].to_list()))
-    if baseline is not None:
+    if pairs is not None:
+        pairs = [(a, b) for a, b, *_ in pairs]
+    elif baseline is not None:
         pairs = [(baseline, g) for g in groups if g != baseline]
     else:
         pairs = list(itertools.combinations(groups, 2))
@@ -121,7 +173,7 @@ def pairwise_tests(values: pl.DataFrame, metrics: Sequence[str], by: str = "vari
         for row, adj in zip(block, holm([r["p"] for r in block])):
             row["p_holm"] = adj
         rows.extend(block)
-    cols = ["metric", "a", "b", "n_a", "n_b", "median_a", "median_b", "u", "p", "p_holm", "a12", "rank_biserial", "magnitude"]
+    cols = ["metric", "a", "b", "n_a", "n_b", "median_a", "median_b", "u", "p", "p_holm", "a12", "a12_lo", "a12_hi", "rank_biserial", "magnitude", "note"]
     if not rows:
-        return pl.DataFrame(schema={c: (pl.String if c in ("metric", "a", "b", "magnitude") else pl.Float64) for c in cols})
+        return pl.DataFrame(schema={c: (pl.String if c in ("metric", "a", "b", "magnitude", "note") else pl.Float64) for c in cols})
     return pl.DataFrame(rows).select(cols)
