@@ -4,6 +4,7 @@
 base = "../paper/ago.toml"          # relative to the sweep file
 seeds = [1, 2, 3]                   # or: replicates = 3  (seeds 1..3)
 levels = [0.1, 0.2]                 # fitness levels for the time-to-reach columns of the summary
+targets = [0.2, 0.3]                # targets of the study's answer (time until the pool mean reaches F)
 [set]                               # overrides applied to every point
 "task.evaluator" = "kinematic"
 [grid]                              # the cartesian product of these lists
@@ -74,6 +75,7 @@ class Sweep:
     seeds: list[int] = field(default_factory=lambda: [1])
     sets: dict[str, Any] = field(default_factory=dict)
     levels: list[float] = field(default_factory=lambda: [0.1, 0.2, 0.3])
+    targets: list[float] | None = None  # None: the reports derive them (asyncevo.report.study.default_targets)
 
     @classmethod
     def from_base(cls, base: str | Path, **kwargs: Any) -> "Sweep":
@@ -83,7 +85,7 @@ class Sweep:
     def from_toml(cls, path: str | Path) -> "Sweep":
         path = Path(path)
         data = read_toml(path)
-        known = {"base", "seeds", "replicates", "levels", "set", "grid", "variants"}
+        known = {"base", "seeds", "replicates", "levels", "targets", "set", "grid", "variants"}
         unknown = sorted(set(data) - known)
         if unknown:
             raise UserError(f"sweep {path}: unknown key {unknown[0]}; known keys: {', '.join(sorted(known))}")
@@ -114,6 +116,9 @@ class Sweep:
         levels = data.get("levels", [0.1, 0.2, 0.3])
         if not isinstance(levels, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in levels):
             raise UserError(f"sweep {path}: levels must be a list of fitness values")
+        targets = data.get("targets")
+        if targets is not None and (not isinstance(targets, list) or not targets or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in targets)):
+            raise UserError(f"sweep {path}: targets must be a non-empty list of fitness values, e.g. targets = [0.2, 0.3]")
         base_path = (path.parent / data["base"]).resolve()
         return cls(
             base=read_toml(base_path),
@@ -122,6 +127,7 @@ class Sweep:
             seeds=seeds,
             sets=data.get("set", {}),
             levels=[float(v) for v in levels],
+            targets=sorted({float(v) for v in targets}) if targets is not None else None,
         )
 
     def points(self) -> list[Point]:
@@ -201,7 +207,7 @@ class Sweep:
                     done += 1
                     if progress:
                         _report(done, len(todo), t0, futures[future].name)
-        summary = summarise(out, points, self.levels)
+        summary = summarise(out, points, self.levels, self.targets)
         summary.write_parquet(out / SUMMARY)
         if progress:
             print(f"summary of {summary.height} runs written to {out / SUMMARY}", flush=True)
@@ -227,18 +233,11 @@ def _run_point(config: RunConfig, out: str) -> dict[str, Any]:
     return run(config, out, executor="inline")
 
 
-def time_to_levels(robots: pl.DataFrame, levels: list[float]) -> dict[str, float | None]:
-    """Virtual seconds until a robot of at least each fitness level entered the parents' pool."""
-    entered = robots.filter(pl.col("pool_index") >= 0).sort("learn_end")
-    out: dict[str, float | None] = {}
-    for level in levels:
-        hit = entered.filter(pl.col("fitness") >= level)
-        out[f"t_to_{level:g}"] = float(hit["learn_end"][0]) if hit.height else None
-    return out
+def run_summary(run_dir: Path, levels: list[float], targets: list[float] | None = None) -> dict[str, Any]:
+    """One summary row of a complete run directory (``t_mean_to_F``: virtual s until the pool mean
+    first reached each target F, None when it never did)."""
+    from asyncevo.report.metrics import time_to_levels
 
-
-def run_summary(run_dir: Path, levels: list[float]) -> dict[str, Any]:
-    """One summary row of a complete run directory."""
     run = RunDir(run_dir).require_complete()
     manifest = run.manifest
     counts = manifest.get("counts", {})
@@ -258,14 +257,25 @@ def run_summary(run_dir: Path, levels: list[float]) -> dict[str, Any]:
         "mean_core_utilisation": float(counts.get("mean_core_utilisation", 0.0)),
         "wall_clock_s": float(manifest.get("wall_clock_s", 0.0)),
         **time_to_levels(robots, levels),
+        **_targets_reached(run, robots, pool, targets or []),
     }
 
 
-def summarise(out: Path, points: list[Point], levels: list[float]) -> pl.DataFrame:
+def _targets_reached(run: RunDir, robots: pl.DataFrame, pool: pl.DataFrame, targets: list[float]) -> dict[str, float | None]:
+    if not targets:
+        return {}
+    from asyncevo.report.metrics import pool_stats, progress_curve, time_to_target
+
+    curve = progress_curve(pool_stats(pool, robots), run.table("evaluations"), run.table("unfinished"))
+    ttt = time_to_target(curve, targets).filter(pl.col("signal") == "mean")
+    return {f"t_mean_to_{t:g}": (v if v != float("inf") else None) for t, v in ttt.select("target", "time_s").iter_rows()}
+
+
+def summarise(out: Path, points: list[Point], levels: list[float], targets: list[float] | None = None) -> pl.DataFrame:
     rows = []
     for p in points:
         row: dict[str, Any] = {"run": p.name, "variant": p.variant, "seed": p.seed}
         row.update({k: (v if not isinstance(v, bool) else int(v)) for k, v in p.values.items()})
-        row.update(run_summary(out / p.name, levels))
+        row.update(run_summary(out / p.name, levels, targets))
         rows.append(row)
     return pl.DataFrame(rows, infer_schema_length=None)

@@ -17,12 +17,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("dirs", nargs="+", type=Path, metavar="DIR", help="a run directory, several run directories, or one sweep directory")
     p.add_argument("--out", type=Path, default=None, metavar="FILE.html",
                    help="report to write (default: RUN/report.html or SWEEP/report.html; ./report.html for several runs)")
+    p.add_argument("--targets", default=None, metavar="F1,F2",
+                   help="fitness targets of the time-to-target answer, e.g. 0.2,0.3 (default: the sweep file's targets, else derived from the data: "
+                        "L / 2 and L, L the lowest group median of the final pool mean fitness)")
 
 
 def run(args: argparse.Namespace) -> int:
     from asyncevo.report import write_report
+    from asyncevo.report.study import parse_targets
 
-    out, kind = write_report(list(args.dirs), args.out)
+    targets = parse_targets(args.targets)
+    out, kind = write_report(list(args.dirs), args.out, targets)
     size = out.stat().st_size / 1e6
     what = {"run": "run", "runs": f"{len(args.dirs)} runs", "sweep": "sweep"}[kind]
     print(f"report of the {what} written: {out} ({size:.1f} MB); open it in a browser (works offline)")

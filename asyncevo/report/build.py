@@ -5,8 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from asyncevo.errors import UserError
+from asyncevo.report.answer_section import Answer, answer_of
+from asyncevo.report.collect import Collected, collect
 from asyncevo.report.compare_report import compare_sections
-from asyncevo.report.html import write_page
+from asyncevo.report.html import Section, write_page
 from asyncevo.report.inputs import classify, load_run, variant_order
 from asyncevo.report.run_report import run_sections, run_title
 
@@ -36,15 +38,28 @@ def default_out(kind: str, paths: list[Path]) -> Path:
     return paths[0] / "report.html" if kind in ("run", "sweep") else Path("report.html")
 
 
-def write_report(paths: list[Path], out: Path | None = None) -> tuple[Path, str]:
-    """Write the report fitting ``paths`` (one run, several runs, one sweep); returns (path, kind)."""
+def write_report(paths: list[Path], out: Path | None = None, targets: list[float] | None = None) -> tuple[Path, str]:
+    """Write the report fitting ``paths`` (one run, several runs, one sweep); returns (path, kind).
+    ``targets``: fitness targets of the time-to-target answer (None: the sweep's, else derived). A
+    sweep's answer table is also written into the sweep directory (:func:`write_answer`)."""
     paths = [Path(p) for p in paths]
     kind, runs, sweep = classify(paths)
     target = check_out(Path(out) if out is not None else default_out(kind, paths))
     if kind == "run":
         title, lines = run_title(runs[0])
         return write_page(target, title, lines, run_sections(runs[0])), kind
+    title, lines, sections = study_page(runs, sweep, paths, targets)
+    return write_page(target, title, lines, sections), kind
+
+
+def study_page(runs: list, sweep, paths: list[Path], targets: list[float] | None, data: Collected | None = None) -> tuple[str, list[str], list[Section]]:
+    """Title, header lines and sections of the report on several runs or a sweep (the sweep's answer
+    table written into it on the way)."""
     variants = variant_order(runs, sweep)
+    data = data if data is not None else collect(runs, sweep)
+    chosen = targets if targets is not None else (sweep.targets if sweep is not None else None)
+    if sweep is not None:
+        write_answer(answer_of(data, chosen), sweep.path)
     if sweep is not None:
         title = f"asyncevo sweep report: {sweep.path.resolve().name}"
         grid = ", ".join(sweep.grid_keys) if sweep.grid_keys else "no grid"
@@ -52,4 +67,17 @@ def write_report(paths: list[Path], out: Path | None = None) -> tuple[Path, str]
     else:
         title = f"asyncevo report: {len(runs)} runs, {len(variants)} variants"
         lines = [", ".join(str(p) for p in paths[:6]) + (" ..." if len(paths) > 6 else "")]
-    return write_page(target, title, lines, compare_sections(runs, variants, sweep)), kind
+    return title, lines, compare_sections(runs, variants, sweep, data=data, targets=chosen)
+
+
+def write_answer(answer: Answer, folder: Path) -> list[Path]:
+    """The answer table as ``answer.parquet`` and ``answer.csv`` and the per-run times to target as
+    ``time_to_target.parquet`` in ``folder``; returns the paths (none when there is no answer)."""
+    if answer.table.height == 0:
+        return []
+    folder = Path(folder)
+    out = [folder / "answer.parquet", folder / "answer.csv", folder / "time_to_target.parquet"]
+    answer.table.write_parquet(out[0])
+    answer.table.write_csv(out[1])
+    answer.ttt.write_parquet(out[2])
+    return out

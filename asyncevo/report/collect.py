@@ -15,7 +15,6 @@ import polars as pl
 from asyncevo.report import metrics
 from asyncevo.report.inputs import Run, SweepInput, differing_keys, flatten, short_key
 from asyncevo.report.run_report import run_arena
-from asyncevo.sweep import time_to_levels
 
 DEFAULT_LEVELS = (0.1, 0.2, 0.3)
 GRID_REPLICATES = 5  # replicates per variant in the trajectories grid (the paper's)
@@ -73,7 +72,7 @@ def run_row(run: Run, levels: list[float], design: str, keep_paths: bool) -> dic
     row["mean_utilisation"] = metrics.mean_utilisation(ev, unf, run.cores)
     row["wait_mean_s"] = metrics.waiting_summary(ev)["wait_mean_s"]
     row["bias_ratio"] = metrics.evaluation_time_bias(robots, pool)["bias_ratio"]
-    for key, value in time_to_levels(robots, levels).items():
+    for key, value in metrics.time_to_levels(robots, levels).items():
         row[key] = math.nan if value is None else float(value)
     tag = [pl.lit(run.name).alias("run"), pl.lit(run.label).alias("variant")]
     curve = stats.select("update", "time", "robots_entered", "mean_fitness", "max_fitness", "morph_variance").with_columns(*tag)

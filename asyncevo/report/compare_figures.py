@@ -35,7 +35,7 @@ END_METRICS = {
 def curves_figure(key: str, curves: pl.DataFrame, x: str, y: str, variants: list[str], colours: dict[str, str], title: str,
                   xaxis: str, yaxis: str, caption: str, integer: bool = False, unit: TimeUnit | None = None) -> ReportFigure:
     """Median over each variant's replicates of a step curve, with the inter-quartile range shaded."""
-    bands = statistics.replicate_bands(curves.select("variant", "run", x, y).drop_nulls(), x, y, integer=integer)
+    bands = statistics.replicate_bands(curves.select("variant", "run", x, y).drop_nulls(), x, y, integer=integer, at_updates=integer)
     if bands.height == 0:
         return empty_figure(key, title, "no pool update in these runs", xaxis, yaxis)
     fig = go.Figure()
@@ -49,12 +49,14 @@ def curves_figure(key: str, curves: pl.DataFrame, x: str, y: str, variants: list
         bx, by = band_polygon(xs, b["q25"].to_numpy(), b["q75"].to_numpy())
         fig.add_trace(go.Scatter(x=f32(bx), y=f32(by), fill="toself", fillcolor=hex_rgba(colour, 0.18), line=dict(width=0), mode="lines",
                                  hoverinfo="skip", legendgroup=v, showlegend=False, name=v))
-        fig.add_trace(go.Scatter(x=f32(xs), y=f32(b["median"].to_numpy()), mode="lines", line=dict(color=colour, width=2, shape="hv"), name=v, legendgroup=v,
+        fig.add_trace(go.Scatter(x=f32(xs), y=f32(b["median"].to_numpy()), mode="lines+markers", line=dict(color=colour, width=2, shape="hv"), name=v, legendgroup=v,
+                                 marker=dict(size=5 if b.height < 150 else 3, color=colour),
                                  customdata=np.column_stack([b["q25"].to_numpy(), b["q75"].to_numpy(), b["n"].to_numpy()]).astype(np.float32),
                                  hovertemplate=f"{v}<br>" + "%{x:.4g}: median %{y:.4f}<br>IQR %{customdata[0]:.4f} - %{customdata[1]:.4f} over %{customdata[2]:.0f} runs<extra></extra>"))
     n_runs = curves["run"].n_unique()
     base_layout(fig, title, f"median over replicate runs, inter-quartile range shaded ({n_runs} runs)", xaxis_title=xaxis, yaxis_title=yaxis,
-                legend=BOTTOM_LEGEND, margin=dict(b=110))
+                legend=BOTTOM_LEGEND, margin=dict(b=110, l=80))
+    fig.update_yaxes(automargin=True)
     return ReportFigure(key, fig, caption, height=520)
 
 
@@ -122,10 +124,14 @@ def fitness_time_per_n_figure(curves: pl.DataFrame, per_run: pl.DataFrame, unit:
             if part.height == 0:
                 continue
             b = statistics.replicate_bands(part.select("variant", "run", "time", "mean_fitness"), "time", "mean_fitness")
-            fig.add_trace(go.Scatter(x=f32(unit(b["time"].to_numpy())), y=f32(b["median"].to_numpy()), mode="lines", line=dict(color=colours[n], width=2, shape="hv"),
+            bx, by = band_polygon(unit(b["time"].to_numpy()), b["q25"].to_numpy(), b["q75"].to_numpy())
+            fig.add_trace(go.Scatter(x=f32(bx), y=f32(by), fill="toself", fillcolor=hex_rgba(colours[n], 0.15), line=dict(width=0), mode="lines",
+                                     hoverinfo="skip", legendgroup=str(n), showlegend=False), 1, j)
+            fig.add_trace(go.Scatter(x=f32(unit(b["time"].to_numpy())), y=f32(b["median"].to_numpy()), mode="lines+markers", line=dict(color=colours[n], width=2, shape="hv"),
+                                     marker=dict(size=4 if b.height < 150 else 2, color=colours[n]),
                                      name=f"N = {n}", legendgroup=str(n), showlegend=(j == 1),
                                      hovertemplate=f"N = {n}, M = {m}<br>" + "%{x:.4g}: median %{y:.4f}<extra></extra>"), 1, j)
         fig.update_xaxes(title_text=unit.axis(), row=1, col=j)
     fig.update_yaxes(title_text="pool mean fitness (fraction of tiles)", row=1, col=1)
-    base_layout(fig, title, "median over replicate runs; each panel one core count M", legend=BOTTOM_LEGEND, margin=dict(b=110, t=100))
-    return ReportFigure("fitness-time-per-n", fig, "How fast, in virtual hours of the cluster, the parents' pool improves for each synchrony N, on each core count M.", height=500)
+    base_layout(fig, title, "median over replicate runs, inter-quartile range shaded; each panel one core count M", legend=BOTTOM_LEGEND, margin=dict(b=110, t=100))
+    return ReportFigure("fitness-time-per-n", fig, f"How fast, in {unit.words} of the cluster's clock, the parents' pool improves for each synchrony N, on each core count M (median and inter-quartile range over replicates).", height=500)

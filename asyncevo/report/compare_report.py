@@ -4,112 +4,53 @@ from __future__ import annotations
 
 import math
 from html import escape as html_escape
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import polars as pl
 
 from asyncevo.report import metrics, statistics
+from asyncevo.report.answer_section import answer_sections, study_warnings
+from asyncevo.report.collect import Collected, collect
 from asyncevo.report.compare_figures import END_METRICS, boxes_figure, curves_figure, fitness_time_per_n_figure, heatmap_figure
-from asyncevo.report.figures import FITNESS_AXIS, MORPH_AXIS, ROBOTS_AXIS, ReportFigure, time_unit, variant_colours
+from asyncevo.report.figures import FITNESS_AXIS, ReportFigure, time_unit, variant_colours
 from asyncevo.report.html import Html, Section, table_html
 from asyncevo.report.inputs import Run, SweepInput
+from asyncevo.report.paper_figures import pool_fitness_robots_figure, pool_morph_robots_figure, top_boxes_figure, trajectory_grid_figure, variance_scatter_figure
 from asyncevo.report.robot_figures import gallery_figure
-from asyncevo.sweep import time_to_levels
 
-DEFAULT_LEVELS = (0.1, 0.2, 0.3)
-ALL_PAIRS_MAX = 6  # more variants than this: each is tested against the first (the baseline) only
+ALL_PAIRS_MAX = 6  # without one-factor pairs, more variants than this: each is tested against the first only
 
 
-@dataclass
-class Collected:
-    """What the comparison needs of every run: a row of numbers, the pool curves, its best robot."""
-
-    per_run: pl.DataFrame
-    curves: pl.DataFrame
-    best: pl.DataFrame
-    levels: list[float]
-
-
-def levels_of(sweep: SweepInput | None) -> list[float]:
-    """Fitness levels of the sweep's time-to-level columns (else the sweep default 0.1, 0.2, 0.3)."""
-    if sweep is not None:
-        found = []
-        for c in sweep.summary.columns:
-            if c.startswith("t_to_"):
-                try:
-                    found.append(float(c[len("t_to_"):]))
-                except ValueError:
-                    continue
-        if found:
-            return found
-    return list(DEFAULT_LEVELS)
+def test_pairs(data: Collected, variants: list[str]) -> tuple[list[tuple[str, str]], str]:
+    """The pairs to test and how they were chosen: groups that differ in one factor (N within one M,
+    variants of one design); without such pairs, each against the first (or all pairs, few variants)."""
+    pairs = statistics.one_factor_pairs(data.factors, order=variants) if len(data.factors) > 1 else []
+    if pairs:
+        return [(a, b) for a, b, _ in pairs], f"every pair of groups that differ in one setting only ({len(pairs)} pairs)"
+    if len(variants) > ALL_PAIRS_MAX:
+        return [(variants[0], v) for v in variants[1:]], f"every variant against the first, {variants[0]} ({len(variants)} variants)"
+    return [(a, b) for i, a in enumerate(variants) for b in variants[i + 1:]], "every pair of variants"
 
 
-def run_row(run: Run, levels: list[float]) -> tuple[dict[str, Any], pl.DataFrame, dict[str, Any] | None]:
-    """One run's numbers, pool curve and best robot (its tables are dropped afterwards)."""
-    robots, pool, ev, unf, traj = (run.table(t) for t in ("robots", "pool", "evaluations", "unfinished", "trajectories"))
-    stats = metrics.pool_stats(pool, robots)
-    row: dict[str, Any] = {"run": run.name, "variant": run.label, "seed": run.seed, "n_sync": run.n_sync, "cores": run.cores}
-    row["final_fitness"] = float(stats["mean_fitness"][-1]) if stats.height else math.nan
-    row["final_morph_variance"] = float(stats["morph_variance"][-1]) if stats.height else math.nan
-    row.update(metrics.top_summary(robots, traj))
-    row["robots"] = metrics.entered(robots).height
-    row["evaluations"] = ev.height
-    row["makespan_s"] = metrics.makespan(ev)
-    row["mean_utilisation"] = metrics.mean_utilisation(ev, unf, run.cores)
-    row["wait_mean_s"] = metrics.waiting_summary(ev)["wait_mean_s"]
-    row["bias_ratio"] = metrics.evaluation_time_bias(robots, pool)["bias_ratio"]
-    for key, value in time_to_levels(robots, levels).items():
-        row[key] = math.nan if value is None else float(value)
-    curve = stats.select("update", "time", "robots_entered", "mean_fitness", "morph_variance").with_columns(
-        pl.lit(run.name).alias("run"), pl.lit(run.label).alias("variant"))
-    top = metrics.top_robots(robots, 1)
-    best = {"variant": run.label, "run": run.name, "robot_id": top["robot_id"][0], "fitness": top["fitness"][0], "genome": top["genome"][0]} if top.height else None
-    run.drop_tables()
-    return row, curve, best
-
-
-def collect(runs: list[Run], sweep: SweepInput | None = None) -> Collected:
-    levels = levels_of(sweep)
-    rows, curves, best = [], [], []
-    for run in runs:
-        row, curve, b = run_row(run, levels)
-        rows.append(row)
-        curves.append(curve)
-        if b is not None:
-            best.append(b)
-    per_run = pl.DataFrame(rows, infer_schema_length=None)
-    curve_frame = pl.concat(curves) if curves else pl.DataFrame()
-    best_frame = pl.DataFrame(best) if best else pl.DataFrame(schema={"variant": pl.String, "run": pl.String, "robot_id": pl.Int64, "fitness": pl.Float64, "genome": pl.String})
-    return Collected(per_run, curve_frame, best_frame, levels)
-
-
-def heatmap_level(per_run: pl.DataFrame, levels: list[float]) -> float | None:
-    """The highest fitness level that at least half of the runs reached (else the lowest level)."""
-    reached = [lv for lv in levels if f"t_to_{lv:g}" in per_run.columns and per_run[f"t_to_{lv:g}"].is_not_nan().sum() * 2 >= per_run.height]
-    if reached:
-        return max(reached)
-    return min(levels) if levels else None
-
-
-def tests_section(per_run: pl.DataFrame, variants: list[str]) -> Section:
-    baseline = variants[0] if len(variants) > ALL_PAIRS_MAX else None
-    tests = statistics.pairwise_tests(per_run, list(END_METRICS), baseline=baseline, order=variants)
+def tests_section(data: Collected, variants: list[str]) -> Section:
+    pairs, scope = test_pairs(data, variants)
+    tests = statistics.pairwise_tests(data.per_run, list(END_METRICS), order=variants, pairs=pairs)
     rows, classes = [], []
     for r in tests.iter_rows(named=True):
-        rows.append([END_METRICS[r["metric"]].split(" (")[0], r["a"], r["b"], r["n_a"], r["n_b"], r["median_a"], r["median_b"], r["u"], r["p"], r["p_holm"],
-                     r["a12"], r["rank_biserial"], r["magnitude"]])
+        untested = bool(r["note"])
+        rows.append([END_METRICS[r["metric"]].split(" (")[0], r["a"], r["b"], r["n_a"], r["n_b"], r["median_a"], r["median_b"],
+                     r["note"] if untested else r["u"], "" if untested else r["p"], "" if untested else r["p_holm"],
+                     r["a12"], f"[{r['a12_lo']:.2f}, {r['a12_hi']:.2f}]" if r["a12_lo"] == r["a12_lo"] else "", r["magnitude"]])
         classes.append("significant" if r["p_holm"] == r["p_holm"] and r["p_holm"] < 0.05 else "")
-    cols = ["metric", "variant A", "variant B", "runs A", "runs B", "median A", "median B", "U (of A)", "p", "p (Holm)", "A12", "rank-biserial", "effect"]
-    scope = "every pair of variants" if baseline is None else f"every variant against the first, {baseline} ({len(variants)} variants)"
-    intro = (f"Two-sided Mann-Whitney U tests (scipy) between {scope}, on the runs' end-point values. "
-             "A12 (Vargha-Delaney) is the probability that a run of A beats one of B (0.5: no difference); rank-biserial = 2 A12 - 1; "
-             "effect sizes by Vargha-Delaney thresholds (|A12 - 0.5| < 0.06 negligible, < 0.14 small, < 0.21 medium, else large). "
-             "p-values are Holm-adjusted within each metric; rows with adjusted p < 0.05 are highlighted.")
+    cols = ["metric (family)", "group A", "group B", "runs A", "runs B", "median A", "median B", "U (of A)", "p", "p (Holm)", "A12", "A12 95% CI", "effect"]
+    intro = (f"Two-sided Mann-Whitney U tests (scipy) between {scope}, on the runs' end-point values; groups that differ in more than one setting "
+             f"(for example in N and in M) are not compared. No test is made when a group has fewer than {statistics.MIN_N_TEST} runs: a two-sided "
+             "test cannot reach p < 0.05 with so few. A12 (Vargha-Delaney) is the probability that a run of A beats one of B (0.5: no difference), with a "
+             f"95% bootstrap interval ({statistics.BOOTSTRAP} resamples, seeded); effect sizes by Vargha-Delaney thresholds (|A12 - 0.5| < 0.06 negligible, "
+             "< 0.14 small, < 0.21 medium, else large). Holm's adjustment runs over one family: one metric's tests; rows with adjusted p < 0.05 are highlighted.")
     if tests.height == 0:
-        return Section("tests", "Statistical tests", [Html('<p class="note">Only one variant: nothing to compare.</p>')], intro=intro)
+        return Section("tests", "Statistical tests", [Html('<p class="note">Only one group: nothing to compare.</p>')], intro=intro)
     return Section("tests", "Statistical tests", [Html(table_html(cols, rows, text_columns=3, row_classes=classes))], intro=intro)
 
 
@@ -162,46 +103,39 @@ def variant_table_html(table: pl.DataFrame, levels: list[float]) -> str:
     return f'<div class="scroll"><table class="data" id="variant-table"><thead><tr>{head}</tr></thead><tbody>{"".join(body)}</tbody></table></div>'
 
 
-def compare_sections(runs: list[Run], variants: list[str], sweep: SweepInput | None = None, data: Collected | None = None) -> list[Section]:
+def compare_sections(runs: list[Run], variants: list[str], sweep: SweepInput | None = None, data: Collected | None = None,
+                     targets: list[float] | None = None) -> list[Section]:
     """Every section of a report on several runs (variants = groups of runs) or a sweep; ``data``:
-    what :func:`collect` gathered, when the caller has it already."""
+    what :func:`collect` gathered, when the caller has it already; ``targets``: fitness targets of the
+    time-to-target answer (None: the sweep's, else the default rule of :mod:`.study`)."""
     data = data if data is not None else collect(runs, sweep)
     per_run, curves = data.per_run, data.curves
     colours = variant_colours(variants)
-    span = float(per_run["makespan_s"].max() or 0.0)
-    unit = time_unit(span)
+    unit = time_unit(float(per_run["makespan_s"].max() or 0.0))
     sections: list[Section] = []
-    evolution: list[ReportFigure | Html] = [
-        curves_figure("variant-fitness", curves, "robots_entered", "mean_fitness", variants, colours, "Parents' pool fitness over robots, per variant",
-                      ROBOTS_AXIS, "pool mean " + FITNESS_AXIS, "Median over each variant's replicates of the pool's mean fitness after each update, against the robots that had entered the pool, with the inter-quartile range shaded.", integer=True),
-        curves_figure("variant-fitness-time", curves.with_columns(pl.col("time")), "time", "mean_fitness", variants, colours, "Parents' pool fitness over virtual time, per variant",
-                      unit.axis("virtual wall-clock time of the cluster"), "pool mean " + FITNESS_AXIS, "Median over each variant's replicates of the pool's mean fitness against the cluster's virtual time, with the inter-quartile range shaded.", unit=unit),
-        curves_figure("variant-morph", curves, "robots_entered", "morph_variance", variants, colours, "Morphological variance of the parents' pool, per variant",
-                      ROBOTS_AXIS, MORPH_AXIS, "Median over each variant's replicates of the pool's morphological variance after each update, with the inter-quartile range shaded.", integer=True),
-    ]
-    sections.append(Section("evolution", "Evolution per variant", evolution,
-                            intro=f"{len(runs)} runs in {len(variants)} variant{'s' if len(variants) != 1 else ''}: " + ", ".join(
-                                f"{v} ({per_run.filter(pl.col('variant') == v).height})" for v in variants) + "."))
+    warnings = study_warnings(runs, data)
+    if warnings:
+        sections.append(Section("warnings", "Design warnings", [Html('<ul class="note">' + "".join(f"<li>{html_escape(w)}</li>" for w in warnings) + "</ul>")],
+                                intro="The study's set-up limits what it can show:"))
+    sections += answer_sections(data, targets if targets is not None else (sweep.targets if sweep is not None else None))
+    sections.append(Section("evolution", "Evolution per variant", [
+        pool_fitness_robots_figure(curves, variants, colours),
+        curves_figure("variant-fitness-time", curves, "time", "mean_fitness", variants, colours, "Parents' pool fitness over virtual time, per variant",
+                      unit.axis("virtual wall-clock time of the cluster"), "pool mean " + FITNESS_AXIS,
+                      "Median over each variant's replicates of the pool's mean fitness against the cluster's virtual time, with the inter-quartile range shaded.", unit=unit),
+        pool_morph_robots_figure(curves, variants, colours),
+    ], intro=f"{len(runs)} runs in {len(variants)} variant{'s' if len(variants) != 1 else ''}: " + ", ".join(
+        f"{v} ({per_run.filter(pl.col('variant') == v).height})" for v in variants) + "."))
+    sections.append(Section("top", f"Top {metrics.TOP_K} robots per variant", [
+        top_boxes_figure(data.top, per_run, variants, colours),
+        trajectory_grid_figure(data.paths, variants, colours, data.arena),
+        variance_scatter_figure(per_run, variants, colours),
+    ], intro=f"What evolution found: each replicate's {metrics.TOP_K} fittest robots, their performance, their diversity of bodies and of behaviours."))
     sections.append(Section("endpoints", "End points", [Html(variant_table_html(variant_table(per_run, variants, data.levels), data.levels)),
                                                         boxes_figure(per_run, variants, colours)],
                             intro="Per variant, the median and inter-quartile range over its runs of each end-point metric."))
-    sections.append(tests_section(per_run, variants))
-    if per_run["n_sync"].n_unique() >= 2 and per_run["cores"].n_unique() >= 2:
-        level = heatmap_level(per_run, data.levels)
-        grid_items: list[ReportFigure | Html] = [
-            heatmap_figure("heat-fitness", per_run, "final_fitness", "Final pool fitness over N x M", "fitness", "Median final mean fitness of the parents' pool for each synchrony N and core count M."),
-        ]
-        if level is not None:
-            grid_items.append(heatmap_figure("heat-time", per_run, f"t_to_{level:g}", f"Virtual time to a robot of fitness {level:g} over N x M", unit.name,
-                                             f"Median virtual time until a robot of fitness at least {level:g} entered the parents' pool, brighter = sooner ('not reached' when half the runs or more never got there).",
-                                             reducer="unreached", scale=1.0 / unit.scale, reverse=True))
-        grid_items.append(heatmap_figure("heat-util", per_run, "mean_utilisation", "Mean core utilisation over N x M", "busy (%)",
-                                         "Median share of core time spent evaluating, for each synchrony N and core count M.", scale=100.0, fmt=".1f"))
-        grid_items.append(fitness_time_per_n_figure(curves, per_run, unit))
-        sections.append(Section("grid", "Synchrony N x cores M", grid_items,
-                                intro="Where the runs vary the synchrony knob N and the core count M, the study's grid: other settings pooled within each cell."))
-    elif per_run["n_sync"].n_unique() >= 2:
-        sections.append(Section("grid", "Synchrony N", [fitness_time_per_n_figure(curves, per_run, unit)]))
+    sections.append(tests_section(data, variants))
+    sections += grid_sections(per_run, curves, unit)
     if data.best.height:
         best = data.best.sort("fitness", descending=True).unique(subset=["variant"], keep="first", maintain_order=True)
         best = best.with_columns(pl.col("variant").cast(pl.Enum(variants)).alias("_order")).sort("_order").drop("_order").head(6)
@@ -211,3 +145,19 @@ def compare_sections(runs: list[Run], variants: list[str], sweep: SweepInput | N
         sections.append(Section("bodies", "Best bodies", [gallery]))
     sections.append(Section("runs", "Runs", [Html(runs_table(per_run, data.levels))]))
     return sections
+
+
+def grid_sections(per_run: pl.DataFrame, curves: pl.DataFrame, unit) -> list[Section]:
+    """The N x M heatmaps of end points and fitness over time per N (where N and M vary)."""
+    if per_run["n_sync"].n_unique() >= 2 and per_run["cores"].n_unique() >= 2:
+        items: list[ReportFigure | Html] = [
+            heatmap_figure("heat-fitness", per_run, "final_fitness", "Final pool fitness over N x M", "fitness", "Median final mean fitness of the parents' pool for each synchrony N and core count M."),
+            heatmap_figure("heat-util", per_run, "mean_utilisation", "Mean core utilisation over N x M", "busy (%)",
+                           "Median share of core time spent evaluating, for each synchrony N and core count M.", scale=100.0, fmt=".1f"),
+            fitness_time_per_n_figure(curves, per_run, unit),
+        ]
+        return [Section("grid", "Synchrony N x cores M", items,
+                        intro="Where the runs vary the synchrony knob N and the core count M: end points per cell (other settings pooled within each cell).")]
+    if per_run["n_sync"].n_unique() >= 2:
+        return [Section("grid", "Synchrony N", [fitness_time_per_n_figure(curves, per_run, unit)])]
+    return []

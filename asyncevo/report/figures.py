@@ -31,7 +31,8 @@ TEMPLATE = go.layout.Template(
     )
 )
 FITNESS_AXIS = "fitness (fraction of tiles)"
-MORPH_AXIS = "morphological variance (variance of summed normalised features)"
+MORPH_AXIS = "morphological variance"  # short: a long axis title is clipped and runs into the title
+MORPH_DEFINITION = "variance over the robots of (width + depth + height) / 11 + (wheels + sensors + leg joints + casters) / 16"
 BEHAVIOUR_AXIS = "behavioural variance (mean pairwise trajectory distance, m)"
 ROBOTS_AXIS = "robots entered the parents' pool (robots)"
 
@@ -59,6 +60,11 @@ class TimeUnit:
 
     def __call__(self, seconds: np.ndarray | float) -> np.ndarray | float:
         return np.asarray(seconds, dtype=float) / self.scale if not isinstance(seconds, float) else seconds / self.scale
+
+    @property
+    def words(self) -> str:
+        """The unit in words, for captions: virtual seconds, minutes or hours."""
+        return {"virtual s": "virtual seconds", "virtual min": "virtual minutes", "virtual h": "virtual hours"}.get(self.name, self.name)
 
     def axis(self, what: str = "virtual time") -> str:
         return f"{what} ({self.name})"

@@ -23,6 +23,7 @@ TABLES = ("evaluations", "unfinished", "robots", "pool", "trajectories")  # what
 SUMMARY = "summary.parquet"
 SHORT_NAMES = {"evolution.n_sync": "N", "cluster.cores": "M"}
 IGNORED_KEYS = {"seed"}
+TARGET_PREFIX = "t_mean_to_"  # summary columns of the sweep's targets (asyncevo.sweep.run_summary)
 SUMMARY_FIXED = {
     "run", "variant", "seed", "final_fitness", "best_fitness", "robots", "evaluations", "virtual_makespan_s",
     "mean_core_utilisation", "wall_clock_s",
@@ -56,6 +57,7 @@ class SweepInput:
     summary: pl.DataFrame
     runs: list[Run]
     grid_keys: list[str]
+    targets: list[float] | None = None  # the sweep file's targets (from the summary's t_mean_to_F columns)
 
 
 def read_parquet(path: Path, missing: str) -> pl.DataFrame:
@@ -99,11 +101,12 @@ def load_sweep(path: str | Path) -> SweepInput:
         if not run_dir.is_dir():
             raise UserError(f"sweep {path}: run {name} listed in {SUMMARY} is missing; re-run the sweep to finish it")
         runs.append(load_run(run_dir))
-    grid_keys = [c for c in summary.columns if c not in SUMMARY_FIXED and not c.startswith("t_to_")]
+    grid_keys = [c for c in summary.columns if c not in SUMMARY_FIXED and not c.startswith(("t_to_", TARGET_PREFIX))]
     labels = sweep_labels(summary, grid_keys)
     for run, label in zip(runs, labels):
         run.label = label
-    return SweepInput(path=path, summary=summary, runs=runs, grid_keys=grid_keys)
+    targets = sorted(float(c[len(TARGET_PREFIX):]) for c in summary.columns if c.startswith(TARGET_PREFIX)) or None
+    return SweepInput(path=path, summary=summary, runs=runs, grid_keys=grid_keys, targets=targets)
 
 
 def short_key(key: str) -> str:

@@ -166,6 +166,17 @@ def top_summary(robots: pl.DataFrame, trajectories: pl.DataFrame, k: int = TOP_K
     }
 
 
+def time_to_levels(robots: pl.DataFrame, levels: Sequence[float]) -> dict[str, float | None]:
+    """Virtual seconds until a robot of at least each fitness level entered the parents' pool
+    (``t_to_<level>``; None: never)."""
+    done = robots.filter(pl.col("pool_index") >= 0).sort("learn_end")
+    out: dict[str, float | None] = {}
+    for level in levels:
+        hit = done.filter(pl.col("fitness") >= level)
+        out[f"t_to_{level:g}"] = float(hit["learn_end"][0]) if hit.height else None
+    return out
+
+
 # -- the cluster --------------------------------------------------------------------------------------
 
 

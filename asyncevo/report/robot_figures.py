@@ -115,13 +115,14 @@ def gallery_figure(robots: pl.DataFrame, n: int = GALLERY_SIZE, title: str = "3D
     fig.add_trace(go.Scatter3d(x=label_x, y=label_y, z=label_z, mode="text", text=names, textfont=dict(size=12, color="#111"), hoverinfo="text", showlegend=False))
     for kind, colour in [("chassis", "#8da0cb"), ("head", "#7f7f7f"), *KIND_COLOURS.items()]:
         fig.add_trace(go.Scatter3d(x=[None], y=[None], z=[None], mode="markers", marker=dict(size=8, color=colour), name=kind, showlegend=True, hoverinfo="skip"))
-    axis = dict(showbackground=True, backgroundcolor="#f4f4f4", gridcolor="#d8d8d8", tickfont=dict(size=9))
+    axis = dict(showbackground=True, backgroundcolor="#f4f4f4", gridcolor="#d8d8d8", tickfont=dict(size=13), nticks=5)
+    titled = lambda text: dict(text=text, font=dict(size=14))  # noqa: E731
     half = GALLERY_SPACING / 2
     x_span, y_span = cols * GALLERY_SPACING, (rows - 1) * GALLERY_ROW_SPACING + GALLERY_SPACING
     base_layout(fig, title, "bodies in rows of three, fittest first; drag to rotate, scroll to zoom",
-                scene=dict(xaxis=dict(title=dict(text="x (m)"), range=[-half, (cols - 1) * GALLERY_SPACING + half], **axis),
-                           yaxis=dict(title=dict(text="y (m)"), range=[-(rows - 1) * GALLERY_ROW_SPACING - half, half], **axis),
-                           zaxis=dict(title=dict(text="z (m)"), range=[-0.12, 0.24], **axis),
+                scene=dict(xaxis=dict(title=titled("x (m)"), range=[-half, (cols - 1) * GALLERY_SPACING + half], **axis),
+                           yaxis=dict(title=titled("y (m)"), range=[-(rows - 1) * GALLERY_ROW_SPACING - half, half], **axis),
+                           zaxis=dict(title=titled("z (m)"), range=[-0.12, 0.24], **{**axis, "nticks": 3}),
                            aspectmode="manual", aspectratio=dict(x=1.0, y=y_span / x_span, z=0.36 / x_span),
                            camera=dict(eye=dict(x=0.05, y=-0.45 - 0.22 * rows, z=0.38 + 0.22 * rows), up=dict(x=0, y=0, z=1))),
                 legend=dict(orientation="h", y=0.0, x=0.5, xanchor="center", traceorder="normal"), margin=dict(l=0, r=0, t=80, b=10))

@@ -12,6 +12,7 @@ from asyncevo.report import metrics
 from asyncevo.report.figures import (
     FITNESS_AXIS,
     MORPH_AXIS,
+    MORPH_DEFINITION,
     PALETTE,
     BOTTOM_LEGEND,
     ROBOTS_AXIS,
@@ -68,8 +69,9 @@ def morph_variance_figure(stats: pl.DataFrame) -> ReportFigure:
     x = stats["robots_entered"].to_numpy().astype(float)
     fig = go.Figure(go.Scatter(x=x, y=stats["morph_variance"].to_numpy(), mode="lines+markers", line=dict(shape="hv", color=PALETTE[4]),
                                marker=dict(size=4 if len(x) < 400 else 2), name="pool", hovertemplate="%{x} robots: %{y:.4f}<extra></extra>"))
-    base_layout(fig, "Morphological variance of the parents' pool", "variance over the pool of (width + depth + height) / 11 + (wheels + sensors + leg joints + casters) / 16",
-                xaxis_title=ROBOTS_AXIS, yaxis_title=MORPH_AXIS, showlegend=False)
+    base_layout(fig, "Morphological variance of the parents' pool", MORPH_DEFINITION.replace("the robots", "the pool"),
+                xaxis_title=ROBOTS_AXIS, yaxis_title=MORPH_AXIS, showlegend=False, margin=dict(l=80, t=90))
+    fig.update_yaxes(automargin=True)
     return ReportFigure("morph-variance", fig, "Variance across the parents' pool of each body's summed normalised size and organ counts, after each pool update.")
 
 

@@ -39,13 +39,15 @@ def step_sample(x: np.ndarray, y: np.ndarray, grid: np.ndarray) -> np.ndarray:
     return out
 
 
-def replicate_bands(curves: pl.DataFrame, x: str, y: str, by: str = "variant", run: str = "run", points: int = 200, integer: bool = False) -> pl.DataFrame:
+def replicate_bands(curves: pl.DataFrame, x: str, y: str, by: str = "variant", run: str = "run", points: int = 200, integer: bool = False,
+                    at_updates: bool = False) -> pl.DataFrame:
     """Median and inter-quartile range over replicate runs of step curves ``y(x)``.
 
     ``curves`` holds one row per (run, x). Each run's curve is read at a common grid of ``points``
-    values from the smallest to the largest x (integers when ``integer``); a run counts at a grid
-    value from its first x to its last. Returns ``by, x, n, median, q25, q75`` (grid values where no
-    run of a group has data are left out)."""
+    values from the smallest to the largest x (integers when ``integer``); with ``at_updates``, each
+    group's grid is instead the x values its runs have (their updates; evenly thinned to ``points``).
+    A run counts at a grid value from its first x to its last. Returns ``by, x, n, median, q25, q75``
+    (grid values where no run of a group has data are left out)."""
     if curves.height == 0:
         return pl.DataFrame(schema={by: curves.schema.get(by, pl.String), x: pl.Float64, "n": pl.Int64, "median": pl.Float64, "q25": pl.Float64, "q75": pl.Float64})
     lo, hi = float(curves[x].min()), float(curves[x].max())
@@ -54,6 +56,9 @@ def replicate_bands(curves: pl.DataFrame, x: str, y: str, by: str = "variant", r
         grid = np.unique(np.round(grid))
     rows: list[pl.DataFrame] = []
     for (group,), frame in curves.sort(x).group_by(by, maintain_order=True):
+        if at_updates:
+            grid = np.unique(frame[x].to_numpy().astype(float))
+            grid = grid[np.unique(np.linspace(0, grid.size - 1, points).round().astype(int))] if grid.size > points else grid
         sampled = np.stack([step_sample(f[x].to_numpy().astype(float), f[y].to_numpy().astype(float), grid) for _, f in frame.group_by(run, maintain_order=True)])
         n = np.sum(~np.isnan(sampled), axis=0)
         keep = n > 0

@@ -1,0 +1,110 @@
+"""The report's answer to the study's question: the answer table, time to target against N, the
+ECDFs and the speed-up heatmaps, the tests of N against N = P; and the design warnings of the runs read."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from html import escape
+
+import polars as pl
+
+from asyncevo import design
+from asyncevo.report import study
+from asyncevo.report.collect import Collected
+from asyncevo.report.html import Html, Section, table_html
+from asyncevo.report.inputs import Run
+from asyncevo.report.statistics import MIN_N_TEST
+from asyncevo.report.study_figures import ecdf_figure, speedup_heatmap, ttt_vs_n_figure
+
+
+@dataclass
+class Answer:
+    """The answer's data: the targets used (and whether they are the default rule's), one row per
+    (run, signal, target) (``ttt``), the per-N groups and the answer table (both signals)."""
+
+    targets: list[float]
+    derived: bool
+    ttt: pl.DataFrame
+    groups: pl.DataFrame
+    table: pl.DataFrame
+
+
+def answer_of(data: Collected, targets: list[float] | None = None) -> Answer:
+    """The answer for ``targets`` (None: :func:`~asyncevo.report.study.default_targets`)."""
+    derived = targets is None
+    chosen = list(targets) if targets is not None else study.default_targets(data.per_run)
+    ttt = study.ttt_frame(data.progress, data.per_run, chosen)
+    tables = [study.answer_table(ttt, signal) for signal in study.SIGNAL_TITLES] if chosen else []
+    table = pl.concat([t for t in tables if t.height], how="diagonal_relaxed") if any(t.height for t in tables) else pl.DataFrame()
+    return Answer(chosen, derived, ttt, study.group_costs(ttt, "mean", "time_s"), table)
+
+
+def _fmt(value: float | None) -> str:
+    if value is None or value != value:
+        return "&ndash;"
+    return "not reached" if math.isinf(value) else f"{value:.4g}"
+
+
+def answer_table_html(table: pl.DataFrame) -> str:
+    """The answer table as HTML (one row per design, M, signal and target)."""
+    heads = ["design", "M (cores)", "pool", "target", "best N", "median time to target (virtual s) [IQR]", "runs (censored) at best N", "reference N",
+             "median at reference", "runs (censored) at reference", "speed-up over reference [95% CI]"]
+    rows = []
+    for r in table.iter_rows(named=True):
+        best = "none reached" if r["best_n"] is None else str(r["best_n"])
+        spread = f"{_fmt(r['best_median'])} [{_fmt(r['best_q25'])}, {_fmt(r['best_q75'])}]"
+        ci = "" if r["speedup_lo"] != r["speedup_lo"] else f" [{_fmt(r['speedup_lo'])}, {_fmt(r['speedup_hi'])}]"
+        rows.append([r["design"] or "all", str(r["cores"]), study.SIGNAL_TITLES[r["signal"]], f"{r['target']:g}", best, spread,
+                     f"{r['n_best']} ({r['censored_best']})", str(r["reference_n"]), _fmt(r["reference_median"]),
+                     f"{r['n_reference']} ({r['censored_reference']})", f"{_fmt(r['speedup'])}{ci}"])
+    body = "".join("<tr>" + "".join(f'<td class="{"text" if i < 3 else ""}">{c}</td>' for i, c in enumerate(row)) + "</tr>" for row in rows)
+    head = "".join(f'<th class="{"text" if i < 3 else ""}">{escape(h)}</th>' for i, h in enumerate(heads))
+    return f'<div class="scroll"><table class="data" id="answer-table"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>'
+
+
+def time_tests_html(tests: pl.DataFrame) -> str:
+    cols = ["family", "M (cores)", "N", "reference N", "runs", "median N", "median reference", "p", "p (Holm)", "A12", "A12 95% CI", "effect"]
+    rows = []
+    for r in tests.iter_rows(named=True):
+        untested = bool(r["note"])
+        rows.append([r["family"], r["cores"], r["a"], r["b"], f"{r['n_a']} / {r['n_b']}", r["median_a"], r["median_b"], r["note"] if untested else r["p"],
+                     "" if untested else r["p_holm"], r["a12"], f"[{r['a12_lo']:.2f}, {r['a12_hi']:.2f}]" if r["a12_lo"] == r["a12_lo"] else "", r["magnitude"]])
+    return table_html(cols, rows, text_columns=1)
+
+
+def answer_sections(data: Collected, targets: list[float] | None) -> list[Section]:
+    """The answer section (where N varies), with the targets' rule said."""
+    if data.per_run["n_sync"].n_unique() < 2:
+        return []
+    answer = answer_of(data, targets)
+    if not answer.targets:
+        return [Section("answer", "Time to target", [Html('<p class="note">No target: no run updated its pool with a positive fitness.</p>')])]
+    rule = ("derived from the data: L / 2 and L, L the lowest group median of the final pool mean fitness (so every group's median run reached both); "
+            "choose your own with --targets" if answer.derived else "as given")
+    intro = (f"Which synchrony N reaches a fitness target soonest on each core count M. Targets {', '.join(f'{t:g}' for t in answer.targets)} ({rule}). "
+             "Time to target: the virtual time until the parents' pool mean (or its best member) first reached the target; a run that never did is censored: "
+             "it counts as not reached, never as missing. The speed-up is the median at N = P (synchronous) over the median at N, in the same M, with a "
+             "95% bootstrap interval.")
+    items: list = [Html(answer_table_html(answer.table))]
+    items.append(ttt_vs_n_figure(answer.groups, "mean", "time_s"))
+    items.append(ttt_vs_n_figure(study.group_costs(answer.ttt, "best", "time_s"), "best", "time_s"))
+    top = max(answer.targets)
+    for cost in ("time_s", "cpu_s", "evaluations"):
+        items.append(ecdf_figure(answer.ttt, "mean", cost, top))
+    if data.per_run["cores"].n_unique() >= 1:
+        items += [speedup_heatmap(answer.groups, t) for t in answer.targets]
+    tests = study.time_tests(answer.ttt, "mean", "time_s")
+    if tests.height:
+        items.append(Html(f'<p class="note">Tests of each N against N = P within its M, on the time to target (a censored run ranks after every run that '
+                          f'reached it); no test with fewer than {MIN_N_TEST} runs in a group.</p>' + time_tests_html(tests)))
+    return [Section("answer", "The answer: time to target per N and M", items, intro=intro)]
+
+
+def study_warnings(runs: list[Run], data: Collected) -> list[str]:
+    """The design warnings of the runs read (:mod:`asyncevo.design`), grouped into their variants."""
+    groups: dict[str, list] = {}
+    for run in runs:
+        groups.setdefault(run.label, []).append(run.config)
+    keys = sorted({k for f in data.factors.values() for k in f})
+    return design.design_warnings(groups, keys)
