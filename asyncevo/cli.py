@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "replay": ("replay", "verify a run, re-time it on other clusters, or analyse a trace"),
     "show": ("show", "look at a body, a robot or a recorded run"),
     "report": ("report", "write an interactive HTML report of a run, several runs or a sweep"),
+    "figures": ("figures", "write every figure and table of a run or a sweep as paper-ready PDF/SVG/PNG and CSV files"),
     "bench": ("bench", "run benchmarks, print their figures and write them as JSON"),
 }
 

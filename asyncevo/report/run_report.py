@@ -160,6 +160,14 @@ def run_sections(run: Run) -> list[Section]:
     return sections
 
 
+def run_tables(run: Run) -> dict[str, pl.DataFrame]:
+    """The run report's tables as data: headline numbers, the top robots, the pool after each update."""
+    view = RunView.of(run)
+    summary = pl.DataFrame({"what": [str(r[0]) for r in run_summary_rows(run)], "value": [str(r[1]) for r in run_summary_rows(run)]})
+    top = metrics.top_robots(view.robots).with_columns(metrics.LEARN_TIME, metrics.MORPH_VALUE).drop("genome", "voxels", "best_params", strict=False)
+    return {"summary": summary, "top_robots": top, "pool": view.stats}
+
+
 def run_title(run: Run) -> tuple[str, list[str]]:
     cfg = run.config
     title = f"asyncevo run report: {cfg.name or run.name} (seed {cfg.seed})"
