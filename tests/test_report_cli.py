@@ -89,8 +89,11 @@ def test_sweep_gets_heatmaps(data, tmp_path):
     assert kind == "sweep"
     text = check_page(out)
     ids = figure_ids(text)
-    for key in ("heat-fitness", "heat-time", "heat-util", "fitness-time-per-n", "boxes"):
+    for key in ("heat-fitness", "heat-util", "fitness-time-per-n", "boxes", "ttt-mean-time", "ttt-best-time", "top-boxes", "trajectory-grid",
+                "variance-scatter", "variant-fitness", "variant-morph"):
         assert f"fig-{key}" in ids
+    assert any(i.startswith("fig-heat-speedup-") for i in ids) and any(i.startswith("fig-ecdf-mean-cpu-") for i in ids)
+    assert 'id="answer-table"' in text and (data.sweep / "answer.parquet").is_file()
     kind, runs, sweep = classify([data.sweep])
     assert {r.label for r in runs} == {"N=1, M=4", "N=1, M=8", "N=6, M=4", "N=6, M=8"}
     assert sweep is not None and sweep.grid_keys == ["evolution.n_sync", "cluster.cores"]

@@ -77,7 +77,10 @@ def write_answer(answer: Answer, folder: Path) -> list[Path]:
         return []
     folder = Path(folder)
     out = [folder / "answer.parquet", folder / "answer.csv", folder / "time_to_target.parquet"]
-    answer.table.write_parquet(out[0])
-    answer.table.write_csv(out[1])
-    answer.ttt.write_parquet(out[2])
+    try:
+        answer.table.write_parquet(out[0])
+        answer.table.write_csv(out[1])
+        answer.ttt.write_parquet(out[2])
+    except OSError:
+        return []  # a sweep directory we may not write into (read-only copy): the report still has the table
     return out

@@ -31,7 +31,7 @@ TEMPLATE = go.layout.Template(
     )
 )
 FITNESS_AXIS = "fitness (fraction of tiles)"
-MORPH_AXIS = "morphological variance"  # short: a long axis title is clipped and runs into the title
+MORPH_AXIS = "morphological variance (unitless)"  # short: a long axis title is clipped and runs into the title
 MORPH_DEFINITION = "variance over the robots of (width + depth + height) / 11 + (wheels + sensors + leg joints + casters) / 16"
 BEHAVIOUR_AXIS = "behavioural variance (mean pairwise trajectory distance, m)"
 ROBOTS_AXIS = "robots entered the parents' pool (robots)"

@@ -56,7 +56,7 @@ def top_boxes_figure(top: pl.DataFrame, per_run: pl.DataFrame, variants: list[st
             fig.add_trace(go.Box(y=f32(part[col].to_numpy()), name=v, marker=dict(color=colours[v], size=4), line=dict(color=colours[v]), boxpoints="all",
                                  jitter=0.4, pointpos=0, legendgroup=v, showlegend=(j == 1), hovertemplate="%{y:.4f}<extra>" + v + "</extra>"), 1, j)
         fig.update_yaxes(title_text=axis, title_font=dict(size=12), automargin=True, row=1, col=j)
-        fig.update_xaxes(showticklabels=len(variants) <= 6, tickangle=-30, row=1, col=j)
+        fig.update_xaxes(title_text="variant", showticklabels=len(variants) <= 6, tickangle=-30, row=1, col=j)
     base_layout(fig, f"The top {K} robots of each variant", f"task performance: every top-{K} robot of every replicate; variances: one point per replicate",
                 legend=BOTTOM_LEGEND, margin=dict(b=110, t=100, l=80))
     caption = (f"Per variant, the learned task performance of each replicate's {K} fittest robots (pooled), and the morphological and behavioural variance "

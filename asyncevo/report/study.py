@@ -32,7 +32,7 @@ from asyncevo.report import metrics
 from asyncevo.report.statistics import BOOTSTRAP, BOOTSTRAP_SEED, holm, mann_whitney
 
 GROUP = ["design", "cores", "n_sync"]
-COST_TITLES = {"time_s": "virtual time (s)", "cpu_s": "CPU time (virtual core-s)", "evaluations": "evaluations"}
+COST_TITLES = {"time_s": "virtual time (s)", "cpu_s": "CPU time (virtual core-s)", "evaluations": "evaluations (count)"}
 SIGNAL_TITLES = {"mean": "pool mean", "best": "pool best"}
 
 

@@ -79,7 +79,7 @@ def ecdf_figure(ttt: pl.DataFrame, signal: str, cost: str, target: float) -> Rep
     title = f"Fraction of runs whose {SIGNAL_TITLES[signal]} fitness reached {target:g}, against {COST_TITLES[cost].split(' (')[0]}"
     part = ttt.filter((pl.col("signal") == signal) & (pl.col("target") == target))
     if part.height == 0:
-        return empty_figure(key, title, "no run in these groups", COST_TITLES[cost], "fraction of runs")
+        return empty_figure(key, title, "no run in these groups", COST_TITLES[cost], "runs that reached it (fraction)")
     panels = panels_of(part)
     ns = sorted(set(part["n_sync"].to_list()))
     colours = dict(zip(ns, sequential(len(ns))))
@@ -97,7 +97,7 @@ def ecdf_figure(ttt: pl.DataFrame, signal: str, cost: str, target: float) -> Rep
                                      legendgroup=str(n), showlegend=(j == 1),
                                      hovertemplate=f"N = {n}, M = {cores}<br>by %{{x:.4g}}: %{{y:.0%}} of {g.height} runs<extra></extra>"), 1, j)
         fig.update_xaxes(title_text=COST_TITLES[cost], row=1, col=j)
-    fig.update_yaxes(title_text="fraction of runs that reached it", range=[0, 1.05], row=1, col=1)
+    fig.update_yaxes(title_text="runs that reached it (fraction)", range=[0, 1.05], row=1, col=1)
     base_layout(fig, title, "empirical cumulative distribution over replicates (COCO / IOHprofiler style); a run that never reached the target never counts",
                 legend=BOTTOM_LEGEND, margin=dict(b=110, t=110))
     caption = (f"Share of each group's runs whose parents' pool {SIGNAL_TITLES[signal].split()[-1]} fitness had reached {target:g} by a given "
