@@ -73,7 +73,7 @@ def confound_warnings(factors: Sequence[Mapping[str, Any]]) -> list[str]:
             keys = set(a) | set(b)
             if a.get(N_KEY) != b.get(N_KEY) and all(a.get(k) == b.get(k) for k in keys if k != N_KEY):
                 return []
-    ms = sorted({f.get(M_KEY) for f in factors}, key=str)
+    ms = sorted({f.get(M_KEY) for f in factors}, key=lambda v: (0, v, "") if isinstance(v, (int, float)) else (1, 0, str(v)))
     return [f"N takes {len(ns)} values but no two groups differ in N alone (M takes {', '.join(map(str, ms))}): the effect of N cannot be told "
             "from that of M or the other settings; run every N at each M (a grid)"]
 

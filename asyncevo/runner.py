@@ -175,6 +175,7 @@ def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", wo
 
     def go(failures: list) -> Any:
         with spec.make(config) as ex:
+            store.manifest["workers"] = int(getattr(ex, "workers", spec.workers or 0))  # as started (a default resolved)
             try:
                 return Engine(config, ex, store=store, progress=progress).run()
             finally:
@@ -233,6 +234,7 @@ def _resume_locked(run_dir: Path, executor: "str | ExecutorSpec", workers: int |
 
     def go(failures: list) -> Any:
         with spec.make(config) as live:
+            store.manifest["workers"] = int(getattr(live, "workers", spec.workers or 0))
             replay = ReplayExecutor(checkpoint.evaluations, live)
 
             def recompute_trajectory(robot: Any, request: Any) -> Any:

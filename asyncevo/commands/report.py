@@ -19,7 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="report to write (default: RUN/report.html or SWEEP/report.html; ./report.html for several runs)")
     p.add_argument("--targets", default=None, metavar="F1,F2",
                    help="fitness targets of the time-to-target answer, e.g. 0.2,0.3 (default: the sweep file's targets, else derived from the data: "
-                        "L / 2 and L, L the lowest group median of the final pool mean fitness)")
+                        "halfway from the start-up pool to L, and L, L the lowest group median of the final pool mean fitness; docs/reading-a-study.md)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from asyncevo.commands.executor_args import add_executor_arguments, executor_spec
@@ -30,6 +31,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
     spec = executor_spec(args)
     config = load_config(args.config, sets=args.sets, seed=args.seed)
+    from asyncevo.design import config_warnings
+
+    for warning in config_warnings(config):
+        print(f"asyncevo run: warning: {warning}", file=sys.stderr)
     out = args.out or Path("runs") / f"{args.config.stem}-s{config.seed}"
     progress = None if args.quiet else ProgressLine()
     if args.flush_rows < 1:

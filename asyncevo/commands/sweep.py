@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 
@@ -19,6 +20,10 @@ def run(args: argparse.Namespace) -> int:
     from asyncevo.sweep import Sweep
 
     sweep = Sweep.from_toml(args.sweep)
+    from asyncevo.design import points_warnings
+
+    for warning in points_warnings(sweep.points()):
+        print(f"asyncevo sweep: warning: {warning}", file=sys.stderr)
     if args.list:
         for point in sweep.points():
             print(point.name)
@@ -28,4 +33,13 @@ def run(args: argparse.Namespace) -> int:
 
         raise UserError("--ray-address needs --executor ray")
     sweep.run(args.out, jobs=args.jobs, executor=args.executor, ray_address=args.ray_address)
+    from asyncevo.report.answer_section import answer_of
+    from asyncevo.report.build import write_answer
+    from asyncevo.report.collect import collect
+    from asyncevo.report.inputs import load_sweep
+
+    loaded = load_sweep(args.out)
+    written = write_answer(answer_of(collect(loaded.runs, loaded), loaded.targets), args.out)
+    if written:
+        print(f"answer table (which N reaches each target soonest, per M) written to {written[1]}; asyncevo report {args.out} draws it")
     return 0

@@ -33,7 +33,7 @@ class Answer:
 def answer_of(data: Collected, targets: list[float] | None = None) -> Answer:
     """The answer for ``targets`` (None: :func:`~asyncevo.report.study.default_targets`)."""
     derived = targets is None
-    chosen = list(targets) if targets is not None else study.default_targets(data.per_run)
+    chosen = list(targets) if targets is not None else study.default_targets(data.per_run, data.progress)
     ttt = study.ttt_frame(data.progress, data.per_run, chosen)
     tables = [study.answer_table(ttt, signal) for signal in study.SIGNAL_TITLES] if chosen else []
     table = pl.concat([t for t in tables if t.height], how="diagonal_relaxed") if any(t.height for t in tables) else pl.DataFrame()
@@ -80,8 +80,9 @@ def answer_sections(data: Collected, targets: list[float] | None) -> list[Sectio
     answer = answer_of(data, targets)
     if not answer.targets:
         return [Section("answer", "Time to target", [Html('<p class="note">No target: no run updated its pool with a positive fitness.</p>')])]
-    rule = ("derived from the data: L / 2 and L, L the lowest group median of the final pool mean fitness (so every group's median run reached both); "
-            "choose your own with --targets" if answer.derived else "as given")
+    rule = ("derived from the data: halfway from the start-up pool's mean S to L, and L, where L is the lowest group median of the final pool mean "
+            "fitness and S the highest group median after the first update (so every group's median run reached both, and the start-up alone reached "
+            "neither); choose your own with --targets" if answer.derived else "as given")
     intro = (f"Which synchrony N reaches a fitness target soonest on each core count M. Targets {', '.join(f'{t:g}' for t in answer.targets)} ({rule}). "
              "Time to target: the virtual time until the parents' pool mean (or its best member) first reached the target; a run that never did is censored: "
              "it counts as not reached, never as missing. The speed-up is the median at N = P (synchronous) over the median at N, in the same M, with a "

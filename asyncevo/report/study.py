@@ -7,9 +7,11 @@ Pure functions over polars frames (no files, no plotting). Their input, ``ttt``,
 
 *Targets* are the user's (``--targets 0.2,0.3``, or ``targets = [...]`` in a sweep file). Without
 them, :func:`default_targets` derives two from the data: L is the lowest, over the groups (design x M x
-N), of the group's median final pool mean fitness, rounded down to two significant digits; the targets
-are L / 2 and L. So every group's median run reaches both (its pool mean was at least L at its end),
-and the comparison is between finite times wherever a median is shown.
+N), of the group's median final pool mean fitness (rounded down to 3 significant digits), and S the
+highest group median of the pool mean after the first update (the start-up pool, the same whatever N
+under ``warmup = "fill"``); the targets are halfway, S + (L - S) / 2, and L. So every group's median run
+reaches both (its pool mean was at least L at its end), none is reached by the start-up alone, and
+the comparison is between finite times wherever a median is shown. (When L <= S, the target is L.)
 
 The *speed-up* of N in its (design, M) is ``median cost at N = P / median cost at N`` (> 1: N is
 faster than synchronous); where no run has N = P, the largest N run stands in (``reference_n``). Its
@@ -62,24 +64,32 @@ def parse_targets(text: str | Sequence[float] | None) -> list[float] | None:
     return values
 
 
-def _round_down(value: float, digits: int = 2) -> float:
+def _round(value: float, digits: int = 3, down: bool = False) -> float:
     if value <= 0 or not math.isfinite(value):
         return value
     scale = 10 ** (digits - 1 - math.floor(math.log10(value)))
-    return math.floor(value * scale) / scale
+    return (math.floor(value * scale) if down else round(value * scale)) / scale
 
 
-def default_targets(per_run: pl.DataFrame) -> list[float]:
-    """L / 2 and L, L the lowest group median of the final pool mean fitness (module docstring)."""
+def default_targets(per_run: pl.DataFrame, progress: pl.DataFrame | None = None) -> list[float]:
+    """The default targets (module docstring): S + (L - S) / 2 and L, with L the lowest group median
+    of the final pool mean fitness (rounded down to 3 significant digits) and S the highest group
+    median of the pool mean at the first update (the start-up's pool; 0 without ``progress``)."""
     keys = [k for k in GROUP if k in per_run.columns]
     finals = per_run.filter(pl.col("final_fitness").is_not_nan() & pl.col("final_fitness").is_not_null())
     if finals.height == 0:
         return []
-    low = float(finals.group_by(keys).agg(pl.col("final_fitness").median())["final_fitness"].min())
+    low = _round(float(finals.group_by(keys).agg(pl.col("final_fitness").median())["final_fitness"].min()), down=True)
     if not low > 0:
         return []
-    top = _round_down(low)
-    return sorted({_round_down(top / 2), top})
+    start = 0.0
+    if progress is not None and progress.height:
+        first = progress.filter(pl.col("update") >= 0).sort("update").group_by("run", maintain_order=True).first().select("run", "mean_fitness")
+        first = first.join(per_run.select("run", *keys), on="run")
+        start = float(first.group_by(keys).agg(pl.col("mean_fitness").median())["mean_fitness"].max() or 0.0)
+    if start >= low:
+        return [low]
+    return sorted({_round(start + (low - start) / 2), low})
 
 
 def censored_quantile(values: Sequence[float], q: float) -> float:
