@@ -169,8 +169,11 @@ def test_several_runs_report_in_a_browser(browser, reports):
 def test_sweep_report_in_a_browser(browser, reports):
     page = open_report(browser, reports["sweep"])
     figures = check_page(browser, page, reports["sweep"])
-    for key in ("fig-heat-fitness", "fig-heat-time", "fig-heat-util"):
-        assert figures[key]["marks"] > 0
+    for key in ("fig-heat-fitness", "fig-heat-util", "fig-ttt-mean-time", "fig-ttt-best-time", "fig-top-boxes", "fig-trajectory-grid", "fig-variance-scatter"):
+        assert figures[key]["marks"] > 0, key
+    speedups = [k for k in figures if k.startswith("fig-heat-speedup-")]
+    ecdfs = [k for k in figures if k.startswith("fig-ecdf-mean-")]
+    assert speedups and len(ecdfs) == 3 and all(figures[k]["marks"] > 0 for k in speedups + ecdfs)
     hover_shows_label(browser, page, "fig-heat-fitness", trace=0, point=0)
     drag_zoom_changes_range(browser, page, "fig-fitness-time-per-n")
     page.close()
