@@ -1,7 +1,8 @@
 """Design warnings: one line each, for a study set up so that it cannot answer its own question.
 
 They are warnings, never errors (a pilot run may be meant to be short). ``asyncevo run`` prints
-:func:`config_warnings` of its config, ``asyncevo sweep`` :func:`design_warnings` of its points, and the
+:func:`config_warnings` of its config beside its closing summary (a bad input stays a one-line error),
+``asyncevo sweep`` :func:`design_warnings` of its points, and the
 reports the same of the runs they read. The rules:
 
 - *stop too early for N to matter*: under ``warmup = "fill"`` no robot is removed and none mates until

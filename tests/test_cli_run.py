@@ -73,3 +73,13 @@ def test_errors_have_no_traceback_in_a_real_process(tmp_path):
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert proc.stderr.strip() == "asyncevo run: error: config key cluster.cores = -2 must be between 1 and 1e+07"
+
+
+def test_manifest_records_the_workers_that_ran(tmp_path):
+    import json
+    import os
+
+    out = tmp_path / "p"
+    assert main(["run", str(ROOT / "scenarios" / "quickstart.toml"), "--out", str(out), "--executor", "process", "--quiet", "--no-report", *QUICK]) == 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["executor"] == "process" and manifest["workers"] == (os.cpu_count() or 1)  # the default resolved, not 0

@@ -103,6 +103,15 @@ def test_sweep_gets_heatmaps(data, tmp_path):
     assert spec["data"][0]["x"] == ["4", "8"] and spec["data"][0]["y"] == ["1", "6"]
 
 
+def test_report_targets(data, tmp_path, capsys):
+    out = tmp_path / "t.html"
+    assert main(["report", str(data.sweep), "--out", str(out), "--targets", "0.55,0.6"]) == 0
+    text = out.read_text()
+    assert "Targets 0.55, 0.6 (as given)" in text and "fig-heat-speedup-0.55" in text
+    one_line_error(capsys, ["report", str(data.sweep), "--out", str(out), "--targets", "x"], "--targets 'x'")
+    assert "Design warnings" in text and "fewer than 4 runs" in text
+
+
 def test_sweep_default_out(data, tmp_path):
     sweep = tmp_path / "sweep"
     import shutil

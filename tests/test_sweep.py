@@ -73,3 +73,25 @@ def test_shipped_sweeps_are_valid():
     variants = Sweep.from_toml(ROOT / "scenarios" / "sweeps" / "paper_variants.toml").points()
     assert len(variants) == 5 * 15
     assert {p.variant for p in variants} == {"sgo", "ago", "sgw", "agw", "anw"}
+
+
+def test_sweep_targets_reach_the_summary_and_the_answer_table(tmp_path, capsys):
+    path = tmp_path / "t.toml"
+    path.write_text(f'base = "{ROOT / "scenarios" / "quickstart.toml"}"\nseeds = [1]\ntargets = [0.3, 0.99]\n'
+                    '[set]\n"task.evaluator" = "trivial"\n"stop.robots" = 8\n"learning.budget" = 12\n"evolution.pool_size" = 4\n'
+                    '[grid]\n"evolution.n_sync" = [1, 4]\n')
+    assert Sweep.from_toml(path).targets == [0.3, 0.99]
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out)]) == 0
+    assert "answer table" in capsys.readouterr().out
+    summary = pl.read_parquet(out / "summary.parquet")
+    assert summary["t_mean_to_0.99"].null_count() == 2  # never reached: censored, kept as null, not dropped
+    assert summary["t_mean_to_0.3"].null_count() == 0
+    answer = pl.read_csv(out / "answer.csv")
+    assert sorted(set(answer["target"].to_list())) == [0.3, 0.99]
+    never = answer.filter((pl.col("target") == 0.99) & (pl.col("signal") == "mean"))
+    assert never["censored"].to_list() == [2] and never["best_n"].is_null().all()
+    bad = tmp_path / "b.toml"
+    bad.write_text(f'base = "{ROOT / "scenarios" / "quickstart.toml"}"\ntargets = "high"\n')
+    with pytest.raises(UserError, match="targets must be a non-empty list"):
+        Sweep.from_toml(bad)

@@ -31,14 +31,11 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
     spec = executor_spec(args)
     config = load_config(args.config, sets=args.sets, seed=args.seed)
-    from asyncevo.design import config_warnings
-
-    for warning in config_warnings(config):
-        print(f"asyncevo run: warning: {warning}", file=sys.stderr)
     out = args.out or Path("runs") / f"{args.config.stem}-s{config.seed}"
     progress = None if args.quiet else ProgressLine()
     if args.flush_rows < 1:
         raise UserError(f"--flush-rows {args.flush_rows}: must be at least 1")
+
     counts = run_study(config, out, executor=spec, progress=progress, flush_rows=args.flush_rows)
     if counts.get("already_complete"):
         for problem in counts.get("repaired", []):
@@ -50,6 +47,10 @@ def run(args: argparse.Namespace) -> int:
         f"virtual makespan {hms(counts['virtual_makespan_s'])} on {config.cluster.cores} cores, "
         f"mean core utilisation {counts['mean_core_utilisation']:.1%})"
     )
+    from asyncevo.design import config_warnings
+
+    for warning in config_warnings(config):  # after the run (bad input stays a one-line error), beside its summary
+        print(f"asyncevo run: warning: {warning}", file=sys.stderr)
     if not args.no_report:
         from asyncevo.report import write_run_report
 
