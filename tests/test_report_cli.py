@@ -106,6 +106,8 @@ def test_sweep_gets_heatmaps(data, tmp_path):
 def test_report_targets(data, tmp_path, capsys):
     out = tmp_path / "t.html"
     assert main(["report", str(data.sweep), "--out", str(out), "--targets", "0.55,0.6"]) == 0
+    err = capsys.readouterr().err
+    assert "asyncevo report: warning: " in err and "fewer than 4 runs" in err  # printed as well as shown
     text = out.read_text()
     assert "Targets 0.55, 0.6 (as given)" in text and "fig-heat-speedup-0.55" in text
     one_line_error(capsys, ["report", str(data.sweep), "--out", str(out), "--targets", "x"], "--targets 'x'")

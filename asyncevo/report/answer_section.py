@@ -11,7 +11,7 @@ import polars as pl
 
 from asyncevo import design
 from asyncevo.report import study
-from asyncevo.report.collect import Collected
+from asyncevo.report.collect import Collected, factors_of
 from asyncevo.report.html import Html, Section, table_html
 from asyncevo.report.inputs import Run
 from asyncevo.report.statistics import MIN_N_TEST
@@ -102,10 +102,13 @@ def answer_sections(data: Collected, targets: list[float] | None) -> list[Sectio
     return [Section("answer", "The answer: time to target per N and M", items, intro=intro)]
 
 
-def study_warnings(runs: list[Run], data: Collected) -> list[str]:
-    """The design warnings of the runs read (:mod:`asyncevo.design`), grouped into their variants."""
+def study_warnings(runs: list[Run]) -> list[str]:
+    """The design warnings of the runs read (:mod:`asyncevo.design`), grouped into their variants
+    (one run: its config's warnings)."""
+    if len(runs) == 1:
+        return design.config_warnings(runs[0].config)
     groups: dict[str, list] = {}
     for run in runs:
         groups.setdefault(run.label, []).append(run.config)
-    keys = sorted({k for f in data.factors.values() for k in f})
-    return design.design_warnings(groups, keys)
+    factors, _ = factors_of(runs)
+    return design.design_warnings(groups, sorted({k for f in factors.values() for k in f}))

@@ -113,7 +113,7 @@ def compare_sections(runs: list[Run], variants: list[str], sweep: SweepInput | N
     colours = variant_colours(variants)
     unit = time_unit(float(per_run["makespan_s"].max() or 0.0))
     sections: list[Section] = []
-    warnings = study_warnings(runs, data)
+    warnings = study_warnings(runs)
     if warnings:
         sections.append(Section("warnings", "Design warnings", [Html('<ul class="note">' + "".join(f"<li>{html_escape(w)}</li>" for w in warnings) + "</ul>")],
                                 intro="The study's set-up limits what it can show:"))

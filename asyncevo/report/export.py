@@ -148,6 +148,7 @@ def write_figures(paths: Path | Sequence[Path], out: Path, formats: Sequence[str
         title, lines = run_title(runs[0])
         sections = run_sections(runs[0])
         tables = run_tables(runs[0])
+        warnings = study_warnings(runs)
     else:
         data = collect(runs, sweep)
         chosen = list(targets) if targets is not None else (sweep.targets if sweep is not None else None)
@@ -159,7 +160,7 @@ def write_figures(paths: Path | Sequence[Path], out: Path, formats: Sequence[str
                   "time_tests": study.time_tests(answer.ttt), "runs": data.per_run, "variants": variant_table(data.per_run, variants, data.levels),
                   "tests": statistics.pairwise_tests(data.per_run, list(END_METRICS), order=variants, pairs=pairs), "curves": data.curves}
         tables = {k: v for k, v in tables.items() if v.height}
-        warnings = study_warnings(runs, data)
+        warnings = study_warnings(runs)
     out.mkdir(parents=True, exist_ok=True)
     items = figure_items(sections)
     files = export_figures(items, out / "figures", formats)

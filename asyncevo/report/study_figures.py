@@ -52,7 +52,7 @@ def ttt_vs_n_figure(groups: pl.DataFrame, signal: str, cost: str) -> ReportFigur
             shown = np.where(np.isfinite(med), med, top)
             hi = np.where(np.isfinite(g["q75"].to_numpy()), g["q75"].to_numpy(), top) - shown
             lo = shown - np.where(np.isfinite(g["q25"].to_numpy()), g["q25"].to_numpy(), top)
-            text = [f"{_tag(s)}" for s in g["speedup"].to_list()]
+            text = ["not reached" if math.isinf(m) else _tag(sp) for m, sp in zip(med, g["speedup"].to_list())]
             symbols = ["circle" if np.isfinite(m) else "x-thin-open" for m in med]
             custom = np.column_stack([g["n"].to_numpy(), g["censored"].to_numpy(), g["speedup"].fill_nan(None).fill_null(float("nan")).to_numpy()]).astype(float)
             fig.add_trace(go.Scatter(
