@@ -89,8 +89,11 @@ def test_sweep_gets_heatmaps(data, tmp_path):
     assert kind == "sweep"
     text = check_page(out)
     ids = figure_ids(text)
-    for key in ("heat-fitness", "heat-time", "heat-util", "fitness-time-per-n", "boxes"):
+    for key in ("heat-fitness", "heat-util", "fitness-time-per-n", "boxes", "ttt-mean-time", "ttt-best-time", "top-boxes", "trajectory-grid",
+                "variance-scatter", "variant-fitness", "variant-morph"):
         assert f"fig-{key}" in ids
+    assert any(i.startswith("fig-heat-speedup-") for i in ids) and any(i.startswith("fig-ecdf-mean-cpu-") for i in ids)
+    assert 'id="answer-table"' in text and (data.sweep / "answer.parquet").is_file()
     kind, runs, sweep = classify([data.sweep])
     assert {r.label for r in runs} == {"N=1, M=4", "N=1, M=8", "N=6, M=4", "N=6, M=8"}
     assert sweep is not None and sweep.grid_keys == ["evolution.n_sync", "cluster.cores"]
@@ -98,6 +101,17 @@ def test_sweep_gets_heatmaps(data, tmp_path):
     spec = json.loads(re.search(r'data-figure="fig-heat-fitness">(.*?)</script>', text).group(1))
     assert spec["data"][0]["type"] == "heatmap"
     assert spec["data"][0]["x"] == ["4", "8"] and spec["data"][0]["y"] == ["1", "6"]
+
+
+def test_report_targets(data, tmp_path, capsys):
+    out = tmp_path / "t.html"
+    assert main(["report", str(data.sweep), "--out", str(out), "--targets", "0.55,0.6"]) == 0
+    err = capsys.readouterr().err
+    assert "asyncevo report: warning: " in err and "fewer than 4 runs" in err  # printed as well as shown
+    text = out.read_text()
+    assert "Targets 0.55, 0.6 (as given)" in text and "fig-heat-speedup-0.55" in text
+    one_line_error(capsys, ["report", str(data.sweep), "--out", str(out), "--targets", "x"], "--targets 'x'")
+    assert "Design warnings" in text and "fewer than 4 runs" in text
 
 
 def test_sweep_default_out(data, tmp_path):
