@@ -1,27 +1,90 @@
-"""The plug-in interfaces, as ``typing.Protocol``s: what the engine and the executors rely on.
+"""The ground floor of the plug-in contract: the request and result types every evaluator takes and
+gives, the task settings, the trajectory size, and the plug-in interfaces as ``typing.Protocol``s.
 
-- :class:`Evaluator` computes one :class:`~asyncevo.evaluators.protocol.EvalResult` per request
-  (registry: ``asyncevo.evaluators.EVALUATORS``);
+- :class:`Evaluator` computes one :class:`EvalResult` per :class:`EvalRequest`
+  (registry: ``asyncevo.evaluators.EVALUATORS``, built as ``cls(**options)``);
 - :class:`Executor` is where evaluators run; ``submit`` returns one :class:`Handle` per request
-  (registry: ``asyncevo.executors.EXECUTORS``);
-- :class:`Learner` is a controller learner with the ask/tell surface (NIP-ES, or a test double);
-- :class:`CostModel` gives an evaluation's virtual duration (registry: ``asyncevo.costs.COST_MODELS``);
-- :class:`DispatchOrder` is the virtual ready queue (registry: ``asyncevo.engine.queue.DISPATCH_ORDERS``).
+  (registry: ``asyncevo.executors.EXECUTORS``, built by ``from_options``); :class:`RunningExecutor` is
+  the part the engine uses (the recorded-results executor of resume has only that part);
+- :class:`Learner` is a controller learner with the ask/tell surface (NIP-ES, or a test double); its
+  :class:`Candidate` and :class:`Score` are what the records read;
+- :class:`CostModel` gives an evaluation's virtual duration, and its expected duration before it ran
+  (registry: ``asyncevo.costs.COST_MODELS``, built by ``from_settings``); :class:`Durations` is the
+  part the virtual cluster uses;
+- :class:`DispatchOrder` is the virtual ready queue over :class:`QueuedJob`\\ s (registry:
+  ``asyncevo.engine.queue.DISPATCH_ORDERS``, built as ``cls(rng)``).
 
-A plug-in satisfies its protocol structurally: it needs no base class, only these attributes.
+A plug-in satisfies its protocol structurally: it needs no base class, only these attributes. This
+module imports nothing of asyncevo but :mod:`asyncevo.settings` (a leaf), so every layer may import it;
+``asyncevo.evaluators.protocol`` re-exports the request and result types from here.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol, TypeVar, runtime_checkable
+
+import numpy as np
+
+from asyncevo.settings import MAX_SIM_S, above, between, setting
 
 if TYPE_CHECKING:
-    import numpy as np
+    from asyncevo.executors.common import ExecutorOptions
+    from asyncevo.seeding import SeedTree
 
-    from asyncevo.evaluators.protocol import EvalRequest, EvalResult
+N_TRAJECTORY_POINTS = 180  # points (x, y) of an evaluation's recorded trajectory
 
 
+@dataclass(frozen=True)
+class TaskSettings:
+    """The exploration task: arena name, simulated duration (s), control period (s), and the not-moved
+    rule (the reference's ``M_NIPES::finish_eval``): a control step "moved" when it moved the body more
+    than ``move_threshold`` metres in x, y or z; an evaluation whose first ``stop_if_still_after``
+    seconds hold at most ``still_moves`` moving control steps is stopped there and dropped. These are
+    also the ``[task]`` config keys (with ``evaluator``): each is declared here only."""
+
+    arena: str = setting("side_obstacles", None, "arena name or path to an arena TOML")
+    duration: float = setting(60.0, above(0.0, MAX_SIM_S), "simulated seconds per evaluation")
+    control_period: float = setting(0.1, above(0.0, 60.0), "seconds between controller updates (at most the duration)")
+    stop_if_still_after: float = setting(10.0, between(0.0, MAX_SIM_S), "seconds after which a still robot is stopped")
+    move_threshold: float = setting(0.001, between(0.0, 1.0), "metres a control step must move the body (in x, y or z) to count as moving")
+    still_moves: int = setting(10, between(0, 10**9), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
+
+
+@dataclass(frozen=True, eq=False)
+class EvalRequest:
+    """One evaluation: a body (genome, a ``networkx.DiGraph``, or a decoded ``BodyPlan``), controller
+    parameters (flat vector, bounded [-1, 1]), its own integer seed, the task settings. A result
+    depends only on its request, never on the process it ran in or on what that process did before."""
+
+    body: Any
+    params: np.ndarray
+    seed: int
+    task: TaskSettings = field(default_factory=TaskSettings)
+    eval_id: int = -1  # bookkeeping only: never used to compute the result
+
+
+@dataclass(frozen=True, eq=False)
+class EvalResult:
+    """Outcome of one evaluation.
+
+    ``fitness``: distinct tiles visited / 64; ``descriptor``: bool (8, 8) visited-tile matrix indexed
+    ``[ix, iy]``; ``trajectory``: float (180, 2) x, y in metres; ``moved``: False when the robot had not
+    moved in more than ``still_moves`` control steps of the first ``stop_if_still_after`` seconds
+    (evaluation stopped there: "dropped");
+    ``sim_time``: simulated seconds actually run; ``steps``: physics (or model) steps taken.
+    """
+
+    fitness: float
+    descriptor: np.ndarray
+    trajectory: np.ndarray
+    moved: bool
+    sim_time: float
+    steps: int
+
+
+# -- evaluators and executors ---------------------------------------------------------------------
 @runtime_checkable
 class Evaluator(Protocol):
     """``evaluate(request)``: one result; ``evaluate_many(requests)``: the same results, batched when
@@ -46,9 +109,10 @@ class Handle(Protocol):
 
 
 @runtime_checkable
-class Executor(Protocol):
-    """Where requests really run. ``submit`` is called the moment a learner asks (a whole generation at
-    once) and must not block; ``failures`` lists every failed attempt (the manifest records them)."""
+class RunningExecutor(Protocol):
+    """What the engine uses of an executor. ``submit`` is called the moment a learner asks (a whole
+    generation at once) and must not block; ``failures`` lists every failed attempt (the manifest
+    records them)."""
 
     name: str
     workers: int
@@ -58,70 +122,162 @@ class Executor(Protocol):
 
     def close(self) -> None: ...
 
-    def __enter__(self) -> Executor: ...
+    def __enter__(self) -> RunningExecutor: ...
 
     def __exit__(self, *exc: object) -> None: ...
 
 
-class Candidate(Protocol):
-    """One controller a learner asked for: its id and flat parameter vector."""
+@runtime_checkable
+class Executor(RunningExecutor, Protocol):
+    """A registered executor: a running one, built by ``from_options(make_evaluator, options)``."""
 
-    id: int
-    params: np.ndarray
+    @classmethod
+    def from_options(cls, make_evaluator: EvaluatorFactory, options: ExecutorOptions) -> Executor: ...
+
+
+# -- learners -------------------------------------------------------------------------------------
+class Candidate(Protocol):
+    """One controller a learner asked for: its ``id`` (unique in the learner), flat parameter vector,
+    and where it was sampled: ``generation`` (0-based, across restarts) and ``restart`` (0 = first
+    run); the evaluations table records all four."""
+
+    @property
+    def id(self) -> int: ...
+
+    @property
+    def params(self) -> np.ndarray: ...
+
+    @property
+    def generation(self) -> int: ...
+
+    @property
+    def restart(self) -> int: ...
 
 
 class Score(Protocol):
-    """How a learner scored one told candidate."""
+    """How a learner scored one told candidate (the scores table records novelty and objective)."""
 
-    id: int
-    novelty: float
-    objective: float
+    @property
+    def id(self) -> int: ...
+
+    @property
+    def novelty(self) -> float: ...
+
+    @property
+    def objective(self) -> float: ...
 
 
 @runtime_checkable
 class Learner(Protocol):
     """A controller learner: ``ask()`` a generation (every candidate is then told once), ``tell`` each
-    result; ``best_*`` describe the best evaluation so far (``best_id``: its candidate id, None before
-    any), ``last_scores`` the latest generation's scores, ``stop_reason`` why it is ``done``."""
+    result: the tell that closes the generation returns one :class:`Score` per candidate, the others
+    return an empty sequence. ``best_*`` describe the best evaluation so far (``best_id``: its
+    candidate id, None before any); ``stop_reason`` says why it is ``done`` (None before)."""
 
-    n_evals: int
-    best_fitness: float
-    best_params: np.ndarray | None
-    best_descriptor: np.ndarray | None
-    best_trajectory: np.ndarray | None
-    best_id: int | None
-    stop_reason: str
-    last_scores: tuple[Score, ...]
+    @property
+    def n_evals(self) -> int: ...
+
+    @property
+    def best_fitness(self) -> float: ...
+
+    @property
+    def best_params(self) -> np.ndarray | None: ...
+
+    @property
+    def best_descriptor(self) -> np.ndarray | None: ...
+
+    @property
+    def best_trajectory(self) -> np.ndarray | None: ...
+
+    @property
+    def best_id(self) -> int | None: ...
+
+    @property
+    def stop_reason(self) -> str | None: ...
 
     @property
     def done(self) -> bool: ...
 
-    def ask(self) -> list[Candidate]: ...
+    def ask(self) -> Sequence[Candidate]: ...
 
-    def tell(self, candidate_id: int, result: EvalResult) -> None: ...
+    def tell(self, candidate_id: int, result: EvalResult) -> Sequence[Score]: ...
 
 
+# -- cost models ----------------------------------------------------------------------------------
 @runtime_checkable
-class CostModel(Protocol):
-    """``duration(eval_id, body, result, cpu_s)``: virtual seconds one evaluation holds a core.
-    ``Settings``: the dataclass of its ``[cost]`` keys, ``from_settings`` builds the model from them;
-    ``deterministic`` is False when durations depend on real timing."""
-
-    deterministic: bool
+class Durations(Protocol):
+    """What the virtual cluster uses: ``duration(eval_id, body, result, cpu_s)``, the virtual seconds
+    one evaluation holds a core (``body``: the request's body, None where none is known)."""
 
     def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float: ...
 
 
 @runtime_checkable
-class DispatchOrder(Protocol):
-    """The ready queue: waiting jobs (with ``t_ready`` and ``eval_id``) popped in this order's sequence.
-    Built as ``cls(rng)`` on the run's dispatch stream."""
+class CostModel(Durations, Protocol):
+    """A registered cost model. ``Settings``: the frozen dataclass of its ``[cost]`` keys (made with
+    :func:`asyncevo.settings.setting`); ``from_settings(settings, tree)`` builds it; ``deterministic``
+    is False when durations depend on real timing. ``expected(eval_id, body, task)``: the virtual
+    seconds the evaluation is expected to take, known before it runs (no result, no real timing): what
+    dispatch orders see as :attr:`QueuedJob.expected_s`."""
+
+    Settings: ClassVar[type]
+    deterministic: ClassVar[bool]
+
+    @classmethod
+    def from_settings(cls, settings: Any, tree: SeedTree) -> CostModel: ...
+
+    def expected(self, eval_id: int, body: Any, task: TaskSettings) -> float: ...
+
+
+# -- dispatch orders ------------------------------------------------------------------------------
+class QueuedJob(Protocol):
+    """What a dispatch order sees of a waiting evaluation: its id, its robot (one learner per robot),
+    the virtual time it became ready (s) and its expected virtual duration (s, the cost model's
+    :meth:`CostModel.expected`). Re-timing a recorded run gives orders the same four values."""
+
+    @property
+    def eval_id(self) -> int: ...
+
+    @property
+    def robot_id(self) -> int: ...
+
+    @property
+    def t_ready(self) -> float: ...
+
+    @property
+    def expected_s(self) -> float: ...
+
+
+J = TypeVar("J", bound=QueuedJob)
+
+
+@runtime_checkable
+class DispatchOrder(Protocol[J]):
+    """The ready queue: waiting jobs popped in this order's sequence. Built as ``cls(rng)`` on the
+    run's dispatch stream; it may read only the :class:`QueuedJob` attributes of its jobs."""
 
     def __len__(self) -> int: ...
 
-    def push_many(self, jobs: list[Any]) -> None: ...
+    def push_many(self, jobs: Sequence[J]) -> None: ...
 
-    def pop(self) -> Any: ...
+    def pop(self) -> J: ...
 
 
-__all__ = ["Candidate", "CostModel", "DispatchOrder", "Evaluator", "EvaluatorFactory", "Executor", "Handle", "Learner", "Score"]
+__all__ = [
+    "N_TRAJECTORY_POINTS",
+    "Candidate",
+    "CostModel",
+    "DispatchOrder",
+    "Durations",
+    "EvalRequest",
+    "EvalResult",
+    "Evaluator",
+    "EvaluatorFactory",
+    "Executor",
+    "Handle",
+    "Learner",
+    "QueuedJob",
+    "RunningExecutor",
+    "Score",
+    "TaskSettings",
+]

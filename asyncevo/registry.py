@@ -3,6 +3,8 @@
 A registry maps a name (what a config or a command-line flag says) to a class, or to a lazy
 ``"module:Class"`` string imported only when the name is used (PyBullet, numba and Ray load only in
 the processes that need them). Config validation and the CLI's choice lists read the names from it.
+A name registered twice by two different owners raises at import (:class:`DuplicateName`), so a new
+plug-in can never silently replace another.
 """
 
 from __future__ import annotations
@@ -14,21 +16,41 @@ from typing import Any, TypeVar
 T = TypeVar("T")
 
 
+class DuplicateName(ValueError):
+    """A registry name, or a config key, claimed by two owners."""
+
+
+def owner(entry: Any) -> str:
+    """``"module:Name"`` of a registry entry (a lazy entry already is one)."""
+    if isinstance(entry, str):
+        return entry
+    return f"{getattr(entry, '__module__', '?')}:{getattr(entry, '__qualname__', type(entry).__qualname__)}"
+
+
 class Registry(dict[str, Any]):
     """``name -> class`` (or ``"module:Class"``) of one ``kind`` of plug-in, in registration order."""
 
     def __init__(self, kind: str, entries: dict[str, Any] | None = None) -> None:
-        super().__init__(entries or {})
+        super().__init__()
         self.kind = kind
+        for name, entry in (entries or {}).items():
+            self.add(name, entry)
 
     def register(self, name: str) -> Callable[[T], T]:
         """Class decorator: ``@REGISTRY.register("name")`` makes the class available by that name."""
 
         def add(cls: T) -> T:
-            self[name] = cls
+            self.add(name, cls)
             return cls
 
         return add
+
+    def add(self, name: str, entry: Any) -> None:
+        """Register ``entry`` (a class or ``"module:Class"``) as ``name``; DuplicateName when another
+        owner holds the name (the same owner again, as on a module reload, is allowed)."""
+        if name in self and owner(self[name]) != owner(entry):
+            raise DuplicateName(f"{self.kind} {name!r} is registered twice: by {owner(self[name])} and by {owner(entry)}; rename one")
+        self[name] = entry
 
     def copy(self) -> "Registry":  # type: ignore[override]
         """A registry of the same kind and entries (tests register into a copy)."""

@@ -12,22 +12,41 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import polars as pl
 
+from asyncevo.body import decode, genome_from_json
+from asyncevo.costs import cost_model
 from asyncevo.engine.retime import Schedule, WorkGraph, retime
 from asyncevo.errors import UserError
 from asyncevo.record.rundir import RunDir
 from asyncevo.report.utilisation import utilisation_over_time
+from asyncevo.seeding import SeedTree
 from asyncevo.trace import read_times_csv
+
+
+def expected_durations(config: Any, work: pl.DataFrame, robots: pl.DataFrame) -> dict[int, float]:
+    """eval id -> the expected duration (s) the run's cost model gave its dispatch order (the same
+    call on the same body and task as the engine's), for every evaluation of ``work``."""
+    cost = cost_model(config.cost, SeedTree(config.seed))
+    task = config.task.settings()
+    genomes = dict(robots.select("robot_id", "genome").iter_rows())
+    plans: dict[int, Any] = {}
+    expected = {}
+    for eid, rid in work.select("eval_id", "robot_id").iter_rows():
+        if rid not in plans:
+            plans[rid] = decode(genome_from_json(genomes[rid]))
+        expected[eid] = cost.expected(eid, plans[rid], task)
+    return expected
 
 
 def work_graph(run_dir: str | Path) -> tuple[WorkGraph, dict]:
     run = RunDir(run_dir).require_complete()
-    graph = WorkGraph.from_tables(
-        run.config.seed, run.table("evaluations"), run.table("unfinished"), run.table("robots"), run.table("pool")
-    )
+    evaluations, unfinished, robots = run.table("evaluations"), run.table("unfinished"), run.table("robots")
+    expected = expected_durations(run.config, pl.concat([evaluations.select("eval_id", "robot_id"), unfinished.select("eval_id", "robot_id")]), robots)
+    graph = WorkGraph.from_tables(run.config.seed, evaluations, unfinished, robots, run.table("pool"), expected)
     return graph, {"config": run.config, "manifest": run.manifest, "run": run}
 
 

@@ -76,15 +76,19 @@ MAX_VIRTUAL_S = 1e10  # virtual seconds of a whole run (over 300 years)
 def section(name: str, leading: list[tuple[str, str, Any]], owners: Iterable[type], namespace: dict[str, Any] | None = None,
             module: str = __name__, doc: str = "") -> type:
     """A frozen config-section dataclass: the ``leading`` fields ``(name, type, setting(...))``, then every
-    field of each settings dataclass in ``owners`` in order (a key two owners share is taken once), so
-    each key is declared once, by the part of the code it belongs to."""
+    field of each settings dataclass in ``owners`` in order, so each key is declared once, by the part
+    of the code it belongs to. A key declared twice (by two owners, or by an owner and the leading
+    fields) raises ``ValueError`` naming both owners: keys never collide silently."""
     spec: list[tuple[str, Any, Any]] = list(leading)
-    seen = {key for key, _, _ in spec}
+    seen = {key: f"{module}.{name}" for key, _, _ in spec}
     for owner in owners:
         for f in fields(owner):
-            if f.name not in seen:
-                seen.add(f.name)
-                spec.append((f.name, f.type, setting(f.default, f.metadata.get("check"), f.metadata.get("doc", ""))))
+            here = f"{owner.__module__}.{owner.__qualname__}"
+            if f.name in seen:
+                raise ValueError(f"config section {name}: key {f.name!r} is declared by both {seen[f.name]} and {here}; "
+                                 "rename one (prefix it with its owner's name)")
+            seen[f.name] = here
+            spec.append((f.name, f.type, setting(f.default, f.metadata.get("check"), f.metadata.get("doc", ""))))
     cls = make_dataclass(name, spec, frozen=True, namespace=namespace)
     cls.__module__, cls.__doc__ = module, doc or cls.__doc__
     return cls

@@ -35,7 +35,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from asyncevo.body.geometry import GRID, ORGAN_CODE
+from asyncevo.body.geometry import GRID
 from asyncevo.body.plan import BodyPlan
 
 MISMATCH_COST = 11  # a different organ kind, or an organ with nothing to pair with
@@ -44,16 +44,9 @@ FEATURE_NAMES = ("width", "depth", "height", "voxels", "wheels", "sensors", "leg
 
 
 def morph_descriptor(plan: BodyPlan) -> np.ndarray:
-    """The organ matrix of ``plan`` (read-only int8 array (11, 11, 11), codes 0..4)."""
-    cached = plan._cache.get("morph_descriptor")
-    if cached is not None:
-        return cached
-    desc = np.zeros((GRID, GRID, GRID), dtype=np.int8)
-    for organ in plan.organs:
-        desc[organ.index] = max(int(desc[organ.index]), ORGAN_CODE[organ.kind])
-    desc.setflags(write=False)
-    plan._cache["morph_descriptor"] = desc
-    return desc
+    """The organ matrix of ``plan`` (read-only int8 array (11, 11, 11), codes 0..4): ``plan.organ_matrix``,
+    computed once per plan."""
+    return plan.organ_matrix
 
 
 def _as_descriptor(x: BodyPlan | np.ndarray) -> np.ndarray:

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -12,6 +13,8 @@ from asyncevo.body.geometry import (
     HALF,
     HEAD_MASS,
     JOINTS_PER_LEG,
+    ORGAN_CODE,
+    ORGAN_KINDS,
     ORGAN_SPECS,
     SKELETON_BASE_MASS,
     VOXEL_MASS,
@@ -76,11 +79,13 @@ class Organ:
 
 @dataclass(frozen=True, eq=False)
 class BodyPlan:
-    """A decoded body: ``voxels`` bool (11, 11, 11) indexed ``[x+5, y+5, z+5]`` (z up), ``organs``."""
+    """A decoded body: ``voxels`` bool (11, 11, 11) indexed ``[x+5, y+5, z+5]`` (z up), ``organs``.
+
+    Derived arrays that other parts read often (``organ_matrix``, ``organ_counts``) are computed once
+    per plan (``functools.cached_property``: the plan is immutable, so they never go stale)."""
 
     voxels: np.ndarray
     organs: tuple[Organ, ...]
-    _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.voxels.shape != (GRID, GRID, GRID) or self.voxels.dtype != np.bool_:
@@ -90,6 +95,25 @@ class BodyPlan:
     def same_as(self, other: "BodyPlan") -> bool:
         """Equal voxels and equal organs (in the same order)."""
         return bool(np.array_equal(self.voxels, other.voxels)) and self.organs == other.organs
+
+    @cached_property
+    def organ_matrix(self) -> np.ndarray:
+        """Read-only int8 (11, 11, 11), indexed like ``voxels``: 0 where no organ is attached to the
+        voxel, else the organ's code (``geometry.ORGAN_CODE``: wheel 1, sensor 2, leg 3, caster 4; the
+        larger code when two organs share a voxel). The morphological descriptor."""
+        matrix = np.zeros((GRID, GRID, GRID), dtype=np.int8)
+        for organ in self.organs:
+            matrix[organ.index] = max(int(matrix[organ.index]), ORGAN_CODE[organ.kind])
+        matrix.setflags(write=False)
+        return matrix
+
+    @cached_property
+    def organ_counts(self) -> np.ndarray:
+        """Read-only int64 (4,): how many organs of each kind, in ``geometry.ORGAN_KINDS`` order
+        (wheel, sensor, leg, caster)."""
+        counts = np.array([self.count(kind) for kind in ORGAN_KINDS], dtype=np.int64)
+        counts.setflags(write=False)
+        return counts
 
     def count(self, kind: str) -> int:
         return sum(1 for o in self.organs if o.kind == kind)

@@ -14,13 +14,15 @@ from typing import Any
 
 import numpy as np
 
+from asyncevo.body.geometry import ORGAN_KINDS
 from asyncevo.costs.registry import COST_MODELS
-from asyncevo.evaluators.protocol import EvalResult
+from asyncevo.protocols import EvalResult, TaskSettings
 from asyncevo.seeding import SeedTree
 from asyncevo.settings import MAX_EVAL_S, between, setting
 
 BODY_ORGANS = ("leg", "wheel", "caster", "sensor")  # the organs whose counts the body model uses
 BODY_FEATURES = tuple(f"n_{organ}s" for organ in BODY_ORGANS)  # their BodyPlan counts
+_FEATURE_INDEX = np.array([ORGAN_KINDS.index(organ) for organ in BODY_ORGANS])  # into BodyPlan.organ_counts
 
 
 @dataclass(frozen=True)
@@ -43,11 +45,7 @@ def body_features(body: Any) -> np.ndarray:
     """The organ counts of ``body`` (a BodyPlan, or a genome decoded here) in :data:`BODY_FEATURES` order."""
     from asyncevo.task.robot_io import as_plan
 
-    plan = as_plan(body)
-    cached = plan._cache.get("cost_features")
-    if cached is None:
-        cached = plan._cache["cost_features"] = np.array([getattr(plan, f) for f in BODY_FEATURES], dtype=np.float64)
-    return cached
+    return as_plan(body).organ_counts[_FEATURE_INDEX].astype(np.float64)
 
 
 @COST_MODELS.register("body")
@@ -75,3 +73,9 @@ class BodyCost:
         if body is None:
             raise ValueError(f"evaluation {eval_id}: the body cost model needs the evaluated body")
         return self.setup_s + result.sim_time * self.rate(body)
+
+    def expected(self, eval_id: int, body: Any, task: TaskSettings) -> float:
+        """The duration of an evaluation that runs the whole task (a dropped one stops earlier)."""
+        if body is None:
+            raise ValueError(f"evaluation {eval_id}: the body cost model needs the evaluated body")
+        return self.setup_s + task.duration * self.rate(body)

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from asyncevo.costs.registry import COST_MODELS
-from asyncevo.evaluators.protocol import EvalResult
+from asyncevo.protocols import EvalResult, TaskSettings
 from asyncevo.seeding import SeedTree
 from asyncevo.settings import MAX_EVAL_S, above, between, setting
 
@@ -46,6 +46,10 @@ class SimTimeCost:
     def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         return self.setup_s + result.sim_time * self.s_per_sim_s
 
+    def expected(self, eval_id: int, body: Any, task: TaskSettings) -> float:
+        """The duration of an evaluation that runs the whole task (a dropped one stops earlier)."""
+        return self.setup_s + task.duration * self.s_per_sim_s
+
 
 @dataclass(frozen=True)
 class LognormalSettings:
@@ -67,6 +71,7 @@ class LognormalCost:
         return cls(settings.mean_s, settings.sigma, tree)
 
     def __init__(self, mean_s: float, sigma: float, tree: SeedTree) -> None:
+        self.mean_s = mean_s
         self.mu = math.log(mean_s) - 0.5 * sigma * sigma  # so that the mean is mean_s
         self.sigma = sigma
         self.tree = tree.child("cost", "lognormal")
@@ -79,6 +84,10 @@ class LognormalCost:
             values = self.tree.rng(block).lognormal(self.mu, self.sigma, self.BLOCK)
             self._blocks = {block: values}  # ids arrive roughly in order: keep only the current block
         return float(values[offset])
+
+    def expected(self, eval_id: int, body: Any, task: TaskSettings) -> float:
+        """The distribution's mean: the draw itself is noise no scheduler could foresee."""
+        return self.mean_s
 
 
 @dataclass(frozen=True)
@@ -101,6 +110,9 @@ class FixedCost:
     def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         return self.duration_s
 
+    def expected(self, eval_id: int, body: Any, task: TaskSettings) -> float:
+        return self.duration_s
+
 
 @dataclass(frozen=True)
 class NoSettings:
@@ -118,3 +130,8 @@ class MeasuredCost:
 
     def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         return max(cpu_s, 1e-6)
+
+    def expected(self, eval_id: int, body: Any, task: TaskSettings) -> float:
+        """Unknown before the evaluation ran: 0 for every one, so orders by expected cost fall back
+        to their tie rule."""
+        return 0.0

@@ -11,7 +11,7 @@ import numpy as np
 
 from asyncevo.costs.registry import COST_MODELS
 from asyncevo.errors import UserError
-from asyncevo.evaluators.protocol import EvalResult
+from asyncevo.protocols import EvalResult, TaskSettings
 from asyncevo.seeding import SeedTree
 from asyncevo.settings import setting
 
@@ -34,9 +34,14 @@ class TraceCost:
         if durations_s.size == 0:
             raise UserError("the cost trace holds no evaluation")
         self.durations_s = durations_s
+        self.mean_s = float(durations_s.mean())
 
     def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         return float(self.durations_s[eval_id % self.durations_s.size])
+
+    def expected(self, eval_id: int, body: Any, task: TaskSettings) -> float:
+        """The trace's mean duration: which recorded duration an evaluation gets is no property of it."""
+        return self.mean_s
 
 
 def read_trace_durations(path: Path) -> np.ndarray:

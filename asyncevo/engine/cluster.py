@@ -1,10 +1,15 @@
 """M virtual cores taking evaluations from the ready queue (SimPy is used only here, in the driver and
 in the re-timer, :mod:`asyncevo.engine.retime`).
 
-A job holds an evaluation's request, its pending real result and its virtual times. When a core takes
-a job, the cluster waits in real time for the job's result, asks the cost model for the virtual
-duration and schedules the completion; on completion the core takes the next job at once. Cores are
-numbered 0..M-1 and a free core with the lowest number is taken first (a deterministic rule).
+A job holds an evaluation's candidate, body, pending real result, expected and actual virtual times.
+When a core takes a job, the cluster waits in real time for the job's result, asks the cost model for
+the virtual duration and schedules the completion; on completion the cluster calls its ``on_done``
+(the engine records the evaluation), succeeds the job's own ``done`` event and the core takes the next
+job at once. Cores are numbered 0..M-1 and a free core with the lowest number is taken first (a
+deterministic rule).
+
+:meth:`VirtualCluster.submit` returns SimPy's ``all_of`` over the submitted jobs' ``done`` events: a
+learner waits for its generation with it, in the engine and in the re-timer alike.
 """
 
 from __future__ import annotations
@@ -12,45 +17,50 @@ from __future__ import annotations
 import heapq
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import simpy
 
-from asyncevo.protocols import CostModel, DispatchOrder
-from asyncevo.evaluators.protocol import EvalResult
+from asyncevo.body.plan import BodyPlan
+from asyncevo.protocols import Candidate, DispatchOrder, Durations, EvalResult, Handle
 
 MIN_DURATION = 1e-9  # seconds: an evaluation always takes some virtual time (t_start < t_end)
 
 
 @dataclass(eq=False, slots=True)
 class Job:
-    """One evaluation moving through the virtual cluster."""
+    """One evaluation moving through the virtual cluster; while it waits, a dispatch order sees it as
+    a :class:`~asyncevo.protocols.QueuedJob` (``eval_id``, ``robot_id``, ``t_ready``, ``expected_s``).
+    Made by :meth:`VirtualCluster.job`."""
 
     eval_id: int
     robot_id: int
-    candidate: Any  # the learner's candidate (id, params, generation, restart)
-    pending: Any  # the executor's handle: ``.result() -> (EvalResult, cpu_seconds)``
-    t_ready: float
-    on_done: Callable[["Job"], None]
+    candidate: Candidate  # the learner's candidate (id, params, generation, restart)
+    pending: Handle  # the executor's handle: ``.result() -> (EvalResult, cpu_seconds)``
+    t_ready: float  # virtual s: when it became ready
+    expected_s: float  # virtual s it is expected to take (the cost model's ``expected``)
+    body: BodyPlan | None  # what the cost model prices (None when durations are recorded: re-timing)
+    done: simpy.Event  # succeeds, with the job as value, when it completes
     seed: int = 0
     core: int = -1
     t_start: float = -1.0
     t_end: float = -1.0
     result: EvalResult | None = None
     cpu_s: float = 0.0
-    request: Any = None
 
 
 class VirtualCluster:
-    """``cores`` virtual cores fed by a ready queue (a :class:`DispatchOrder`)."""
+    """``cores`` virtual cores fed by a ready queue (a :class:`DispatchOrder`); ``cost`` gives each
+    evaluation's virtual duration; ``on_done(job)`` is called as each job completes."""
 
-    def __init__(self, env: simpy.Environment, cores: int, queue: DispatchOrder, cost: CostModel) -> None:
+    def __init__(self, env: simpy.Environment, cores: int, queue: DispatchOrder[Job], cost: Durations,
+                 on_done: Callable[[Job], None] | None = None) -> None:
         if cores < 1:
             raise ValueError(f"a cluster needs at least one core, got {cores}")
         self.env = env
         self.cores = cores
         self.queue = queue
         self.cost = cost
+        self.on_done = on_done
         self._idle = list(range(cores))  # a heap: lowest-numbered free core first
         self.busy_time = 0.0  # virtual core-seconds spent evaluating
         self.completed = 0
@@ -65,10 +75,17 @@ class VirtualCluster:
     def idle_cores(self) -> int:
         return len(self._idle)
 
-    def submit(self, jobs: list[Job]) -> None:
-        """Queue jobs that became ready now, then give free cores work."""
+    def job(self, eval_id: int, robot_id: int, candidate: Candidate, pending: Handle, expected_s: float,
+            body: BodyPlan | None = None, seed: int = 0) -> Job:
+        """A job that becomes ready now, with its own ``done`` event."""
+        return Job(eval_id, robot_id, candidate, pending, self.env.now, expected_s, body, self.env.event(), seed)
+
+    def submit(self, jobs: list[Job]) -> simpy.Event:
+        """Queue jobs that became ready now, give free cores work; the returned event (SimPy's
+        ``all_of`` on the jobs' ``done`` events) fires when every one of them has completed."""
         self.queue.push_many(jobs)
         self._dispatch()
+        return self.env.all_of([job.done for job in jobs])
 
     def _dispatch(self) -> None:
         while self._idle and len(self.queue) and not self.stopped:
@@ -80,8 +97,7 @@ class VirtualCluster:
         job.core = core
         job.t_start = self.env.now
         job.result, job.cpu_s = job.pending.result()  # real wait: the only place real compute is awaited
-        body = job.request.body if job.request is not None else None
-        duration = max(self.cost.duration(job.eval_id, body, job.result, job.cpu_s), MIN_DURATION)
+        duration = max(self.cost.duration(job.eval_id, job.body, job.result, job.cpu_s), MIN_DURATION)
         job.t_end = self.env.now + duration  # planned; the completion event fires then
         self._running[job.eval_id] = job
         event = self.env.timeout(duration, value=job)
@@ -95,5 +111,7 @@ class VirtualCluster:
         self.busy_time += job.t_end - job.t_start
         self.completed += 1
         heapq.heappush(self._idle, job.core)
-        job.on_done(job)
+        if self.on_done is not None:
+            self.on_done(job)
+        job.done.succeed(job)
         self._dispatch()

@@ -2,7 +2,8 @@
 
 One SimPy process per learning robot drives its learner: it asks for a generation, submits the
 requests to the real executor at once, queues the jobs on the virtual cluster and waits (in virtual
-time) until the whole generation has completed; then it tells the learner. When the learner is done
+time, SimPy's ``all_of`` on the jobs' own events) until the whole generation has completed; then it
+tells the learner, whose closing tell returns the generation's scores. When the learner is done
 the robot enters the parents' pool, and every N finished robots the evolution policy updates the pool
 and starts the children's processes. Everything that happens is recorded in the run store.
 """
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,11 +22,9 @@ import simpy
 from asyncevo.config import RunConfig
 from asyncevo.engine.cluster import Job, VirtualCluster
 from asyncevo.costs import cost_model
-from asyncevo.protocols import CostModel
 from asyncevo.engine.queue import ReadyQueue
-from asyncevo.evaluators.protocol import EvalRequest
 from asyncevo.evolution import EvolutionPolicy, PoolUpdate, Robot
-from asyncevo.protocols import Candidate, Executor, Learner
+from asyncevo.protocols import Candidate, CostModel, EvalRequest, Learner, RunningExecutor, Score
 from asyncevo.record import rows
 from asyncevo.record.store import RunStore
 from asyncevo.seeding import SeedTree
@@ -75,7 +74,7 @@ class Engine:
     def __init__(
         self,
         config: RunConfig,
-        executor: Executor,
+        executor: RunningExecutor,
         store: RunStore | None = None,
         learner_factory: LearnerFactory | None = None,
         cost: CostModel | None = None,
@@ -91,7 +90,7 @@ class Engine:
         self.policy = policy if policy is not None else EvolutionPolicy(config.evolution, self.tree)
         self.cost = cost if cost is not None else cost_model(config.cost, self.tree)
         queue = ReadyQueue(config.cluster.dispatch, self.tree.rng("dispatch"))
-        self.cluster = VirtualCluster(self.env, config.cluster.cores, queue, self.cost)
+        self.cluster = VirtualCluster(self.env, config.cluster.cores, queue, self.cost, on_done=self._record_evaluation)
         self.make_learner = learner_factory or nipes_factory(config)
         self.task = config.task.settings()
         self._progress_cb = progress
@@ -119,40 +118,29 @@ class Engine:
             if not candidates:
                 raise RuntimeError(f"learner of robot {robot.robot_id} asked for nothing while not done")
             seeds = seed_stream.integers(0, 2**31 - 1, len(candidates)).tolist()
-            jobs = self._submit(robot, candidates, seeds)
-            generation_done = self.env.event()
-            remaining = [len(jobs)]
-
-            def one_done(job: Job, remaining=remaining, event=generation_done) -> None:
-                self._record_evaluation(job)
-                remaining[0] -= 1
-                if remaining[0] == 0:
-                    event.succeed()
-
+            jobs = self._submit(robot, candidates, seeds, requests)
+            yield self.cluster.submit(jobs)
+            scores: Sequence[Score] = ()
             for job in jobs:
-                job.on_done = one_done
-                requests[job.candidate.id] = job.request
-            self.cluster.submit(jobs)
-            yield generation_done
-            for job in jobs:
-                learner.tell(job.candidate.id, job.result)
-            self._record_scores(learner, jobs)
+                assert job.result is not None  # set when a core took the job
+                scores = learner.tell(job.candidate.id, job.result)
+            self._record_scores(robot, scores, jobs)
         self._finish_robot(robot, learner, requests)
 
-    def _submit(self, robot: Robot, candidates: list[Candidate], seeds: list[int]) -> list[Job]:
+    def _submit(self, robot: Robot, candidates: Sequence[Candidate], seeds: list[int], requests: dict[int, EvalRequest]) -> list[Job]:
         """Requests go to the executor now (real compute starts); jobs wait in virtual time.
-        ``seeds``: the evaluations' own seeds, drawn from the robot's stream in ask order."""
-        requests = []
+        ``seeds``: the evaluations' own seeds, drawn from the robot's stream in ask order;
+        ``requests`` (candidate id -> request) gets the new ones."""
+        new = []
         for cand, seed in zip(candidates, seeds):
-            requests.append(
-                EvalRequest(body=robot.plan, params=cand.params, seed=seed, task=self.task, eval_id=self._next_eval_id + len(requests))
-            )
-        handles = self.executor.submit(requests)
-        now = self.env.now
-        jobs = []
-        for cand, handle, seed, request in zip(candidates, handles, seeds, requests):
-            jobs.append(Job(request.eval_id, robot.robot_id, cand, handle, now, on_done=None, seed=seed, request=request))  # type: ignore[arg-type]
-        self._next_eval_id += len(requests)
+            new.append(EvalRequest(body=robot.plan, params=cand.params, seed=seed, task=self.task, eval_id=self._next_eval_id + len(new)))
+            requests[cand.id] = new[-1]
+        handles = self.executor.submit(new)
+        jobs = [
+            self.cluster.job(request.eval_id, robot.robot_id, cand, handle, self.cost.expected(request.eval_id, robot.plan, self.task), robot.plan, seed)
+            for cand, handle, seed, request in zip(candidates, handles, seeds, new)
+        ]
+        self._next_eval_id += len(new)
         return jobs
 
     def _finish_robot(self, robot: Robot, learner: Learner, requests: dict[int, EvalRequest]) -> None:
@@ -164,7 +152,8 @@ class Engine:
         if _missing(robot.best_trajectory) and learner.best_id is not None:
             # the best result was replayed from records, which keep no per-evaluation trajectory
             robot.best_trajectory = self.trajectory_source(robot, requests[learner.best_id])
-        robot.stop_reason = str(learner.stop_reason)
+        reason = learner.stop_reason
+        robot.stop_reason = "" if reason is None else str(reason)
         update = self.policy.finished(robot, self.env.now)
         if self.store is not None:
             self.store.add("robots", rows.robot_row(robot))
@@ -204,10 +193,14 @@ class Engine:
             self.store.maybe_flush()
         self._report()
 
-    def _record_scores(self, learner: Learner, jobs: list[Job]) -> None:
+    def _record_scores(self, robot: Robot, told: Sequence[Score], jobs: list[Job]) -> None:
+        """The scores the generation's closing tell returned, one row per evaluation."""
+        scores = {s.id: s for s in told}
+        missing = [job.candidate.id for job in jobs if job.candidate.id not in scores]
+        if missing:
+            raise RuntimeError(f"the learner of robot {robot.robot_id} closed a generation without scoring candidates {missing}")
         if self.store is None:
             return
-        scores = {s.id: s for s in learner.last_scores}
         self.store.add_many(
             "scores",
             [

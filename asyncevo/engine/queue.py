@@ -7,22 +7,30 @@
   re-timed exactly).
 - ``lifo``: the latest-ready first, same tie rule.
 - ``random``: a uniformly random waiting evaluation, drawn from the dispatch stream when a core frees.
+- ``shortest_first`` (:mod:`.shortest_first`): the smallest expected duration first.
 
-``DISPATCH_ORDERS`` is the registry (name -> class, filled by ``@DISPATCH_ORDERS.register``): a new
-order is one class following :class:`~asyncevo.protocols.DispatchOrder` (``push_many(jobs)``,
-``pop()``, ``__len__``, built as ``cls(rng)`` on the run's dispatch generator) plus its decorator;
-config validation and ``replay --dispatch`` read the names from it.
+``DISPATCH_ORDERS`` is the registry (name -> class, or ``"module:Class"`` imported when used): a new
+order is one module with a class following :class:`~asyncevo.protocols.DispatchOrder`
+(``push_many(jobs)``, ``pop()``, ``__len__``, built as ``cls(rng)`` on the run's dispatch generator;
+it reads only the :class:`~asyncevo.protocols.QueuedJob` attributes ``eval_id``, ``robot_id``,
+``t_ready``, ``expected_s``) plus one ``DISPATCH_ORDERS.add`` line below; config validation and
+``replay --dispatch`` read the names from it, and ``tests/test_contracts.py`` checks every entry
+(re-timing a run under it reproduces the run's schedule).
 """
 
 from __future__ import annotations
 
 import heapq
-from typing import Any
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Generic
 
 import numpy as np
 
-from asyncevo.protocols import DispatchOrder
+from asyncevo.protocols import J, DispatchOrder
 from asyncevo.registry import Registry
+
+if TYPE_CHECKING:
+    from asyncevo.engine.cluster import Job
 
 
 _MASK = (1 << 64) - 1
@@ -40,55 +48,59 @@ DISPATCH_ORDERS = Registry("dispatch order")
 
 
 @DISPATCH_ORDERS.register("fifo")
-class EarliestReady:
+class EarliestReady(Generic[J]):
     """Earliest ``t_ready`` first; ties by :func:`tie_key` of the run's tie seed and the eval id."""
 
     sign = 1.0
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._tie_seed = int(rng.integers(0, 2**63 - 1))
-        self._heap: list[tuple[float, float, int, Any]] = []
+        self._heap: list[tuple[float, float, int, J]] = []
         self._seq = 0
 
     def __len__(self) -> int:
         return len(self._heap)
 
-    def push_many(self, jobs: list[Any]) -> None:
+    def push_many(self, jobs: Sequence[J]) -> None:
         for job in jobs:
             heapq.heappush(self._heap, (self.sign * job.t_ready, tie_key(self._tie_seed, job.eval_id), self._seq, job))
             self._seq += 1
 
-    def pop(self) -> Any:
+    def pop(self) -> J:
         return heapq.heappop(self._heap)[3]
 
 
 @DISPATCH_ORDERS.register("lifo")
-class LatestReady(EarliestReady):
+class LatestReady(EarliestReady[J]):
     """Latest ``t_ready`` first, the same tie rule."""
 
     sign = -1.0
 
 
 @DISPATCH_ORDERS.register("random")
-class RandomWaiting:
+class RandomWaiting(Generic[J]):
     """A uniformly random waiting job, drawn from the dispatch stream at each pop."""
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._rng = rng
-        self._bag: list[Any] = []
+        self._bag: list[J] = []
 
     def __len__(self) -> int:
         return len(self._bag)
 
-    def push_many(self, jobs: list[Any]) -> None:
+    def push_many(self, jobs: Sequence[J]) -> None:
         self._bag.extend(jobs)
 
-    def pop(self) -> Any:
+    def pop(self) -> J:
         i = int(self._rng.integers(len(self._bag)))
         self._bag[i], self._bag[-1] = self._bag[-1], self._bag[i]
         return self._bag.pop()
 
 
-def ReadyQueue(order: str, rng: np.random.Generator) -> DispatchOrder:  # noqa: N802 (the engine's name for it)
+# orders in modules of their own: one line each, imported when first used
+DISPATCH_ORDERS.add("shortest_first", "asyncevo.engine.shortest_first:ShortestExpectedFirst")
+
+
+def ReadyQueue(order: str, rng: np.random.Generator) -> DispatchOrder[Job]:  # noqa: N802 (the engine's name for it)
     """The ready queue of dispatch order ``order`` (a key of ``DISPATCH_ORDERS``) on the generator ``rng``."""
     return DISPATCH_ORDERS.load(order)(rng)

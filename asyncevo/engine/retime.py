@@ -5,8 +5,11 @@ evaluations and their recorded virtual durations, and the same pool updates. Dep
 learner's generation becomes ready when its previous generation has completed; a robot is born at the
 pool update that made it; update k waits for the N robots whose finishing triggered it in the records
 (and for update k - 1). The schedule is simulated with the engine's own virtual cluster, ready queue and
-event structure, so on the recorded core count and dispatch order (fifo or lifo) it reproduces the
-recorded schedule exactly; ``random`` dispatch draws anew.
+event structure (a generation waits on :meth:`VirtualCluster.submit`'s ``all_of``), and dispatch orders
+see the same job attributes as in the run (eval id, robot, ready time and the cost model's expected
+duration, which the caller recomputes from the run's config and bodies), so on the recorded core count
+and dispatch order it reproduces the recorded schedule exactly, whichever order that is (``random``
+draws from the same dispatch stream the run used).
 
 For a synchronous run (N = P) this answers exactly "what would this run have cost on that cluster",
 since its outcome does not depend on timing. For an asynchronous run the real outcome on another
@@ -16,6 +19,7 @@ work.
 
 from __future__ import annotations
 
+from collections.abc import Generator
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,34 +28,50 @@ import polars as pl
 import simpy
 
 from asyncevo.engine.cluster import Job, VirtualCluster
-from asyncevo.protocols import CostModel
 from asyncevo.engine.queue import ReadyQueue
+from asyncevo.protocols import EvalResult
 from asyncevo.seeding import SeedTree
 
 
-class RecordedDurations(CostModel):
+class RecordedDurations:
+    """The :class:`~asyncevo.protocols.Durations` of a recorded run: each evaluation's recorded one."""
+
     def __init__(self, durations: dict[int, float]) -> None:
         self.durations = durations
 
-    def duration(self, eval_id: int, body: Any, result: Any, cpu_s: float) -> float:
+    def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         return self.durations[eval_id]
 
 
-class _NoResult:
+_NO_RESULT = EvalResult(0.0, np.zeros((0, 0), dtype=bool), np.zeros((0, 2)), True, 0.0, 0)
+
+
+class _Recorded:
+    """The handle of a recorded evaluation: its result is not needed (the duration is recorded)."""
+
     __slots__ = ()
 
-    def result(self) -> tuple[None, float]:
-        return None, 0.0
+    def result(self) -> tuple[EvalResult, float]:
+        return _NO_RESULT, 0.0
 
 
-_NO_RESULT = _NoResult()
+_RECORDED = _Recorded()
 
 
 @dataclass(frozen=True)
 class _Cand:
+    """A recorded candidate (a :class:`~asyncevo.protocols.Candidate`; its parameters are not needed)."""
+
     id: int
     generation: int
     restart: int
+
+    @property
+    def params(self) -> np.ndarray:
+        return _NO_PARAMS
+
+
+_NO_PARAMS = np.zeros(0)
 
 
 @dataclass
@@ -83,19 +103,21 @@ class WorkGraph:
     """What re-timing needs of a run: evaluations by robot and generation, births, update triggers."""
 
     seed: int
-    evaluations: pl.DataFrame  # eval_id, robot_id, candidate, generation, restart, duration_s, completed
+    evaluations: pl.DataFrame  # eval_id, robot_id, candidate, generation, restart, duration_s, expected_s, completed
     robots: pl.DataFrame  # robot_id, born_update, pool_index
     entered: tuple[int, ...]  # per pool update: robots that had entered the pool when it happened
 
     @classmethod
     def from_tables(cls, seed: int, evaluations: pl.DataFrame, unfinished: pl.DataFrame, robots: pl.DataFrame,
-                    pool: pl.DataFrame) -> "WorkGraph":
+                    pool: pl.DataFrame, expected_s: dict[int, float]) -> "WorkGraph":
+        """``expected_s``: eval id -> the expected duration (s) the run's dispatch order saw."""
         cols = ["eval_id", "robot_id", "candidate", "generation", "restart"]
         done = evaluations.select(*cols, (pl.col("t_end") - pl.col("t_start")).alias("duration_s"), pl.lit(True).alias("completed"))
         busy = unfinished.select(*cols, (pl.col("t_end") - pl.col("t_start")).alias("duration_s"), pl.lit(False).alias("completed"))
+        work = pl.concat([done, busy]).sort("eval_id")
+        work = work.with_columns(pl.Series("expected_s", [expected_s[e] for e in work["eval_id"].to_list()], dtype=pl.Float64))
         entered = pool.group_by("update").agg(pl.col("entered").first()).sort("update")["entered"].to_list()
-        return cls(seed, pl.concat([done, busy]).sort("eval_id"), robots.select("robot_id", "born_update", "pool_index").sort("robot_id"),
-                   tuple(int(e) for e in entered))
+        return cls(seed, work, robots.select("robot_id", "born_update", "pool_index").sort("robot_id"), tuple(int(e) for e in entered))
 
 
 def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
@@ -104,12 +126,13 @@ def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
     tree = SeedTree(graph.seed)
     durations = dict(zip(graph.evaluations["eval_id"].to_list(), graph.evaluations["duration_s"].to_list()))
     cluster = VirtualCluster(env, cores, ReadyQueue(dispatch, tree.rng("dispatch")), RecordedDurations(durations))
-    generations: dict[int, list[list[tuple[int, int, int]]]] = {}
-    for eid, rid, cand, gen, restart in graph.evaluations.select("eval_id", "robot_id", "candidate", "generation", "restart").iter_rows():
+    generations: dict[int, list[list[tuple[int, _Cand, float]]]] = {}
+    columns = ("eval_id", "robot_id", "candidate", "generation", "restart", "expected_s")
+    for eid, rid, cand, gen, restart, expected in graph.evaluations.select(*columns).iter_rows():
         gens = generations.setdefault(rid, [])
-        if not gens or gens[-1][0][1] != gen:
+        if not gens or gens[-1][0][1].generation != gen:
             gens.append([])
-        gens[-1].append((eid, gen, restart, cand))  # type: ignore[arg-type]
+        gens[-1].append((eid, _Cand(cand, gen, restart), expected))
     finished_ids = set(graph.robots.filter(pl.col("pool_index") >= 0)["robot_id"].to_list())
     # update k waits for the robots that entered the pool since update k - 1 (as recorded: the start-up
     # update waits for the whole initial population, later ones for N robots)
@@ -126,20 +149,11 @@ def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
     def start(rid: int) -> None:
         env.process(learn(rid))
 
-    def learn(rid: int):
+    def learn(rid: int) -> Generator[simpy.Event, Any, None]:
         for gen in generations.get(rid, []):
-            event = env.event()
-            remaining = [len(gen)]
-
-            def one_done(job: Job, remaining=remaining, event=event) -> None:
-                remaining[0] -= 1
-                if remaining[0] == 0:
-                    event.succeed()
-
-            jobs = [Job(eid, rid, _Cand(c, g, r), _NO_RESULT, env.now, one_done) for eid, g, r, c in gen]
+            jobs = [cluster.job(eid, rid, cand, _RECORDED, expected) for eid, cand, expected in gen]
             records.extend(jobs)
-            cluster.submit(jobs)
-            yield event
+            yield cluster.submit(jobs)
         if rid in finished_ids:
             done_robots.add(rid)
             while state["next_update"] in trigger and trigger[state["next_update"]] <= done_robots:

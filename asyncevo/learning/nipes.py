@@ -66,7 +66,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from asyncevo.evaluators.protocol import EvalResult
+from asyncevo.protocols import EvalResult
 from asyncevo.learning.cma_adapter import CMAAdapter
 from asyncevo.learning.config import NIPESConfig
 from asyncevo.learning.novelty import NoveltyArchive

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from asyncevo.evaluators.protocol import EvalResult
+from asyncevo.protocols import EvalResult
 from asyncevo.seeding import SeedTree
 
 
@@ -65,12 +65,13 @@ class TrivialLearner:
         self._open = {c.id: c for c in cands}
         return cands
 
-    def tell(self, candidate_id: int, result: EvalResult) -> None:
+    def tell(self, candidate_id: int, result: EvalResult) -> tuple[TrivialScore, ...]:
+        """Record one result; the tell that closes the generation returns its scores, others ``()``."""
         if candidate_id not in self._open or candidate_id in self._told:
             raise KeyError(f"candidate {candidate_id} is not open")
         self._told[candidate_id] = result
         if len(self._told) < len(self._open):
-            return
+            return ()
         scores = []
         for cid in sorted(self._open):
             res = self._told[cid]
@@ -84,6 +85,7 @@ class TrivialLearner:
         self.generation += 1
         if self.n_evals >= self.budget:
             self.stop_reason = "budget"
+        return self.last_scores
 
 
 def trivial_factory(budget: int = 40, population: int = 10, learner_cls: type = TrivialLearner) -> Callable[..., TrivialLearner]:

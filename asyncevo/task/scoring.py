@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS
+from asyncevo.protocols import N_TRAJECTORY_POINTS
 from asyncevo.task.arena import Arena
 
 
