@@ -1,5 +1,6 @@
-"""The house rules, checked on the source: no import circle, no private names across modules, SimPy
-only in the engine, small modules and functions."""
+"""The house rules, checked on the source: no import circle, no arrow up the layers (LAYERS), no private
+names imported across modules nor private attributes of other objects written, no name registered
+twice, SimPy only in the engine, small modules and functions."""
 
 from __future__ import annotations
 
@@ -116,3 +117,132 @@ def test_every_allowed_long_function_still_needs_its_exception():
         tree = ast.parse(MODULES[module].read_text(encoding="utf-8"))
         lengths = [n.end_lineno - n.lineno + 1 for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and n.name == name]
         assert lengths and max(lengths) > 80, f"{qualified} is gone or short now: drop it from LONG_FUNCTIONS"
+
+
+# -- layers ----------------------------------------------------------------------------------------
+# The layer order, lowest first: a module may import its own layer and the layers below, never one
+# above (top-level package or module of asyncevo -> layer). docs/architecture.md "Layers" says the same.
+LAYERS: dict[str, int] = {
+    # 0 ground floor: the contract (request/result types, protocols), settings, registries, seeds, errors
+    "errors": 0, "settings": 0, "registry": 0, "seeding": 0, "protocols": 0, "trace": 0,
+    # 1 the robot and its task: body-plans, controllers, arenas and scoring
+    "body": 1, "control": 1, "task": 1,
+    # 2 learning and evolution
+    "learning": 2, "evolution": 2,
+    # 3 plug-ins that compute: evaluators and cost models
+    "evaluators": 3, "costs": 3,
+    # 4 the config and the records
+    "config": 4, "record": 4,
+    # 5 running: the virtual cluster (engine) and real compute (executors)
+    "engine": 5, "executors": 5,
+    # 6 the application: runs, sweeps, replay/verify, reports, benchmarks
+    "runner": 6, "sweep": 6, "replay": 6, "verify": 6, "report": 6, "progress": 6, "benchmarks": 6,
+    "config_reference": 6,
+    # 7 the interfaces: the package's own namespace, the command line
+    "asyncevo": 7, "commands": 7, "cli": 7, "__main__": 7,
+}
+# Arrows allowed to run up the layers, each with its reason (none today: keep it that way).
+BACK_ARROWS: dict[tuple[str, str], str] = {}
+
+
+def _top(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else parts[0]
+
+
+def test_every_module_has_a_layer():
+    unplaced = sorted({_top(m) for m in MODULES} - set(LAYERS))
+    assert unplaced == [], f"give {unplaced} a layer in LAYERS (tests/test_architecture.py) and docs/architecture.md"
+
+
+def test_no_arrow_runs_up_the_layers():
+    up = sorted(
+        (a, b) for a, b in import_graph().edges
+        if LAYERS.get(_top(a), 99) < LAYERS.get(_top(b), 99) and (_top(a), _top(b)) not in BACK_ARROWS
+    )
+    assert up == [], f"imports that run up the layers (importer, imported): {up}"
+
+
+def test_the_layer_checker_sees_a_back_arrow():
+    graph = import_graph()
+    graph.add_edge("asyncevo.task.scoring", "asyncevo.evaluators")  # what it was before protocols held the types
+    assert any(LAYERS[_top(a)] < LAYERS[_top(b)] for a, b in graph.edges)
+
+
+# -- private attributes ----------------------------------------------------------------------------
+MUTATORS = {"append", "extend", "update", "setdefault", "pop", "popitem", "clear", "add", "remove", "discard", "insert"}
+
+
+def private_writes(source: str) -> list[str]:
+    """Writes to a private attribute (``_name``) of an object that is not ``self``/``cls``: assignment
+    (also of an item of it) or a mutating method call on it. The module's own classes may write the
+    private attributes they define (``self._name = ...`` somewhere in the module)."""
+    tree = ast.parse(source)
+    own = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute) and isinstance(n.ctx, ast.Store)
+           and isinstance(n.value, ast.Name) and n.value.id in ("self", "cls")}
+
+    def foreign(node: ast.AST) -> bool:
+        return (isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__")
+                and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")) and node.attr not in own)
+
+    found = []
+    for node in ast.walk(tree):
+        targets: list[ast.AST] = []
+        if isinstance(node, ast.Assign):
+            targets = list(node.targets)
+        elif isinstance(node, (ast.AugAssign, ast.AnnAssign)):
+            targets = [node.target]
+        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr in MUTATORS:
+            targets = [ast.Subscript(value=node.func.value, slice=ast.Constant(0))]
+        for target in targets:
+            if any(foreign(t) for t in _written(target)):
+                found.append(f"line {node.lineno}: {ast.unparse(target)}")
+    return found
+
+
+def _written(target: ast.AST) -> list[ast.AST]:
+    """The attributes a target writes: itself, the container of an item, each element of a tuple."""
+    if isinstance(target, (ast.Tuple, ast.List)):
+        return [w for elt in target.elts for w in _written(elt)]
+    if isinstance(target, ast.Subscript):
+        return _written(target.value)
+    return [target]
+
+
+def test_the_private_write_checker_sees_the_old_body_memo():
+    old = 'def body_features(plan):\n    plan._cache["cost_features"] = 1\n    plan._seen.add(2)\n    plan._n += 1\n'
+    assert len(private_writes(old)) == 3
+    assert private_writes("class A:\n    def f(self, other):\n        self._x = 1\n        other._x = 2\n") == []
+
+
+def test_no_module_writes_another_objects_private_attribute():
+    writes = {m: w for m, path in MODULES.items() if (w := private_writes(path.read_text(encoding="utf-8")))}
+    assert writes == {}
+
+
+# -- registrations ---------------------------------------------------------------------------------
+def registrations(source: str) -> list[tuple[str, str]]:
+    """(registry variable, name) of every registration in a module: ``@REG.register("name")``,
+    ``REG.add("name", ...)`` and the keys of ``REG = Registry("kind", {...})``."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr in ("register", "add") \
+                and isinstance(node.func.value, ast.Name) and node.func.value.id.isupper() and node.args \
+                and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str):
+            found.append((node.func.value.id, node.args[0].value))
+        if isinstance(node, ast.Assign) and isinstance(node.value, ast.Call) and ast.unparse(node.value.func).endswith("Registry") \
+                and len(node.value.args) > 1 and isinstance(node.value.args[1], ast.Dict):
+            found.extend((ast.unparse(node.targets[0]), ast.literal_eval(k)) for k in node.value.args[1].keys if k is not None)
+    return found
+
+
+def test_no_name_is_registered_twice():
+    seen: dict[tuple[str, str], str] = {}
+    twice = []
+    for module, path in MODULES.items():
+        for key in registrations(path.read_text(encoding="utf-8")):
+            if key in seen:
+                twice.append(f"{key[0]}[{key[1]!r}]: {seen[key]} and {module}")
+            seen[key] = module
+    assert ("DISPATCH_ORDERS", "fifo") in seen and ("EVALUATORS", "kinematic") in seen  # it reads real registrations
+    assert twice == []

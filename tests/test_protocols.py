@@ -1,22 +1,13 @@
-"""Every registered plug-in satisfies its protocol (structurally: no base class needed)."""
+"""The protocols' own promises (every registered plug-in is checked against its protocol in
+tests/test_contracts.py): the parts that are not registered, and what the protocols reject."""
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from asyncevo import protocols
-from asyncevo.costs import COST_MODELS, CostConfig, cost_model
-from asyncevo.engine.queue import DISPATCH_ORDERS
-from asyncevo.evaluators import EVALUATORS, EvalRequest, TaskSettings, evaluator_for
+from asyncevo.evaluators import EVALUATORS, EvalRequest, TaskSettings
 from asyncevo.seeding import SeedTree
-
-
-@pytest.mark.parametrize("name", ["kinematic", "trivial"])  # pybullet: tests/test_evaluators_pybullet.py
-def test_evaluators_are_evaluators(name):
-    evaluator = evaluator_for(name)
-    assert isinstance(evaluator, protocols.Evaluator)
-    assert evaluator.batch_size >= 1
 
 
 def test_the_fault_injector_is_an_evaluator(tmp_path):
@@ -27,37 +18,17 @@ def test_the_fault_injector_is_an_evaluator(tmp_path):
     assert isinstance(faulty, protocols.Evaluator) and faulty.name == "faulty-trivial"
 
 
-@pytest.mark.parametrize("name", list(COST_MODELS))
-def test_cost_models_are_cost_models(name, tmp_path):
-    import dataclasses
-
-    config = CostConfig(model=name)
-    if name == "trace":
-        trace = tmp_path / "times.csv"
-        trace.write_text("eval,id,start_us,end_us\n0,0,0,1000\n1,0,1000,3000\n")
-        config = dataclasses.replace(config, trace=str(trace))
-    model = cost_model(config, SeedTree(0))
-    assert isinstance(model, protocols.CostModel)
-    assert isinstance(COST_MODELS.load(name).deterministic, bool)
-
-
-@pytest.mark.parametrize("name", list(DISPATCH_ORDERS))
-def test_dispatch_orders_are_dispatch_orders(name):
-    assert isinstance(DISPATCH_ORDERS.load(name)(np.random.default_rng(0)), protocols.DispatchOrder)
-
-
-def test_executors_and_their_handles(tmp_path):
+def test_the_recorded_results_executor_is_a_running_executor_but_not_a_registered_one():
     from asyncevo.evaluators.trivial import TrivialEvaluator
     from asyncevo.executors.inline import InlineExecutor
     from asyncevo.executors.replay import ReplayExecutor
 
     request = EvalRequest(body=None, params=np.full(3, 0.2), seed=1, task=TaskSettings(), eval_id=0)
     with InlineExecutor(TrivialEvaluator) as inline:
-        assert isinstance(inline, protocols.Executor)
-        handle = inline.submit([request])[0]
-        assert isinstance(handle, protocols.Handle)
         replay = ReplayExecutor({}, inline)
-        assert isinstance(replay, protocols.Executor) and replay.failures is inline.failures
+        assert isinstance(replay, protocols.RunningExecutor) and replay.failures is inline.failures
+        assert not isinstance(replay, protocols.Executor)  # built from records, not from options
+        assert isinstance(replay.submit([request])[0], protocols.Handle)
 
 
 def test_learners_are_learners():
@@ -66,6 +37,13 @@ def test_learners_are_learners():
 
     assert isinstance(NIPESLearner(12, SeedTree(0)), protocols.Learner)
     assert isinstance(TrivialLearner(12, SeedTree(0)), protocols.Learner)
+
+
+def test_the_recorded_durations_of_retiming_are_durations_only():
+    from asyncevo.engine.retime import RecordedDurations
+
+    recorded = RecordedDurations({3: 1.5})
+    assert isinstance(recorded, protocols.Durations) and not isinstance(recorded, protocols.CostModel)
 
 
 def test_an_object_missing_a_method_is_not_an_evaluator():
@@ -78,3 +56,10 @@ def test_an_object_missing_a_method_is_not_an_evaluator():
 
     assert not isinstance(Half(), protocols.Evaluator)
     assert "pybullet" in EVALUATORS
+
+
+def test_the_old_home_of_the_request_types_re_exports_them():
+    from asyncevo.evaluators import protocol as old
+
+    assert old.EvalRequest is protocols.EvalRequest and old.EvalResult is protocols.EvalResult
+    assert old.TaskSettings is protocols.TaskSettings and old.N_TRAJECTORY_POINTS == protocols.N_TRAJECTORY_POINTS == 180

@@ -26,16 +26,70 @@ def test_register_load_and_lazy_entries():
     assert "more" in copy and "more" not in reg and copy.kind == "gadget"
 
 
-def test_every_registry_holds_the_names_users_see():
-    from asyncevo.costs import COST_MODELS
-    from asyncevo.engine.queue import DISPATCH_ORDERS
-    from asyncevo.evaluators import EVALUATORS
-    from asyncevo.executors import EXECUTORS
+def test_a_name_registered_twice_by_two_owners_raises_naming_both():
+    from asyncevo.registry import DuplicateName
 
-    assert list(EVALUATORS) == ["pybullet", "kinematic", "trivial"]
-    assert list(EXECUTORS) == ["inline", "process", "ray"]
-    assert list(COST_MODELS) == ["body", "sim_time", "lognormal", "fixed", "measured", "trace"]
-    assert list(DISPATCH_ORDERS) == ["fifo", "lifo", "random"]
+    reg = Registry("gadget", {"lazy": "somewhere.else:Thing"})
+
+    class First:
+        pass
+
+    reg.register("first")(First)
+    reg.register("first")(First)  # the same owner again (a module reloaded): allowed
+    with pytest.raises(DuplicateName, match=r"gadget 'first' is registered twice: by test_registry:.*First and by test_registry:.*Second"):
+        @reg.register("first")
+        class Second:
+            pass
+
+    with pytest.raises(DuplicateName, match="gadget 'lazy' is registered twice: by somewhere.else:Thing and by other.place:Thing"):
+        reg.add("lazy", "other.place:Thing")
+    with pytest.raises(DuplicateName, match="registered twice"):
+        Registry("gadget", {"a": "x:A"}).add("a", "y:A")
+    assert reg.load("first") is First
+
+
+def test_two_settings_with_one_key_in_one_section_raise_naming_both_owners():
+    from dataclasses import dataclass
+
+    from asyncevo.settings import section, setting
+
+    @dataclass(frozen=True)
+    class SimTime:
+        setup_s: float = setting(0.04, None, "set-up")
+
+    @dataclass(frozen=True)
+    class PerVoxel:
+        setup_s: float = setting(0.5, None, "another set-up")
+
+    with pytest.raises(ValueError, match=r"config section CostConfig: key 'setup_s' is declared by both test_registry\..*SimTime and test_registry\..*PerVoxel"):
+        section("CostConfig", [], [SimTime, PerVoxel])
+    with pytest.raises(ValueError, match="key 'model' is declared by both"):
+        section("CostConfig", [("model", "str", setting("body"))], [_with_model()])
+    assert [f for f in section("CostConfig", [], [SimTime]).__dataclass_fields__] == ["setup_s"]
+
+
+def _with_model() -> type:
+    from dataclasses import dataclass
+
+    from asyncevo.settings import setting
+
+    @dataclass(frozen=True)
+    class Model:
+        model: str = setting("x", None, "clashes with the section's own key")
+
+    return Model
+
+
+def test_the_registered_config_sections_hold_no_shared_key():
+    """Every key of [cost] and [task] comes from exactly one owner (building them at import checks it)."""
+    from dataclasses import fields
+
+    from asyncevo.config import TaskConfig
+    from asyncevo.costs import COST_MODELS, CostConfig
+
+    owned = [f.name for cls in COST_MODELS.values() for f in fields(cls.Settings)]
+    assert len(owned) == len(set(owned)) and [f.name for f in fields(CostConfig)] == ["model", *owned]
+    assert len({f.name for f in fields(TaskConfig)}) == len(fields(TaskConfig))
 
 
 def test_a_new_executor_is_one_class_and_one_registration_line(monkeypatch):
@@ -60,5 +114,7 @@ def test_an_unknown_executor_is_one_line():
     from asyncevo.evaluators.trivial import TrivialEvaluator
     from asyncevo.executors import make_executor
 
-    with pytest.raises(UserError, match="unknown executor 'moon'; choose from inline, process, ray"):
+    from asyncevo.executors import EXECUTORS
+
+    with pytest.raises(UserError, match=f"unknown executor 'moon'; choose from {', '.join(EXECUTORS)}$"):
         make_executor("moon", TrivialEvaluator)

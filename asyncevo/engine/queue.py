@@ -79,7 +79,11 @@ class LatestReady(EarliestReady[J]):
 
 @DISPATCH_ORDERS.register("random")
 class RandomWaiting(Generic[J]):
-    """A uniformly random waiting job, drawn from the dispatch stream at each pop."""
+    """A uniformly random waiting job, drawn from the dispatch stream at each pop. Its pick depends on
+    every waiting job (``draws_among_waiting``), so re-timing reproduces it only until a job the
+    records do not hold (still waiting when the run stopped) became ready."""
+
+    draws_among_waiting = True
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._rng = rng
