@@ -12,7 +12,7 @@ name = "my study"
 [learning]    the fields of asyncevo.learning.NIPESConfig, plus use_archive
 [task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, move_threshold,
               still_moves
-[cluster]     cores, dispatch (fifo | lifo | random)
+[cluster]     cores, dispatch (fifo | lifo | random | shortest_first: the DISPATCH_ORDERS registry)
 [cost]        model (body | sim_time | lognormal | fixed | measured | trace) and each model's settings
 [stop]        robots, evaluations, virtual_time (0 = no limit; at least one must be set)
 ```

@@ -1,7 +1,7 @@
 """``asyncevo replay``: verify a run, re-time it on other clusters, or analyse an external trace.
 
     asyncevo replay RUN --verify
-    asyncevo replay RUN --cores M [M ...] [--dispatch fifo|lifo|random] --out DIR
+    asyncevo replay RUN --cores M [M ...] [--dispatch fifo|lifo|random|shortest_first] --out DIR
     asyncevo replay --import-times FILE.csv [--out DIR]
 """
 
