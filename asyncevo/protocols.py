@@ -136,6 +136,7 @@ class Executor(RunningExecutor, Protocol):
 
 
 # -- learners -------------------------------------------------------------------------------------
+@runtime_checkable
 class Candidate(Protocol):
     """One controller a learner asked for: its ``id`` (unique in the learner), flat parameter vector,
     and where it was sampled: ``generation`` (0-based, across restarts) and ``restart`` (0 = first
@@ -154,6 +155,7 @@ class Candidate(Protocol):
     def restart(self) -> int: ...
 
 
+@runtime_checkable
 class Score(Protocol):
     """How a learner scored one told candidate (the scores table records novelty and objective)."""
 
@@ -230,6 +232,7 @@ class CostModel(Durations, Protocol):
 
 
 # -- dispatch orders ------------------------------------------------------------------------------
+@runtime_checkable
 class QueuedJob(Protocol):
     """What a dispatch order sees of a waiting evaluation: its id, its robot (one learner per robot),
     the virtual time it became ready (s) and its expected virtual duration (s, the cost model's

@@ -157,3 +157,12 @@ def test_features_and_variance_value() -> None:
     assert morph_variance([plan, ring]) == pytest.approx(np.var(values))
     with pytest.raises(ValueError):
         morph_variance([])
+
+
+def test_the_descriptor_is_the_plans_memoised_organ_matrix():
+    from asyncevo.body import random_viable
+
+    _, plan, _ = random_viable(np.random.default_rng(8))
+    assert morph_descriptor(plan) is plan.organ_matrix is plan.organ_matrix  # computed once per plan
+    assert not plan.organ_matrix.flags.writeable and plan.organ_matrix.dtype == np.int8
+    assert int(np.count_nonzero(plan.organ_matrix)) == len({o.cell for o in plan.organs})

@@ -155,3 +155,31 @@ def test_an_unregistered_cost_model_is_rejected_naming_the_registered_ones():
 
     with pytest.raises(UserError, match="must be one of body, sim_time, lognormal, fixed, measured, trace"):
         config_from_dict({"stop": {"robots": 1}, "cost": {"model": "moon"}})
+
+
+def test_expected_durations_are_known_before_the_evaluation_runs():
+    """What dispatch orders see: no result, no real timing; the whole task at the body's rate."""
+    from asyncevo.costs import FixedCost, LognormalCost, MeasuredCost, TraceCost
+    from asyncevo.protocols import TaskSettings
+
+    few, many = viable_bodies(2, seed=5)
+    task = TaskSettings(duration=30.0)
+    body = BodyCost(0.03, 0.001, (0.01, 0.002, 0.0005, 0.0001))
+    assert body.expected(0, few, task) == pytest.approx(0.03 + 30.0 * body.rate(few))
+    assert body.expected(0, few, task) == body.duration(9, few, result(30.0), 1.0)  # a full-length evaluation
+    with pytest.raises(ValueError, match="needs the evaluated body"):
+        body.expected(0, None, task)
+    assert SimTimeCost(0.04, 0.0043).expected(3, many, task) == pytest.approx(0.04 + 30.0 * 0.0043)
+    assert LognormalCost(0.8, 0.3, SeedTree(0)).expected(5, few, task) == 0.8
+    assert FixedCost(0.5).expected(1, few, task) == 0.5
+    assert MeasuredCost().expected(1, few, task) == 0.0
+    assert TraceCost(np.array([1.0, 2.0, 6.0])).expected(7, few, task) == 3.0
+
+
+def test_body_features_read_the_plans_memoised_counts():
+    plan = viable_bodies(1, seed=3)[0]
+    assert plan.organ_counts is plan.organ_counts and not plan.organ_counts.flags.writeable
+    assert plan.organ_counts.tolist() == [plan.n_wheels, plan.n_sensors, plan.n_legs, plan.n_casters]
+    features = body_features(plan)
+    features[0] = 99.0  # a copy: the plan's counts are untouched
+    assert body_features(plan)[0] == plan.n_legs

@@ -1,0 +1,58 @@
+"""The virtual cluster: typed jobs with their own done events, a generation waited for with all_of,
+completions reported in order, the lowest free core first."""
+
+import numpy as np
+import simpy
+
+from asyncevo.engine.cluster import VirtualCluster
+from asyncevo.engine.queue import ReadyQueue
+from asyncevo.protocols import EvalResult, QueuedJob
+
+RESULT = EvalResult(0.5, np.zeros((8, 8), dtype=bool), np.zeros((180, 2)), True, 60.0, 600)
+
+
+class Ready:
+    def result(self):
+        return RESULT, 0.0
+
+
+class ByEvalId:
+    """Durations: 1 + eval id seconds."""
+
+    def duration(self, eval_id, body, result, cpu_s):
+        return 1.0 + eval_id
+
+
+class Cand:
+    def __init__(self, i):
+        self.id, self.params, self.generation, self.restart = i, np.zeros(2), 0, 0
+
+
+def test_a_generation_waits_on_all_of_its_jobs_and_completions_are_reported_in_time_order():
+    env = simpy.Environment()
+    done = []
+    cluster = VirtualCluster(env, 2, ReadyQueue("fifo", np.random.default_rng(0)), ByEvalId(), on_done=lambda job: done.append((env.now, job.eval_id)))
+    woke = []
+
+    def learner():
+        jobs = [cluster.job(i, 7, Cand(i), Ready(), expected_s=1.0 + i) for i in range(3)]
+        assert all(isinstance(job, QueuedJob) and job.t_ready == 0.0 for job in jobs)
+        yield cluster.submit(jobs)
+        woke.append(env.now)
+        assert all(job.done.triggered and job.result is RESULT for job in jobs)
+
+    env.process(learner())
+    env.run()
+    ends = sorted(t for t, _ in done)
+    assert [t for t, _ in done] == ends and woke == [ends[-1]]  # woken at the last completion, not before
+    assert cluster.completed == 3 and cluster.idle_cores == 2
+
+
+def test_a_stopped_cluster_completes_nothing_more():
+    env = simpy.Environment()
+    cluster = VirtualCluster(env, 1, ReadyQueue("fifo", np.random.default_rng(0)), ByEvalId())
+    jobs = [cluster.job(i, 0, Cand(i), Ready(), expected_s=0.0) for i in range(2)]
+    waiting = cluster.submit(jobs)
+    cluster.stopped = True
+    env.run()
+    assert not waiting.triggered and cluster.completed == 0 and [j.core for j in cluster.running_jobs()] == [0]
