@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from asyncevo.body.geometry import ORGAN_KINDS
+from asyncevo.body.plan import BodyPlan
 from asyncevo.costs.registry import COST_MODELS
 from asyncevo.protocols import EvalResult, TaskSettings
 from asyncevo.seeding import SeedTree
@@ -22,6 +23,7 @@ from asyncevo.settings import MAX_EVAL_S, between, setting
 
 BODY_ORGANS = ("leg", "wheel", "caster", "sensor")  # the organs whose counts the body model uses
 BODY_FEATURES = tuple(f"n_{organ}s" for organ in BODY_ORGANS)  # their BodyPlan counts
+RATES_KEPT = 4096  # plans whose rate a body cost model keeps
 _FEATURE_INDEX = np.array([ORGAN_KINDS.index(organ) for organ in BODY_ORGANS])  # into BodyPlan.organ_counts
 
 
@@ -64,10 +66,20 @@ class BodyCost:
             raise ValueError(f"the body cost model needs {len(BODY_FEATURES)} per-organ terms ({', '.join(BODY_FEATURES)})")
         self.setup_s, self.s_per_sim_s = float(setup_s), float(s_per_sim_s)
         self.per_organ = np.asarray(per_organ, dtype=np.float64)
+        # the rate of each plan priced lately (a plan is priced at least twice, expected and duration;
+        # plans hash by identity and are immutable; bounded, so old plans are let go)
+        self.rates: dict[BodyPlan, float] = {}
 
     def rate(self, body: Any) -> float:
         """Virtual seconds per simulated second for ``body``."""
-        return max(self.s_per_sim_s + float(self.per_organ @ body_features(body)), 0.0)
+        known = self.rates.get(body) if isinstance(body, BodyPlan) else None
+        if known is None:
+            known = max(self.s_per_sim_s + float(self.per_organ @ body_features(body)), 0.0)
+            if isinstance(body, BodyPlan):
+                if len(self.rates) >= RATES_KEPT:
+                    self.rates.clear()
+                self.rates[body] = known
+        return known
 
     def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         if body is None:
