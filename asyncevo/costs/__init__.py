@@ -2,7 +2,8 @@
 
 Every model answers ``duration(eval_id, body, result, cpu_s)``: the evaluation's id, the body it
 evaluated (the request's ``BodyPlan``; None where no body is known), its result and the real CPU
-seconds its worker spent (the :class:`~asyncevo.protocols.CostModel` protocol).
+seconds its worker spent; and ``expected(eval_id, body, task)``: the duration expected before the
+evaluation runs, which dispatch orders see (the :class:`~asyncevo.protocols.CostModel` protocol).
 
 - ``body`` (the default, :mod:`.body`): set-up + simulated seconds x a linear function of the body's
   organ counts, fitted to PyBullet CPU time (``asyncevo bench cost``);
@@ -12,8 +13,8 @@ seconds its worker spent (the :class:`~asyncevo.protocols.CostModel` protocol).
 
 Each model owns its settings: a frozen dataclass ``Settings`` whose fields are its keys in ``[cost]``.
 ``CostConfig`` (the ``[cost]`` section) is ``model`` plus every registered model's settings, in
-registration order. A new model is one module with a ``@COST_MODELS.register("name")`` class plus its
-import line here.
+registration order; a key two models declare raises at import. A new model is one module with a
+``@COST_MODELS.register("name")`` class plus its import line here.
 """
 
 from __future__ import annotations
