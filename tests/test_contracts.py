@@ -3,7 +3,9 @@
 ``CONTRACTS`` has one line per registry (its kind, where it lives, the check every entry must pass);
 the entries are read from the registry when the tests are collected, so nothing here names a plug-in
 except the few that need an input only a user can give (``INPUTS``) or are slow to start (``SLOW``).
-A registry the source declares but ``CONTRACTS`` lacks fails ``test_every_registry_has_a_contract``.
+A registry the source declares but ``CONTRACTS`` lacks fails ``test_every_registry_has_a_contract``:
+add ``Contract("kind", "module:REGISTRY", check)`` below (``check_documented`` until the kind has a
+check of its own).
 """
 
 from __future__ import annotations
@@ -200,6 +202,11 @@ def check_run_report_part(name: str, part: Any, tmp_path: Path) -> None:
         assert made.caption and made.fig.layout.title.text
 
 
+def check_documented(name: str, entry: Any, tmp_path: Path) -> None:
+    """The least a new registry's line can start with: every entry is a documented class or function."""
+    assert callable(entry) and (entry.__doc__ or "").strip(), f"{name}: registered entries need a docstring"
+
+
 # -- the table: one line per registry --------------------------------------------------------------
 @dataclass(frozen=True)
 class Contract:
@@ -343,3 +350,12 @@ def test_a_learner_with_only_the_protocol_runs_and_is_recorded(tmp_path):
     assert scored.height > 0 and (scored["objective"] == scored["fitness"]).all()
     assert set(evaluations["generation"].unique().to_list()) == {0, 1} and (evaluations["restart"] == 0).all()
     assert (robots.filter(pl.col("learn_end").is_not_null())["stop_reason"] == "budget").all()
+
+
+def test_the_starting_check_of_a_new_registry_rejects_undocumented_entries():
+    class Bare:
+        pass
+
+    check_documented("documented", ProtocolOnlyLearner, Path("."))
+    with pytest.raises(AssertionError, match="need a docstring"):
+        check_documented("bare", Bare, Path("."))
