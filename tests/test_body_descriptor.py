@@ -177,3 +177,12 @@ def test_connector_extent_is_the_organs_bounding_box_with_the_origin() -> None:
     assert morph_variance_value(plan, "connectors") == pytest.approx(sum(f[[0, 1, 2, 4, 5, 6, 7]]))
     with pytest.raises(ValueError, match="voxels, connectors"):
         morph_features(plan, "boxes")
+
+
+def test_the_descriptor_is_the_plans_memoised_organ_matrix():
+    from asyncevo.body import random_viable
+
+    _, plan, _ = random_viable(np.random.default_rng(8))
+    assert morph_descriptor(plan) is plan.organ_matrix is plan.organ_matrix  # computed once per plan
+    assert not plan.organ_matrix.flags.writeable and plan.organ_matrix.dtype == np.int8
+    assert int(np.count_nonzero(plan.organ_matrix)) == len({o.cell for o in plan.organs})
