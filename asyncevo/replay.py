@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from asyncevo.body import decode, genome_from_json
+from asyncevo.body.encoding import plan_from_json
 from asyncevo.costs import cost_model
 from asyncevo.engine.retime import Schedule, WorkGraph, retime
 from asyncevo.errors import UserError
@@ -37,7 +37,7 @@ def expected_durations(config: Any, work: pl.DataFrame, robots: pl.DataFrame) ->
     expected = {}
     for eid, rid in work.select("eval_id", "robot_id").iter_rows():
         if rid not in plans:
-            plans[rid] = decode(genome_from_json(genomes[rid]))
+            plans[rid] = plan_from_json(genomes[rid], config.evolution.body_encoding)
         expected[eid] = cost.expected(eid, plans[rid], task)
     return expected
 
