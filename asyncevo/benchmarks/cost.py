@@ -1,22 +1,38 @@
 """Benchmark ``cost``: fit the ``body`` cost model to PyBullet CPU time, and test it on held-out bodies.
 
 Random viable bodies are evaluated in PyBullet with random controllers, the not-moved stop disabled:
-60 bodies each with two controllers for the full 60 s and one for 10 s (the length of a dropped
-evaluation, which separates the set-up from the per-second cost). The process CPU time of each
-evaluation (less sensitive than wall time to a shared machine) is fitted by least squares to
+60 fit bodies each with two controllers for the full 60 s and one for 10 s (the length of a dropped
+evaluation, which separates the set-up from the per-second cost), and 30 held-out bodies each with
+``CONTROLLERS_HELD`` controllers for 60 s. The process CPU time of each evaluation is fitted by least
+squares to
 
-    cpu_s = setup_s + sim_time * (s_per_sim_s + sum_f c_f * count_f),   f in legs, wheels, casters, sensors
+    cpu_s = setup_s + sim_time * (s_per_sim_s + sum_f c_f * count_f),   f in legs, wheels, casters, sensors, voxels
 
-(the :class:`~asyncevo.costs.body.BodyCost` model). 30 more bodies are held out, each evaluated
-for 60 s with 4 random controllers: ``r2_holdout`` and ``median_rel_error_holdout`` compare the
-model's prediction with their mean CPU time (R^2 over bodies: how much of the body-to-body spread the
-model explains; a body-blind model such as ``sim_time`` scores <= 0 there). A cost model sees the
-body, not the controller, and one controller's cost differs from another's on the same body (two
-random controllers' CPU times correlate at about 0.83), hence the mean over controllers.
-``corr_<feature>`` is the correlation of the held-out bodies' mean CPU time with each candidate
-feature (voxels included, to show why it is not in the model). The fitted coefficients are the figures ``setup_s``, ``s_per_sim_s`` and
-``s_per_sim_s_per_<organ>``: the ``cost.body_*`` defaults in :mod:`asyncevo.config` come from this
-benchmark on the reference machine (the JSON file of ``asyncevo bench --json`` records which machine).
+(the :class:`~asyncevo.costs.body.BodyCost` model). ``r2_holdout`` and ``median_rel_error_holdout``
+compare the model's prediction with the held-out bodies' mean CPU time over their controllers (R^2
+over bodies: how much of the body-to-body spread the model explains; a body-blind model such as
+``sim_time`` scores <= 0 there). ``r2_holdout_organs`` is the same for the model without the voxel
+term (the form of the defaults up to issue 23).
+
+What made the figure unstable (0.60-0.77 over four runs of the earlier version) and how it is
+measured now:
+
+- **Load drift between the phases.** The earlier version timed every fit body first and every held-out
+  body after, once each. A shared machine's load changes over a minute, and process CPU time grows
+  with it (caches and cores are shared), so the held-out bodies were measured at another "price" than
+  the fit: an offset that R^2 counts in full. Now every evaluation is timed ``REPEATS`` times in
+  passes over the whole set, fit and held-out bodies interleaved in one order, and each evaluation
+  keeps the *minimum* of its timings: the quietest pass, and both sets see the same passes.
+- **The model.** The organ counts alone explain about 0.7 of the body-to-body spread even with
+  clean timings (leave-one-out on 24 bodies, min of 3 timings, 4 controllers each); the chassis'
+  voxel count adds about 0.1 (a large chassis carries its wheels off the ground less often...: the
+  fit decides the sign). The controller's share is small: repeated timings of one (body, controller)
+  spread by ~3 %, and controllers on one body account for ~2 % of the variance across bodies.
+
+``corr_<feature>`` is the correlation of the held-out bodies' mean CPU time with each feature. The
+fitted coefficients are the figures ``setup_s``, ``s_per_sim_s`` and ``s_per_sim_s_per_<feature>``:
+the ``cost.body_*`` defaults in :mod:`asyncevo.config` come from this benchmark on the reference
+machine (the JSON file of ``asyncevo bench --json`` records which machine).
 """
 
 from __future__ import annotations
@@ -31,7 +47,9 @@ from asyncevo.evaluators.protocol import EvalRequest, TaskSettings
 from asyncevo.evaluators.pybullet.evaluator import PyBulletEvaluator
 
 LONG_S, SHORT_S = 60.0, 10.0
-CONTROLLERS_HELD = 4  # random controllers per held-out body, whose mean CPU time the model predicts
+CONTROLLERS_HELD = 2  # random controllers per held-out body, whose mean CPU time the model predicts
+REPEATS = 2  # timings per evaluation, in passes over the whole set; the minimum is kept
+FIT_FEATURES = tuple(f"{organ}s" for organ in BODY_ORGANS) + ("voxels",)
 
 
 def design(features: np.ndarray, sim_time: np.ndarray) -> np.ndarray:
@@ -53,10 +71,38 @@ def r_squared(measured: np.ndarray, predicted: np.ndarray) -> float:
     return 1.0 - float(((measured - predicted) ** 2).sum()) / total if total > 0 else float("nan")
 
 
-def _cpu_seconds(evaluator: PyBulletEvaluator, request: EvalRequest) -> float:
-    c0 = time.process_time()
-    evaluator.evaluate(request)
-    return time.process_time() - c0
+def fit_features(plan) -> np.ndarray:
+    """The fitted features of a body: its organ counts then its voxel count (:data:`FIT_FEATURES`)."""
+    return np.append(body_features(plan), float(plan.n_voxels))
+
+
+def min_cpu_seconds(evaluator: PyBulletEvaluator, requests: list[EvalRequest], repeats: int) -> np.ndarray:
+    """Process CPU seconds of each request: the minimum over ``repeats`` passes through the list."""
+    best = np.full(len(requests), np.inf)
+    for _ in range(repeats):
+        for i, request in enumerate(requests):
+            c0 = time.process_time()
+            evaluator.evaluate(request)
+            best[i] = min(best[i], time.process_time() - c0)
+    return best
+
+
+def _requests(bodies: list, n_fit: int) -> tuple[list[EvalRequest], list[tuple[str, int, float]]]:
+    """Every timed request, fit and held-out bodies interleaved; ``(set, body index, sim_time)`` each."""
+    long_task = TaskSettings(duration=LONG_S, stop_if_still_after=LONG_S)
+    short_task = TaskSettings(duration=SHORT_S, stop_if_still_after=LONG_S)
+    n_held = len(bodies) - n_fit
+    order = [("fit", i) for i in range(n_fit)] + [("held", n_fit + i) for i in range(n_held)]
+    order.sort(key=lambda item: (item[1] - (0 if item[0] == "fit" else n_fit)) / (n_fit if item[0] == "fit" else n_held))
+    requests, tags = [], []
+    for kind, i in order:
+        plan = bodies[i]
+        params = random_controllers(plan, max(2, CONTROLLERS_HELD), "cost", i)
+        tasks = [long_task, long_task, short_task] if kind == "fit" else [long_task] * CONTROLLERS_HELD
+        for j, task in enumerate(tasks):  # fit: two controllers for 60 s, the first again for 10 s
+            requests.append(EvalRequest(plan, params[j % 2 if kind == "fit" else j], seed=i, task=task))
+            tags.append((kind, i, task.duration))
+    return requests, tags
 
 
 def run(quick: bool) -> dict[str, float]:
@@ -64,39 +110,33 @@ def run(quick: bool) -> dict[str, float]:
     n_fit, n_held = (10, 5) if quick else (60, 30)
     bodies = random_bodies(n_fit + n_held, "cost")
     evaluator = PyBulletEvaluator()
-    long_task = TaskSettings(duration=LONG_S, stop_if_still_after=LONG_S)
-    short_task = TaskSettings(duration=SHORT_S, stop_if_still_after=LONG_S)
-    params = [random_controllers(plan, CONTROLLERS_HELD, "cost", i) for i, plan in enumerate(bodies)]
-    _cpu_seconds(evaluator, EvalRequest(bodies[0], params[0][0], 0, short_task))  # warm-up (imports, caches)
-    feats, times, cpu = [], [], []
-    for i, plan in enumerate(bodies[:n_fit]):
-        for j, task in enumerate((long_task, long_task, short_task)):  # two controllers for 60 s, one for 10 s
-            feats.append(body_features(plan))
-            times.append(task.duration)
-            cpu.append(_cpu_seconds(evaluator, EvalRequest(plan, params[i][j % 2], seed=i, task=task)))
-    feats_a, times_a, cpu_a = np.array(feats), np.array(times), np.array(cpu)
-    coef = fit(feats_a, times_a, cpu_a)
-    held = bodies[n_fit:]
-    held_cpu = np.array([np.mean([_cpu_seconds(evaluator, EvalRequest(plan, params[n_fit + i][j], seed=i, task=long_task))
-                                  for j in range(CONTROLLERS_HELD)]) for i, plan in enumerate(held)])
-    held_feats = np.array([body_features(plan) for plan in held])
-    predicted = design(held_feats, np.full(len(held), LONG_S)) @ coef
-    long = times_a == LONG_S
-    out: dict[str, float] = {
-        "r2_holdout": r_squared(held_cpu, predicted),
-        "median_rel_error_holdout": float(np.median(np.abs(predicted - held_cpu) / held_cpu)),
-        "r2_fit": r_squared(cpu_a, design(feats_a, times_a) @ coef),
-        "min_cpu_s_60s": float(cpu_a[long].min()),
-        "max_cpu_s_60s": float(cpu_a[long].max()),
-        "median_cpu_s_60s": float(np.median(cpu_a[long])),
-        "setup_s": float(coef[0]),
-        "s_per_sim_s": float(coef[1]),
-    }
-    for organ, value in zip(BODY_ORGANS, coef[2:]):
-        out[f"s_per_sim_s_per_{organ}"] = float(value)
-    candidates = {f"{organ}s": held_feats[:, j] for j, organ in enumerate(BODY_ORGANS)}
-    candidates["voxels"] = np.array([plan.n_voxels for plan in held], dtype=np.float64)
-    for name, values in candidates.items():
+    requests, tags = _requests(bodies, n_fit)
+    min_cpu_seconds(evaluator, requests[:1], 1)  # warm-up (imports, caches)
+    cpu = min_cpu_seconds(evaluator, requests, 1 if quick else REPEATS)
+    is_fit = np.array([t[0] == "fit" for t in tags])
+    feats_a = np.array([fit_features(bodies[t[1]]) for t in tags])
+    times_a = np.array([t[2] for t in tags])
+    held = list(range(n_fit, n_fit + n_held))
+    held_cpu = np.array([cpu[[t[1] == i for t in tags]].mean() for i in held])
+    held_feats = np.array([fit_features(bodies[i]) for i in held])
+    out: dict[str, float] = {}
+    for suffix, cols in (("", slice(None)), ("_organs", slice(0, len(BODY_ORGANS)))):
+        coef = fit(feats_a[is_fit][:, cols], times_a[is_fit], cpu[is_fit])
+        predicted = design(held_feats[:, cols], np.full(n_held, LONG_S)) @ coef
+        out[f"r2_holdout{suffix}"] = r_squared(held_cpu, predicted)
+        out[f"median_rel_error_holdout{suffix}"] = float(np.median(np.abs(predicted - held_cpu) / held_cpu))
+        if not suffix:
+            out["r2_fit"] = r_squared(cpu[is_fit], design(feats_a[is_fit], times_a[is_fit]) @ coef)
+            out["setup_s"], out["s_per_sim_s"] = float(coef[0]), float(coef[1])
+            for name, value in zip(FIT_FEATURES, coef[2:]):
+                out[f"s_per_sim_s_per_{name[:-1]}"] = float(value)
+    long = is_fit & (times_a == LONG_S)
+    out["min_cpu_s_60s"] = float(cpu[long].min())
+    out["max_cpu_s_60s"] = float(cpu[long].max())
+    out["median_cpu_s_60s"] = float(np.median(cpu[long]))
+    for j, name in enumerate(FIT_FEATURES):
+        values = held_feats[:, j]
         out[f"corr_{name}"] = float(np.corrcoef(values, held_cpu)[0, 1]) if np.ptp(values) > 0 else float("nan")
     out["bodies_fit"], out["bodies_held_out"] = float(n_fit), float(n_held)
+    out["repeats"] = float(1 if quick else REPEATS)
     return out
