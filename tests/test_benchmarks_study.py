@@ -28,3 +28,36 @@ def test_the_study_config_is_the_fixed_agw_run():
     assert (config.evolution.pool_size, config.evolution.n_sync, config.evolution.removal, config.evolution.objective) == (25, 1, "worst", "goal")
     assert config.task.evaluator == "kinematic" and config.stop.robots == 100 and config.nipes().budget == 200
     assert config.cost.model == "body"
+
+
+def test_grid_estimate_is_the_published_grid_at_the_measured_costs():
+    from asyncevo.benchmarks.study import PUBLISHED_GRID, grid_estimate_cpu_h
+
+    # 5 x 15 x 1000 robots x 200 evaluations = 15 M evaluations; at 500 us: about 2.1 CPU hours
+    assert grid_estimate_cpu_h(500.0, 200.0) == pytest.approx(5 * 15 * 1000 * 200 * 500e-6 / 3600)
+    assert grid_estimate_cpu_h(250.0, 200.0) == pytest.approx(grid_estimate_cpu_h(500.0, 100.0))
+    assert grid_estimate_cpu_h(500.0, 200.0, {"variants": 1, "seeds": 1, "robots": 1}) == pytest.approx(0.1 / 3600)
+    assert PUBLISHED_GRID == {"variants": 5, "seeds": 15, "robots": 1000}
+
+
+def test_the_published_grid_constant_matches_the_sweep_file():
+    import tomllib
+    from pathlib import Path
+
+    from asyncevo.benchmarks.study import PUBLISHED_GRID
+
+    root = Path(__file__).resolve().parents[1] / "scenarios"
+    sweep = tomllib.loads((root / "sweeps" / "paper_variants.toml").read_text())
+    assert len(sweep["variants"]) == PUBLISHED_GRID["variants"]
+    assert sweep["replicates"] == PUBLISHED_GRID["seeds"]
+    base = tomllib.loads((root / "sweeps" / sweep["base"]).resolve().read_text())
+    assert base["stop"]["robots"] == PUBLISHED_GRID["robots"]
+
+
+def test_study_reports_the_grid_estimate_from_its_own_figures():
+    figures = measure(study_config(robots=6, pool_size=4, budget=20))
+    assert figures["evals_per_robot"] == pytest.approx(figures["evaluations"] / figures["robots"])
+    from asyncevo.benchmarks.study import grid_estimate_cpu_h
+
+    assert figures["grid_estimate_cpu_h"] == pytest.approx(
+        grid_estimate_cpu_h(figures["cpu_us_per_eval"], figures["evals_per_robot"]))

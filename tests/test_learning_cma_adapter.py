@@ -122,3 +122,30 @@ def test_lazy_gap_is_pycmas_own_default_times_the_factor(n: int, popsize: int) -
     five = CMAAdapter(mean, 1.0, popsize, np.random.default_rng(0), lazy_factor=5.0)
     assert five.lazy_gap == 5.0 * es.sm.lazy_update_gap and five._es.sm.lazy_update_gap == five.lazy_gap
     assert CMAAdapter(mean, 1.0, popsize, np.random.default_rng(0), lazy_gap=7, lazy_factor=5.0).lazy_gap == 7.0
+
+
+@pytest.mark.parametrize("n, popsize, lazy_gap", [(12, 10, None), (40, 20, 2.0), (120, 10, None), (5, 40, 0.0)])
+def test_a_copied_lean_instance_runs_as_a_fresh_plain_pycma(n, popsize, lazy_gap) -> None:
+    rng = np.random.default_rng(n)
+    for _ in range(2):  # the second copy of the same pristine instance: nothing leaked from the first
+        mean = rng.uniform(-1, 1, n)
+        seed = int(rng.integers(1 << 30))
+        a = CMAAdapter(mean, 0.7, popsize, np.random.default_rng(seed), lazy_gap=lazy_gap, lazy_factor=5.0)
+        b = CMAAdapter(mean, 0.7, popsize, np.random.default_rng(seed), lazy_gap=lazy_gap, lazy_factor=5.0,
+                       reuse=False)
+        assert type(b._es) is cma.CMAEvolutionStrategy and type(a._es) is not cma.CMAEvolutionStrategy
+        for x, y in zip(stream(a, 30), stream(b, 30)):
+            np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(a.covariance, b.covariance)
+        np.testing.assert_array_equal(a.mean, b.mean)
+        assert a.sigma == b.sigma and a.iterations == b.iterations == 30
+
+
+def test_copies_draw_from_their_own_generators_only() -> None:
+    mean = np.zeros(6)
+    a = CMAAdapter(mean, 1.0, 10, np.random.default_rng(1))
+    b = CMAAdapter(mean, 1.0, 10, np.random.default_rng(2))
+    a_first = a.ask()[1]
+    c = CMAAdapter(mean, 1.0, 10, np.random.default_rng(1))  # unaffected by a's and b's draws
+    np.testing.assert_array_equal(c.ask()[1], a_first)
+    assert not np.array_equal(b.ask()[1], a_first)

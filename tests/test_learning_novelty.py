@@ -133,3 +133,57 @@ def test_scores_do_not_change_the_archive() -> None:
     np.testing.assert_array_equal(arc.items, before)
     with pytest.raises(ValueError):
         arc.items[0, 0] = 1.0  # read-only view
+
+
+def brute_novelty_with_self(pop, archive, k, dist):
+    """The scalar definition with the member itself among its neighbours, at distance 0."""
+    out = []
+    for i, p in enumerate(pop):
+        ds = sorted([0.0] + [dist(p, q) for j, q in enumerate(pop) if j != i] + [dist(p, a) for a in archive])
+        out.append(float(np.mean(ds[:k])))
+    return np.array(out)
+
+
+@settings(deadline=None, max_examples=60)
+@given(pop=arrays(np.float64, st.tuples(st.integers(1, 12), st.just(3)), elements=st.sampled_from([0.0, 0.5, 1.0, 2.0])),
+       arc=arrays(np.float64, st.tuples(st.integers(0, 9), st.just(3)), elements=finite),
+       k=st.integers(1, 20), include_self=st.booleans())
+def test_whole_generation_novelty_equals_the_scalar_definition(pop, arc, k, include_self) -> None:
+    # duplicated rows (a small value set) make ties and zero distances common
+    brute = brute_novelty_with_self if include_self else brute_novelty
+    expected = brute(list(pop), list(arc), k, euclid)
+    np.testing.assert_allclose(novelty_scores(pop, arc, k, include_self=include_self), expected, atol=1e-9)
+    np.testing.assert_allclose(novelty_scores(list(pop), list(arc), k, include_self=include_self, distance=euclid),
+                               expected, atol=1e-9)
+    archive = NoveltyArchive(k, include_self=include_self)
+    for row in arc:
+        archive.add(row)
+    np.testing.assert_allclose(archive.scores(pop), expected, atol=1e-9)
+
+
+def test_a_reference_style_rule_is_a_choice_of_k_and_include_self() -> None:
+    # k = lambda / 2 with the candidate itself at distance 0: [0, 5] for each end member, [0, 5] centre
+    pop = np.array([[0.0, 0.0], [3.0, 4.0], [6.0, 8.0]])
+    np.testing.assert_allclose(novelty_scores(pop, k=2, include_self=True), [2.5, 2.5, 2.5])
+    np.testing.assert_allclose(novelty_scores(pop, k=1, include_self=True), [0.0, 0.0, 0.0])
+    np.testing.assert_allclose(novelty_scores(pop, k=9, include_self=True), [5.0, 10 / 3, 5.0])  # all 3, self included
+    assert novelty_scores(np.zeros((1, 2)), k=4, include_self=True).tolist() == [0.0]
+
+
+@settings(deadline=None, max_examples=40)
+@given(scores=arrays(np.float64, st.integers(0, 15), elements=st.sampled_from([0.1, 0.5, 0.9, 0.95, 2.0])),
+       threshold=st.sampled_from([None, 0.9]), probability=st.sampled_from([0.0, 0.4, 1.0]), seed=st.integers(0, 99))
+def test_add_rule_draws_as_one_draw_per_member_in_order(scores, threshold, probability, seed) -> None:
+    pop = np.arange(len(scores), dtype=np.float64)[:, None]
+    rng, replica = np.random.default_rng(seed), np.random.default_rng(seed)
+    expected = []
+    for i, s in enumerate(scores):  # the rule member by member, as the module docstring states it
+        join = threshold is not None and s > threshold
+        if not join and probability > 0.0:
+            join = replica.random() < probability
+        if join:
+            expected.append(i)
+    archive = NoveltyArchive(2, threshold=threshold, probability=probability)
+    assert archive.update(pop, scores, rng) == expected
+    assert rng.random() == replica.random()
+    np.testing.assert_array_equal(archive.items.reshape(-1), pop[expected].reshape(-1))

@@ -17,6 +17,17 @@ The breakdown, in CPU microseconds per evaluation, times the calls into each par
 - ``engine_us_per_eval``: the rest of the run -- SimPy, the driver, ready queue, dispatch, cost model,
   executor hand-off: what the timed parts leave of the timed run's CPU time.
 
+``grid_estimate_cpu_h`` is the CPU time of the full published grid (:data:`PUBLISHED_GRID`: the five
+variants x 15 seeds x 1000 robots of ``scenarios/sweeps/paper_variants.toml``) on the kinematic
+evaluator, extrapolated from this run::
+
+    grid_estimate_cpu_h = variants * seeds * robots * evals_per_robot * cpu_us_per_eval * 1e-6 / 3600
+    evals_per_robot     = evaluations / robots      (this run's; ``evals_per_robot``)
+
+It assumes every variant costs what AGW costs per evaluation and per robot, and it counts the
+evaluations of the learners still running at the stop against the finished robots (a slight
+overestimate, smaller at 1000 robots than here).
+
 The run is made twice: once plainly (``cpu_us_per_eval``) and once with the parts timed
 (``timed_cpu_us_per_eval``, which the five parts add up to). Their difference is the timers' own
 cost (``timed_calls`` of them, about a microsecond each), so the breakdown is checked against an
@@ -38,6 +49,16 @@ from asyncevo.evaluators import evaluator_for
 from asyncevo.evolution import EvolutionPolicy
 from asyncevo.record import RunStore
 from asyncevo.seeding import SeedTree
+
+
+PUBLISHED_GRID = {"variants": 5, "seeds": 15, "robots": 1000}  # scenarios/sweeps/paper_variants.toml (tested)
+
+
+def grid_estimate_cpu_h(cpu_us_per_eval: float, evals_per_robot: float, grid: dict[str, int] = PUBLISHED_GRID) -> float:
+    """CPU hours of ``grid`` (variants x seeds x robots) at the given CPU microseconds per evaluation
+    and evaluations per robot (see the module docstring)."""
+    evaluations = grid["variants"] * grid["seeds"] * grid["robots"] * evals_per_robot
+    return evaluations * cpu_us_per_eval * 1e-6 / 3600.0
 
 
 class CpuClock:
@@ -160,4 +181,6 @@ def measure(config) -> dict[str, float]:
     out["evaluations"] = float(evals)
     out["robots"] = float(outcome.counts["robots_finished"])
     out["timed_calls"] = float(sum(clock.calls for clock in clocks.values()))
+    out["evals_per_robot"] = evals / max(outcome.counts["robots_finished"], 1)
+    out["grid_estimate_cpu_h"] = grid_estimate_cpu_h(out["cpu_us_per_eval"], out["evals_per_robot"])
     return out

@@ -18,6 +18,14 @@ How pycma is kept in line:
   framework), vectorised over the population -- maps genotypes into ``[lower, upper]``.
 - **Cost**: pycma evaluates ~160 option strings at construction; the evaluated options are cached per
   (dimension, population size) so that restarts are cheaper (tested equal to a fresh evaluation).
+  Construction itself (options checked, parameters, sampler, loggers: about 1.7 ms on a quiet
+  machine, paid by every learner and at every restart) is paid once per (dimension, population size,
+  sigma0, lazy gap): a never-used *pristine* instance is kept, and each new run is a deep copy of it
+  (about a third of the time) with its own ``randn`` and the mean set in place -- the only state that
+  depends on the initial point (``x0``, ``mean``, ``mean_after_tell``, ``mean0``, the ``tolxstagnation``
+  reference; tested to give the same runs as a fresh construction). The instances are of a subclass,
+  ``_LeanCMA``, that skips bookkeeping the adapter never reads (best-solution tracking, the empty
+  injection archive, disabled standard-deviation limits): about 15 % of pycma's ``tell``.
 - **Eigendecompositions**: pycma decomposes the covariance matrix every ``1 / (10 n (c1 + cmu))``
   iterations (about every 2-3 iterations for an Elman controller of 67-170 parameters at population
   10); at n = 120 one ``eigh`` costs as much as the rest of an iteration. The learner's default is 5
@@ -32,6 +40,7 @@ How pycma is kept in line:
 
 from __future__ import annotations
 
+import copy
 import functools
 import math
 import warnings
@@ -167,6 +176,70 @@ def cma_options(n: int, popsize: int, rng: np.random.Generator, lazy_gap: float,
     return opts
 
 
+class _NoBest:
+    """Stands in for pycma's best-solution tracker, which the adapter never reads (the learner keeps
+    its own best): ``update`` does nothing, ``f`` stays inf (only ``CMA_elitist``, off, reads it)."""
+
+    f = math.inf
+    x = x_geno = evals = None
+
+    def update(self, *args: Any, **kwargs: Any) -> None:
+        return None
+
+    def get(self) -> tuple[None, float, None]:
+        return None, self.f, None
+
+
+class _LeanCMA(cma.CMAEvolutionStrategy):
+    """pycma without the per-iteration bookkeeping that cannot change a run of this adapter (tested
+    equal to the plain class): no best-solution tracking (:class:`_NoBest`); no search of the
+    injected-solutions archive while it is empty (nothing is ever injected); no standard-deviation
+    limits while ``minstd`` is 0 and ``maxstd`` infinite (pycma's defaults, which the adapter keeps)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.best = _NoBest()
+
+    def _clean_injected_solutions_archive(self, pop: Any) -> list[int]:
+        if not self._injected_solutions_archive:
+            return []
+        return super()._clean_injected_solutions_archive(pop)
+
+    def _stds_into_limits(self, warn: bool = False) -> None:
+        low, high = self.opts["minstd"], self.opts["maxstd"]
+        if np.isscalar(low) and np.isscalar(high) and not low > 0 and not high < math.inf:
+            return
+        super()._stds_into_limits(warn)
+
+
+def _construct(mean_geno: np.ndarray, sigma0: float, opts: dict[str, Any],
+               cls: type = _LeanCMA) -> "cma.CMAEvolutionStrategy":
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return cls(mean_geno, sigma0, opts)
+
+
+@functools.lru_cache(maxsize=32)
+def _pristine(n: int, popsize: int, sigma0: float, lazy_gap: float) -> tuple[Any, _GeneratorRandn]:
+    """A never-used pycma instance at mean 0 and the placeholder ``randn`` it holds."""
+    placeholder = _GeneratorRandn(None)  # type: ignore[arg-type]
+    opts = cma_options(n, popsize, np.random.default_rng(0), lazy_gap)
+    opts["randn"] = placeholder
+    return _construct(np.zeros(n), sigma0, opts), placeholder
+
+
+def pycma_instance(mean_geno: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
+                   lazy_gap: float) -> "cma.CMAEvolutionStrategy":
+    """A fresh pycma run at genotype ``mean_geno`` sampling from ``rng``: a deep copy of the pristine
+    instance for these settings (see the module docstring), equal to ``CMAEvolutionStrategy(...)``."""
+    mean_geno = np.asarray(mean_geno, dtype=np.float64)
+    template, placeholder = _pristine(mean_geno.size, int(popsize), float(sigma0), float(lazy_gap))
+    es = copy.deepcopy(template, {id(placeholder): _GeneratorRandn(rng)})
+    for arr in (es.x0, es.mean, es.mean_after_tell, es.mean0, es.inputargs["x0"], es._stoptolxstagnation.x):
+        arr[...] = mean_geno
+    return es
+
+
 class CMAAdapter:
     """One CMA-ES run (pycma) on ``[lower, upper]^n``: ``ask() -> (genotypes, phenotypes)``, ``tell``.
 
@@ -174,22 +247,25 @@ class CMAAdapter:
     between two eigendecompositions of the covariance matrix; ``None``: ``lazy_factor`` times pycma's
     default (1.0: pycma's own schedule). ``tell(ranks)`` takes a rank per asked solution (0 = best, all
     distinct): pycma's update depends on the ordering only, so passing ranks makes ties impossible and
-    keeps the update independent of how values are scaled.
+    keeps the update independent of how values are scaled. ``reuse=False`` (or ``cached_options=False``)
+    constructs pycma's plain class afresh instead of copying a pristine lean instance (the same run,
+    slower).
     """
 
     def __init__(self, mean: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
                  lower: float = -1.0, upper: float = 1.0, lazy_gap: float | None = None,
-                 lazy_factor: float = 1.0, cached_options: bool = True) -> None:
+                 lazy_factor: float = 1.0, cached_options: bool = True, reuse: bool = True) -> None:
         mean = np.asarray(mean, dtype=np.float64)
         if mean.ndim != 1 or mean.size < 2:
             raise ValueError(f"the CMA-ES mean must be a vector of >= 2 parameters, got shape {mean.shape}")
         self.box = BoxTransform(lower, upper)
         self.popsize = int(popsize)
         self.lazy_gap = resolve_lazy_gap(mean.size, self.popsize, lazy_gap, lazy_factor)
-        opts = cma_options(mean.size, self.popsize, rng, self.lazy_gap, cached_options)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            self._es = cma.CMAEvolutionStrategy(self.box.inverse(mean), float(sigma0), opts)
+        if cached_options and reuse:
+            self._es = pycma_instance(self.box.inverse(mean), float(sigma0), self.popsize, rng, self.lazy_gap)
+        else:
+            opts = cma_options(mean.size, self.popsize, rng, self.lazy_gap, cached_options)
+            self._es = _construct(self.box.inverse(mean), float(sigma0), opts, cma.CMAEvolutionStrategy)
         self._asked: list[np.ndarray] | None = None
 
     @property

@@ -283,47 +283,43 @@ class NIPESLearner:
         cands = self._current
         lam = len(cands)
         results = [self._results[x.id] for x in cands]
-        moved = [bool(r.moved) for r in results]
-        fitness = [float(r.fitness) for r in results]
-        descs = [self._descriptors[x.id] for x in cands]
+        moved = np.fromiter((bool(r.moved) for r in results), dtype=bool, count=lam)
+        fitness = np.fromiter((float(r.fitness) for r in results), dtype=np.float64, count=lam)
+        descs = np.stack([self._descriptors[x.id] for x in cands])
 
-        count, reached = self._dropped, False
-        consecutive = c.not_moved_count == "consecutive"
-        for m in moved:
-            count = 0 if (m and consecutive) else count + (not m)
-            reached = reached or count > c.max_not_moved
-        self._dropped = count
+        reached = self._count_dropped(moved)
         self._n_evals += lam
 
         ratio = self.novelty_ratio
-        novelty = [math.nan] * lam
-        objective = [math.nan] * lam
-        scored = [m or c.dropped == "ordinary" for m in moved]
-        live = [i for i in range(lam) if scored[i]]
-        if live:
-            nov = self.novelty_archive.score_and_update(
-                np.stack([descs[i] for i in live]), self._rng).tolist()
-            for i, v in zip(live, nov):
-                novelty[i] = v
-                objective[i] = ratio * v + (1.0 - ratio) * fitness[i]
+        novelty = np.full(lam, math.nan)
+        objective = np.full(lam, math.nan)
+        scored = moved | (c.dropped == "ordinary")
+        live = np.flatnonzero(scored)
+        if live.size:
+            novelty[live] = self.novelty_archive.score_and_update(descs[live], self._rng)
+            objective[live] = ratio * novelty[live] + (1.0 - ratio) * fitness[live]
         # scored candidates by objective (highest first), then the unscored ones; ties by candidate id
-        order = sorted(range(lam), key=lambda i: (0, -objective[i], i) if scored[i] else (1, 0.0, i))
-        ranks = [0] * lam
-        for rank, i in enumerate(order):
-            ranks[i] = rank
+        order = np.lexsort((np.arange(lam), np.where(scored, -objective, 0.0), ~scored))
+        ranks = np.empty(lam, dtype=np.int64)
+        ranks[order] = np.arange(lam)
         self.cma.tell(ranks)
 
-        for i in live:
+        if live.size:
+            i = int(live[np.argmax(fitness[live])])  # the first of the generation's highest fitness
             if self._best_params is None or fitness[i] > self._best_fitness:
                 r = results[i]
                 self._best_id = cands[i].id
                 self._best_params = cands[i].params
-                self._best_fitness = fitness[i]
+                self._best_fitness = float(fitness[i])
                 self._best_descriptor = np.array(r.descriptor, copy=True)
                 self._best_trajectory = np.array(r.trajectory, copy=True)
-        self._history.append(max(fitness[i] for i in live) if live else 0.0)
+            self._history.append(float(fitness[i]))
+        else:
+            self._history.append(0.0)
 
-        scores = tuple(Scored(cands[i].id, moved[i], fitness[i], novelty[i], objective[i], ranks[i])
+        moved_l, fitness_l, ranks_l = moved.tolist(), fitness.tolist(), ranks.tolist()
+        novelty_l, objective_l = novelty.tolist(), objective.tolist()
+        scores = tuple(Scored(cands[i].id, moved_l[i], fitness_l[i], novelty_l[i], objective_l[i], ranks_l[i])
                        for i in range(lam))
         self._last_scores = scores
         self._current = []
@@ -347,7 +343,7 @@ class NIPESLearner:
                 and np.std(window, ddof=1) <= c.fitness_stagnation_std):
             reason = "fitness"
         elif (c.descriptor_stagnation_std is not None
-              and np.std(np.stack(descs), axis=0, ddof=1).max()
+              and np.std(descs, axis=0, ddof=1).max()
               <= c.descriptor_stagnation_std):
             reason = "descriptor"
         if reason is None:
@@ -355,6 +351,20 @@ class NIPESLearner:
         else:
             self._restart_now(closed, reason)
         return scores
+
+    def _count_dropped(self, moved: np.ndarray) -> bool:
+        """Count the generation's dropped evaluations (candidate-id order) for the not-moved stop;
+        True if the count exceeded ``max_not_moved`` at some point of the generation."""
+        c = self.config
+        if c.not_moved_count == "total":  # the count only grows: it exceeded the limit iff it ends above it
+            self._dropped += int(np.count_nonzero(~moved))
+            return self._dropped > c.max_not_moved
+        count, reached = self._dropped, False
+        for m in moved.tolist():
+            count = 0 if m else count + 1
+            reached = reached or count > c.max_not_moved
+        self._dropped = count
+        return reached
 
     def _stop(self, reason: str) -> None:
         self._done = True

@@ -3,7 +3,12 @@
 Novelty of a member of a population = mean distance to its ``k`` nearest neighbours among the
 archive and the *other* members of the population (itself excluded; an identical other member counts
 at distance 0). With fewer than ``k`` neighbours available the mean is over all of them; with none at
-all the novelty is 0.
+all the novelty is 0. ``include_self=True`` counts the member itself among its neighbours, at distance
+0 (a rule of some implementations, which then also choose ``k`` from the population size: both are
+explicit parameters here, so such a rule is a choice of arguments, not another function).
+
+The whole population is scored at once: one distance matrix against population + archive, the
+``k`` smallest of each row by ``np.partition``.
 
 The distance is a parameter:
 
@@ -81,9 +86,10 @@ def _distance_block(pop: Sequence[Any] | np.ndarray, others: Sequence[Any] | np.
 
 
 def novelty_scores(population: Sequence[Any] | np.ndarray, archive: Sequence[Any] | np.ndarray = (),
-                   k: int = 15, *, distance: PairDistance | None = None,
+                   k: int = 15, *, include_self: bool = False, distance: PairDistance | None = None,
                    matrix: MatrixDistance | None = None) -> np.ndarray:
-    """Novelty of every member of ``population`` against ``archive`` + the other members (see module doc)."""
+    """Novelty of every member of ``population`` against ``archive`` + the other members (see module doc);
+    ``include_self``: the member itself is one of its neighbours, at distance 0."""
     if distance is not None and matrix is not None:
         raise ValueError("give at most one of distance= and matrix=")
     if k < 1:
@@ -101,13 +107,14 @@ def novelty_scores(population: Sequence[Any] | np.ndarray, archive: Sequence[Any
         d = _distance_block(population, population, distance, matrix)
         if len(archive):
             d = np.concatenate([d, _distance_block(population, archive, distance, matrix)], axis=1)
-    kk = min(k, d.shape[1] - 1)  # every row has d.shape[1] - 1 neighbours (all but itself)
+    available = d.shape[1] if include_self else d.shape[1] - 1  # neighbours of every row
+    kk = min(k, available)
     if kk == 0:
         return np.zeros(n)
-    if kk == d.shape[1] - 1:  # all of them: the row sum without the diagonal
+    if kk == available:  # all of them: the row sum, its own distance counted as 0
         np.fill_diagonal(d[:, :n], 0.0)
         return d.sum(axis=1) / kk
-    np.fill_diagonal(d[:, :n], np.inf)  # not its own neighbour
+    np.fill_diagonal(d[:, :n], 0.0 if include_self else np.inf)  # itself: at 0, or not a neighbour
     return np.partition(d, kk - 1, axis=1)[:, :kk].sum(axis=1) / kk
 
 
@@ -115,13 +122,13 @@ class NoveltyArchive:
     """An archive of items (descriptors, body-plans...) scoring populations by k-NN novelty.
 
     ``threshold``: novelty above which a member always joins (``None``: never by threshold);
-    ``probability``: chance that any other member joins. Euclidean items are kept in one growing
+    ``probability``: chance that any other member joins; ``include_self``: see :func:`novelty_scores`. Euclidean items are kept in one growing
     float array (``items`` is a ``(m, d)`` view); other metrics keep a list of the items.
     """
 
     def __init__(self, k: int = 15, *, distance: PairDistance | None = None,
                  matrix: MatrixDistance | None = None, threshold: float | None = 0.9,
-                 probability: float = 0.4) -> None:
+                 probability: float = 0.4, include_self: bool = False) -> None:
         if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 1:
             raise ValueError(f"k must be an integer >= 1, got {k!r}")
         if distance is not None and matrix is not None:
@@ -133,6 +140,7 @@ class NoveltyArchive:
         self.matrix = matrix
         self.threshold = threshold
         self.probability = float(probability)
+        self.include_self = bool(include_self)
         self._euclid = distance is None and matrix is None
         self._buf: np.ndarray | None = None
         self._list: list[Any] = []
@@ -178,21 +186,22 @@ class NoveltyArchive:
             width = np.asarray(population[0]).size
             if width != archive.shape[1]:
                 raise ValueError(f"descriptor of size {width} does not match the archive's {archive.shape[1]}")
-        return novelty_scores(population, archive, self.k, distance=self.distance, matrix=self.matrix)
+        return novelty_scores(population, archive, self.k, include_self=self.include_self,
+                              distance=self.distance, matrix=self.matrix)
 
     def update(self, population: Sequence[Any] | np.ndarray, scores: np.ndarray,
                rng: np.random.Generator) -> list[int]:
         """Apply the add rule to each member in order; returns the indices that joined."""
         if len(scores) != len(population):
             raise ValueError(f"{len(scores)} scores for {len(population)} members")
-        added = []
-        for i, score in enumerate(scores):
-            join = self.threshold is not None and score > self.threshold
-            if not join and self.probability > 0.0:
-                join = bool(rng.random() < self.probability)
-            if join:
-                self.add(population[i])
-                added.append(i)
+        scores = np.asarray(scores, dtype=np.float64)
+        join = scores > self.threshold if self.threshold is not None else np.zeros(len(scores), dtype=bool)
+        if self.probability > 0.0:
+            rest = np.flatnonzero(~join)  # one draw each, in member order (as many single draws would be)
+            join[rest] = rng.random(rest.size) < self.probability
+        added = np.flatnonzero(join).tolist()
+        for i in added:
+            self.add(population[i])
         return added
 
     def score_and_update(self, population: Sequence[Any] | np.ndarray, rng: np.random.Generator) -> np.ndarray:
