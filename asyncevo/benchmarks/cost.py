@@ -6,13 +6,14 @@ evaluation, which separates the set-up from the per-second cost), and 30 held-ou
 ``CONTROLLERS_HELD`` controllers for 60 s. The process CPU time of each evaluation is fitted by least
 squares to
 
-    cpu_s = setup_s + sim_time * (s_per_sim_s + sum_f c_f * count_f),   f in legs, wheels, casters, sensors, voxels
+    cpu_s = setup_s + sim_time * (s_per_sim_s + sum_f c_f * count_f),   f in legs, wheels, casters, sensors
 
 (the :class:`~asyncevo.costs.body.BodyCost` model). ``r2_holdout`` and ``median_rel_error_holdout``
 compare the model's prediction with the held-out bodies' mean CPU time over their controllers (R^2
 over bodies: how much of the body-to-body spread the model explains; a body-blind model such as
-``sim_time`` scores <= 0 there). ``r2_holdout_organs`` is the same for the model without the voxel
-term (the form of the defaults up to issue 23).
+``sim_time`` scores <= 0 there). ``r2_holdout_voxels`` and ``median_rel_error_holdout_voxels`` are the
+same for the model with a voxel-count term added (not a term of the cost model: it gained about 0.02
+of R^2 in five runs, not enough to change every default run's records).
 
 What made the figure unstable (0.60-0.77 over four runs of the earlier version) and how it is
 measured now:
@@ -24,10 +25,11 @@ measured now:
   passes over the whole set, fit and held-out bodies interleaved in one order, and each evaluation
   keeps the *minimum* of its timings: the quietest pass, and both sets see the same passes.
 - **The model.** The organ counts alone explain about 0.7 of the body-to-body spread even with
-  clean timings (leave-one-out on 24 bodies, min of 3 timings, 4 controllers each); the chassis'
-  voxel count adds about 0.1 (a large chassis carries its wheels off the ground less often...: the
-  fit decides the sign). The controller's share is small: repeated timings of one (body, controller)
-  spread by ~3 %, and controllers on one body account for ~2 % of the variance across bodies.
+  clean timings (leave-one-out on 24 bodies, min of 3 timings, 4 controllers each) and about 0.85 on
+  the 30 held-out bodies here; the chassis' voxel count adds little (see ``r2_holdout_voxels``). The
+  controller's share is small: repeated timings of one (body, controller) spread by ~3 %, and
+  controllers on one body account for ~2 % of the variance across bodies, so two controllers per
+  held-out body suffice.
 
 ``corr_<feature>`` is the correlation of the held-out bodies' mean CPU time with each feature. The
 fitted coefficients are the figures ``setup_s``, ``s_per_sim_s`` and ``s_per_sim_s_per_<feature>``:
@@ -120,15 +122,15 @@ def run(quick: bool) -> dict[str, float]:
     held_cpu = np.array([cpu[[t[1] == i for t in tags]].mean() for i in held])
     held_feats = np.array([fit_features(bodies[i]) for i in held])
     out: dict[str, float] = {}
-    for suffix, cols in (("", slice(None)), ("_organs", slice(0, len(BODY_ORGANS)))):
+    for suffix, cols in (("", slice(0, len(BODY_ORGANS))), ("_voxels", slice(None))):
         coef = fit(feats_a[is_fit][:, cols], times_a[is_fit], cpu[is_fit])
         predicted = design(held_feats[:, cols], np.full(n_held, LONG_S)) @ coef
         out[f"r2_holdout{suffix}"] = r_squared(held_cpu, predicted)
         out[f"median_rel_error_holdout{suffix}"] = float(np.median(np.abs(predicted - held_cpu) / held_cpu))
         if not suffix:
-            out["r2_fit"] = r_squared(cpu[is_fit], design(feats_a[is_fit], times_a[is_fit]) @ coef)
+            out["r2_fit"] = r_squared(cpu[is_fit], design(feats_a[is_fit][:, cols], times_a[is_fit]) @ coef)
             out["setup_s"], out["s_per_sim_s"] = float(coef[0]), float(coef[1])
-            for name, value in zip(FIT_FEATURES, coef[2:]):
+            for name, value in zip(FIT_FEATURES[cols], coef[2:]):
                 out[f"s_per_sim_s_per_{name[:-1]}"] = float(value)
     long = is_fit & (times_a == LONG_S)
     out["min_cpu_s_60s"] = float(cpu[long].min())
