@@ -641,3 +641,17 @@ def test_fresh_interpreter_import_and_run_are_silent(tmp_path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert (proc.stdout, proc.stderr) == ("", "")
     assert os.listdir(tmp_path) == []
+
+
+def test_scores_are_plain_python_values_and_ties_rank_by_id() -> None:
+    # identical results: every objective ties, so ranks follow candidate ids; the whole-generation
+    # numpy close hands the engine Python scalars (what the records are built from), not numpy ones
+    learner = NIPESLearner(8, SeedTree(3), NIPESConfig(budget=10, descriptor_stagnation_std=None))
+    batch = learner.ask()
+    for c in reversed(batch):
+        scores = learner.tell(c.id, make(0.25, START_TILE))
+    assert [s.rank for s in scores] == list(range(len(batch)))
+    for s in scores:
+        assert type(s.id) is int and type(s.moved) is bool and type(s.rank) is int
+        assert type(s.fitness) is float and type(s.novelty) is float and type(s.objective) is float
+    assert learner.best_id == batch[0].id and type(learner.best_fitness) is float
