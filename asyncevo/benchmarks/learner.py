@@ -4,7 +4,8 @@ Learners of ``N_PARAMS`` parameters (the size of an Elman controller with a few 
 actuators) run their full default budget on synthetic results: a deterministic "walk" through the
 8 x 8 tiles whose steps are read from the parameters (so descriptors, novelty, stagnation and restarts
 behave as a function of the controller). Results are computed outside the timed region; only the
-learner's construction and its ``ask()`` and ``tell()`` calls are timed.
+learner's construction and its ``ask()`` and ``tell()`` calls are timed, in process CPU time (wall
+time on a shared machine counts the other processes' turns: 10-20x the CPU time at a load of 15).
 
 The figure depends heavily on the BLAS thread setting: pycma's eigendecompositions and products go
 through numpy's BLAS, whose default multi-threading makes them many times slower when the cores are
@@ -50,22 +51,22 @@ def _one_learner(seed: int, config: NIPESConfig) -> tuple[float, float, int, int
     restarts). Restarts (a new pycma instance) happen inside ``tell`` and count as ask + tell."""
     tree = SeedTree(seed)
     order_rng = tree.rng("bench-order")
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     learner = NIPESLearner(N_PARAMS, tree.child("learner"), config)
-    construct = time.perf_counter() - t0
+    construct = time.process_time() - t0
     spent = 0.0
     while True:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         batch = learner.ask()
-        spent += time.perf_counter() - t0
+        spent += time.process_time() - t0
         if not batch:
             break
         results = [(c.id, synthetic_result(c.params)) for c in batch]
         order = order_rng.permutation(len(results))  # results arrive in completion order, not id order
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for i in order:
             learner.tell(*results[i])
-        spent += time.perf_counter() - t0
+        spent += time.process_time() - t0
     return construct, spent, learner.n_evals, learner.restart
 
 
