@@ -12,8 +12,8 @@ squares to
 compare the model's prediction with the held-out bodies' mean CPU time over their controllers (R^2
 over bodies: how much of the body-to-body spread the model explains; a body-blind model such as
 ``sim_time`` scores <= 0 there). ``r2_holdout_voxels`` and ``median_rel_error_holdout_voxels`` are the
-same for the model with a voxel-count term added (not a term of the cost model: it gained about 0.02
-of R^2 in five runs, not enough to change every default run's records).
+same for the model with a voxel-count term added (not a term of the cost model: it gained about 0.015
+of R^2 in five runs, 0.847-0.865 against 0.831-0.848, not enough to change every default run's records).
 
 What made the figure unstable (0.60-0.77 over four runs of the earlier version) and how it is
 measured now:
