@@ -7,6 +7,7 @@ The resolved config (every default filled in) is what a run directory's ``config
 ```toml
 seed = 1
 name = "my study"
+profile = "paper"   # or "reference": a consistent set of the keys below (asyncevo.profiles)
 [evolution]   pool_size, n_sync | sync_ratio, removal, objective, novelty_k, novelty_archive, novelty_archive_probability,
               morph_distance, tournament_size, nonviable, warmup
 [learning]    the fields of asyncevo.learning.NIPESConfig, plus use_archive
@@ -31,6 +32,7 @@ from asyncevo.costs import CostConfig
 from asyncevo.errors import UserError
 from asyncevo.evolution.config import EvolutionConfig
 from asyncevo.evaluators.protocol import TaskSettings
+from asyncevo.profiles import DEFAULT_PROFILE, PROFILES, apply_profile
 from asyncevo.settings import MAX_VIRTUAL_S, at_least, between, registered, section
 from asyncevo.settings import setting as _f  # short: every field below uses it
 
@@ -73,6 +75,7 @@ def _learning_fields() -> dict[str, Any]:
 class RunConfig:
     seed: int = 0
     name: str = ""
+    profile: str = DEFAULT_PROFILE
     evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
     learning: dict[str, Any] = field(default_factory=dict)  # NIPESConfig fields + use_archive
     task: TaskConfig = field(default_factory=TaskConfig)
@@ -193,10 +196,14 @@ def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
 
 def config_from_dict(data: dict[str, Any]) -> RunConfig:
     """Validate a nested dict (as read from TOML) into a :class:`RunConfig`; raises UserError."""
-    top_known = {"seed", "name", "learning", *SECTIONS}
+    top_known = {"seed", "name", "profile", "learning", *SECTIONS}
     for key in data:
         if key not in top_known:
             raise UserError(f"unknown config key {key}; known top-level keys: {', '.join(sorted(top_known))}")
+    profile = data.get("profile", DEFAULT_PROFILE)
+    if profile not in PROFILES:
+        raise UserError(f"config key profile = {profile!r} must be one of {', '.join(PROFILES)}")
+    data = apply_profile(data, profile)
     for key in ("learning", *SECTIONS):
         if key in data and not isinstance(data[key], dict):
             raise UserError(f"config key {key} must be a [{key}] table")
@@ -219,6 +226,8 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
         raise UserError(
             f"config key evolution.n_sync = {evo.n_sync} must be <= evolution.pool_size = {evo.pool_size} (N is at most P)"
         )
+    if evo.update_sequence == "reference" and evo.warmup != "fill":
+        raise UserError("config key evolution.update_sequence = 'reference' needs evolution.warmup = 'fill' (the reference's start-up)")
     sections["evolution"] = evo
     task = sections["task"]
     if task.control_period > task.duration:
@@ -230,7 +239,7 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     if cost.model == "trace" and not cost.trace:
         raise UserError("config cost.model = 'trace' needs cost.trace = 'path/to/times.csv'")
     learning = _build_learning(data.get("learning", {}))
-    return RunConfig(seed=seed, name=name, learning=learning, **sections)
+    return RunConfig(seed=seed, name=name, profile=profile, learning=learning, **sections)
 
 
 def parse_set(assignment: str) -> tuple[list[str], Any]:

@@ -157,3 +157,23 @@ def test_features_and_variance_value() -> None:
     assert morph_variance([plan, ring]) == pytest.approx(np.var(values))
     with pytest.raises(ValueError):
         morph_variance([])
+
+
+def _desc(*cells_codes) -> np.ndarray:
+    d = np.zeros((11, 11, 11), dtype=np.int8)
+    for cell, code in cells_codes:
+        d[cell] = code
+    return d
+
+
+def test_cell_order_x_slowest_picks_the_reference_loops_first_cell_on_a_tie() -> None:
+    # S = B: a wheel at (1, 0, 0) and a sensor at (0, 0, 1); A's wheels at (1, 0, 1) and (10, 10, 10)
+    # are each equally far from both (1 and 29). x fastest lists the wheel (z = 0) first, x slowest
+    # (the reference's for x { for y { for z } }) the sensor (x = 0), which costs + 11 twice
+    w, s = ORGAN_CODE["wheel"], ORGAN_CODE["sensor"]
+    a = _desc(((1, 0, 1), w), ((10, 10, 10), w))
+    b = _desc(((1, 0, 0), w), ((0, 0, 1), s))
+    assert positional_distance(a, b, cell_order="x_fastest") == 1 + 29
+    assert positional_distance(a, b, cell_order="x_slowest") == (1 + 11) + (29 + 11)
+    with pytest.raises(ValueError, match="cell_order"):
+        positional_distance(a, b, cell_order="z_first")

@@ -159,3 +159,96 @@ def test_same_seed_same_decisions():
 
     assert trace(8) == trace(8)
     assert trace(8) != trace(9)
+
+
+def _reference_policy(P: int, N: int, **kw) -> EvolutionPolicy:
+    return EvolutionPolicy(EvolutionConfig(pool_size=P, n_sync=N, update_sequence="reference", **kw), SeedTree(3))
+
+
+def _finish_one(policy, robot, now, fitness=0.5):
+    robot.fitness = fitness
+    robot.best_params = np.zeros(3)
+    return policy.finished(robot, now)
+
+
+def test_reference_synchronous_sequence_on_a_pool_of_four() -> None:
+    # M_NIPES.cpp@4ef0f145, N = P = 4: warm-up end breeds P - 1 = 3 (the finishing learner still
+    # counts); the pool stalls at 2P - 1 = 7 and the learning pool empties; init_next_pop breeds P = 4
+    # from all 7, no removal, no ageing; the first of them makes the pool exactly 2P = 8: P removed at
+    # once, ages + 1, 0 children; and again
+    P = 4
+    policy = _reference_policy(P, P)
+    initial = policy.initial_population()
+    steps = []  # (pool size after, removed, children) of every update, in order
+    now = 0.0
+    queue = list(initial)
+    while len(steps) < 7:
+        now += 1.0
+        upd = _finish_one(policy, queue.pop(0), now)
+        if upd is not None:
+            steps.append((len(upd.members), len(upd.removed), len(upd.children)))
+            assert len(policy.parents) == len(upd.members)
+            queue.extend(upd.children)
+        assert len(policy.learning) == len(queue)
+    assert steps == [(4, 0, 3), (7, 0, 4), (4, 4, 0), (7, 0, 4), (4, 4, 0), (7, 0, 4), (4, 4, 0)]
+
+
+def test_reference_stall_breeding_neither_removes_nor_ages() -> None:
+    P = 4
+    policy = _reference_policy(P, P)
+    initial = policy.initial_population()
+    for i, r in enumerate(initial):
+        warm = _finish_one(policy, r, 1.0 + i)
+    assert all(r.age == 1 for r in policy.parents)
+    children = list(warm.children)
+    for c in children[:-1]:
+        assert _finish_one(policy, c, 5.0) is None
+    stall = _finish_one(policy, children[-1], 6.0)
+    assert stall.removed == () and len(stall.children) == P and len(stall.members) == 2 * P - 1
+    assert sorted(r.age for r in policy.parents) == [0, 0, 0, 1, 1, 1, 1]  # nobody aged
+    assert all(c.born_update == stall.index for c in stall.children)
+
+
+@pytest.mark.parametrize("N", [1, 2, 3])
+def test_reference_sequence_below_p_keeps_p_minus_one_learners(N: int) -> None:
+    P = 4
+    policy = _reference_policy(P, N)
+    queue = list(policy.initial_population())
+    sizes = []
+    for step in range(30):
+        upd = _finish_one(policy, queue.pop(0), float(step))
+        if upd is not None:
+            queue.extend(upd.children)
+            sizes.append((len(upd.removed), len(upd.children)))
+        assert len(policy.learning) == len(queue)
+    assert sizes[0] == (0, P - 1)
+    assert all(s == (N, N) for s in sizes[1:])  # an update at exactly P + N: N out, N in
+    assert len(policy.learning) in range(P - N, P)  # never P learners at once
+
+
+def test_reference_sequence_with_one_robot_breeds_after_every_entry() -> None:
+    policy = _reference_policy(1, 1)
+    (robot,) = policy.initial_population()
+    warm = _finish_one(policy, robot, 1.0)  # P - 1 = 0 children, the learning pool empties: 1 child
+    assert warm.removed == () and len(warm.children) == 1
+    nxt = _finish_one(policy, warm.children[0], 2.0)
+    assert len(nxt.removed) == 1 and len(nxt.children) == 1 and len(nxt.members) == 1
+
+
+def _pool_of_equal_fitness(worst_ties: str):
+    # P = 2, N = 1: robot 1 enters before robot 0; at the next entry one of three equal-fitness robots goes
+    policy = EvolutionPolicy(EvolutionConfig(pool_size=2, n_sync=1, removal="worst", worst_ties=worst_ties), SeedTree(4))
+    r0, r1 = policy.initial_population()
+    _finish_one(policy, r1, 1.0)
+    warm = _finish_one(policy, r0, 2.0)
+    return policy, _finish_one(policy, warm.children[0], 3.0)
+
+
+def test_worst_ties_earliest_removes_the_lowest_pool_position() -> None:
+    _, upd = _pool_of_equal_fitness("earliest")  # remove_worst_gene's strict ">" scan: index 0
+    assert upd.removed == (1,)
+
+
+def test_worst_ties_oldest_removes_the_oldest_then_the_lowest_id() -> None:
+    _, upd = _pool_of_equal_fitness("oldest")
+    assert upd.removed == (0,)

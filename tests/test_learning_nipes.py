@@ -641,3 +641,31 @@ def test_fresh_interpreter_import_and_run_are_silent(tmp_path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert (proc.stdout, proc.stderr) == ("", "")
     assert os.listdir(tmp_path) == []
+
+
+def test_reference_k_rule_with_self_gives_zero_novelty_after_the_first_generation() -> None:
+    # k = 1 (#kValue) with the candidate among its own neighbours at distance 0: every novelty is 0
+    # once the shared static k has left lambda / 2 (the first generation of the whole run)
+    from asyncevo.learning.k_rule import SharedK
+
+    config = NIPESConfig(novelty_k=1, novelty_k_rule="reference", novelty_self=True, budget=40,
+                         target_fitness=2.0, archive_threshold=None, archive_probability=0.0)
+    shared = SharedK()
+    first = NIPESLearner(12, SeedTree(5), config, shared_k=shared)
+    gens = drive(first, lambda c: synthetic_result(c.params))
+    assert len(gens) >= 2
+    assert shared.value == 1
+    assert max(s.novelty for s in gens[0].scores) > 0  # k = 10 / 2 = 5: the other four count
+    for g in gens[1:]:
+        assert all(s.novelty == 0.0 for s in g.scores)
+    second = NIPESLearner(12, SeedTree(6), config, shared_k=shared)  # a later learner of the same run
+    assert all(s.novelty == 0.0 for g in drive(second, lambda c: synthetic_result(c.params)) for s in g.scores)
+
+
+def test_novelty_self_counts_the_candidate_at_distance_zero() -> None:
+    from asyncevo.learning.novelty import novelty_scores
+
+    pop = np.array([[0.0], [1.0], [3.0]])
+    np.testing.assert_allclose(novelty_scores(pop, k=2), [2.0, 1.5, 2.5])
+    np.testing.assert_allclose(novelty_scores(pop, k=2, include_self=True), [0.5, 0.5, 1.0])
+    np.testing.assert_array_equal(novelty_scores(pop, k=1, include_self=True), [0.0, 0.0, 0.0])

@@ -11,8 +11,10 @@ when one body has no organ left, each remaining organ of the other adds 11.
 
 :func:`positional_distance` (the reference's ``Novelty::distance_fcts::positional``, the default):
 the remaining organs of the body with more of them (A on a tie) are each matched to the *nearest*
-remaining organ of the other (Manhattan grid distance; the first in the reference's cell order, x
-fastest then y then z, on a tie), adding that distance, +11 if the kinds differ. The matching is not
+remaining organ of the other (Manhattan grid distance; on a tie the first in the cell order:
+``cell_order = "x_fastest"`` (x fastest, then y, then z) or ``"x_slowest"``, the order of the
+reference's ``for x { for y { for z } }`` loop in ``Novelty::distance_fcts::positional``
+(EAFramework/src/Novelty.cpp@4ef0f145)), adding that distance, +11 if the kinds differ. The matching is not
 one-to-one: an organ of the smaller set can be the nearest of several, and organs of the smaller set
 that are nobody's nearest add nothing. With equal counts the distance need not be symmetric.
 
@@ -97,21 +99,28 @@ def morph_distance(a: BodyPlan | np.ndarray, b: BodyPlan | np.ndarray) -> float:
     return float(cost + MISMATCH_COST * unpaired)
 
 
-def _remaining_cells(desc: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Cells of ``mask`` in the reference's order (x fastest, then y, then z) as (z, y, x) rows, and
-    their organ codes."""
+CELL_ORDERS = ("x_fastest", "x_slowest")
+
+
+def _remaining_cells(desc: np.ndarray, mask: np.ndarray, cell_order: str = "x_fastest") -> tuple[np.ndarray, np.ndarray]:
+    """Cells of ``mask`` in ``cell_order`` (x fastest: (z, y, x) rows; x slowest: (x, y, z) rows; the
+    Manhattan distance does not depend on the axis order of a row), and their organ codes."""
+    if cell_order == "x_slowest":
+        return np.argwhere(mask), desc[mask].astype(np.int64)  # C order over (x, y, z): x varies slowest
+    if cell_order != "x_fastest":
+        raise ValueError(f"cell_order must be one of {', '.join(CELL_ORDERS)}, got {cell_order!r}")
     cells = np.argwhere(mask.transpose(2, 1, 0))  # C order over (z, y, x): x varies fastest
     return cells, desc.transpose(2, 1, 0)[mask.transpose(2, 1, 0)].astype(np.int64)
 
 
-def positional_distance(a: BodyPlan | np.ndarray, b: BodyPlan | np.ndarray) -> float:
+def positional_distance(a: BodyPlan | np.ndarray, b: BodyPlan | np.ndarray, cell_order: str = "x_fastest") -> float:
     """The reference's positional distance from ``a`` to ``b`` (see the module docstring)."""
     da, db = _as_descriptor(a), _as_descriptor(b)
     in_a, in_b = da != 0, db != 0
     both = in_a & in_b
     cost = MISMATCH_COST * int(np.count_nonzero(da[both] != db[both]))
-    cells_a, code_a = _remaining_cells(da, in_a & ~in_b)
-    cells_b, code_b = _remaining_cells(db, in_b & ~in_a)
+    cells_a, code_a = _remaining_cells(da, in_a & ~in_b, cell_order)
+    cells_b, code_b = _remaining_cells(db, in_b & ~in_a, cell_order)
     if len(cells_a) == 0 or len(cells_b) == 0:
         return float(cost + MISMATCH_COST * (len(cells_a) + len(cells_b)))
     if len(cells_a) < len(cells_b):

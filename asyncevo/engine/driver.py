@@ -41,12 +41,14 @@ def nipes_factory(config: RunConfig) -> LearnerFactory:
     """Learners of the config's NIP-ES settings (start point from the controller archive if on)."""
     from asyncevo.control import n_params
     from asyncevo.learning import NIPESLearner
+    from asyncevo.learning.k_rule import SharedK
 
     nipes = config.nipes()
+    shared_k = SharedK()  # the run's learners share it (novelty_k_rule = "reference")
 
     def make(robot: Robot, start: np.ndarray | None, tree: SeedTree) -> Learner:
         n_in, n_out = robot.plan.controller_shape
-        return NIPESLearner(n_params(n_in, n_out), tree, config=nipes, start=start)
+        return NIPESLearner(n_params(n_in, n_out), tree, config=nipes, start=start, shared_k=shared_k)
 
     return make
 

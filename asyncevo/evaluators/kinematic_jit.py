@@ -351,7 +351,7 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
         body, start, (body_f, rays, below, legs, gains, n_w, n_l) = entry
         n_in, n_out = body.layout.n_in, body.layout.n_out
         w_in, w_ctx, w_out, ctrl_v, b_out = _controller_arrays(np.asarray(p, dtype=np.float64), n_in, n_out)
-        noise = np.ascontiguousarray(sensor_noise(seed, n_ctrl, n_in)).reshape(n_ctrl, n_in)
+        noise = np.ascontiguousarray(sensor_noise(seed, n_ctrl, n_in, task.sensor_noise)).reshape(n_ctrl, n_in)
         xy = np.empty((n_ctrl + 1, 2))
         visited = np.zeros((arena.tiles, arena.tiles), dtype=np.bool_)
         m, dropped = _run_member(consts, n_ctrl, n_still, task.still_moves, arena.tiles, n_w, n_l,

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from asyncevo.body.geometry import SENSOR_NOISE_SD
 from asyncevo.settings import MAX_SIM_S, above, between, setting
 
 N_TRAJECTORY_POINTS = 180
@@ -29,6 +30,7 @@ class TaskSettings:
     control_period: float = setting(0.1, above(0.0, 60.0), "seconds between controller updates (at most the duration)")
     stop_if_still_after: float = setting(10.0, between(0.0, MAX_SIM_S), "seconds after which a still robot is stopped")
     move_threshold: float = setting(0.001, between(0.0, 1.0), "metres a control step must move the body (in x, y or z) to count as moving")
+    sensor_noise: float = setting(SENSOR_NOISE_SD, between(0.0, 1.0), "standard deviation (metres) of the Gaussian noise added to every proximity reading (the reference's #inputNoiseLevel is 0)")
     still_moves: int = setting(10, between(0, 10**9), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
 
 

@@ -12,17 +12,22 @@ most 8 organs comes near it, so that test is left out.)
 With fewer than ``k`` neighbours available the mean is over all of them (the reference scores 0
 then, which only happens for pools smaller than k, where it would make novelty selection a no-op).
 
-The distance is ``distance(member, other)`` (``positional`` by default: it need not be symmetric);
-distances are cached per ordered pair of bodies while both are in the pool or the archive.
+The distance is ``distance(member, other)`` with ``first = "member"``, or ``distance(other, member)``
+with ``first = "other"`` -- the reference's ``Novelty::distances`` calls ``dist_fct(pop[i], ind_desc)``
+(EAFramework/src/Novelty.cpp@4ef0f145), so with equal organ counts the *other* body is the "longest"
+side (``positional`` by default: it need not be symmetric); ``cell_order`` is the positional
+distance's tie order (:func:`asyncevo.body.descriptor.positional_distance`). Distances are cached per
+ordered pair of bodies while both are in the pool or the archive.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 import numpy as np
 
-from asyncevo.body.descriptor import MORPH_DISTANCES
+from asyncevo.body.descriptor import MORPH_DISTANCES, positional_distance
 from asyncevo.body.plan import BodyPlan
 from asyncevo.learning.novelty import knn_mean
 
@@ -31,11 +36,18 @@ class MorphNovelty:
     """Scores the parents' pool against itself and the archive (see the module docstring)."""
 
     def __init__(self, k: int = 15, use_archive: bool = False, archive_probability: float = 0.4,
-                 distance: str | Callable[[BodyPlan, BodyPlan], float] = "positional") -> None:
+                 distance: str | Callable[[BodyPlan, BodyPlan], float] = "positional", first: str = "member",
+                 cell_order: str = "x_fastest") -> None:
+        if first not in ("member", "other"):
+            raise ValueError(f"first must be 'member' or 'other', got {first!r}")
         self.k = k
         self.use_archive = use_archive
         self.archive_probability = archive_probability
-        self.distance = MORPH_DISTANCES[distance] if isinstance(distance, str) else distance
+        if distance == "positional":
+            pair = functools.partial(positional_distance, cell_order=cell_order)
+        else:
+            pair = MORPH_DISTANCES[distance] if isinstance(distance, str) else distance
+        self.distance = pair if first == "member" else (lambda member, other: pair(other, member))
         self.archive: dict[int, list] = {}  # id(plan) -> [plan, times it joined]
         self._cache: dict[tuple[int, int], float] = {}
         self._alive: dict[int, BodyPlan] = {}  # keeps cached bodies alive so ids stay unique

@@ -25,6 +25,24 @@ nothing (the pool holds fewer than P) and a tournament takes all parents while t
 
 N = P is generational (the 2P are ranked), N = 1 is steady state. The controller archive shared by
 all learners lives here too.
+
+*The reference's sequence* (``update_sequence = "reference"``: ``M_NIPES::update``,
+``reproduction`` and ``init_next_pop`` in experiments/mnipes_v2/M_NIPES.cpp@4ef0f145). The finishing
+learner is still in the learning pool when ``reproduction`` refills it (``while(learning_pool.size() <
+pop_size)``; ``clean_learning_pool`` drops it only at the next call), so an update breeds
+``P - (learners + 1)`` children: P - 1 at the end of the warm-up, N afterwards, and the learning pool
+holds P - 1 learners from then on. An update fires when the parents' pool holds *exactly* P + N
+(``gene_pool.size() == pop_size + nbr_offsprings``); with N = P it never can (at most 2P - 1 robots:
+P survivors + P - 1 learners), so the learning pool empties and ``init_next_pop`` calls
+``reproduction`` directly: P children bred from all 2P - 1 robots, with no removal and no ageing.
+The first of those to finish makes the pool exactly 2P: P are removed at once, ages + 1, and the
+refill makes 0 children (the pool of learners already holds P - 1 + the finishing one). So the
+reference's "synchronous" runs are not generational. Every step is a :class:`PoolUpdate` (the
+emptied-pool breeding one with ``removed = ()``). It needs ``warmup = "fill"`` (the reference's).
+
+*Ties of removal by worst* (``worst_ties``): ``"oldest"`` (highest age, then robot id) or
+``"earliest"`` (lowest position in the pool, i.e. earliest entry: ``remove_worst_gene`` keeps the
+first of equal lowest fitness with its strict ``>`` scan).
 """
 
 from __future__ import annotations
@@ -70,7 +88,8 @@ class EvolutionPolicy:
         self._archive_rng = tree.rng("evolution", "morph_archive")
         self.novelty = MorphNovelty(k=config.novelty_k, use_archive=config.novelty_archive,
                                     archive_probability=config.novelty_archive_probability,
-                                    distance=config.morph_distance)
+                                    distance=config.morph_distance, first=config.distance_first,
+                                    cell_order=config.cell_order)
         self._scores: dict[int, float] = {}  # robot id -> morphological novelty at this update
         self.warming_up = config.warmup == "fill"
         self._next_id = 0
@@ -115,6 +134,8 @@ class EvolutionPolicy:
         if robot.best_params is not None:
             self.archive.offer(robot.plan.archive_key, robot.best_params, robot.fitness)
         self._finished_since_update += 1
+        if self.config.update_sequence == "reference":
+            return self._reference_step(now)
         if self.warming_up:
             if len(self.parents) < self.config.pool_size:
                 return None
@@ -126,12 +147,30 @@ class EvolutionPolicy:
         self._finished_since_update = 0
         return self._update(now, self.n_sync)
 
-    def _update(self, now: float, n_children: int) -> PoolUpdate:
-        removed = self._remove(now)
+    def _reference_step(self, now: float) -> PoolUpdate | None:
+        """The pool update (if any) after an entry, as ``M_NIPES::update`` ran (module docstring)."""
+        pool_size = self.config.pool_size
+        update = None
+        if self.warming_up and len(self.parents) == pool_size:
+            self.warming_up = False
+            update = self._update(now, max(0, pool_size - len(self.learning) - 1))
+        elif not self.warming_up and len(self.parents) == pool_size + self.n_sync:
+            update = self._update(now, max(0, pool_size - len(self.learning) - 1))
+        if self.learning or (update is not None and update.children):
+            return update
+        # init_next_pop: the learning pool emptied, reproduction refills it; no removal, no ageing
+        if update is None:
+            return self._update(now, pool_size, cut=False)
+        children = tuple(self._mate(now) for _ in range(pool_size))
+        return PoolUpdate(update.index, now, update.removed, children, update.members, update.entered)
+
+    def _update(self, now: float, n_children: int, cut: bool = True) -> PoolUpdate:
+        removed = self._remove(now) if cut else []
         if removed:
             self.novelty.forget([r.plan for r in self.parents])
-        for parent in self.parents:
-            parent.age += 1
+        if cut:
+            for parent in self.parents:
+                parent.age += 1
         if self.config.objective == "novelty":
             scores = self.novelty.pool_scores([r.plan for r in self.parents], self._archive_rng)
             self._scores = {r.robot_id: float(v) for r, v in zip(self.parents, scores)}
@@ -154,6 +193,8 @@ class EvolutionPolicy:
         ties = self._rng.random(len(self.parents))
         if self.config.removal == "oldest":
             order = sorted(range(len(self.parents)), key=lambda i: (-self.parents[i].age, ties[i]))
+        elif self.config.worst_ties == "earliest":
+            order = sorted(range(len(self.parents)), key=lambda i: (self.parents[i].fitness, i))
         else:
             order = sorted(
                 range(len(self.parents)),

@@ -31,7 +31,10 @@ class NIPESConfig:
     Objective: ``r * novelty + (1 - r) * fitness``; ``r`` is ``novelty_ratio`` in the first generation
     of every restart and decreases by ``novelty_decrement`` per generation (never below 0).
     Novelty: mean distance to the ``novelty_k`` nearest descriptors (novelty archive + current
-    population); a descriptor joins the archive when its novelty exceeds ``archive_threshold``, or
+    population; the candidate itself among them, at distance 0, with ``novelty_self``, as
+    ``Novelty::distances`` does in the reference); ``novelty_k_rule = "reference"`` takes k from the
+    reference's shared static rule (:mod:`asyncevo.learning.k_rule`), ``novelty_k`` then being its
+    ``#kValue``; a descriptor joins the archive when its novelty exceeds ``archive_threshold``, or
     else with probability ``archive_probability`` (``archive_threshold=None``: by probability only).
 
     Stagnation (triggers a restart): the per-generation best fitness of the last
@@ -63,6 +66,8 @@ class NIPESConfig:
     novelty_ratio: float = 1.0
     novelty_decrement: float = 0.05
     novelty_k: int = 15
+    novelty_k_rule: str = "fixed"
+    novelty_self: bool = False
     archive_threshold: float | None = 0.9
     archive_probability: float = 0.4
     stagnation_length: int = 20
@@ -90,7 +95,9 @@ class NIPESConfig:
         need(_is_real(self.lower) and math.isfinite(self.lower), "lower", "a finite number")
         need(_is_real(self.upper) and math.isfinite(self.upper) and self.upper > self.lower, "upper",
              "a finite number > lower")
+        need(isinstance(self.novelty_self, bool), "novelty_self", "true or false")
         for name, options in (("restart_point", ("start", "random", "best")), ("not_moved_count", ("total", "consecutive")),
+                              ("novelty_k_rule", ("fixed", "reference")),
                               ("dropped", ("ordinary", "worst"))):
             need(getattr(self, name) in options, name, "one of " + ", ".join(options))
         for name in ("novelty_ratio", "novelty_decrement", "archive_probability"):

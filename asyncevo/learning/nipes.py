@@ -69,6 +69,7 @@ import numpy as np
 from asyncevo.evaluators.protocol import EvalResult
 from asyncevo.learning.cma_adapter import CMAAdapter
 from asyncevo.learning.config import NIPESConfig
+from asyncevo.learning.k_rule import SharedK
 from asyncevo.learning.novelty import NoveltyArchive
 from asyncevo.seeding import SeedTree
 
@@ -101,7 +102,8 @@ class NIPESLearner:
     """One body's controller learning run (see the module docstring for the exact rules)."""
 
     def __init__(self, n_params: int, rng_or_seedtree: np.random.Generator | SeedTree,
-                 config: NIPESConfig = NIPESConfig(), start: np.ndarray | None = None) -> None:
+                 config: NIPESConfig = NIPESConfig(), start: np.ndarray | None = None,
+                 shared_k: SharedK | None = None) -> None:
         if isinstance(n_params, bool) or not isinstance(n_params, (int, np.integer)) or n_params < 2:
             raise ValueError(f"n_params must be an integer >= 2, got {n_params!r}")
         if not isinstance(config, NIPESConfig):
@@ -115,6 +117,7 @@ class NIPESLearner:
             raise TypeError("rng_or_seedtree must be a numpy Generator or a SeedTree, "
                             f"got {type(rng_or_seedtree).__name__}")
         self.config = config
+        self.shared_k = shared_k if shared_k is not None else SharedK()  # novelty_k_rule = "reference": one per run
         self.n_params = int(n_params)
         if start is not None:
             start = np.array(start, dtype=np.float64, copy=True)
@@ -301,8 +304,9 @@ class NIPESLearner:
         scored = [m or c.dropped == "ordinary" for m in moved]
         live = [i for i in range(lam) if scored[i]]
         if live:
+            k = self.shared_k.next(lam, c.novelty_k) if c.novelty_k_rule == "reference" else c.novelty_k
             nov = self.novelty_archive.score_and_update(
-                np.stack([descs[i] for i in live]), self._rng).tolist()
+                np.stack([descs[i] for i in live]), self._rng, k, c.novelty_self).tolist()
             for i, v in zip(live, nov):
                 novelty[i] = v
                 objective[i] = ratio * v + (1.0 - ratio) * fitness[i]

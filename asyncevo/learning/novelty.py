@@ -82,8 +82,10 @@ def _distance_block(pop: Sequence[Any] | np.ndarray, others: Sequence[Any] | np.
 
 def novelty_scores(population: Sequence[Any] | np.ndarray, archive: Sequence[Any] | np.ndarray = (),
                    k: int = 15, *, distance: PairDistance | None = None,
-                   matrix: MatrixDistance | None = None) -> np.ndarray:
-    """Novelty of every member of ``population`` against ``archive`` + the other members (see module doc)."""
+                   matrix: MatrixDistance | None = None, include_self: bool = False) -> np.ndarray:
+    """Novelty of every member of ``population`` against ``archive`` + the other members (see module doc);
+    ``include_self``: the member itself is one of its neighbours, at distance 0 (the reference's
+    ``Novelty::distances``), so k = 1 gives 0."""
     if distance is not None and matrix is not None:
         raise ValueError("give at most one of distance= and matrix=")
     if k < 1:
@@ -101,6 +103,10 @@ def novelty_scores(population: Sequence[Any] | np.ndarray, archive: Sequence[Any
         d = _distance_block(population, population, distance, matrix)
         if len(archive):
             d = np.concatenate([d, _distance_block(population, archive, distance, matrix)], axis=1)
+    if include_self:
+        np.fill_diagonal(d[:, :n], 0.0)
+        kk = min(k, d.shape[1])
+        return np.partition(d, kk - 1, axis=1)[:, :kk].sum(axis=1) / kk
     kk = min(k, d.shape[1] - 1)  # every row has d.shape[1] - 1 neighbours (all but itself)
     if kk == 0:
         return np.zeros(n)
@@ -170,15 +176,18 @@ class NoveltyArchive:
         self._buf[self._size] = row
         self._size += 1
 
-    def scores(self, population: Sequence[Any] | np.ndarray) -> np.ndarray:
-        """Novelty of each member against the archive + the rest of ``population`` (archive unchanged)."""
+    def scores(self, population: Sequence[Any] | np.ndarray, k: int | None = None,
+               include_self: bool = False) -> np.ndarray:
+        """Novelty of each member against the archive + the rest of ``population`` (archive unchanged);
+        ``k`` overrides the archive's k, ``include_self`` as in :func:`novelty_scores`."""
         archive: Any = self._buf[: self._size] if self._euclid and self._buf is not None else (
             [] if self._euclid else self._list)
         if self._euclid and len(population) and len(archive):
             width = np.asarray(population[0]).size
             if width != archive.shape[1]:
                 raise ValueError(f"descriptor of size {width} does not match the archive's {archive.shape[1]}")
-        return novelty_scores(population, archive, self.k, distance=self.distance, matrix=self.matrix)
+        return novelty_scores(population, archive, self.k if k is None else k, distance=self.distance,
+                              matrix=self.matrix, include_self=include_self)
 
     def update(self, population: Sequence[Any] | np.ndarray, scores: np.ndarray,
                rng: np.random.Generator) -> list[int]:
@@ -195,8 +204,9 @@ class NoveltyArchive:
                 added.append(i)
         return added
 
-    def score_and_update(self, population: Sequence[Any] | np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def score_and_update(self, population: Sequence[Any] | np.ndarray, rng: np.random.Generator,
+                         k: int | None = None, include_self: bool = False) -> np.ndarray:
         """:meth:`scores` then :meth:`update` (novelty is computed before any member joins)."""
-        s = self.scores(population)
+        s = self.scores(population, k, include_self)
         self.update(population, s, rng)
         return s

@@ -21,7 +21,7 @@ Actuation:
 
 Sensors: a ray from the front of the sensor board (``SENSOR_BOARD`` out of the face) along the outward
 normal, ``SENSOR_RANGE`` long, against walls and obstacles (never the robot itself). A reading in
-range is ``clip(distance + noise, 0, SENSOR_RANGE)`` with noise ~ N(0, ``SENSOR_NOISE_SD``) drawn for
+range is ``clip(distance + noise, 0, SENSOR_RANGE)`` with noise ~ N(0, ``task.sensor_noise``) drawn for
 each control step and sensor from ``SeedTree(request.seed).rng("sensor_noise")`` as an array
 ``(n_control_steps, n_sensors)``: both evaluators draw the same noise for the same request.
 
@@ -133,9 +133,10 @@ def leg_commands(phase: np.ndarray, command: np.ndarray, out: np.ndarray, n_sub:
     return commands, np.mod(phases[..., -1, :], 2.0 * math.pi), c
 
 
-def sensor_noise(seed: int, n_steps: int, n_sensors: int) -> np.ndarray:
-    """Noise (metres) ``(n_steps, n_sensors)`` for one request: the same in every evaluator."""
-    return SeedTree(seed).rng("sensor_noise").normal(0.0, SENSOR_NOISE_SD, size=(n_steps, n_sensors))
+def sensor_noise(seed: int, n_steps: int, n_sensors: int, sd: float = SENSOR_NOISE_SD) -> np.ndarray:
+    """Noise (metres) ``(n_steps, n_sensors)`` of standard deviation ``sd`` (metres; the task's
+    ``sensor_noise``) for one request: the same in every evaluator."""
+    return SeedTree(seed).rng("sensor_noise").normal(0.0, sd, size=(n_steps, n_sensors))
 
 
 def sensor_reading(distance: np.ndarray, noise: np.ndarray) -> np.ndarray:

@@ -1,0 +1,41 @@
+"""Profiles: named, consistent sets of config values (the top-level key ``profile``).
+
+``paper`` is every default: the algorithm as the paper describes it, and the reference framework
+where the paper is silent. ``reference`` is the code as it ran for the paper's results
+(AutonomousRoboticEvolution/AREFramework, experiments/mnipes_v2 at 4ef0f145 and the learner at
+d91150b4), quirks included; docs/architecture.md ("Where we follow the reference, where we do not")
+gives the source of every value. A profile only fills in keys the config leaves out: any key set in
+the config (or with ``--set``) wins, and the run's ``config.toml`` records every resolved value, so a
+profile never hides one. A new rule joins a profile with one line in :data:`PROFILES`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+PROFILES: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "reference": {
+        "evolution.update_sequence": "reference",  # M_NIPES::update / reproduction / init_next_pop
+        "evolution.worst_ties": "earliest",  # M_NIPES::remove_worst_gene
+        "evolution.distance_first": "other",  # Novelty::distances: dist_fct(pop[i], ind_desc)
+        "evolution.cell_order": "x_slowest",  # Novelty::distance_fcts::positional
+        "learning.novelty_k_rule": "reference",  # CMAESLearner::iterate's static k
+        "learning.novelty_k": 1,  # #kValue in experiments/mnipes_v2/parameters.csv
+        "learning.novelty_self": True,  # Novelty::distances: the candidate at distance 0
+        "task.sensor_noise": 0.0,  # #inputNoiseLevel in experiments/mnipes_v2/parameters.csv
+    },
+}
+DEFAULT_PROFILE = "paper"
+
+
+def apply_profile(data: dict[str, Any], name: str) -> dict[str, Any]:
+    """A copy of the config dict ``data`` with profile ``name``'s values filled in where ``data`` sets
+    none (tables copied, never modified in place). ``name`` must be a key of :data:`PROFILES`."""
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+    for dotted, value in PROFILES[name].items():
+        section, key = dotted.split(".")
+        table = out.setdefault(section, {})
+        if isinstance(table, dict):  # a non-table is reported by the config loader
+            table.setdefault(key, value)
+    return out

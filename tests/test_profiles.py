@@ -1,0 +1,82 @@
+"""Profiles: a named set of config values that fills in only what the config leaves out, recorded
+in full in config.toml, and one table (asyncevo.profiles.PROFILES) holding every value."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from asyncevo.config import RunConfig, config_from_dict, to_toml
+from asyncevo.errors import UserError
+from asyncevo.profiles import PROFILES, apply_profile
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _value(config: RunConfig, dotted: str):
+    section, key = dotted.split(".")
+    part = getattr(config, section)
+    return part[key] if isinstance(part, dict) else getattr(part, key)
+
+
+def test_paper_is_every_default() -> None:
+    assert PROFILES["paper"] == {}
+    assert config_from_dict({"profile": "paper"}) == config_from_dict({})
+
+
+@pytest.mark.parametrize("dotted", sorted(PROFILES["reference"]))
+def test_reference_sets_each_of_its_keys_to_a_non_default_value(dotted: str) -> None:
+    ref, paper = config_from_dict({"profile": "reference"}), config_from_dict({})
+    assert _value(ref, dotted) == PROFILES["reference"][dotted]
+    assert _value(ref, dotted) != _value(paper, dotted)
+
+
+def test_a_key_set_in_the_config_wins_over_the_profile() -> None:
+    c = config_from_dict({"profile": "reference", "learning": {"novelty_k": 7}, "task": {"sensor_noise": 0.01}})
+    assert c.learning["novelty_k"] == 7 and c.task.sensor_noise == 0.01
+    assert c.evolution.update_sequence == "reference"
+
+
+def test_apply_profile_copies_tables() -> None:
+    data = {"evolution": {"pool_size": 4}}
+    out = apply_profile(data, "reference")
+    assert data == {"evolution": {"pool_size": 4}} and out["evolution"]["pool_size"] == 4
+
+
+def test_the_resolved_config_round_trips_with_every_value() -> None:
+    c = config_from_dict({"profile": "reference", "stop": {"robots": 5}})
+    text = to_toml(c.to_dict())
+    data = tomllib.loads(text)
+    assert data["profile"] == "reference" and data["evolution"]["worst_ties"] == "earliest"
+    assert config_from_dict(data) == c
+    data["profile"] = "paper"  # every value is explicit: the profile name alone changes nothing else
+    assert config_from_dict(data).evolution == c.evolution
+
+
+def test_unknown_profile_is_a_user_error() -> None:
+    with pytest.raises(UserError, match="profile"):
+        config_from_dict({"profile": "as-published"})
+
+
+def test_reference_sequence_needs_the_fill_warm_up() -> None:
+    with pytest.raises(UserError, match="warmup"):
+        config_from_dict({"profile": "reference", "evolution": {"warmup": "breed"}})
+
+
+@pytest.mark.parametrize("variant", ["sgo", "ago", "sgw", "agw", "anw"])
+def test_reference_scenarios_differ_from_the_paper_ones_by_the_profile_only(variant: str) -> None:
+    ref = tomllib.loads((ROOT / "scenarios" / "reference" / f"{variant}.toml").read_text())
+    paper = tomllib.loads((ROOT / "scenarios" / "paper" / f"{variant}.toml").read_text())
+    assert ref.pop("profile") == "reference"
+    assert ref.pop("name") == f"{variant}-reference" and paper.pop("name") == variant
+    assert ref == paper
+
+
+def test_bad_profile_on_the_command_line_exits_2_in_one_line(tmp_path: Path) -> None:
+    proc = subprocess.run([sys.executable, "-m", "asyncevo", "run", str(ROOT / "scenarios" / "quickstart.toml"),
+                           "--out", str(tmp_path / "run"), "--set", "profile=nope"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "profile" in proc.stderr and "Traceback" not in proc.stderr
