@@ -87,6 +87,17 @@ def test_equal_to_the_numpy_evaluator_on_random_and_example_requests() -> None:
     assert not bad, f"{len(bad)} of {len(reqs)} differ: {bad}"
 
 
+def test_reference_leg_rule_and_zero_noise_equal_the_numpy_evaluator() -> None:
+    task = TaskSettings(leg_rule="reference", sensor_noise=0.0)
+    reqs = random_requests(16, 1, seed=7, task=task) + example_requests(task)
+    ref = numpy_results(reqs)
+    got = jit_results(reqs)
+    assert max(r.body.n_legs for r in reqs) > 0
+    assert any(not same(a, b) for a, b in zip(ref, numpy_results([EvalRequest(r.body, r.params, r.seed) for r in reqs])))
+    bad = [i for i, (a, b) in enumerate(zip(ref, got)) if not same(a, b)]
+    assert not bad, f"{len(bad)} of {len(reqs)} differ: {bad}"
+
+
 def test_positions_are_those_of_the_numpy_evaluator() -> None:
     plan = examples.two_wheeler()
     params = examples.constant_output_params(plan, [1, -1])

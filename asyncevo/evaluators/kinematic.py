@@ -182,7 +182,7 @@ def _members(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
 
 
 def _motion(bt: Batch, out: np.ndarray, pose: np.ndarray, phase: np.ndarray, command: np.ndarray, steps_per_ctrl: np.ndarray,
-            task: TaskSettings):
+            task: TaskSettings, time: float = 0.0):
     """One control period's motion from the network outputs ``out``: the wheels' and the legs' twist
     per model step, advanced from ``pose`` (before collisions). Returns (new pose, phase, command)."""
     dt_leg = task.control_period / LEG_SUBSTEPS
@@ -192,7 +192,7 @@ def _motion(bt: Batch, out: np.ndarray, pose: np.ndarray, phase: np.ndarray, com
     n_sub = LEG_SUBSTEPS if bt.legged.any() else 1
     if n_sub > 1:
         legs_out = np.take_along_axis(out, bt.leg_src, axis=1)
-        cmds, phase, new_command = leg_commands(phase, command, legs_out, LEG_SUBSTEPS, dt_leg)
+        cmds, phase, new_command = leg_commands(phase, command, legs_out, LEG_SUBSTEPS, dt_leg, task.leg_rule, time)
         tips = leg_tips(bt, np.concatenate([command[:, None], cmds], axis=1))  # (B, 4, L, 3)
         foot_v = (tips[:, 1:, :, :2] - tips[:, :-1, :, :2]) / dt_leg
         on = (tips[:, 1:, :, 2] - LEG_HALF <= bt.leg_ground[:, None] + TOL) & bt.leg_valid[:, None]
@@ -264,7 +264,7 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
         inputs = np.zeros((bt.size, MAX_ORGANS))
         inputs[:, : bt.ray_origin.shape[1]] = sensor_reading(ray_distances(arena, bt, pose), noise[:, k])
         out = np.concatenate([net.step(inputs), np.zeros((bt.size, 1))], axis=1)  # column MAX_OUT: "none"
-        new, phase, command = _motion(bt, out, pose, phase, command, steps_per_ctrl, task)
+        new, phase, command = _motion(bt, out, pose, phase, command, steps_per_ctrl, task, k * task.control_period)
         # one collision check per control step (at most ~2 cm of motion: nothing can be jumped over)
         pose = move(arena, bt, pose, new, np.arange(bt.size))
         xy[alive, k + 1] = pose[:, :2]

@@ -30,6 +30,7 @@ from asyncevo.task.robot_io import (
     LEG_BASE_FREQUENCY,
     LEG_HALF,
     LEG_MAX_VELOCITY,
+    LEG_REFERENCE_GAIN,
     LEG_SEG1,
     LEG_SEG2,
     WHEEL_RADIUS,
@@ -45,8 +46,8 @@ assert N_HIDDEN == 6 and N_CONTEXT == 6 and MAX_ORGANS == 8 and N_SLOTS == 16  #
 # the model, one member
 
 # scalar parameters, in this order, of ``consts``
-_C_HALF, _C_TILE, _C_TILES_HALF, _C_PERIOD, _C_DT_LEG, _C_MOVE, _C_PHASE_RATE, _C_SERVO_STEP = range(8)
-_N_CONSTS = 8
+_C_HALF, _C_TILE, _C_TILES_HALF, _C_PERIOD, _C_DT_LEG, _C_MOVE, _C_PHASE_RATE, _C_SERVO_STEP, _C_LEG_REF = range(9)
+_N_CONSTS = 9
 # ``body_f``: footprint rectangle centre, half sizes and radius
 _B_CX, _B_CY, _B_HX, _B_HY, _B_R = range(5)
 _TWO_PI = 2 * math.pi
@@ -129,7 +130,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     arrays. Its steps are marked by comments in the order of ``kinematic.simulate``."""
     half, tile, tiles_half = consts[_C_HALF], consts[_C_TILE], consts[_C_TILES_HALF]
     period, dt_leg, move_thr = consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE]
-    phase_rate, servo_step = consts[_C_PHASE_RATE], consts[_C_SERVO_STEP]
+    phase_rate, servo_step, leg_ref = consts[_C_PHASE_RATE], consts[_C_SERVO_STEP], consts[_C_LEG_REF] != 0.0
     n_s = rays.shape[0]
     n_out = w_out.shape[0]
     n_j = 2 * n_l
@@ -193,12 +194,19 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
         # legs (robot_io.leg_commands, kinematic.leg_tips)
         if legged:
             for j in range(n_j):
-                step = LEG_BASE_FREQUENCY * (out[n_w + j] + 1.0) * phase_rate
-                for s in range(LEG_SUBSTEPS):
-                    p = phase[j] + step * (s + 1.0)
-                    targets[s, j] = LEG_MAX_ANGLE * sincos32(p)[0]
-                    if s == LEG_SUBSTEPS - 1:
-                        phase[j] = mod(p, _TWO_PI)
+                if leg_ref:  # robot_io.reference_leg_target: phase[j] holds the target
+                    f = LEG_BASE_FREQUENCY * (out[n_w + j] + 1.0)
+                    phase[j] = clip(phase[j] + LEG_MAX_ANGLE * f * LEG_REFERENCE_GAIN * sincos32(f * (k * period))[1],
+                                    -LEG_MAX_ANGLE, LEG_MAX_ANGLE)
+                    for s in range(LEG_SUBSTEPS):
+                        targets[s, j] = phase[j]
+                else:
+                    step = LEG_BASE_FREQUENCY * (out[n_w + j] + 1.0) * phase_rate
+                    for s in range(LEG_SUBSTEPS):
+                        p = phase[j] + step * (s + 1.0)
+                        targets[s, j] = LEG_MAX_ANGLE * sincos32(p)[0]
+                        if s == LEG_SUBSTEPS - 1:
+                            phase[j] = mod(p, _TWO_PI)
                 c = command[j]
                 for s in range(LEG_SUBSTEPS):
                     c = c + clip(targets[s, j] - c, -servo_step, servo_step)
@@ -336,6 +344,7 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE] = task.control_period, dt_leg, task.move_threshold
     consts[_C_PHASE_RATE] = 2.0 * math.pi * dt_leg  # leg_frequency(out) * (2 pi dt)
     consts[_C_SERVO_STEP] = LEG_MAX_VELOCITY * dt_leg
+    consts[_C_LEG_REF] = 1.0 if task.leg_rule == "reference" else 0.0
     cache: dict = {} if models is None else models
     query = np.linspace(0.0, task.duration, N_TRAJECTORY_POINTS)  # resample_trajectory's times
     this_call: dict[int, tuple] = {}  # id(plan) -> model, so each plan object is keyed once per call

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from asyncevo.body.geometry import SENSOR_NOISE_SD
-from asyncevo.settings import MAX_SIM_S, above, between, setting
+from asyncevo.settings import MAX_SIM_S, above, between, choice, setting
 
 N_TRAJECTORY_POINTS = 180
 
@@ -30,6 +30,7 @@ class TaskSettings:
     control_period: float = setting(0.1, above(0.0, 60.0), "seconds between controller updates (at most the duration)")
     stop_if_still_after: float = setting(10.0, between(0.0, MAX_SIM_S), "seconds after which a still robot is stopped")
     move_threshold: float = setting(0.001, between(0.0, 1.0), "metres a control step must move the body (in x, y or z) to count as moving")
+    leg_rule: str = setting("oscillator", choice("oscillator", "reference"), "leg joints: oscillator = target 80 deg * sin(2 pi f t), f = 1.5 (out + 1) Hz; reference = misc::get_next_joint_position (target + 80 deg * f * 0.1 * cos(f t) per control step, f in [0, 3] rad/s, clamped to +-80 deg)")
     sensor_noise: float = setting(SENSOR_NOISE_SD, between(0.0, 1.0), "standard deviation (metres) of the Gaussian noise added to every proximity reading (the reference's #inputNoiseLevel is 0)")
     still_moves: int = setting(10, between(0, 10**9), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
 

@@ -18,6 +18,13 @@ Actuation:
   most ``LEG_MAX_VELOCITY`` (7 rad/s) fast (:func:`servo_command`, at every physics or model step).
   Yaw turns about the face's (rolled) up axis; positive pitch turns the leg tip down. A body at rest
   with zero outputs therefore still moves its legs (1.5 Hz): only wheel-only bodies stand still.
+  With ``task.leg_rule = "reference"`` (``misc::get_next_joint_position`` and ``sinusoidal``,
+  EAFramework/src/misc/utilities.cpp@4ef0f145, called at every control update by
+  ``sim::sentCommandToJointsOscillatory``): at control step k (time ``t = k * control_period``) the
+  target becomes ``clip(previous target + LEG_MAX_ANGLE * f * 0.1 * cos(f t), +-LEG_MAX_ANGLE)`` with
+  ``f = 1.5 * (out + 1)`` in [0, 3] *radians per second* (the reference's ``cos(time * frequency)``), held
+  over the period; the servo follows it as above (an increment is at most 0.42 rad per 0.1 s, within
+  the 7 rad/s limit). The cosine is taken in float32, like the oscillator's sine.
 
 Sensors: a ray from the front of the sensor board (``SENSOR_BOARD`` out of the face) along the outward
 normal, ``SENSOR_RANGE`` long, against walls and obstacles (never the robot itself). A reading in
@@ -54,7 +61,9 @@ CASTER_RADIUS, CASTER_OUT, CASTER_DOWN = 0.012, 0.016, 0.018  # ball centre out 
 LEG_SEG1, LEG_SEG2, LEG_HALF = 0.03, 0.04, 0.015  # yaw segment, pitch segment, half cross-section
 SENSOR_BOARD = 0.01  # board thickness: rays start this far out of the face
 
-LEG_BASE_FREQUENCY = 1.5  # Hz: f = LEG_BASE_FREQUENCY * (out + 1)
+LEG_BASE_FREQUENCY = 1.5  # Hz (rad/s with leg_rule = "reference"): f = LEG_BASE_FREQUENCY * (out + 1)
+LEG_REFERENCE_GAIN = 0.1  # the reference's increment factor in misc::get_next_joint_position (seconds)
+LEG_RULES = ("oscillator", "reference")
 LEG_MAX_VELOCITY = 7.0  # rad/s: a hobby servo's ~0.15 s per 60 degrees; commands follow targets no faster
 
 
@@ -113,23 +122,39 @@ def servo_command(previous: np.ndarray, target: np.ndarray, dt: float) -> np.nda
     return previous + np.clip(target - previous, -step, step)
 
 
-def leg_commands(phase: np.ndarray, command: np.ndarray, out: np.ndarray, n_sub: int, dt: float
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def reference_leg_target(previous: np.ndarray, out: np.ndarray, time: float) -> np.ndarray:
+    """The reference's next joint target (radians) from the previous one, the leg outputs and the
+    control step's time (seconds): see the module docstring (``leg_rule = "reference"``)."""
+    f = leg_frequency(out)
+    cos = np.cos(np.asarray(f * time, dtype=np.float32)).astype(np.float64)
+    return np.clip(previous + LEG_MAX_ANGLE * f * LEG_REFERENCE_GAIN * cos, -LEG_MAX_ANGLE, LEG_MAX_ANGLE)
+
+
+def leg_commands(phase: np.ndarray, command: np.ndarray, out: np.ndarray, n_sub: int, dt: float,
+                 rule: str = "oscillator", time: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Servo commands for the ``n_sub`` physics steps (``dt`` s each) of one control period.
 
     ``phase``, ``command`` (radians) and the leg outputs ``out`` have shape ``(..., J)``; returns the
     commands ``(..., n_sub, J)`` and the phase (wrapped to [0, 2 pi)) and command after the period.
-    Element-wise only, so a batch gives bit-identical results to its members run alone.
+    With ``rule = "reference"`` the phase slot holds the joint target instead, and ``time`` (seconds)
+    is the control step's (:func:`reference_leg_target`). Element-wise only, so a batch gives
+    bit-identical results to its members run alone.
     """
-    step = leg_frequency(out) * (2.0 * math.pi * dt)
-    k = np.arange(1, n_sub + 1, dtype=np.float64)[:, None]
-    phases = phase[..., None, :] + step[..., None, :] * k
-    targets = leg_target(phases)
+    if rule == "reference":
+        target = reference_leg_target(phase, out, time)
+        targets = np.repeat(target[..., None, :], n_sub, axis=-2)
+    else:
+        step = leg_frequency(out) * (2.0 * math.pi * dt)
+        k = np.arange(1, n_sub + 1, dtype=np.float64)[:, None]
+        phases = phase[..., None, :] + step[..., None, :] * k
+        targets = leg_target(phases)
     commands = np.empty_like(targets)
     c = command
     for s in range(n_sub):
         c = servo_command(c, targets[..., s, :], dt)
         commands[..., s, :] = c
+    if rule == "reference":
+        return commands, target, c
     return commands, np.mod(phases[..., -1, :], 2.0 * math.pi), c
 
 

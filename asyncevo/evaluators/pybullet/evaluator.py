@@ -200,7 +200,8 @@ def run_episode(
         outputs[k] = out
         motors.drive_wheels(out[layout.wheel_slice] * WHEEL_MAX_SPEED)
         if motors.legs:
-            commands, phase, command = leg_commands(phase, command, out[layout.leg_slice], sub, physics.time_step)
+            commands, phase, command = leg_commands(phase, command, out[layout.leg_slice], sub, physics.time_step,
+                                                    task.leg_rule, k * task.control_period)
             rows = commands.tolist()
         for s in range(sub):
             if motors.legs:
