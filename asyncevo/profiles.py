@@ -23,7 +23,9 @@ PROFILES: dict[str, dict[str, Any]] = {
         "learning.novelty_k_rule": "reference",  # CMAESLearner::iterate's static k
         "learning.novelty_k": 1,  # #kValue in experiments/mnipes_v2/parameters.csv
         "learning.novelty_self": True,  # Novelty::distances: the candidate at distance 0
+        "learning.weights_from": "genotype",  # CMAESLearner::update_ctrl: tanh of the raw genotype
         "task.sensor_noise": 0.0,  # #inputNoiseLevel in experiments/mnipes_v2/parameters.csv
+        "task.leg_rule": "reference",  # misc::get_next_joint_position (EAFramework/src/misc/utilities.cpp)
     },
 }
 DEFAULT_PROFILE = "paper"

@@ -4,6 +4,7 @@ CMA-ES behaviour on test functions, determinism, and no global RNG / files / out
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import random
 import subprocess
@@ -669,3 +670,26 @@ def test_novelty_self_counts_the_candidate_at_distance_zero() -> None:
     np.testing.assert_allclose(novelty_scores(pop, k=2), [2.0, 1.5, 2.5])
     np.testing.assert_allclose(novelty_scores(pop, k=2, include_self=True), [0.5, 0.5, 1.0])
     np.testing.assert_array_equal(novelty_scores(pop, k=1, include_self=True), [0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("weights_from, beyond", [("phenotype", False), ("genotype", True)])
+def test_weights_from_sets_the_range_of_the_controller_weights(weights_from: str, beyond: bool) -> None:
+    # the controller takes tanh of each parameter: tanh(box value) is within tanh(1) = 0.76; tanh of
+    # the raw genotype (the reference's CMAESLearner::update_ctrl) reaches past it, towards +-1
+    from asyncevo.control.elman import n_params, unpack
+
+    config = NIPESConfig(weights_from=weights_from, sigma0=1.0)
+    learner = NIPESLearner(n_params(2, 2), SeedTree(8), config)
+    params = np.stack([c.params for c in learner.ask()])
+    weights = np.concatenate([np.ravel(w) for w in dataclasses.astuple(unpack(params[0], 2, 2))])
+    assert np.all(np.abs(np.tanh(params)) < 1.0)
+    assert bool(np.abs(np.tanh(params)).max() > math.tanh(1.0)) == beyond
+    assert np.all(np.abs(weights) < (1.0 if beyond else math.tanh(1.0) + 1e-12))
+
+
+def test_genotype_weights_accept_an_unbounded_start_and_keep_it_as_the_mean() -> None:
+    start = np.linspace(-2.5, 2.5, 12)
+    learner = NIPESLearner(12, SeedTree(9), NIPESConfig(weights_from="genotype"), start=start)
+    np.testing.assert_allclose(learner.cma._es.mean, start)
+    with pytest.raises(ValueError, match="start must lie"):
+        NIPESLearner(12, SeedTree(9), NIPESConfig(), start=start)

@@ -38,7 +38,8 @@ class TaskSettings:
 @dataclass(frozen=True, eq=False)
 class EvalRequest:
     """One evaluation: a body (genome, a ``networkx.DiGraph``, or a decoded ``BodyPlan``), controller
-    parameters (flat vector, bounded [-1, 1]), its own integer seed, the task settings."""
+    parameters (flat vector: bounded [-1, 1], or a raw CMA-ES genotype with ``learning.weights_from =
+    "genotype"``; the controller takes tanh of each), its own integer seed, the task settings."""
 
     body: Any
     params: np.ndarray

@@ -179,7 +179,7 @@ class CMAAdapter:
 
     def __init__(self, mean: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
                  lower: float = -1.0, upper: float = 1.0, lazy_gap: float | None = None,
-                 lazy_factor: float = 1.0, cached_options: bool = True) -> None:
+                 lazy_factor: float = 1.0, cached_options: bool = True, genotype_mean: bool = False) -> None:
         mean = np.asarray(mean, dtype=np.float64)
         if mean.ndim != 1 or mean.size < 2:
             raise ValueError(f"the CMA-ES mean must be a vector of >= 2 parameters, got shape {mean.shape}")
@@ -189,7 +189,8 @@ class CMAAdapter:
         opts = cma_options(mean.size, self.popsize, rng, self.lazy_gap, cached_options)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            self._es = cma.CMAEvolutionStrategy(self.box.inverse(mean), float(sigma0), opts)
+            x0 = mean if genotype_mean else self.box.inverse(mean)  # genotype_mean: ``mean`` is a genotype already
+            self._es = cma.CMAEvolutionStrategy(x0, float(sigma0), opts)
         self._asked: list[np.ndarray] | None = None
 
     @property

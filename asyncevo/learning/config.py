@@ -51,6 +51,12 @@ class NIPESConfig:
     learning run (``not_moved_count = "total"``, what the reference's ``CMAESLearner::is_learning_finish``
     compares) or in a row (``"consecutive"``).
 
+    Controller parameters (``weights_from``): ``"phenotype"`` sends CMA-ES's genotype mapped into
+    ``[lower, upper]`` (so the controller's ``tanh`` makes weights in (-0.76, 0.76)); ``"genotype"``
+    sends the raw genotype, unbounded, so the weights ``tanh(x)`` cover (-1, 1) as in the reference's
+    ``CMAESLearner::update_ctrl`` (cmaes_learner.cpp@d91150b4: ``std::tanh(_population[counter](i))`` of
+    what ``ask()`` returned); the start point, restart means and the best controller are then genotypes.
+
     ``cma_lazy_gap``: iterations between two eigendecompositions of the covariance matrix (pycma's
     ``updatecovwait``); ``None``: ``cma_lazy_factor`` times pycma's default ``1 / (10 n (c1 + cmu))``
     (``cma_lazy_factor=1``: pycma's own schedule); why the default is 5: ``asyncevo.learning.cma_adapter``.
@@ -68,6 +74,7 @@ class NIPESConfig:
     novelty_k: int = 15
     novelty_k_rule: str = "fixed"
     novelty_self: bool = False
+    weights_from: str = "phenotype"
     archive_threshold: float | None = 0.9
     archive_probability: float = 0.4
     stagnation_length: int = 20
@@ -97,7 +104,7 @@ class NIPESConfig:
              "a finite number > lower")
         need(isinstance(self.novelty_self, bool), "novelty_self", "true or false")
         for name, options in (("restart_point", ("start", "random", "best")), ("not_moved_count", ("total", "consecutive")),
-                              ("novelty_k_rule", ("fixed", "reference")),
+                              ("novelty_k_rule", ("fixed", "reference")), ("weights_from", ("phenotype", "genotype")),
                               ("dropped", ("ordinary", "worst"))):
             need(getattr(self, name) in options, name, "one of " + ", ".join(options))
         for name in ("novelty_ratio", "novelty_decrement", "archive_probability"):

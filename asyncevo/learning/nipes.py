@@ -77,7 +77,7 @@ from asyncevo.seeding import SeedTree
 @dataclass(frozen=True, eq=False)
 class Candidate:
     """One controller to evaluate: ``id`` (unique in the learner, increasing), ``params`` (read-only,
-    in the bounds), the learner's ``generation`` (0-based, counted across restarts) and ``restart``
+    in the bounds; the raw CMA-ES genotype with ``weights_from = "genotype"``), the learner's ``generation`` (0-based, counted across restarts) and ``restart``
     (0 = first CMA-ES run)."""
 
     id: int
@@ -124,7 +124,7 @@ class NIPESLearner:
             if start.shape != (self.n_params,) or not np.all(np.isfinite(start)):
                 raise ValueError(f"start must be a finite vector of {self.n_params} parameters, "
                                  f"got shape {start.shape}")
-            if np.any(start < config.lower) or np.any(start > config.upper):
+            if config.weights_from == "phenotype" and (np.any(start < config.lower) or np.any(start > config.upper)):
                 raise ValueError(f"start must lie in [{config.lower}, {config.upper}]")
         self.novelty_archive = NoveltyArchive(config.novelty_k, threshold=config.archive_threshold,
                                               probability=config.archive_probability)
@@ -156,7 +156,7 @@ class NIPESLearner:
     def _new_cma(self, mean: np.ndarray) -> CMAAdapter:
         c = self.config
         return CMAAdapter(mean, c.sigma0, self._popsize, self._cma_rng, c.lower, c.upper, c.cma_lazy_gap,
-                          c.cma_lazy_factor)
+                          c.cma_lazy_factor, genotype_mean=c.weights_from == "genotype")
 
     # ----------------------------------------------------------------- state the engine reads
     @property
@@ -247,11 +247,12 @@ class NIPESLearner:
         """The current generation's candidates on the first call; ``[]`` while they are out, or when done."""
         if self._done or self._current:
             return []
-        _, pheno = self.cma.ask()
-        pheno.flags.writeable = False
+        geno, pheno = self.cma.ask()
+        params = geno if self.config.weights_from == "genotype" else pheno
+        params.flags.writeable = False
         first = self._next_id
-        self._next_id += len(pheno)
-        self._current = [Candidate(first + i, pheno[i], self._generation, self._restart) for i in range(len(pheno))]
+        self._next_id += len(params)
+        self._current = [Candidate(first + i, params[i], self._generation, self._restart) for i in range(len(params))]
         return list(self._current)
 
     def tell(self, candidate_id: int, result: EvalResult) -> tuple[Scored, ...]:
