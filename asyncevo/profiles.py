@@ -25,6 +25,7 @@ PROFILES: dict[str, dict[str, Any]] = {
         "learning.novelty_self": True,  # Novelty::distances: the candidate at distance 0
         "learning.weights_from": "genotype",  # CMAESLearner::update_ctrl: tanh of the raw genotype
         "task.sensor_noise": 0.0,  # #inputNoiseLevel in experiments/mnipes_v2/parameters.csv
+        "task.still_step": 0.02,  # M_NIPES::finish_eval runs at every #timeStep (0.02 s) simulation step
         "task.leg_rule": "reference",  # misc::get_next_joint_position (EAFramework/src/misc/utilities.cpp)
     },
 }

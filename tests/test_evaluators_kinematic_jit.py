@@ -87,8 +87,8 @@ def test_equal_to_the_numpy_evaluator_on_random_and_example_requests() -> None:
     assert not bad, f"{len(bad)} of {len(reqs)} differ: {bad}"
 
 
-def test_reference_leg_rule_and_zero_noise_equal_the_numpy_evaluator() -> None:
-    task = TaskSettings(leg_rule="reference", sensor_noise=0.0)
+def test_reference_leg_rule_zero_noise_and_step_count_equal_the_numpy_evaluator() -> None:
+    task = TaskSettings(leg_rule="reference", sensor_noise=0.0, still_step=0.02)
     reqs = random_requests(16, 1, seed=7, task=task) + example_requests(task)
     ref = numpy_results(reqs)
     got = jit_results(reqs)

@@ -249,6 +249,7 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
     n_b = bt.size
     n_ctrl = noise.shape[1]
     n_still = int(round(task.stop_if_still_after / task.control_period))
+    move_threshold, still_moves = task.still_rule()
     xy = np.empty((n_b, n_ctrl + 1, 2))
     xy[:, 0] = pose[:, :2]
     visited = np.zeros((n_b, arena.tiles, arena.tiles), dtype=bool)
@@ -269,9 +270,9 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
         pose = move(arena, bt, pose, new, np.arange(bt.size))
         xy[alive, k + 1] = pose[:, :2]
         visited[alive, tile_index(pose[:, 0], arena), tile_index(pose[:, 1], arena)] = True
-        moves[alive] += (np.abs(xy[alive, k + 1] - xy[alive, k]) > task.move_threshold).any(axis=1)
-        if k + 1 == n_still and not (moves[alive] > task.still_moves).all():
-            keep = moves[alive] > task.still_moves
+        moves[alive] += (np.abs(xy[alive, k + 1] - xy[alive, k]) > move_threshold).any(axis=1)
+        if k + 1 == n_still and not (moves[alive] > still_moves).all():
+            keep = moves[alive] > still_moves
             n_rec[alive[~keep]] = k + 2
             dropped[alive[~keep]] = True
             if not keep.any():

@@ -341,7 +341,7 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     dt_leg = task.control_period / LEG_SUBSTEPS
     consts = np.zeros(_N_CONSTS)
     consts[_C_HALF], consts[_C_TILE], consts[_C_TILES_HALF] = arena.half, arena.tile_size, arena.tiles / 2
-    consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE] = task.control_period, dt_leg, task.move_threshold
+    consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE] = task.control_period, dt_leg, task.still_rule()[0]
     consts[_C_PHASE_RATE] = 2.0 * math.pi * dt_leg  # leg_frequency(out) * (2 pi dt)
     consts[_C_SERVO_STEP] = LEG_MAX_VELOCITY * dt_leg
     consts[_C_LEG_REF] = 1.0 if task.leg_rule == "reference" else 0.0
@@ -363,7 +363,7 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
         noise = np.ascontiguousarray(sensor_noise(seed, n_ctrl, n_in, task.sensor_noise)).reshape(n_ctrl, n_in)
         xy = np.empty((n_ctrl + 1, 2))
         visited = np.zeros((arena.tiles, arena.tiles), dtype=np.bool_)
-        m, dropped = _run_member(consts, n_ctrl, n_still, task.still_moves, arena.tiles, n_w, n_l,
+        m, dropped = _run_member(consts, n_ctrl, n_still, task.still_rule()[1], arena.tiles, n_w, n_l,
                                  obs, below, body_f, rays, legs, gains,
                                  w_in, w_ctx, w_out, ctrl_v, b_out, noise, start, xy, visited)
         if positions is not None:

@@ -6,6 +6,7 @@ process it ran in or on what that process evaluated before.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -33,6 +34,22 @@ class TaskSettings:
     leg_rule: str = setting("oscillator", choice("oscillator", "reference"), "leg joints: oscillator = target 80 deg * sin(2 pi f t), f = 1.5 (out + 1) Hz; reference = misc::get_next_joint_position (target + 80 deg * f * 0.1 * cos(f t) per control step, f in [0, 3] rad/s, clamped to +-80 deg)")
     sensor_noise: float = setting(SENSOR_NOISE_SD, between(0.0, 1.0), "standard deviation (metres) of the Gaussian noise added to every proximity reading (the reference's #inputNoiseLevel is 0)")
     still_moves: int = setting(10, between(0, 10**9), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
+    still_step: float = setting(0.0, between(0.0, 60.0), "seconds: the steps the not-moved rule counts (0 = control steps); the reference counts its 0.02 s simulation steps, modelled at constant velocity over each control step (still_rule)")
+
+    def still_rule(self) -> tuple[float, int]:
+        """The not-moved rule as the evaluators apply it per control step: (metres a control step must
+        move in x, y or z, most moving control steps of a dropped evaluation).
+
+        ``still_step = 0``: ``(move_threshold, still_moves)``. Else the rule counts steps of
+        ``still_step`` seconds (the reference's ``M_NIPES::finish_eval`` runs at every 0.02 s simulation
+        step): with the body's velocity taken constant over a control step, a control step holds
+        ``r = control_period / still_step`` such steps, each moving more than ``move_threshold`` when
+        the control step moves more than ``r * move_threshold``; "at most ``still_moves`` moving steps"
+        is then at most ``floor(still_moves / r)`` moving control steps (reference: 5 mm and 2)."""
+        if self.still_step == 0.0:
+            return self.move_threshold, self.still_moves
+        r = self.control_period / self.still_step
+        return self.move_threshold * r, int(math.floor(self.still_moves / r + 1e-9))
 
 
 @dataclass(frozen=True, eq=False)

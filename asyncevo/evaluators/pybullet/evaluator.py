@@ -171,6 +171,7 @@ def run_episode(
     net = unpack(np.asarray(params, dtype=np.float64), layout.n_in, layout.n_out).instance()
     n_ctrl = int(round(task.duration / task.control_period))
     n_still = int(round(task.stop_if_still_after / task.control_period))
+    move_threshold, still_moves = task.still_rule()
     sub = _substeps(task, physics)
     noise = sensor_noise(seed, n_ctrl, layout.n_in, task.sensor_noise)
     robot = _world(plan, task, client, physics, visual)
@@ -210,10 +211,10 @@ def run_episode(
             physics_steps += 1
         k += 1
         xyz[k] = body_origin(client, robot)
-        moves += bool(np.any(np.abs(xyz[k] - xyz[k - 1]) > task.move_threshold))
+        moves += bool(np.any(np.abs(xyz[k] - xyz[k - 1]) > move_threshold))
         if on_control_step is not None:
             on_control_step(k, xyz[k])
-        if k == n_still and moves <= task.still_moves:
+        if k == n_still and moves <= still_moves:
             moved = False
             break
     base = p.getBasePositionAndOrientation(robot.body, physicsClientId=client)
