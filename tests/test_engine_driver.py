@@ -113,9 +113,14 @@ def test_synchronous_runs_idle_cores_more_than_asynchronous(tmp_path):
     assert sync.counts["mean_core_utilisation"] < asyn.counts["mean_core_utilisation"]
 
 
-def test_same_seed_same_records_inline_and_processes(tmp_path, async_run):
-    cfg = small_config()
-    ref = tables(async_run[0])
+@pytest.mark.parametrize("profile, n_sync", [("paper", 1), ("reference", 1), ("reference", 6)])
+def test_same_seed_same_records_inline_and_processes(tmp_path, async_run, profile, n_sync):
+    cfg = small_config(profile=profile, evolution={"n_sync": n_sync})
+    if profile == "paper":
+        ref = tables(async_run[0])
+    else:  # the reference's update sequence (N = P: its stalled pool and init_next_pop breeding)
+        run_trivial(cfg, tmp_path / "inline")
+        ref = tables(tmp_path / "inline")
     for workers in (1, 2):
         out = tmp_path / f"p{workers}"
         run_trivial(cfg, out, executor="process", workers=workers)

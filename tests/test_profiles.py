@@ -80,3 +80,21 @@ def test_bad_profile_on_the_command_line_exits_2_in_one_line(tmp_path: Path) -> 
     proc = subprocess.run([sys.executable, "-m", "asyncevo", "run", str(ROOT / "scenarios" / "quickstart.toml"),
                            "--out", str(tmp_path / "run"), "--set", "profile=nope"], capture_output=True, text=True)
     assert proc.returncode == 2 and "profile" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("evaluator", ["kinematic", pytest.param("pybullet", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("profile", ["paper", "reference"])
+def test_both_profiles_run_and_verify_on_both_evaluators(tmp_path: Path, evaluator: str, profile: str) -> None:
+    out = tmp_path / "run"
+    sets = [f"profile={profile}", f"task.evaluator={evaluator}", "evolution.pool_size=4", "evolution.n_sync=4",
+            "stop.robots=12", "learning.pop_size=4", "learning.budget=8", "task.duration=12.0", "cluster.cores=4"]
+    proc = subprocess.run([sys.executable, "-m", "asyncevo", "run", str(ROOT / "scenarios" / "quickstart.toml"),
+                           "--out", str(out), "--quiet", *[a for s in sets for a in ("--set", s)]],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    recorded = config_from_dict(tomllib.loads((out / "config.toml").read_text()))
+    assert recorded.profile == profile and recorded.task.evaluator == evaluator
+    assert (recorded.evolution.update_sequence == "reference") == (profile == "reference")
+    verify = subprocess.run([sys.executable, "-m", "asyncevo", "replay", str(out), "--verify", "--recompute", "8"],
+                            capture_output=True, text=True)
+    assert verify.returncode == 0, verify.stdout + verify.stderr

@@ -20,6 +20,12 @@ ARGS = [
 ]
 
 
+PROFILES = {  # the reference profile with N = P: its stalled pool and init_next_pop breeding
+    "paper": [],
+    "reference": ["--set", "profile=reference", "--set", "evolution.n_sync=8"],
+}
+
+
 def cli(*args, check=True):
     return subprocess.run([sys.executable, "-m", "asyncevo", *args], capture_output=True, text=True, check=check)
 
@@ -30,17 +36,19 @@ def same_records(a: Path, b: Path) -> None:
         assert fa.equals(fb), t
 
 
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory):
+@pytest.fixture(scope="module", params=sorted(PROFILES))
+def reference(tmp_path_factory, request):
+    """A complete run under each profile: (its directory, its duration in s, the run arguments)."""
+    args = [*ARGS, *PROFILES[request.param]]
     out = tmp_path_factory.mktemp("ref") / "run"
     t0 = time.monotonic()
-    cli("run", *ARGS, "--out", str(out))
-    return out, time.monotonic() - t0
+    cli("run", *args, "--out", str(out))
+    return out, time.monotonic() - t0, args
 
 
-def kill_at_random(out: Path, rng: np.random.Generator, span: float) -> bool:
+def kill_at_random(out: Path, rng: np.random.Generator, span: float, args: list[str] = ARGS) -> bool:
     """Start the run, SIGKILL it at a random moment; True if it was still running then."""
-    proc = subprocess.Popen([sys.executable, "-m", "asyncevo", "run", *ARGS, "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen([sys.executable, "-m", "asyncevo", "run", *args, "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
     while not (out / "manifest.json").exists() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
@@ -54,12 +62,12 @@ def kill_at_random(out: Path, rng: np.random.Generator, span: float) -> bool:
 
 @pytest.mark.slow
 def test_sigkilled_runs_resume_to_identical_records(tmp_path, reference):
-    ref, duration = reference
+    ref, duration, args = reference
     rng = np.random.default_rng(2026)
     interrupted = 0
     for i in range(3):
         out = tmp_path / f"k{i}"
-        interrupted += kill_at_random(out, rng, span=max(duration - 2.5, 0.5))
+        interrupted += kill_at_random(out, rng, span=max(duration - 2.5, 0.5), args=args)
         if not (out / "manifest.json").exists():
             continue  # killed before the run directory existed: nothing to resume, a new run starts
         proc = cli("resume", str(out), "--executor", "inline", "--quiet")
@@ -72,25 +80,25 @@ def test_sigkilled_runs_resume_to_identical_records(tmp_path, reference):
 
 @pytest.mark.slow
 def test_run_command_resumes_by_itself_and_torn_segments_are_dropped(tmp_path, reference):
-    ref, duration = reference
+    ref, duration, args = reference
     out = tmp_path / "torn"
     rng = np.random.default_rng(7)
     for _ in range(5):
-        if kill_at_random(out, rng, span=0.3 * duration):
+        if kill_at_random(out, rng, span=0.3 * duration, args=args):
             break
     else:
         pytest.skip("the run always finished before the kill")
     segments = out / "segments"
     (segments / "evaluations-999999.parquet").write_bytes(b"PAR1 torn")
     (segments / "pool-000123.parquet.tmp").write_bytes(b"half")
-    proc = cli("run", *ARGS, "--out", str(out))
+    proc = cli("run", *args, "--out", str(out))
     assert "run complete" in proc.stdout or "already holds this run, complete" in proc.stdout
     assert not list(segments.glob("*.tmp"))
     same_records(ref, out)
 
 
 def test_resume_of_a_complete_run_does_nothing(tmp_path, reference):
-    ref, _ = reference
+    ref, _, _ = reference
     before = {p.name: p.read_bytes() for p in ref.iterdir() if p.is_file()}
     proc = cli("resume", str(ref), "--executor", "inline")
     assert "already complete" in proc.stdout
@@ -100,7 +108,7 @@ def test_resume_of_a_complete_run_does_nothing(tmp_path, reference):
 def test_resume_of_a_complete_run_with_a_truncated_table_repairs_it_from_the_segments(tmp_path, reference):
     import shutil
 
-    ref, _ = reference
+    ref, _, _ = reference
     run = tmp_path / "run"
     shutil.copytree(ref, run)
     evaluations = pl.read_parquet(run / "evaluations.parquet")
