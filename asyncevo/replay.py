@@ -37,7 +37,9 @@ def retime_run(run_dir: str | Path, cores: list[int], dispatch: str | None = Non
     order = dispatch or info["config"].cluster.dispatch
     evaluations = info["run"].table("evaluations")
     info["recorded_makespan_s"] = float(evaluations["t_end"].max()) if evaluations.height else 0.0
-    info["synchronous"] = info["config"].n_sync == info["config"].evolution.pool_size
+    evo = info["config"].evolution
+    # the reference's sequence is not generational: which child finishes first decides who meets the removal
+    info["synchronous"] = evo.n_sync == evo.pool_size and evo.update_sequence == "described"
     return [retime(graph, m, order) for m in cores], info
 
 

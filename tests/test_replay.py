@@ -190,3 +190,14 @@ def test_the_default_sample_takes_dropped_evaluations_first():
     assert len(sample) == 20 and {i for i in sample if i % 10 == 0} == set(range(0, 100, 10))
     assert len({i for i in recompute_sample(frame, 16) if i % 10 == 0}) == 8  # at most half
     assert recompute_sample(frame, None) == set(range(100)) and recompute_sample(frame, 0) == set()
+
+
+def test_a_reference_sequence_run_with_n_equal_p_is_not_called_synchronous(tmp_path, capsys):
+    # under the reference's sequence the first child to finish meets the removal: timing decides it
+    run = make_run(tmp_path / "ref", "--set", "evolution.n_sync=8", "--set", "stop.robots=24", "--set", "profile=reference")
+    schedules, info = retime_run(run, [16])
+    assert not info["synchronous"]
+    assert schedules[0].makespan_s == pytest.approx(info["recorded_makespan_s"], rel=0, abs=1e-9)  # its own cores
+    assert main(["replay", str(run), "--cores", "4", "--out", str(tmp_path / "re")]) == 0
+    text = capsys.readouterr().out
+    assert "timing-dependent (N = P = 8 under the reference's update sequence)" in text and "depends on timing" in text

@@ -85,13 +85,18 @@ def _retime(args: argparse.Namespace) -> int:
     out = _out_dir(args.out)
     schedules, info = retime_run(args.run_dir, args.cores, args.dispatch)
     config = info["config"]
-    kind = "synchronous" if info["synchronous"] else f"asynchronous (N = {config.n_sync} < P = {config.evolution.pool_size})"
+    if info["synchronous"]:
+        kind = "synchronous"
+    elif config.n_sync == config.evolution.pool_size:
+        kind = f"timing-dependent (N = P = {config.n_sync} under the reference's update sequence)"
+    else:
+        kind = f"asynchronous (N = {config.n_sync} < P = {config.evolution.pool_size})"
     print(f"re-timing {args.run_dir}: {kind} run recorded on {config.cluster.cores} cores ({config.cluster.dispatch}), "
           f"recorded makespan {info['recorded_makespan_s']:.1f} s")
     if info["synchronous"]:
         print("note: the run is synchronous, so its outcome does not depend on timing: these schedules are exact.")
     else:
-        print("note: the run is asynchronous: re-timing keeps the recorded work fixed; on another cluster the real run would differ.")
+        print("note: the run's outcome depends on timing: re-timing keeps the recorded work fixed; on another cluster the real run would differ.")
     print(f"{'cores':>7} {'dispatch':>8} {'makespan_s':>12} {'utilisation':>11} {'mean_wait_s':>11} {'max_wait_s':>10}")
     summary = []
     for s in schedules:
