@@ -18,7 +18,9 @@ INTRO = """# Config reference
 A run config is a TOML file with the sections below (`asyncevo run CONFIG.toml`, `--set
 section.key=value`). Every key has a default; unknown keys and bad values are rejected with a
 one-line error. A run directory's `config.toml` holds the resolved config, every default filled in.
-Top level: `seed` (integer, default 0) and `name` (string). The defaults follow the reference
+Top level: `seed` (integer, default 0), `name` (string) and `profile` (`"paper"`, the default: every
+default below; or `"reference"`: the code as it ran for the paper, the values of
+`asyncevo/profiles.py`, filled in where the config sets none). The defaults follow the reference
 framework; where an option keeps another behaviour, docs/architecture.md ("Where we follow the
 reference, where we do not") says why.
 
