@@ -24,6 +24,7 @@ PROFILES: dict[str, dict[str, Any]] = {
         "learning.novelty_k": 1,  # #kValue in experiments/mnipes_v2/parameters.csv
         "learning.novelty_self": True,  # Novelty::distances: the candidate at distance 0
         "learning.weights_from": "genotype",  # CMAESLearner::update_ctrl: tanh of the raw genotype
+        "learning.inputs": "reference",  # M_NIPES::init_new_learner: 2 x sensors + 1 inputs (IR, camera read 0)
         "task.sensor_noise": 0.0,  # #inputNoiseLevel in experiments/mnipes_v2/parameters.csv
         "task.still_step": 0.02,  # M_NIPES::finish_eval runs at every #timeStep (0.02 s) simulation step
         "task.leg_rule": "reference",  # misc::get_next_joint_position (EAFramework/src/misc/utilities.cpp)

@@ -41,6 +41,7 @@ def nipes_factory(config: RunConfig) -> LearnerFactory:
     """Learners of the config's NIP-ES settings (start point from the controller archive if on)."""
     from asyncevo.control import n_params
     from asyncevo.learning import NIPESLearner
+    from asyncevo.learning.dead_inputs import DeadInputs, full_params, reference_inputs
     from asyncevo.learning.k_rule import SharedK
 
     nipes = config.nipes()
@@ -48,7 +49,12 @@ def nipes_factory(config: RunConfig) -> LearnerFactory:
 
     def make(robot: Robot, start: np.ndarray | None, tree: SeedTree) -> Learner:
         n_in, n_out = robot.plan.controller_shape
-        return NIPESLearner(n_params(n_in, n_out), tree, config=nipes, start=start, shared_k=shared_k)
+        if nipes.inputs == "tof":
+            return NIPESLearner(n_params(n_in, n_out), tree, config=nipes, start=start, shared_k=shared_k)
+        n_total = reference_inputs(n_in)  # learning.inputs = "reference": dead IR and camera inputs
+        full = None if start is None else full_params(start, n_in, n_total, n_out)
+        inner = NIPESLearner(n_params(n_total, n_out), tree, config=nipes, start=full, shared_k=shared_k)
+        return DeadInputs(inner, n_in, n_total, n_out)  # type: ignore[return-value]
 
     return make
 

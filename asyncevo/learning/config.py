@@ -57,6 +57,11 @@ class NIPESConfig:
     ``CMAESLearner::update_ctrl`` (cmaes_learner.cpp@d91150b4: ``std::tanh(_population[counter](i))`` of
     what ``ask()`` returned); the start point, restart means and the best controller are then genotypes.
 
+    Search dimension (``inputs``): ``"tof"`` one controller input per sensor; ``"reference"`` the
+    reference's 2 S + 1 (time of flight, passive IR per sensor, a camera input), the S + 1 extra
+    ones reading 0 in the paper's arena, so only the search grows (:mod:`asyncevo.learning.dead_inputs`;
+    the engine applies it).
+
     ``cma_lazy_gap``: iterations between two eigendecompositions of the covariance matrix (pycma's
     ``updatecovwait``); ``None``: ``cma_lazy_factor`` times pycma's default ``1 / (10 n (c1 + cmu))``
     (``cma_lazy_factor=1``: pycma's own schedule); why the default is 5: ``asyncevo.learning.cma_adapter``.
@@ -75,6 +80,7 @@ class NIPESConfig:
     novelty_k_rule: str = "fixed"
     novelty_self: bool = False
     weights_from: str = "phenotype"
+    inputs: str = "tof"
     archive_threshold: float | None = 0.9
     archive_probability: float = 0.4
     stagnation_length: int = 20
@@ -105,6 +111,7 @@ class NIPESConfig:
         need(isinstance(self.novelty_self, bool), "novelty_self", "true or false")
         for name, options in (("restart_point", ("start", "random", "best")), ("not_moved_count", ("total", "consecutive")),
                               ("novelty_k_rule", ("fixed", "reference")), ("weights_from", ("phenotype", "genotype")),
+                              ("inputs", ("tof", "reference")),
                               ("dropped", ("ordinary", "worst"))):
             need(getattr(self, name) in options, name, "one of " + ", ".join(options))
         for name in ("novelty_ratio", "novelty_decrement", "archive_probability"):
