@@ -4,6 +4,7 @@ CMA-ES behaviour on test functions, determinism, and no global RNG / files / out
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import random
 import subprocess
@@ -655,3 +656,54 @@ def test_scores_are_plain_python_values_and_ties_rank_by_id() -> None:
         assert type(s.id) is int and type(s.moved) is bool and type(s.rank) is int
         assert type(s.fitness) is float and type(s.novelty) is float and type(s.objective) is float
     assert learner.best_id == batch[0].id and type(learner.best_fitness) is float
+
+
+def test_reference_k_rule_with_self_gives_zero_novelty_after_the_first_generation() -> None:
+    # k = 1 (#kValue) with the candidate among its own neighbours at distance 0: every novelty is 0
+    # once the shared static k has left lambda / 2 (the first generation of the whole run)
+    from asyncevo.learning.k_rule import SharedK
+
+    config = NIPESConfig(novelty_k=1, novelty_k_rule="reference", novelty_self=True, budget=40,
+                         target_fitness=2.0, archive_threshold=None, archive_probability=0.0)
+    shared = SharedK()
+    first = NIPESLearner(12, SeedTree(5), config, shared_k=shared)
+    gens = drive(first, lambda c: synthetic_result(c.params))
+    assert len(gens) >= 2
+    assert shared.value == 1
+    assert max(s.novelty for s in gens[0].scores) > 0  # k = 10 / 2 = 5: the other four count
+    for g in gens[1:]:
+        assert all(s.novelty == 0.0 for s in g.scores)
+    second = NIPESLearner(12, SeedTree(6), config, shared_k=shared)  # a later learner of the same run
+    assert all(s.novelty == 0.0 for g in drive(second, lambda c: synthetic_result(c.params)) for s in g.scores)
+
+
+def test_novelty_self_counts_the_candidate_at_distance_zero() -> None:
+    from asyncevo.learning.novelty import novelty_scores
+
+    pop = np.array([[0.0], [1.0], [3.0]])
+    np.testing.assert_allclose(novelty_scores(pop, k=2), [2.0, 1.5, 2.5])
+    np.testing.assert_allclose(novelty_scores(pop, k=2, include_self=True), [0.5, 0.5, 1.0])
+    np.testing.assert_array_equal(novelty_scores(pop, k=1, include_self=True), [0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("weights_from, beyond", [("phenotype", False), ("genotype", True)])
+def test_weights_from_sets_the_range_of_the_controller_weights(weights_from: str, beyond: bool) -> None:
+    # the controller takes tanh of each parameter: tanh(box value) is within tanh(1) = 0.76; tanh of
+    # the raw genotype (the reference's CMAESLearner::update_ctrl) reaches past it, towards +-1
+    from asyncevo.control.elman import n_params, unpack
+
+    config = NIPESConfig(weights_from=weights_from, sigma0=1.0)
+    learner = NIPESLearner(n_params(2, 2), SeedTree(8), config)
+    params = np.stack([c.params for c in learner.ask()])
+    weights = np.concatenate([np.ravel(w) for w in dataclasses.astuple(unpack(params[0], 2, 2))])
+    assert np.all(np.abs(np.tanh(params)) < 1.0)
+    assert bool(np.abs(np.tanh(params)).max() > math.tanh(1.0)) == beyond
+    assert np.all(np.abs(weights) < (1.0 if beyond else math.tanh(1.0) + 1e-12))
+
+
+def test_genotype_weights_accept_an_unbounded_start_and_keep_it_as_the_mean() -> None:
+    start = np.linspace(-2.5, 2.5, 12)
+    learner = NIPESLearner(12, SeedTree(9), NIPESConfig(weights_from="genotype"), start=start)
+    np.testing.assert_allclose(learner.cma._es.mean, start)
+    with pytest.raises(ValueError, match="start must lie"):
+        NIPESLearner(12, SeedTree(9), NIPESConfig(), start=start)

@@ -65,4 +65,4 @@ ORGAN_SPECS: dict[str, OrganSpec] = {
 }
 
 SENSOR_RANGE = 1.2  # metres, time-of-flight range; beyond it (or nothing hit) the reading is 0
-SENSOR_NOISE_SD = 0.005  # metres, Gaussian noise on an in-range reading (seeded per evaluation)
+from asyncevo.protocols import SENSOR_NOISE_SD  # noqa: E402  (the default of task.sensor_noise; defined once, with the task settings)

@@ -176,13 +176,13 @@ def _members(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
     n_ctrl = int(round(task.duration / task.control_period))
     noise = np.zeros((bt.size, n_ctrl, bt.ray_origin.shape[1]))
     for b, (s, body) in enumerate(zip(seeds, bodies)):
-        noise[b, :, : body.layout.n_in] = sensor_noise(s, n_ctrl, body.layout.n_in)
+        noise[b, :, : body.layout.n_in] = sensor_noise(s, n_ctrl, body.layout.n_in, task.sensor_noise)
     pose = np.array([models[id(pl)][1] for pl in plans], dtype=np.float64).reshape(bt.size, 3)
     return bodies, bt, net, noise, pose
 
 
 def _motion(bt: Batch, out: np.ndarray, pose: np.ndarray, phase: np.ndarray, command: np.ndarray, steps_per_ctrl: np.ndarray,
-            task: TaskSettings):
+            task: TaskSettings, time: float = 0.0):
     """One control period's motion from the network outputs ``out``: the wheels' and the legs' twist
     per model step, advanced from ``pose`` (before collisions). Returns (new pose, phase, command)."""
     dt_leg = task.control_period / LEG_SUBSTEPS
@@ -192,7 +192,7 @@ def _motion(bt: Batch, out: np.ndarray, pose: np.ndarray, phase: np.ndarray, com
     n_sub = LEG_SUBSTEPS if bt.legged.any() else 1
     if n_sub > 1:
         legs_out = np.take_along_axis(out, bt.leg_src, axis=1)
-        cmds, phase, new_command = leg_commands(phase, command, legs_out, LEG_SUBSTEPS, dt_leg)
+        cmds, phase, new_command = leg_commands(phase, command, legs_out, LEG_SUBSTEPS, dt_leg, task.leg_rule, time)
         tips = leg_tips(bt, np.concatenate([command[:, None], cmds], axis=1))  # (B, 4, L, 3)
         foot_v = (tips[:, 1:, :, :2] - tips[:, :-1, :, :2]) / dt_leg
         on = (tips[:, 1:, :, 2] - LEG_HALF <= bt.leg_ground[:, None] + TOL) & bt.leg_valid[:, None]
@@ -249,6 +249,7 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
     n_b = bt.size
     n_ctrl = noise.shape[1]
     n_still = int(round(task.stop_if_still_after / task.control_period))
+    move_threshold, still_moves = task.still_rule()
     xy = np.empty((n_b, n_ctrl + 1, 2))
     xy[:, 0] = pose[:, :2]
     visited = np.zeros((n_b, arena.tiles, arena.tiles), dtype=bool)
@@ -264,14 +265,14 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
         inputs = np.zeros((bt.size, MAX_ORGANS))
         inputs[:, : bt.ray_origin.shape[1]] = sensor_reading(ray_distances(arena, bt, pose), noise[:, k])
         out = np.concatenate([net.step(inputs), np.zeros((bt.size, 1))], axis=1)  # column MAX_OUT: "none"
-        new, phase, command = _motion(bt, out, pose, phase, command, steps_per_ctrl, task)
+        new, phase, command = _motion(bt, out, pose, phase, command, steps_per_ctrl, task, k * task.control_period)
         # one collision check per control step (at most ~2 cm of motion: nothing can be jumped over)
         pose = move(arena, bt, pose, new, np.arange(bt.size))
         xy[alive, k + 1] = pose[:, :2]
         visited[alive, tile_index(pose[:, 0], arena), tile_index(pose[:, 1], arena)] = True
-        moves[alive] += (np.abs(xy[alive, k + 1] - xy[alive, k]) > task.move_threshold).any(axis=1)
-        if k + 1 == n_still and not (moves[alive] > task.still_moves).all():
-            keep = moves[alive] > task.still_moves
+        moves[alive] += (np.abs(xy[alive, k + 1] - xy[alive, k]) > move_threshold).any(axis=1)
+        if k + 1 == n_still and not (moves[alive] > still_moves).all():
+            keep = moves[alive] > still_moves
             n_rec[alive[~keep]] = k + 2
             dropped[alive[~keep]] = True
             if not keep.any():

@@ -254,18 +254,19 @@ class CMAAdapter:
 
     def __init__(self, mean: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
                  lower: float = -1.0, upper: float = 1.0, lazy_gap: float | None = None,
-                 lazy_factor: float = 1.0, cached_options: bool = True, reuse: bool = True) -> None:
+                 lazy_factor: float = 1.0, cached_options: bool = True, reuse: bool = True, genotype_mean: bool = False) -> None:
         mean = np.asarray(mean, dtype=np.float64)
         if mean.ndim != 1 or mean.size < 2:
             raise ValueError(f"the CMA-ES mean must be a vector of >= 2 parameters, got shape {mean.shape}")
         self.box = BoxTransform(lower, upper)
         self.popsize = int(popsize)
         self.lazy_gap = resolve_lazy_gap(mean.size, self.popsize, lazy_gap, lazy_factor)
+        x0 = mean if genotype_mean else self.box.inverse(mean)  # genotype_mean: ``mean`` is a genotype already
         if cached_options and reuse:
-            self._es = pycma_instance(self.box.inverse(mean), float(sigma0), self.popsize, rng, self.lazy_gap)
+            self._es = pycma_instance(x0, float(sigma0), self.popsize, rng, self.lazy_gap)
         else:
             opts = cma_options(mean.size, self.popsize, rng, self.lazy_gap, cached_options)
-            self._es = _construct(self.box.inverse(mean), float(sigma0), opts, cma.CMAEvolutionStrategy)
+            self._es = _construct(x0, float(sigma0), opts, cma.CMAEvolutionStrategy)
         self._asked: list[np.ndarray] | None = None
 
     @property

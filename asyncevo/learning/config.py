@@ -31,7 +31,10 @@ class NIPESConfig:
     Objective: ``r * novelty + (1 - r) * fitness``; ``r`` is ``novelty_ratio`` in the first generation
     of every restart and decreases by ``novelty_decrement`` per generation (never below 0).
     Novelty: mean distance to the ``novelty_k`` nearest descriptors (novelty archive + current
-    population); a descriptor joins the archive when its novelty exceeds ``archive_threshold``, or
+    population; the candidate itself among them, at distance 0, with ``novelty_self``, as
+    ``Novelty::distances`` does in the reference); ``novelty_k_rule = "reference"`` takes k from the
+    reference's shared static rule (:mod:`asyncevo.learning.k_rule`), ``novelty_k`` then being its
+    ``#kValue``; a descriptor joins the archive when its novelty exceeds ``archive_threshold``, or
     else with probability ``archive_probability`` (``archive_threshold=None``: by probability only).
 
     Stagnation (triggers a restart): the per-generation best fitness of the last
@@ -48,6 +51,17 @@ class NIPESConfig:
     learning run (``not_moved_count = "total"``, what the reference's ``CMAESLearner::is_learning_finish``
     compares) or in a row (``"consecutive"``).
 
+    Controller parameters (``weights_from``): ``"phenotype"`` sends CMA-ES's genotype mapped into
+    ``[lower, upper]`` (so the controller's ``tanh`` makes weights in (-0.76, 0.76)); ``"genotype"``
+    sends the raw genotype, unbounded, so the weights ``tanh(x)`` cover (-1, 1) as in the reference's
+    ``CMAESLearner::update_ctrl`` (cmaes_learner.cpp@d91150b4: ``std::tanh(_population[counter](i))`` of
+    what ``ask()`` returned); the start point, restart means and the best controller are then genotypes.
+
+    Search dimension (``inputs``): ``"tof"`` one controller input per sensor; ``"reference"`` the
+    reference's 2 S + 1 (time of flight, passive IR per sensor, a camera input), the S + 1 extra
+    ones reading 0 in the paper's arena, so only the search grows (:mod:`asyncevo.learning.dead_inputs`;
+    the engine applies it).
+
     ``cma_lazy_gap``: iterations between two eigendecompositions of the covariance matrix (pycma's
     ``updatecovwait``); ``None``: ``cma_lazy_factor`` times pycma's default ``1 / (10 n (c1 + cmu))``
     (``cma_lazy_factor=1``: pycma's own schedule); why the default is 5: ``asyncevo.learning.cma_adapter``.
@@ -63,6 +77,10 @@ class NIPESConfig:
     novelty_ratio: float = 1.0
     novelty_decrement: float = 0.05
     novelty_k: int = 15
+    novelty_k_rule: str = "fixed"
+    novelty_self: bool = False
+    weights_from: str = "phenotype"
+    inputs: str = "tof"
     archive_threshold: float | None = 0.9
     archive_probability: float = 0.4
     stagnation_length: int = 20
@@ -90,7 +108,10 @@ class NIPESConfig:
         need(_is_real(self.lower) and math.isfinite(self.lower), "lower", "a finite number")
         need(_is_real(self.upper) and math.isfinite(self.upper) and self.upper > self.lower, "upper",
              "a finite number > lower")
+        need(isinstance(self.novelty_self, bool), "novelty_self", "true or false")
         for name, options in (("restart_point", ("start", "random", "best")), ("not_moved_count", ("total", "consecutive")),
+                              ("novelty_k_rule", ("fixed", "reference")), ("weights_from", ("phenotype", "genotype")),
+                              ("inputs", ("tof", "reference")),
                               ("dropped", ("ordinary", "worst"))):
             need(getattr(self, name) in options, name, "one of " + ", ".join(options))
         for name in ("novelty_ratio", "novelty_decrement", "archive_probability"):

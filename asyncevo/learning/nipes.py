@@ -69,6 +69,7 @@ import numpy as np
 from asyncevo.protocols import EvalResult
 from asyncevo.learning.cma_adapter import CMAAdapter
 from asyncevo.learning.config import NIPESConfig
+from asyncevo.learning.k_rule import SharedK
 from asyncevo.learning.novelty import NoveltyArchive
 from asyncevo.seeding import SeedTree
 
@@ -76,7 +77,7 @@ from asyncevo.seeding import SeedTree
 @dataclass(frozen=True, eq=False)
 class Candidate:
     """One controller to evaluate: ``id`` (unique in the learner, increasing), ``params`` (read-only,
-    in the bounds), the learner's ``generation`` (0-based, counted across restarts) and ``restart``
+    in the bounds; the raw CMA-ES genotype with ``weights_from = "genotype"``), the learner's ``generation`` (0-based, counted across restarts) and ``restart``
     (0 = first CMA-ES run)."""
 
     id: int
@@ -101,7 +102,8 @@ class NIPESLearner:
     """One body's controller learning run (see the module docstring for the exact rules)."""
 
     def __init__(self, n_params: int, rng_or_seedtree: np.random.Generator | SeedTree,
-                 config: NIPESConfig = NIPESConfig(), start: np.ndarray | None = None) -> None:
+                 config: NIPESConfig = NIPESConfig(), start: np.ndarray | None = None,
+                 shared_k: SharedK | None = None) -> None:
         if isinstance(n_params, bool) or not isinstance(n_params, (int, np.integer)) or n_params < 2:
             raise ValueError(f"n_params must be an integer >= 2, got {n_params!r}")
         if not isinstance(config, NIPESConfig):
@@ -115,13 +117,14 @@ class NIPESLearner:
             raise TypeError("rng_or_seedtree must be a numpy Generator or a SeedTree, "
                             f"got {type(rng_or_seedtree).__name__}")
         self.config = config
+        self.shared_k = shared_k if shared_k is not None else SharedK()  # novelty_k_rule = "reference": one per run
         self.n_params = int(n_params)
         if start is not None:
             start = np.array(start, dtype=np.float64, copy=True)
             if start.shape != (self.n_params,) or not np.all(np.isfinite(start)):
                 raise ValueError(f"start must be a finite vector of {self.n_params} parameters, "
                                  f"got shape {start.shape}")
-            if np.any(start < config.lower) or np.any(start > config.upper):
+            if config.weights_from == "phenotype" and (np.any(start < config.lower) or np.any(start > config.upper)):
                 raise ValueError(f"start must lie in [{config.lower}, {config.upper}]")
         self.novelty_archive = NoveltyArchive(config.novelty_k, threshold=config.archive_threshold,
                                               probability=config.archive_probability)
@@ -153,7 +156,7 @@ class NIPESLearner:
     def _new_cma(self, mean: np.ndarray) -> CMAAdapter:
         c = self.config
         return CMAAdapter(mean, c.sigma0, self._popsize, self._cma_rng, c.lower, c.upper, c.cma_lazy_gap,
-                          c.cma_lazy_factor)
+                          c.cma_lazy_factor, genotype_mean=c.weights_from == "genotype")
 
     # ----------------------------------------------------------------- state the engine reads
     @property
@@ -244,11 +247,12 @@ class NIPESLearner:
         """The current generation's candidates on the first call; ``[]`` while they are out, or when done."""
         if self._done or self._current:
             return []
-        _, pheno = self.cma.ask()
-        pheno.flags.writeable = False
+        geno, pheno = self.cma.ask()
+        params = geno if self.config.weights_from == "genotype" else pheno
+        params.flags.writeable = False
         first = self._next_id
-        self._next_id += len(pheno)
-        self._current = [Candidate(first + i, pheno[i], self._generation, self._restart) for i in range(len(pheno))]
+        self._next_id += len(params)
+        self._current = [Candidate(first + i, params[i], self._generation, self._restart) for i in range(len(params))]
         return list(self._current)
 
     def tell(self, candidate_id: int, result: EvalResult) -> tuple[Scored, ...]:
@@ -296,7 +300,8 @@ class NIPESLearner:
         scored = moved | (c.dropped == "ordinary")
         live = np.flatnonzero(scored)
         if live.size:
-            novelty[live] = self.novelty_archive.score_and_update(descs[live], self._rng)
+            k = self.shared_k.next(lam, c.novelty_k) if c.novelty_k_rule == "reference" else c.novelty_k
+            novelty[live] = self.novelty_archive.score_and_update(descs[live], self._rng, k, c.novelty_self)
             objective[live] = ratio * novelty[live] + (1.0 - ratio) * fitness[live]
         # scored candidates by objective (highest first), then the unscored ones; ties by candidate id
         order = np.lexsort((np.arange(lam), np.where(scored, -objective, 0.0), ~scored))

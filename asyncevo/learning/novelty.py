@@ -89,7 +89,8 @@ def novelty_scores(population: Sequence[Any] | np.ndarray, archive: Sequence[Any
                    k: int = 15, *, include_self: bool = False, distance: PairDistance | None = None,
                    matrix: MatrixDistance | None = None) -> np.ndarray:
     """Novelty of every member of ``population`` against ``archive`` + the other members (see module doc);
-    ``include_self``: the member itself is one of its neighbours, at distance 0."""
+    ``include_self``: the member itself is one of its neighbours, at distance 0 (the reference's
+    ``Novelty::distances``), so k = 1 gives 0."""
     if distance is not None and matrix is not None:
         raise ValueError("give at most one of distance= and matrix=")
     if k < 1:
@@ -178,15 +179,18 @@ class NoveltyArchive:
         self._buf[self._size] = row
         self._size += 1
 
-    def scores(self, population: Sequence[Any] | np.ndarray) -> np.ndarray:
-        """Novelty of each member against the archive + the rest of ``population`` (archive unchanged)."""
+    def scores(self, population: Sequence[Any] | np.ndarray, k: int | None = None,
+               include_self: bool | None = None) -> np.ndarray:
+        """Novelty of each member against the archive + the rest of ``population`` (archive unchanged);
+        ``k`` and ``include_self`` (as in :func:`novelty_scores`) override the archive's own."""
         archive: Any = self._buf[: self._size] if self._euclid and self._buf is not None else (
             [] if self._euclid else self._list)
         if self._euclid and len(population) and len(archive):
             width = np.asarray(population[0]).size
             if width != archive.shape[1]:
                 raise ValueError(f"descriptor of size {width} does not match the archive's {archive.shape[1]}")
-        return novelty_scores(population, archive, self.k, include_self=self.include_self,
+        return novelty_scores(population, archive, self.k if k is None else k,
+                              include_self=self.include_self if include_self is None else include_self,
                               distance=self.distance, matrix=self.matrix)
 
     def update(self, population: Sequence[Any] | np.ndarray, scores: np.ndarray,
@@ -204,8 +208,9 @@ class NoveltyArchive:
             self.add(population[i])
         return added
 
-    def score_and_update(self, population: Sequence[Any] | np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def score_and_update(self, population: Sequence[Any] | np.ndarray, rng: np.random.Generator,
+                         k: int | None = None, include_self: bool | None = None) -> np.ndarray:
         """:meth:`scores` then :meth:`update` (novelty is computed before any member joins)."""
-        s = self.scores(population)
+        s = self.scores(population, k, include_self)
         self.update(population, s, rng)
         return s
