@@ -53,14 +53,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
+    from asyncevo.interrupts import as_interrupted, install
+
+    install()
     try:
         return int(args._module.run(args) or 0)
     except UserError as exc:
         print(f"asyncevo {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"asyncevo {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        stop = as_interrupted(exc)
+        print(f"asyncevo {args.command}: interrupted by {stop.name}{'; ' + stop.note if stop.note else ''}", file=sys.stderr)
+        return stop.exit_code
+    except BrokenPipeError:
+        _quiet_stdout()  # the reader (e.g. ``| head``) has gone: end quietly, as a Unix filter does
+        return 128 + 13  # as if ended by SIGPIPE
+
+
+def _quiet_stdout() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -26,7 +26,8 @@ from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
 from asyncevo.record.checkpoint import load_checkpoint
 from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
-from asyncevo.record.store import CONFIG, MANIFEST, RunStore, consolidated_frames
+from asyncevo.interrupts import as_interrupted
+from asyncevo.record.store import CONFIG, MANIFEST, RecordsNotWritten, RunStore, consolidated_frames
 
 
 def make_evaluator(name: str) -> Any:
@@ -74,7 +75,9 @@ def evaluator_factory(config: RunConfig):
 
 def _finish(store: RunStore, engine_run: Callable[[list], Any], progress: Any) -> dict[str, Any]:
     """Run ``engine_run(failures)`` and finalize the store whatever happens: the status, the counts and
-    every failed evaluation attempt the executor logged (into ``failures``) reach the manifest."""
+    every failed evaluation attempt the executor logged (into ``failures``) reach the manifest. A signal
+    (SIGINT, SIGTERM), a closed stdout or a disk that refuses writes marks the run ``interrupted``
+    (resumable) and keeps what was written."""
     status, counts = "failed", {}
     failures: list = []
     try:
@@ -84,13 +87,35 @@ def _finish(store: RunStore, engine_run: Callable[[list], Any], progress: Any) -
         raise UserError(
             f"{exc}; the run stopped and its records are kept: fix the cause and run asyncevo resume {store.dir}"
         ) from None
+    except (KeyboardInterrupt, BrokenPipeError, RecordsNotWritten) as exc:
+        status = "interrupted"
+        if isinstance(exc, KeyboardInterrupt):
+            stop = as_interrupted(exc)
+            stop.note = f"the records so far are kept; finish the run with: asyncevo resume {store.dir}"
+            raise stop from None
+        raise
     finally:
         if failures:
             store.manifest["failures"] = store.manifest.get("failures", []) + failures
-        store.finalize(status, counts)
+        _close_store(store, status, counts)
         if progress is not None and hasattr(progress, "close"):
             progress.close()
     return counts
+
+
+def _close_store(store: RunStore, status: str, counts: dict[str, Any]) -> None:
+    """Finalize the store; when the disk refuses (full, read-only), at least try to mark the manifest
+    ``interrupted`` — the segments already written are the checkpoint a resume starts from."""
+    try:
+        store.finalize(status, counts)
+    except RecordsNotWritten:
+        store.manifest["status"] = "interrupted"
+        try:
+            store.write_manifest()
+        except RecordsNotWritten:
+            pass  # the manifest on disk still says running: resume treats that the same
+        if status == "complete":
+            raise  # otherwise the error that stopped the run is the one reported
 
 
 def _writable(out: Path) -> None:

@@ -28,9 +28,7 @@ from __future__ import annotations
 import itertools
 import re
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +36,9 @@ import polars as pl
 
 from asyncevo.config import RunConfig, apply_sets, config_from_dict, read_toml
 from asyncevo.errors import UserError
+from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
+from asyncevo.sweep_jobs import run_points
 
 SUMMARY = "summary.parquet"
 
@@ -164,7 +164,11 @@ class Sweep:
         if jobs < 1:
             raise UserError(f"--jobs {jobs}: need at least one job")
         points = self.points()
-        out.mkdir(parents=True, exist_ok=True)
+        with RunLock(out):  # one writer per sweep directory: a second sweep into it is refused at once
+            return self._run_locked(out, points, jobs, progress, executor, ray_address)
+
+    def _run_locked(self, out: Path, points: list[Point], jobs: int, progress: bool, executor: str,
+                    ray_address: str | None) -> pl.DataFrame:
         todo = [p for p in points if not _complete(out / p.name)]
         skipped = len(points) - len(todo)
         t0 = time.monotonic()
@@ -194,13 +198,14 @@ class Sweep:
                 if progress:
                     _report(done, len(todo), t0, p.name)
         else:
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
-                futures = {pool.submit(_run_point, p.config, str(out / p.name)): p for p in todo}
-                for future in as_completed(futures):
-                    future.result()
-                    done += 1
-                    if progress:
-                        _report(done, len(todo), t0, futures[future].name)
+            finished = []
+
+            def on_done(point: Point) -> None:
+                finished.append(point)
+                if progress:
+                    _report(len(finished), len(todo), t0, point.name)
+
+            run_points(todo, out, jobs, on_done)
         summary = summarise(out, points, self.levels)
         summary.write_parquet(out / SUMMARY)
         if progress:

@@ -76,6 +76,28 @@ def test_a_second_writer_is_refused_while_the_first_finishes_unharmed(setup):
 
 
 @pytest.mark.slow
+def test_no_lock_file_to_delete_and_a_symlinked_second_writer_is_refused(setup):
+    """Deleting every file beside the run (where the lock used to be) does not let a second writer in,
+    neither does reaching the run through a symlink: the lock is on the directory's inode."""
+    tmp_path, reference = setup
+    out = tmp_path / "run"
+    first, faults = start_held(tmp_path, out)
+    try:
+        for stray in tmp_path.glob(".*"):
+            stray.unlink()
+        (tmp_path / "link").symlink_to(out)
+        for attempt in (("resume", str(tmp_path / "link")), ("run", str(tmp_path / "cfg.toml"), "--out", str(tmp_path / "link"), "--quiet", "--no-report")):
+            second = cli(*attempt)
+            assert second.returncode == 2, second.stderr
+            assert second.stderr.strip().splitlines() == [f"asyncevo {attempt[0]}: error: {tmp_path / 'link'} is being written by process {first.pid}; wait or stop it"]
+    finally:
+        (faults / "release").touch()
+        first.communicate(timeout=600)
+    assert first.returncode == 0
+    assert same_tables(out, reference)
+
+
+@pytest.mark.slow
 def test_a_killed_writer_leaves_no_lock(setup):
     tmp_path, reference = setup
     out = tmp_path / "run"
@@ -98,6 +120,23 @@ def test_the_lock_is_exclusive_and_names_its_holder(tmp_path):
         assert writer_of(run) == os.getpid()
         with pytest.raises(UserError, match=f"{run} is being written by process {os.getpid()}; wait or stop it"):
             RunLock(run).acquire()
-        assert not run.exists()  # the lock lives next to the run directory, not in it
+        assert run.is_dir() and not any(run.iterdir())  # the lock is on the directory: no file added
+        assert not any(p.name != "r" for p in tmp_path.iterdir())  # and none next to it
     assert writer_of(run) is None
+    assert not run.exists()  # made for the writer, left empty: removed again
     RunLock(run).acquire().release()
+
+
+def test_a_symlink_or_a_relative_path_reaches_the_same_lock(tmp_path, monkeypatch):
+    from asyncevo.errors import UserError
+
+    run = tmp_path / "r"
+    run.mkdir()
+    (tmp_path / "link").symlink_to(run)
+    monkeypatch.chdir(tmp_path)
+    with RunLock(run):
+        for other in (tmp_path / "link", Path("r"), Path("link"), tmp_path / "r" / ".." / "r"):
+            assert writer_of(other) == os.getpid()
+            with pytest.raises(UserError, match="is being written by process"):
+                RunLock(other).acquire()
+    assert writer_of(tmp_path / "link") is None

@@ -19,6 +19,7 @@ only on the requests, so a retry gives the result the first attempt would have g
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 import traceback
@@ -29,10 +30,12 @@ from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from asyncevo.evaluators.protocol import EvalRequest
+from asyncevo.interrupts import child_setup
 from asyncevo.executors.common import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, Chunk, ChunkQueue, evaluate_group
 
 
-def _worker_main(conn: Connection, make_evaluator: Callable[[], Any]) -> None:
+def _worker_main(conn: Connection, make_evaluator: Callable[[], Any], parent_pid: int) -> None:
+    child_setup(parent_pid)  # dies with the parent; a Ctrl-C is the parent's to handle
     try:
         evaluator = make_evaluator()
     except Exception as exc:  # reported: the parent cannot use this worker at all
@@ -60,7 +63,7 @@ class _Worker:
         parent, child = ctx.Pipe(duplex=True)
         self.index = index
         self.conn = parent
-        self.process = ctx.Process(target=_worker_main, args=(child, make_evaluator), daemon=True, name=f"asyncevo-worker-{index}")
+        self.process = ctx.Process(target=_worker_main, args=(child, make_evaluator, os.getpid()), daemon=True, name=f"asyncevo-worker-{index}")
         self.process.start()
         child.close()
         self.chunks: list[Chunk] = []  # what it is evaluating now (several chunks when coalesced)

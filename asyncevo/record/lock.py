@@ -1,10 +1,15 @@
-"""One writer per run directory: an exclusive lock held for the whole life of a writer.
+"""One writer per run directory: an exclusive lock held on the directory itself for a writer's life.
 
-The lock is ``fcntl.flock`` on ``PARENT/.NAME.lock`` next to the run directory ``PARENT/NAME`` (outside
-it, so a run directory's contents stay exactly what the run wrote). The kernel releases a flock when
-its process dies, so a killed run never leaves a stale lock: the next writer gets it at once. The
-file holds the writer's process id, for the message a second writer gets. Readers never take it; they
-ask :func:`writer_of` whether someone is writing.
+The lock is ``fcntl.flock`` on an open descriptor of the run directory (or sweep directory) itself, so
+it is keyed by the directory's device and inode, not by a name: a symlink to the directory, a relative
+path, ``..`` components or a second mount of the same tree all reach the same lock, and there is no
+lock file that could be deleted or left behind (nothing is added to the directory's contents, so the
+run-directory contract, same config + seed => identical contents, is untouched). A directory that does
+not exist yet is created (empty) first and removed again if the writer leaves it empty. The kernel
+releases a flock when its process dies, so a killed writer never leaves a stale lock: the next one
+gets it at once. The writer's process id, for the message a second writer gets, is read from
+``/proc/locks`` (the kernel's own table), so it is never stale. Readers never take the lock; they ask
+:func:`writer_of` whether someone is writing.
 """
 
 from __future__ import annotations
@@ -17,9 +22,8 @@ from types import TracebackType
 from asyncevo.errors import UserError
 
 
-def lock_path(run_dir: Path) -> Path:
-    run_dir = Path(run_dir).absolute()
-    return run_dir.parent / f".{run_dir.name}.lock"
+def _open_dir(path: Path) -> int:
+    return os.open(path, os.O_RDONLY | os.O_DIRECTORY)
 
 
 class RunLock:
@@ -27,23 +31,39 @@ class RunLock:
 
     def __init__(self, run_dir: str | Path) -> None:
         self.run_dir = Path(run_dir)
-        self.path = lock_path(self.run_dir)
         self._fd: int | None = None
+        self._created: list[Path] = []  # directories made for this writer, removed again if left empty
+
+    def _make_dirs(self) -> None:
+        missing = []
+        path = self.run_dir.absolute()
+        while not path.exists() and path != path.parent:
+            missing.append(path)
+            path = path.parent
+        for path in reversed(missing):
+            try:
+                path.mkdir()
+            except FileExistsError:
+                continue
+            self._created.append(path)
 
     def acquire(self) -> "RunLock":
         try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            self._make_dirs()
+            fd = _open_dir(self.run_dir)
+        except NotADirectoryError:
+            self._remove_created()
+            raise UserError(f"{self.run_dir} exists and is not a directory; choose another --out") from None
         except OSError as exc:
-            raise UserError(f"cannot write next to {self.run_dir} ({exc.strerror}); choose another --out") from None
+            self._remove_created()
+            raise UserError(f"cannot create or open {self.run_dir} ({exc.strerror}); choose another --out") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            pid = _read_pid(fd)
+            pid = _holder(fd)
             os.close(fd)
+            self._remove_created()
             raise UserError(f"{self.run_dir} is being written by process {pid or '?'}; wait or stop it") from None
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
         self._fd = fd
         return self
 
@@ -52,6 +72,15 @@ class RunLock:
             fcntl.flock(self._fd, fcntl.LOCK_UN)
             os.close(self._fd)
             self._fd = None
+        self._remove_created()
+
+    def _remove_created(self) -> None:
+        for path in reversed(self._created):
+            try:
+                path.rmdir()  # only when still empty: what the writer wrote stays
+            except OSError:
+                break
+        self._created = []
 
     def __enter__(self) -> "RunLock":
         return self.acquire()
@@ -60,26 +89,32 @@ class RunLock:
         self.release()
 
 
-def _read_pid(fd: int) -> int | None:
+def _holder(fd: int) -> int | None:
+    """The process holding a flock on the file open at ``fd``, from ``/proc/locks`` (None if unknown)."""
+    st = os.fstat(fd)
+    key = f"{os.major(st.st_dev):02x}:{os.minor(st.st_dev):02x}:{st.st_ino}"
     try:
-        text = os.pread(fd, 32, 0).decode().strip()
-        return int(text) if text else None
-    except (OSError, ValueError):
+        with open("/proc/locks", encoding="ascii", errors="replace") as f:
+            for line in f:
+                fields = line.split()
+                if "FLOCK" in fields and key in fields and "->" not in fields:
+                    return int(fields[fields.index(key) - 1])
+    except (OSError, ValueError, IndexError):
         return None
+    return None
 
 
 def writer_of(run_dir: str | Path) -> int | None:
     """The process id writing ``run_dir`` now (0 if unknown), or None when no one is."""
-    path = lock_path(Path(run_dir))
     try:
-        fd = os.open(path, os.O_RDONLY)
+        fd = _open_dir(Path(run_dir))
     except OSError:
         return None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
         except BlockingIOError:
-            return _read_pid(fd) or 0
+            return _holder(fd) or 0
         fcntl.flock(fd, fcntl.LOCK_UN)
         return None
     finally:

@@ -9,11 +9,13 @@ and ``robots.parquet`` the ``removed_at`` of removed robots.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
-import shutil
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -28,10 +30,66 @@ CONFIG = "config.toml"
 SEGMENTS = "segments"
 
 
+class RecordsNotWritten(UserError):
+    """The disk refused a write (full, over quota, read-only): what was written before is kept."""
+
+
+_DISK_ERRNOS = {errno.ENOSPC: "no space left on", errno.EDQUOT: "the disk quota is exhausted on",
+                errno.EROFS: "read-only file system", errno.EACCES: "no permission to write on",
+                errno.EPERM: "no permission to write on", errno.EFBIG: "file too large for"}
+
+
+def _mount_of(path: Path) -> Path:
+    """The mount point holding ``path`` (the device named in a disk error)."""
+    path = Path(os.path.abspath(path))
+    while not path.exists():
+        path = path.parent
+    dev = path.stat().st_dev
+    while path != path.parent and path.parent.stat().st_dev == dev:
+        path = path.parent
+    return path
+
+
+@contextmanager
+def writing(run_dir: Path, tmp: Path | None = None) -> Iterator[None]:
+    """Around a write into ``run_dir``: a refused write (full disk, read-only directory) removes the
+    half-written ``tmp`` and becomes one :class:`RecordsNotWritten` line; other errors pass unchanged."""
+    try:
+        yield
+    except (OSError, pl.exceptions.PolarsError) as exc:
+        code = exc.errno if isinstance(exc, OSError) else next(
+            (n for n, text in ((errno.ENOSPC, "No space left"), (errno.EDQUOT, "quota"), (errno.EROFS, "Read-only"),
+                               (errno.EACCES, "Permission denied")) if text in str(exc)), None)
+        if tmp is not None:
+            try:
+                tmp.unlink(missing_ok=True)
+            except OSError:
+                pass
+        if code not in _DISK_ERRNOS:
+            raise
+        raise RecordsNotWritten(f"{_DISK_ERRNOS[code]} {_mount_of(run_dir)}; the records so far are kept in {run_dir}; "
+                                f"resume when space is freed (or the directory is writable): asyncevo resume {run_dir}") from None
+
+
 def _atomic_write_text(path: Path, text: str) -> None:
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    with writing(path.parent, tmp):
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+
+
+def _clear_torn_creation(run_dir: Path) -> None:
+    """Remove what a creation that never wrote its manifest left (a config, an empty segments folder)."""
+    if (run_dir / MANIFEST).exists():
+        return
+    names = {p.name for p in run_dir.iterdir()}
+    if not names or not names <= {CONFIG, CONFIG + ".tmp", MANIFEST + ".tmp", SEGMENTS}:
+        return
+    if (run_dir / SEGMENTS).is_dir() and any((run_dir / SEGMENTS).iterdir()):
+        return
+    for name in names:
+        path = run_dir / name
+        path.rmdir() if path.is_dir() else path.unlink()
 
 
 def read_manifest(run_dir: Path) -> dict[str, Any]:
@@ -71,20 +129,17 @@ class RunStore:
     def create(self, config_toml: str, seed: int, deterministic: bool, extra: dict[str, Any] | None = None) -> None:
         """Start a new run directory; refuses one that already holds a run (nothing is overwritten).
 
-        The directory is assembled under a temporary name and renamed into place, so a crash leaves
-        either no run or a complete empty one."""
+        The directory itself is kept (its writer holds its lock, :mod:`asyncevo.record.lock`): the
+        config and the segments folder are written into it and the manifest last, atomically, so a
+        crash leaves either no run (what it left is cleared by the next ``create``) or a complete empty one."""
         if self.dir.exists() and not self.dir.is_dir():
             raise UserError(f"output path {self.dir} exists and is not a directory")
         if (self.dir / MANIFEST).exists():
             raise UserError(f"output directory {self.dir} already holds a run; choose another --out (or resume it)")
-        if self.dir.exists() and any(self.dir.iterdir()):
+        self.dir.mkdir(parents=True, exist_ok=True)
+        _clear_torn_creation(self.dir)
+        if any(self.dir.iterdir()):
             raise UserError(f"output directory {self.dir} is not empty; choose a new or empty --out")
-        self.dir.parent.mkdir(parents=True, exist_ok=True)
-        staging = self.dir.parent / f".{self.dir.name}.creating-{os.getpid()}"
-        if staging.exists():
-            shutil.rmtree(staging)
-        (staging / SEGMENTS).mkdir(parents=True)
-        (staging / CONFIG).write_text(config_toml, encoding="utf-8")
         self.manifest = {
             "asyncevo_version": __version__,
             "seed": seed,
@@ -95,12 +150,14 @@ class RunStore:
             "wall_clock_s": 0.0,
             **(extra or {}),
         }
-        (staging / MANIFEST).write_text(json.dumps(self.manifest, indent=2, sort_keys=True) + "\n", encoding="utf-8")
         try:
-            os.replace(staging, self.dir)  # onto a missing or empty directory
-        except OSError as exc:
-            shutil.rmtree(staging, ignore_errors=True)
-            raise UserError(f"cannot create run directory {self.dir}: {exc.strerror}") from None
+            (self.dir / SEGMENTS).mkdir()
+            _atomic_write_text(self.dir / CONFIG, config_toml)
+            self.write_manifest()
+        except (OSError, RecordsNotWritten) as exc:
+            _clear_torn_creation(self.dir)
+            why = exc.strerror if isinstance(exc, OSError) else str(exc).split(";")[0]
+            raise UserError(f"cannot create run directory {self.dir}: {why}; nothing was recorded") from None
 
     def reopen(self, recorded_eval_ids: set[int]) -> None:
         """Continue a run directory: keep its evaluation segments (the checkpoint), delete the derived
@@ -161,8 +218,9 @@ class RunStore:
         frame = pl.DataFrame(dict(zip(schema, map(list, zip(*rows)))), schema=schema)
         name = f"{table}-{self._seq[table]:06d}.parquet"
         tmp = self.dir / SEGMENTS / (name + ".tmp")
-        frame.write_parquet(tmp, statistics=False)
-        os.replace(tmp, self.dir / SEGMENTS / name)
+        with writing(self.dir, tmp):
+            frame.write_parquet(tmp, statistics=False)
+            os.replace(tmp, self.dir / SEGMENTS / name)
         self._seq[table] += 1
         self._buffers[table] = []
 
@@ -180,8 +238,9 @@ class RunStore:
         (atomically, one table at a time)."""
         for table, frame in (frames or consolidated_frames(self.dir)).items():
             tmp = self.dir / f"{table}.parquet.tmp"
-            frame.write_parquet(tmp, statistics=False)
-            os.replace(tmp, self.dir / f"{table}.parquet")
+            with writing(self.dir, tmp):
+                frame.write_parquet(tmp, statistics=False)
+                os.replace(tmp, self.dir / f"{table}.parquet")
 
 
 def consolidated_frames(run_dir: Path) -> dict[str, pl.DataFrame]:

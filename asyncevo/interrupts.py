@@ -1,0 +1,83 @@
+"""Signals end things cleanly: SIGINT and SIGTERM become one exception, child processes die with us.
+
+:func:`install` (called by the console script) turns SIGINT (Ctrl-C) and SIGTERM into
+:class:`Interrupted`, a ``KeyboardInterrupt`` carrying the signal, so every ``finally`` and ``with``
+runs as the stack unwinds: the run store flushes what is complete and marks the manifest
+``interrupted`` (resumable), executors stop their workers, temporary directories are removed and the
+run's lock is released. Only the first signal raises; a second one during that clean-up is ignored,
+so the clean-up itself is not torn. The exit status is ``128 + signal`` (130, 143).
+
+:func:`child_setup` is the first thing a child process does (evaluation workers, a sweep's runs):
+it asks the kernel to signal it when its parent dies (``prctl(PR_SET_PDEATHSIG)`` on Linux), so no
+worker outlives the process that started it, and leaves SIGINT to the parent, which stops its
+children itself (a Ctrl-C reaches the whole foreground process group at once).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+import signal
+import sys
+import threading
+from types import FrameType
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+_PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
+_state = {"raised": False}
+
+
+class Interrupted(KeyboardInterrupt):
+    """Raised in the main thread by SIGINT or SIGTERM; ``note`` says what was kept and how to go on."""
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+        self.note = ""
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.signum).name
+
+
+def _handler(signum: int, frame: FrameType | None) -> None:
+    if _state["raised"]:
+        return  # the clean-up of the first interruption goes on undisturbed
+    _state["raised"] = True
+    raise Interrupted(signum)
+
+
+def install() -> None:
+    """SIGINT and SIGTERM raise :class:`Interrupted` in the main thread from now on (a no-op elsewhere)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    _state["raised"] = False
+    for signum in SIGNALS:
+        signal.signal(signum, _handler)
+
+
+def as_interrupted(exc: KeyboardInterrupt) -> Interrupted:
+    """``exc`` as an :class:`Interrupted` (a plain KeyboardInterrupt is a SIGINT)."""
+    return exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)
+
+
+def child_setup(parent_pid: int, death_signal: int = signal.SIGKILL, handle_term: bool = False) -> None:
+    """In a child process: get ``death_signal`` when the parent dies, leave SIGINT to the parent, and
+    (``handle_term``) turn SIGTERM into :class:`Interrupted` so the child's own clean-up runs."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if handle_term:
+        _state["raised"] = False
+        signal.signal(signal.SIGTERM, _handler)
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(death_signal), 0, 0, 0)
+        except (OSError, AttributeError):
+            pass  # no prctl: the parent still stops its children when it ends normally
+    if os.getppid() != parent_pid:  # the parent died before the request took effect
+        os._exit(128 + int(death_signal))
