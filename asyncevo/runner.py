@@ -24,6 +24,7 @@ from asyncevo.errors import UserError
 from asyncevo.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, EvaluationFailed, ExecutorOptions, make_executor
 from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
 from asyncevo.record.checkpoint import load_checkpoint
+from asyncevo.record.inputs import INPUTS, check_inputs, record_inputs
 from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
 from asyncevo.interrupts import as_interrupted
@@ -195,7 +196,7 @@ def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", wo
         text,
         seed=config.seed,
         deterministic=is_deterministic(config.cost.model),
-        extra={"executor": spec.kind, "workers": spec.workers or 0},
+        extra={"executor": spec.kind, "workers": spec.workers or 0, INPUTS: record_inputs(config)},
     )
 
     def go(failures: list) -> Any:
@@ -214,17 +215,23 @@ def load_run_config(run_dir: Path) -> RunConfig:
 
 
 def _check_complete(recorded: RunDir) -> dict[str, Any]:
-    """A complete run is left as it is, unless its tables disagree with its manifest: then they are
-    written again from the segments (the checkpoint), or, if those disagree too, a UserError."""
+    """A complete run is left as it is, unless its tables disagree with its manifest (rows, sha256):
+    then they are written again from the segments (the checkpoint, each checked against its own
+    sha256), or, if those disagree too, a UserError. Its config is checked against its hash first."""
+    recorded.config_text  # a changed or truncated config.toml is a UserError here, before anything is written
     counts = dict(recorded.manifest.get("counts", {}), already_complete=True)
     problems = recorded.count_mismatches()
     if not problems:
         return counts
-    frames = consolidated_frames(recorded.path)
+    try:
+        frames = consolidated_frames(recorded.path)
+    except UserError as exc:
+        raise UserError(f"{recorded.path} is marked complete but {problems[0]}, and its segments cannot restore it "
+                        f"({exc}; nothing was changed)") from None
     if recorded.count_mismatches(frames):
         raise UserError(f"{recorded.path} is marked complete but {problems[0]}, and its segments cannot restore it "
                         "(nothing was changed); the run directory is damaged")
-    RunStore(recorded.path).consolidate(frames)
+    RunStore(recorded.path).repair(frames)
     counts["repaired"] = problems
     return counts
 
@@ -251,6 +258,7 @@ def _resume_locked(run_dir: Path, executor: "str | ExecutorSpec", workers: int |
     if recorded.complete:
         return _check_complete(recorded)
     config = recorded.config
+    check_inputs(recorded.manifest, run_dir)
     checkpoint = load_checkpoint(run_dir)
     store = RunStore(run_dir, flush_rows=flush_rows)
     store.reopen(set(checkpoint.evaluations))

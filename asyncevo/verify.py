@@ -31,11 +31,13 @@ from asyncevo.body import decode, genome_from_json
 from asyncevo.config import to_toml
 from asyncevo.costs import cost_model, is_deterministic
 from asyncevo.engine import Engine
+from asyncevo.errors import UserError
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult
 from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
 from asyncevo.protocols import Evaluator, Handle
 from asyncevo.record import RunStore
 from asyncevo.record.checkpoint import recorded_from_frame
+from asyncevo.record.inputs import check_inputs
 from asyncevo.record.rundir import RunDir
 from asyncevo.record.schema import pack_descriptor, unpack_descriptor
 from asyncevo.record.store import consolidated_frames
@@ -112,6 +114,8 @@ def _segment_problems(run: RunDir, recorded: dict[str, pl.DataFrame], report: Ve
     """The segments must consolidate to exactly the tables."""
     try:
         frames = consolidated_frames(run.path)
+    except UserError as exc:
+        return [f"segments: {exc}"]
     except (pl.exceptions.PolarsError, OSError) as exc:
         return [f"segments: cannot be read ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"]
     problems = []
@@ -173,8 +177,10 @@ def verify(run_dir: str | Path, recompute: int | None = DEFAULT_RECOMPUTE) -> Ve
 
     run = RunDir(run_dir).require_complete()
     config = run.config
-    recorded = {t: run.table(t) for t in COMPARED}
+    check_inputs(run.manifest, run.path)
+    recorded = {t: run.table(t, checksum=False) for t in COMPARED}  # a changed table is a finding here
     report = VerifyReport(ok=True)
+    report.problems += [f"checksums: {p}" for p in run.count_mismatches()]
     report.problems += _consistency(config, recorded["evaluations"], recorded["robots"])
     report.problems += _segment_problems(run, recorded, report)
     both = pl.concat([recorded["evaluations"].select(recorded["unfinished"].columns), recorded["unfinished"]])

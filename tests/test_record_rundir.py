@@ -54,14 +54,16 @@ def test_a_missing_or_foreign_table_gets_one_clear_error(finished, tmp_path):
     with pytest.raises(UserError, match="has no pool.parquet; is the run complete"):
         RunDir(copy).table("pool")
     pl.read_parquet(finished / "robots.parquet").drop("fitness").write_parquet(copy / "robots.parquet")
+    with pytest.raises(UserError, match="robots.parquet is not the table this run wrote"):
+        RunDir(copy).table("robots")  # the manifest's sha256 catches it first
     with pytest.raises(UserError, match="robots.parquet has no column fitness"):
-        RunDir(copy).table("robots")
+        RunDir(copy).table("robots", checksum=False)
     pl.read_parquet(finished / "trajectories.parquet").with_columns(pl.col("x").cast(pl.Float32)).write_parquet(copy / "trajectories.parquet")
     with pytest.raises(UserError, match="column x is Float32, expected Float64"):
-        RunDir(copy).table("trajectories")
+        RunDir(copy).table("trajectories", checksum=False)
     (copy / "evaluations.parquet").write_bytes(b"not parquet")
     with pytest.raises(UserError, match="is not a readable parquet file"):
-        RunDir(copy).table("evaluations")
+        RunDir(copy).table("evaluations", checksum=False)
 
 
 def test_not_a_run_directory_and_an_unfinished_run(tmp_path):

@@ -154,6 +154,21 @@ def _tamper(frame: pl.DataFrame, eval_id: int) -> pl.DataFrame:
     )
 
 
+def _resign(run):
+    """Give every segment and table of ``run`` the checksum of its present bytes."""
+    import json
+
+    from asyncevo.record.store import SEGMENT_DIGEST, file_sha256
+
+    for segment in (run / "segments").glob("*.parquet"):
+        head, _, _ = segment.name.partition(".")
+        segment.rename(segment.with_name(f"{head}.{file_sha256(segment)[:SEGMENT_DIGEST]}.parquet"))
+    manifest = json.loads((run / "manifest.json").read_text())
+    for table, entry in manifest["tables"].items():
+        entry["sha256"] = file_sha256(run / f"{table}.parquet")
+    (run / "manifest.json").write_text(json.dumps(manifest))
+
+
 def test_verify_catches_a_consistent_change_to_a_dropped_evaluation(tmp_path, async_run, capsys):
     import shutil
 
@@ -166,13 +181,17 @@ def test_verify_catches_a_consistent_change_to_a_dropped_evaluation(tmp_path, as
     _tamper(ev, eid).write_parquet(run / "evaluations.parquet")
     report = verify(run, recompute=0)  # the table alone changed: the segments give it away
     assert not report.ok and any(p.startswith("segments disagree with the table: evaluations") for p in report.problems)
+    assert any(p.startswith("checksums: evaluations.parquet is not the table this run wrote") for p in report.problems)
     for segment in sorted((run / "segments").glob("evaluations-*.parquet")):
         frame = pl.read_parquet(segment)
         if eid in frame["eval_id"].to_list():
             _tamper(frame, eid).write_parquet(segment)
-    report = verify(run, recompute=0)  # table and segments changed alike: the segments agree now
+    report = verify(run, recompute=0)  # the segment changed too: its own checksum gives it away
+    assert any(p.startswith("segments: segment") and "fails its checksum" in p for p in report.problems)
+    _resign(run)  # a forger who also rewrites every checksum: only evaluating again can tell
+    report = verify(run, recompute=0)
     assert report.recomputed == 0 and report.not_recomputed == ev.height
-    assert not any(p.startswith("segments") for p in report.problems)  # (the learner may still tell, if the change moved its ranking)
+    assert not any(p.startswith(("segments", "checksums")) for p in report.problems)  # (the learner may still tell, if the change moved its ranking)
     report = verify(run, recompute=None)  # evaluating it again always tells
     assert not report.ok and report.recomputed == ev.height and report.recomputed_dropped == dropped.height
     fitness = ev.filter(pl.col("eval_id") == eid)["fitness"][0]

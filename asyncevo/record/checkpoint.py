@@ -1,7 +1,8 @@
 """The checkpoint of a run: the records of its finished evaluations.
 
 Resuming reads every complete evaluation segment; a segment torn by a crash (a ``.tmp`` left
-behind, or a file that is not a readable parquet) is detected and dropped, and the evaluations it held
+behind, or a file that is not a readable parquet) or changed afterwards (its bytes fail the sha256
+its name carries) is detected and dropped, and the evaluations it held
 are simply computed again. The other tables are derived: resume deletes their segments and the engine
 writes them again, identically, while it replays.
 """
@@ -15,7 +16,7 @@ import polars as pl
 
 from asyncevo.evaluators.protocol import EvalResult
 from asyncevo.record.schema import EVALUATIONS, unpack_descriptor
-from asyncevo.record.store import SEGMENTS
+from asyncevo.record.store import SEGMENTS, segment_intact
 
 
 @dataclass(frozen=True)
@@ -37,9 +38,13 @@ class Checkpoint:
 
 
 def _read_segment(path: Path) -> pl.DataFrame | None:
+    if not segment_intact(path):
+        return None  # a changed byte: dropped, its evaluations computed again
     try:
         frame = pl.read_parquet(path)
-    except (pl.exceptions.ComputeError, OSError, pl.exceptions.PolarsError):
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except BaseException:  # noqa: BLE001 -- damaged bytes can make the reader panic (not an Exception)
         return None
     if dict(frame.schema) != EVALUATIONS:
         return None

@@ -18,7 +18,7 @@ import polars as pl
 from asyncevo.errors import UserError
 from asyncevo.record.lock import writer_of
 from asyncevo.record.schema import CONSOLIDATED
-from asyncevo.record.store import CONFIG, MANIFEST, read_manifest
+from asyncevo.record.store import CONFIG, MANIFEST, file_sha256, read_manifest
 
 
 class RunDir:
@@ -64,21 +64,32 @@ class RunDir:
 
     def count_mismatches(self, frames: dict[str, pl.DataFrame] | None = None) -> list[str]:
         """Where the consolidated tables (or ``frames``, tables made from the segments) disagree with the
-        manifest's counts (a truncated or replaced table), one sentence each; empty when they agree."""
-        counts = self.manifest.get("counts", {})
-        expected = {"evaluations": counts.get("evaluations"), "robots": counts.get("robots_born")}
+        manifest (a truncated, replaced or changed table), one sentence each; empty when they agree.
+        Every table is checked against the rows and sha256 the manifest recorded (``tables``); a run
+        recorded before those were kept is checked on its evaluations' and robots' counts."""
+        expected = self._expected_tables()
         out = []
-        for table, n in expected.items():
-            if n is None:
-                continue
+        for table, want in expected.items():
+            path = self.path / f"{table}.parquet"
+            if frames is None and want.get("sha256") and path.is_file() and file_sha256(path) != want["sha256"]:
+                out.append(f"{table}.parquet is not the table this run wrote (its sha256 differs from the manifest's)")
+                continue  # not read: damaged bytes can crash the parquet reader
             try:
                 rows = frames[table].height if frames is not None else (
-                    pl.scan_parquet(self.path / f"{table}.parquet").select(pl.len()).collect().item())
-            except (pl.exceptions.PolarsError, OSError):
+                    pl.scan_parquet(path).select(pl.len()).collect().item())
+            except (pl.exceptions.PolarsError, OSError, KeyError):
                 rows = None
-            if rows != n:
-                out.append(f"{table}.parquet holds {'no readable table' if rows is None else f'{rows} rows'}, the manifest counts {n}")
+            if rows != want["rows"]:
+                out.append(f"{table}.parquet holds {'no readable table' if rows is None else f'{rows} rows'}, the manifest counts {want['rows']}")
         return out
+
+    def _expected_tables(self) -> dict[str, dict[str, Any]]:
+        tables = self.manifest.get("tables")
+        if isinstance(tables, dict) and tables:
+            return {t: v for t, v in tables.items() if isinstance(v, dict) and "rows" in v}
+        counts = self.manifest.get("counts", {})
+        old = {"evaluations": counts.get("evaluations"), "robots": counts.get("robots_born")}
+        return {t: {"rows": n} for t, n in old.items() if n is not None}
 
     @cached_property
     def config_text(self) -> str:
@@ -108,9 +119,10 @@ class RunDir:
 
         return config_from_dict(self.raw_config)
 
-    def table(self, name: str) -> pl.DataFrame:
+    def table(self, name: str, checksum: bool = True) -> pl.DataFrame:
         """The consolidated ``<name>.parquet``, read once and kept; a UserError when it is missing,
-        unreadable, or lacks a column of ``record/schema.py`` (or has it with another type)."""
+        unreadable, lacks a column of ``record/schema.py`` (or has it with another type), or (``checksum``)
+        of a complete run, is not the file the manifest's sha256 names."""
         if name in self._tables:
             return self._tables[name]
         schema = CONSOLIDATED.get(name)
@@ -118,6 +130,10 @@ class RunDir:
             raise ValueError(f"unknown run table {name!r}; the tables are {', '.join(CONSOLIDATED)}")
         self.require_tables([name])
         path = self.path / f"{name}.parquet"
+        want = self._expected_tables().get(name, {}).get("sha256") if self.complete and checksum else None
+        if want and file_sha256(path) != want:
+            raise UserError(f"{path} is not the table this run wrote (its sha256 differs from the manifest's); "
+                            f"restore it from the segments with: asyncevo resume {self.path}")
         try:
             frame = pl.read_parquet(path)
         except (pl.exceptions.PolarsError, OSError) as exc:

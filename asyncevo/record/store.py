@@ -78,6 +78,35 @@ def _atomic_write_text(path: Path, text: str) -> None:
         os.replace(tmp, path)
 
 
+def file_sha256(path: Path) -> str:
+    """The sha256 of a file's bytes, hex."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+SEGMENT_DIGEST = 32  # hex digits of the sha256 a segment's name carries
+
+
+def segment_seq(path: Path) -> int:
+    """The sequence number of ``segments/<table>-<seq>[.<sha256>].parquet``."""
+    return int(path.name.split("-", 1)[1].split(".")[0])
+
+
+def segment_intact(path: Path) -> bool:
+    """Whether a segment's bytes match the checksum in its name (a segment written before names carried
+    one has nothing to check and passes)."""
+    parts = path.name.split(".")
+    if len(parts) != 3:
+        return True
+    try:
+        return file_sha256(path)[:SEGMENT_DIGEST] == parts[1]
+    except OSError:
+        return False
+
+
 def _clear_torn_creation(run_dir: Path) -> None:
     """Remove what a creation that never wrote its manifest left (a config, an empty segments folder)."""
     if (run_dir / MANIFEST).exists():
@@ -171,7 +200,7 @@ class RunStore:
         for table in TABLES:
             paths = sorted(seg_dir.glob(f"{table}-*.parquet"))
             if table == "evaluations":
-                self._seq[table] = max((int(p.stem.split("-")[-1]) for p in paths), default=-1) + 1
+                self._seq[table] = max((segment_seq(p) for p in paths), default=-1) + 1
             else:
                 for path in paths:
                     path.unlink()
@@ -216,10 +245,10 @@ class RunStore:
             return
         schema = TABLES[table]
         frame = pl.DataFrame(dict(zip(schema, map(list, zip(*rows)))), schema=schema)
-        name = f"{table}-{self._seq[table]:06d}.parquet"
-        tmp = self.dir / SEGMENTS / (name + ".tmp")
+        tmp = self.dir / SEGMENTS / f"{table}-{self._seq[table]:06d}.parquet.tmp"
         with writing(self.dir, tmp):
             frame.write_parquet(tmp, statistics=False)
+            name = f"{table}-{self._seq[table]:06d}.{file_sha256(tmp)[:SEGMENT_DIGEST]}.parquet"  # it proves itself
             os.replace(tmp, self.dir / SEGMENTS / name)
         self._seq[table] += 1
         self._buffers[table] = []
@@ -228,19 +257,32 @@ class RunStore:
     def finalize(self, status: str, counts: dict[str, Any]) -> None:
         """Flush, consolidate every table into ``<table>.parquet`` and mark the run ``status``."""
         self.flush()
-        self.consolidate()
+        self.manifest["tables"] = self.consolidate()
         self.manifest["status"] = status
         self.manifest["counts"] = counts
         self.write_manifest()
 
-    def consolidate(self, frames: dict[str, pl.DataFrame] | None = None) -> None:
+    def repair(self, frames: dict[str, pl.DataFrame]) -> None:
+        """Write a complete run's tables again from ``frames`` (made from its checked segments); the
+        manifest's checksums follow if the bytes differ (another polars writes other bytes)."""
+        self.manifest = read_manifest(self.dir)
+        self._t0 = time.monotonic() - float(self.manifest.get("wall_clock_s", 0.0))
+        tables = self.consolidate(frames)
+        if "tables" in self.manifest and tables != self.manifest["tables"]:
+            self.manifest["tables"] = tables
+            self.write_manifest()
+
+    def consolidate(self, frames: dict[str, pl.DataFrame] | None = None) -> dict[str, dict[str, Any]]:
         """Write every ``<table>.parquet`` from the segments, or from ``frames`` already made from them
-        (atomically, one table at a time)."""
+        (atomically, one table at a time); returns each table's rows and sha256 (for the manifest)."""
+        tables: dict[str, dict[str, Any]] = {}
         for table, frame in (frames or consolidated_frames(self.dir)).items():
             tmp = self.dir / f"{table}.parquet.tmp"
             with writing(self.dir, tmp):
                 frame.write_parquet(tmp, statistics=False)
+                tables[table] = {"rows": frame.height, "sha256": file_sha256(tmp)}
                 os.replace(tmp, self.dir / f"{table}.parquet")
+        return tables
 
 
 def consolidated_frames(run_dir: Path) -> dict[str, pl.DataFrame]:
@@ -257,8 +299,13 @@ def consolidated_frames(run_dir: Path) -> dict[str, pl.DataFrame]:
 
 
 def read_segments(run_dir: Path, table: str) -> pl.DataFrame:
-    """All complete segments of ``table`` concatenated and sorted by its key (empty frame if none)."""
+    """All complete segments of ``table`` concatenated and sorted by its key (empty frame if none); a
+    segment whose bytes fail the checksum in its name is a UserError naming it."""
     paths = sorted((Path(run_dir) / SEGMENTS).glob(f"{table}-*.parquet"))
+    for path in paths:
+        if not segment_intact(path):
+            raise UserError(f"segment {path} fails its checksum (its bytes changed after it was written); "
+                            "the run directory is damaged")
     schema = TABLES[table]
     if not paths:
         return pl.DataFrame(schema=schema)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,11 +25,15 @@ from asyncevo.report.run_figures import (
     pool_fitness_time_figure,
     waiting_figure,
 )
-from asyncevo.task import Arena, load_arena
+from asyncevo.record.inputs import recorded_arena_text
+from asyncevo.task import Arena, arena_from_dict, load_arena
 
 
 def run_arena(run: Run) -> Arena | None:
     """The run's arena (a packaged name, or a TOML path as given or relative to the run directory)."""
+    text = recorded_arena_text(run.manifest)
+    if text is not None:  # the arena as the run used it, whatever became of its file
+        return arena_from_dict(tomllib.loads(text), run.config.task.arena)
     name = run.config.task.arena
     for candidate in (name, str(run.path / name)):
         try:
