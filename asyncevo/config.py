@@ -191,6 +191,9 @@ def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
     return full
 
 
+MAX_NAME = 255  # characters: the longest file name most file systems allow, as a run's name may become one
+
+
 def config_from_dict(data: dict[str, Any]) -> RunConfig:
     """Validate a nested dict (as read from TOML) into a :class:`RunConfig`; raises UserError."""
     top_known = {"seed", "name", "learning", *SECTIONS}
@@ -206,6 +209,8 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     name = data.get("name", "")
     if not isinstance(name, str):
         raise UserError(f"config key name = {name!r} must be a string")
+    if any(_is_control(ch) for ch in name) or len(name) > MAX_NAME:
+        raise UserError(f"config key name = {name[:40]!r}: a name is one line of at most {MAX_NAME} printable characters")
     sections = {k: _build_section(k, cls, data.get(k, {})) for k, cls in SECTIONS.items()}
     evo_data = data.get("evolution", {})
     evo: EvolutionConfig = sections["evolution"]
@@ -244,6 +249,8 @@ def parse_set(assignment: str) -> tuple[list[str], Any]:
         raise UserError(f"--set {assignment!r}: empty key")
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except RecursionError:
+        raise UserError(f"--set {key}=...: the value nests arrays or tables too deeply") from None
     except tomllib.TOMLDecodeError:
         value = raw.strip()
     return path, value
@@ -286,6 +293,8 @@ def parse_toml(text: str, path: Path) -> dict[str, Any]:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise UserError(f"config file {path} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise UserError(f"config file {path} nests tables or arrays too deeply to be a config") from None
 
 
 def load_config(path: Path, sets: list[str] | None = None, seed: int | None = None) -> RunConfig:
@@ -296,7 +305,16 @@ def load_config(path: Path, sets: list[str] | None = None, seed: int | None = No
     return config_from_dict(data)
 
 
+_TOML_ESCAPES = {"\\": "\\\\", '"': '\\"', "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+
+
+def _is_control(ch: str) -> bool:
+    """A character TOML forbids unescaped in a basic string (C0 controls and DEL)."""
+    return ord(ch) < 0x20 or ord(ch) == 0x7F
+
+
 def toml_value(v: Any) -> str:
+    """One TOML value; strings escaped so that any text (newlines, NUL, quotes) reads back the same."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, int):
@@ -304,7 +322,7 @@ def toml_value(v: Any) -> str:
     if isinstance(v, float):
         return repr(v)
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return '"' + "".join(_TOML_ESCAPES.get(ch) or (f"\\u{ord(ch):04x}" if _is_control(ch) else ch) for ch in v) + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")

@@ -21,6 +21,8 @@ import os
 import signal
 import sys
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from types import FrameType
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -31,10 +33,14 @@ _state = {"raised": False}
 class Interrupted(KeyboardInterrupt):
     """Raised in the main thread by SIGINT or SIGTERM; ``note`` says what was kept and how to go on."""
 
-    def __init__(self, signum: int = signal.SIGINT) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = int(signum)
+    def __init__(self, signum: "int | str" = signal.SIGINT) -> None:
+        sig = signal.Signals[signum] if isinstance(signum, str) else signal.Signals(signum)  # (re-made from its args)
+        super().__init__(sig.name)
+        self.signum = int(sig)
         self.note = ""
+
+    def __reduce__(self) -> tuple:
+        return (Interrupted, (self.signum,))
 
     @property
     def exit_code(self) -> int:
@@ -66,10 +72,22 @@ def as_interrupted(exc: KeyboardInterrupt) -> Interrupted:
     return exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)
 
 
+@contextmanager
+def sigint_blocked() -> Iterator[None]:
+    """Around starting a child process: SIGINT blocked in this thread, so the child starts with it
+    blocked (the mask survives fork and exec) and a Ctrl-C cannot hit it before :func:`child_setup`."""
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
 def child_setup(parent_pid: int, death_signal: int = signal.SIGKILL, handle_term: bool = False) -> None:
     """In a child process: get ``death_signal`` when the parent dies, leave SIGINT to the parent, and
     (``handle_term``) turn SIGTERM into :class:`Interrupted` so the child's own clean-up runs."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked by sigint_blocked until now
     if handle_term:
         _state["raised"] = False
         signal.signal(signal.SIGTERM, _handler)
@@ -81,3 +99,16 @@ def child_setup(parent_pid: int, death_signal: int = signal.SIGKILL, handle_term
             pass  # no prctl: the parent still stops its children when it ends normally
     if os.getppid() != parent_pid:  # the parent died before the request took effect
         os._exit(128 + int(death_signal))
+
+
+def stop_helper_processes() -> None:
+    """Stop (and reap) multiprocessing's resource tracker, which starting a spawned child starts: once
+    our children are gone it would only end by itself a moment after we exit. Restarted on demand."""
+    from multiprocessing import resource_tracker
+
+    stop = getattr(getattr(resource_tracker, "_resource_tracker", None), "_stop", None)
+    if stop is not None:
+        try:
+            stop()
+        except (OSError, ChildProcessError):
+            pass

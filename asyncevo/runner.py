@@ -28,6 +28,7 @@ from asyncevo.record.inputs import INPUTS, check_inputs, record_inputs
 from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
 from asyncevo.interrupts import as_interrupted
+from asyncevo.limits import check_fits
 from asyncevo.record.store import CONFIG, MANIFEST, RecordsNotWritten, RunStore, consolidated_frames
 
 
@@ -122,6 +123,7 @@ def _close_store(store: RunStore, status: str, counts: dict[str, Any]) -> None:
 def _writable(out: Path) -> None:
     """A UserError unless ``out`` can be created (or is a directory) and written: tried with a file in
     its nearest existing ancestor, which is then removed (nothing is left behind)."""
+    check_out_path(out)
     out = out.absolute()
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: it exists and is not a directory; choose another --out")
@@ -136,6 +138,25 @@ def _writable(out: Path) -> None:
         os.unlink(probe)
     except OSError as exc:
         raise UserError(f"--out {out}: cannot write in {ancestor} ({exc.strerror}); choose another --out") from None
+
+
+def check_out_path(out: Path, flag: str = "--out") -> None:
+    """A UserError, before anything is written, for an output path no run directory should have: not
+    valid UTF-8 or holding control characters (the manifest and every message must carry it), a
+    filesystem root or mount point, or a place inside another run directory (its records would change)."""
+    text = str(out)
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        raise UserError(f"{flag} {text.encode('utf-8', 'backslashreplace').decode()}: the name is not valid UTF-8; choose a UTF-8 name") from None
+    if any(ord(ch) < 0x20 or ord(ch) == 0x7F for ch in text):
+        raise UserError(f"{flag} {text!r}: the name holds control characters; choose a plain name")
+    resolved = out.resolve()
+    if resolved == resolved.parent or os.path.ismount(resolved):
+        raise UserError(f"{flag} {out}: {resolved} is a filesystem root; give a directory inside it")
+    for ancestor in resolved.parents:
+        if (ancestor / MANIFEST).is_file():
+            raise UserError(f"{flag} {out} is inside the run directory {ancestor}; choose a directory outside it")
 
 
 def check_before_start(config: RunConfig, out: Path) -> None:
@@ -178,6 +199,8 @@ def run(
     The run directory has one writer: while this runs, another ``run`` or ``resume`` of it is refused."""
     out = Path(out)
     check_before_start(config, out)
+    spec = _spec(executor, workers)
+    check_fits(config, spec.workers or 0 if spec.kind == "process" else 0)
     with RunLock(out):
         return _run_locked(config, out, executor, workers, progress, flush_rows)
 

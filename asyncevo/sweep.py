@@ -26,6 +26,7 @@ The Python API is short on purpose::
 from __future__ import annotations
 
 import itertools
+import math
 import re
 import time
 from dataclasses import dataclass, field
@@ -36,6 +37,7 @@ import polars as pl
 
 from asyncevo.config import RunConfig, apply_sets, config_from_dict, read_toml
 from asyncevo.errors import UserError
+from asyncevo.limits import check_point_count
 from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
 from asyncevo.sweep_jobs import run_points
@@ -128,11 +130,17 @@ class Sweep:
         """Every run of the sweep, validated (a bad grid value is a UserError naming the point)."""
         keys = list(self.grid)
         variants = self.variants or {"": {}}
+        for name in self.variants:
+            if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,63}", name):
+                raise UserError(f"sweep: variant name {name!r} must be a plain name (letters, digits, . _ + -, "
+                                "at most 64, not starting with a dot): it names a run directory")
         for where, keys_of in (("grid", list(self.grid)), ("set", list(self.sets)),
                                *((f"variants.{name}", list(o)) for name, o in self.variants.items())):
             if "seed" in keys_of:
                 raise UserError(f"sweep: seed in [{where}] would label runs with seeds they do not use; "
                                 "give the replicate seeds as seeds = [...] or replicates = N instead")
+        count = math.prod(len(v) for v in self.grid.values()) * len(variants) * len(self.seeds)
+        check_point_count(count, lambda: config_from_dict(apply_sets(self.base, [_assignment(k, v) for k, v in self.sets.items()])))
         out = []
         for variant, overrides in variants.items():
             for combo in itertools.product(*(self.grid[k] for k in keys)):
@@ -164,6 +172,12 @@ class Sweep:
         if jobs < 1:
             raise UserError(f"--jobs {jobs}: need at least one job")
         points = self.points()
+        from asyncevo.limits import check_fits
+        from asyncevo.runner import check_out_path
+
+        check_out_path(out)
+        for p in points:
+            check_fits(p.config, jobs if jobs > 1 else 0, flag="--jobs")
         with RunLock(out):  # one writer per sweep directory: a second sweep into it is refused at once
             return self._run_locked(out, points, jobs, progress, executor, ray_address)
 

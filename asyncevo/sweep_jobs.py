@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from asyncevo.errors import UserError
+from asyncevo.interrupts import sigint_blocked, stop_helper_processes
 
 
 def _child(conn: Connection, parent_pid: int, config: Any, out: str) -> None:
@@ -57,7 +58,8 @@ def run_points(points: Sequence[Any], out: Path, jobs: int, on_done: Callable[[A
                 reader, writer = ctx.Pipe(duplex=False)
                 proc = ctx.Process(target=_child, args=(writer, os.getpid(), point.config, str(out / point.name)),
                                    name=f"asyncevo-sweep-{point.name}")
-                proc.start()
+                with sigint_blocked():
+                    proc.start()
                 writer.close()
                 running[proc.sentinel] = (proc, point, reader)
             if not running:
@@ -86,3 +88,4 @@ def _stop(children: Any) -> None:
     for proc, _, reader in children:
         proc.join()
         reader.close()
+    stop_helper_processes()

@@ -46,7 +46,7 @@ def test_unknown_name_lists_known_ones_and_mentions_paths() -> None:
 def test_user_toml_file(tmp_path: Path) -> None:
     path = tmp_path / "mine.toml"
     path.write_text(
-        'name = "mine"\nsize = 3.0\ntiles = 6\n[start]\nx = 0.0\ny = 0.0\nheading_deg = 90\n'
+        'name = "mine"\nsize = 4.0\ntiles = 8\n[start]\nx = 0.0\ny = 0.0\nheading_deg = 90\n'
         "[[obstacles]]\nx = [1.0, 1.5]\ny = [-1.5, 1.5]\nheight = 0.2\n"
     )
     arena = load_arena(path)
@@ -62,6 +62,15 @@ def test_user_toml_file(tmp_path: Path) -> None:
         ('name = "x"\n[start]\nx = 0.7\ny = 0.0\n[[obstacles]]\nx = [0.5, 1.0]\ny = [-0.5, 0.5]\nheight = 0.1\n', "start"),
         ('name = "x"\ncolour = "red"\n[start]\nx = 0\ny = 0\n', "unknown keys"),
         ('name = "x"\n', "needs the key 'start'"),
+        ('name = "x"\ntiles = 6\n[start]\nx = 0\ny = 0\n', "tiles = 6; the evaluators and records support tiles = 8"),
+        ('name = "x"\ntiles = 1.5\n[start]\nx = 0\ny = 0\n', "tiles = 1.5; the evaluators"),
+        ('name = "x"\ntiles = 100000\n[start]\nx = 0\ny = 0\n', "tiles = 100000; the evaluators"),
+        ('name = "x"\nsize = inf\n[start]\nx = 0\ny = 0\n', "size = inf must be finite"),
+        ('name = "x"\nsize = "big"\n[start]\nx = 0\ny = 0\n', "size = 'big' must be a number"),
+        ('name = "x"\n[start]\nx = nan\ny = 0\n', "start.x = nan must be finite"),
+        ('name = "x"\n[start]\nx = 0\ny = 0\n[[obstacles]]\nx = [0.5, 0.6, 0.7]\ny = [0, 0.5]\nheight = 0.1\n', "exactly two numbers"),
+        ('name = "x"\n[start]\nx = 0\ny = 0\n' + "[[obstacles]]\nx = [0.5, 0.6]\ny = [0.5, 0.6]\nheight = 0.1\n" * 65, "65 obstacles; an arena of 8 x 8 tiles holds at most 64"),
+        ('name = "x"\n' + "a = " + "[" * 3000 + "]" * 3000 + "\n", "nests tables or arrays too deeply"),
     ],
 )
 def test_bad_arena_files_fail_loudly(tmp_path: Path, body: str, fragment: str) -> None:

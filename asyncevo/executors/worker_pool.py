@@ -30,7 +30,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from asyncevo.evaluators.protocol import EvalRequest
-from asyncevo.interrupts import child_setup
+from asyncevo.interrupts import child_setup, sigint_blocked, stop_helper_processes
 from asyncevo.executors.common import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, Chunk, ChunkQueue, evaluate_group
 
 
@@ -64,7 +64,8 @@ class _Worker:
         self.index = index
         self.conn = parent
         self.process = ctx.Process(target=_worker_main, args=(child, make_evaluator, os.getpid()), daemon=True, name=f"asyncevo-worker-{index}")
-        self.process.start()
+        with sigint_blocked():  # a Ctrl-C is the parent's, even while the worker starts
+            self.process.start()
         child.close()
         self.chunks: list[Chunk] = []  # what it is evaluating now (several chunks when coalesced)
         self.started = 0.0
@@ -138,6 +139,7 @@ class WorkerPool:
             w.process.join(timeout=2)
             w.kill()
         self._queue.cancel_all()
+        stop_helper_processes()
 
     # -- the feeder thread ------------------------------------------------------------------------
     def _loop(self) -> None:

@@ -129,6 +129,8 @@ def read_manifest(run_dir: Path) -> dict[str, Any]:
         return json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
         raise UserError(f"{path} is not valid JSON ({exc.msg}); the run directory is damaged") from None
+    except (RecursionError, UnicodeDecodeError):
+        raise UserError(f"{path} is not a manifest asyncevo wrote; the run directory is damaged") from None
 
 
 # Segments are written every FLUSH_ROWS evaluations or FLUSH_SECONDS of real time, whichever comes

@@ -198,33 +198,79 @@ def _load_cached(key: str) -> Arena:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{source} is not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ValueError(f"{source} nests tables or arrays too deeply to be an arena") from None
     return arena_from_dict(data, source)
 
 
+DESCRIPTOR_BITS = 64  # the records keep the visited tiles as one 64-bit integer (record/schema.py)
+SUPPORTED_TILES = math.isqrt(DESCRIPTOR_BITS)  # tiles per side the evaluators and records support
+
+
+def _number(value: object, key: str, source: str) -> float:
+    """A finite number (not a bool, a string or a list); a ValueError naming ``key`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{source}: {key} = {value!r} must be a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{source}: {key} = {value!r} must be finite")
+    return value
+
+
+def _pair(value: object, key: str, source: str) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise ValueError(f"{source}: {key} = {value!r} must be exactly two numbers [min, max] (metres)")
+    return _number(value[0], key, source), _number(value[1], key, source)
+
+
+def _obstacles(data: dict, source: str, tiles: int) -> tuple[Obstacle, ...]:
+    """The obstacles, each exactly x = [min, max], y = [min, max], height; at most one per tile: the
+    task scores the floor tile by tile, so an arena is described at that resolution."""
+    raw = data.get("obstacles", [])
+    if not isinstance(raw, list) or not all(isinstance(o, dict) for o in raw):
+        raise ValueError(f"{source}: obstacles must be [[obstacles]] tables")
+    if len(raw) > tiles * tiles:
+        raise ValueError(f"{source}: {len(raw)} obstacles; an arena of {tiles} x {tiles} tiles holds at most {tiles * tiles}")
+    out = []
+    for i, o in enumerate(raw):
+        extra = set(o) - {"x", "y", "height"}
+        if extra:
+            raise ValueError(f"{source}: obstacle {i + 1} has unknown keys {sorted(extra)}; give x, y, height")
+        if not {"x", "y", "height"} <= set(o):
+            raise ValueError(f"{source}: obstacle {i + 1} needs x = [min, max], y = [min, max] and height")
+        out.append(Obstacle(x=_pair(o["x"], f"obstacle {i + 1} x", source), y=_pair(o["y"], f"obstacle {i + 1} y", source),
+                            height=_number(o["height"], f"obstacle {i + 1} height", source)))
+    return tuple(out)
+
+
 def arena_from_dict(data: dict, source: str = "arena") -> Arena:
-    """An :class:`Arena` from the parsed TOML table (see the module docstring for the keys)."""
+    """An :class:`Arena` from the parsed TOML table (see the module docstring for the keys); every
+    value is checked: finite numbers, ``tiles`` an integer the evaluators support, obstacles of
+    exactly two coordinates per axis, no more obstacles than tiles."""
     allowed = {"name", "description", "size", "tiles", "wall_height", "wall_thickness", "start", "obstacles"}
     unknown = set(data) - allowed
     if unknown:
         raise ValueError(f"{source}: unknown keys {sorted(unknown)}; allowed: {sorted(allowed)}")
     try:
         start = data["start"]
-        obstacles = tuple(
-            Obstacle(x=(float(o["x"][0]), float(o["x"][1])), y=(float(o["y"][0]), float(o["y"][1])), height=float(o["height"]))
-            for o in data.get("obstacles", [])
-        )
+        if not isinstance(start, dict):
+            raise ValueError(f"{source}: start must be a [start] table with x, y (metres)")
+        tiles = data.get("tiles", SUPPORTED_TILES)
+        if isinstance(tiles, bool) or not isinstance(tiles, int) or tiles != SUPPORTED_TILES:
+            raise ValueError(f"{source}: tiles = {tiles!r}; the evaluators and records support tiles = {SUPPORTED_TILES} "
+                             f"({SUPPORTED_TILES} x {SUPPORTED_TILES} tiles in a {DESCRIPTOR_BITS}-bit descriptor)")
         return Arena(
             name=str(data["name"]),
             description=str(data.get("description", "")),
-            size=float(data.get("size", 2.0)),
-            tiles=int(data.get("tiles", 8)),
-            wall_height=float(data.get("wall_height", 0.3)),
-            wall_thickness=float(data.get("wall_thickness", 0.05)),
-            obstacles=obstacles,
-            start_xy=(float(start["x"]), float(start["y"])),
-            start_heading=math.radians(float(start.get("heading_deg", 0.0))),
+            size=_number(data.get("size", 2.0), "size", source),
+            tiles=tiles,
+            wall_height=_number(data.get("wall_height", 0.3), "wall_height", source),
+            wall_thickness=_number(data.get("wall_thickness", 0.05), "wall_thickness", source),
+            obstacles=_obstacles(data, source, tiles),
+            start_xy=(_number(start["x"], "start.x", source), _number(start["y"], "start.y", source)),
+            start_heading=math.radians(_number(start.get("heading_deg", 0.0), "start.heading_deg", source)),
         )
     except KeyError as exc:
         raise ValueError(f"{source}: the arena needs the key {exc.args[0]!r} (name, start.x, start.y; obstacles need x, y, height)") from None
-    except (IndexError, TypeError, ValueError) as exc:
+    except (IndexError, TypeError) as exc:
         raise ValueError(f"{source}: malformed arena table ({type(exc).__name__}: {exc})") from None
