@@ -424,3 +424,64 @@ def arena_file_edited_after_the_run(ws: Path, cli: Callable) -> tuple[str, str]:
     if proc.returncode == 1 or proc.returncode == 0:
         return "wrong result" if proc.returncode == 1 else "silent success", "verify judged the run on the edited arena"
     return _judge(proc.returncode, proc.stderr.decode(), 2, "was changed after"), proc.stderr.decode().strip()[-200:]
+
+
+def _tmpfs(path: Path, options: str) -> bool:
+    path.mkdir(exist_ok=True)
+    return subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(path)], capture_output=True).returncode == 0
+
+
+def _remount(path: Path, options: str) -> None:
+    subprocess.run(["mount", "-o", f"remount,{options}", str(path)], check=True, capture_output=True)
+
+
+@_scenario
+def full_disk_mid_run(ws: Path, cli: Callable) -> tuple[str, str]:
+    """A 600 KiB tmpfs fills up mid-run; the run stops with one line, leaves no .tmp, and resumes (once
+    space is freed) to the tables of an uninterrupted run. Needs root (mount); else ``skipped``."""
+    (ws / "big.toml").write_text(trivial_toml(60))
+    mnt = ws / "small"
+    if not _tmpfs(mnt, "size=600k"):
+        return "skipped", "cannot mount a tmpfs (not root?)"
+    try:
+        out = mnt / "run"
+        proc = cli(["run", str(ws / "big.toml"), "--out", str(out), "--quiet", "--no-report", "--flush-rows", "20"])
+        err = proc.stderr.decode()
+        result = _judge(proc.returncode, err, 2, "no space left on")
+        if result != "handled":
+            return result, err.strip()[-200:]
+        if list(mnt.rglob("*.tmp")):
+            return "left behind", "a .tmp file keeps the disk full"
+        _remount(mnt, "size=50m")
+        ref = ws / "big-ref"
+        if not ref.exists():
+            assert cli(["run", str(ws / "big.toml"), "--out", str(ref), "--quiet", "--no-report"]).returncode == 0
+        resumed = cli(["resume", str(out), "--quiet"])
+        ok = resumed.returncode == 0 and _same_tables(out, ref)
+        return ("handled", "") if ok else ("wrong result", resumed.stderr.decode().strip()[-200:])
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], capture_output=True)
+
+
+@_scenario
+def read_only_directory_mid_run(ws: Path, cli: Callable) -> tuple[str, str]:
+    """The run's file system turns read-only while the run is held at a known evaluation; the run
+    stops with one line, and resumes to identical tables once it is writable again. Needs root."""
+    mnt = ws / "ro"
+    if not _tmpfs(mnt, "size=50m"):
+        return "skipped", "cannot mount a tmpfs (not root?)"
+    try:
+        out = mnt / "run"
+        proc, faults = _held(ws, cli, [*_argv(RUN, ws), "--out", str(out), "--flush-rows", "5"], "ro")
+        _remount(mnt, "ro")
+        (faults / "release").touch()
+        _, err = proc.communicate(timeout=TIMEOUT_S)
+        result = _judge(proc.returncode, err.decode(), 2, "read-only file system")
+        if result != "handled":
+            return result, err.decode().strip()[-200:]
+        _remount(mnt, "rw")
+        resumed = cli(["resume", str(out), "--quiet"])
+        ok = resumed.returncode == 0 and _same_tables(out, ws / "existing")
+        return ("handled", "") if ok else ("wrong result", resumed.stderr.decode().strip()[-200:])
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], capture_output=True)

@@ -25,4 +25,6 @@ PARAMS = [pytest.param(c, id=c.name, marks=[pytest.mark.slow] if c.scenario else
 @pytest.mark.parametrize("case", PARAMS)
 def test_hostile_case_is_handled(case, ws):
     result, detail = verdict(case, ws)
+    if result == "skipped":
+        pytest.skip(detail)
     assert result == "handled", detail

@@ -13,6 +13,7 @@ import errno
 import hashlib
 import json
 import os
+import re
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -57,9 +58,10 @@ def writing(run_dir: Path, tmp: Path | None = None) -> Iterator[None]:
     try:
         yield
     except (OSError, pl.exceptions.PolarsError) as exc:
-        code = exc.errno if isinstance(exc, OSError) else next(
-            (n for n, text in ((errno.ENOSPC, "No space left"), (errno.EDQUOT, "quota"), (errno.EROFS, "Read-only"),
-                               (errno.EACCES, "Permission denied")) if text in str(exc)), None)
+        code = exc.errno if isinstance(exc, OSError) else None
+        if code is None:  # polars' errors carry the errno in their text only: "... (os error 28): PATH"
+            found = re.search(r"os error (\d+)", str(exc))
+            code = int(found.group(1)) if found else None
         if tmp is not None:
             try:
                 tmp.unlink(missing_ok=True)
