@@ -1,0 +1,44 @@
+"""SIGINT and SIGTERM become one exception that carries the signal and its exit code."""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from asyncevo.interrupts import Interrupted, as_interrupted, install, sigint_blocked
+
+
+def test_exit_codes_names_and_a_copy_that_survives_pickling():
+    stop = Interrupted(signal.SIGTERM)
+    assert (stop.exit_code, stop.name) == (143, "SIGTERM") and isinstance(stop, KeyboardInterrupt)
+    again = pickle.loads(pickle.dumps(stop))
+    assert isinstance(again, Interrupted) and again.exit_code == 143
+    assert Interrupted("SIGINT").exit_code == 130
+    assert as_interrupted(KeyboardInterrupt()).exit_code == 130
+
+
+def test_a_signal_raises_once_in_the_main_thread():
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        install()
+        with pytest.raises(Interrupted) as info:
+            os.kill(os.getpid(), signal.SIGTERM)
+            signal.sigtimedwait([], 0)  # a bytecode boundary: the handler runs here at the latest
+        assert info.value.exit_code == 143
+        os.kill(os.getpid(), signal.SIGTERM)  # a second signal during the clean-up: ignored
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def test_a_child_started_with_sigint_blocked_cannot_be_interrupted_before_it_is_ready():
+    code = "import signal, sys; sys.exit(0 if signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, []) else 1)"
+    with sigint_blocked():
+        proc = subprocess.run([sys.executable, "-c", code])
+    assert proc.returncode == 0
+    assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
