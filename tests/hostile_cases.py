@@ -26,7 +26,7 @@ from typing import Callable
 
 from engine_helpers import trivial_toml
 
-TIMEOUT_S = 120.0  # a case still going after this is a hang (the runs here take seconds)
+TIMEOUT_S = 90.0  # a case still going after this is a hang (the runs here take seconds)
 HOLD_AT = 30  # the evaluation a held run waits at (the fault injector's wait fault)
 TABLES = ("evaluations", "robots", "pool", "trajectories", "unfinished")
 RUN = ["run", "{ws}/good.toml", "--quiet", "--no-report", "--executor", "inline"]
@@ -106,9 +106,16 @@ def runner(pythonpath: str | None) -> Callable:
         if pythonpath:
             full["PYTHONPATH"] = pythonpath
         cmd = [sys.executable, "-m", "asyncevo", *argv]
+        proc = subprocess.Popen(cmd, env=full, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, **kw)
         if popen:
-            return subprocess.Popen(cmd, env=full, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, **kw)
-        return subprocess.run(cmd, env=full, capture_output=True, timeout=TIMEOUT_S, **kw)
+            return proc
+        try:
+            out, err = proc.communicate(timeout=TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)  # the whole group: an older commit's orphaned workers too
+            proc.communicate()
+            raise
+        return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
     cli.env = dict(os.environ, **({"PYTHONPATH": pythonpath} if pythonpath else {}))  # type: ignore[attr-defined]
     return cli
 
@@ -118,8 +125,9 @@ def _tree(root: Path) -> dict[str, str]:
 
 
 def _listing(ws: Path) -> set[Path]:
-    """Every path under the workspace, and the dot files at the filesystem root (where ``--out /`` put its lock)."""
-    return set(ws.rglob("*")) | {p for p in Path("/").iterdir() if p.name.startswith(".")}
+    """Every path under the workspace, and at the filesystem root (where ``--out /`` put its lock and an
+escaping sweep variant its run)."""
+    return set(ws.rglob("*")) | set(Path("/").iterdir())
 
 
 def _judge(proc_code: int, err: str, code: int, message: str) -> str:
@@ -160,6 +168,8 @@ def verdict(case: Case, ws: Path, pythonpath: str | None = None) -> tuple[str, s
 
 def _cleanup(ws: Path, before: set[Path]) -> None:
     for path in sorted(_listing(ws) - before, key=lambda p: len(str(p)), reverse=True):
+        if path.parent == Path("/") and not (path.name.startswith(".") or "__s" in path.name):
+            continue  # at the root, only what a case makes (a lock, a sweep point escaping --out)
         if path.is_dir() and not path.is_symlink():
             shutil.rmtree(path, ignore_errors=True)
         else:
