@@ -12,6 +12,7 @@ wording)``: the older commit cannot know the newer messages.
 
 from __future__ import annotations
 
+import os
 import sys
 import tempfile
 from collections import Counter
@@ -34,6 +35,8 @@ def _judge_code(case, detail: str) -> bool:
 
 
 def main(targets: list[str]) -> int:
+    only = os.environ.get("HOSTILE_ONLY")  # "scenarios" or "argv": run that half of the table
+    cases = [c for c in CASES if not only or (c.scenario is not None) == (only == "scenarios")]
     results: dict[str, dict[str, tuple[str, str]]] = {}
     for target in targets:
         name, _, path = target.partition("=")
@@ -41,7 +44,7 @@ def main(targets: list[str]) -> int:
         with tempfile.TemporaryDirectory(prefix=f"hostile-{name}-") as tmp:
             ws = workspace(Path(tmp), pythonpath=path)
             results[name] = {}
-            for case in CASES:
+            for case in cases:
                 try:
                     result, detail = verdict(case, ws, pythonpath=path)
                 except Exception as exc:  # a scenario whose setup the checkout cannot even do

@@ -106,6 +106,7 @@ def runner(pythonpath: str | None) -> Callable:
         if pythonpath:
             full["PYTHONPATH"] = pythonpath
         cmd = [sys.executable, "-m", "asyncevo", *argv]
+        kw.setdefault("cwd", "/tmp")  # not a checkout: ``-m`` puts the cwd before PYTHONPATH
         proc = subprocess.Popen(cmd, env=full, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, **kw)
         if popen:
             return proc
@@ -349,7 +350,7 @@ def sweep_into_a_closed_pipe(ws: Path, cli: Callable) -> tuple[str, str]:
     out = ws / "sweep-pipe"
     shutil.rmtree(out, ignore_errors=True)
     shell = subprocess.run(f"{sys.executable} -m asyncevo sweep {ws / 'sweep_ok.toml'} --out {out} | head -1", shell=True,
-                           capture_output=True, env=cli.env, timeout=TIMEOUT_S, cwd=ws)
+                           capture_output=True, env=cli.env, timeout=TIMEOUT_S, cwd="/tmp")
     err = shell.stderr.decode()
     return ("traceback" if "Traceback" in err else "handled" if not err.strip() else "wrong message"), err.strip()[-200:]
 
