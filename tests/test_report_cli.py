@@ -139,10 +139,10 @@ def test_missing_or_damaged_parquet(data, tmp_path, capsys):
     one_line_error(capsys, ["report", str(run)], "has no pool.parquet")
     run2 = copy_run(data.run_async, tmp_path / "r2")
     (run2 / "robots.parquet").write_bytes(b"not a parquet file")
-    one_line_error(capsys, ["report", str(run2)], "is not a readable parquet file")
+    one_line_error(capsys, ["report", str(run2)], "is not the table this run wrote")  # its sha256 tells first
     run3 = copy_run(data.run_async, tmp_path / "r3")
     pl.read_parquet(run3 / "pool.parquet").drop("time").write_parquet(run3 / "pool.parquet")
-    one_line_error(capsys, ["report", str(run3)], "has no column time")
+    one_line_error(capsys, ["report", str(run3)], "pool.parquet is not the table this run wrote")
 
 
 def test_bad_sweeps(data, tmp_path, capsys):

@@ -71,16 +71,18 @@ class RunDir:
         out = []
         for table, want in expected.items():
             path = self.path / f"{table}.parquet"
-            if frames is None and want.get("sha256") and path.is_file() and file_sha256(path) != want["sha256"]:
-                out.append(f"{table}.parquet is not the table this run wrote (its sha256 differs from the manifest's)")
-                continue  # not read: damaged bytes can crash the parquet reader
-            try:
+            changed = frames is None and bool(want.get("sha256")) and path.is_file() and file_sha256(path) != want["sha256"]
+            try:  # the row count is in the file's footer: damaged data pages are not read
                 rows = frames[table].height if frames is not None else (
                     pl.scan_parquet(path).select(pl.len()).collect().item())
-            except (pl.exceptions.PolarsError, OSError, KeyError):
+            except (KeyboardInterrupt, SystemExit):
+                raise
+            except BaseException:  # noqa: BLE001 -- damaged bytes can make the reader panic (not an Exception)
                 rows = None
             if rows != want["rows"]:
                 out.append(f"{table}.parquet holds {'no readable table' if rows is None else f'{rows} rows'}, the manifest counts {want['rows']}")
+            elif changed:
+                out.append(f"{table}.parquet is not the table this run wrote (its sha256 differs from the manifest's)")
         return out
 
     def _expected_tables(self) -> dict[str, dict[str, Any]]:
