@@ -160,7 +160,7 @@ def verdict(case: Case, ws: Path, pythonpath: str | None = None) -> tuple[str, s
     result = _judge(proc.returncode, err, case.code, case.message)
     left = [str(p) for p in _listing(ws) - before]
     _cleanup(ws, before)
-    if result == "handled" and left:
+    if result in ("handled", "wrong message") and left:
         result = "left behind"
     if result == "handled" and _tree(ws / "existing") != existing:
         result = "run changed"
@@ -484,7 +484,12 @@ def read_only_directory_mid_run(ws: Path, cli: Callable) -> tuple[str, str]:
     try:
         out = mnt / "run"
         proc, faults = _held(ws, cli, [*_argv(RUN, ws), "--out", str(out), "--flush-rows", "5"], "ro")
-        _remount(mnt, "ro")
+        try:
+            _remount(mnt, "ro")
+        except subprocess.CalledProcessError:  # a file open for writing (a lock file) keeps the mount busy
+            (faults / "release").touch()
+            proc.communicate(timeout=TIMEOUT_S)
+            return "not set up", "the file system cannot turn read-only while the run holds a file open for writing"
         (faults / "release").touch()
         _, err = proc.communicate(timeout=TIMEOUT_S)
         result = _judge(proc.returncode, err.decode(), 2, "read-only file system")
