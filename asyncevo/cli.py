@@ -11,6 +11,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
+import errno  # noqa: E402
 import importlib  # noqa: E402
 import sys  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
@@ -54,14 +55,39 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
+    from asyncevo.interrupts import as_interrupted, install
+
+    install()
     try:
         return int(args._module.run(args) or 0)
     except UserError as exc:
         print(f"asyncevo {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"asyncevo {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        stop = as_interrupted(exc)
+        print(f"asyncevo {args.command}: interrupted by {stop.name}{'; ' + stop.note if stop.note else ''}", file=sys.stderr)
+        return stop.exit_code
+    except BrokenPipeError:
+        _quiet_stdout()  # the reader (e.g. ``| head``) has gone: end quietly, as a Unix filter does
+        return 128 + 13  # as if ended by SIGPIPE
+    except OSError as exc:
+        if exc.errno not in _DISK_ERRNOS:
+            raise
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"asyncevo {args.command}: error: {exc.strerror}{where}; what was written before is kept; "
+              "free space or choose a writable place and run the command again", file=sys.stderr)
+        return 2
+
+
+_DISK_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EFBIG}
+
+
+def _quiet_stdout() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

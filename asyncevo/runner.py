@@ -24,9 +24,12 @@ from asyncevo.errors import UserError
 from asyncevo.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, EvaluationFailed, ExecutorOptions, make_executor
 from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
 from asyncevo.record.checkpoint import load_checkpoint
+from asyncevo.record.inputs import INPUTS, check_inputs, record_inputs
 from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
-from asyncevo.record.store import CONFIG, MANIFEST, RunStore, consolidated_frames
+from asyncevo.interrupts import as_interrupted
+from asyncevo.limits import check_fits
+from asyncevo.record.store import CONFIG, MANIFEST, RecordsNotWritten, RunStore, consolidated_frames
 
 
 def make_evaluator(name: str) -> Any:
@@ -74,7 +77,9 @@ def evaluator_factory(config: RunConfig):
 
 def _finish(store: RunStore, engine_run: Callable[[list], Any], progress: Any) -> dict[str, Any]:
     """Run ``engine_run(failures)`` and finalize the store whatever happens: the status, the counts and
-    every failed evaluation attempt the executor logged (into ``failures``) reach the manifest."""
+    every failed evaluation attempt the executor logged (into ``failures``) reach the manifest. A signal
+    (SIGINT, SIGTERM), a closed stdout or a disk that refuses writes marks the run ``interrupted``
+    (resumable) and keeps what was written."""
     status, counts = "failed", {}
     failures: list = []
     try:
@@ -84,18 +89,41 @@ def _finish(store: RunStore, engine_run: Callable[[list], Any], progress: Any) -
         raise UserError(
             f"{exc}; the run stopped and its records are kept: fix the cause and run asyncevo resume {store.dir}"
         ) from None
+    except (KeyboardInterrupt, BrokenPipeError, RecordsNotWritten) as exc:
+        status = "interrupted"
+        if isinstance(exc, KeyboardInterrupt):
+            stop = as_interrupted(exc)
+            stop.note = f"the records so far are kept; finish the run with: asyncevo resume {store.dir}"
+            raise stop from None
+        raise
     finally:
         if failures:
             store.manifest["failures"] = store.manifest.get("failures", []) + failures
-        store.finalize(status, counts)
+        _close_store(store, status, counts)
         if progress is not None and hasattr(progress, "close"):
             progress.close()
     return counts
 
 
+def _close_store(store: RunStore, status: str, counts: dict[str, Any]) -> None:
+    """Finalize the store; when the disk refuses (full, read-only), at least try to mark the manifest
+    ``interrupted`` — the segments already written are the checkpoint a resume starts from."""
+    try:
+        store.finalize(status, counts)
+    except RecordsNotWritten:
+        store.manifest["status"] = "interrupted"
+        try:
+            store.write_manifest()
+        except RecordsNotWritten:
+            pass  # the manifest on disk still says running: resume treats that the same
+        if status == "complete":
+            raise  # otherwise the error that stopped the run is the one reported
+
+
 def _writable(out: Path) -> None:
     """A UserError unless ``out`` can be created (or is a directory) and written: tried with a file in
     its nearest existing ancestor, which is then removed (nothing is left behind)."""
+    check_out_path(out)
     out = out.absolute()
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: it exists and is not a directory; choose another --out")
@@ -110,6 +138,25 @@ def _writable(out: Path) -> None:
         os.unlink(probe)
     except OSError as exc:
         raise UserError(f"--out {out}: cannot write in {ancestor} ({exc.strerror}); choose another --out") from None
+
+
+def check_out_path(out: Path, flag: str = "--out") -> None:
+    """A UserError, before anything is written, for an output path no run directory should have: not
+    valid UTF-8 or holding control characters (the manifest and every message must carry it), a
+    filesystem root or mount point, or a place inside another run directory (its records would change)."""
+    text = str(out)
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        raise UserError(f"{flag} {text.encode('utf-8', 'backslashreplace').decode()}: the name is not valid UTF-8; choose a UTF-8 name") from None
+    if any(ord(ch) < 0x20 or ord(ch) == 0x7F for ch in text):
+        raise UserError(f"{flag} {text!r}: the name holds control characters; choose a plain name")
+    resolved = out.resolve()
+    if resolved == resolved.parent or os.path.ismount(resolved):
+        raise UserError(f"{flag} {out}: {resolved} is a filesystem root; give a directory inside it")
+    for ancestor in resolved.parents:
+        if (ancestor / MANIFEST).is_file():
+            raise UserError(f"{flag} {out} is inside the run directory {ancestor}; choose a directory outside it")
 
 
 def check_before_start(config: RunConfig, out: Path) -> None:
@@ -152,6 +199,8 @@ def run(
     The run directory has one writer: while this runs, another ``run`` or ``resume`` of it is refused."""
     out = Path(out)
     check_before_start(config, out)
+    spec = _spec(executor, workers)
+    check_fits(config, spec.workers or 0 if spec.kind == "process" else 0)
     with RunLock(out):
         return _run_locked(config, out, executor, workers, progress, flush_rows)
 
@@ -170,7 +219,7 @@ def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", wo
         text,
         seed=config.seed,
         deterministic=is_deterministic(config.cost.model),
-        extra={"executor": spec.kind, "workers": spec.workers or 0},
+        extra={"executor": spec.kind, "workers": spec.workers or 0, INPUTS: record_inputs(config)},
     )
 
     def go(failures: list) -> Any:
@@ -190,17 +239,23 @@ def load_run_config(run_dir: Path) -> RunConfig:
 
 
 def _check_complete(recorded: RunDir) -> dict[str, Any]:
-    """A complete run is left as it is, unless its tables disagree with its manifest: then they are
-    written again from the segments (the checkpoint), or, if those disagree too, a UserError."""
+    """A complete run is left as it is, unless its tables disagree with its manifest (rows, sha256):
+    then they are written again from the segments (the checkpoint, each checked against its own
+    sha256), or, if those disagree too, a UserError. Its config is checked against its hash first."""
+    recorded.config_text  # a changed or truncated config.toml is a UserError here, before anything is written
     counts = dict(recorded.manifest.get("counts", {}), already_complete=True)
     problems = recorded.count_mismatches()
     if not problems:
         return counts
-    frames = consolidated_frames(recorded.path)
+    try:
+        frames = consolidated_frames(recorded.path)
+    except UserError as exc:
+        raise UserError(f"{recorded.path} is marked complete but {problems[0]}, and its segments cannot restore it "
+                        f"({exc}; nothing was changed)") from None
     if recorded.count_mismatches(frames):
         raise UserError(f"{recorded.path} is marked complete but {problems[0]}, and its segments cannot restore it "
                         "(nothing was changed); the run directory is damaged")
-    RunStore(recorded.path).consolidate(frames)
+    RunStore(recorded.path).repair(frames)
     counts["repaired"] = problems
     return counts
 
@@ -227,6 +282,7 @@ def _resume_locked(run_dir: Path, executor: "str | ExecutorSpec", workers: int |
     if recorded.complete:
         return _check_complete(recorded)
     config = recorded.config
+    check_inputs(recorded.manifest, run_dir)
     checkpoint = load_checkpoint(run_dir)
     store = RunStore(run_dir, flush_rows=flush_rows)
     store.reopen(set(checkpoint.evaluations))

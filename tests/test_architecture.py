@@ -124,7 +124,7 @@ def test_every_allowed_long_function_still_needs_its_exception():
 # above (top-level package or module of asyncevo -> layer). docs/architecture.md "Layers" says the same.
 LAYERS: dict[str, int] = {
     # 0 ground floor: the contract (request/result types, protocols), settings, registries, seeds, errors
-    "errors": 0, "settings": 0, "registry": 0, "seeding": 0, "protocols": 0, "trace": 0,
+    "errors": 0, "interrupts": 0, "settings": 0, "registry": 0, "seeding": 0, "protocols": 0, "trace": 0,
     # 1 the robot and its task: body-plans, controllers, arenas and scoring
     "body": 1, "control": 1, "task": 1,
     # 2 learning and evolution
@@ -132,12 +132,12 @@ LAYERS: dict[str, int] = {
     # 3 plug-ins that compute: evaluators and cost models
     "evaluators": 3, "costs": 3,
     # 4 the config and the records
-    "config": 4, "profiles": 4, "record": 4,
+    "config": 4, "profiles": 4, "limits": 4, "record": 4,
     # 5 running: the virtual cluster (engine) and real compute (executors)
     "engine": 5, "executors": 5,
     # 6 the application: runs, sweeps, replay/verify, reports, benchmarks
     "runner": 6, "sweep": 6, "replay": 6, "verify": 6, "report": 6, "progress": 6, "benchmarks": 6,
-    "config_reference": 6, "design": 6,
+    "config_reference": 6, "design": 6, "sweep_jobs": 6,
     # 7 the interfaces: the package's own namespace, the command line
     "asyncevo": 7, "commands": 7, "cli": 7, "__main__": 7,
 }
