@@ -37,14 +37,16 @@ def test_injected_faults_are_retried_and_change_nothing(tmp_path):
     clean = run_engine(InlineExecutor(TrivialEvaluator))
     faults = {3: "raise", 25: "kill", 60: "hang", 61: "raise"}
     factory = functools.partial(FaultyEvaluator, TrivialEvaluator, tmp_path, faults)
-    ex = ProcessExecutor(factory, workers=2, timeout_s=3.0, retries=2)
+    # a real-time limit generous enough that no healthy chunk reaches it on a busy machine; retries to
+    # spare, since a chunk that did would be retried (and change nothing) rather than fail the run
+    ex = ProcessExecutor(factory, workers=2, timeout_s=10.0, retries=4)
     faulty = run_engine(ex)
     assert faulty.counts == clean.counts
-    reasons = [f["reason"] for f in ex.failures]
-    assert any("injected fault" in r for r in reasons)
-    assert any("died" in r for r in reasons)
-    assert any("real-time limit" in r for r in reasons)
-    assert len(ex.failures) == 4
+    expected = {3: "injected fault", 25: "died", 60: "real-time limit", 61: "injected fault"}
+    for eid, reason in expected.items():
+        assert any(eid in f["eval_ids"] and reason in f["reason"] for f in ex.failures), (eid, ex.failures)
+    # every failure is a chunk holding an injected fault: nothing else failed
+    assert all(set(f["eval_ids"]) & set(faults) for f in ex.failures), ex.failures
 
 
 def test_cli_run_with_faults_gives_identical_records_and_notes_failures(tmp_path):
@@ -52,7 +54,7 @@ def test_cli_run_with_faults_gives_identical_records_and_notes_failures(tmp_path
             "--set", "stop.robots=10", "--set", "learning.budget=20", "--quiet", "--workers", "2"]
     subprocess.run([*args, "--out", str(tmp_path / "clean")], check=True, capture_output=True)
     env = dict(os.environ, ASYNCEVO_INJECT_FAULTS="5:raise,30:kill,70:hang", ASYNCEVO_FAULT_DIR=str(tmp_path))
-    subprocess.run([*args, "--out", str(tmp_path / "faulty"), "--eval-timeout", "3"], check=True, capture_output=True, env=env)
+    subprocess.run([*args, "--out", str(tmp_path / "faulty"), "--eval-timeout", "10"], check=True, capture_output=True, env=env)
     for table in ("evaluations", "robots", "pool", "trajectories"):
         assert pl.read_parquet(tmp_path / "clean" / f"{table}.parquet").equals(pl.read_parquet(tmp_path / "faulty" / f"{table}.parquet"))
     manifest = json.loads((tmp_path / "faulty" / "manifest.json").read_text())
