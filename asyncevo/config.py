@@ -25,6 +25,7 @@ import math
 import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from asyncevo.costs import CostConfig
@@ -249,18 +250,37 @@ def parse_set(assignment: str) -> tuple[list[str], Any]:
     return path, value
 
 
-def apply_sets(data: dict[str, Any], assignments: list[str]) -> dict[str, Any]:
-    """A copy of ``data`` with each ``key=value`` assignment applied."""
-    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
-    for assignment in assignments:
+def overrides_dict(sets: "Mapping[str, Any] | Sequence[str] | None") -> dict[str, Any]:
+    """The one override type: a dict of dotted keys to values (``{"learning.budget": 50}``). A list of
+    ``key=value`` strings (what ``--set`` gives; values are TOML, bare words strings) is turned into one."""
+    if sets is None:
+        return {}
+    if isinstance(sets, Mapping):
+        return {str(k): v for k, v in sets.items()}
+    if isinstance(sets, str):
+        sets = [sets]
+    out: dict[str, Any] = {}
+    for assignment in sets:
         path, value = parse_set(assignment)
+        out[".".join(path)] = value
+    return out
+
+
+def apply_sets(data: dict[str, Any], sets: "Mapping[str, Any] | Sequence[str] | None") -> dict[str, Any]:
+    """A copy of ``data`` with each override applied: a dict of dotted keys to values, or a list of
+    ``key=value`` strings (see :func:`overrides_dict`)."""
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+    for key, value in overrides_dict(sets).items():
+        path = [p for p in key.strip().split(".") if p]
+        if not path:
+            raise UserError(f"--set {key!r}: empty key")
         node = out
         for part in path[:-1]:
             child = node.get(part)
             if child is None:
                 child = node[part] = {}
             elif not isinstance(child, dict):
-                raise UserError(f"--set {assignment!r}: {part} is not a table")
+                raise UserError(f"--set {key}={value!r}: {part} is not a table")
             node = child
         node[path[-1]] = value
     return out
@@ -288,9 +308,9 @@ def parse_toml(text: str, path: Path) -> dict[str, Any]:
         raise UserError(f"config file {path} is not valid TOML: {exc}") from None
 
 
-def load_config(path: Path, sets: list[str] | None = None, seed: int | None = None) -> RunConfig:
-    """Read, override (``--set``, ``--seed``) and validate a run config."""
-    data = apply_sets(read_toml(path), sets or [])
+def load_config(path: str | Path, sets: "Mapping[str, Any] | Sequence[str] | None" = None, seed: int | None = None) -> RunConfig:
+    """Read, override (``sets``: ``{"cluster.cores": 32}`` or ``--set`` strings; ``seed``) and validate a run config."""
+    data = apply_sets(read_toml(Path(path)), sets)
     if seed is not None:
         data["seed"] = seed
     return config_from_dict(data)

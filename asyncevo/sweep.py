@@ -36,7 +36,7 @@ from typing import Any
 
 import polars as pl
 
-from asyncevo.config import RunConfig, apply_sets, config_from_dict, read_toml
+from asyncevo.config import RunConfig, apply_sets, config_from_dict, overrides_dict, read_toml
 from asyncevo.errors import UserError
 from asyncevo.record.rundir import RunDir
 
@@ -72,7 +72,7 @@ class Sweep:
     grid: dict[str, list[Any]] = field(default_factory=dict)
     variants: dict[str, dict[str, Any]] = field(default_factory=dict)
     seeds: list[int] = field(default_factory=lambda: [1])
-    sets: dict[str, Any] = field(default_factory=dict)
+    sets: dict[str, Any] = field(default_factory=dict)  # dotted keys (a list of "key=value" strings also works)
     levels: list[float] = field(default_factory=lambda: [0.1, 0.2, 0.3])
 
     @classmethod
@@ -128,7 +128,7 @@ class Sweep:
         """Every run of the sweep, validated (a bad grid value is a UserError naming the point)."""
         keys = list(self.grid)
         variants = self.variants or {"": {}}
-        for where, keys_of in (("grid", list(self.grid)), ("set", list(self.sets)),
+        for where, keys_of in (("grid", list(self.grid)), ("set", list(overrides_dict(self.sets))),
                                *((f"variants.{name}", list(o)) for name, o in self.variants.items())):
             if "seed" in keys_of:
                 raise UserError(f"sweep: seed in [{where}] would label runs with seeds they do not use; "
@@ -137,7 +137,7 @@ class Sweep:
         for variant, overrides in variants.items():
             for combo in itertools.product(*(self.grid[k] for k in keys)):
                 values = dict(zip(keys, combo))
-                assignments = [_assignment(k, v) for k, v in {**self.sets, **overrides, **values}.items()]
+                assignments = [_assignment(k, v) for k, v in {**overrides_dict(self.sets), **overrides, **values}.items()]
                 for seed in self.seeds:
                     data = apply_sets(self.base, assignments)
                     data["seed"] = seed

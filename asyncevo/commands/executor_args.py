@@ -7,10 +7,12 @@ import math
 
 from asyncevo.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, EXECUTORS
 from asyncevo.errors import UserError
+from asyncevo.executor_choice import DEFAULT_EXECUTOR, resolve_executor
 
 
-def add_executor_arguments(p: argparse.ArgumentParser, default: str = "process") -> None:
-    p.add_argument("--executor", choices=tuple(EXECUTORS), default=default, help=f"where evaluations run (default {default})")
+def add_executor_arguments(p: argparse.ArgumentParser, default: str = DEFAULT_EXECUTOR) -> None:
+    p.add_argument("--executor", choices=(DEFAULT_EXECUTOR, *EXECUTORS), default=default,
+                   help=f"where evaluations run (default {default}: process for pybullet, inline for the kinematic model)")
     p.add_argument("--workers", type=int, default=None, metavar="K", help="worker processes or Ray actors (default: one per core)")
     p.add_argument("--retries", type=int, default=DEFAULT_RETRIES, metavar="R", help=f"retries of an evaluation whose worker raised, died or hung (default {DEFAULT_RETRIES})")
     p.add_argument("--eval-timeout", type=str, default=str(DEFAULT_TIMEOUT_S), metavar="S|none",
@@ -18,8 +20,8 @@ def add_executor_arguments(p: argparse.ArgumentParser, default: str = "process")
     p.add_argument("--ray-address", default=None, metavar="auto|HOST:PORT", help="join this Ray cluster (default: start a local Ray)")
 
 
-def executor_spec(args: argparse.Namespace):
-    """The ExecutorSpec the options describe (validated)."""
+def executor_spec(args: argparse.Namespace, evaluator: str = "pybullet"):
+    """The ExecutorSpec the options describe (validated; ``auto`` resolved for ``evaluator``)."""
     from asyncevo.runner import ExecutorSpec
 
     if args.workers is not None and args.workers < 1:
@@ -33,7 +35,7 @@ def executor_spec(args: argparse.Namespace):
         from asyncevo.executors.ray_actors import import_ray
 
         import_ray()
-    return ExecutorSpec(args.executor, args.workers, args.retries, timeout, args.ray_address)
+    return ExecutorSpec(resolve_executor(args.executor, evaluator), args.workers, args.retries, timeout, args.ray_address)
 
 
 MAX_TIMEOUT_S = 7 * 86_400.0  # a week: past that a limit is no limit, and the pool's clock arithmetic stays finite

@@ -18,7 +18,10 @@ def run(args: argparse.Namespace) -> int:
     from asyncevo.progress import ProgressLine
     from asyncevo.runner import resume
 
-    counts = resume(args.run_dir, executor=executor_spec(args), progress=None if args.quiet else ProgressLine("resume: "))
+    from asyncevo.record.rundir import RunDir
+
+    spec = executor_spec(args, RunDir(args.run_dir).config.task.evaluator)
+    counts = resume(args.run_dir, executor=spec, progress=None if args.quiet else ProgressLine("resume: "))
     if counts.get("already_complete"):
         for problem in counts.get("repaired", []):
             print(f"{args.run_dir}: {problem}; rewritten from its segments")

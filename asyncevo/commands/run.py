@@ -28,8 +28,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.seed is not None and args.seed < 0:
         raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
-    spec = executor_spec(args)
     config = load_config(args.config, sets=args.sets, seed=args.seed)
+    spec = executor_spec(args, config.task.evaluator)
     out = args.out or Path("runs") / f"{args.config.stem}-s{config.seed}"
     progress = None if args.quiet else ProgressLine()
     if args.flush_rows < 1:

@@ -137,6 +137,16 @@ class RunDir:
             if not (self.path / f"{name}.parquet").is_file():
                 raise UserError(f"{self.path} has no {name}.parquet; is the run complete? (asyncevo resume {self.path})")
 
+    def load_snapshot(self) -> int:
+        """Read every table from the segments recorded so far (a run being written), as one consistent
+        snapshot (:mod:`asyncevo.record.snapshot`, no lock taken); returns the robots that had entered
+        the parents' pool in it."""
+        from asyncevo.record.snapshot import robots_entered, snapshot_frames
+
+        frames = snapshot_frames(self.path)
+        self._tables.update(frames)
+        return robots_entered(frames)
+
     def drop_tables(self, *names: str) -> None:
         """Forget tables read so far (to keep memory low over many runs)."""
         for name in names or tuple(self._tables):

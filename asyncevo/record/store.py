@@ -187,7 +187,11 @@ class RunStore:
 def consolidated_frames(run_dir: Path) -> dict[str, pl.DataFrame]:
     """The consolidated tables as the segments make them: evaluations with their scores, robots with
     their removal times (``record/schema.py``'s ``CONSOLIDATED``)."""
-    frames = {t: read_segments(run_dir, t) for t in TABLES}
+    return join_consolidated({t: read_segments(run_dir, t) for t in TABLES})
+
+
+def join_consolidated(frames: dict[str, pl.DataFrame]) -> dict[str, pl.DataFrame]:
+    """The consolidated tables made of the per-table frames read from the segments."""
     return {
         "evaluations": frames["evaluations"].join(frames["scores"], on="eval_id", how="left"),
         "robots": frames["robots"].join(frames["removals"], on="robot_id", how="left"),

@@ -7,7 +7,7 @@ from pathlib import Path
 from asyncevo.errors import UserError
 from asyncevo.report.compare_report import compare_sections
 from asyncevo.report.html import write_page
-from asyncevo.report.inputs import classify, load_run, variant_order
+from asyncevo.report.inputs import Run, classify, load_run, variant_order
 from asyncevo.report.run_report import run_sections, run_title
 
 
@@ -25,14 +25,17 @@ def check_out(out: Path) -> Path:
 
 def write_run_report(run_dir: Path, out: Path | None = None) -> Path:
     """Write the report of one complete run directory (default ``RUN/report.html``); returns its path."""
-    run = load_run(run_dir)
-    out = check_out(Path(out) if out is not None else Path(run_dir) / "report.html")
+    run = load_run(run_dir, live=True)
+    out = check_out(Path(out) if out is not None else default_out("run", [Path(run_dir)], run))
     title, lines = run_title(run)
     return write_page(out, title, lines, run_sections(run))
 
 
-def default_out(kind: str, paths: list[Path]) -> Path:
-    """RUN/report.html for a run, SWEEP/report.html for a sweep, ./report.html for several runs."""
+def default_out(kind: str, paths: list[Path], run: Run | None = None) -> Path:
+    """RUN/report.html for a run, SWEEP/report.html for a sweep, ./report.html for several runs; a run
+    still being written: RUN-report-in-progress.html next to it (its directory stays the writer's)."""
+    if run is not None and run.in_progress_at is not None:
+        return paths[0].parent / f"{paths[0].name}-report-in-progress.html"
     return paths[0] / "report.html" if kind in ("run", "sweep") else Path("report.html")
 
 
@@ -40,7 +43,7 @@ def write_report(paths: list[Path], out: Path | None = None) -> tuple[Path, str]
     """Write the report fitting ``paths`` (one run, several runs, one sweep); returns (path, kind)."""
     paths = [Path(p) for p in paths]
     kind, runs, sweep = classify(paths)
-    target = check_out(Path(out) if out is not None else default_out(kind, paths))
+    target = check_out(Path(out) if out is not None else default_out(kind, paths, runs[0] if kind == "run" else None))
     if kind == "run":
         title, lines = run_title(runs[0])
         return write_page(target, title, lines, run_sections(runs[0])), kind

@@ -17,6 +17,7 @@ from typing import Any
 import polars as pl
 
 from asyncevo.errors import UserError
+from asyncevo.record.lock import writer_of
 from asyncevo.record.rundir import RunDir
 
 TABLES = ("evaluations", "unfinished", "robots", "pool", "trajectories")  # what a report reads
@@ -36,6 +37,7 @@ class Run(RunDir):
     def __init__(self, path: str | Path, label: str = "") -> None:
         super().__init__(path)
         self.label = label
+        self.in_progress_at: int | None = None  # robots in the pool of a snapshot of a run being written
 
     @property
     def n_sync(self) -> int:
@@ -76,12 +78,17 @@ def is_sweep_dir(path: Path) -> bool:
     return (path / SUMMARY).is_file()
 
 
-def load_run(path: str | Path) -> Run:
-    """Read and check one run directory (complete, its config hash-checked, every table present)."""
+def load_run(path: str | Path, live: bool = False) -> Run:
+    """Read and check one run directory (complete, its config hash-checked, every table present).
+    ``live``: a run being written is read as a consistent snapshot of its segments instead (no lock
+    taken; ``run.in_progress_at`` says how far it had got)."""
     run = Run(path)
-    run.require_complete()
+    if live and not run.complete and writer_of(run.path) is not None:
+        run.in_progress_at = run.load_snapshot()
+    else:
+        run.require_complete()
+        run.require_tables(TABLES)
     run.config  # noqa: B018  (a config that no longer validates is reported now)
-    run.require_tables(TABLES)
     return run
 
 
@@ -193,7 +200,7 @@ def classify(paths: list[str | Path]) -> tuple[str, list[Run], SweepInput | None
             raise UserError(f"give one sweep directory on its own ({sweeps[0]} is a sweep, with {len(paths) - 1} other path(s))")
         sweep = load_sweep(sweeps[0])
         return "sweep", sweep.runs, sweep
-    runs = [load_run(p) for p in paths]
+    runs = [load_run(p, live=True) for p in paths]
     resolved = [r.path.resolve() for r in runs]
     if len(set(resolved)) != len(resolved):
         raise UserError("the same run directory is given twice")

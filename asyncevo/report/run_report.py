@@ -163,6 +163,8 @@ def run_sections(run: Run) -> list[Section]:
 def run_title(run: Run) -> tuple[str, list[str]]:
     cfg = run.config
     title = f"asyncevo run report: {cfg.name or run.name} (seed {cfg.seed})"
+    if run.in_progress_at is not None:
+        title += f", in progress at robot {run.in_progress_at}"
     lines = [f"{Path(run.path).resolve()}",
              f"P = {cfg.evolution.pool_size}, N = {run.n_sync}, removal {cfg.evolution.removal}, objective {cfg.evolution.objective}; "
              f"M = {run.cores} virtual cores; evaluator {cfg.task.evaluator}"]

@@ -1,0 +1,127 @@
+"""The Python API in three functions: :func:`run` a study, :func:`load` its results, :func:`sweep` a grid.
+
+```python
+import asyncevo
+run = asyncevo.run("scenarios/quickstart.toml", "runs/q", **{"task.evaluator": "kinematic", "stop.robots": 30})
+run.pool_stats()          # polars: the pool's curves, one row per update (virtual seconds)
+```
+
+Overrides are always dotted config keys with values, the same as ``--set key=value`` on the command
+line: ``**{"learning.budget": 50}``, or as keywords with ``__`` for the dot (``learning__budget=50``).
+The default executor is :data:`~asyncevo.executor_choice.DEFAULT_EXECUTOR` (``auto``) here and on the
+command line alike; it never changes results, only real time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from asyncevo.config import RunConfig, apply_sets, config_from_dict, load_config, parse_toml, read_toml, to_toml
+from asyncevo.errors import UserError
+from asyncevo.executor_choice import DEFAULT_EXECUTOR, resolve_executor
+from asyncevo.results import Run, Study, open_results
+
+
+def dotted(overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """Keyword overrides as dotted keys: ``learning__budget`` -> ``learning.budget`` (dotted keys kept)."""
+    return {key.replace("__", "."): value for key, value in overrides.items()}
+
+
+def config_of(config: "RunConfig | Mapping[str, Any] | str | Path", overrides: Mapping[str, Any] | None = None,
+              seed: int | None = None) -> RunConfig:
+    """A validated :class:`~asyncevo.config.RunConfig` from a config, a dict as a TOML file holds it, or
+    a scenario path, with dotted ``overrides`` and ``seed`` applied."""
+    sets = dict(overrides or {})
+    if isinstance(config, RunConfig):
+        if not sets and seed is None:
+            return config
+        data = parse_toml(to_toml(config.to_dict()), Path("<config>"))  # as its config.toml reads (None left out)
+    elif isinstance(config, Mapping):
+        data = dict(config)
+    elif isinstance(config, (str, Path)):
+        return load_config(Path(config), sets=sets, seed=seed)
+    else:
+        raise UserError(f"asyncevo.run: expected a scenario path, a config dict or a RunConfig, not {type(config).__name__}")
+    data = apply_sets(data, sets)
+    if seed is not None:
+        data["seed"] = seed
+    return config_from_dict(data)
+
+
+def run(
+    config: "RunConfig | Mapping[str, Any] | str | Path",
+    out: str | Path,
+    *,
+    seed: int | None = None,
+    executor: str = DEFAULT_EXECUTOR,
+    workers: int | None = None,
+    progress: bool = False,
+    **overrides: Any,
+) -> Run:
+    """Run one study into the run directory ``out`` and return it as a :class:`~asyncevo.results.Run`.
+
+    ``config``: a scenario TOML path, a config dict, or a RunConfig; ``overrides``: dotted keys
+    (``**{"stop.robots": 50}`` or ``stop__robots=50``); ``seed`` replaces the config's seed;
+    ``executor``: auto | inline | process | ray (see :mod:`asyncevo.executor_choice`); ``workers``:
+    worker processes or Ray actors (default one per CPU); ``progress``: print the progress line to
+    stderr. An ``out`` holding this very run is resumed, or returned as it is if complete.
+
+    With ``executor="process"`` (``auto`` on PyBullet) in a script, keep the script's code under
+    ``if __name__ == "__main__":`` (worker processes import the script)."""
+    from asyncevo.runner import ExecutorSpec, run as run_study
+
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise UserError(f"seed {seed!r}: a seed must be a non-negative integer")
+    cfg = config_of(config, dotted(overrides), seed)
+    spec = ExecutorSpec(resolve_executor(executor, cfg.task.evaluator), workers)
+    display = None
+    if progress:
+        from asyncevo.progress import ProgressLine
+
+        display = ProgressLine()
+    run_study(cfg, out, executor=spec, progress=display)
+    return Run(out)
+
+
+def load(path: str | Path) -> "Run | Study":
+    """The results in ``path``: a :class:`~asyncevo.results.Run` for a run directory (one being written
+    is read as a consistent snapshot), a :class:`~asyncevo.results.Study` for a sweep directory."""
+    return open_results(path)
+
+
+def sweep(
+    path_or_spec: "str | Path | Any",
+    out: str | Path,
+    *,
+    jobs: int = 1,
+    grid: "Mapping[str, Sequence[Any]] | None" = None,
+    seeds: "Sequence[int] | str | None" = None,
+    replicates: int | None = None,
+    executor: str = "local",
+    progress: bool = True,
+    **overrides: Any,
+) -> Study:
+    """Run a sweep into the directory ``out`` (``jobs`` runs at a time) and return it as a
+    :class:`~asyncevo.results.Study`.
+
+    ``path_or_spec``: a sweep TOML (with ``base = ...``), a scenario TOML (the base; give ``grid``
+    and ``seeds``), or a :class:`~asyncevo.sweep.Sweep`. ``grid``: dotted keys to lists of values,
+    replacing or adding axes; ``seeds`` (a list or ``"1-5"``) or ``replicates`` (seeds 1..K) replace the
+    seeds; ``overrides``: dotted keys fixed for every run, as in :func:`run`. Finished runs are skipped."""
+    from asyncevo.sweep import Sweep
+    from asyncevo.sweep_overrides import override_sweep
+
+    spec = path_or_spec if isinstance(path_or_spec, Sweep) else sweep_from_path(Path(path_or_spec))
+    spec = override_sweep(spec, sets=dotted(overrides), grid=grid, seeds=seeds, replicates=replicates)
+    spec.run(out, jobs=jobs, progress=progress, executor=executor)
+    return Study(out)
+
+
+def sweep_from_path(path: Path) -> Any:
+    """A :class:`~asyncevo.sweep.Sweep` from a sweep TOML (it has ``base``) or a scenario TOML (one point, seed 1)."""
+    from asyncevo.sweep import Sweep
+
+    data = read_toml(path)
+    return Sweep.from_toml(path) if "base" in data else Sweep(base=data)

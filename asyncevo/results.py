@@ -1,0 +1,168 @@
+"""Results as Python objects: a :class:`Run` (one run directory) and a :class:`Study` (a sweep directory).
+
+Both read through :class:`~asyncevo.record.rundir.RunDir`, the one reader of a run directory, so a
+damaged directory gives the same one-line error as on the command line. Every table is a polars
+frame; times are virtual seconds, fitness is the fraction of the arena's tiles visited (0..1).
+
+A run still being written is read as a consistent snapshot of the segments recorded so far
+(:mod:`asyncevo.record.snapshot`), never taking the writer's lock; :attr:`Run.in_progress_at` then
+says how many robots had entered the parents' pool.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import polars as pl
+
+from asyncevo.errors import UserError
+from asyncevo.record.lock import writer_of
+from asyncevo.report.inputs import SUMMARY, Run as ReportRun
+
+
+class Run(ReportRun):
+    """One run directory: ``config`` (a :class:`~asyncevo.config.RunConfig`), ``manifest`` (a dict),
+    and its tables as polars frames (``evaluations``, ``robots``, ``pool``, ``trajectories``,
+    ``unfinished``), read when first asked for. Times are virtual seconds.
+
+    A run that is not complete but being written is read from a snapshot of its segments
+    (:attr:`in_progress_at` is then the number of robots in the snapshot's parents' pool); an
+    interrupted run that no one writes is refused with the ``asyncevo resume`` command that finishes it.
+    """
+
+    def __init__(self, path: str | Path, label: str = "") -> None:
+        super().__init__(path, label)
+        if not self.complete:
+            if writer_of(self.path) is None:
+                self.require_complete()  # the UserError naming `asyncevo resume`
+            self.in_progress_at = self.load_snapshot()
+
+    def __repr__(self) -> str:
+        state = "complete" if self.in_progress_at is None else f"in progress at robot {self.in_progress_at}"
+        return f"asyncevo.Run({str(self.path)!r}, {state})"
+
+    @property
+    def evaluations(self) -> pl.DataFrame:
+        """One row per evaluation: ids, the virtual core, ``t_ready``/``t_start``/``t_end`` (virtual s),
+        ``sim_time`` (simulated s), ``fitness``, the learner's ``novelty``/``objective``."""
+        return self.table("evaluations")
+
+    @property
+    def robots(self) -> pl.DataFrame:
+        """One row per robot born: parents, ``born_at``/``learn_start``/``learn_end``/``removed_at``
+        (virtual s), ``pool_index`` (-1: never entered), ``fitness``, body counts, genome, best weights."""
+        return self.table("robots")
+
+    @property
+    def pool(self) -> pl.DataFrame:
+        """The parents' pool after each update: ``update``, ``time`` (virtual s), ``entered``, ``robot_id``, ``position``."""
+        return self.table("pool")
+
+    @property
+    def trajectories(self) -> pl.DataFrame:
+        """The best evaluation's path of each robot: ``robot_id``, ``point``, ``x``, ``y`` (metres)."""
+        return self.table("trajectories")
+
+    @property
+    def unfinished(self) -> pl.DataFrame:
+        """Evaluations still on a virtual core when the run stopped (same columns as ``evaluations``)."""
+        return self.table("unfinished")
+
+    def pool_stats(self) -> pl.DataFrame:
+        """The curves: one row per pool update with ``time`` (virtual s), ``robots_entered``,
+        ``mean_fitness``, ``min_fitness``, ``max_fitness``, ``morph_variance``, learning times (virtual s)."""
+        from asyncevo.report.metrics import pool_stats
+
+        return pool_stats(self.pool, self.robots)
+
+    def summary(self) -> dict[str, Any]:
+        """The run's headline numbers as a dict (final and best fitness, robots, evaluations, virtual makespan (s), ...)."""
+        from asyncevo.report.metrics import entered, makespan
+
+        stats = self.pool_stats()
+        robots = entered(self.robots)
+        return {
+            "final_fitness": float(stats["mean_fitness"][-1]) if stats.height else None,
+            "best_fitness": float(robots["fitness"].max()) if robots.height else None,
+            "robots": robots.height,
+            "evaluations": self.evaluations.height,
+            "virtual_makespan_s": makespan(self.evaluations),
+            "real_time_s": float(self.manifest.get("wall_clock_s", 0.0)),
+        }
+
+    def report(self, path: str | Path | None = None) -> Path:
+        """Write the interactive HTML report (default ``RUN/report.html``; of a run in progress,
+        ``RUN-report-in-progress.html`` next to it, so the run directory stays the writer's); returns its path."""
+        from asyncevo.report.build import write_run_report
+
+        return write_run_report(self.path, None if path is None else Path(path))
+
+    def figures(self, out_dir: str | Path) -> list[Path]:
+        """Write each figure of the run report into ``out_dir`` (one HTML file per figure, sharing one
+        plotly.js); returns the paths."""
+        from asyncevo.report.figure_files import run_figure_files  # the one call site of the figure export
+
+        return run_figure_files(self, Path(out_dir))
+
+
+class Study:
+    """A sweep directory: ``summary`` (one row per run, from ``summary.parquet``), :meth:`runs`,
+    :meth:`answer_table`, :meth:`report` and :meth:`figures`."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        if not (self.path / SUMMARY).is_file():
+            raise UserError(f"{self.path} is not a sweep directory (no {SUMMARY}); run the sweep first")
+
+    def __repr__(self) -> str:
+        return f"asyncevo.Study({str(self.path)!r}, {self.summary.height} runs)"
+
+    @cached_property
+    def summary(self) -> pl.DataFrame:
+        """One row per run: ``run``, ``variant``, ``seed``, the grid's keys, final/best fitness,
+        robots, evaluations, ``virtual_makespan_s``, ``mean_core_utilisation``, ``t_to_<level>`` (virtual s)."""
+        from asyncevo.report.inputs import read_parquet
+
+        return read_parquet(self.path / SUMMARY, f"{self.path} has no {SUMMARY}")
+
+    def runs(self) -> dict[str, Run]:
+        """Every run of the sweep by its directory name, in the summary's order."""
+        return {name: Run(self.path / name) for name in self.summary["run"].to_list()}
+
+    def run(self, name: str) -> Run:
+        """The run called ``name`` (a value of the summary's ``run`` column)."""
+        if name not in self.summary["run"].to_list():
+            raise UserError(f"sweep {self.path} has no run {name!r}; its runs are listed in study.summary['run']")
+        return Run(self.path / name)
+
+    def answer_table(self) -> pl.DataFrame:
+        """Per variant: runs, median and quartiles of each end-point metric, median virtual time to
+        each fitness level (inf: half the runs or more never reached it)."""
+        from asyncevo.report.compare_report import collect, variant_table
+        from asyncevo.report.inputs import load_sweep, variant_order
+
+        sweep = load_sweep(self.path)
+        data = collect(sweep.runs, sweep)
+        return variant_table(data.per_run, variant_order(sweep.runs, sweep), data.levels)
+
+    def report(self, path: str | Path | None = None) -> Path:
+        """Write the sweep's interactive HTML report (default ``SWEEP/report.html``); returns its path."""
+        from asyncevo.report.build import write_report
+
+        return write_report([self.path], None if path is None else Path(path))[0]
+
+    def figures(self, out_dir: str | Path) -> list[Path]:
+        """Write each figure of the sweep report into ``out_dir`` (one HTML file per figure); returns the paths."""
+        from asyncevo.report.figure_files import study_figure_files  # the one call site of the figure export
+
+        return study_figure_files(self.path, Path(out_dir))
+
+
+def open_results(path: str | Path) -> "Run | Study":
+    """A :class:`Study` for a sweep directory, else a :class:`Run`."""
+    path = Path(path)
+    if (path / SUMMARY).is_file() and not (path / "manifest.json").is_file():
+        return Study(path)
+    return Run(path)
