@@ -1,31 +1,54 @@
-"""``asyncevo sweep SWEEP.toml --out DIR [--jobs J]``: run a grid of scenarios over replicate seeds."""
+"""``asyncevo sweep SWEEP.toml --out DIR [--jobs J] [--set k=v] [--grid k=a,b] [--seeds 1-5] [--dry-run]``."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
+from asyncevo.errors import UserError
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("sweep", type=Path, metavar="SWEEP.toml", help="sweep definition (base scenario, grid, seeds)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="sweep directory (one run directory per point)")
+    p.add_argument("sweep", type=Path, metavar="SWEEP.toml", help="sweep definition (base scenario, grid, seeds); its relative base is resolved against it")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR", help="sweep directory (one run directory per point); needed to run")
     p.add_argument("--jobs", type=int, default=1, metavar="J", help="runs in parallel, each in its own process (default 1)")
     p.add_argument("--executor", choices=("local", "ray"), default="local", help="local: J processes here; ray: every run a Ray task")
     p.add_argument("--ray-address", default=None, metavar="auto|HOST:PORT", help="with --executor ray: join this cluster (default: a local Ray)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="fix a config key for every run, e.g. --set stop.robots=50 (repeatable; added to the file's [set])")
+    p.add_argument("--grid", action="append", default=[], metavar="KEY=A,B,C",
+                   help="a grid axis, e.g. --grid evolution.n_sync=1,5,25 (repeatable; replaces the file's axis of that key)")
+    p.add_argument("--seeds", default=None, metavar="1-5|1,3,7", help="replicate seeds, replacing the file's")
+    p.add_argument("--replicates", type=int, default=None, metavar="K", help="replicate seeds 1..K, replacing the file's")
     p.add_argument("--list", action="store_true", help="list the points and exit")
+    p.add_argument("--dry-run", action="store_true", help="print the grid, the number of runs and the estimated CPU and real time for --jobs J; run nothing")
+
+
+def load(args: argparse.Namespace):
+    """The sweep the file and the options describe."""
+    from asyncevo.sweep import Sweep
+    from asyncevo.sweep_overrides import override_sweep
+
+    return override_sweep(Sweep.from_toml(args.sweep), sets=args.sets, grid=args.grid, seeds=args.seeds, replicates=args.replicates)
 
 
 def run(args: argparse.Namespace) -> int:
-    from asyncevo.sweep import Sweep
-
-    sweep = Sweep.from_toml(args.sweep)
+    if args.jobs < 1:
+        raise UserError(f"--jobs {args.jobs}: need at least one job")
+    sweep = load(args)
+    points = sweep.points()  # every point validated before anything runs
     if args.list:
-        for point in sweep.points():
+        for point in points:
             print(point.name)
         return 0
-    if args.ray_address and args.executor != "ray":
-        from asyncevo.errors import UserError
+    if args.dry_run:
+        from asyncevo.sweep_plan import dry_run_text
 
+        print(dry_run_text(args.sweep, sweep, args.jobs, args.out))
+        return 0
+    if args.out is None:
+        raise UserError("--out DIR is needed to run a sweep (or give --dry-run or --list)")
+    if args.ray_address and args.executor != "ray":
         raise UserError("--ray-address needs --executor ray")
     sweep.run(args.out, jobs=args.jobs, executor=args.executor, ray_address=args.ray_address)
     return 0
