@@ -78,9 +78,9 @@ def run(
     spec = ExecutorSpec(resolve_executor(executor, cfg.task.evaluator), workers)
     display = None
     if progress:
-        from asyncevo.progress import ProgressLine
+        from asyncevo.progress import run_progress
 
-        display = ProgressLine()
+        display = run_progress(cfg, spec.parallelism())
     run_study(cfg, out, executor=spec, progress=display)
     return Run(out)
 

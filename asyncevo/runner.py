@@ -58,6 +58,10 @@ class ExecutorSpec:
     timeout_s: float | None = DEFAULT_TIMEOUT_S
     ray_address: str | None = None
 
+    def parallelism(self) -> int:
+        """Evaluations computed at once in real time: 1 inline, else the workers (default one per CPU)."""
+        return 1 if self.kind == "inline" else (self.workers or os.cpu_count() or 1)
+
     def make(self, config: RunConfig) -> Any:
         options = ExecutorOptions(self.workers, self.retries, self.timeout_s, self.ray_address)
         return make_executor(self.kind, evaluator_factory(config), options)

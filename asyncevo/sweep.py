@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import itertools
 import re
-import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from multiprocessing import get_context
@@ -167,10 +166,12 @@ class Sweep:
         out.mkdir(parents=True, exist_ok=True)
         todo = [p for p in points if not _complete(out / p.name)]
         skipped = len(points) - len(todo)
-        t0 = time.monotonic()
+        from asyncevo.estimate import estimate_sweep
+        from asyncevo.sweep_progress import SweepProgress
+
+        tracker = SweepProgress(len(todo), jobs, estimate_sweep([p.config for p in todo], jobs).real_s, show=progress)
         if progress:
             print(f"sweep: {len(points)} runs, {skipped} already complete, {len(todo)} to run with {jobs} job(s)", flush=True)
-        done = 0
         if executor == "ray":
             from asyncevo.executors.ray_actors import init_ray
 
@@ -180,27 +181,21 @@ class Sweep:
             while refs:
                 ready, _ = ray.wait(list(refs), num_returns=1)
                 for ref in ready:
-                    ray.get(ref)
-                    done += 1
-                    if progress:
-                        _report(done, len(todo), t0, refs[ref].name)
-                    del refs[ref]
+                    _settle(tracker, refs.pop(ref).name, lambda: ray.get(ref))
         elif executor != "local":
             raise UserError(f"unknown sweep executor {executor!r}; choose local or ray")
         elif jobs == 1:
             for p in todo:
-                _run_point(p.config, str(out / p.name))
-                done += 1
-                if progress:
-                    _report(done, len(todo), t0, p.name)
+                _settle(tracker, p.name, lambda: _run_point(p.config, str(out / p.name)))
         else:
             with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
                 futures = {pool.submit(_run_point, p.config, str(out / p.name)): p for p in todo}
                 for future in as_completed(futures):
-                    future.result()
-                    done += 1
-                    if progress:
-                        _report(done, len(todo), t0, futures[future].name)
+                    _settle(tracker, futures[future].name, future.result)
+        if tracker.failures:
+            name, why = tracker.failures[0]
+            raise UserError(f"sweep {out}: {len(tracker.failures)} of {len(todo)} runs failed ({name}: {why}); "
+                            "the others are complete: fix the cause and run the sweep again to finish them")
         summary = summarise(out, points, self.levels)
         summary.write_parquet(out / SUMMARY)
         if progress:
@@ -208,10 +203,16 @@ class Sweep:
         return summary
 
 
-def _report(done: int, total: int, t0: float, name: str) -> None:
-    spent = time.monotonic() - t0
-    eta = spent / done * (total - done)
-    print(f"  [{done}/{total}] {name} done  (wall {spent:.0f} s, ETA {eta:.0f} s)", flush=True)
+def _settle(tracker: Any, name: str, result: Any) -> None:
+    """Wait for one run's ``result()`` and count it done, or failed (its error kept, the sweep going on)."""
+    try:
+        result()
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except Exception as exc:  # noqa: BLE001  (a run's failure is reported, the other runs go on)
+        tracker.failed(name, exc)
+    else:
+        tracker.finished(name)
 
 
 def _complete(run_dir: Path) -> bool:

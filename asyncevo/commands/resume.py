@@ -15,13 +15,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from asyncevo.progress import ProgressLine
+    from asyncevo.progress import run_progress
     from asyncevo.runner import resume
 
     from asyncevo.record.rundir import RunDir
 
-    spec = executor_spec(args, RunDir(args.run_dir).config.task.evaluator)
-    counts = resume(args.run_dir, executor=spec, progress=None if args.quiet else ProgressLine("resume: "))
+    config = RunDir(args.run_dir).config
+    spec = executor_spec(args, config.task.evaluator)
+    counts = resume(args.run_dir, executor=spec, progress=None if args.quiet else run_progress(config, spec.parallelism(), "resume: "))
     if counts.get("already_complete"):
         for problem in counts.get("repaired", []):
             print(f"{args.run_dir}: {problem}; rewritten from its segments")

@@ -23,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from asyncevo.progress import ProgressLine, hms
+    from asyncevo.progress import run_progress, vtime
     from asyncevo.runner import run as run_study
 
     if args.seed is not None and args.seed < 0:
@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     config = load_config(args.config, sets=args.sets, seed=args.seed)
     spec = executor_spec(args, config.task.evaluator)
     out = args.out or Path("runs") / f"{args.config.stem}-s{config.seed}"
-    progress = None if args.quiet else ProgressLine()
+    progress = None if args.quiet else run_progress(config, spec.parallelism())
     if args.flush_rows < 1:
         raise UserError(f"--flush-rows {args.flush_rows}: must be at least 1")
     counts = run_study(config, out, executor=spec, progress=progress, flush_rows=args.flush_rows)
@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(
         f"run complete: {out}  ({counts['robots_finished']} robots, {counts['evaluations']} evaluations, "
-        f"virtual makespan {hms(counts['virtual_makespan_s'])} on {config.cluster.cores} cores, "
+        f"virtual makespan {vtime(counts['virtual_makespan_s'])} on {config.cluster.cores} cores, "
         f"mean core utilisation {counts['mean_core_utilisation']:.1%})"
     )
     if not args.no_report:

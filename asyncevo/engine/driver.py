@@ -61,6 +61,8 @@ class Progress:
     virtual_time: float = 0.0
     wall_s: float = 0.0
     busy_core_s: float = 0.0
+    pool_mean_fitness: float | None = None  # the parents' pool now (None: empty)
+    pool_best_fitness: float | None = None
 
 
 @dataclass
@@ -224,7 +226,10 @@ class Engine:
 
     # -- progress ---------------------------------------------------------------------------------
     def progress(self) -> Progress:
+        fitness = [r.fitness for r in self.policy.parents]
         return Progress(
+            pool_mean_fitness=sum(fitness) / len(fitness) if fitness else None,
+            pool_best_fitness=max(fitness) if fitness else None,
             robots_done=self.policy.entered,
             robots_target=self.config.stop.robots,
             evaluations=self.cluster.completed,
