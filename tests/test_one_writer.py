@@ -64,8 +64,8 @@ def test_a_second_writer_is_refused_while_the_first_finishes_unharmed(setup):
             second = cli(*attempt)
             assert second.returncode == 2
             assert second.stderr.strip().splitlines() == [f"asyncevo {attempt[0]}: error: {out} is being written by process {first.pid}; wait or stop it"]
-        report = cli("report", str(out))
-        assert report.returncode == 2 and f"is still being written by process {first.pid}" in report.stderr
+        report = cli("report", str(out))  # a live report of a snapshot (tests/test_live_report.py), no lock taken
+        assert report.returncode == 0 and "in-progress" in report.stdout, report.stderr
         assert first.poll() is None  # refused while the first was going
     finally:
         (faults / "release").touch()
