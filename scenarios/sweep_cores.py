@@ -5,19 +5,27 @@
 
 import argparse
 
-from asyncevo.sweep import Sweep
+import polars as pl
 
-parser = argparse.ArgumentParser()
-parser.add_argument("out")
-parser.add_argument("--n-sync", type=int, default=25)
-parser.add_argument("--jobs", type=int, default=2)
-args = parser.parse_args()
+import asyncevo
 
-sweep = Sweep.from_base(
-    "scenarios/paper/sgo.toml",
-    sets={"task.evaluator": "kinematic", "evolution.n_sync": args.n_sync, "stop.robots": 150},
-    grid={"cluster.cores": [8, 16, 32, 64, 128, 256]},
-    seeds=[1, 2, 3],
-)
-summary = sweep.run(args.out, jobs=args.jobs)
-print(summary.group_by("cluster.cores").mean().sort("cluster.cores").select("cluster.cores", "final_fitness", "virtual_makespan_s", "mean_core_utilisation"))
+
+def main() -> None:
+    # the sweep's jobs are spawned processes, which import this script: its work stays under main()
+    parser = argparse.ArgumentParser()
+    parser.add_argument("out")
+    parser.add_argument("--n-sync", type=int, default=25)
+    parser.add_argument("--jobs", type=int, default=2)
+    args = parser.parse_args()
+
+    study = asyncevo.sweep(
+        "scenarios/paper/sgo.toml", args.out, jobs=args.jobs, grid={"cluster.cores": [8, 16, 32, 64, 128, 256]}, seeds=[1, 2, 3],
+        **{"task.evaluator": "kinematic", "evolution.n_sync": args.n_sync, "stop.robots": 150},
+    )
+    summary = study.summary
+    columns = ("final_fitness", "virtual_makespan_s", "mean_core_utilisation")  # means over the seeds
+    print(summary.group_by("cluster.cores").agg(pl.col(*columns).mean()).sort("cluster.cores"))
+
+
+if __name__ == "__main__":
+    main()

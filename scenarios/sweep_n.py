@@ -5,19 +5,27 @@
 
 import argparse
 
-from asyncevo.sweep import Sweep
+import polars as pl
 
-parser = argparse.ArgumentParser()
-parser.add_argument("out")
-parser.add_argument("--cores", type=int, default=64)
-parser.add_argument("--jobs", type=int, default=2)
-args = parser.parse_args()
+import asyncevo
 
-sweep = Sweep.from_base(
-    "scenarios/paper/ago.toml",
-    sets={"task.evaluator": "kinematic", "cluster.cores": args.cores, "stop.robots": 150},
-    grid={"evolution.n_sync": [1, 2, 5, 12, 25]},
-    seeds=[1, 2, 3],
-)
-summary = sweep.run(args.out, jobs=args.jobs)
-print(summary.group_by("evolution.n_sync").mean().sort("evolution.n_sync").select("evolution.n_sync", "final_fitness", "virtual_makespan_s", "mean_core_utilisation"))
+
+def main() -> None:
+    # the sweep's jobs are spawned processes, which import this script: its work stays under main()
+    parser = argparse.ArgumentParser()
+    parser.add_argument("out")
+    parser.add_argument("--cores", type=int, default=64)
+    parser.add_argument("--jobs", type=int, default=2)
+    args = parser.parse_args()
+
+    study = asyncevo.sweep(
+        "scenarios/paper/ago.toml", args.out, jobs=args.jobs, grid={"evolution.n_sync": [1, 2, 5, 12, 25]}, seeds=[1, 2, 3],
+        **{"task.evaluator": "kinematic", "cluster.cores": args.cores, "stop.robots": 150},
+    )
+    summary = study.summary
+    columns = ("final_fitness", "virtual_makespan_s", "mean_core_utilisation")  # means over the seeds
+    print(summary.group_by("evolution.n_sync").agg(pl.col(*columns).mean()).sort("evolution.n_sync"))
+
+
+if __name__ == "__main__":
+    main()

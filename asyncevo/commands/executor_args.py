@@ -13,7 +13,7 @@ from asyncevo.executor_choice import DEFAULT_EXECUTOR, resolve_executor
 def add_executor_arguments(p: argparse.ArgumentParser, default: str = DEFAULT_EXECUTOR) -> None:
     p.add_argument("--executor", choices=(DEFAULT_EXECUTOR, *EXECUTORS), default=default,
                    help=f"where evaluations run (default {default}: process for pybullet, inline for the kinematic model)")
-    p.add_argument("--workers", type=int, default=None, metavar="K", help="worker processes or Ray actors (default: one per core)")
+    p.add_argument("--workers", type=int, default=None, metavar="K", help="worker processes or Ray actors (default: one per CPU of this machine)")
     p.add_argument("--retries", type=int, default=DEFAULT_RETRIES, metavar="R", help=f"retries of an evaluation whose worker raised, died or hung (default {DEFAULT_RETRIES})")
     p.add_argument("--eval-timeout", type=str, default=str(DEFAULT_TIMEOUT_S), metavar="S|none",
                    help=f"real-time limit of one evaluation chunk, seconds (default {DEFAULT_TIMEOUT_S:g}; none or 0 = no limit)")
