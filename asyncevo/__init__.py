@@ -47,7 +47,7 @@ def __getattr__(name: str) -> Any:
     if name in _LAZY:
         import importlib
 
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
+        for each, module in _LAZY.items():  # all at once, in one order: the package reads the same however it was reached
+            globals()[each] = getattr(importlib.import_module(module), each)
+        return globals()[name]
     raise AttributeError(f"module 'asyncevo' has no attribute {name!r}")
