@@ -75,3 +75,11 @@ def test_the_estimated_evaluations_are_within_the_stated_factor_of_a_real_run(sw
         assert row["evaluations"] / ESTIMATE_FACTOR <= estimated <= row["evaluations"] * ESTIMATE_FACTOR, (row["run"], estimated, row["evaluations"])
     dry = cli("sweep", str(sweep_file), "--dry-run", "--replicates", "1", "--out", "out", cwd=tmp_path)
     assert "3 already complete in out, 0 to run" in dry.stdout
+
+
+def test_a_failed_run_is_counted_and_the_others_finish(sweep_file, tmp_path):
+    result = cli("sweep", str(sweep_file), "--out", "out", "--replicates", "1", "--grid", "evolution.n_sync=1",
+                 "--grid", "task.arena=side_obstacles,no_such_arena.toml", cwd=tmp_path)
+    assert result.returncode == 2 and "1 of 2 runs failed" in result.stderr and "no_such_arena" in result.stderr
+    assert "[1/2 done, 1 failed, 0 running]" in result.stdout or "[0/2 done, 1 failed, 1 running]" in result.stdout
+    assert (tmp_path / "out" / "n_sync=1__arena=side_obstacles__s1" / "robots.parquet").is_file()
