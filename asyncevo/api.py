@@ -75,7 +75,7 @@ def run(
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
         raise UserError(f"seed {seed!r}: a seed must be a non-negative integer")
     cfg = config_of(config, dotted(overrides), seed)
-    spec = ExecutorSpec(resolve_executor(executor, cfg.task.evaluator), workers)
+    spec = ExecutorSpec(resolve_executor(executor, cfg.task.evaluator, workers), workers)
     display = None
     if progress:
         from asyncevo.progress import run_progress

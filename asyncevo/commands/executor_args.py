@@ -35,7 +35,7 @@ def executor_spec(args: argparse.Namespace, evaluator: str = "pybullet"):
         from asyncevo.executors.ray_actors import import_ray
 
         import_ray()
-    return ExecutorSpec(resolve_executor(args.executor, evaluator), args.workers, args.retries, timeout, args.ray_address)
+    return ExecutorSpec(resolve_executor(args.executor, evaluator, args.workers), args.workers, args.retries, timeout, args.ray_address)
 
 
 MAX_TIMEOUT_S = 7 * 86_400.0  # a week: past that a limit is no limit, and the pool's clock arithmetic stays finite
