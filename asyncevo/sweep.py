@@ -29,14 +29,14 @@ from __future__ import annotations
 import itertools
 import math
 import re
-import time
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import polars as pl
 
-from asyncevo.config import RunConfig, apply_sets, config_from_dict, read_toml
+from asyncevo.config import RunConfig, apply_sets, config_from_dict, overrides_dict, read_toml
 from asyncevo.errors import UserError
 from asyncevo.limits import check_point_count
 from asyncevo.record.lock import RunLock
@@ -75,7 +75,7 @@ class Sweep:
     grid: dict[str, list[Any]] = field(default_factory=dict)
     variants: dict[str, dict[str, Any]] = field(default_factory=dict)
     seeds: list[int] = field(default_factory=lambda: [1])
-    sets: dict[str, Any] = field(default_factory=dict)
+    sets: dict[str, Any] = field(default_factory=dict)  # dotted keys (a list of "key=value" strings also works)
     levels: list[float] = field(default_factory=lambda: [0.1, 0.2, 0.3])
     targets: list[float] | None = None  # None: the reports derive them (asyncevo.report.study.default_targets)
 
@@ -140,7 +140,7 @@ class Sweep:
             if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,63}", name):
                 raise UserError(f"sweep: variant name {name!r} must be a plain name (letters, digits, . _ + -, "
                                 "at most 64, not starting with a dot): it names a run directory")
-        for where, keys_of in (("grid", list(self.grid)), ("set", list(self.sets)),
+        for where, keys_of in (("grid", list(self.grid)), ("set", list(overrides_dict(self.sets))),
                                *((f"variants.{name}", list(o)) for name, o in self.variants.items())):
             if "seed" in keys_of:
                 raise UserError(f"sweep: seed in [{where}] would label runs with seeds they do not use; "
@@ -151,7 +151,7 @@ class Sweep:
         for variant, overrides in variants.items():
             for combo in itertools.product(*(self.grid[k] for k in keys)):
                 values = dict(zip(keys, combo))
-                assignments = [_assignment(k, v) for k, v in {**self.sets, **overrides, **values}.items()]
+                assignments = [_assignment(k, v) for k, v in {**overrides_dict(self.sets), **overrides, **values}.items()]
                 for seed in self.seeds:
                     data = apply_sets(self.base, assignments)
                     data["seed"] = seed
@@ -191,10 +191,16 @@ class Sweep:
                     ray_address: str | None) -> pl.DataFrame:
         todo = [p for p in points if not _complete(out / p.name)]
         skipped = len(points) - len(todo)
-        t0 = time.monotonic()
+        from asyncevo.estimate import estimate_sweep
+        from asyncevo.sweep_progress import SweepProgress
+
+        tracker = SweepProgress(len(todo), jobs, estimate_sweep([p.config for p in todo], jobs).real_s, show=progress)
         if progress:
+            from asyncevo.design import points_warnings
+
+            for warning in points_warnings(points):  # once the sweep may start: after every input check
+                print(f"asyncevo sweep: warning: {warning}", file=sys.stderr, flush=True)
             print(f"sweep: {len(points)} runs, {skipped} already complete, {len(todo)} to run with {jobs} job(s)", flush=True)
-        done = 0
         if executor == "ray":
             from asyncevo.executors.ray_actors import init_ray
 
@@ -204,28 +210,19 @@ class Sweep:
             while refs:
                 ready, _ = ray.wait(list(refs), num_returns=1)
                 for ref in ready:
-                    ray.get(ref)
-                    done += 1
-                    if progress:
-                        _report(done, len(todo), t0, refs[ref].name)
-                    del refs[ref]
+                    _settle(tracker, refs.pop(ref).name, lambda: ray.get(ref))
         elif executor != "local":
             raise UserError(f"unknown sweep executor {executor!r}; choose local or ray")
         elif jobs == 1:
             for p in todo:
-                _run_point(p.config, str(out / p.name))
-                done += 1
-                if progress:
-                    _report(done, len(todo), t0, p.name)
+                _settle(tracker, p.name, lambda: _run_point(p.config, str(out / p.name)))
         else:
-            finished = []
-
-            def on_done(point: Point) -> None:
-                finished.append(point)
-                if progress:
-                    _report(len(finished), len(todo), t0, point.name)
-
-            run_points(todo, out, jobs, on_done)
+            run_points(todo, out, jobs, lambda point: tracker.finished(point.name),
+                       lambda point, message: tracker.failed(point.name, RuntimeError(message)))
+        if tracker.failures:
+            name, why = tracker.failures[0]
+            raise UserError(f"sweep {out}: {len(tracker.failures)} of {len(todo)} runs failed ({name}: {why}); "
+                            "the others are complete: fix the cause and run the sweep again to finish them")
         summary = summarise(out, points, self.levels, self.targets)
         summary.write_parquet(out / SUMMARY)
         if progress:
@@ -233,10 +230,16 @@ class Sweep:
         return summary
 
 
-def _report(done: int, total: int, t0: float, name: str) -> None:
-    spent = time.monotonic() - t0
-    eta = spent / done * (total - done)
-    print(f"  [{done}/{total}] {name} done  (wall {spent:.0f} s, ETA {eta:.0f} s)", flush=True)
+def _settle(tracker: Any, name: str, result: Any) -> None:
+    """Wait for one run's ``result()`` and count it done, or failed (its error kept, the sweep going on)."""
+    try:
+        result()
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except Exception as exc:  # noqa: BLE001  (a run's failure is reported, the other runs go on)
+        tracker.failed(name, exc)
+    else:
+        tracker.finished(name)
 
 
 def _complete(run_dir: Path) -> bool:

@@ -43,10 +43,12 @@ def _child(conn: Connection, parent_pid: int, config: Any, out: str) -> None:
     conn.send(None)
 
 
-def run_points(points: Sequence[Any], out: Path, jobs: int, on_done: Callable[[Any], None]) -> None:
+def run_points(points: Sequence[Any], out: Path, jobs: int, on_done: Callable[[Any], None],
+               on_failed: Callable[[Any, str], None] | None = None) -> None:
     """Run every point (``.name``, ``.config``) into ``out / name``, ``jobs`` at a time; ``on_done(point)``
-    after each success. A failed point stops the sweep once the running ones are finished (a UserError
-    naming it); an interruption stops the running ones at once (SIGTERM) and starts nothing new."""
+    after each success. A failed point: with ``on_failed``, ``on_failed(point, message)`` and the other
+    points go on; without, the sweep stops once the running ones are finished (a UserError naming it).
+    An interruption stops the running ones at once (SIGTERM) and starts nothing new."""
     ctx = get_context("spawn")
     queue = list(points)
     running: dict[Any, tuple[Any, Any, Connection]] = {}
@@ -71,6 +73,8 @@ def run_points(points: Sequence[Any], out: Path, jobs: int, on_done: Callable[[A
                 reader.close()
                 if proc.exitcode == 0:
                     on_done(point)
+                elif on_failed is not None:
+                    on_failed(point, message or f"its process ended with exit code {proc.exitcode}")
                 elif failure is None:
                     failure = f"sweep point {point.name}: {message or f'its process ended with exit code {proc.exitcode}'}"
         if failure is not None:

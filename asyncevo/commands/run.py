@@ -24,15 +24,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from asyncevo.progress import ProgressLine, hms
+    from asyncevo.progress import run_progress, vtime
     from asyncevo.runner import run as run_study
 
     if args.seed is not None and args.seed < 0:
         raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
-    spec = executor_spec(args)
     config = load_config(args.config, sets=args.sets, seed=args.seed)
+    spec = executor_spec(args, config.task.evaluator)
     out = args.out or Path("runs") / f"{args.config.stem}-s{config.seed}"
-    progress = None if args.quiet else ProgressLine()
+    progress = None if args.quiet else run_progress(config, spec.parallelism())
     if args.flush_rows < 1:
         raise UserError(f"--flush-rows {args.flush_rows}: must be at least 1")
 
@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(
         f"run complete: {out}  ({counts['robots_finished']} robots, {counts['evaluations']} evaluations, "
-        f"virtual makespan {hms(counts['virtual_makespan_s'])} on {config.cluster.cores} cores, "
+        f"virtual makespan {vtime(counts['virtual_makespan_s'])} on {config.cluster.cores} cores, "
         f"mean core utilisation {counts['mean_core_utilisation']:.1%})"
     )
     from asyncevo.design import config_warnings
