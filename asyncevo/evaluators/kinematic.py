@@ -176,7 +176,7 @@ def _members(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
     n_ctrl = int(round(task.duration / task.control_period))
     noise = np.zeros((bt.size, n_ctrl, bt.ray_origin.shape[1]))
     for b, (s, body) in enumerate(zip(seeds, bodies)):
-        noise[b, :, : body.layout.n_in] = sensor_noise(s, n_ctrl, body.layout.n_in)
+        noise[b, :, : body.layout.n_in] = sensor_noise(s, n_ctrl, body.layout.n_in, task.noise_stream)
     pose = np.array([models[id(pl)][1] for pl in plans], dtype=np.float64).reshape(bt.size, 3)
     return bodies, bt, net, noise, pose
 

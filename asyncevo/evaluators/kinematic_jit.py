@@ -2,10 +2,14 @@
 :func:`asyncevo.evaluators.kinematic.simulate` with the per-step loop compiled, one member at a time.
 
 Same model, same arithmetic. The per-body precomputation (``build_body``: rest pose, gains, rays,
-footprint, legs), the start pose, the controller weights (``unpack``), the sensor noise and the final
-resampling stay in Python/numpy, done exactly as ``kinematic.simulate`` does them; only the control
-loop runs compiled. To give the *same bits* as the numpy code, the kernel computes what numpy computes, not just the
-formulas: the scalar arithmetic is :mod:`asyncevo.evaluators.kinematic_jit_math`.
+footprint, legs) and the start pose stay in Python/numpy, done exactly as ``kinematic.simulate`` does
+them, once per body; the control loop runs compiled, and so do the controller's unpacking (``tanh`` of
+each parameter), the sensor noise of the ``"counter"`` stream (:mod:`asyncevo.task.noise_stream`, drawn
+where a reading needs it), the tiles' count and the trajectory's resampling. The members of one body run
+in one kernel call (:func:`_run_body`), so a request costs a few microseconds of Python. Rays and
+footprints meet only the obstacles of the tiles they cross (:mod:`kinematic_grid`). To give the *same
+bits* as the numpy code, the kernel computes what numpy computes, not just the formulas: the scalar
+arithmetic is :mod:`asyncevo.evaluators.kinematic_jit_math`.
 
 A member's result depends only on its request: the compiled loop runs each member alone, with scalar
 code, so a batch is just a loop over its members (bit for bit the same as each member run alone).
@@ -14,28 +18,26 @@ code, so a batch is just a loop over its members (bit for bit the same as each m
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
 
-from asyncevo.body.geometry import LEG_MAX_ANGLE, MAX_ORGANS, SENSOR_RANGE, WHEEL_MAX_SPEED
+from asyncevo.body.geometry import LEG_MAX_ANGLE, MAX_ORGANS, SENSOR_NOISE_SD, SENSOR_RANGE, WHEEL_MAX_SPEED
 from asyncevo.body.plan import BodyPlan
-from asyncevo.control.elman import N_CONTEXT, N_HIDDEN, unpack
+from asyncevo.control.elman import N_CONTEXT, N_HIDDEN, n_params
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
-from asyncevo.evaluators.kinematic_jit_math import act, clip, dot6, dot8, dot16, fmax, fmin, mod, resample, sincos32
+from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, collides, collides_exact, near_obstacles, ray_hit, start_pose
+from asyncevo.evaluators.kinematic_jit_math import (
+    act, clip, counter_noise, dot6, dot8, dot16, fmin, mod, resample, sincos32, tanh,
+)
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
-from asyncevo.task.arena import START_CLEARANCE, Arena, start_offsets, load_arena
+from asyncevo.task.arena import Arena, load_arena
 from asyncevo.task.robot_io import (
-    LEG_BASE_FREQUENCY,
-    LEG_HALF,
-    LEG_MAX_VELOCITY,
-    LEG_SEG1,
-    LEG_SEG2,
-    WHEEL_RADIUS,
-    footprint,
-    sensor_noise,
+    LEG_BASE_FREQUENCY, LEG_HALF, LEG_MAX_VELOCITY, LEG_SEG1, LEG_SEG2, WHEEL_RADIUS, footprint, sensor_noise,
 )
+from asyncevo.task.noise_stream import QUANTILES, stream_state
 
 LEG_SUBSTEPS = 3  # model steps per control period for legged bodies: kinematic.LEG_SUBSTEPS (not imported,
 # so that kinematic.py can import this module)
@@ -47,45 +49,9 @@ assert N_HIDDEN == 6 and N_CONTEXT == 6 and MAX_ORGANS == 8 and N_SLOTS == 16  #
 # scalar parameters, in this order, of ``consts``
 _C_HALF, _C_TILE, _C_TILES_HALF, _C_PERIOD, _C_DT_LEG, _C_MOVE, _C_PHASE_RATE, _C_SERVO_STEP = range(8)
 _N_CONSTS = 8
-# ``body_f``: footprint rectangle centre, half sizes and radius
-_B_CX, _B_CY, _B_HX, _B_HY, _B_R = range(5)
 _TWO_PI = 2 * math.pi
 _WHEEL_GAIN = WHEEL_MAX_SPEED * WHEEL_RADIUS
 _TOUCH = TOL  # a stance leg: tip z - LEG_HALF <= ground + TOL
-
-
-@njit(cache=True)
-def _collides_exact(x, y, yaw, body_f, obs, half):
-    """``kinematic.collides_exact`` for one pose."""
-    sin, cos = sincos32(yaw)
-    ac, as_ = abs(cos), abs(sin)
-    c0x, c0y, hx, hy = body_f[_B_CX], body_f[_B_CY], body_f[_B_HX], body_f[_B_HY]
-    cx = x + cos * c0x - sin * c0y
-    cy = y + sin * c0x + cos * c0y
-    ex, ey = ac * hx + as_ * hy, as_ * hx + ac * hy
-    if abs(cx) + ex > half or abs(cy) + ey > half:
-        return True
-    for o in range(obs.shape[0]):
-        ocx, ocy, ohx, ohy = obs[o, 4], obs[o, 5], obs[o, 6], obs[o, 7]
-        dx, dy = ocx - cx, ocy - cy
-        if (abs(dx) < ex + ohx and abs(dy) < ey + ohy
-                and abs(cos * dx + sin * dy) < hx + ac * ohx + as_ * ohy
-                and abs(cos * dy - sin * dx) < hy + as_ * ohx + ac * ohy):
-            return True
-    return False
-
-
-@njit(cache=True)
-def _collides(x, y, yaw, body_f, obs, half):
-    """``kinematic.collides`` for one pose: the radius pre-check, then the exact test."""
-    r = body_f[_B_R]
-    near = abs(x) > half - r or abs(y) > half - r
-    if not near:
-        for o in range(obs.shape[0]):
-            if abs(x - obs[o, 4]) < obs[o, 6] + r and abs(y - obs[o, 5]) < obs[o, 7] + r:
-                near = True
-                break
-    return near and _collides_exact(x, y, yaw, body_f, obs, half)
 
 
 @njit(cache=True)
@@ -117,10 +83,12 @@ def _leg_tips(cmd, legs, n_l, tips):
 
 @njit(cache=True, error_model="numpy")
 def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
-                obs, ray_below, body_f, rays, legs, gains,
-                w_in, w_ctx, w_out, ctrl_v, b_out, noise, start, xy, visited):
+                obs, grid_start, grid_obs, use_grid, ray_below, body_f, rays, legs, gains,
+                params, n_in, noise_state, noise, quantiles, start, xy, visited):
     """One member's whole evaluation (``kinematic.simulate`` for a batch of one). Fills ``xy``
     (n_ctrl + 1, 2) and ``visited`` (tiles, tiles); returns (recorded positions, dropped).
+    ``params``: the controller's flat parameter vector; the sensor noise is the counter stream of
+    ``noise_state`` (``noise_stream.stream_state``) when ``noise`` is empty, else ``noise[k, s]``.
 
     One function on purpose (the house's one exception to "no function over 80 lines", listed in
     tests/test_architecture.py): split into per-step njit functions (sense, network, legs, drive,
@@ -131,7 +99,14 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     period, dt_leg, move_thr = consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE]
     phase_rate, servo_step = consts[_C_PHASE_RATE], consts[_C_SERVO_STEP]
     n_s = rays.shape[0]
-    n_out = w_out.shape[0]
+    n_out = n_w + 2 * n_l
+    w_in, w_ctx = np.zeros((N_HIDDEN, MAX_ORGANS)), np.empty((N_HIDDEN, N_CONTEXT))
+    w_out, ctrl_v, b_out = np.empty((n_out, N_HIDDEN)), np.empty((4, N_HIDDEN)), np.empty(n_out)
+    _unpack(params, n_in, n_out, w_in, w_ctx, w_out, ctrl_v, b_out)
+    counter_stream = noise.shape[0] == 0
+    near = np.empty(obs.shape[0], dtype=np.int64)
+    mark = np.full(obs.shape[0], -1, dtype=np.int64)
+    radius = body_f[B_R]
     n_j = 2 * n_l
     legged = n_l > 0
     pose = start.copy()
@@ -169,15 +144,14 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
             dy = sin * rdx + cos * rdy
             inv_x, inv_y = 1.0 / dx, 1.0 / dy
             best = fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
-            for o in range(obs.shape[0]):
-                t1, t2 = (obs[o, 0] - ox) * inv_x, (obs[o, 1] - ox) * inv_x
-                t3, t4 = (obs[o, 2] - oy) * inv_y, (obs[o, 3] - oy) * inv_y
-                t_in = fmax(fmin(t1, t2), fmin(t3, t4))
-                t_out = fmin(fmax(t1, t2), fmax(t3, t4))
-                if t_out >= t_in and t_in >= 0.0 and ray_below[o, s]:
-                    best = fmin(best, t_in)
+            best = ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, ray_below, grid_start, grid_obs, use_grid,
+                           tiles, tile, half)
             if best <= SENSOR_RANGE:
-                inputs[s] = clip(best + noise[k, s], 0.0, SENSOR_RANGE)
+                if counter_stream:
+                    nz = counter_noise(noise_state, k * MAX_ORGANS + s, quantiles, SENSOR_NOISE_SD)
+                else:
+                    nz = noise[k, s]
+                inputs[s] = clip(best + nz, 0.0, SENSOR_RANGE)
             else:
                 inputs[s] = 0.0
         # the Elman network (elman.ElmanBatch.step)
@@ -228,12 +202,15 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
         if legged:
             tips[0] = tips[LEG_SUBSTEPS]
         # kinematic.move: the new pose where free, else slide (x+yaw, y+yaw, x, y, yaw), else stay
-        if _collides(new[0], new[1], new[2], body_f, obs, half):
+        n_near = near_obstacles(min(pose[0], new[0]) - radius, max(pose[0], new[0]) + radius,
+                                min(pose[1], new[1]) - radius, max(pose[1], new[1]) + radius,
+                                grid_start, grid_obs, use_grid, tiles, tile, mark, k, near)
+        if collides(new[0], new[1], new[2], body_f, obs, near, n_near, half):
             for m in range(5):  # blocked everywhere: the pose stays
                 cand[0] = new[0] if (m == 0 or m == 2) else pose[0]
                 cand[1] = new[1] if (m == 1 or m == 3) else pose[1]
                 cand[2] = new[2] if (m == 0 or m == 1 or m == 4) else pose[2]
-                if not _collides_exact(cand[0], cand[1], cand[2], body_f, obs, half):
+                if not collides_exact(cand[0], cand[1], cand[2], body_f, obs, near, n_near, half):
                     pose[:] = cand
                     break
         else:
@@ -250,15 +227,59 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     return n_ctrl + 1, False
 
 
+@njit(cache=True)
+def _unpack(params, n_in, n_out, w_in, w_ctx, w_out, ctrl_v, b_out):
+    """``elman.unpack`` into the kernel's arrays (``tanh`` of each parameter, numpy's bits): w_in padded
+    to MAX_ORGANS inputs (6, 8), w_context (6, 6), w_out (n_out, 6), the vectors (b_hidden, w_copy,
+    w_self, b_context) as (4, 6), b_out (n_out,) -- as ``kinematic_batch.padded_controllers``."""
+    i = 0
+    for h in range(N_HIDDEN):
+        for j in range(n_in):
+            w_in[h, j] = tanh(params[i])
+            i += 1
+    for h in range(N_HIDDEN):
+        ctrl_v[0, h] = tanh(params[i + h])
+    i += N_HIDDEN
+    for h in range(N_HIDDEN):
+        for c in range(N_CONTEXT):
+            w_ctx[h, c] = tanh(params[i])
+            i += 1
+    for o in range(n_out):
+        for h in range(N_HIDDEN):
+            w_out[o, h] = tanh(params[i])
+            i += 1
+    for o in range(n_out):
+        b_out[o] = tanh(params[i + o])
+    i += n_out
+    for row in range(1, 4):
+        for c in range(N_CONTEXT):
+            ctrl_v[row, c] = tanh(params[i])
+            i += 1
+
+
+@njit(cache=True, error_model="numpy")
+def _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
+              ray_below, body_f, rays, legs, gains, params, n_in, states, noises, quantiles, start, query,
+              xy, visited, n_rec, dropped, n_visited, traj):
+    """:func:`_run_member` for each member ``i`` of one body (controller ``params[i]``, noise stream
+    ``states[i]`` or noise ``noises[i]``): its positions ``xy[i]``, tiles ``visited[i]`` (and their
+    number ``n_visited[i]``), ``n_rec[i]``, ``dropped[i]``, and the trajectory resampled at ``query``
+    (seconds) into ``traj[i]``."""
+    for i in range(params.shape[0]):
+        m, gone = _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs,
+                              use_grid, ray_below, body_f, rays, legs, gains, params[i], n_in, states[i], noises[i],
+                              quantiles, start, xy[i], visited[i])
+        n_rec[i], dropped[i] = m, gone
+        count = 0
+        for a in range(tiles):
+            for b in range(tiles):
+                count += visited[i, a, b]
+        n_visited[i] = count
+        resample(xy[i], m, consts[_C_PERIOD], query, traj[i])
+
+
 # --------------------------------------------------------------------------------------------------
-# Python side: per-body and per-member arrays, results
-
-
-def _obstacles(arena: Arena) -> np.ndarray:
-    """(O, 8): x0, x1, y0, y1, centre x, y, half sizes x, y (as ``kinematic._obstacle_arrays``)."""
-    rows = [(o.x[0], o.x[1], o.y[0], o.y[1], o.centre[0], o.centre[1], o.half_extents[0], o.half_extents[1])
-            for o in arena.obstacles]
-    return np.array(rows, dtype=np.float64).reshape(-1, 8)
+# Python side: per-body and per-task arrays, results
 
 
 def _body_arrays(body: KinematicBody, n_obs: int) -> tuple:
@@ -277,43 +298,28 @@ def _body_arrays(body: KinematicBody, n_obs: int) -> tuple:
     return body_f, rays, below, legs, gains, n_w, n_l
 
 
-def _controller_arrays(params: np.ndarray, n_in: int, n_out: int) -> tuple:
-    """w_in padded to MAX_ORGANS inputs (6, 8), w_context (6, 6), w_out (n_out, 6), the vectors
-    (b_hidden, w_copy, w_self, b_context) as (4, 6), b_out (n_out,) -- as ``padded_controllers``."""
-    w = unpack(params, n_in, n_out)
-    w_in = np.zeros((N_HIDDEN, MAX_ORGANS))
-    w_in[:, :n_in] = w.w_in
-    ctrl_v = np.ascontiguousarray(np.stack([w.b_hidden, w.w_copy, w.w_self, w.b_context]))
-    return (w_in, np.ascontiguousarray(w.w_context), np.ascontiguousarray(w.w_out).reshape(n_out, N_HIDDEN),
-            ctrl_v, np.ascontiguousarray(w.b_out).reshape(n_out))
-
-
-def start_pose(arena: Arena, fp: tuple[float, float, float, float]) -> tuple[float, float, float]:
-    """``arena.start_pose(fp)`` with the candidate offsets tested all at once (the same float
-    operations, so the same pose; the Python loop costs ~1 ms for big bodies that need a nudge)."""
-    corners = np.array([[fp[0], fp[2]], [fp[0], fp[3]], [fp[1], fp[2]], [fp[1], fp[3]]])
-    c, s = math.cos(arena.start_heading), math.sin(arena.start_heading)
-    world = corners @ np.array([[c, s], [-s, c]])
-    lo, hi = world.min(axis=0), world.max(axis=0)
-    all_off = start_offsets()
-    m, h = START_CLEARANCE, arena.half
-    for off in (all_off[:256], all_off[256:4096], all_off[4096:]):  # nearest first: the few nearest usually do
-        x, y = arena.start_xy[0] + off[:, 0], arena.start_xy[1] + off[:, 1]
-        lo_x, lo_y, hi_x, hi_y = lo[0] + x, lo[1] + y, hi[0] + x, hi[1] + y
-        ok = ~((lo_x - m < -h) | (lo_y - m < -h) | (hi_x + m > h) | (hi_y + m > h))
-        for ob in arena.obstacles:
-            ok &= ~((lo_x - m < ob.x[1]) & (hi_x + m > ob.x[0]) & (lo_y - m < ob.y[1]) & (hi_y + m > ob.y[0]))
-        if ok.any():
-            i = int(np.argmax(ok))
-            return float(x[i]), float(y[i]), arena.start_heading
-    return arena.start_pose(fp)  # nowhere: the arena's own error
-
-
 def _model(plan: BodyPlan, arena: Arena) -> tuple:
     """Everything the kernel needs of one body in one arena (built once per plan object)."""
     body = build_body(plan, arena)
     start = np.array(start_pose(arena, footprint(plan)), dtype=np.float64)
     return body, start, _body_arrays(body, len(arena.obstacles))
+
+
+@lru_cache(maxsize=64)
+def _task_arrays(task: TaskSettings) -> tuple:
+    """What the kernel takes of a task: its arena, ``consts``, control steps, the not-moved step and
+    the resampling times (seconds)."""
+    arena = load_arena(task.arena)
+    n_ctrl = int(round(task.duration / task.control_period))
+    n_still = int(round(task.stop_if_still_after / task.control_period))
+    dt_leg = task.control_period / LEG_SUBSTEPS
+    consts = np.zeros(_N_CONSTS)
+    consts[_C_HALF], consts[_C_TILE], consts[_C_TILES_HALF] = arena.half, arena.tile_size, arena.tiles / 2
+    consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE] = task.control_period, dt_leg, task.move_threshold
+    consts[_C_PHASE_RATE] = 2.0 * math.pi * dt_leg  # leg_frequency(out) * (2 pi dt)
+    consts[_C_SERVO_STEP] = LEG_MAX_VELOCITY * dt_leg
+    query = np.linspace(0.0, task.duration, N_TRAJECTORY_POINTS)  # resample_trajectory's times
+    return arena, consts, n_ctrl, n_still, query
 
 
 def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], task: TaskSettings,
@@ -325,46 +331,64 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     after every control step it ran). The body models (``build_body`` and the start pose, ~1.5 ms a
     body: more than the compiled evaluation) are built once per distinct body per call; ``models``, a
     dict the caller owns, keeps them across calls (keyed by the body's voxels and organs and the
-    arena, so equal bodies decoded twice share one entry; the caller bounds its size)."""
-    arena = load_arena(task.arena)
-    obs = _obstacles(arena)
-    n_ctrl = int(round(task.duration / task.control_period))
-    n_still = int(round(task.stop_if_still_after / task.control_period))
-    dt_leg = task.control_period / LEG_SUBSTEPS
-    consts = np.zeros(_N_CONSTS)
-    consts[_C_HALF], consts[_C_TILE], consts[_C_TILES_HALF] = arena.half, arena.tile_size, arena.tiles / 2
-    consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE] = task.control_period, dt_leg, task.move_threshold
-    consts[_C_PHASE_RATE] = 2.0 * math.pi * dt_leg  # leg_frequency(out) * (2 pi dt)
-    consts[_C_SERVO_STEP] = LEG_MAX_VELOCITY * dt_leg
+    arena, so equal bodies decoded twice share one entry; the caller bounds its size). The members of
+    one body run in one kernel call."""
+    arena, consts, n_ctrl, n_still, query = _task_arrays(task)
     cache: dict = {} if models is None else models
-    query = np.linspace(0.0, task.duration, N_TRAJECTORY_POINTS)  # resample_trajectory's times
-    this_call: dict[int, tuple] = {}  # id(plan) -> model, so each plan object is keyed once per call
-    results = []
-    for plan, p, seed in zip(plans, params, seeds):
-        entry = this_call.get(id(plan))
-        if entry is None:
+    groups: dict[int, list[int]] = {}  # id(plan) -> members, each plan object keyed once per call
+    entries: dict[int, tuple] = {}
+    for i, plan in enumerate(plans):
+        if id(plan) not in entries:
             key = (plan.voxels.shape, plan.voxels.tobytes(), plan.organs, arena)  # what the model depends on
             entry = cache.get(key)
             if entry is None:
                 entry = cache[key] = _model(plan, arena)
-            this_call[id(plan)] = entry
-        body, start, (body_f, rays, below, legs, gains, n_w, n_l) = entry
-        n_in, n_out = body.layout.n_in, body.layout.n_out
-        w_in, w_ctx, w_out, ctrl_v, b_out = _controller_arrays(np.asarray(p, dtype=np.float64), n_in, n_out)
-        noise = np.ascontiguousarray(sensor_noise(seed, n_ctrl, n_in)).reshape(n_ctrl, n_in)
-        xy = np.empty((n_ctrl + 1, 2))
-        visited = np.zeros((arena.tiles, arena.tiles), dtype=np.bool_)
-        m, dropped = _run_member(consts, n_ctrl, n_still, task.still_moves, arena.tiles, n_w, n_l,
-                                 obs, below, body_f, rays, legs, gains,
-                                 w_in, w_ctx, w_out, ctrl_v, b_out, noise, start, xy, visited)
-        if positions is not None:
-            positions.append(xy[:m].copy())
-        results.append(EvalResult(
-            fitness=float(visited.sum()) / visited.size,
-            descriptor=visited,
-            trajectory=resample(xy, m, task.control_period, query, np.empty((N_TRAJECTORY_POINTS, 2))),
-            moved=not dropped,
-            sim_time=(m - 1) * task.control_period,
-            steps=(m - 1) * (LEG_SUBSTEPS if n_l > 0 else 1),
-        ))
+            entries[id(plan)] = entry
+        groups.setdefault(id(plan), []).append(i)
+    results: list[EvalResult] = [None] * len(plans)  # type: ignore[list-item]
+    xys: list[np.ndarray] = [None] * len(plans)  # type: ignore[list-item]
+    for pid, members in groups.items():
+        done = _run_group(entries[pid], [params[i] for i in members], [seeds[i] for i in members], task, arena,
+                          consts, n_ctrl, n_still, query)
+        for i, (res, xy) in zip(members, done):
+            results[i], xys[i] = res, xy
+    if positions is not None:
+        positions.extend(xy.copy() for xy in xys)
     return results
+
+
+def _run_group(entry: tuple, params: list[np.ndarray], seeds: list[int], task: TaskSettings, arena: Arena,
+               consts: np.ndarray, n_ctrl: int, n_still: int, query: np.ndarray) -> list[tuple[EvalResult, np.ndarray]]:
+    """The results of one body's members, from one kernel call, each with its recorded positions."""
+    body, start, (body_f, rays, below, legs, gains, n_w, n_l) = entry
+    n_in, n_out = body.layout.n_in, body.layout.n_out
+    n, size = len(params), n_params(n_in, n_out)
+    mat = np.empty((n, size))
+    for i, p in enumerate(params):
+        v = np.asarray(p, dtype=np.float64)
+        if v.shape != (size,):
+            raise ValueError(f"an Elman network with {n_in} inputs and {n_out} outputs has {size} parameters, "
+                             f"got a vector of shape {v.shape}")
+        mat[i] = v
+    if task.noise_stream == "counter":
+        states = np.array([stream_state(s) for s in seeds], dtype=np.uint64)
+        noises = np.empty((n, 0, n_in))
+    else:
+        states = np.zeros(n, dtype=np.uint64)
+        noises = np.array([sensor_noise(s, n_ctrl, n_in, task.noise_stream) for s in seeds]).reshape(n, n_ctrl, n_in)
+    xy = np.empty((n, n_ctrl + 1, 2))
+    visited = np.zeros((n, arena.tiles, arena.tiles), dtype=np.bool_)
+    n_rec, dropped, n_visited = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.int64)
+    traj = np.empty((n, N_TRAJECTORY_POINTS, 2))
+    obs, grid_start, grid_obs, use_grid = arena_grid(arena)
+    _run_body(consts, n_ctrl, n_still, task.still_moves, arena.tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
+              below, body_f, rays, legs, gains, mat, n_in, states, noises, QUANTILES, start, query,
+              xy, visited, n_rec, dropped, n_visited, traj)
+    steps = LEG_SUBSTEPS if n_l > 0 else 1
+    out = []
+    for i in range(n):
+        m = int(n_rec[i])
+        out.append((EvalResult(fitness=float(n_visited[i]) / arena.n_tiles, descriptor=visited[i], trajectory=traj[i],
+                               moved=not dropped[i], sim_time=(m - 1) * task.control_period, steps=(m - 1) * steps),
+                    xy[i, :m]))
+    return out

@@ -30,6 +30,8 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
+from asyncevo.task import noise_stream
+
 
 def _fma_intrinsic(nb_type, ir_type):
     """A fused multiply-add (one rounding) in one float type, as a numba intrinsic (LLVM's ``fma``)."""
@@ -221,8 +223,15 @@ def clip(x, lo, hi):
 
 @njit(cache=True)
 def mod(a, b):
-    """``np.mod(a, b)`` for floats (numpy's ``npy_divmod``), b > 0."""
-    m = np.fmod(a, b)
+    """``np.mod(a, b)`` for floats (numpy's ``npy_divmod``), b > 0. ``fmod`` is exact, so where
+    ``0 <= a < b`` it is ``a`` and where ``b <= a <= 2 b`` it is ``a - b`` (exact there, by Sterbenz's
+    lemma): the phases and headings of the kernel take these paths, not libm's slower ``fmod``."""
+    if 0.0 <= a < b:
+        m = a
+    elif b <= a <= 2.0 * b:
+        m = a - b
+    else:
+        m = np.fmod(a, b)
     if m != 0.0:
         if (b < 0.0) != (m < 0.0):
             m += b
@@ -281,3 +290,26 @@ def resample(xy, m, period, query, out):
                 slope = (xy[j + 1, c] - xy[j, c]) / (xj1 - xj)
                 out[i, c] = slope * (x - xj) + xy[j, c]
     return out
+
+
+_GOLDEN = np.uint64(noise_stream.GOLDEN)
+_MIX1, _MIX2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+_SH30, _SH27, _SH31 = np.uint64(30), np.uint64(27), np.uint64(31)
+_SH_J = np.uint64(64 - noise_stream.QUANTILE_BITS)
+_SH_F = np.uint64(64 - noise_stream.QUANTILE_BITS - noise_stream.FRACTION_BITS)
+_F_MASK = np.uint64((1 << noise_stream.FRACTION_BITS) - 1)
+_F_SCALE = 1.0 / (1 << noise_stream.FRACTION_BITS)
+
+
+@njit(cache=True)
+def counter_noise(state, counter, quantiles, sd):
+    """``noise_stream.counter_noise``'s value number ``counter`` (``k * MAX_ORGANS + s``) of the stream
+    with splitmix64 ``state`` (uint64): the same integer and float operations, one value."""
+    z = state + (np.uint64(counter) + np.uint64(1)) * _GOLDEN
+    z = (z ^ (z >> _SH30)) * _MIX1
+    z = (z ^ (z >> _SH27)) * _MIX2
+    z = z ^ (z >> _SH31)
+    j = np.int64(z >> _SH_J)
+    f = np.float64((z >> _SH_F) & _F_MASK) * _F_SCALE
+    lo = quantiles[j]
+    return sd * (lo + f * (quantiles[j + 1] - lo))

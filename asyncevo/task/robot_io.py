@@ -22,8 +22,8 @@ Actuation:
 Sensors: a ray from the front of the sensor board (``SENSOR_BOARD`` out of the face) along the outward
 normal, ``SENSOR_RANGE`` long, against walls and obstacles (never the robot itself). A reading in
 range is ``clip(distance + noise, 0, SENSOR_RANGE)`` with noise ~ N(0, ``SENSOR_NOISE_SD``) drawn for
-each control step and sensor from ``SeedTree(request.seed).rng("sensor_noise")`` as an array
-``(n_control_steps, n_sensors)``: both evaluators draw the same noise for the same request.
+each control step and sensor from the request's seed by the stream ``task.noise_stream`` names
+(:mod:`asyncevo.task.noise_stream`): both evaluators draw the same noise for the same request.
 
 The robot's tracked point is its chassis centre (the body-frame origin, the grid centre). It starts at
 ``Arena.start_pose(footprint(plan))``: the arena's start, nudged clear of walls and blocks for big bodies.
@@ -41,12 +41,11 @@ from asyncevo.body.geometry import (
     HEAD_SIZE,
     LEG_MAX_ANGLE,
     ORGAN_SPECS,
-    SENSOR_NOISE_SD,
     SENSOR_RANGE,
     VOXEL_SIZE,
 )
 from asyncevo.body.plan import BodyPlan, Organ
-from asyncevo.seeding import SeedTree
+from asyncevo.task import noise_stream
 
 # Organ geometry used by every evaluator (metres), inside the envelopes of asyncevo.body.geometry:
 WHEEL_RADIUS, WHEEL_WIDTH, WHEEL_OFFSET = 0.03, 0.01, 0.025  # OFFSET: disc centre out of the face
@@ -133,9 +132,10 @@ def leg_commands(phase: np.ndarray, command: np.ndarray, out: np.ndarray, n_sub:
     return commands, np.mod(phases[..., -1, :], 2.0 * math.pi), c
 
 
-def sensor_noise(seed: int, n_steps: int, n_sensors: int) -> np.ndarray:
-    """Noise (metres) ``(n_steps, n_sensors)`` for one request: the same in every evaluator."""
-    return SeedTree(seed).rng("sensor_noise").normal(0.0, SENSOR_NOISE_SD, size=(n_steps, n_sensors))
+def sensor_noise(seed: int, n_steps: int, n_sensors: int, stream: str) -> np.ndarray:
+    """Noise (metres) ``(n_steps, n_sensors)`` for one request from the ``task.noise_stream`` named
+    ``stream`` (:mod:`asyncevo.task.noise_stream`): the same in every evaluator."""
+    return noise_stream.sensor_noise(seed, n_steps, n_sensors, stream)
 
 
 def sensor_reading(distance: np.ndarray, noise: np.ndarray) -> np.ndarray:

@@ -172,7 +172,7 @@ def run_episode(
     n_ctrl = int(round(task.duration / task.control_period))
     n_still = int(round(task.stop_if_still_after / task.control_period))
     sub = _substeps(task, physics)
-    noise = sensor_noise(seed, n_ctrl, layout.n_in)
+    noise = sensor_noise(seed, n_ctrl, layout.n_in, task.noise_stream)
     robot = _world(plan, task, client, physics, visual)
     motors = _Motors(robot, client)
     motors.drive_wheels(np.zeros(len(motors.wheels)))

@@ -1,0 +1,199 @@
+"""The arena for the compiled kinematic kernel (:mod:`kinematic_jit`): its obstacles on its tile grid,
+the collision and ray tests against them, and a body's start pose.
+
+The floor is ``tiles x tiles`` square tiles; each tile lists the obstacles that touch it (grown by
+``SLACK`` metres, far more than any rounding of the kernel's arithmetic and far less than anything in
+an arena). So a sensor ray needs only the obstacles of the tiles it crosses (:func:`ray_hit`: a DDA
+walk from its origin's tile, stopping once the nearest hit found, or the sensor's range, lies before
+the next tile) and a footprint only those of the tiles under its bounding circle
+(:func:`near_obstacles`). Each obstacle found is tested with the same arithmetic as before, and an
+obstacle the ray or footprint can touch is always found, so the kernel's results stay those of the numpy
+model bit for bit: the nearest hit is the same minimum (``fmin`` is order-free over the hits, and a
+hit beyond the range reads 0 whichever it is), a collision the same ``any``.
+
+Arenas with few obstacles (fewer than ``GRID_MIN_OBSTACLES``) are tested against all of them, which is
+cheaper there than walking tiles (the packaged ``side_obstacles`` has two blocks).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from numba import njit
+
+from asyncevo.body.geometry import SENSOR_RANGE
+from asyncevo.evaluators.kinematic_jit_math import fmax, fmin, sincos32
+from asyncevo.task.arena import START_CLEARANCE, Arena, start_offsets
+
+SLACK = 1e-6  # metres: tiles list the obstacles within this of them; walks and boxes reach this further
+GRID_MIN_OBSTACLES = 8  # arenas with fewer obstacles are tested against all of them
+B_CX, B_CY, B_HX, B_HY, B_R = range(5)  # a body's ``body_f``: footprint rectangle centre, half sizes, radius
+
+
+def obstacle_rows(arena: Arena) -> np.ndarray:
+    """(O, 8): x0, x1, y0, y1, centre x, y, half sizes x, y (as ``kinematic._obstacle_arrays``)."""
+    rows = [(o.x[0], o.x[1], o.y[0], o.y[1], o.centre[0], o.centre[1], o.half_extents[0], o.half_extents[1])
+            for o in arena.obstacles]
+    return np.array(rows, dtype=np.float64).reshape(-1, 8)
+
+
+def _tile_range(lo: float, hi: float, arena: Arena) -> range:
+    """Tile indices (one axis) touched by ``[lo - SLACK, hi + SLACK]``: ``floor(x / tile + tiles / 2)``."""
+    t, n = arena.tile_size, arena.tiles
+    first = min(max(math.floor((lo - SLACK) / t + n / 2), 0), n - 1)
+    last = min(max(math.floor((hi + SLACK) / t + n / 2), 0), n - 1)
+    return range(first, last + 1)
+
+
+@lru_cache(maxsize=32)
+def arena_grid(arena: Arena) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """``(obstacles (O, 8), start (tiles**2 + 1,), listed (K,), use_grid)``: tile ``ix * tiles + iy``
+    lists the obstacles ``listed[start[c]:start[c + 1]]`` (ascending); ``use_grid`` says whether the
+    kernel should walk tiles (``GRID_MIN_OBSTACLES`` or more obstacles) or test them all."""
+    lists: list[list[int]] = [[] for _ in range(arena.tiles * arena.tiles)]
+    for o, ob in enumerate(arena.obstacles):
+        for ix in _tile_range(ob.x[0], ob.x[1], arena):
+            for iy in _tile_range(ob.y[0], ob.y[1], arena):
+                lists[ix * arena.tiles + iy].append(o)
+    start = np.zeros(len(lists) + 1, dtype=np.int64)
+    start[1:] = np.cumsum([len(x) for x in lists])
+    listed = np.array([o for x in lists for o in x], dtype=np.int64)
+    return obstacle_rows(arena), start, listed, len(arena.obstacles) >= GRID_MIN_OBSTACLES
+
+
+def start_pose(arena: Arena, fp: tuple[float, float, float, float]) -> tuple[float, float, float]:
+    """``arena.start_pose(fp)`` with the candidate offsets tested all at once (the same float
+    operations, so the same pose; the Python loop costs ~1 ms for big bodies that need a nudge)."""
+    corners = np.array([[fp[0], fp[2]], [fp[0], fp[3]], [fp[1], fp[2]], [fp[1], fp[3]]])
+    c, s = math.cos(arena.start_heading), math.sin(arena.start_heading)
+    world = corners @ np.array([[c, s], [-s, c]])
+    lo, hi = world.min(axis=0), world.max(axis=0)
+    all_off = start_offsets()
+    m, h = START_CLEARANCE, arena.half
+    for off in (all_off[:256], all_off[256:4096], all_off[4096:]):  # nearest first: the few nearest usually do
+        x, y = arena.start_xy[0] + off[:, 0], arena.start_xy[1] + off[:, 1]
+        lo_x, lo_y, hi_x, hi_y = lo[0] + x, lo[1] + y, hi[0] + x, hi[1] + y
+        ok = ~((lo_x - m < -h) | (lo_y - m < -h) | (hi_x + m > h) | (hi_y + m > h))
+        for ob in arena.obstacles:
+            ok &= ~((lo_x - m < ob.x[1]) & (hi_x + m > ob.x[0]) & (lo_y - m < ob.y[1]) & (hi_y + m > ob.y[0]))
+        if ok.any():
+            i = int(np.argmax(ok))
+            return float(x[i]), float(y[i]), arena.start_heading
+    return arena.start_pose(fp)  # nowhere: the arena's own error
+
+
+@njit(cache=True, error_model="numpy")
+def _slab(best, o, ox, oy, inv_x, inv_y, obs):
+    """``fmin(best, t_in)`` if the ray enters obstacle ``o`` ahead (``kinematic.ray_distances``)."""
+    t1, t2 = (obs[o, 0] - ox) * inv_x, (obs[o, 1] - ox) * inv_x
+    t3, t4 = (obs[o, 2] - oy) * inv_y, (obs[o, 3] - oy) * inv_y
+    t_in = fmax(fmin(t1, t2), fmin(t3, t4))
+    t_out = fmin(fmax(t1, t2), fmax(t3, t4))
+    if t_out >= t_in and t_in >= 0.0:
+        return fmin(best, t_in)
+    return best
+
+
+@njit(cache=True, error_model="numpy")
+def ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, below, start, listed, use_grid, tiles, tile, half):
+    """The nearest of ``best`` (the walls' distance, metres) and the obstacles sensor ``s`` sees (``below``)
+    along the ray from ``(ox, oy)`` in direction ``(dx, dy)`` -- exactly where that is within
+    ``SENSOR_RANGE``; beyond, a distance beyond it (the reading is 0 either way)."""
+    if not use_grid or not (-half < ox < half and -half < oy < half):  # few obstacles, or off the floor: all
+        for o in range(obs.shape[0]):
+            if below[o, s]:
+                best = _slab(best, o, ox, oy, inv_x, inv_y, obs)
+        return best
+    ix = min(max(int(math.floor(ox / tile + tiles / 2)), 0), tiles - 1)
+    iy = min(max(int(math.floor(oy / tile + tiles / 2)), 0), tiles - 1)
+    inf = math.inf
+    step_x, step_y = (1 if dx > 0.0 else -1), (1 if dy > 0.0 else -1)
+    t_x = (((ix + 1 if dx > 0.0 else ix) * tile - half) - ox) * inv_x if dx != 0.0 else inf  # next x edge
+    t_y = (((iy + 1 if dy > 0.0 else iy) * tile - half) - oy) * inv_y if dy != 0.0 else inf
+    dt_x = tile * abs(inv_x) if dx != 0.0 else inf
+    dt_y = tile * abs(inv_y) if dy != 0.0 else inf
+    while True:
+        c = ix * tiles + iy
+        for q in range(start[c], start[c + 1]):
+            o = listed[q]
+            if below[o, s]:
+                best = _slab(best, o, ox, oy, inv_x, inv_y, obs)
+        reach = best if best <= SENSOR_RANGE else SENSOR_RANGE  # NaN or farther: the range
+        if t_x < t_y:
+            if t_x > reach + SLACK:
+                return best
+            ix += step_x
+            t_x += dt_x
+        else:
+            if t_y > reach + SLACK:
+                return best
+            iy += step_y
+            t_y += dt_y
+        if ix < 0 or ix >= tiles or iy < 0 or iy >= tiles:
+            return best
+
+
+@njit(cache=True)
+def near_obstacles(x0, x1, y0, y1, start, listed, use_grid, tiles, tile, mark, stamp, out):
+    """Fill ``out`` with the obstacles (each once) listed in the tiles under the box ``x0..x1, y0..y1``
+    (metres; every obstacle when not ``use_grid``); returns how many. ``mark[o] == stamp`` marks those
+    already taken (``stamp``: a number used once per call)."""
+    if not use_grid:
+        for o in range(out.shape[0]):
+            out[o] = o
+        return out.shape[0]
+    n = 0
+    i0 = min(max(int(math.floor((x0 - SLACK) / tile + tiles / 2)), 0), tiles - 1)
+    i1 = min(max(int(math.floor((x1 + SLACK) / tile + tiles / 2)), 0), tiles - 1)
+    j0 = min(max(int(math.floor((y0 - SLACK) / tile + tiles / 2)), 0), tiles - 1)
+    j1 = min(max(int(math.floor((y1 + SLACK) / tile + tiles / 2)), 0), tiles - 1)
+    for ix in range(i0, i1 + 1):
+        for iy in range(j0, j1 + 1):
+            c = ix * tiles + iy
+            for q in range(start[c], start[c + 1]):
+                o = listed[q]
+                if mark[o] != stamp:
+                    mark[o] = stamp
+                    out[n] = o
+                    n += 1
+    return n
+
+
+@njit(cache=True)
+def collides_exact(x, y, yaw, body_f, obs, near, n_near, half):
+    """``kinematic.collides_exact`` for one pose, against the obstacles ``near[:n_near]`` (all that can
+    touch it)."""
+    sin, cos = sincos32(yaw)
+    ac, as_ = abs(cos), abs(sin)
+    c0x, c0y, hx, hy = body_f[B_CX], body_f[B_CY], body_f[B_HX], body_f[B_HY]
+    cx = x + cos * c0x - sin * c0y
+    cy = y + sin * c0x + cos * c0y
+    ex, ey = ac * hx + as_ * hy, as_ * hx + ac * hy
+    if abs(cx) + ex > half or abs(cy) + ey > half:
+        return True
+    for q in range(n_near):
+        o = near[q]
+        ocx, ocy, ohx, ohy = obs[o, 4], obs[o, 5], obs[o, 6], obs[o, 7]
+        dx, dy = ocx - cx, ocy - cy
+        if (abs(dx) < ex + ohx and abs(dy) < ey + ohy
+                and abs(cos * dx + sin * dy) < hx + ac * ohx + as_ * ohy
+                and abs(cos * dy - sin * dx) < hy + as_ * ohx + ac * ohy):
+            return True
+    return False
+
+
+@njit(cache=True)
+def collides(x, y, yaw, body_f, obs, near, n_near, half):
+    """``kinematic.collides`` for one pose: the radius pre-check, then the exact test (obstacles
+    ``near[:n_near]``)."""
+    r = body_f[B_R]
+    close = abs(x) > half - r or abs(y) > half - r
+    if not close:
+        for q in range(n_near):
+            o = near[q]
+            if abs(x - obs[o, 4]) < obs[o, 6] + r and abs(y - obs[o, 5]) < obs[o, 7] + r:
+                close = True
+                break
+    return close and collides_exact(x, y, yaw, body_f, obs, near, n_near, half)
