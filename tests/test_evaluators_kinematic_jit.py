@@ -195,3 +195,21 @@ def test_dot_products_sum_in_einsums_order() -> None:
         a, b = rng.normal(size=(500, 3, n)), rng.normal(size=(500, n))
         ref = np.einsum("bij,bj->bi", a, b)
         assert np.array_equal(np.array([[dot(a[k, i], b[k]) for i in range(3)] for k in range(500)]), ref)
+
+
+def test_equal_to_the_numpy_evaluator_with_the_seed_sequence_noise_stream() -> None:
+    task = TaskSettings(noise_stream="seed_sequence")
+    reqs = random_requests(10, 1, seed=13, task=task) + example_requests(task)
+    ref, got = numpy_results(reqs), jit_results(reqs)
+    assert all(same(a, b) for a, b in zip(ref, got))
+    counter = jit_results(random_requests(10, 1, seed=13))
+    assert any(not np.array_equal(a.trajectory, b.trajectory) for a, b in zip(got, counter))  # another stream
+
+
+def test_mod_is_numpys_on_its_fast_paths_and_off_them() -> None:
+    b = 2 * np.pi
+    x = np.concatenate([np.random.default_rng(3).uniform(-20, 20, 20_000), [0.0, -0.0, b, 2 * b, -b, b - 1e-16,
+                        np.nextafter(2 * b, 3 * b), 1e300, -1e-300, np.inf, np.nan]])
+    with np.errstate(invalid="ignore"):
+        got, ref = np.array([km.mod(v, b) for v in x]), np.mod(x, b)
+    assert np.array_equal(got, ref, equal_nan=True) and np.array_equal(np.signbit(got), np.signbit(ref))

@@ -224,11 +224,11 @@ def clip(x, lo, hi):
 @njit(cache=True)
 def mod(a, b):
     """``np.mod(a, b)`` for floats (numpy's ``npy_divmod``), b > 0. ``fmod`` is exact, so where
-    ``0 <= a < b`` it is ``a`` and where ``b <= a <= 2 b`` it is ``a - b`` (exact there, by Sterbenz's
+    ``0 <= a < b`` it is ``a`` and where ``b <= a < 2 b`` it is ``a - b`` (exact there, by Sterbenz's
     lemma): the phases and headings of the kernel take these paths, not libm's slower ``fmod``."""
     if 0.0 <= a < b:
         m = a
-    elif b <= a <= 2.0 * b:
+    elif b <= a < 2.0 * b:
         m = a - b
     else:
         m = np.fmod(a, b)
