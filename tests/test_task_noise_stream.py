@@ -45,3 +45,9 @@ def test_the_streams_by_name() -> None:
     assert np.array_equal(sensor_noise(3, 20, 4, "seed_sequence"), old)
     with pytest.raises(ValueError, match="counter, seed_sequence"):
         sensor_noise(3, 20, 4, "philox")
+
+
+def test_the_stream_state_in_python_integers_is_the_uint64_finaliser() -> None:
+    seeds = [0, 1, 2**31 - 1, 2**63, 2**64 - 1, 123456789]
+    ref = ns._mix(np.array([(s + ns.SALT) % 2**64 for s in seeds], dtype=np.uint64))
+    assert [ns.stream_state(s) for s in seeds] == [int(v) for v in ref]

@@ -50,8 +50,12 @@ QUANTILES = _quantiles()
 
 
 def stream_state(seed: int) -> int:
-    """The splitmix64 state (uint64 as a Python int) of a request's counter stream."""
-    return int(_mix(np.array([(int(seed) + SALT) & _MASK64], dtype=np.uint64))[0])
+    """The splitmix64 state (uint64 as a Python int) of a request's counter stream: ``mix64(seed + SALT)``
+    (in Python integers, the same bits as :func:`_mix`; a few numpy calls would cost more)."""
+    z = (int(seed) + SALT) & _MASK64
+    z = ((z ^ (z >> 30)) * _M1) & _MASK64
+    z = ((z ^ (z >> 27)) * _M2) & _MASK64
+    return z ^ (z >> 31)
 
 
 def _mix(z: np.ndarray) -> np.ndarray:
