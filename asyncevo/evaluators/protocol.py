@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from asyncevo.settings import MAX_SIM_S, above, between, choice, setting
+from asyncevo.settings import MAX_SIM_S, above, between, registered, setting
 
 N_TRAJECTORY_POINTS = 180
 
@@ -30,7 +30,7 @@ class TaskSettings:
     stop_if_still_after: float = setting(10.0, between(0.0, MAX_SIM_S), "seconds after which a still robot is stopped")
     move_threshold: float = setting(0.001, between(0.0, 1.0), "metres a control step must move the body (in x, y or z) to count as moving")
     still_moves: int = setting(10, between(0, 10**9), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
-    noise_stream: str = setting("counter", choice("counter", "seed_sequence"), "where the sensor noise comes from: counter (a pure function of the request's seed, step and sensor; drawn in the compiled kernel) or seed_sequence (a numpy Generator per request, the stream before version 0.2)")
+    noise_stream: str = setting("counter", registered("asyncevo.task.noise_stream", "NOISE_STREAMS"), "where the sensor noise comes from: counter (a pure function of the request's seed, control step and sensor; drawn in the compiled kernel) or seed_sequence (a numpy Generator per request: the stream before issue 23, for redoing older runs)")
 
 
 @dataclass(frozen=True, eq=False)
