@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol, TypeVar, runtime_chec
 
 import numpy as np
 
-from asyncevo.settings import MAX_SIM_S, above, between, choice, setting
+from asyncevo.settings import MAX_SIM_S, above, between, choice, registered, setting
 
 if TYPE_CHECKING:
     from asyncevo.executors.common import ExecutorOptions
@@ -54,6 +54,7 @@ class TaskSettings:
     leg_rule: str = setting("oscillator", choice("oscillator", "reference"), "leg joints: oscillator = target 80 deg * sin(2 pi f t), f = 1.5 (out + 1) Hz; reference = misc::get_next_joint_position (target + 80 deg * f * 0.1 * cos(f t) per control step, f in [0, 3] rad/s, clamped to +-80 deg)")
     sensor_noise: float = setting(SENSOR_NOISE_SD, between(0.0, 1.0), "standard deviation (metres) of the Gaussian noise added to every proximity reading (the reference's #inputNoiseLevel is 0)")
     still_moves: int = setting(10, between(0, 10**9), "an evaluation with at most this many moving control steps in its first stop_if_still_after seconds is stopped there and dropped (0: one moving step is enough)")
+    noise_stream: str = setting("counter", registered("asyncevo.task.noise_stream", "NOISE_STREAMS"), "where the sensor noise comes from: counter (a pure function of the request's seed, control step and sensor; drawn in the compiled kernel) or seed_sequence (a numpy Generator per request: the stream before issue 23, for redoing older runs)")
     still_step: float = setting(0.0, between(0.0, 60.0), "seconds: the steps the not-moved rule counts (0 = control steps); the reference counts its 0.02 s simulation steps, modelled at constant velocity over each control step (still_rule)")
 
     def still_rule(self) -> tuple[float, int]:

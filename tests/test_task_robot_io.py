@@ -51,6 +51,8 @@ def test_oscillator_phase_advances_2_pi_f_t() -> None:
     assert phase[0] == pytest.approx(2 * math.pi * 1.5 * 0.1)
 
 
-def test_zero_noise_level_gives_zero_noise() -> None:
-    assert not sensor_noise(3, 5, 2, 0.0).any()
-    assert sensor_noise(3, 5, 2).std() > 0
+@pytest.mark.parametrize("stream", ["counter", "seed_sequence"])
+def test_zero_noise_level_gives_zero_noise(stream: str) -> None:
+    assert not sensor_noise(3, 5, 2, stream, 0.0).any()
+    assert sensor_noise(3, 5, 2, stream).std() > 0
+    np.testing.assert_allclose(sensor_noise(3, 5, 2, stream, 0.01), 2.0 * sensor_noise(3, 5, 2, stream))  # sd scales it

@@ -30,6 +30,9 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
+from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
+from asyncevo.task import noise_stream
+
 
 def _fma_intrinsic(nb_type, ir_type):
     """A fused multiply-add (one rounding) in one float type, as a numba intrinsic (LLVM's ``fma``)."""
@@ -221,8 +224,15 @@ def clip(x, lo, hi):
 
 @njit(cache=True)
 def mod(a, b):
-    """``np.mod(a, b)`` for floats (numpy's ``npy_divmod``), b > 0."""
-    m = np.fmod(a, b)
+    """``np.mod(a, b)`` for floats (numpy's ``npy_divmod``), b > 0. ``fmod`` is exact, so where
+    ``0 <= a < b`` it is ``a`` and where ``b <= a < 2 b`` it is ``a - b`` (exact there, by Sterbenz's
+    lemma): the phases and headings of the kernel take these paths, not libm's slower ``fmod``."""
+    if 0.0 <= a < b:
+        m = a
+    elif b <= a < 2.0 * b:
+        m = a - b
+    else:
+        m = np.fmod(a, b)
     if m != 0.0:
         if (b < 0.0) != (m < 0.0):
             m += b
@@ -281,3 +291,56 @@ def resample(xy, m, period, query, out):
                 slope = (xy[j + 1, c] - xy[j, c]) / (xj1 - xj)
                 out[i, c] = slope * (x - xj) + xy[j, c]
     return out
+
+
+_GOLDEN = np.uint64(noise_stream.GOLDEN)
+_MIX1, _MIX2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+_SH30, _SH27, _SH31 = np.uint64(30), np.uint64(27), np.uint64(31)
+_SH_J = np.uint64(64 - noise_stream.QUANTILE_BITS)
+_SH_F = np.uint64(64 - noise_stream.QUANTILE_BITS - noise_stream.FRACTION_BITS)
+_F_MASK = np.uint64((1 << noise_stream.FRACTION_BITS) - 1)
+_F_SCALE = 1.0 / (1 << noise_stream.FRACTION_BITS)
+
+
+@njit(cache=True)
+def counter_noise(state, counter, quantiles, sd):
+    """``noise_stream.counter_noise``'s value number ``counter`` (``k * MAX_ORGANS + s``) of the stream
+    with splitmix64 ``state`` (uint64): the same integer and float operations, one value."""
+    z = state + (np.uint64(counter) + np.uint64(1)) * _GOLDEN
+    z = (z ^ (z >> _SH30)) * _MIX1
+    z = (z ^ (z >> _SH27)) * _MIX2
+    z = z ^ (z >> _SH31)
+    j = np.int64(z >> _SH_J)
+    f = np.float64((z >> _SH_F) & _F_MASK) * _F_SCALE
+    lo = quantiles[j]
+    return sd * (lo + f * (quantiles[j + 1] - lo))
+
+
+@njit(cache=True)
+def unpack_controller(params, n_in, n_out, w_in, w_ctx, w_out, ctrl_v, b_out):
+    """``elman.unpack`` into the kernel's arrays (``tanh`` of each parameter, numpy's bits): w_in padded
+    to MAX_ORGANS inputs (6, 8), w_context (6, 6), w_out (n_out, 6), the vectors (b_hidden, w_copy,
+    w_self, b_context) as (4, 6), b_out (n_out,) -- as ``kinematic_batch.padded_controllers``."""
+    i = 0
+    for h in range(N_HIDDEN):
+        for j in range(n_in):
+            w_in[h, j] = tanh(params[i])
+            i += 1
+    for h in range(N_HIDDEN):
+        ctrl_v[0, h] = tanh(params[i + h])
+    i += N_HIDDEN
+    for h in range(N_HIDDEN):
+        for c in range(N_CONTEXT):
+            w_ctx[h, c] = tanh(params[i])
+            i += 1
+    for o in range(n_out):
+        for h in range(N_HIDDEN):
+            w_out[o, h] = tanh(params[i])
+            i += 1
+    for o in range(n_out):
+        b_out[o] = tanh(params[i + o])
+    i += n_out
+    for row in range(1, 4):
+        for c in range(N_CONTEXT):
+            ctrl_v[row, c] = tanh(params[i])
+            i += 1

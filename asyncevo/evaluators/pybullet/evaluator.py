@@ -173,7 +173,7 @@ def run_episode(
     n_still = int(round(task.stop_if_still_after / task.control_period))
     move_threshold, still_moves = task.still_rule()
     sub = _substeps(task, physics)
-    noise = sensor_noise(seed, n_ctrl, layout.n_in, task.sensor_noise)
+    noise = sensor_noise(seed, n_ctrl, layout.n_in, task.noise_stream, task.sensor_noise)
     robot = _world(plan, task, client, physics, visual)
     motors = _Motors(robot, client)
     motors.drive_wheels(np.zeros(len(motors.wheels)))
