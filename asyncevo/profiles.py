@@ -35,13 +35,33 @@ PROFILES: dict[str, dict[str, Any]] = {
 DEFAULT_PROFILE = "paper"
 
 
-def apply_profile(data: dict[str, Any], name: str) -> dict[str, Any]:
-    """A copy of the config dict ``data`` with profile ``name``'s values filled in where ``data`` sets
-    none (tables copied, never modified in place). ``name`` must be a key of :data:`PROFILES`."""
+def fill_missing(data: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
+    """A copy of the config dict ``data`` with each dotted ``values`` key filled in where ``data`` sets
+    none (tables copied, never modified in place)."""
     out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
-    for dotted, value in PROFILES[name].items():
+    for dotted, value in values.items():
         section, key = dotted.split(".")
         table = out.setdefault(section, {})
         if isinstance(table, dict):  # a non-table is reported by the config loader
             table.setdefault(key, value)
     return out
+
+
+def apply_profile(data: dict[str, Any], name: str) -> dict[str, Any]:
+    """A copy of the config dict ``data`` with profile ``name``'s values filled in where ``data`` sets
+    none. ``name`` must be a key of :data:`PROFILES`."""
+    return fill_missing(data, PROFILES[name])
+
+
+# Keys whose default changed after run directories were recorded without them: a recorded config.toml
+# that lacks one ran with the value here (a new default must never change how an old run resumes,
+# replays or verifies). One line per changed default.
+RECORDED_BEFORE: dict[str, Any] = {
+    "task.noise_stream": "seed_sequence",  # the default became "counter" with issue 23's kernel
+}
+
+
+def recorded_config(data: dict[str, Any]) -> dict[str, Any]:
+    """A run directory's recorded config dict, with :data:`RECORDED_BEFORE` filled in where it has no
+    value (what the run ran with)."""
+    return fill_missing(data, RECORDED_BEFORE)

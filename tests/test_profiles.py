@@ -98,3 +98,18 @@ def test_both_profiles_run_and_verify_on_both_evaluators(tmp_path: Path, evaluat
     verify = subprocess.run([sys.executable, "-m", "asyncevo", "replay", str(out), "--verify", "--recompute", "8"],
                             capture_output=True, text=True)
     assert verify.returncode == 0, verify.stdout + verify.stderr
+
+
+def test_a_recorded_config_without_a_later_key_reads_as_it_ran() -> None:
+    # task.noise_stream's default became "counter": a config.toml written before the key existed ran
+    # with the old stream, and its resume, replay and verify must keep it
+    from asyncevo.config import config_from_dict
+    from asyncevo.profiles import RECORDED_BEFORE, recorded_config
+
+    old = {"seed": 3, "task": {"evaluator": "kinematic"}}
+    assert config_from_dict(recorded_config(old)).task.noise_stream == "seed_sequence"
+    assert config_from_dict(old).task.noise_stream == "counter"  # a new config takes the new default
+    set_explicitly = {"task": {"noise_stream": "counter"}}
+    assert recorded_config(set_explicitly)["task"]["noise_stream"] == "counter"
+    assert old == {"seed": 3, "task": {"evaluator": "kinematic"}}  # not modified in place
+    assert all(k.count(".") == 1 for k in RECORDED_BEFORE)

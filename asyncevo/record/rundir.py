@@ -118,8 +118,9 @@ class RunDir:
     def config(self) -> Any:
         """The run's :class:`~asyncevo.config.RunConfig`."""
         from asyncevo.config import config_from_dict
+        from asyncevo.profiles import recorded_config
 
-        return config_from_dict(self.raw_config)
+        return config_from_dict(recorded_config(self.raw_config))
 
     def table(self, name: str, checksum: bool = True) -> pl.DataFrame:
         """The consolidated ``<name>.parquet``, read once and kept; a UserError when it is missing,
