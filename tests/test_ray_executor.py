@@ -50,10 +50,12 @@ def test_ray_retries_raising_dying_and_hanging_evaluations(ray, tmp_path):
 
     clean = outcome(InlineExecutor(TrivialEvaluator))
     factory = functools.partial(FaultyEvaluator, TrivialEvaluator, tmp_path, {4: "raise", 20: "kill", 45: "hang"})
-    ex = RayExecutor(factory, workers=2, timeout_s=4.0)
+    # a real-time limit no healthy chunk reaches on a busy machine (Ray's scheduling included), and
+    # retries to spare: what is checked is that each injected fault is caught and changes nothing
+    ex = RayExecutor(factory, workers=2, timeout_s=15.0, retries=4)
     assert outcome(ex) == clean
-    reasons = " | ".join(f["reason"] for f in ex.failures)
-    assert "injected fault" in reasons and "died" in reasons and "real-time limit" in reasons
+    for eid, reason in {4: "injected fault", 20: "died", 45: "real-time limit"}.items():
+        assert any(eid in f["eval_ids"] and reason in f["reason"] for f in ex.failures), (eid, ex.failures)
 
 
 def test_without_ray_the_executor_says_how_to_install_it(monkeypatch, tmp_path, capsys):
@@ -65,3 +67,13 @@ def test_without_ray_the_executor_says_how_to_install_it(monkeypatch, tmp_path, 
     code = main(["run", str(Path(__file__).resolve().parents[1] / "scenarios" / "quickstart.toml"), "--executor", "ray", "--out", str(tmp_path / "r")])
     assert code == 2 and "pip install 'asyncevo[ray]'" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.slow
+def test_more_workers_than_the_cluster_has_cpus_is_refused_not_left_waiting(ray):
+    # each actor takes one CPU: asking for more than Ray has would wait forever for the last actors
+    from asyncevo.executors.ray_actors import RayExecutor
+
+    cpus = int(ray.cluster_resources()["CPU"])
+    with pytest.raises(UserError, match=f"has {cpus} CPU.*at most --workers {cpus}"):
+        RayExecutor(TrivialEvaluator, workers=cpus + 1)

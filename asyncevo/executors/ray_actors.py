@@ -51,7 +51,9 @@ def init_ray(address: str | None, cpus: int | None) -> Any:
         if address:
             kwargs["address"] = address
         else:
-            kwargs["num_cpus"] = cpus or os.cpu_count() or 1
+            # every CPU of the machine (or more, if more workers are asked for): a later executor in the
+            # same process must not find fewer CPUs than workers and wait for an actor that never starts
+            kwargs["num_cpus"] = max(cpus or 1, os.cpu_count() or 1)
         try:
             ray.init(**kwargs)
         except (ConnectionError, ValueError, RuntimeError) as exc:
@@ -92,7 +94,11 @@ class RayExecutor(ClosingContext):
     ) -> None:
         self.ray = init_ray(address, workers)
         self.batch_size = int(batch_size or batch_size_of(make_evaluator))
-        self.workers = workers or max(1, int(self.ray.cluster_resources().get("CPU", 1)))
+        cluster_cpus = int(self.ray.cluster_resources().get("CPU", 1))
+        self.workers = workers or max(1, cluster_cpus)
+        if self.workers > cluster_cpus:
+            raise UserError(f"--workers {self.workers}: the Ray cluster has {cluster_cpus} CPU(s) and each evaluation actor "
+                            f"takes one, so {self.workers} actors would never all start; give at most --workers {cluster_cpus}")
         self.timeout_s = timeout_s
         self._queue = ChunkQueue(retries)
         self.failures = self._queue.failures
