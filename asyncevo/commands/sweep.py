@@ -37,6 +37,13 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--jobs {args.jobs}: need at least one job")
     sweep = load(args)
     points = sweep.points()  # every point validated before anything runs
+    if args.list or args.dry_run:  # the design warnings belong to planning too (a run prints them once it may start)
+        import sys
+
+        from asyncevo.design import points_warnings
+
+        for warning in points_warnings(points):
+            print(f"asyncevo sweep: warning: {warning}", file=sys.stderr)
     if args.list:
         for point in points:
             print(point.name)
