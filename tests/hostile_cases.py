@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -131,12 +132,20 @@ escaping sweep variant its run)."""
     return set(ws.rglob("*")) | set(Path("/").iterdir())
 
 
+WARNING = re.compile(r"^asyncevo \w+: warning: ")  # a design warning (asyncevo/design.py): advice, not an error
+
+
+def _errors(err: str) -> list[str]:
+    """The stderr lines that are not design warnings."""
+    return [line for line in err.strip().splitlines() if not WARNING.match(line)]
+
+
 def _judge(proc_code: int, err: str, code: int, message: str) -> str:
     if "Traceback" in err:
         return "traceback"
     if proc_code == 0 and code != 0:
         return "silent success"
-    lines = err.strip().splitlines()
+    lines = _errors(err)
     if proc_code != code or len(lines) != 1 or message not in lines[0]:
         return "wrong message"
     return "handled"
@@ -352,7 +361,7 @@ def sweep_into_a_closed_pipe(ws: Path, cli: Callable) -> tuple[str, str]:
     shell = subprocess.run(f"{sys.executable} -m asyncevo sweep {ws / 'sweep_ok.toml'} --out {out} | head -1", shell=True,
                            capture_output=True, env=cli.env, timeout=TIMEOUT_S, cwd="/tmp")
     err = shell.stderr.decode()
-    return ("traceback" if "Traceback" in err else "handled" if not err.strip() else "wrong message"), err.strip()[-200:]
+    return ("traceback" if "Traceback" in err else "handled" if not _errors(err) else "wrong message"), err.strip()[-200:]
 
 
 def _damaged_complete(ws: Path, cli: Callable, table: str, damage: str) -> tuple[str, str]:

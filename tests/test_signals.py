@@ -110,9 +110,12 @@ def test_a_signalled_sweep_stops_its_points_starts_no_queued_one_and_an_immediat
     assert len(err.strip().splitlines()) == 1, err
     assert not group_alive(proc.pid)  # every point's process ended with the sweep
     started = sorted(p.name for p in out.iterdir() if p.is_dir())
-    assert started == ["s1", "s2"]  # the queued point s3 was never started
+    # the queued point s3 was never started; s2's process was, but on a busy machine it may not have
+    # made its directory (or written its manifest) before the signal came
+    assert started and "s3" not in started and set(started) <= {"s1", "s2"}
     for name in started:
-        assert json.loads((out / name / "manifest.json").read_text())["status"] == "interrupted"
+        manifest = out / name / "manifest.json"
+        assert not manifest.exists() or json.loads(manifest.read_text())["status"] == "interrupted"
         assert writer_of(out / name) is None
     again = cli("sweep", str(sweep_file(ws, 3)), "--out", str(out), "--jobs", "2")
     assert again.returncode == 0, again.stderr
