@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from asyncevo.body.geometry import MAX_ORGANS, SENSOR_NOISE_SD
+from asyncevo.body.geometry import MAX_ORGANS
+from asyncevo.protocols import SENSOR_NOISE_SD
 from asyncevo.evaluators import kinematic_jit_math as km
 from asyncevo.seeding import SeedTree
 from asyncevo.task import noise_stream as ns

@@ -65,4 +65,3 @@ ORGAN_SPECS: dict[str, OrganSpec] = {
 }
 
 SENSOR_RANGE = 1.2  # metres, time-of-flight range; beyond it (or nothing hit) the reading is 0
-from asyncevo.protocols import SENSOR_NOISE_SD  # noqa: E402  (the default of task.sensor_noise; defined once, with the task settings)

@@ -24,7 +24,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import ndtri
 
-from asyncevo.body.geometry import MAX_ORGANS, SENSOR_NOISE_SD
+from asyncevo.body.geometry import MAX_ORGANS
+from asyncevo.protocols import SENSOR_NOISE_SD
 from asyncevo.seeding import SeedTree
 
 NOISE_STREAMS = ("counter", "seed_sequence")

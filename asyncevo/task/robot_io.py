@@ -48,10 +48,10 @@ from asyncevo.body.geometry import (
     HEAD_SIZE,
     LEG_MAX_ANGLE,
     ORGAN_SPECS,
-    SENSOR_NOISE_SD,
     SENSOR_RANGE,
     VOXEL_SIZE,
 )
+from asyncevo.protocols import SENSOR_NOISE_SD
 from asyncevo.body.plan import BodyPlan, Organ
 from asyncevo.task import noise_stream
 
