@@ -2,8 +2,8 @@
 
 They are warnings, never errors (a pilot run may be meant to be short). ``asyncevo run`` prints
 :func:`config_warnings` of its config beside its closing summary (a bad input stays a one-line error),
-``asyncevo sweep`` :func:`design_warnings` of its points, and the
-reports the same of the runs they read. The rules:
+``asyncevo sweep`` (and :meth:`asyncevo.sweep.Sweep.run`) :func:`points_warnings` of its points, both
+through :func:`print_warnings`, and the reports the same of the runs they read. The rules:
 
 - *stop too early for N to matter*: under ``warmup = "fill"`` no robot is removed and none mates until
   all P initial robots entered the pool, so ``stop.robots <= P`` ends every run in the start-up, where N
@@ -17,8 +17,9 @@ reports the same of the runs they read. The rules:
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, TextIO
 
 from asyncevo.config import RunConfig
 
@@ -114,6 +115,17 @@ def points_warnings(points: Sequence[Any]) -> list[str]:
     flats = [_flatten(c[0].to_dict()) for c in groups.values()]
     keys += [k for k in (flats[0] if flats else {}) if k not in keys and k not in ("name", "seed") and len({repr(f.get(k)) for f in flats}) > 1]
     return design_warnings(groups, keys)
+
+
+def print_warnings(points: Sequence[Any] | RunConfig, command: str, stream: TextIO | None = None) -> list[str]:
+    """Print the design warnings of a sweep's ``points`` (:func:`points_warnings`) or of one run's
+    config (:func:`config_warnings`), one line each as ``asyncevo COMMAND: warning: ...`` on stderr
+    (or ``stream``); returns them. The one place ``run`` and ``sweep`` print warnings from."""
+    warnings = config_warnings(points) if isinstance(points, RunConfig) else points_warnings(points)
+    out = stream if stream is not None else sys.stderr
+    for warning in warnings:
+        print(f"asyncevo {command}: warning: {warning}", file=out, flush=True)
+    return warnings
 
 
 def _flatten(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:

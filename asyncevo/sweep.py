@@ -29,7 +29,6 @@ from __future__ import annotations
 import itertools
 import math
 import re
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -168,7 +167,9 @@ class Sweep:
         return out
 
     def run(self, out: str | Path, jobs: int = 1, progress: bool = True, executor: str = "local", ray_address: str | None = None) -> pl.DataFrame:
-        """Run every point, skipping complete runs; returns and writes the summary.
+        """Run every point, skipping complete runs; returns and writes the summary (``summary.parquet``)
+        and the study's answer table (``answer.parquet``, ``answer.csv``, ``time_to_target.parquet``:
+        :func:`asyncevo.report.build.write_sweep_answer`).
 
         ``executor="local"``: ``jobs`` runs at a time in local processes; ``"ray"``: every run is a Ray
         task (one CPU each) on a local Ray or the cluster at ``ray_address``."""
@@ -196,10 +197,9 @@ class Sweep:
 
         tracker = SweepProgress(len(todo), jobs, estimate_sweep([p.config for p in todo], jobs).real_s, show=progress)
         if progress:
-            from asyncevo.design import points_warnings
+            from asyncevo.design import print_warnings
 
-            for warning in points_warnings(points):  # once the sweep may start: after every input check
-                print(f"asyncevo sweep: warning: {warning}", file=sys.stderr, flush=True)
+            print_warnings(points, "sweep")  # once the sweep may start: after every input check
             print(f"sweep: {len(points)} runs, {skipped} already complete, {len(todo)} to run with {jobs} job(s)", flush=True)
         if executor == "ray":
             from asyncevo.executors.ray_actors import init_ray
@@ -225,8 +225,13 @@ class Sweep:
                             "the others are complete: fix the cause and run the sweep again to finish them")
         summary = summarise(out, points, self.levels, self.targets)
         summary.write_parquet(out / SUMMARY)
+        from asyncevo.report.build import write_sweep_answer
+
+        answer = write_sweep_answer(out)  # answer.parquet / answer.csv: which N reaches each target soonest, per M
         if progress:
             print(f"summary of {summary.height} runs written to {out / SUMMARY}", flush=True)
+            if answer:
+                print(f"answer table (which N reaches each target soonest, per M) written to {answer[1]}; asyncevo report {out} draws it", flush=True)
         return summary
 
 

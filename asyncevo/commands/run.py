@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from asyncevo.commands.executor_args import add_executor_arguments, executor_spec
@@ -47,10 +46,9 @@ def run(args: argparse.Namespace) -> int:
         f"virtual makespan {vtime(counts['virtual_makespan_s'])} on {config.cluster.cores} cores, "
         f"mean core utilisation {counts['mean_core_utilisation']:.1%})"
     )
-    from asyncevo.design import config_warnings
+    from asyncevo.design import print_warnings
 
-    for warning in config_warnings(config):  # after the run (bad input stays a one-line error), beside its summary
-        print(f"asyncevo run: warning: {warning}", file=sys.stderr)
+    print_warnings(config, "run")  # after the run (bad input stays a one-line error), beside its summary
     if not args.no_report:
         from asyncevo.report import write_run_report
 

@@ -38,12 +38,9 @@ def run(args: argparse.Namespace) -> int:
     sweep = load(args)
     points = sweep.points()  # every point validated before anything runs
     if args.list or args.dry_run:  # the design warnings belong to planning too (a run prints them once it may start)
-        import sys
+        from asyncevo.design import print_warnings
 
-        from asyncevo.design import points_warnings
-
-        for warning in points_warnings(points):
-            print(f"asyncevo sweep: warning: {warning}", file=sys.stderr)
+        print_warnings(points, "sweep")
     if args.list:
         for point in points:
             print(point.name)
@@ -57,14 +54,5 @@ def run(args: argparse.Namespace) -> int:
         raise UserError("--out DIR is needed to run a sweep (or give --dry-run or --list)")
     if args.ray_address and args.executor != "ray":
         raise UserError("--ray-address needs --executor ray")
-    sweep.run(args.out, jobs=args.jobs, executor=args.executor, ray_address=args.ray_address)
-    from asyncevo.report.answer_section import answer_of
-    from asyncevo.report.build import write_answer
-    from asyncevo.report.collect import collect
-    from asyncevo.report.inputs import load_sweep
-
-    loaded = load_sweep(args.out)
-    written = write_answer(answer_of(collect(loaded.runs, loaded), loaded.targets), args.out)
-    if written:
-        print(f"answer table (which N reaches each target soonest, per M) written to {written[1]}; asyncevo report {args.out} draws it")
+    sweep.run(args.out, jobs=args.jobs, executor=args.executor, ray_address=args.ray_address)  # writes the summary and the answer table
     return 0

@@ -73,6 +73,15 @@ def study_page(runs: list, sweep, paths: list[Path], targets: list[float] | None
     return title, lines, compare_sections(runs, variants, sweep, data=data, targets=chosen)
 
 
+def write_sweep_answer(folder: Path) -> list[Path]:
+    """Read the sweep directory ``folder`` (its summary and runs) and write its answer table there
+    (:func:`write_answer`, the sweep's targets or the default rule's); what ``Sweep.run`` ends with."""
+    from asyncevo.report.inputs import load_sweep
+
+    loaded = load_sweep(folder)
+    return write_answer(answer_of(collect(loaded.runs, loaded), loaded.targets), Path(folder))
+
+
 def write_answer(answer: Answer, folder: Path) -> list[Path]:
     """The answer table as ``answer.parquet`` and ``answer.csv`` and the per-run times to target as
     ``time_to_target.parquet`` in ``folder``; returns the paths (none when there is no answer)."""
