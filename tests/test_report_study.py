@@ -111,7 +111,7 @@ def test_a_censored_group_and_its_answer():
 
 def test_n1_wins_at_large_m_under_heterogeneous_learning_times():
     per_run, progress = study_frames("async-wins")
-    targets = study.default_targets(per_run, progress)
+    targets = study.default_targets(per_run, progress)["mean"]
     assert len(targets) == 2 and 0 < targets[0] < targets[1]
     ttt = study.ttt_frame(progress, per_run, targets)
     answer = study.answer_table(ttt)
@@ -149,3 +149,42 @@ def test_targets_parsing():
         study.parse_targets("0.2;x")
     with pytest.raises(UserError, match="finite"):
         study.parse_targets("inf")
+
+
+def hand_curves(rows: dict[str, list[tuple[float, float]]]) -> tuple[pl.DataFrame, pl.DataFrame]:
+    """Runs of one group each named ``N<n>-...``: ``rows[run]`` the (pool mean, pool best) after each
+    update (one virtual second apart)."""
+    per_run, progress = [], []
+    for run, values in rows.items():
+        n = int(run.split("-")[0][1:])
+        per_run.append({"run": run, "variant": run, "design": "", "cores": 8, "n_sync": n, "pool_size": 4, "final_fitness": values[-1][0]})
+        curve = [{"update": u, "time": float(u + 1), "mean_fitness": m, "max_fitness": b, "cpu_s": float(u + 1), "evaluations": float(u + 1)}
+                 for u, (m, b) in enumerate(values)]
+        curve.append({"update": -1, "time": float(len(values) + 1), "mean_fitness": None, "max_fitness": None, "cpu_s": 0.0, "evaluations": 0.0})
+        progress.append(pl.DataFrame(curve).with_columns(pl.lit(run).alias("run")))
+    return pl.DataFrame(per_run), pl.concat(progress)
+
+
+def test_default_targets_lie_above_every_start_up_pool_for_each_signal():
+    # the pool mean climbs from 0.1 to about 0.5; one lucky start-up robot puts the pool best at 0.9 at once
+    per_run, progress = hand_curves({
+        "N1-a": [(0.1, 0.9), (0.3, 0.9), (0.5, 0.95)], "N1-b": [(0.12, 0.6), (0.35, 0.8), (0.52, 0.99)],
+        "N4-a": [(0.1, 0.5), (0.2, 0.7), (0.48, 0.96)], "N4-b": [(0.11, 0.4), (0.25, 0.6), (0.5, 0.97)]})
+    targets = study.default_targets(per_run, progress)
+    # mean: S = 0.12 (the highest start-up mean), L = 0.48 (the N = 4 group's lower median end): halfway and L
+    assert targets["mean"] == [0.3, 0.48]
+    # best: S = 0.9 (the lucky start-up), L = 0.95 (N = 1's lower median end): both above 0.9, where a rule taken
+    # from the pool mean (0.3, 0.48) would be passed by every run's first update and measure nothing
+    assert targets["best"] == [0.925, 0.95]
+    ttt = study.ttt_frame(progress, per_run, targets)
+    assert (ttt["time_s"] > 1.0).all()  # no run reaches a default target at its first update
+    for signal in ("mean", "best"):
+        groups = study.group_costs(ttt, signal)
+        assert groups["median"].is_finite().all(), signal  # every group's median run reaches every default target
+    # a signal that makes no progress beyond its start-up gets no default target (the report says so)
+    flat_runs, flat = hand_curves({"N1-a": [(0.1, 0.9), (0.3, 0.9)], "N4-a": [(0.1, 0.9), (0.2, 0.9)]})
+    flat_targets = study.default_targets(flat_runs, flat)
+    assert flat_targets["best"] == [] and flat_targets["mean"] == [0.15, 0.2]
+    assert study.default_targets(flat_runs, None) == {"mean": [], "best": []}
+    # the user's targets apply to both signals
+    assert set(study.ttt_frame(progress, per_run, [0.5]).select("signal", "target").unique().iter_rows()) == {("mean", 0.5), ("best", 0.5)}

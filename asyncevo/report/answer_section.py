@@ -20,10 +20,11 @@ from asyncevo.report.study_figures import ecdf_figure, speedup_heatmap, ttt_vs_n
 
 @dataclass
 class Answer:
-    """The answer's data: the targets used (and whether they are the default rule's), one row per
-    (run, signal, target) (``ttt``), the per-N groups and the answer table (both signals)."""
+    """The answer's data: the targets used per signal (``{"mean": [...], "best": [...]}``; and whether
+    they are the default rule's), one row per (run, signal, target) (``ttt``), the per-N groups of the
+    pool mean and the answer table (both signals)."""
 
-    targets: list[float]
+    targets: dict[str, list[float]]
     derived: bool
     ttt: pl.DataFrame
     groups: pl.DataFrame
@@ -31,11 +32,12 @@ class Answer:
 
 
 def answer_of(data: Collected, targets: list[float] | None = None) -> Answer:
-    """The answer for ``targets`` (None: :func:`~asyncevo.report.study.default_targets`)."""
+    """The answer for ``targets`` (both signals; None: each signal's
+    :func:`~asyncevo.report.study.default_targets`)."""
     derived = targets is None
-    chosen = list(targets) if targets is not None else study.default_targets(data.per_run, data.progress)
+    chosen = study.targets_by_signal(targets) if targets is not None else study.default_targets(data.per_run, data.progress)
     ttt = study.ttt_frame(data.progress, data.per_run, chosen)
-    tables = [study.answer_table(ttt, signal) for signal in study.SIGNAL_TITLES] if chosen else []
+    tables = [study.answer_table(ttt, signal) for signal in study.SIGNAL_TITLES if chosen.get(signal)]
     table = pl.concat([t for t in tables if t.height], how="diagonal_relaxed") if any(t.height for t in tables) else pl.DataFrame()
     return Answer(chosen, derived, ttt, study.group_costs(ttt, "mean", "time_s"), table)
 
@@ -78,23 +80,26 @@ def answer_sections(data: Collected, targets: list[float] | None) -> list[Sectio
     if data.per_run["n_sync"].n_unique() < 2:
         return []
     answer = answer_of(data, targets)
-    if not answer.targets:
-        return [Section("answer", "Time to target", [Html('<p class="note">No target: no run updated its pool with a positive fitness.</p>')])]
-    rule = ("derived from the data: halfway from the start-up pool's mean S to L, and L, where L is the lowest group median of the final pool mean "
-            "fitness and S the highest group median after the first update (so every group's median run reached both, and the start-up alone reached "
-            "neither); choose your own with --targets" if answer.derived else "as given")
-    intro = (f"Which synchrony N reaches a fitness target soonest on each core count M. Targets {', '.join(f'{t:g}' for t in answer.targets)} ({rule}). "
+    mean_targets, best_targets = answer.targets.get("mean", []), answer.targets.get("best", [])
+    if not mean_targets and not best_targets:
+        return [Section("answer", "Time to target", [Html('<p class="note">No target: no run&#39;s pool fitness rose above what the start-up pools '
+                                                          'already reached (or no run updated its pool); choose targets with --targets.</p>')])]
+    rule = ("derived from the data for each signal: halfway from S to L, and L, where S is the highest signal of any run at its first pool update and "
+            "L the lowest group median of the signal at the runs' last update (so every group's median run reached both, and no run reached either "
+            "at its first update); choose your own with --targets" if answer.derived else "as given")
+    said = "; ".join(f"{study.SIGNAL_TITLES[s]}: {', '.join(f'{t:g}' for t in ts) if ts else 'none (the start-up already reaches what the runs end with)'}"
+                     for s, ts in answer.targets.items())
+    intro = (f"Which synchrony N reaches a fitness target soonest on each core count M. Targets {said} ({rule}). "
              "Time to target: the virtual time until the parents' pool mean (or its best member) first reached the target; a run that never did is censored: "
              "it counts as not reached, never as missing. The speed-up is the median at N = P (synchronous) over the median at N, in the same M, with a "
              "95% bootstrap interval.")
     items: list = [Html(answer_table_html(answer.table))]
     items.append(ttt_vs_n_figure(answer.groups, "mean", "time_s"))
     items.append(ttt_vs_n_figure(study.group_costs(answer.ttt, "best", "time_s"), "best", "time_s"))
-    top = max(answer.targets)
-    for cost in ("time_s", "cpu_s", "evaluations"):
-        items.append(ecdf_figure(answer.ttt, "mean", cost, top))
-    if data.per_run["cores"].n_unique() >= 1:
-        items += [speedup_heatmap(answer.groups, t) for t in answer.targets]
+    if mean_targets:
+        for cost in ("time_s", "cpu_s", "evaluations"):
+            items.append(ecdf_figure(answer.ttt, "mean", cost, max(mean_targets)))
+        items += [speedup_heatmap(answer.groups, t) for t in mean_targets]
     tests = study.time_tests(answer.ttt, "mean", "time_s")
     if tests.height:
         items.append(Html(f'<p class="note">Tests of each N against N = P within its M, on the time to target (a censored run ranks after every run that '

@@ -5,13 +5,18 @@ Pure functions over polars frames (no files, no plotting). Their input, ``ttt``,
 ``design`` (the settings other than N and M, as a label), ``cores`` (M), ``n_sync`` (N) and
 ``pool_size`` (P). Censored runs (target never reached) have cost +inf and count as such.
 
-*Targets* are the user's (``--targets 0.2,0.3``, or ``targets = [...]`` in a sweep file). Without
-them, :func:`default_targets` derives two from the data: L is the lowest, over the groups (design x M x
-N), of the group's median final pool mean fitness (rounded down to 3 significant digits), and S the
-highest group median of the pool mean after the first update (the start-up pool, the same whatever N
-under ``warmup = "fill"``); the targets are halfway, S + (L - S) / 2, and L. So every group's median run
-reaches both (its pool mean was at least L at its end), none is reached by the start-up alone, and
-the comparison is between finite times wherever a median is shown. (When L <= S, the target is L.)
+*Targets* are the user's (``--targets 0.2,0.3``, or ``targets = [...]`` in a sweep file), the same for
+both signals. Without them, :func:`default_targets` derives them from the data, for each signal (the
+pool mean, the pool best) on its own, by one rule: a default target must lie **above what every run's
+start-up pool already reaches** (else its time to target is the first update's for every N and
+measures nothing) and **at or below what most runs reach at their end** (else it is censored
+everywhere). So, with S the highest, over every run, of the signal at the run's first pool update, and
+L the lowest, over the groups (design x M x N), of the group's lower median (of an even number of runs,
+the lower middle value) of the signal at the run's last update (rounded down to 3 significant digits), the targets are halfway, S + (L - S) / 2, and L, keeping only
+those above S. Every group's median run reaches both (it ended at L or above), no run reaches either
+at its first update, and the comparison is between finite times wherever a median is shown. When
+L <= S (the start-up already reaches what the runs end with: evolution made no visible progress on
+that signal), the signal gets no default target and the report says so; give ``--targets``.
 
 The *speed-up* of N in its (design, M) is ``median cost at N = P / median cost at N`` (> 1: N is
 faster than synchronous); where no run has N = P, the largest N run stands in (``reference_n``). Its
@@ -23,7 +28,7 @@ as +inf, ratios of two censored medians are left out.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -38,13 +43,17 @@ COST_TITLES = {"time_s": "virtual time (s)", "cpu_s": "CPU time (virtual core-s)
 SIGNAL_TITLES = {"mean": "pool mean", "best": "pool best"}
 
 
-def ttt_frame(progress: pl.DataFrame, per_run: pl.DataFrame, targets: Sequence[float]) -> pl.DataFrame:
+def ttt_frame(progress: pl.DataFrame, per_run: pl.DataFrame, targets: Sequence[float] | Mapping[str, Sequence[float]]) -> pl.DataFrame:
     """One row per (run, signal, target): :func:`~asyncevo.report.metrics.time_to_target` of each
-    run's progress curve, with the run's ``variant, design, cores, n_sync, pool_size``."""
+    run's progress curve, with the run's ``variant, design, cores, n_sync, pool_size``. ``targets``:
+    one list for both signals, or one per signal (:func:`default_targets`)."""
+    by_signal = targets_by_signal(targets)
+    union = sorted({t for ts in by_signal.values() for t in ts})
+    wanted = pl.DataFrame([(s, t) for s, ts in by_signal.items() for t in ts], schema={"signal": pl.String, "target": pl.Float64}, orient="row")
     frames = []
     for (run,), curve in progress.group_by(["run"], maintain_order=True):
-        frames.append(metrics.time_to_target(curve, targets).with_columns(pl.lit(run).alias("run")))
-    if not frames or not targets:
+        frames.append(metrics.time_to_target(curve, union).join(wanted, on=["signal", "target"], how="semi").with_columns(pl.lit(run).alias("run")))
+    if not frames or not union:
         return pl.DataFrame(schema={"run": pl.String, "signal": pl.String, "target": pl.Float64, "reached": pl.Boolean, **{c: pl.Float64 for c in metrics.COSTS},
                                     "variant": pl.String, "design": pl.String, "cores": pl.Int64, "n_sync": pl.Int64, "pool_size": pl.Int64})
     return pl.concat(frames).join(per_run.select("run", "variant", "design", "cores", "n_sync", "pool_size"), on="run", how="left")
@@ -71,25 +80,38 @@ def _round(value: float, digits: int = 3, down: bool = False) -> float:
     return (math.floor(value * scale) if down else round(value * scale)) / scale
 
 
-def default_targets(per_run: pl.DataFrame, progress: pl.DataFrame | None = None) -> list[float]:
-    """The default targets (module docstring): S + (L - S) / 2 and L, with L the lowest group median
-    of the final pool mean fitness (rounded down to 3 significant digits) and S the highest group
-    median of the pool mean at the first update (the start-up's pool; 0 without ``progress``)."""
+def _first_last(progress: pl.DataFrame, column: str) -> pl.DataFrame:
+    """Per run: ``first`` and ``last`` value of ``column`` over the run's pool updates, in time order."""
+    updates = progress.filter((pl.col("update") >= 0) & pl.col(column).is_not_null() & pl.col(column).is_not_nan()).sort(["run", "update"])
+    return updates.group_by("run", maintain_order=True).agg(pl.col(column).first().alias("first"), pl.col(column).last().alias("last"))
+
+
+def default_targets(per_run: pl.DataFrame, progress: pl.DataFrame | None) -> dict[str, list[float]]:
+    """The default targets of each signal (``{"mean": [...], "best": [...]}``, module docstring):
+    S + (L - S) / 2 and L, above S, the highest signal of any run at its first update, with L the
+    lowest group lower median of the signal at the runs' last update (rounded down to 3 significant
+    digits). A signal with L <= S (or no update) gets no target."""
     keys = [k for k in GROUP if k in per_run.columns]
-    finals = per_run.filter(pl.col("final_fitness").is_not_nan() & pl.col("final_fitness").is_not_null())
-    if finals.height == 0:
-        return []
-    low = _round(float(finals.group_by(keys).agg(pl.col("final_fitness").median())["final_fitness"].min()), down=True)
-    if not low > 0:
-        return []
-    start = 0.0
-    if progress is not None and progress.height:
-        first = progress.filter(pl.col("update") >= 0).sort("update").group_by("run", maintain_order=True).first().select("run", "mean_fitness")
-        first = first.join(per_run.select("run", *keys), on="run")
-        start = float(first.group_by(keys).agg(pl.col("mean_fitness").median())["mean_fitness"].max() or 0.0)
-    if start >= low:
-        return [low]
-    return sorted({_round(start + (low - start) / 2), low})
+    out: dict[str, list[float]] = {signal: [] for signal in metrics.SIGNALS}
+    if progress is None or progress.height == 0:
+        return out
+    for signal, column in metrics.SIGNALS.items():
+        ends = _first_last(progress, column).join(per_run.select("run", *keys), on="run")
+        if ends.height == 0:
+            continue
+        start = float(ends["first"].max())
+        low = _round(float(ends.group_by(keys).agg(pl.col("last").quantile(0.5, interpolation="lower"))["last"].min()), down=True)
+        if not low > start:
+            continue
+        out[signal] = sorted(t for t in {_round(start + (low - start) / 2), low} if t > start)
+    return out
+
+
+def targets_by_signal(targets: Sequence[float] | Mapping[str, Sequence[float]]) -> dict[str, list[float]]:
+    """``targets`` for each signal: a mapping as it is, a list (the user's) for both signals."""
+    if isinstance(targets, Mapping):
+        return {signal: sorted({float(t) for t in targets.get(signal, [])}) for signal in metrics.SIGNALS}
+    return {signal: sorted({float(t) for t in targets}) for signal in metrics.SIGNALS}
 
 
 def censored_quantile(values: Sequence[float], q: float) -> float:

@@ -33,8 +33,9 @@ def _tag(value: float) -> str:
 
 
 def ttt_vs_n_figure(groups: pl.DataFrame, signal: str, cost: str) -> ReportFigure:
-    """Median cost to each target against N (IQR as error bars), one panel per M, the speed-up over
-    N = P written at each point; a median that is not reached is drawn at the panel's top as an x."""
+    """Median cost to each target against N (IQR as error bars), one panel per M, each panel on its
+    own y-scale (M changes the absolute times many-fold; the question is N within one M), the speed-up
+    over N = P written at each point; a median that is not reached is drawn at its panel's top as an x."""
     key = f"ttt-{signal}-{cost.split('_')[0]}"
     title = f"{COST_TITLES[cost].split(' (')[0].capitalize()} until the {SIGNAL_TITLES[signal]} fitness first reaches the target, against N"
     if groups.height == 0:
@@ -42,10 +43,9 @@ def ttt_vs_n_figure(groups: pl.DataFrame, signal: str, cost: str) -> ReportFigur
     panels = panels_of(groups)
     targets = sorted(set(groups["target"].to_list()))
     colours = dict(zip(targets, sequential(len(targets))))
-    fig = make_subplots(rows=1, cols=len(panels), shared_yaxes=True, horizontal_spacing=0.04, subplot_titles=[_panel_title(*p) for p in panels])
-    finite = groups.filter(pl.col("q75").is_finite())["q75"]
-    top = float(finite.max()) * 1.1 if finite.len() else 1.0
+    fig = make_subplots(rows=1, cols=len(panels), shared_yaxes=False, horizontal_spacing=0.06, subplot_titles=[_panel_title(*p) for p in panels])
     for j, (design, cores) in enumerate(panels, start=1):
+        top = panel_top(groups.filter((pl.col("design") == design) & (pl.col("cores") == cores)))
         for target in targets:
             g = groups.filter((pl.col("design") == design) & (pl.col("cores") == cores) & (pl.col("target") == target)).sort("n_sync")
             med = g["median"].to_numpy()
@@ -64,13 +64,23 @@ def ttt_vs_n_figure(groups: pl.DataFrame, signal: str, cost: str) -> ReportFigur
                 hovertemplate=f"M = {cores}, target {target:g}<br>N = %{{x}}: median %{{y:.4g}}<br>%{{customdata[0]:.0f}} runs, %{{customdata[1]:.0f}} censored"
                               "<br>speed-up over N = P: %{customdata[2]:.3g}<extra></extra>"), 1, j)
         fig.update_xaxes(title_text="N (robots per update)", type="category", row=1, col=j)
+        fig.update_yaxes(range=[0.0, top * 1.12], rangemode="tozero", row=1, col=j)
     fig.update_yaxes(title_text=COST_TITLES[cost], row=1, col=1)
-    base_layout(fig, title, "median and inter-quartile range over replicates; x: half the runs or more never reached it (drawn at the top); label: speed-up over N = P",
+    base_layout(fig, title, "median and inter-quartile range over replicates, each M on its own y-scale; x: half the runs or more never reached it "
+                "(drawn at the top); label: speed-up over N = P",
                 legend=BOTTOM_LEGEND, margin=dict(b=110, t=110))
     caption = (f"For each core count M, the median {COST_TITLES[cost]} until the parents' pool {SIGNAL_TITLES[signal].split()[-1]} fitness first reached each target, "
-               "against the synchrony N, with the inter-quartile range over replicate runs; runs that never reached it count as not reached (censored), "
+               "against the synchrony N, with the inter-quartile range over replicate runs (each M on its own y-scale: compare N within a panel, "
+               "not heights across panels); runs that never reached it count as not reached (censored), "
                "and the label is the speed-up over synchronous N = P in the same M (x2: twice as fast).")
     return ReportFigure(key, fig, caption, height=520)
+
+
+def panel_top(panel: pl.DataFrame) -> float:
+    """The top of one panel's y-scale: the largest finite upper quartile (else median) of its groups
+    times 1.1, where censored medians are drawn; 1.0 when nothing in the panel is finite."""
+    finite = pl.concat([panel["q75"], panel["median"]]).filter(pl.concat([panel["q75"], panel["median"]]).is_finite())
+    return float(finite.max()) * 1.1 if finite.len() else 1.0
 
 
 def ecdf_figure(ttt: pl.DataFrame, signal: str, cost: str, target: float) -> ReportFigure:
