@@ -1,0 +1,55 @@
+"""A sweep whose answer is known by construction, run through the real engine and learner
+(``asyncevo.sweep`` from Python: the runner, the SimPy cluster, NIP-ES, the records, then the answer
+table that ``Sweep.run`` writes itself)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import polars as pl
+
+import asyncevo
+from asyncevo.config import read_toml
+from asyncevo.report.metrics import SIGNALS
+from asyncevo.sweep import Sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+P, LAMBDA = 4, 4  # pool size; candidates per learner generation (= the learning budget: one generation per robot)
+
+
+def test_n1_wins_at_large_m_when_learning_times_are_heavy_tailed(tmp_path):
+    """Why N = 1 must win at M = 64 (known by construction, not by measurement):
+
+    - *Fitness is a function of how many robots have finished.* Under ``removal = "worst"`` the pool
+      keeps the P fittest robots that ever entered, and the trivial evaluator's fitness does not depend
+      on N or on time (a deterministic function of the learner's seeded candidates), so the pool mean
+      after k robots entered is the mean of the best P of k draws: it rises with k, whatever N.
+    - *N = 1 finishes more robots per virtual second.* With M = 64 >= P x lambda = 16 cores no
+      evaluation ever queues, and a robot's learning time is the longest of its lambda evaluation times
+      (one learner generation). The ``lognormal`` cost model with sigma = 1.5 makes those times
+      heavy-tailed. N = 1 starts a new robot the moment one finishes; N = P starts the next generation
+      only when the slowest of its P robots is done, so its robots take E[max of P learning times],
+      several times the mean. Every target above the start-up pool is therefore reached sooner by N = 1.
+
+    The targets are the default rule's (above every run's start-up pool, at or below most runs' end):
+    the test also checks that the rule gives targets that measure N here."""
+    base = read_toml(ROOT / "scenarios" / "quickstart.toml")
+    sets = {"task.evaluator": "trivial", "evolution.pool_size": P, "evolution.removal": "worst", "learning.pop_size": LAMBDA,
+            "learning.budget": LAMBDA, "cost.model": "lognormal", "cost.mean_s": 1.0, "cost.sigma": 1.5, "stop.robots": 60}
+    spec = Sweep(base=base, sets=sets, grid={"evolution.n_sync": [1, P], "cluster.cores": [64]}, seeds=[1, 2, 3])
+    out = tmp_path / "sweep"
+    study = asyncevo.sweep(spec, out, progress=False)  # from Python: Sweep.run writes the answer table itself
+    assert study.summary.height == 6
+    answer = pl.read_parquet(out / "answer.parquet")
+    assert pl.read_csv(out / "answer.csv").height == answer.height and (out / "time_to_target.parquet").is_file()
+    mean = answer.filter(pl.col("signal") == "mean")
+    assert mean.height == 2  # the default rule's two targets: halfway and L
+    assert mean["best_n"].to_list() == [1, 1], mean
+    assert (mean["reference_n"] == P).all() and (mean["speedup"] > 1.5).all(), mean
+    assert (mean["n_best"] == 3).all() and (mean["censored_best"] == 0).all()
+    ttt = pl.read_parquet(out / "time_to_target.parquet").filter(pl.col("signal") == "mean")
+    assert ttt.height == 6 * 2
+    for row in ttt.iter_rows(named=True):  # the rule's targets measure N: no run reached one at its first pool update
+        first_update = float(pl.read_parquet(out / row["run"] / "pool.parquet")["time"].min())
+        assert row["time_s"] > first_update, row
+    assert set(answer["signal"].to_list()) <= set(SIGNALS)
