@@ -59,6 +59,26 @@ def test_sweep_points_warn(tmp_path):
     assert any("N alone" in w for w in warnings)
 
 
+def test_print_warnings_is_the_one_printer_of_run_and_sweep(capsys):
+    import io
+
+    sweep = Sweep.from_base(ROOT / "scenarios" / "paper" / "ago.toml", sets={"task.evaluator": "kinematic", "stop.robots": 40},
+                            variants={"a": {"evolution.n_sync": 1, "cluster.cores": 8}, "b": {"evolution.n_sync": 25, "cluster.cores": 64}}, seeds=[1, 2])
+    points = sweep.points()
+    stream = io.StringIO()
+    printed = design.print_warnings(points, "sweep", stream)
+    assert printed == design.points_warnings(points)
+    assert stream.getvalue().splitlines() == [f"asyncevo sweep: warning: {w}" for w in printed]
+    config = cfg("stop.robots=40")
+    assert design.print_warnings(config, "run") == design.config_warnings(config)
+    assert capsys.readouterr().err.splitlines() == [f"asyncevo run: warning: {w}" for w in design.config_warnings(config)]
+    assert design.print_warnings(cfg("stop.robots=75"), "run") == [] and capsys.readouterr().err == ""
+    # the commands print through it, and only through it
+    for module in ("commands/run.py", "commands/sweep.py", "sweep.py"):
+        text = (ROOT / "asyncevo" / module).read_text()
+        assert "print_warnings(" in text and ": warning: " not in text, module
+
+
 @pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.name)
 def test_quiet_on_shipped_scenarios(path):
     assert design.config_warnings(load_config(path)) == []

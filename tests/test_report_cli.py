@@ -85,7 +85,10 @@ def test_runs_that_differ_only_by_seed_are_one_variant(data):
 
 
 def test_sweep_gets_heatmaps(data, tmp_path):
-    out, kind = write_report([data.sweep], tmp_path / "s.html")
+    # these small runs end no higher than the best start-up pool: no default target measures N, and the page says so
+    plain, _ = write_report([data.sweep], tmp_path / "plain.html")
+    assert "above what the start-up pools already reached" in plain.read_text()
+    out, kind = write_report([data.sweep], tmp_path / "s.html", targets=[0.62, 0.63])
     assert kind == "sweep"
     text = check_page(out)
     ids = figure_ids(text)

@@ -87,7 +87,7 @@ def answer_sections(data: Collected, targets: list[float] | None) -> list[Sectio
     rule = ("derived from the data for each signal: halfway from S to L, and L, where S is the highest signal of any run at its first pool update and "
             "L the lowest group median of the signal at the runs' last update (so every group's median run reached both, and no run reached either "
             "at its first update); choose your own with --targets" if answer.derived else "as given")
-    said = "; ".join(f"{study.SIGNAL_TITLES[s]}: {', '.join(f'{t:g}' for t in ts) if ts else 'none (the start-up already reaches what the runs end with)'}"
+    said = ", ".join(f"{t:g}" for t in mean_targets) if mean_targets == best_targets else "; ".join(f"{study.SIGNAL_TITLES[s]}: {', '.join(f'{t:g}' for t in ts) if ts else 'none (the start-up already reaches what the runs end with)'}"
                      for s, ts in answer.targets.items())
     intro = (f"Which synchrony N reaches a fitness target soonest on each core count M. Targets {said} ({rule}). "
              "Time to target: the virtual time until the parents' pool mean (or its best member) first reached the target; a run that never did is censored: "
