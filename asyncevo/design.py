@@ -118,10 +118,16 @@ def points_warnings(points: Sequence[Any]) -> list[str]:
 
 
 def print_warnings(points: Sequence[Any] | RunConfig, command: str, stream: TextIO | None = None) -> list[str]:
-    """Print the design warnings of a sweep's ``points`` (:func:`points_warnings`) or of one run's
-    config (:func:`config_warnings`), one line each as ``asyncevo COMMAND: warning: ...`` on stderr
-    (or ``stream``); returns them. The one place ``run`` and ``sweep`` print warnings from."""
-    warnings = config_warnings(points) if isinstance(points, RunConfig) else points_warnings(points)
+    """Print the design warnings of a sweep's ``points`` (:func:`points_warnings`), of one run's
+    config (:func:`config_warnings`), or already made (a list of lines, as the reports' are), one
+    line each as ``asyncevo COMMAND: warning: ...`` on stderr (or ``stream``); returns them. The one
+    place ``run``, ``sweep``, ``report`` and ``figures`` print warnings from."""
+    if isinstance(points, RunConfig):
+        warnings = config_warnings(points)
+    elif all(isinstance(p, str) for p in points):
+        warnings = list(points)
+    else:
+        warnings = points_warnings(points)
     out = stream if stream is not None else sys.stderr
     for warning in warnings:
         print(f"asyncevo {command}: warning: {warning}", file=out, flush=True)

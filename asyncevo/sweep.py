@@ -232,6 +232,9 @@ class Sweep:
             print(f"summary of {summary.height} runs written to {out / SUMMARY}", flush=True)
             if answer:
                 print(f"answer table (which N reaches each target soonest, per M) written to {answer[1]}; asyncevo report {out} draws it", flush=True)
+            else:
+                print("no answer table: no target given, and no run's pool rose above the best start-up pool (the default targets' rule); "
+                      "give targets = [...] in the sweep file, or --targets to asyncevo report", flush=True)
         return summary
 
 

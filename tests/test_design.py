@@ -74,7 +74,9 @@ def test_print_warnings_is_the_one_printer_of_run_and_sweep(capsys):
     assert capsys.readouterr().err.splitlines() == [f"asyncevo run: warning: {w}" for w in design.config_warnings(config)]
     assert design.print_warnings(cfg("stop.robots=75"), "run") == [] and capsys.readouterr().err == ""
     # the commands print through it, and only through it
-    for module in ("commands/run.py", "commands/sweep.py", "sweep.py"):
+    assert design.print_warnings(["made by a report"], "report", stream) == ["made by a report"]
+    assert stream.getvalue().splitlines()[-1] == "asyncevo report: warning: made by a report"
+    for module in ("commands/run.py", "commands/sweep.py", "sweep.py", "commands/report.py", "commands/figures.py"):
         text = (ROOT / "asyncevo" / module).read_text()
         assert "print_warnings(" in text and ": warning: " not in text, module
 

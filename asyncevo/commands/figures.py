@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 
@@ -28,8 +27,9 @@ def run(args: argparse.Namespace) -> int:
     formats = parse_formats(args.format)
     targets = parse_targets(args.targets)
     done = write_figures(list(args.dirs), args.out, formats, targets)
-    for warning in done["warnings"]:
-        print(f"asyncevo figures: warning: {warning}", file=sys.stderr)
+    from asyncevo.design import print_warnings
+
+    print_warnings(done["warnings"], "figures")
     print(f"{len(done['figures'])} figure files and {len(done['tables'])} table files written to {args.out} "
           f"(index: {args.out / 'index.md'}, page: {done['page']})")
     return 0

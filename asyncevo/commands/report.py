@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 
@@ -29,11 +28,11 @@ def run(args: argparse.Namespace) -> int:
 
     targets = parse_targets(args.targets)
     out, kind = write_report(list(args.dirs), args.out, targets)
+    from asyncevo.design import print_warnings
     from asyncevo.report.answer_section import study_warnings
     from asyncevo.report.inputs import classify
 
-    for warning in study_warnings(classify(list(args.dirs))[1]):
-        print(f"asyncevo report: warning: {warning}", file=sys.stderr)
+    print_warnings(study_warnings(classify(list(args.dirs))[1]), "report")
     size = out.stat().st_size / 1e6
     what = {"run": "run", "runs": f"{len(args.dirs)} runs", "sweep": "sweep"}[kind]
     print(f"report of the {what} written: {out} ({size:.1f} MB); open it in a browser (works offline)")
