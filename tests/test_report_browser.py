@@ -76,7 +76,7 @@ def reports(tmp_path_factory) -> dict[str, Path]:
     return {
         "run": write_run_report(data.run_async, out / "run.html"),
         "runs": write_report([data.run_async, data.run_sync, data.run_async_2], out / "runs.html")[0],
-        "sweep": write_report([data.sweep], out / "sweep.html")[0],
+        "sweep": write_report([data.sweep], out / "sweep.html", targets=[0.6, 0.61])[0],  # its runs end near their start-up (no default target): targets every group reaches, so every cell is drawn
     }
 
 
