@@ -49,6 +49,8 @@ from typing import Any
 
 import numpy as np
 
+from asyncevo.learning.cma_fast import fast_ask, fast_tell, supported
+
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # "Could not import matplotlib.pyplot" and similar import-time notes
     import cma
@@ -249,12 +251,14 @@ class CMAAdapter:
     distinct): pycma's update depends on the ordering only, so passing ranks makes ties impossible and
     keeps the update independent of how values are scaled. ``reuse=False`` (or ``cached_options=False``)
     constructs pycma's plain class afresh instead of copying a pristine lean instance (the same run,
-    slower).
+    slower). ``fast=False`` calls pycma's own ``ask``/``tell`` instead of :mod:`asyncevo.learning.cma_fast`'s
+    equivalents (the same run, slower).
     """
 
     def __init__(self, mean: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
                  lower: float = -1.0, upper: float = 1.0, lazy_gap: float | None = None,
-                 lazy_factor: float = 1.0, cached_options: bool = True, reuse: bool = True, genotype_mean: bool = False) -> None:
+                 lazy_factor: float = 1.0, cached_options: bool = True, reuse: bool = True, genotype_mean: bool = False,
+                 fast: bool = True) -> None:
         mean = np.asarray(mean, dtype=np.float64)
         if mean.ndim != 1 or mean.size < 2:
             raise ValueError(f"the CMA-ES mean must be a vector of >= 2 parameters, got shape {mean.shape}")
@@ -267,7 +271,8 @@ class CMAAdapter:
         else:
             opts = cma_options(mean.size, self.popsize, rng, self.lazy_gap, cached_options)
             self._es = _construct(x0, float(sigma0), opts, cma.CMAEvolutionStrategy)
-        self._asked: list[np.ndarray] | None = None
+        self._asked: Any = None
+        self._fast = fast and supported(self._es)
 
     @property
     def n(self) -> int:
@@ -298,9 +303,9 @@ class CMAAdapter:
             raise RuntimeError("CMAAdapter.ask() called twice without tell()")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            asked = self._es.ask()
+            asked = fast_ask(self._es) if self._fast else self._es.ask()
         self._asked = asked
-        geno = np.asarray(asked)
+        geno = np.array(asked)
         return geno, self.box(geno)
 
     def tell(self, ranks: Sequence[int] | np.ndarray) -> None:
@@ -312,5 +317,8 @@ class CMAAdapter:
             raise ValueError(f"tell() needs a permutation of 0..{self.popsize - 1}, got {list(ranks)}")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            self._es.tell(self._asked, values)
+            if self._fast:
+                fast_tell(self._es, self._asked, values)
+            else:
+                self._es.tell(self._asked, values)
         self._asked = None

@@ -1,0 +1,173 @@
+"""pycma's ask and tell without their per-call glue: the same state changes, the same numbers.
+
+``CMAEvolutionStrategy.ask`` / ``tell`` spend most of their time outside the arithmetic: the
+sent-solutions archive (every solution hashed, stored, looked up and removed again), option look-ups,
+argument checks, the boundary handler, the best-solution tracker, fitness histories, timers and
+loggers. For the configuration the adapter builds (no bounds, no integer variables, no injections or
+mirrors, no elitism, no diagonal phase or decoding, CSA step size, the identity genotype-phenotype map;
+checked by :func:`supported`), :func:`fast_ask` and :func:`fast_tell` perform exactly the steps of
+pycma's ``ask_geno`` and ``tell2`` that change the distribution -- calling pycma's own sampler
+(``sm.sample``, ``sm.update``: sampling, lazy eigendecomposition, covariance update) and step-size
+adaptation (``adapt_sigma.hsig``, ``update2``) on the same arguments, in the same order -- and skip
+the rest. Rare branches (conditioning alleviation, sigma redistribution) run pycma's own methods.
+Tested equal, bit for bit, to pycma's ``ask``/``tell`` (tests/test_cma_fast.py): the same samples,
+mean, covariance, evolution paths and step size at every iteration.
+
+What is not kept up to date (nothing of the adapter reads it): ``es.fit`` (fitness histories for
+pycma's stop criteria), ``es.best``, the sent-solutions archive, the timer and the tolx-stagnation
+reference.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+import cma
+from cma import evolution_strategy as _es
+from cma import sampler as _sampler
+from cma import sigma_adaptation as _sigma
+from cma import transformations as _tf
+from cma.options_parameters import CMAOptions
+
+_OFF = (False, 0, None, [], {})
+
+
+def supported(es: Any) -> bool:
+    """True if ``es`` runs a configuration :func:`fast_ask` / :func:`fast_tell` reproduce exactly."""
+    o = es.opts
+    cond = o["conditioncov_alleviate"]
+    return bool(
+        type(es.sm) is _sampler.GaussFullSampler
+        and type(es.adapt_sigma) is _sigma.CMAAdaptSigmaCSA
+        and type(es.boundary_handler) is cma.boundary_handler.BoundNone
+        and type(es.sigma_vec) is _tf.DiagonalDecoding and np.ndim(es.sigma_vec.scaling) == 0
+        and es.sigma_vec.scaling == 1.0 and es.gp.isidentity
+        and o["CMA_diagonal"] is not True and o["CMA_diagonal"] == 0
+        and not o["CMA_diagonal_decoding"] and not o["CMA_elitist"]
+        and not es.sp.lam_mirr and es.sp.cmean == 1 and not es.mean_shift_samples
+        and not o["integer_variables"] and not o["fixed_variables"] and not o["vv"]
+        and not o["CSA_invariant_path"] and not o["pc_line_samples"]
+        and not o["stall_sigma_change_on_divergence_iterations"]
+        and o["CMA_on"] == 1 and o["CMA_rankone"] == 1 and o["CMA_rankmu"] == 1
+        and es.c1_dynamic is None and es.cc_dynamic is None and es.cmu_dynamic is None
+        and not CMAOptions._ps_for_pc and CMAOptions._hsig and not CMAOptions._stationary_sphere
+        and not _es._record_hsig and _es._new_injections and not _es.mean_towards_boundary_factor
+        and isinstance(cond, (list, tuple)) and len(cond) == 2
+        and not es.pop_injection_directions and not es.pop_injection_solutions
+        and not es._injected_solutions_archive
+        and np.isscalar(o["minstd"]) and not o["minstd"] > 0
+        and np.isscalar(o["maxstd"]) and not o["maxstd"] < np.inf
+    )
+
+
+def _alleviate(es: Any) -> None:
+    """pycma's two conditioning checks at the start of ``ask_geno`` (its methods act when they hold)."""
+    cond_coord, cond = es.opts["conditioncov_alleviate"]
+    if cond_coord and np.isfinite(cond_coord) and not np.max(es.dC) / np.min(es.dC) < cond_coord:
+        es.alleviate_conditioning_in_coordinates(cond_coord)
+    d = es.sm.D
+    if cond and not (d[-1] / d[0]) ** 2 < cond:
+        es.alleviate_conditioning(cond)
+
+
+def fast_ask(es: Any) -> np.ndarray:
+    """One generation of ``popsize`` genotypes, ``(popsize, n)``: what ``es.ask()`` returns (as rows)."""
+    lam = es.sp.popsize
+    if es.number_of_solutions_asked == 0:
+        es.number_of_injections = 0
+    _alleviate(es)
+    sigma = es.sigma
+    if es._flgtelldone:
+        es._flgtelldone = False
+        es.ary = []
+    ary = es.sigma_vec * np.asarray(es.sm.sample(lam))
+    es._updateBDfromSM(es.sm)
+    pop = es.mean + sigma * ary
+    es.evaluations_per_f_value = 1
+    es.ary = ary
+    es.number_of_solutions_asked += lam
+    es._is_independent_sample = lam * [True]
+    return pop
+
+
+def _rates(es: Any) -> tuple[float, float]:
+    """``(c1, cmu)`` as ``tell2`` computes them (``CMA_on``, ``CMA_rankone``, ``CMA_rankmu`` are 1)."""
+    sp = es.sp
+    c1 = 1 * 1.0 * es.sm.parameters(mueff=sp.weights.mueff, lam=sp.weights.lambda_).get("c1", sp.c1)
+    cmu = 1 * 1.0 * es.sm.parameters().get("cmu", sp.cmu)
+    return c1, cmu
+
+
+def fast_tell(es: Any, pop_geno: np.ndarray, values: list[float]) -> None:
+    """``es.tell(pop_geno, values)`` for the solutions of the last :func:`fast_ask` (``values``:
+    distinct floats, lower is better)."""
+    if es._flgtelldone:
+        raise RuntimeError("tell can currently only be called once per iteration")
+    lam = len(values)
+    sp, n = es.sp, es.N
+    es.number_of_solutions_asked = 0
+    es.countiter += 1
+    es.countevals += lam * es.evaluations_per_f_value
+    pop = np.asarray(pop_geno)[np.argsort(np.asarray(values, dtype=np.float64))]
+    if es.countiter > 1:
+        es.mean_old_old = es.mean_old
+    es.mean_old = es.mean
+    mold = es.mean_old
+    es.pop_sorted = pop
+    es.mean = np.dot(sp.weights.positive_weights, pop[:sp.weights.mu])
+    cmean = sp.cmean
+    cc = sp.cc
+    c1, cmu = _rates(es)
+    if es.countiter <= 1:
+        sp.weights.finalize_negative_weights(n, c1, cmu, pos_def=True)
+    hsig = es.adapt_sigma.hsig(es)
+    c1a = c1 * (1 - (1 - hsig**2) * cc * (2 - cc))
+    es.pc = (1 - cc) * es.pc + hsig * (
+        (cc * (2 - cc) * sp.weights.mueff)**0.5 / es.sigma / cmean) * (es.mean - mold) / es.sigma_vec.scaling
+    cc2 = es.sigma_vec.parameters(sp.weights.mueff, c1_factor=1.0, cmu_factor=1.0)["cc"]
+    es.pc2 *= 1 - cc2
+    if hsig:
+        es.pc2 += hsig * (cc2 * (2 - cc2) * sp.weights.mueff)**0.5 * ((1 / es.sigma / cmean)) * (es.mean - mold)
+    es.isotropic_mean_shift  # computed before C is updated, as tell2 does
+    pop_zero = pop - mold
+    if c1a + cmu > 0:
+        weights = sp.weights(len(pop_zero))
+        sampler_weights = [c1a] + [cmu * w for w in weights]
+        pop_zero_encoded = pop_zero / (es.sigma * es.sigma_vec.scaling)
+        es.sm.update([(c1 / (c1a + 1e-23))**0.5 * es.pc] + list(pop_zero_encoded), sampler_weights)
+        es.itereigenupdated = es.countiter
+        if np.any(np.asarray(es.sm.variances) < 0):
+            raise RuntimeError("A sampler variance has become negative after the update (pycma bug)")
+    es._updateBDfromSM(es.sm)
+    es._sigma_old = es.sigma
+    es.sigma *= es.adapt_sigma.update2(es, function_values=values)
+    if es.sigma * np.min(es.D) < es.opts["mindx"]:
+        es.sigma = float(es.opts["mindx"] / np.min(es.D))
+    _redistribute_sigma(es)
+    es.pop_injection_directions = []
+    es.number_of_injections_delivered = 0
+    es.pop = []
+    es.mean_after_tell[:] = es.mean
+    es._flgtelldone = True
+
+
+def _redistribute_sigma(es: Any) -> None:
+    """``tell2``'s rescaling of a step size grown beyond ``_redistribute_sigma_above`` x sigma0."""
+    above = _es._redistribute_sigma_above
+    if not (above > 1 and es.sigma > above * es.sigma0):
+        return
+    try:
+        alpha = float(es.sigma / max(es.sm.variances)**0.5)
+    except Exception:
+        return
+    if alpha > 1:
+        try:
+            es.sm *= alpha
+        except Exception:
+            return
+        es.sigma /= alpha**0.5
+        es._sigma_old /= alpha**0.5
+        es._sigma_rescaled_by /= alpha**0.5
+        es._updateBDfromSM()
