@@ -100,30 +100,17 @@ class BoxTransform:
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Phenotype (in bounds) of genotype array ``x`` (any shape); a new array."""
-        # the same arithmetic, in the same order, as pycma's per-vector implementation (tested equal),
-        # applied only to the values outside the identity band [lb + al, ub - au]
+        # the same arithmetic, in the same order, as pycma's per-vector implementation (tested equal);
+        # every step is a no-op on the values inside the identity band [lb + al, ub - au]
         lb, ub, al, au = self.lower, self.upper, self.al, self.au
         y = np.array(x, dtype=np.float64, copy=True)
-        flat = y.reshape(-1)
-        out = np.flatnonzero((flat < lb + al) | (flat > ub - au))
-        if out.size == 0:
-            return y
-        v = flat[out]
-        m = (v < self._far_low) | (v > self._far_high)
-        if m.any():
-            v[m] -= self._period * np.floor_divide(v[m] - self._far_low, self._period)
-        m = v > ub + au
-        if m.any():
-            v[m] -= 2 * (v[m] - ub - au)
-        m = v < lb - al
-        if m.any():
-            v[m] += 2 * (lb - al - v[m])
-        m = v < lb + al
-        v[m] = lb + (v[m] - (lb - al)) ** 2 / 4 / al
-        m = v > ub - au
-        v[m] = ub - (v[m] - (ub + au)) ** 2 / 4 / au
-        flat[out] = v
-        return y
+        far = (y < self._far_low) | (y > self._far_high)
+        if far.any():
+            y[far] -= self._period * np.floor_divide(y[far] - self._far_low, self._period)
+        y = np.where(y > ub + au, y - 2 * (y - ub - au), y)
+        y = np.where(y < lb - al, y + 2 * (lb - al - y), y)
+        y = np.where(y < lb + al, lb + (y - (lb - al)) ** 2 / 4 / al, y)
+        return np.where(y > ub - au, ub - (y - (ub + au)) ** 2 / 4 / au, y)
 
     def inverse(self, y: np.ndarray) -> np.ndarray:
         """The genotype in ``[lower - al, upper + au]`` mapping to phenotype ``y`` (must be in bounds)."""

@@ -20,16 +20,19 @@ reference.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
 
-import cma
-from cma import evolution_strategy as _es
-from cma import sampler as _sampler
-from cma import sigma_adaptation as _sigma
-from cma import transformations as _tf
-from cma.options_parameters import CMAOptions
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")  # "Could not import matplotlib.pyplot" and similar import-time notes
+    import cma
+    from cma import evolution_strategy as _es
+    from cma import sampler as _sampler
+    from cma import sigma_adaptation as _sigma
+    from cma import transformations as _tf
+    from cma.options_parameters import CMAOptions
 
 _OFF = (False, 0, None, [], {})
 
@@ -136,7 +139,8 @@ def fast_tell(es: Any, pop_geno: np.ndarray, values: list[float]) -> None:
         weights = sp.weights(len(pop_zero))
         sampler_weights = [c1a] + [cmu * w for w in weights]
         pop_zero_encoded = pop_zero / (es.sigma * es.sigma_vec.scaling)
-        es.sm.update([(c1 / (c1a + 1e-23))**0.5 * es.pc] + list(pop_zero_encoded), sampler_weights)
+        vectors = np.vstack([((c1 / (c1a + 1e-23))**0.5 * es.pc)[None, :], pop_zero_encoded])
+        sampler_update(es.sm, vectors, sampler_weights)
         es.itereigenupdated = es.countiter
         if np.any(np.asarray(es.sm.variances) < 0):
             raise RuntimeError("A sampler variance has become negative after the update (pycma bug)")
@@ -151,6 +155,24 @@ def fast_tell(es: Any, pop_geno: np.ndarray, values: list[float]) -> None:
     es.pop = []
     es.mean_after_tell[:] = es.mean
     es._flgtelldone = True
+
+
+def sampler_update(sm: Any, vectors: np.ndarray, weights: list[float]) -> None:
+    """``GaussFullSampler.update(vectors, weights)`` (no ``c1_times_delta_hsigma``), the same numbers:
+    its Mahalanobis norms sum the squares left to right in Python floats, as pycma's builtin ``sum``
+    over a numpy vector does, instead of one numpy scalar at a time."""
+    weights = np.array(weights, copy=True)
+    sm.C *= 1 + 0 - sum(weights.tolist())
+    if not np.isfinite(vectors[0][0]):
+        raise AssertionError("non-finite update vector (pycma's assertion)")
+    b_t, d = sm.B.T, sm.D
+    for k in np.nonzero(weights < 0)[0]:
+        norm = np.float64(sum(((np.dot(b_t, vectors[k]) / d)**2).tolist()))**0.5
+        if not np.isfinite(norm):
+            raise AssertionError("non-finite Mahalanobis norm (pycma's assertion)")
+        weights[k] *= len(vectors[k]) / (norm + 1e-9)**2
+    sm.C += np.dot(weights * vectors.T, vectors)
+    sm.count_tell += 1
 
 
 def _redistribute_sigma(es: Any) -> None:

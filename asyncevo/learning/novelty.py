@@ -36,15 +36,30 @@ PairDistance = Callable[[Any, Any], float]
 MatrixDistance = Callable[[Sequence[Any], Sequence[Any]], np.ndarray]
 
 
+_EXACT_LIMIT = 2.0 ** 20  # integer values up to this size: every sum of squared differences is exact
+
+
 def euclidean_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Euclidean distances between the rows of ``a (n, d)`` and ``b (m, d)``: an ``(n, m)`` array.
 
-    Direct differences (scipy's ``cdist``): exact 0 for identical rows, no BLAS threads."""
+    Direct differences (scipy's ``cdist``): exact 0 for identical rows, no BLAS threads. When every value
+    is an integer of magnitude <= 2**20 (binary descriptors: visited tiles), the squared distances are
+    integers computed exactly as ``|a|^2 + |b|^2 - 2 a.b`` in one matrix product, so their square roots
+    equal ``cdist``'s bit for bit (tested) at a fraction of its cost."""
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1]:
         raise ValueError(f"euclidean_matrix needs (n, d) and (m, d) arrays, got {a.shape} and {b.shape}")
+    if a.size and b.size and a.shape[1] <= 1024 and _small_integers(a) and _small_integers(b):
+        sq = np.einsum("ij,ij->i", a, a)[:, None] + np.einsum("ij,ij->i", b, b)[None, :]
+        sq -= 2.0 * (a @ b.T)
+        return np.sqrt(sq)
     return cdist(a, b)
+
+
+def _small_integers(x: np.ndarray) -> bool:
+    """True if every value of ``x`` is an integer of magnitude <= 2**20 (no NaN, no inf)."""
+    return bool(np.all(np.abs(x) <= _EXACT_LIMIT) and np.array_equal(x, np.trunc(x)))
 
 
 def knn_mean(distances: np.ndarray, k: int) -> np.ndarray:
@@ -179,6 +194,26 @@ class NoveltyArchive:
         self._buf[self._size] = row
         self._size += 1
 
+    def add_rows(self, rows: np.ndarray) -> None:
+        """Append the rows of a ``(k, d)`` array, in order (Euclidean archives): ``add`` for each row."""
+        rows = np.asarray(rows, dtype=np.float64)
+        rows = rows.reshape(len(rows), -1)
+        if not self._euclid or len(rows) == 0:
+            for row in rows:
+                self.add(row)
+            return
+        if self._buf is None:
+            self._buf = np.empty((16, rows.shape[1]))
+        elif rows.shape[1] != self._buf.shape[1]:
+            raise ValueError(f"descriptor of size {rows.shape[1]} does not match the archive's {self._buf.shape[1]}")
+        need = self._size + len(rows)
+        if need > len(self._buf):
+            grown = np.empty((max(2 * len(self._buf), need), rows.shape[1]))
+            grown[: self._size] = self._buf[: self._size]
+            self._buf = grown
+        self._buf[self._size: need] = rows
+        self._size = need
+
     def scores(self, population: Sequence[Any] | np.ndarray, k: int | None = None,
                include_self: bool | None = None) -> np.ndarray:
         """Novelty of each member against the archive + the rest of ``population`` (archive unchanged);
@@ -204,8 +239,11 @@ class NoveltyArchive:
             rest = np.flatnonzero(~join)  # one draw each, in member order (as many single draws would be)
             join[rest] = rng.random(rest.size) < self.probability
         added = np.flatnonzero(join).tolist()
-        for i in added:
-            self.add(population[i])
+        if self._euclid and added and isinstance(population, np.ndarray):
+            self.add_rows(population[added])
+        else:
+            for i in added:
+                self.add(population[i])
         return added
 
     def score_and_update(self, population: Sequence[Any] | np.ndarray, rng: np.random.Generator,
