@@ -187,3 +187,42 @@ def test_add_rule_draws_as_one_draw_per_member_in_order(scores, threshold, proba
     assert archive.update(pop, scores, rng) == expected
     assert rng.random() == replica.random()
     np.testing.assert_array_equal(archive.items.reshape(-1), pop[expected].reshape(-1))
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays(np.int64, st.tuples(st.integers(1, 6), st.integers(1, 40)), elements=st.integers(-2**20, 2**20)),
+       st.integers(1, 9), st.integers(0, 2**32 - 1))
+def test_integer_distances_equal_cdist_bit_for_bit(a, m, seed) -> None:
+    from scipy.spatial.distance import cdist
+    rng = np.random.default_rng(seed)
+    b = rng.integers(-2**20, 2**20, size=(m, a.shape[1]), endpoint=True).astype(np.float64)
+    b[0] = a[0]  # an identical row: exactly 0
+    fa = a.astype(np.float64)
+    assert np.array_equal(euclidean_matrix(fa, b), cdist(fa, b))
+    assert euclidean_matrix(fa, b)[0, 0] == 0.0
+    half = fa + 0.5  # not integers: cdist itself
+    assert np.array_equal(euclidean_matrix(half, b), cdist(half, b))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 12), st.integers(0, 60), st.integers(1, 20), st.booleans(), st.integers(0, 2**32 - 1))
+def test_archive_exact_path_equals_the_generic_metric_path(n, m, k, include_self, seed) -> None:
+    """Binary descriptors (the exact path, cached norms) score as through a generic ``matrix=`` metric."""
+    from scipy.spatial.distance import cdist
+    rng = np.random.default_rng(seed)
+    fast = NoveltyArchive(k, include_self=include_self)
+    slow = NoveltyArchive(k, include_self=include_self, matrix=lambda a, b: cdist(np.asarray(a), np.asarray(b)))
+    rows = (rng.random((m, 64)) < 0.3).astype(np.float64)
+    fast.add_rows(rows[: m // 2])
+    for r in rows[m // 2:]:
+        fast.add(r)
+    for r in rows:
+        slow.add(r)
+    pop = (rng.random((n, 64)) < 0.3).astype(np.float64)
+    assert np.array_equal(fast.items, rows.reshape(m, 64)) if m else len(fast) == 0
+    assert np.array_equal(fast.scores(pop), slow.scores(list(pop)))
+    g1, g2 = np.random.default_rng(seed), np.random.default_rng(seed)
+    assert fast.update(pop, fast.scores(pop), g1) == slow.update(list(pop), slow.scores(list(pop)), g2)
+    assert len(fast) == len(slow)
+    if len(slow):
+        assert np.array_equal(fast.items, np.asarray(slow.items).reshape(len(slow), 64))

@@ -290,7 +290,10 @@ class CMAAdapter:
             raise RuntimeError("CMAAdapter.ask() called twice without tell()")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            asked = fast_ask(self._es) if self._fast else self._es.ask()
+            asked = fast_ask(self._es) if self._fast else None
+            if asked is None:  # pycma's own path from now on (see cma_fast.fast_ask)
+                self._fast = False
+                asked = self._es.ask()
         self._asked = asked
         geno = np.array(asked)
         return geno, self.box(geno)

@@ -33,6 +33,7 @@ with warnings.catch_warnings():
     from cma import sigma_adaptation as _sigma
     from cma import transformations as _tf
     from cma.options_parameters import CMAOptions
+    from cma.utilities import utils as _utils
 
 _OFF = (False, 0, None, [], {})
 
@@ -65,22 +66,28 @@ def supported(es: Any) -> bool:
     )
 
 
-def _alleviate(es: Any) -> None:
-    """pycma's two conditioning checks at the start of ``ask_geno`` (its methods act when they hold)."""
+def _alleviate(es: Any) -> bool:
+    """pycma's two conditioning checks at the start of ``ask_geno``: the one in coordinates (moves the
+    scaling into ``sigma_vec``) is applied by pycma's own method; False if the second one (a linear
+    genotype-phenotype map, after which phenotypes differ from genotypes) would apply."""
     cond_coord, cond = es.opts["conditioncov_alleviate"]
     if cond_coord and np.isfinite(cond_coord) and not np.max(es.dC) / np.min(es.dC) < cond_coord:
         es.alleviate_conditioning_in_coordinates(cond_coord)
     d = es.sm.D
-    if cond and not (d[-1] / d[0]) ** 2 < cond:
-        es.alleviate_conditioning(cond)
+    return not (cond and not (d[-1] / d[0]) ** 2 < cond)
 
 
-def fast_ask(es: Any) -> np.ndarray:
-    """One generation of ``popsize`` genotypes, ``(popsize, n)``: what ``es.ask()`` returns (as rows)."""
+def fast_ask(es: Any) -> np.ndarray | None:
+    """One generation of ``popsize`` genotypes, ``(popsize, n)``: what ``es.ask()`` returns (as rows);
+    None (nothing sampled) when pycma would introduce a genotype-phenotype map now: from then on only
+    pycma's own ``ask``/``tell`` are right."""
     lam = es.sp.popsize
+    if not es.gp.isidentity or not _alleviate(es):
+        return None
+    if es.countiter == 0:
+        es.timer = _utils.ElapsedWCTime()  # as ask() does: pycma's own ask reads it later
     if es.number_of_solutions_asked == 0:
         es.number_of_injections = 0
-    _alleviate(es)
     sigma = es.sigma
     if es._flgtelldone:
         es._flgtelldone = False

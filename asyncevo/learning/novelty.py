@@ -123,6 +123,13 @@ def novelty_scores(population: Sequence[Any] | np.ndarray, archive: Sequence[Any
         d = _distance_block(population, population, distance, matrix)
         if len(archive):
             d = np.concatenate([d, _distance_block(population, archive, distance, matrix)], axis=1)
+    return _knn_novelty(d, k, include_self)
+
+
+def _knn_novelty(d: np.ndarray, k: int, include_self: bool) -> np.ndarray:
+    """Novelty from ``d (n, n + m)``: distances to the population (first n columns) + the archive
+    (changed in place: the diagonal)."""
+    n = len(d)
     available = d.shape[1] if include_self else d.shape[1] - 1  # neighbours of every row
     kk = min(k, available)
     if kk == 0:
@@ -159,6 +166,8 @@ class NoveltyArchive:
         self.include_self = bool(include_self)
         self._euclid = distance is None and matrix is None
         self._buf: np.ndarray | None = None
+        self._sq = np.zeros(0)  # Euclidean: squared norm of every archived row
+        self._integral = True  # Euclidean: every archived value a small integer (exact distances)
         self._list: list[Any] = []
         self._size = 0
 
@@ -183,22 +192,15 @@ class NoveltyArchive:
             self._size += 1
             return
         row = np.asarray(item, dtype=np.float64).ravel()
-        if self._buf is None:
-            self._buf = np.empty((16, row.size))
-        elif row.size != self._buf.shape[1]:
-            raise ValueError(f"descriptor of size {row.size} does not match the archive's {self._buf.shape[1]}")
-        if self._size == len(self._buf):
-            grown = np.empty((2 * len(self._buf), row.size))
-            grown[: self._size] = self._buf[: self._size]
-            self._buf = grown
-        self._buf[self._size] = row
-        self._size += 1
+        self.add_rows(row[None, :])
 
     def add_rows(self, rows: np.ndarray) -> None:
         """Append the rows of a ``(k, d)`` array, in order (Euclidean archives): ``add`` for each row."""
         rows = np.asarray(rows, dtype=np.float64)
+        if len(rows) == 0:
+            return
         rows = rows.reshape(len(rows), -1)
-        if not self._euclid or len(rows) == 0:
+        if not self._euclid:
             for row in rows:
                 self.add(row)
             return
@@ -212,7 +214,20 @@ class NoveltyArchive:
             grown[: self._size] = self._buf[: self._size]
             self._buf = grown
         self._buf[self._size: need] = rows
+        if len(self._sq) < len(self._buf):
+            self._sq = np.concatenate([self._sq, np.empty(len(self._buf) - len(self._sq))])
+        self._sq[self._size: need] = np.einsum("ij,ij->i", rows, rows)
+        self._integral = self._integral and _small_integers(rows)
         self._size = need
+
+    def _exact_distances(self, pop: np.ndarray) -> np.ndarray:
+        """:func:`euclidean_matrix` of ``pop`` against ``pop`` + the archive, from the archive's cached
+        squared norms (every value a small integer: exact, equal to ``cdist``)."""
+        sq_pop = np.einsum("ij,ij->i", pop, pop)
+        sq = np.concatenate([sq_pop, self._sq[: self._size]])[None, :] + sq_pop[:, None]
+        sq[:, : len(pop)] -= 2.0 * (pop @ pop.T)
+        sq[:, len(pop):] -= 2.0 * (pop @ self._buf[: self._size].T)
+        return np.sqrt(sq)
 
     def scores(self, population: Sequence[Any] | np.ndarray, k: int | None = None,
                include_self: bool | None = None) -> np.ndarray:
@@ -220,13 +235,17 @@ class NoveltyArchive:
         ``k`` and ``include_self`` (as in :func:`novelty_scores`) override the archive's own."""
         archive: Any = self._buf[: self._size] if self._euclid and self._buf is not None else (
             [] if self._euclid else self._list)
+        k = self.k if k is None else k
+        include_self = self.include_self if include_self is None else include_self
         if self._euclid and len(population) and len(archive):
             width = np.asarray(population[0]).size
             if width != archive.shape[1]:
                 raise ValueError(f"descriptor of size {width} does not match the archive's {archive.shape[1]}")
+            pop = np.asarray(population, dtype=np.float64).reshape(len(population), -1)
+            if self._integral and k >= 1 and _small_integers(pop):
+                return _knn_novelty(self._exact_distances(pop), k, include_self)
         return novelty_scores(population, archive, self.k if k is None else k,
-                              include_self=self.include_self if include_self is None else include_self,
-                              distance=self.distance, matrix=self.matrix)
+                              include_self=include_self, distance=self.distance, matrix=self.matrix)
 
     def update(self, population: Sequence[Any] | np.ndarray, scores: np.ndarray,
                rng: np.random.Generator) -> list[int]:

@@ -1,0 +1,123 @@
+"""cma_fast: pycma's ask/tell without the glue, equal to pycma's own ask/tell bit for bit."""
+
+from __future__ import annotations
+
+import copy
+import warnings
+
+import numpy as np
+import pytest
+
+from asyncevo.learning import CMAAdapter
+from asyncevo.learning.cma_adapter import _construct, cma, cma_options, pycma_instance
+from asyncevo.learning.cma_fast import fast_ask, fast_tell, sampler_update, supported
+
+
+def _ranks(x: np.ndarray, n: int) -> list[float]:
+    """Ranks (as floats, 0 = best) of an ill-conditioned ellipsoid around 0.3: C becomes anisotropic."""
+    f = np.sum((x - 0.3) ** 2 * np.logspace(0, 3, n), axis=1)
+    return [float(v) for v in np.argsort(np.argsort(f))]
+
+
+def _state(es) -> list[np.ndarray]:
+    return [es.mean, es.sm.C, es.sm.B, es.sm.D, es.pc, es.pc2, es.adapt_sigma.ps, np.asarray(es.sigma),
+            np.asarray(es.sigma_vec.scaling), np.asarray([es.countiter, es.countevals, es.sm.count_eigen])]
+
+
+def _run(es, iters: int, fast: bool) -> list[np.ndarray]:
+    out = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for _ in range(iters):
+            x = fast_ask(es) if fast else np.asarray(es.ask())
+            assert x is not None
+            values = _ranks(x, es.N)
+            if fast:
+                fast_tell(es, x, values)
+            else:
+                es.tell(list(x), values)
+            out.append(x.copy())
+    return out
+
+
+@pytest.mark.parametrize("n, popsize, lazy_gap", [(120, 10, 12.0), (120, 40, 3.0), (67, 20, 0.0), (8, 10, 1.0)])
+def test_fast_ask_and_tell_equal_pycmas_bit_for_bit(n: int, popsize: int, lazy_gap: float) -> None:
+    a = pycma_instance(np.full(n, 0.1), 1.0, popsize, np.random.default_rng(5), lazy_gap)
+    b = pycma_instance(np.full(n, 0.1), 1.0, popsize, np.random.default_rng(5), lazy_gap)
+    assert supported(a)
+    slow, fast = _run(a, 40, fast=False), _run(b, 40, fast=True)
+    for x, y in zip(slow, fast):
+        assert np.array_equal(x, y)
+    assert b.sm.count_eigen >= 2  # eigendecompositions happened on the way
+    for u, v in zip(_state(a), _state(b)):
+        assert np.array_equal(u, v)
+
+
+def _instance(condition: list[float], n: int = 6, cls=cma.CMAEvolutionStrategy):
+    opts = cma_options(n, 8, np.random.default_rng(3), 0.0)
+    opts["conditioncov_alleviate"] = condition
+    return _construct(np.zeros(n), 1.0, opts, cls)
+
+
+def test_alleviation_in_coordinates_follows_pycma() -> None:
+    a, b = _instance([20.0, 1e12]), _instance([20.0, 1e12])
+    assert supported(b)
+    slow, fast = _run(a, 60, fast=False), _run(b, 60, fast=True)
+    assert np.ndim(b.sigma_vec.scaling) == 1  # the scaling moved into sigma_vec at least once
+    for x, y in zip(slow, fast):
+        assert np.array_equal(x, y)
+    for u, v in zip(_state(a), _state(b)):
+        assert np.array_equal(u, v)
+
+
+def test_a_genotype_phenotype_map_hands_over_to_pycma() -> None:
+    es = _instance([1e8, 30.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for _ in range(200):
+            before = es.countiter
+            x = fast_ask(es)
+            if x is None:
+                assert es.countiter == before and es.number_of_solutions_asked == 0
+                es.ask()  # pycma's own path works from this state on (it introduces the map)
+                assert not es.gp.isidentity and fast_ask(es) is None
+                return
+            fast_tell(es, x, _ranks(x, es.N))
+    pytest.fail("the condition limit was never reached")
+
+
+def test_unsupported_configurations_are_refused() -> None:
+    opts = cma_options(5, 8, np.random.default_rng(0), 0.0)
+    assert supported(_construct(np.zeros(5), 1.0, opts))
+    for key, value in (("bounds", [-1, 1]), ("CMA_elitist", True), ("CMA_mirrors", 1), ("CMA_diagonal", True),
+                       ("integer_variables", [0])):
+        o = dict(opts, **{key: value})
+        assert not supported(_construct(np.zeros(5), 1.0, o)), key
+
+
+def test_sampler_update_equals_pycmas() -> None:
+    rng = np.random.default_rng(0)
+    es = pycma_instance(np.zeros(30), 1.0, 10, rng, 0.0)
+    _run(es, 5, fast=True)
+    a, b = copy.deepcopy(es.sm), copy.deepcopy(es.sm)
+    assert type(b) is cma.sampler.GaussFullSampler
+    vectors = rng.standard_normal((11, 30))
+    weights = [0.01, 0.3, 0.2, 0.1, 0.0, -0.05, -0.1, -0.2, -0.3, -0.4, -0.5]
+    sampler_update(a, vectors.copy(), weights)
+    b.update(list(vectors.copy()), weights)
+    assert np.array_equal(a.C, b.C) and a.count_tell == b.count_tell
+
+
+def test_adapter_fast_and_pycma_paths_give_the_same_run() -> None:
+    streams = []
+    for fast in (True, False):
+        ad = CMAAdapter(np.full(40, 0.2), 0.5, 10, np.random.default_rng(9), lazy_factor=5.0, fast=fast)
+        out = []
+        for _ in range(30):
+            geno, pheno = ad.ask()
+            out.append(pheno)
+            ad.tell(np.argsort(np.argsort(np.sum((pheno - 0.5) ** 2, axis=1))))
+        streams.append((out, ad.mean, ad.sigma, ad.covariance))
+    (o1, m1, s1, c1), (o2, m2, s2, c2) = streams
+    assert all(np.array_equal(x, y) for x, y in zip(o1, o2))
+    assert np.array_equal(m1, m2) and s1 == s2 and np.array_equal(c1, c2)
