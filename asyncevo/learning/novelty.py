@@ -59,7 +59,7 @@ def euclidean_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _small_integers(x: np.ndarray) -> bool:
     """True if every value of ``x`` is an integer of magnitude <= 2**20 (no NaN, no inf)."""
-    return bool(np.all(np.abs(x) <= _EXACT_LIMIT) and np.array_equal(x, np.trunc(x)))
+    return bool(x.size == 0 or (np.abs(x).max() <= _EXACT_LIMIT and (x == np.trunc(x)).all()))
 
 
 def knn_mean(distances: np.ndarray, k: int) -> np.ndarray:
