@@ -1,4 +1,5 @@
-"""cma_fast: pycma's ask/tell without the glue, equal to pycma's own ask/tell bit for bit."""
+"""cma_fast: pycma's ask/tell without the glue, equal to pycma's own ask/tell bit for bit (the "slow" runs
+call the inherited ``ask``/``tell`` of the same lean class, itself tested equal to plain pycma)."""
 
 from __future__ import annotations
 
@@ -9,8 +10,8 @@ import numpy as np
 import pytest
 
 from asyncevo.learning import CMAAdapter
-from asyncevo.learning.cma_adapter import _construct, cma, cma_options, pycma_instance
-from asyncevo.learning.cma_fast import fast_ask, fast_tell, sampler_update, supported
+from asyncevo.learning.cma_adapter import _construct, _LeanCMA, cma, cma_options, pycma_instance
+from asyncevo.learning.cma_fast import sampler_update
 
 
 def _ranks(x: np.ndarray, n: int) -> list[float]:
@@ -29,11 +30,11 @@ def _run(es, iters: int, fast: bool) -> list[np.ndarray]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for _ in range(iters):
-            x = fast_ask(es) if fast else np.asarray(es.ask())
+            x = es.fast_ask() if fast else np.asarray(es.ask())
             assert x is not None
             values = _ranks(x, es.N)
             if fast:
-                fast_tell(es, x, values)
+                es.fast_tell(x, values)
             else:
                 es.tell(list(x), values)
             out.append(x.copy())
@@ -44,7 +45,7 @@ def _run(es, iters: int, fast: bool) -> list[np.ndarray]:
 def test_fast_ask_and_tell_equal_pycmas_bit_for_bit(n: int, popsize: int, lazy_gap: float) -> None:
     a = pycma_instance(np.full(n, 0.1), 1.0, popsize, np.random.default_rng(5), lazy_gap)
     b = pycma_instance(np.full(n, 0.1), 1.0, popsize, np.random.default_rng(5), lazy_gap)
-    assert supported(a)
+    assert a.fast_supported()
     slow, fast = _run(a, 40, fast=False), _run(b, 40, fast=True)
     for x, y in zip(slow, fast):
         assert np.array_equal(x, y)
@@ -53,7 +54,7 @@ def test_fast_ask_and_tell_equal_pycmas_bit_for_bit(n: int, popsize: int, lazy_g
         assert np.array_equal(u, v)
 
 
-def _instance(condition: list[float], n: int = 6, cls=cma.CMAEvolutionStrategy):
+def _instance(condition: list[float], n: int = 6, cls=_LeanCMA):
     opts = cma_options(n, 8, np.random.default_rng(3), 0.0)
     opts["conditioncov_alleviate"] = condition
     return _construct(np.zeros(n), 1.0, opts, cls)
@@ -61,7 +62,7 @@ def _instance(condition: list[float], n: int = 6, cls=cma.CMAEvolutionStrategy):
 
 def test_alleviation_in_coordinates_follows_pycma() -> None:
     a, b = _instance([20.0, 1e12]), _instance([20.0, 1e12])
-    assert supported(b)
+    assert b.fast_supported()
     slow, fast = _run(a, 60, fast=False), _run(b, 60, fast=True)
     assert np.ndim(b.sigma_vec.scaling) == 1  # the scaling moved into sigma_vec at least once
     for x, y in zip(slow, fast):
@@ -76,23 +77,23 @@ def test_a_genotype_phenotype_map_hands_over_to_pycma() -> None:
         warnings.simplefilter("ignore")
         for _ in range(200):
             before = es.countiter
-            x = fast_ask(es)
+            x = es.fast_ask()
             if x is None:
                 assert es.countiter == before and es.number_of_solutions_asked == 0
                 es.ask()  # pycma's own path works from this state on (it introduces the map)
-                assert not es.gp.isidentity and fast_ask(es) is None
+                assert not es.gp.isidentity and es.fast_ask() is None
                 return
-            fast_tell(es, x, _ranks(x, es.N))
+            es.fast_tell(x, _ranks(x, es.N))
     pytest.fail("the condition limit was never reached")
 
 
 def test_unsupported_configurations_are_refused() -> None:
     opts = cma_options(5, 8, np.random.default_rng(0), 0.0)
-    assert supported(_construct(np.zeros(5), 1.0, opts))
+    assert _construct(np.zeros(5), 1.0, opts).fast_supported()
     for key, value in (("bounds", [-1, 1]), ("CMA_elitist", True), ("CMA_mirrors", 1), ("CMA_diagonal", True),
                        ("integer_variables", [0])):
         o = dict(opts, **{key: value})
-        assert not supported(_construct(np.zeros(5), 1.0, o)), key
+        assert not _construct(np.zeros(5), 1.0, o).fast_supported(), key
 
 
 def test_sampler_update_equals_pycmas() -> None:

@@ -26,6 +26,10 @@ How pycma is kept in line:
   reference; tested to give the same runs as a fresh construction). The instances are of a subclass,
   ``_LeanCMA``, that skips bookkeeping the adapter never reads (best-solution tracking, the empty
   injection archive, disabled standard-deviation limits): about 15 % of pycma's ``tell``.
+- **ask and tell**: :mod:`asyncevo.learning.cma_fast` replaces ``es.ask()`` / ``es.tell()`` by the steps
+  that change the distribution, on pycma's own sampler and step-size objects, skipping the per-call
+  glue (sent-solutions archive, option look-ups, checks, histories): the same numbers, bit for bit
+  (tested against pycma); ``fast=False`` calls pycma's own methods.
 - **Eigendecompositions**: pycma decomposes the covariance matrix every ``1 / (10 n (c1 + cmu))``
   iterations (about every 2-3 iterations for an Elman controller of 67-170 parameters at population
   10); at n = 120 one ``eigh`` costs as much as the rest of an iteration. The learner's default is 5
@@ -49,7 +53,7 @@ from typing import Any
 
 import numpy as np
 
-from asyncevo.learning.cma_fast import fast_ask, fast_tell, supported
+from asyncevo.learning.cma_fast import FastAskTell
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # "Could not import matplotlib.pyplot" and similar import-time notes
@@ -179,11 +183,12 @@ class _NoBest:
         return None, self.f, None
 
 
-class _LeanCMA(cma.CMAEvolutionStrategy):
+class _LeanCMA(FastAskTell, cma.CMAEvolutionStrategy):
     """pycma without the per-iteration bookkeeping that cannot change a run of this adapter (tested
     equal to the plain class): no best-solution tracking (:class:`_NoBest`); no search of the
     injected-solutions archive while it is empty (nothing is ever injected); no standard-deviation
-    limits while ``minstd`` is 0 and ``maxstd`` infinite (pycma's defaults, which the adapter keeps)."""
+    limits while ``minstd`` is 0 and ``maxstd`` infinite (pycma's defaults, which the adapter keeps). Its
+    ``fast_ask`` / ``fast_tell`` (:mod:`asyncevo.learning.cma_fast`) replace ``ask`` / ``tell``."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -259,7 +264,7 @@ class CMAAdapter:
             opts = cma_options(mean.size, self.popsize, rng, self.lazy_gap, cached_options)
             self._es = _construct(x0, float(sigma0), opts, cma.CMAEvolutionStrategy)
         self._asked: Any = None
-        self._fast = fast and supported(self._es)
+        self._fast = fast and isinstance(self._es, FastAskTell) and self._es.fast_supported()
 
     @property
     def n(self) -> int:
@@ -290,7 +295,7 @@ class CMAAdapter:
             raise RuntimeError("CMAAdapter.ask() called twice without tell()")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            asked = fast_ask(self._es) if self._fast else None
+            asked = self._es.fast_ask() if self._fast else None
             if asked is None:  # pycma's own path from now on (see cma_fast.fast_ask)
                 self._fast = False
                 asked = self._es.ask()
@@ -308,7 +313,7 @@ class CMAAdapter:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             if self._fast:
-                fast_tell(self._es, self._asked, values)
+                self._es.fast_tell(self._asked, values)
             else:
                 self._es.tell(self._asked, values)
         self._asked = None

@@ -5,7 +5,7 @@ sent-solutions archive (every solution hashed, stored, looked up and removed aga
 argument checks, the boundary handler, the best-solution tracker, fitness histories, timers and
 loggers. For the configuration the adapter builds (no bounds, no integer variables, no injections or
 mirrors, no elitism, no diagonal phase or decoding, CSA step size, the identity genotype-phenotype map;
-checked by :func:`supported`), :func:`fast_ask` and :func:`fast_tell` perform exactly the steps of
+checked by :meth:`FastAskTell.fast_supported`), the mixin's ``fast_ask`` and ``fast_tell`` perform exactly the steps of
 pycma's ``ask_geno`` and ``tell2`` that change the distribution -- calling pycma's own sampler
 (``sm.sample``, ``sm.update``: sampling, lazy eigendecomposition, covariance update) and step-size
 adaptation (``adapt_sigma.hsig``, ``update2``) on the same arguments, in the same order -- and skip
@@ -35,133 +35,149 @@ with warnings.catch_warnings():
     from cma.options_parameters import CMAOptions
     from cma.utilities import utils as _utils
 
-_OFF = (False, 0, None, [], {})
 
+class FastAskTell:
+    """Mixin for a ``cma.CMAEvolutionStrategy`` subclass: :meth:`fast_ask` / :meth:`fast_tell` (module doc)."""
 
-def supported(es: Any) -> bool:
-    """True if ``es`` runs a configuration :func:`fast_ask` / :func:`fast_tell` reproduce exactly."""
-    o = es.opts
-    cond = o["conditioncov_alleviate"]
-    return bool(
-        type(es.sm) is _sampler.GaussFullSampler
-        and type(es.adapt_sigma) is _sigma.CMAAdaptSigmaCSA
-        and type(es.boundary_handler) is cma.boundary_handler.BoundNone
-        and type(es.sigma_vec) is _tf.DiagonalDecoding and np.ndim(es.sigma_vec.scaling) == 0
-        and es.sigma_vec.scaling == 1.0 and es.gp.isidentity
-        and o["CMA_diagonal"] is not True and o["CMA_diagonal"] == 0
-        and not o["CMA_diagonal_decoding"] and not o["CMA_elitist"]
-        and not es.sp.lam_mirr and es.sp.cmean == 1 and not es.mean_shift_samples
-        and not o["integer_variables"] and not o["fixed_variables"] and not o["vv"]
-        and not o["CSA_invariant_path"] and not o["pc_line_samples"]
-        and not o["stall_sigma_change_on_divergence_iterations"]
-        and o["CMA_on"] == 1 and o["CMA_rankone"] == 1 and o["CMA_rankmu"] == 1
-        and es.c1_dynamic is None and es.cc_dynamic is None and es.cmu_dynamic is None
-        and not CMAOptions._ps_for_pc and CMAOptions._hsig and not CMAOptions._stationary_sphere
-        and not _es._record_hsig and _es._new_injections and not _es.mean_towards_boundary_factor
-        and isinstance(cond, (list, tuple)) and len(cond) == 2
-        and not es.pop_injection_directions and not es.pop_injection_solutions
-        and not es._injected_solutions_archive
-        and np.isscalar(o["minstd"]) and not o["minstd"] > 0
-        and np.isscalar(o["maxstd"]) and not o["maxstd"] < np.inf
-    )
+    def fast_supported(self) -> bool:
+        """True if ``self`` runs a configuration :meth:`fast_ask` / :meth:`fast_tell` reproduce exactly."""
+        o = self.opts
+        cond = o["conditioncov_alleviate"]
+        return bool(
+            type(self.sm) is _sampler.GaussFullSampler
+            and type(self.adapt_sigma) is _sigma.CMAAdaptSigmaCSA
+            and type(self.boundary_handler) is cma.boundary_handler.BoundNone
+            and type(self.sigma_vec) is _tf.DiagonalDecoding and np.ndim(self.sigma_vec.scaling) == 0
+            and self.sigma_vec.scaling == 1.0 and self.gp.isidentity
+            and o["CMA_diagonal"] is not True and o["CMA_diagonal"] == 0
+            and not o["CMA_diagonal_decoding"] and not o["CMA_elitist"]
+            and not self.sp.lam_mirr and self.sp.cmean == 1 and not self.mean_shift_samples
+            and not o["integer_variables"] and not o["fixed_variables"] and not o["vv"]
+            and not o["CSA_invariant_path"] and not o["pc_line_samples"]
+            and not o["stall_sigma_change_on_divergence_iterations"]
+            and o["CMA_on"] == 1 and o["CMA_rankone"] == 1 and o["CMA_rankmu"] == 1
+            and self.c1_dynamic is None and self.cc_dynamic is None and self.cmu_dynamic is None
+            and not CMAOptions._ps_for_pc and CMAOptions._hsig and not CMAOptions._stationary_sphere
+            and not _es._record_hsig and _es._new_injections and not _es.mean_towards_boundary_factor
+            and isinstance(cond, (list, tuple)) and len(cond) == 2
+            and not self.pop_injection_directions and not self.pop_injection_solutions
+            and not self._injected_solutions_archive
+            and np.isscalar(o["minstd"]) and not o["minstd"] > 0
+            and np.isscalar(o["maxstd"]) and not o["maxstd"] < np.inf
+        )
 
+    def _alleviate(self) -> bool:
+        """pycma's two conditioning checks at the start of ``ask_geno``: the one in coordinates (moves the
+        scaling into ``sigma_vec``) is applied by pycma's own method; False if the second one (a linear
+        genotype-phenotype map, after which phenotypes differ from genotypes) would apply."""
+        cond_coord, cond = self.opts["conditioncov_alleviate"]
+        if cond_coord and np.isfinite(cond_coord) and not np.max(self.dC) / np.min(self.dC) < cond_coord:
+            self.alleviate_conditioning_in_coordinates(cond_coord)
+        d = self.sm.D
+        return not (cond and not (d[-1] / d[0]) ** 2 < cond)
 
-def _alleviate(es: Any) -> bool:
-    """pycma's two conditioning checks at the start of ``ask_geno``: the one in coordinates (moves the
-    scaling into ``sigma_vec``) is applied by pycma's own method; False if the second one (a linear
-    genotype-phenotype map, after which phenotypes differ from genotypes) would apply."""
-    cond_coord, cond = es.opts["conditioncov_alleviate"]
-    if cond_coord and np.isfinite(cond_coord) and not np.max(es.dC) / np.min(es.dC) < cond_coord:
-        es.alleviate_conditioning_in_coordinates(cond_coord)
-    d = es.sm.D
-    return not (cond and not (d[-1] / d[0]) ** 2 < cond)
+    def fast_ask(self) -> np.ndarray | None:
+        """One generation of ``popsize`` genotypes, ``(popsize, n)``: what ``self.ask()`` returns (as rows);
+        None (nothing sampled) when pycma would introduce a genotype-phenotype map now: from then on only
+        pycma's own ``ask``/``tell`` are right."""
+        lam = self.sp.popsize
+        if not self.gp.isidentity or not self._alleviate():
+            return None
+        if self.countiter == 0:
+            self.timer = _utils.ElapsedWCTime()  # as ask() does: pycma's own ask reads it later
+        if self.number_of_solutions_asked == 0:
+            self.number_of_injections = 0
+        sigma = self.sigma
+        if self._flgtelldone:
+            self._flgtelldone = False
+            self.ary = []
+        ary = self.sigma_vec * np.asarray(self.sm.sample(lam))
+        self._updateBDfromSM(self.sm)
+        pop = self.mean + sigma * ary
+        self.evaluations_per_f_value = 1
+        self.ary = ary
+        self.number_of_solutions_asked += lam
+        self._is_independent_sample = lam * [True]
+        return pop
 
+    def _rates(self) -> tuple[float, float]:
+        """``(c1, cmu)`` as ``tell2`` computes them (``CMA_on``, ``CMA_rankone``, ``CMA_rankmu`` are 1)."""
+        sp = self.sp
+        c1 = 1 * 1.0 * self.sm.parameters(mueff=sp.weights.mueff, lam=sp.weights.lambda_).get("c1", sp.c1)
+        cmu = 1 * 1.0 * self.sm.parameters().get("cmu", sp.cmu)
+        return c1, cmu
 
-def fast_ask(es: Any) -> np.ndarray | None:
-    """One generation of ``popsize`` genotypes, ``(popsize, n)``: what ``es.ask()`` returns (as rows);
-    None (nothing sampled) when pycma would introduce a genotype-phenotype map now: from then on only
-    pycma's own ``ask``/``tell`` are right."""
-    lam = es.sp.popsize
-    if not es.gp.isidentity or not _alleviate(es):
-        return None
-    if es.countiter == 0:
-        es.timer = _utils.ElapsedWCTime()  # as ask() does: pycma's own ask reads it later
-    if es.number_of_solutions_asked == 0:
-        es.number_of_injections = 0
-    sigma = es.sigma
-    if es._flgtelldone:
-        es._flgtelldone = False
-        es.ary = []
-    ary = es.sigma_vec * np.asarray(es.sm.sample(lam))
-    es._updateBDfromSM(es.sm)
-    pop = es.mean + sigma * ary
-    es.evaluations_per_f_value = 1
-    es.ary = ary
-    es.number_of_solutions_asked += lam
-    es._is_independent_sample = lam * [True]
-    return pop
+    def fast_tell(self, pop_geno: np.ndarray, values: list[float]) -> None:
+        """``self.tell(pop_geno, values)`` for the solutions of the last :meth:`fast_ask` (``values``:
+        distinct floats, lower is better)."""
+        if self._flgtelldone:
+            raise RuntimeError("tell can currently only be called once per iteration")
+        lam = len(values)
+        sp, n = self.sp, self.N
+        self.number_of_solutions_asked = 0
+        self.countiter += 1
+        self.countevals += lam * self.evaluations_per_f_value
+        pop = np.asarray(pop_geno)[np.argsort(np.asarray(values, dtype=np.float64))]
+        if self.countiter > 1:
+            self.mean_old_old = self.mean_old
+        self.mean_old = self.mean
+        mold = self.mean_old
+        self.pop_sorted = pop
+        self.mean = np.dot(sp.weights.positive_weights, pop[:sp.weights.mu])
+        cmean = sp.cmean
+        cc = sp.cc
+        c1, cmu = self._rates()
+        if self.countiter <= 1:
+            sp.weights.finalize_negative_weights(n, c1, cmu, pos_def=True)
+        hsig = self.adapt_sigma.hsig(self)
+        c1a = c1 * (1 - (1 - hsig**2) * cc * (2 - cc))
+        self.pc = (1 - cc) * self.pc + hsig * (
+            (cc * (2 - cc) * sp.weights.mueff)**0.5 / self.sigma / cmean) * (self.mean - mold) / self.sigma_vec.scaling
+        cc2 = self.sigma_vec.parameters(sp.weights.mueff, c1_factor=1.0, cmu_factor=1.0)["cc"]
+        self.pc2 *= 1 - cc2
+        if hsig:
+            self.pc2 += hsig * (cc2 * (2 - cc2) * sp.weights.mueff)**0.5 * ((1 / self.sigma / cmean)) * (self.mean - mold)
+        self.isotropic_mean_shift  # computed before C is updated, as tell2 does
+        pop_zero = pop - mold
+        if c1a + cmu > 0:
+            weights = sp.weights(len(pop_zero))
+            sampler_weights = [c1a] + [cmu * w for w in weights]
+            pop_zero_encoded = pop_zero / (self.sigma * self.sigma_vec.scaling)
+            vectors = np.vstack([((c1 / (c1a + 1e-23))**0.5 * self.pc)[None, :], pop_zero_encoded])
+            sampler_update(self.sm, vectors, sampler_weights)
+            self.itereigenupdated = self.countiter
+            if np.any(np.asarray(self.sm.variances) < 0):
+                raise RuntimeError("A sampler variance has become negative after the update (pycma bug)")
+        self._updateBDfromSM(self.sm)
+        self._sigma_old = self.sigma
+        self.sigma *= self.adapt_sigma.update2(self, function_values=values)
+        if self.sigma * np.min(self.D) < self.opts["mindx"]:
+            self.sigma = float(self.opts["mindx"] / np.min(self.D))
+        self._redistribute_sigma()
+        self.pop_injection_directions = []
+        self.number_of_injections_delivered = 0
+        self.pop = []
+        self.mean_after_tell[:] = self.mean
+        self._flgtelldone = True
 
-
-def _rates(es: Any) -> tuple[float, float]:
-    """``(c1, cmu)`` as ``tell2`` computes them (``CMA_on``, ``CMA_rankone``, ``CMA_rankmu`` are 1)."""
-    sp = es.sp
-    c1 = 1 * 1.0 * es.sm.parameters(mueff=sp.weights.mueff, lam=sp.weights.lambda_).get("c1", sp.c1)
-    cmu = 1 * 1.0 * es.sm.parameters().get("cmu", sp.cmu)
-    return c1, cmu
-
-
-def fast_tell(es: Any, pop_geno: np.ndarray, values: list[float]) -> None:
-    """``es.tell(pop_geno, values)`` for the solutions of the last :func:`fast_ask` (``values``:
-    distinct floats, lower is better)."""
-    if es._flgtelldone:
-        raise RuntimeError("tell can currently only be called once per iteration")
-    lam = len(values)
-    sp, n = es.sp, es.N
-    es.number_of_solutions_asked = 0
-    es.countiter += 1
-    es.countevals += lam * es.evaluations_per_f_value
-    pop = np.asarray(pop_geno)[np.argsort(np.asarray(values, dtype=np.float64))]
-    if es.countiter > 1:
-        es.mean_old_old = es.mean_old
-    es.mean_old = es.mean
-    mold = es.mean_old
-    es.pop_sorted = pop
-    es.mean = np.dot(sp.weights.positive_weights, pop[:sp.weights.mu])
-    cmean = sp.cmean
-    cc = sp.cc
-    c1, cmu = _rates(es)
-    if es.countiter <= 1:
-        sp.weights.finalize_negative_weights(n, c1, cmu, pos_def=True)
-    hsig = es.adapt_sigma.hsig(es)
-    c1a = c1 * (1 - (1 - hsig**2) * cc * (2 - cc))
-    es.pc = (1 - cc) * es.pc + hsig * (
-        (cc * (2 - cc) * sp.weights.mueff)**0.5 / es.sigma / cmean) * (es.mean - mold) / es.sigma_vec.scaling
-    cc2 = es.sigma_vec.parameters(sp.weights.mueff, c1_factor=1.0, cmu_factor=1.0)["cc"]
-    es.pc2 *= 1 - cc2
-    if hsig:
-        es.pc2 += hsig * (cc2 * (2 - cc2) * sp.weights.mueff)**0.5 * ((1 / es.sigma / cmean)) * (es.mean - mold)
-    es.isotropic_mean_shift  # computed before C is updated, as tell2 does
-    pop_zero = pop - mold
-    if c1a + cmu > 0:
-        weights = sp.weights(len(pop_zero))
-        sampler_weights = [c1a] + [cmu * w for w in weights]
-        pop_zero_encoded = pop_zero / (es.sigma * es.sigma_vec.scaling)
-        vectors = np.vstack([((c1 / (c1a + 1e-23))**0.5 * es.pc)[None, :], pop_zero_encoded])
-        sampler_update(es.sm, vectors, sampler_weights)
-        es.itereigenupdated = es.countiter
-        if np.any(np.asarray(es.sm.variances) < 0):
-            raise RuntimeError("A sampler variance has become negative after the update (pycma bug)")
-    es._updateBDfromSM(es.sm)
-    es._sigma_old = es.sigma
-    es.sigma *= es.adapt_sigma.update2(es, function_values=values)
-    if es.sigma * np.min(es.D) < es.opts["mindx"]:
-        es.sigma = float(es.opts["mindx"] / np.min(es.D))
-    _redistribute_sigma(es)
-    es.pop_injection_directions = []
-    es.number_of_injections_delivered = 0
-    es.pop = []
-    es.mean_after_tell[:] = es.mean
-    es._flgtelldone = True
+    def _redistribute_sigma(self) -> None:
+        """``tell2``'s rescaling of a step size grown beyond ``_redistribute_sigma_above`` x sigma0."""
+        above = _es._redistribute_sigma_above
+        if not (above > 1 and self.sigma > above * self.sigma0):
+            return
+        try:
+            alpha = float(self.sigma / max(self.sm.variances)**0.5)
+        except Exception:
+            return
+        if alpha > 1:
+            try:
+                self.sm *= alpha
+            except Exception:
+                return
+            self.sigma /= alpha**0.5
+            self._sigma_old /= alpha**0.5
+            self._sigma_rescaled_by /= alpha**0.5
+            self._updateBDfromSM()
 
 
 def sampler_update(sm: Any, vectors: np.ndarray, weights: list[float]) -> None:
@@ -180,23 +196,3 @@ def sampler_update(sm: Any, vectors: np.ndarray, weights: list[float]) -> None:
         weights[k] *= len(vectors[k]) / (norm + 1e-9)**2
     sm.C += np.dot(weights * vectors.T, vectors)
     sm.count_tell += 1
-
-
-def _redistribute_sigma(es: Any) -> None:
-    """``tell2``'s rescaling of a step size grown beyond ``_redistribute_sigma_above`` x sigma0."""
-    above = _es._redistribute_sigma_above
-    if not (above > 1 and es.sigma > above * es.sigma0):
-        return
-    try:
-        alpha = float(es.sigma / max(es.sm.variances)**0.5)
-    except Exception:
-        return
-    if alpha > 1:
-        try:
-            es.sm *= alpha
-        except Exception:
-            return
-        es.sigma /= alpha**0.5
-        es._sigma_old /= alpha**0.5
-        es._sigma_rescaled_by /= alpha**0.5
-        es._updateBDfromSM()
