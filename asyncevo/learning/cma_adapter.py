@@ -26,6 +26,10 @@ How pycma is kept in line:
   reference; tested to give the same runs as a fresh construction). The instances are of a subclass,
   ``_LeanCMA``, that skips bookkeeping the adapter never reads (best-solution tracking, the empty
   injection archive, disabled standard-deviation limits): about 15 % of pycma's ``tell``.
+- **ask and tell**: :mod:`asyncevo.learning.cma_fast` replaces ``es.ask()`` / ``es.tell()`` by the steps
+  that change the distribution, on pycma's own sampler and step-size objects, skipping the per-call
+  glue (sent-solutions archive, option look-ups, checks, histories): the same numbers, bit for bit
+  (tested against pycma); ``fast=False`` calls pycma's own methods.
 - **Eigendecompositions**: pycma decomposes the covariance matrix every ``1 / (10 n (c1 + cmu))``
   iterations (about every 2-3 iterations for an Elman controller of 67-170 parameters at population
   10); at n = 120 one ``eigh`` costs as much as the rest of an iteration. The learner's default is 5
@@ -48,6 +52,8 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+
+from asyncevo.learning.cma_fast import FastAskTell
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # "Could not import matplotlib.pyplot" and similar import-time notes
@@ -98,30 +104,17 @@ class BoxTransform:
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Phenotype (in bounds) of genotype array ``x`` (any shape); a new array."""
-        # the same arithmetic, in the same order, as pycma's per-vector implementation (tested equal),
-        # applied only to the values outside the identity band [lb + al, ub - au]
+        # the same arithmetic, in the same order, as pycma's per-vector implementation (tested equal);
+        # every step is a no-op on the values inside the identity band [lb + al, ub - au]
         lb, ub, al, au = self.lower, self.upper, self.al, self.au
         y = np.array(x, dtype=np.float64, copy=True)
-        flat = y.reshape(-1)
-        out = np.flatnonzero((flat < lb + al) | (flat > ub - au))
-        if out.size == 0:
-            return y
-        v = flat[out]
-        m = (v < self._far_low) | (v > self._far_high)
-        if m.any():
-            v[m] -= self._period * np.floor_divide(v[m] - self._far_low, self._period)
-        m = v > ub + au
-        if m.any():
-            v[m] -= 2 * (v[m] - ub - au)
-        m = v < lb - al
-        if m.any():
-            v[m] += 2 * (lb - al - v[m])
-        m = v < lb + al
-        v[m] = lb + (v[m] - (lb - al)) ** 2 / 4 / al
-        m = v > ub - au
-        v[m] = ub - (v[m] - (ub + au)) ** 2 / 4 / au
-        flat[out] = v
-        return y
+        far = (y < self._far_low) | (y > self._far_high)
+        if far.any():
+            y[far] -= self._period * np.floor_divide(y[far] - self._far_low, self._period)
+        y = np.where(y > ub + au, y - 2 * (y - ub - au), y)
+        y = np.where(y < lb - al, y + 2 * (lb - al - y), y)
+        y = np.where(y < lb + al, lb + (y - (lb - al)) ** 2 / 4 / al, y)
+        return np.where(y > ub - au, ub - (y - (ub + au)) ** 2 / 4 / au, y)
 
     def inverse(self, y: np.ndarray) -> np.ndarray:
         """The genotype in ``[lower - al, upper + au]`` mapping to phenotype ``y`` (must be in bounds)."""
@@ -190,11 +183,12 @@ class _NoBest:
         return None, self.f, None
 
 
-class _LeanCMA(cma.CMAEvolutionStrategy):
+class _LeanCMA(FastAskTell, cma.CMAEvolutionStrategy):
     """pycma without the per-iteration bookkeeping that cannot change a run of this adapter (tested
     equal to the plain class): no best-solution tracking (:class:`_NoBest`); no search of the
     injected-solutions archive while it is empty (nothing is ever injected); no standard-deviation
-    limits while ``minstd`` is 0 and ``maxstd`` infinite (pycma's defaults, which the adapter keeps)."""
+    limits while ``minstd`` is 0 and ``maxstd`` infinite (pycma's defaults, which the adapter keeps). Its
+    ``fast_ask`` / ``fast_tell`` (:mod:`asyncevo.learning.cma_fast`) replace ``ask`` / ``tell``."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -249,12 +243,14 @@ class CMAAdapter:
     distinct): pycma's update depends on the ordering only, so passing ranks makes ties impossible and
     keeps the update independent of how values are scaled. ``reuse=False`` (or ``cached_options=False``)
     constructs pycma's plain class afresh instead of copying a pristine lean instance (the same run,
-    slower).
+    slower). ``fast=False`` calls pycma's own ``ask``/``tell`` instead of :mod:`asyncevo.learning.cma_fast`'s
+    equivalents (the same run, slower).
     """
 
     def __init__(self, mean: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
                  lower: float = -1.0, upper: float = 1.0, lazy_gap: float | None = None,
-                 lazy_factor: float = 1.0, cached_options: bool = True, reuse: bool = True, genotype_mean: bool = False) -> None:
+                 lazy_factor: float = 1.0, cached_options: bool = True, reuse: bool = True, genotype_mean: bool = False,
+                 fast: bool = True) -> None:
         mean = np.asarray(mean, dtype=np.float64)
         if mean.ndim != 1 or mean.size < 2:
             raise ValueError(f"the CMA-ES mean must be a vector of >= 2 parameters, got shape {mean.shape}")
@@ -267,7 +263,8 @@ class CMAAdapter:
         else:
             opts = cma_options(mean.size, self.popsize, rng, self.lazy_gap, cached_options)
             self._es = _construct(x0, float(sigma0), opts, cma.CMAEvolutionStrategy)
-        self._asked: list[np.ndarray] | None = None
+        self._asked: Any = None
+        self._fast = fast and isinstance(self._es, FastAskTell) and self._es.fast_supported()
 
     @property
     def n(self) -> int:
@@ -298,9 +295,12 @@ class CMAAdapter:
             raise RuntimeError("CMAAdapter.ask() called twice without tell()")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            asked = self._es.ask()
+            asked = self._es.fast_ask() if self._fast else None
+            if asked is None:  # pycma's own path from now on (see cma_fast.fast_ask)
+                self._fast = False
+                asked = self._es.ask()
         self._asked = asked
-        geno = np.asarray(asked)
+        geno = np.array(asked)
         return geno, self.box(geno)
 
     def tell(self, ranks: Sequence[int] | np.ndarray) -> None:
@@ -312,5 +312,8 @@ class CMAAdapter:
             raise ValueError(f"tell() needs a permutation of 0..{self.popsize - 1}, got {list(ranks)}")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            self._es.tell(self._asked, values)
+            if self._fast:
+                self._es.fast_tell(self._asked, values)
+            else:
+                self._es.tell(self._asked, values)
         self._asked = None

@@ -36,15 +36,30 @@ PairDistance = Callable[[Any, Any], float]
 MatrixDistance = Callable[[Sequence[Any], Sequence[Any]], np.ndarray]
 
 
+_EXACT_LIMIT = 2.0 ** 20  # integer values up to this size: every sum of squared differences is exact
+
+
 def euclidean_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Euclidean distances between the rows of ``a (n, d)`` and ``b (m, d)``: an ``(n, m)`` array.
 
-    Direct differences (scipy's ``cdist``): exact 0 for identical rows, no BLAS threads."""
+    Direct differences (scipy's ``cdist``): exact 0 for identical rows, no BLAS threads. When every value
+    is an integer of magnitude <= 2**20 (binary descriptors: visited tiles), the squared distances are
+    integers computed exactly as ``|a|^2 + |b|^2 - 2 a.b`` in one matrix product, so their square roots
+    equal ``cdist``'s bit for bit (tested) at a fraction of its cost."""
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[1]:
         raise ValueError(f"euclidean_matrix needs (n, d) and (m, d) arrays, got {a.shape} and {b.shape}")
+    if a.size and b.size and a.shape[1] <= 1024 and _small_integers(a) and _small_integers(b):
+        sq = np.einsum("ij,ij->i", a, a)[:, None] + np.einsum("ij,ij->i", b, b)[None, :]
+        sq -= 2.0 * (a @ b.T)
+        return np.sqrt(sq)
     return cdist(a, b)
+
+
+def _small_integers(x: np.ndarray) -> bool:
+    """True if every value of ``x`` is an integer of magnitude <= 2**20 (no NaN, no inf)."""
+    return bool(x.size == 0 or (np.abs(x).max() <= _EXACT_LIMIT and (x == np.trunc(x)).all()))
 
 
 def knn_mean(distances: np.ndarray, k: int) -> np.ndarray:
@@ -108,6 +123,13 @@ def novelty_scores(population: Sequence[Any] | np.ndarray, archive: Sequence[Any
         d = _distance_block(population, population, distance, matrix)
         if len(archive):
             d = np.concatenate([d, _distance_block(population, archive, distance, matrix)], axis=1)
+    return _knn_novelty(d, k, include_self)
+
+
+def _knn_novelty(d: np.ndarray, k: int, include_self: bool) -> np.ndarray:
+    """Novelty from ``d (n, n + m)``: distances to the population (first n columns) + the archive
+    (changed in place: the diagonal)."""
+    n = len(d)
     available = d.shape[1] if include_self else d.shape[1] - 1  # neighbours of every row
     kk = min(k, available)
     if kk == 0:
@@ -144,6 +166,8 @@ class NoveltyArchive:
         self.include_self = bool(include_self)
         self._euclid = distance is None and matrix is None
         self._buf: np.ndarray | None = None
+        self._sq = np.zeros(0)  # Euclidean: squared norm of every archived row
+        self._integral = True  # Euclidean: every archived value a small integer (exact distances)
         self._list: list[Any] = []
         self._size = 0
 
@@ -168,16 +192,42 @@ class NoveltyArchive:
             self._size += 1
             return
         row = np.asarray(item, dtype=np.float64).ravel()
+        self.add_rows(row[None, :])
+
+    def add_rows(self, rows: np.ndarray) -> None:
+        """Append the rows of a ``(k, d)`` array, in order (Euclidean archives): ``add`` for each row."""
+        rows = np.asarray(rows, dtype=np.float64)
+        if len(rows) == 0:
+            return
+        rows = rows.reshape(len(rows), -1)
+        if not self._euclid:
+            for row in rows:
+                self.add(row)
+            return
         if self._buf is None:
-            self._buf = np.empty((16, row.size))
-        elif row.size != self._buf.shape[1]:
-            raise ValueError(f"descriptor of size {row.size} does not match the archive's {self._buf.shape[1]}")
-        if self._size == len(self._buf):
-            grown = np.empty((2 * len(self._buf), row.size))
+            self._buf = np.empty((16, rows.shape[1]))
+        elif rows.shape[1] != self._buf.shape[1]:
+            raise ValueError(f"descriptor of size {rows.shape[1]} does not match the archive's {self._buf.shape[1]}")
+        need = self._size + len(rows)
+        if need > len(self._buf):
+            grown = np.empty((max(2 * len(self._buf), need), rows.shape[1]))
             grown[: self._size] = self._buf[: self._size]
             self._buf = grown
-        self._buf[self._size] = row
-        self._size += 1
+        self._buf[self._size: need] = rows
+        if len(self._sq) < len(self._buf):
+            self._sq = np.concatenate([self._sq, np.empty(len(self._buf) - len(self._sq))])
+        self._sq[self._size: need] = np.einsum("ij,ij->i", rows, rows)
+        self._integral = self._integral and _small_integers(rows)
+        self._size = need
+
+    def _exact_distances(self, pop: np.ndarray) -> np.ndarray:
+        """:func:`euclidean_matrix` of ``pop`` against ``pop`` + the archive, from the archive's cached
+        squared norms (every value a small integer: exact, equal to ``cdist``)."""
+        sq_pop = np.einsum("ij,ij->i", pop, pop)
+        sq = np.concatenate([sq_pop, self._sq[: self._size]])[None, :] + sq_pop[:, None]
+        sq[:, : len(pop)] -= 2.0 * (pop @ pop.T)
+        sq[:, len(pop):] -= 2.0 * (pop @ self._buf[: self._size].T)
+        return np.sqrt(sq)
 
     def scores(self, population: Sequence[Any] | np.ndarray, k: int | None = None,
                include_self: bool | None = None) -> np.ndarray:
@@ -185,13 +235,17 @@ class NoveltyArchive:
         ``k`` and ``include_self`` (as in :func:`novelty_scores`) override the archive's own."""
         archive: Any = self._buf[: self._size] if self._euclid and self._buf is not None else (
             [] if self._euclid else self._list)
+        k = self.k if k is None else k
+        include_self = self.include_self if include_self is None else include_self
         if self._euclid and len(population) and len(archive):
             width = np.asarray(population[0]).size
             if width != archive.shape[1]:
                 raise ValueError(f"descriptor of size {width} does not match the archive's {archive.shape[1]}")
+            pop = np.asarray(population, dtype=np.float64).reshape(len(population), -1)
+            if self._integral and k >= 1 and _small_integers(pop):
+                return _knn_novelty(self._exact_distances(pop), k, include_self)
         return novelty_scores(population, archive, self.k if k is None else k,
-                              include_self=self.include_self if include_self is None else include_self,
-                              distance=self.distance, matrix=self.matrix)
+                              include_self=include_self, distance=self.distance, matrix=self.matrix)
 
     def update(self, population: Sequence[Any] | np.ndarray, scores: np.ndarray,
                rng: np.random.Generator) -> list[int]:
@@ -204,8 +258,11 @@ class NoveltyArchive:
             rest = np.flatnonzero(~join)  # one draw each, in member order (as many single draws would be)
             join[rest] = rng.random(rest.size) < self.probability
         added = np.flatnonzero(join).tolist()
-        for i in added:
-            self.add(population[i])
+        if self._euclid and added and isinstance(population, np.ndarray):
+            self.add_rows(population[added])
+        else:
+            for i in added:
+                self.add(population[i])
         return added
 
     def score_and_update(self, population: Sequence[Any] | np.ndarray, rng: np.random.Generator,
