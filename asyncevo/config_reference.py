@@ -12,6 +12,7 @@ import dataclasses
 
 from asyncevo.config import SECTIONS, toml_value
 from asyncevo.learning import NIPESConfig
+from asyncevo.settings import registered_names
 
 INTRO = """# Config reference
 
@@ -36,6 +37,13 @@ def _default(value: object) -> str:
     return "none" if value is None else f"`{toml_value(value)}`"
 
 
+def _doc(f: dataclasses.Field) -> str:
+    """A key's doc, and for a key naming a registry entry the registered names."""
+    doc = f.metadata.get("doc", "")
+    names = registered_names(f.metadata.get("check"))
+    return doc if names is None else f"{doc} (registered: {', '.join(f'`{n}`' for n in names)})"
+
+
 def markdown() -> str:
     """The whole reference as Markdown."""
     out = [INTRO]
@@ -46,7 +54,7 @@ def markdown() -> str:
             if name == "evolution" and f.name == "sync_ratio":
                 out.append("| sync_ratio | unset | instead of n_sync: N = max(1, int(P * ratio)), ratio in [0, 1] (the reference's `#synchronicity`) |")
                 continue
-            out.append(f"| {f.name} | {_default(f.default)} | {f.metadata.get('doc', '')} |")
+            out.append(f"| {f.name} | {_default(f.default)} | {_doc(f)} |")
     out.append("\n## [learning]\n")
     out.append(LEARNING + "\n")
     doc = " ".join(line.strip() for line in (NIPESConfig.__doc__ or "").splitlines()[2:] if line.strip())

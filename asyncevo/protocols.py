@@ -12,7 +12,13 @@ gives, the task settings, the trajectory size, and the plug-in interfaces as ``t
   (registry: ``asyncevo.costs.COST_MODELS``, built by ``from_settings``); :class:`Durations` is the
   part the virtual cluster uses;
 - :class:`DispatchOrder` is the virtual ready queue over :class:`QueuedJob`\\ s (registry:
-  ``asyncevo.engine.queue.DISPATCH_ORDERS``, built as ``cls(rng)``).
+  ``asyncevo.engine.queue.DISPATCH_ORDERS``, built as ``cls(rng)``);
+- the evolution rules see robots of the parents' pool as :class:`PoolMember`\\ s: a
+  :class:`RemovalRule` says which leave an over-full pool (``asyncevo.evolution.removal.REMOVAL_RULES``),
+  an :class:`Objective` ranks a tournament (``asyncevo.evolution.objective.OBJECTIVES``), a
+  :class:`NonviableRule` says what becomes of a mating whose child cannot move
+  (``asyncevo.evolution.nonviable.NONVIABLE_RULES``); each is built as ``cls(config, tree)`` on the
+  ``[evolution]`` settings and the run's seed tree.
 
 A plug-in satisfies its protocol structurally: it needs no base class, only these attributes. This
 module imports nothing of asyncevo but :mod:`asyncevo.settings` (a leaf), so every layer may import it;
@@ -288,6 +294,61 @@ class DispatchOrder(Protocol[J]):
     def pop(self) -> J: ...
 
 
+# -- evolution rules ------------------------------------------------------------------------------
+@runtime_checkable
+class PoolMember(Protocol):
+    """What the evolution rules see of a robot: its id, ``age`` (pool updates it lived through in the
+    parents' pool), ``fitness`` (the best its learner found) and decoded body ``plan``."""
+
+    @property
+    def robot_id(self) -> int: ...
+
+    @property
+    def age(self) -> int: ...
+
+    @property
+    def fitness(self) -> float: ...
+
+    @property
+    def plan(self) -> Any: ...
+
+
+M = TypeVar("M", bound=PoolMember)
+
+
+@runtime_checkable
+class RemovalRule(Protocol):
+    """Which parents leave a pool holding more than P. ``order(pool, ties)``: indices into ``pool``
+    (pool order: earliest entry first), first removed first; the first ``len(pool) - P`` go.
+    ``ties``: one uniform number in [0, 1) per member, drawn from the evolution stream at every
+    removal whichever rule runs (so the rule does not shift the stream's later draws)."""
+
+    def order(self, pool: Sequence[PoolMember], ties: np.ndarray) -> Sequence[int]: ...
+
+
+@runtime_checkable
+class Objective(Protocol):
+    """How tournaments rank their contestants. ``update(pool, removed)`` runs at every pool update,
+    after removal and ageing and before that update's tournaments (``removed``: who just left);
+    ``rank(contestants)``: the same members, best first (a deterministic order)."""
+
+    def update(self, pool: Sequence[PoolMember], removed: Sequence[PoolMember]) -> None: ...
+
+    def rank(self, contestants: Sequence[M]) -> list[M]: ...
+
+
+Mating = Callable[[], "tuple[Any, Any, tuple[int, int]]"]  # () -> (genome, plan, (parent a, parent b))
+
+
+@runtime_checkable
+class NonviableRule(Protocol):
+    """What becomes of a mating whose child is not viable. ``child(mate, random)``: ``mate()`` runs one
+    tournament, crossover and mutation and gives ``(genome, plan, parents)``; ``random()`` gives a
+    random viable genome's ``(genome, plan, (-1, -1))``; returns a child whose ``plan.viable``."""
+
+    def child(self, mate: Mating, random: Mating) -> tuple[Any, Any, tuple[int, int]]: ...
+
+
 __all__ = [
     "N_TRAJECTORY_POINTS",
     "Candidate",
@@ -301,7 +362,12 @@ __all__ = [
     "Executor",
     "Handle",
     "Learner",
+    "Mating",
+    "NonviableRule",
+    "Objective",
+    "PoolMember",
     "QueuedJob",
+    "RemovalRule",
     "RunningExecutor",
     "Score",
     "TaskSettings",

@@ -18,8 +18,11 @@ from pathlib import Path
 from typing import Any
 
 from asyncevo.config import RunConfig, to_toml
-from asyncevo.costs import is_deterministic
+from asyncevo.costs import cost_model, is_deterministic
 from asyncevo.engine import Engine
+from asyncevo.engine.driver import EngineParts, TrajectorySource
+from asyncevo.engine.queue import ReadyQueue
+from asyncevo.evolution import EvolutionPolicy
 from asyncevo.errors import UserError
 from asyncevo.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, EvaluationFailed, ExecutorOptions, make_executor
 from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
@@ -28,8 +31,11 @@ from asyncevo.record.inputs import INPUTS, check_inputs, record_inputs
 from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
 from asyncevo.interrupts import as_interrupted
+from asyncevo.learning.factory import LearnerFactory, nipes_factory
 from asyncevo.limits import check_fits
+from asyncevo.protocols import RunningExecutor
 from asyncevo.record.store import CONFIG, MANIFEST, RecordsNotWritten, RunStore, consolidated_frames
+from asyncevo.seeding import SeedTree
 
 
 def make_evaluator(name: str) -> Any:
@@ -77,6 +83,26 @@ def _spec(executor: "str | ExecutorSpec", workers: int | None) -> ExecutorSpec:
 def evaluator_factory(config: RunConfig):
     """A picklable zero-argument factory of the config's evaluator (for worker processes)."""
     return functools.partial(make_evaluator, config.task.evaluator)
+
+
+def engine_parts(config: RunConfig, executor: RunningExecutor, store: RunStore | None = None, *,
+                 learner_factory: LearnerFactory | None = None, policy: EvolutionPolicy | None = None,
+                 trajectory_source: TrajectorySource | None = None) -> EngineParts:
+    """The parts a run of ``config`` is assembled from: one seed tree, the config's cost model, ready
+    queue (dispatch order, on the ``dispatch`` stream), evolution policy and NIP-ES learners, and the
+    given executor and store. ``learner_factory`` and ``policy`` replace the config's (tests,
+    benchmarks); ``trajectory_source``: see :class:`~asyncevo.engine.driver.EngineParts`."""
+    tree = SeedTree(config.seed)
+    return EngineParts(
+        tree=tree,
+        executor=executor,
+        cost=cost_model(config.cost, tree),
+        queue=ReadyQueue(config.cluster.dispatch, tree.rng("dispatch")),
+        policy=policy if policy is not None else EvolutionPolicy(config.evolution, tree),
+        make_learner=learner_factory if learner_factory is not None else nipes_factory(config.nipes()),
+        store=store,
+        trajectory_source=trajectory_source,
+    )
 
 
 def _finish(store: RunStore, engine_run: Callable[[list], Any], progress: Any) -> dict[str, Any]:
@@ -230,7 +256,7 @@ def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", wo
         with spec.make(config) as ex:
             store.manifest["workers"] = int(getattr(ex, "workers", spec.workers or 0))  # as started (a default resolved)
             try:
-                return Engine(config, ex, store=store, progress=progress).run()
+                return Engine(config, engine_parts(config, ex, store), progress=progress).run()
             finally:
                 failures.extend(ex.failures)
 
@@ -302,8 +328,8 @@ def _resume_locked(run_dir: Path, executor: "str | ExecutorSpec", workers: int |
                 return live.submit([request])[0].result()[0].trajectory
 
             try:
-                engine = Engine(config, replay, store=store, progress=progress, trajectory_source=recompute_trajectory)
-                return engine.run()
+                parts = engine_parts(config, replay, store, trajectory_source=recompute_trajectory)
+                return Engine(config, parts, progress=progress).run()
             except ReplayMismatch as exc:
                 raise UserError(f"cannot resume {run_dir}: its records do not match its config ({exc})") from None
             finally:

@@ -32,11 +32,20 @@ def registered(module: str, registry: str) -> Check:
     """A check that the value names an entry of ``module.registry`` (imported when first checked, so
     that the registry's module may import the one declaring the setting)."""
 
-    def check(v: Any) -> str | None:
-        names = getattr(importlib.import_module(module), registry)
-        return None if v in names else f"must be one of {', '.join(names)}"
+    def names() -> list[str]:
+        return list(getattr(importlib.import_module(module), registry))
 
+    def check(v: Any) -> str | None:
+        return None if v in names() else f"must be one of {', '.join(names())}"
+
+    check.names = names  # type: ignore[attr-defined]  # docs/config.md lists the registered names
     return check
+
+
+def registered_names(check: Check | None) -> list[str] | None:
+    """The names a :func:`registered` check accepts (None for any other check)."""
+    names = getattr(check, "names", None)
+    return None if names is None else names()
 
 
 def at_least(lo: float) -> Check:

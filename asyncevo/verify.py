@@ -31,6 +31,7 @@ from asyncevo.body.encoding import plan_from_json
 from asyncevo.config import to_toml
 from asyncevo.costs import cost_model, is_deterministic
 from asyncevo.engine import Engine
+from asyncevo.runner import engine_parts
 from asyncevo.errors import UserError
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult
 from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
@@ -198,7 +199,7 @@ def verify(run_dir: str | Path, recompute: int | None = DEFAULT_RECOMPUTE) -> Ve
         store = RunStore(out, flush_rows=10**9, flush_seconds=math.inf)
         store.create(to_toml(config.to_dict()), seed=config.seed, deterministic=True)
         try:
-            outcome = Engine(config, executor, store=store, trajectory_source=trajectory_of).run()
+            outcome = Engine(config, engine_parts(config, executor, store, trajectory_source=trajectory_of)).run()
         except ReplayMismatch as exc:
             report.problems.append(f"replay diverged from the records: {exc}")
             report.ok = False

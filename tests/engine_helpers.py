@@ -8,6 +8,7 @@ import polars as pl
 
 from asyncevo.config import config_from_dict
 from asyncevo.engine import Engine
+from asyncevo.runner import engine_parts
 from asyncevo.executors.inline import InlineExecutor
 from asyncevo.executors.process import ProcessExecutor
 from asyncevo.evaluators.trivial import TrivialEvaluator
@@ -43,7 +44,7 @@ def run_trivial(config, out: Path | None, executor: str = "inline", workers: int
         store.create(to_toml(config.to_dict()), seed=config.seed, deterministic=True)
     ex = InlineExecutor(TrivialEvaluator) if executor == "inline" else ProcessExecutor(TrivialEvaluator, workers)
     with ex:
-        engine = Engine(config, ex, store=store, learner_factory=trivial_factory(budget=budget))
+        engine = Engine(config, engine_parts(config, ex, store, learner_factory=trivial_factory(budget=budget)))
         outcome = engine.run()
     if store is not None:
         store.finalize(outcome.status, outcome.counts)

@@ -347,6 +347,7 @@ def test_a_learner_with_only_the_protocol_runs_and_is_recorded(tmp_path):
     from asyncevo.config import to_toml
     from asyncevo.control import n_params
     from asyncevo.engine import Engine
+    from asyncevo.runner import engine_parts
     from asyncevo.evaluators.trivial import TrivialEvaluator
     from asyncevo.executors.inline import InlineExecutor
     from asyncevo.record import RunStore
@@ -360,7 +361,7 @@ def test_a_learner_with_only_the_protocol_runs_and_is_recorded(tmp_path):
     store = RunStore(tmp_path / "run")
     store.create(to_toml(config.to_dict()), seed=config.seed, deterministic=True)
     with InlineExecutor(TrivialEvaluator) as executor:
-        outcome = Engine(config, executor, store=store, learner_factory=make).run()
+        outcome = Engine(config, engine_parts(config, executor, store, learner_factory=make)).run()
     store.finalize(outcome.status, outcome.counts)
     evaluations = pl.read_parquet(tmp_path / "run" / "evaluations.parquet")
     robots = pl.read_parquet(tmp_path / "run" / "robots.parquet")

@@ -5,16 +5,14 @@ import pytest
 
 from asyncevo.body import decode
 from asyncevo.evolution.config import EvolutionConfig
-from asyncevo.evolution import EvolutionPolicy
+from asyncevo.evolution import EvolutionPolicy, Learned
 from asyncevo.seeding import SeedTree
 
 
 def finish_all(policy, robots, now, rng):
     updates = []
     for r in robots:
-        r.fitness = float(rng.random())
-        r.best_params = np.zeros(3)
-        upd = policy.finished(r, now)
+        upd = policy.finished(r, Learned(n_evals=1, fitness=float(rng.random()), best_params=np.zeros(3)), now)
         if upd is not None:
             updates.append(upd)
     return updates
@@ -88,8 +86,8 @@ def test_novelty_tournaments_use_scores_of_the_whole_pool_computed_once_per_upda
     for a in plans:  # self included at distance 0, k = 3 nearest (the archive was empty when scored)
         d = sorted(positional_distance(a, b) for b in plans)
         expected.append(sum(d[:3]) / 3)
-    assert [policy._scores[r.robot_id] for r in policy.parents] == pytest.approx(expected)
-    assert 0 < policy.novelty.archive_size <= P  # each member joined with probability 0.5
+    assert [policy.objective.scores[r.robot_id] for r in policy.parents] == pytest.approx(expected)
+    assert 0 < policy.objective.novelty.archive_size <= P  # each member joined with probability 0.5
 
 
 def test_synchronous_worst_removal_keeps_the_best_p():
@@ -134,9 +132,9 @@ def test_controller_archive_is_fed_by_finished_robots():
     best: dict = {}
     for i, r in enumerate(robots):
         size = n_params(*r.plan.controller_shape)
-        r.fitness, r.best_params = 0.1 * (i + 1), np.full(size, i / 10.0)
-        best[r.plan.archive_key] = r.best_params  # later robots are strictly better
-        policy.finished(r, 1.0)
+        params = np.full(size, i / 10.0)
+        best[r.plan.archive_key] = params  # later robots are strictly better
+        policy.finished(r, Learned(n_evals=1, fitness=0.1 * (i + 1), best_params=params), 1.0)
     for r in robots:
         assert np.array_equal(policy.start_point(r), best[r.plan.archive_key])
     newcomer = policy.learning[0]
@@ -166,9 +164,7 @@ def _reference_policy(P: int, N: int, **kw) -> EvolutionPolicy:
 
 
 def _finish_one(policy, robot, now, fitness=0.5):
-    robot.fitness = fitness
-    robot.best_params = np.zeros(3)
-    return policy.finished(robot, now)
+    return policy.finished(robot, Learned(n_evals=1, fitness=fitness, best_params=np.zeros(3)), now)
 
 
 def test_reference_synchronous_sequence_on_a_pool_of_four() -> None:

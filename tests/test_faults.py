@@ -11,6 +11,7 @@ import polars as pl
 import pytest
 
 from asyncevo.engine import Engine
+from asyncevo.runner import engine_parts
 from asyncevo.executors.inline import InlineExecutor
 from asyncevo.executors.process import ProcessExecutor
 from asyncevo.evaluators.faults import FaultyEvaluator
@@ -28,7 +29,7 @@ def records(engine_run):
 def run_engine(executor):
     cfg = small_config(stop={"robots": 10})
     with executor as ex:
-        engine = Engine(cfg, ex, learner_factory=trivial_factory(budget=20))
+        engine = Engine(cfg, engine_parts(cfg, ex, learner_factory=trivial_factory(budget=20)))
         outcome = engine.run()
     return outcome
 

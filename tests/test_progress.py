@@ -98,8 +98,11 @@ def test_the_engine_reports_progress_at_once_even_just_after_a_boot(monkeypatch)
 
     monkeypatch.setattr(driver, "time", SimpleNamespace(monotonic=lambda: 0.0))  # the driver's clock, frozen near 0
     seen = []
-    engine = driver.Engine(small_config(stop={"robots": 2}), InlineExecutor(TrivialEvaluator),
-                           learner_factory=trivial_factory(), progress=seen.append)
+    from asyncevo.runner import engine_parts
+
+    config = small_config(stop={"robots": 2})
+    engine = driver.Engine(config, engine_parts(config, InlineExecutor(TrivialEvaluator), learner_factory=trivial_factory()),
+                           progress=seen.append)
     engine.run()
     assert len(seen) >= 2 and seen[0].evaluations <= 1  # the first report came with the first completion
     assert seen[-1].pool_mean_fitness is not None and seen[-1].pool_best_fitness >= seen[-1].pool_mean_fitness

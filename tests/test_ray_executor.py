@@ -8,6 +8,7 @@ import pytest
 
 from asyncevo.cli import main
 from asyncevo.engine import Engine
+from asyncevo.runner import engine_parts
 from asyncevo.executors.inline import InlineExecutor
 from asyncevo.executors.process import ProcessExecutor
 from asyncevo.evaluators.faults import FaultyEvaluator
@@ -19,7 +20,8 @@ from engine_helpers import small_config
 
 def outcome(executor):
     with executor as ex:
-        engine = Engine(small_config(stop={"robots": 8}), ex, learner_factory=trivial_factory(budget=20))
+        config = small_config(stop={"robots": 8})
+        engine = Engine(config, engine_parts(config, ex, learner_factory=trivial_factory(budget=20)))
         result = engine.run()
     rows = sorted((r.robot_id, r.fitness, r.n_evals, r.learn_end) for r in engine.robots.values() if r.finished)
     return result.counts, rows

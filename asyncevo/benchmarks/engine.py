@@ -18,6 +18,7 @@ import numpy as np
 
 from asyncevo.config import config_from_dict, to_toml
 from asyncevo.engine import Engine
+from asyncevo.runner import engine_parts
 from asyncevo.executors.inline import InlineExecutor
 from asyncevo.evaluators.trivial import TrivialEvaluator
 from asyncevo.learning.trivial import TrivialLearner, trivial_factory
@@ -93,7 +94,7 @@ def _once(robots: int, store_dir: Path | None) -> tuple[float, int, float, float
     _TimedLearner.clock = _Clock()
     t0 = time.perf_counter()
     with InlineExecutor(ConstantEvaluator) as ex:
-        engine = Engine(config, ex, store=store, learner_factory=trivial_factory(200, 10, _TimedLearner), policy=policy)
+        engine = Engine(config, engine_parts(config, ex, store, learner_factory=trivial_factory(200, 10, _TimedLearner), policy=policy))
         outcome = engine.run()
     if store is not None:
         store.finalize(outcome.status, outcome.counts)

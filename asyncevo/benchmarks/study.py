@@ -42,9 +42,10 @@ from pathlib import Path
 
 from asyncevo.config import config_from_dict, to_toml
 from asyncevo.engine import Engine
+from asyncevo.runner import engine_parts
 from asyncevo.executors.inline import InlineExecutor
 from asyncevo.engine import driver as driver_module
-from asyncevo.engine.driver import nipes_factory
+from asyncevo.learning.factory import nipes_factory
 from asyncevo.evaluators import evaluator_for
 from asyncevo.evolution import EvolutionPolicy
 from asyncevo.record import RunStore
@@ -130,7 +131,7 @@ def plain_cpu_s(config) -> tuple[float, int]:
         store.create(to_toml(config.to_dict()), seed=config.seed, deterministic=True)
         c0 = time.process_time()
         with InlineExecutor(lambda: evaluator_for(config.task.evaluator)) as executor:
-            outcome = Engine(config, executor, store=store).run()
+            outcome = Engine(config, engine_parts(config, executor, store)).run()
         store.finalize(outcome.status, outcome.counts)
         return time.process_time() - c0, outcome.counts["evaluations"]
 
@@ -144,7 +145,7 @@ def measure(config) -> dict[str, float]:
     policy = EvolutionPolicy(config.evolution, SeedTree(config.seed))
     for method in ("initial_population", "finished", "start_point"):
         setattr(policy, method, clocks["policy"].wrap(getattr(policy, method)))
-    make = nipes_factory(config)
+    make = nipes_factory(config.nipes())
     timed_make = clocks["learner"].wrap(make)
 
     def factory(robot, start, tree):
@@ -162,7 +163,7 @@ def measure(config) -> dict[str, float]:
                 setattr(rows, name, clocks["records"].wrap(fn))
             c0, w0 = time.process_time(), time.perf_counter()
             with InlineExecutor(lambda: _TimedEvaluator(clocks["evaluator"])) as executor:
-                engine = Engine(config, executor, store=store, learner_factory=factory, policy=policy)
+                engine = Engine(config, engine_parts(config, executor, store, learner_factory=factory, policy=policy))
                 outcome = engine.run()
             store.finalize(outcome.status, outcome.counts)
             cpu, wall = time.process_time() - c0, time.perf_counter() - w0

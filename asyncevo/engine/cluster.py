@@ -8,15 +8,18 @@ the virtual duration and schedules the completion; on completion the cluster cal
 job at once. Cores are numbered 0..M-1 and a free core with the lowest number is taken first (a
 deterministic rule).
 
-:meth:`VirtualCluster.submit` returns SimPy's ``all_of`` over the submitted jobs' ``done`` events: a
-learner waits for its generation with it, in the engine and in the re-timer alike.
+:meth:`VirtualCluster.submit` returns SimPy's ``all_of`` over the submitted jobs' ``done`` events;
+:func:`generations` is the one SimPy process of a learner that waits on it, generation after
+generation: the engine (asking a real learner) and the re-timer (replaying recorded generations) both
+run it.
 """
 
 from __future__ import annotations
 
 import heapq
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass
+from typing import Any
 
 import simpy
 
@@ -115,3 +118,13 @@ class VirtualCluster:
             self.on_done(job)
         job.done.succeed(job)
         self._dispatch()
+
+
+def generations(cluster: VirtualCluster, ask: Callable[[], "list[Job] | None"],
+                tell: Callable[[list[Job]], None]) -> Generator[simpy.Event, Any, None]:
+    """One learner's generations on ``cluster`` (a SimPy process body): while ``ask()`` gives the jobs
+    of a new generation (None: the learner is done), queue them, wait until every one of them has
+    completed (SimPy's ``all_of``) and hand them to ``tell``."""
+    while (jobs := ask()) is not None:
+        yield cluster.submit(jobs)
+        tell(jobs)

@@ -20,42 +20,41 @@ import numpy as np
 import simpy
 
 from asyncevo.config import RunConfig
-from asyncevo.engine.cluster import Job, VirtualCluster
-from asyncevo.costs import cost_model
-from asyncevo.engine.queue import ReadyQueue
-from asyncevo.evolution import EvolutionPolicy, PoolUpdate, Robot
-from asyncevo.protocols import Candidate, CostModel, EvalRequest, Learner, RunningExecutor, Score
+from asyncevo.engine.cluster import Job, VirtualCluster, generations
+from asyncevo.evolution import EvolutionPolicy, Learned, PoolUpdate, Robot
+from asyncevo.learning.factory import LearnerFactory
+from asyncevo.protocols import Candidate, CostModel, DispatchOrder, EvalRequest, Learner, RunningExecutor, Score
 from asyncevo.record import rows
 from asyncevo.record.store import RunStore
 from asyncevo.seeding import SeedTree
+
 
 def _missing(trajectory: Any) -> bool:
     return trajectory is None or (isinstance(trajectory, np.ndarray) and trajectory.dtype == object)
 
 
-LearnerFactory = Callable[[Robot, "np.ndarray | None", SeedTree], Learner]
+TrajectorySource = Callable[[Robot, EvalRequest], np.ndarray]
 
 
-def nipes_factory(config: RunConfig) -> LearnerFactory:
-    """Learners of the config's NIP-ES settings (start point from the controller archive if on)."""
-    from asyncevo.control import n_params
-    from asyncevo.learning import NIPESLearner
-    from asyncevo.learning.dead_inputs import DeadInputs, full_params, reference_inputs
-    from asyncevo.learning.k_rule import SharedK
+@dataclass(frozen=True)
+class EngineParts:
+    """What one run is assembled from (the runner builds them: :func:`asyncevo.runner.engine_parts`).
 
-    nipes = config.nipes()
-    shared_k = SharedK()  # the run's learners share it (novelty_k_rule = "reference")
+    ``tree``: the run's seed tree (the engine takes the ``learner`` and ``eval_seeds`` streams of each
+    robot from it); ``executor``: where evaluations really run; ``cost``: virtual durations;
+    ``queue``: the ready queue (a dispatch order); ``policy``: the evolutionary loop;
+    ``make_learner``: a learner per robot; ``store``: the records (None: nothing recorded);
+    ``trajectory_source``: the best controller's trajectory when its result came from records
+    (None: evaluated again by ``executor``)."""
 
-    def make(robot: Robot, start: np.ndarray | None, tree: SeedTree) -> Learner:
-        n_in, n_out = robot.plan.controller_shape
-        if nipes.inputs == "tof":
-            return NIPESLearner(n_params(n_in, n_out), tree, config=nipes, start=start, shared_k=shared_k)
-        n_total = reference_inputs(n_in)  # learning.inputs = "reference": dead IR and camera inputs
-        full = None if start is None else full_params(start, n_in, n_total, n_out)
-        inner = NIPESLearner(n_params(n_total, n_out), tree, config=nipes, start=full, shared_k=shared_k)
-        return DeadInputs(inner, n_in, n_total, n_out)  # type: ignore[return-value]
-
-    return make
+    tree: SeedTree
+    executor: RunningExecutor
+    cost: CostModel
+    queue: DispatchOrder[Job]
+    policy: EvolutionPolicy
+    make_learner: LearnerFactory
+    store: RunStore | None = None
+    trajectory_source: TrajectorySource | None = None
 
 
 @dataclass
@@ -79,32 +78,22 @@ class RunOutcome:
 
 
 class Engine:
-    """One run. ``store`` may be None (nothing recorded: benchmarks, tests)."""
+    """One run of ``config`` assembled from ``parts``; ``progress`` is called with a :class:`Progress`
+    at most every 0.5 s (real time) and at the end."""
 
-    def __init__(
-        self,
-        config: RunConfig,
-        executor: RunningExecutor,
-        store: RunStore | None = None,
-        learner_factory: LearnerFactory | None = None,
-        cost: CostModel | None = None,
-        progress: Callable[[Progress], None] | None = None,
-        policy: EvolutionPolicy | None = None,
-        trajectory_source: Callable[[Robot, EvalRequest], np.ndarray] | None = None,
-    ) -> None:
+    def __init__(self, config: RunConfig, parts: EngineParts, progress: Callable[[Progress], None] | None = None) -> None:
         self.config = config
-        self.executor = executor
-        self.store = store
-        self.tree = SeedTree(config.seed)
+        self.executor = parts.executor
+        self.store = parts.store
+        self.tree = parts.tree
         self.env = simpy.Environment()
-        self.policy = policy if policy is not None else EvolutionPolicy(config.evolution, self.tree)
-        self.cost = cost if cost is not None else cost_model(config.cost, self.tree)
-        queue = ReadyQueue(config.cluster.dispatch, self.tree.rng("dispatch"))
-        self.cluster = VirtualCluster(self.env, config.cluster.cores, queue, self.cost, on_done=self._record_evaluation)
-        self.make_learner = learner_factory or nipes_factory(config)
+        self.policy = parts.policy
+        self.cost = parts.cost
+        self.cluster = VirtualCluster(self.env, config.cluster.cores, parts.queue, self.cost, on_done=self._record_evaluation)
+        self.make_learner = parts.make_learner
         self.task = config.task.settings()
         self._progress_cb = progress
-        self.trajectory_source = trajectory_source or self._live_trajectory
+        self.trajectory_source = parts.trajectory_source or self._live_trajectory
         self._next_eval_id = 0
         self._stop = self.env.event()
         self.stop_reason = ""
@@ -118,23 +107,29 @@ class Engine:
         self.env.process(self._learn(robot))
 
     def _learn(self, robot: Robot):
-        robot.learn_start = self.env.now
+        self.policy.started(robot, self.env.now)
         start = self.policy.start_point(robot) if self.config.use_archive else None
         learner = self.make_learner(robot, start, self.tree.child("learner", robot.robot_id))
         seed_stream = self.tree.rng("eval_seeds", robot.robot_id)
         requests: dict[int, EvalRequest] = {}
-        while not learner.done:
+
+        def ask() -> list[Job] | None:
+            if learner.done:
+                return None
             candidates = learner.ask()
             if not candidates:
                 raise RuntimeError(f"learner of robot {robot.robot_id} asked for nothing while not done")
             seeds = seed_stream.integers(0, 2**31 - 1, len(candidates)).tolist()
-            jobs = self._submit(robot, candidates, seeds, requests)
-            yield self.cluster.submit(jobs)
+            return self._submit(robot, candidates, seeds, requests)
+
+        def tell(jobs: list[Job]) -> None:
             scores: Sequence[Score] = ()
             for job in jobs:
                 assert job.result is not None  # set when a core took the job
                 scores = learner.tell(job.candidate.id, job.result)
             self._record_scores(robot, scores, jobs)
+
+        yield from generations(self.cluster, ask, tell)
         self._finish_robot(robot, learner, requests)
 
     def _submit(self, robot: Robot, candidates: Sequence[Candidate], seeds: list[int], requests: dict[int, EvalRequest]) -> list[Job]:
@@ -154,17 +149,20 @@ class Engine:
         return jobs
 
     def _finish_robot(self, robot: Robot, learner: Learner, requests: dict[int, EvalRequest]) -> None:
-        robot.n_evals = learner.n_evals
-        robot.fitness = float(learner.best_fitness)
-        robot.best_params = None if learner.best_params is None else np.asarray(learner.best_params)
-        robot.best_descriptor = learner.best_descriptor
-        robot.best_trajectory = learner.best_trajectory
-        if _missing(robot.best_trajectory) and learner.best_id is not None:
+        trajectory = learner.best_trajectory
+        if _missing(trajectory) and learner.best_id is not None:
             # the best result was replayed from records, which keep no per-evaluation trajectory
-            robot.best_trajectory = self.trajectory_source(robot, requests[learner.best_id])
+            trajectory = self.trajectory_source(robot, requests[learner.best_id])
         reason = learner.stop_reason
-        robot.stop_reason = "" if reason is None else str(reason)
-        update = self.policy.finished(robot, self.env.now)
+        learned = Learned(
+            n_evals=learner.n_evals,
+            fitness=float(learner.best_fitness),
+            best_params=None if learner.best_params is None else np.asarray(learner.best_params),
+            best_descriptor=learner.best_descriptor,
+            best_trajectory=trajectory,
+            stop_reason="" if reason is None else str(reason),
+        )
+        update = self.policy.finished(robot, learned, self.env.now)
         if self.store is not None:
             self.store.add("robots", rows.robot_row(robot))
             if not _missing(robot.best_trajectory):

@@ -5,7 +5,8 @@ evaluations and their recorded virtual durations, and the same pool updates. Dep
 learner's generation becomes ready when its previous generation has completed; a robot is born at the
 pool update that made it; update k waits for the N robots whose finishing triggered it in the records
 (and for update k - 1). The schedule is simulated with the engine's own virtual cluster, ready queue and
-event structure (a generation waits on :meth:`VirtualCluster.submit`'s ``all_of``), and dispatch orders
+event structure (each learner runs :func:`~asyncevo.engine.cluster.generations`, the engine's own
+generation wait, on its recorded generations), and dispatch orders
 see the same job attributes as in the run (eval id, robot, ready time and the cost model's expected
 duration, which the caller recomputes from the run's config and bodies), so on the recorded core count
 and dispatch order it reproduces the recorded schedule exactly, whichever order that is (``random``
@@ -27,7 +28,7 @@ import numpy as np
 import polars as pl
 import simpy
 
-from asyncevo.engine.cluster import Job, VirtualCluster
+from asyncevo.engine.cluster import Job, VirtualCluster, generations
 from asyncevo.engine.queue import ReadyQueue
 from asyncevo.protocols import EvalResult
 from asyncevo.seeding import SeedTree
@@ -56,6 +57,10 @@ class _Recorded:
 
 
 _RECORDED = _Recorded()
+
+
+def _told(jobs: list[Job]) -> None:
+    """A recorded generation needs no learner told: its successors are recorded too."""
 
 
 @dataclass(frozen=True)
@@ -126,10 +131,10 @@ def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
     tree = SeedTree(graph.seed)
     durations = dict(zip(graph.evaluations["eval_id"].to_list(), graph.evaluations["duration_s"].to_list()))
     cluster = VirtualCluster(env, cores, ReadyQueue(dispatch, tree.rng("dispatch")), RecordedDurations(durations))
-    generations: dict[int, list[list[tuple[int, _Cand, float]]]] = {}
+    by_robot: dict[int, list[list[tuple[int, _Cand, float]]]] = {}  # robot -> its generations' evaluations
     columns = ("eval_id", "robot_id", "candidate", "generation", "restart", "expected_s")
     for eid, rid, cand, gen, restart, expected in graph.evaluations.select(*columns).iter_rows():
-        gens = generations.setdefault(rid, [])
+        gens = by_robot.setdefault(rid, [])
         if not gens or gens[-1][0][1].generation != gen:
             gens.append([])
         gens[-1].append((eid, _Cand(cand, gen, restart), expected))
@@ -150,10 +155,17 @@ def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
         env.process(learn(rid))
 
     def learn(rid: int) -> Generator[simpy.Event, Any, None]:
-        for gen in generations.get(rid, []):
+        recorded = iter(by_robot.get(rid, []))
+
+        def ask() -> list[Job] | None:
+            gen = next(recorded, None)
+            if gen is None:
+                return None
             jobs = [cluster.job(eid, rid, cand, _RECORDED, expected) for eid, cand, expected in gen]
             records.extend(jobs)
-            yield cluster.submit(jobs)
+            return jobs
+
+        yield from generations(cluster, ask, _told)
         if rid in finished_ids:
             done_robots.add(rid)
             while state["next_update"] in trigger and trigger[state["next_update"]] <= done_robots:

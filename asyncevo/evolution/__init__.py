@@ -2,6 +2,6 @@
 
 from asyncevo.evolution.morph_novelty import MorphNovelty
 from asyncevo.evolution.policy import EvolutionPolicy, PoolUpdate
-from asyncevo.evolution.robot import Robot
+from asyncevo.evolution.robot import Learned, Robot
 
-__all__ = ["EvolutionPolicy", "MorphNovelty", "PoolUpdate", "Robot"]
+__all__ = ["EvolutionPolicy", "Learned", "MorphNovelty", "PoolUpdate", "Robot"]

@@ -12,16 +12,20 @@ nothing (the pool holds fewer than P) and a tournament takes all parents while t
 
 *The N rule*: after N robots have entered the pool since the last update, the pool is updated:
 
-1. *removal*: while the parents' pool holds more than P robots, remove by ``oldest`` (highest age
-   first, ties in a seeded random order) or ``worst`` (lowest fitness first, ties oldest first, then
-   by robot id);
+1. *removal*: while the parents' pool holds more than P robots, remove in the order of the
+   ``removal`` rule (:mod:`asyncevo.evolution.removal`: ``oldest``, highest age first, ties in a
+   seeded random order; ``worst``, lowest fitness first, ties by ``worst_ties``);
 2. every parent's age increases by one;
 3. *mating*: N children, each from a tournament of ``tournament_size`` distinct parents drawn at
-   random, ranked by ``goal`` (fitness) or ``novelty`` (morphological novelty of the pool, scored once
-   per update before its tournaments: :mod:`asyncevo.evolution.morph_novelty`); the best two are
-   crossed over and the child mutated. A non-viable child is replaced by a random viable genome
-   (``nonviable = "random"``, the reference framework's rule) or mating is retried up to 20 times
-   first (``"retry"``).
+   random, ranked by the ``objective`` (:mod:`asyncevo.evolution.objective`: ``goal``, fitness, or
+   ``novelty``, morphological novelty of the pool scored once per update before its tournaments);
+   the best two are crossed over and the child mutated. A non-viable child is handled by the
+   ``nonviable`` rule (:mod:`asyncevo.evolution.nonviable`: ``random``, replaced by a random viable
+   genome, the reference framework's rule; ``retry``, mating retried up to 20 times first).
+
+Removal, objective and non-viable handling are registries (one module per rule, one line each).
+The policy is the one writer of its robots' life-cycle state (:mod:`asyncevo.evolution.robot`): the
+engine reports ``started`` and ``finished`` (with what the learner found) and reads the rest.
 
 Genomes are made, varied and decoded by the run's body encoding (``body_encoding``,
 :mod:`asyncevo.body.encoding`). N = P is generational (the 2P are ranked), N = 1 is steady state. The controller archive shared by
@@ -41,26 +45,27 @@ refill makes 0 children (the pool of learners already holds P - 1 + the finishin
 reference's "synchronous" runs are not generational. Every step is a :class:`PoolUpdate` (the
 emptied-pool breeding one with ``removed = ()``). It needs ``warmup = "fill"`` (the reference's).
 
-*Ties of removal by worst* (``worst_ties``): ``"oldest"`` (highest age, then robot id) or
-``"earliest"`` (lowest position in the pool, i.e. earliest entry: ``remove_worst_gene`` keeps the
-first of equal lowest fitness with its strict ``>`` scan).
+*Ties of removal by worst* (``worst_ties``): :mod:`asyncevo.evolution.removal.worst`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from asyncevo.body.encoding import encoding, random_viable_with
 from asyncevo.evolution.config import EvolutionConfig
-from asyncevo.evolution.morph_novelty import MorphNovelty
-from asyncevo.evolution.robot import Robot
+from asyncevo.evolution.nonviable import NONVIABLE_RULES
+from asyncevo.evolution.objective import OBJECTIVES
+from asyncevo.evolution.removal import REMOVAL_RULES
+from asyncevo.evolution.robot import Learned, Robot
 from asyncevo.learning import ControllerArchive
+from asyncevo.protocols import NonviableRule, Objective, RemovalRule
 from asyncevo.seeding import SeedTree
 
 MAX_RANDOM_TRIES = 10_000
-RETRY_MATINGS = 20
 
 
 @dataclass(frozen=True)
@@ -87,12 +92,9 @@ class EvolutionPolicy:
         self.parents: list[Robot] = []
         self.learning: list[Robot] = []
         self.archive = ControllerArchive()
-        self._archive_rng = tree.rng("evolution", "morph_archive")
-        self.novelty = MorphNovelty(k=config.novelty_k, use_archive=config.novelty_archive,
-                                    archive_probability=config.novelty_archive_probability,
-                                    distance=config.morph_distance, first=config.distance_first,
-                                    cell_order=config.cell_order)
-        self._scores: dict[int, float] = {}  # robot id -> morphological novelty at this update
+        self.removal: RemovalRule = REMOVAL_RULES.load(config.removal)(config, tree)
+        self.objective: Objective = OBJECTIVES.load(config.objective)(config, tree)
+        self.nonviable: NonviableRule = NONVIABLE_RULES.load(config.nonviable)(config, tree)
         self.warming_up = config.warmup == "fill"
         self._next_id = 0
         self._finished_since_update = 0
@@ -122,12 +124,19 @@ class EvolutionPolicy:
         return self._entered
 
     # -- the loop ---------------------------------------------------------------------------------
-    def finished(self, robot: Robot, now: float) -> PoolUpdate | None:
-        """``robot`` finished learning at ``now``: it enters the parents' pool; returns the pool update
-        when this was the N-th robot to finish since the last one."""
+    def started(self, robot: Robot, now: float) -> None:
+        """``robot``'s learner started at virtual time ``now`` (s)."""
+        robot.learn_start = now
+
+    def finished(self, robot: Robot, learned: Learned, now: float) -> PoolUpdate | None:
+        """``robot`` finished learning at ``now`` having found ``learned``: it enters the parents'
+        pool; returns the pool update when this was the N-th robot to finish since the last one."""
         if robot not in self.learning:
             raise ValueError(f"robot {robot.robot_id} is not in the learning pool")
         self.learning.remove(robot)
+        robot.n_evals, robot.fitness, robot.stop_reason = learned.n_evals, learned.fitness, learned.stop_reason
+        robot.best_params, robot.best_descriptor = learned.best_params, learned.best_descriptor
+        robot.best_trajectory = learned.best_trajectory
         robot.learn_end = now
         robot.age = 0
         robot.pool_index = self._entered
@@ -168,14 +177,10 @@ class EvolutionPolicy:
 
     def _update(self, now: float, n_children: int, cut: bool = True) -> PoolUpdate:
         removed = self._remove(now) if cut else []
-        if removed:
-            self.novelty.forget([r.plan for r in self.parents])
         if cut:
             for parent in self.parents:
                 parent.age += 1
-        if self.config.objective == "novelty":
-            scores = self.novelty.pool_scores([r.plan for r in self.parents], self._archive_rng)
-            self._scores = {r.robot_id: float(v) for r, v in zip(self.parents, scores)}
+        self.objective.update(self.parents, removed)
         children = tuple(self._mate(now) for _ in range(n_children))
         update = PoolUpdate(
             index=self.updates,
@@ -193,41 +198,35 @@ class EvolutionPolicy:
         if excess <= 0:
             return []
         ties = self._rng.random(len(self.parents))
-        if self.config.removal == "oldest":
-            order = sorted(range(len(self.parents)), key=lambda i: (-self.parents[i].age, ties[i]))
-        elif self.config.worst_ties == "earliest":
-            order = sorted(range(len(self.parents)), key=lambda i: (self.parents[i].fitness, i))
-        else:
-            order = sorted(
-                range(len(self.parents)),
-                key=lambda i: (self.parents[i].fitness, -self.parents[i].age, self.parents[i].robot_id),
-            )
-        gone = {order[i] for i in range(excess)}
+        order = list(self.removal.order(self.parents, ties))
+        if sorted(order) != list(range(len(self.parents))):
+            raise RuntimeError(f"removal rule {self.config.removal!r} did not order every pool member once")
+        gone = set(order[:excess])
         removed = [self.parents[i] for i in sorted(gone)]
         self.parents = [r for i, r in enumerate(self.parents) if i not in gone]
         for r in removed:
             r.removed_at = now
         return removed
 
-    def _rank(self, contestants: list[Robot]) -> list[Robot]:
-        if self.config.objective == "goal":
-            return sorted(contestants, key=lambda r: (-r.fitness, r.robot_id))
-        return sorted(contestants, key=lambda r: (-self._scores[r.robot_id], r.robot_id))
+    def _mating(self) -> tuple[Any, Any, tuple[int, int]]:
+        """One tournament, crossover of its best two and mutation: (genome, plan, parents)."""
+        size = min(self.config.tournament_size, len(self.parents))
+        picks = self._rng.choice(len(self.parents), size=size, replace=False)
+        ranked = self.objective.rank([self.parents[i] for i in sorted(picks)])
+        first = ranked[0]
+        second = ranked[1] if len(ranked) > 1 else ranked[0]
+        enc = self.encoding
+        genome = enc.mutate(enc.crossover(first.genome, second.genome, self._genome_rng), self._genome_rng)
+        return genome, enc.decode(genome), (first.robot_id, second.robot_id)
+
+    def _random_child(self) -> tuple[Any, Any, tuple[int, int]]:
+        return (*self._random_viable(), (-1, -1))
 
     def _mate(self, now: float) -> Robot:
-        tries = RETRY_MATINGS if self.config.nonviable == "retry" else 1
-        for _ in range(tries):
-            size = min(self.config.tournament_size, len(self.parents))
-            picks = self._rng.choice(len(self.parents), size=size, replace=False)
-            ranked = self._rank([self.parents[i] for i in sorted(picks)])
-            first = ranked[0]
-            second = ranked[1] if len(ranked) > 1 else ranked[0]
-            enc = self.encoding
-            genome = enc.mutate(enc.crossover(first.genome, second.genome, self._genome_rng), self._genome_rng)
-            plan = enc.decode(genome)
-            if plan.viable:
-                return self._new_robot(genome, plan, (first.robot_id, second.robot_id), now, self.updates)
-        return self._new_robot(*self._random_viable(), (-1, -1), now, self.updates)
+        genome, plan, parents = self.nonviable.child(self._mating, self._random_child)
+        if not plan.viable:
+            raise RuntimeError(f"non-viable rule {self.config.nonviable!r} gave a child that is not viable")
+        return self._new_robot(genome, plan, parents, now, self.updates)
 
     def start_point(self, robot: Robot) -> np.ndarray | None:
         """The controller archive's entry for this body's (wheels, leg joints, sensors), if any."""
