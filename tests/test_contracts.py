@@ -221,6 +221,91 @@ def check_body_encoding(name: str, cls: Any, tmp_path: Path) -> None:
     assert (enc.to_json(a), enc.to_json(b)) == before
 
 
+@dataclass(frozen=True)
+class _Member:
+    """A pool member with exactly the PoolMember attributes."""
+
+    robot_id: int
+    age: int
+    fitness: float
+    plan: Any
+
+
+def _pool(size: int = 7) -> list[_Member]:
+    from asyncevo.body import random_viable
+
+    rng = np.random.default_rng(4)
+    plans = [random_viable(rng)[1] for _ in range(size)]
+    # equal fitness and equal ages among some members: the rules' tie orders matter
+    return [_Member(10 + i, i % 3, [0.25, 0.5, 0.25, 0.75, 0.5, 0.25, 1.0][i % 7], plans[i]) for i in range(size)]
+
+
+def _rule_study(setting: str, name: str, tmp_path: Path) -> None:
+    """A short study with ``evolution.<setting> = name`` (trivial evaluator and learner): every update
+    keeps the pool at P (the described sequence), nobody removed comes back, every child is viable."""
+    from engine_helpers import run_trivial, small_config
+
+    config = small_config(evolution={"pool_size": 5, "n_sync": 2, setting: name}, task={"evaluator": "trivial"}, stop={"robots": 15})
+    _, outcome = run_trivial(config, tmp_path / "run", budget=6)
+    pool = pl.read_parquet(tmp_path / "run" / "pool.parquet")
+    removals = pl.read_parquet(tmp_path / "run" / "robots.parquet").filter(pl.col("removed_at").is_not_null())
+    assert outcome.counts["pool_updates"] >= 3 and removals.height > 0
+    assert (pool.group_by("update").len()["len"] == 5).all()
+    for rid, gone in removals.select("robot_id", "removed_at").iter_rows():
+        assert pool.filter((pl.col("robot_id") == rid) & (pl.col("time") > gone)).height == 0
+
+
+def check_removal_rule(name: str, cls: Any, tmp_path: Path) -> None:
+    """Built as ``cls(config, tree)``; orders every member once, the same way for the same tie keys;
+    a short study under it keeps the pool at P."""
+    from asyncevo.evolution.config import EvolutionConfig
+
+    rule = cls(EvolutionConfig(), SeedTree(0))
+    assert isinstance(rule, protocols.RemovalRule)
+    pool = _pool()
+    ties = np.random.default_rng(1).random(len(pool))
+    order = list(rule.order(pool, ties))
+    assert sorted(order) == list(range(len(pool))) and list(cls(EvolutionConfig(), SeedTree(0)).order(pool, ties)) == order
+    _rule_study("removal", name, tmp_path)
+
+
+def check_objective(name: str, cls: Any, tmp_path: Path) -> None:
+    """Built as ``cls(config, tree)``; after ``update`` it ranks any contestants of the pool, each once,
+    deterministically; a short study under it runs."""
+    from asyncevo.evolution.config import EvolutionConfig
+
+    pool = _pool()
+    ranks = []
+    for _ in range(2):
+        objective = cls(EvolutionConfig(), SeedTree(0))
+        assert isinstance(objective, protocols.Objective)
+        objective.update(pool, ())
+        contestants = [pool[i] for i in (5, 1, 3, 0)]
+        ranked = objective.rank(contestants)
+        assert sorted(m.robot_id for m in ranked) == sorted(m.robot_id for m in contestants)
+        ranks.append([m.robot_id for m in ranked])
+        objective.update(pool[:5], pool[5:])  # two left: it ranks what remains
+        assert len(objective.rank(pool[:3])) == 3
+    assert ranks[0] == ranks[1]
+    _rule_study("objective", name, tmp_path)
+
+
+def check_nonviable_rule(name: str, cls: Any, tmp_path: Path) -> None:
+    """Built as ``cls(config, tree)``; always gives a viable child, a mating's own when the first is
+    viable, the random genome when no mating ever is; a short study under it runs."""
+    from types import SimpleNamespace
+
+    from asyncevo.evolution.config import EvolutionConfig
+
+    rule = cls(EvolutionConfig(), SeedTree(0))
+    assert isinstance(rule, protocols.NonviableRule)
+    viable, dead = SimpleNamespace(viable=True), SimpleNamespace(viable=False)
+    random = lambda: ("random", viable, (-1, -1))  # noqa: E731
+    assert rule.child(lambda: ("mated", viable, (1, 2)), random) == ("mated", viable, (1, 2))
+    assert rule.child(lambda: ("mated", dead, (1, 2)), random) == ("random", viable, (-1, -1))
+    _rule_study("nonviable", name, tmp_path)
+
+
 def check_documented(name: str, entry: Any, tmp_path: Path) -> None:
     """The least a new registry's line can start with: every entry is a documented class or function."""
     assert callable(entry) and (entry.__doc__ or "").strip(), f"{name}: registered entries need a docstring"
@@ -246,6 +331,9 @@ CONTRACTS = [
     Contract("dispatch order", "asyncevo.engine.queue:DISPATCH_ORDERS", check_dispatch_order),
     Contract("run report part", "test_contracts:_run_parts", check_run_report_part),
     Contract("body encoding", "asyncevo.body.encoding:BODY_ENCODINGS", check_body_encoding),
+    Contract("removal rule", "asyncevo.evolution.removal:REMOVAL_RULES", check_removal_rule),
+    Contract("objective", "asyncevo.evolution.objective:OBJECTIVES", check_objective),
+    Contract("non-viable rule", "asyncevo.evolution.nonviable:NONVIABLE_RULES", check_nonviable_rule),
 ]
 SLOW = {("executor", "ray")}  # starting Ray takes tens of seconds: run with the slow tests
 
