@@ -56,3 +56,29 @@ def test_a_stopped_cluster_completes_nothing_more():
     cluster.stopped = True
     env.run()
     assert not waiting.triggered and cluster.completed == 0 and [j.core for j in cluster.running_jobs()] == [0]
+
+
+def test_a_learner_process_asks_each_generation_after_the_previous_one_completed():
+    from asyncevo.engine.cluster import generations
+
+    env = simpy.Environment()
+    cluster = VirtualCluster(env, 1, ReadyQueue("fifo", np.random.default_rng(0)), ByEvalId())
+    asked, told = [], []
+    sizes = iter([3, 2])
+
+    def ask():
+        size = next(sizes, None)
+        if size is None:
+            return None
+        asked.append(env.now)
+        first = 10 * len(asked)
+        return [cluster.job(first + i, 0, Cand(first + i), Ready(), expected_s=0.0) for i in range(size)]
+
+    def tell(jobs):
+        assert all(job.done.triggered for job in jobs)
+        told.append((env.now, [job.eval_id for job in jobs]))
+
+    env.process(generations(cluster, ask, tell))
+    env.run()
+    # one core: generation 1 takes 11 + 12 + 13 s, generation 2 (asked only then) 21 + 22 s
+    assert asked == [0.0, 36.0] and told == [(36.0, [10, 11, 12]), (79.0, [20, 21])]
