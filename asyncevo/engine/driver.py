@@ -6,6 +6,11 @@ time, SimPy's ``all_of`` on the jobs' own events) until the whole generation has
 tells the learner, whose closing tell returns the generation's scores. When the learner is done
 the robot enters the parents' pool, and every N finished robots the evolution policy updates the pool
 and starts the children's processes. Everything that happens is recorded in the run store.
+
+The engine builds only its SimPy environment and virtual cluster; its parts (seed tree, executor,
+cost model, ready queue, policy, learner factory, store) come in an :class:`EngineParts`, assembled
+by :func:`asyncevo.runner.engine_parts`. It reports each robot's events to the policy, which is the
+one writer of the robot's state (:mod:`asyncevo.evolution.robot`).
 """
 
 from __future__ import annotations
