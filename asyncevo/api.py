@@ -21,6 +21,7 @@ from typing import Any
 from asyncevo.config import RunConfig, apply_sets, config_from_dict, load_config, parse_toml, read_toml, to_toml
 from asyncevo.errors import UserError
 from asyncevo.executor_choice import DEFAULT_EXECUTOR, resolve_executor
+from asyncevo.plugins import load_plugins
 from asyncevo.results import Run, Study, open_results
 
 
@@ -32,7 +33,9 @@ def dotted(overrides: Mapping[str, Any]) -> dict[str, Any]:
 def config_of(config: "RunConfig | Mapping[str, Any] | str | Path", overrides: Mapping[str, Any] | None = None,
               seed: int | None = None) -> RunConfig:
     """A validated :class:`~asyncevo.config.RunConfig` from a config, a dict as a TOML file holds it, or
-    a scenario path, with dotted ``overrides`` and ``seed`` applied."""
+    a scenario path, with dotted ``overrides`` and ``seed`` applied (the plug-ins of
+    ``$ASYNCEVO_PLUGINS`` imported first: :mod:`asyncevo.plugins`)."""
+    load_plugins()
     sets = dict(overrides or {})
     if isinstance(config, RunConfig):
         if not sets and seed is None:
@@ -88,6 +91,7 @@ def run(
 def load(path: str | Path) -> "Run | Study":
     """The results in ``path``: a :class:`~asyncevo.results.Run` for a run directory (one being written
     is read as a consistent snapshot), a :class:`~asyncevo.results.Study` for a sweep directory."""
+    load_plugins()  # a run of a plug-in's evaluator or figure reads back with it
     return open_results(path)
 
 
@@ -113,6 +117,7 @@ def sweep(
     from asyncevo.sweep import Sweep
     from asyncevo.sweep_overrides import override_sweep
 
+    load_plugins()
     spec = path_or_spec if isinstance(path_or_spec, Sweep) else sweep_from_path(Path(path_or_spec))
     spec = override_sweep(spec, sets=dotted(overrides), grid=grid, seeds=seeds, replicates=replicates)
     spec.run(out, jobs=jobs, progress=progress, executor=executor)

@@ -50,6 +50,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from asyncevo.plugins import load_plugins
+
+    try:
+        load_plugins()  # before the parser: its choices (--executor, --dispatch) read the registries
+    except UserError as exc:
+        print(f"asyncevo: error: {exc}", file=sys.stderr)
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):

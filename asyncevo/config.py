@@ -93,7 +93,12 @@ class RunConfig:
         """The learner's config (asyncevo.learning.NIPESConfig)."""
         from asyncevo.learning import NIPESConfig
 
-        return NIPESConfig(**{k: v for k, v in self.learning.items() if k != "use_archive"})
+        return NIPESConfig(**{k: v for k, v in self.learning.items() if k not in LEARNING_EXTRA})
+
+    @property
+    def learner(self) -> str:
+        """The ``learning.learner`` name (the LEARNERS registry)."""
+        return str(self.learning.get("learner", DEFAULT_LEARNER))
 
     @property
     def use_archive(self) -> bool:
@@ -166,6 +171,11 @@ def _build_section(name: str, cls: type, data: dict[str, Any]) -> Any:
     return cls(**values)
 
 
+DEFAULT_LEARNER = "nipes"
+LEARNING_EXTRA = ("learner", "use_archive")  # the [learning] keys besides NIPESConfig's fields
+_check_learner = registered("asyncevo.learning.learners", "LEARNERS")
+
+
 def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
     from asyncevo.learning import NIPESConfig
 
@@ -176,9 +186,14 @@ def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
             if not isinstance(value, bool):
                 raise UserError(f"config key learning.use_archive = {value!r} must be true or false")
             continue
+        if key == "learner":
+            problem = "must be a string" if not isinstance(value, str) else _check_learner(value)
+            if problem:
+                raise UserError(f"config key learning.learner = {value!r} {problem}")
+            continue
         if key not in known:
             raise UserError(
-                f"unknown config key learning.{key}; known keys in [learning]: {', '.join([*known, 'use_archive'])}"
+                f"unknown config key learning.{key}; known keys in [learning]: {', '.join([*known, *LEARNING_EXTRA])}"
             )
         default = getattr(NIPESConfig(), key)
         expected = float if default is None or isinstance(default, float) else type(default)
@@ -191,6 +206,8 @@ def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
     except (ValueError, TypeError) as exc:
         raise UserError(f"config [learning]: {exc}") from None
     full = dataclasses.asdict(resolved)
+    if data.get("learner", DEFAULT_LEARNER) != DEFAULT_LEARNER:  # written only when chosen: old config.toml stay as they were
+        full["learner"] = data["learner"]
     full["use_archive"] = data.get("use_archive", True)
     return full
 

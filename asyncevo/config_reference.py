@@ -29,7 +29,9 @@ This file is generated: `python -m asyncevo.config_reference > docs/config.md`.
 
 LEARNING = """NIP-ES, the controller learner (`asyncevo.learning.NIPESConfig`; the rules are in
 `asyncevo/learning/nipes.py`), plus `use_archive` (default true: a new learner starts from the
-controller archive's entry for its body's wheels, leg joints and sensors, when there is one)."""
+controller archive's entry for its body's wheels, leg joints and sensors, when there is one) and
+`learner` (default `"nipes"`: a name of the `LEARNERS` registry, `asyncevo/learning/learners.py`;
+written to `config.toml` only when another learner is chosen)."""
 
 
 def _default(value: object) -> str:
@@ -54,6 +56,7 @@ def markdown() -> str:
     for f in dataclasses.fields(NIPESConfig):
         out.append(f"| {f.name} | {_default(f.default)} |")
     out.append("| use_archive | `true` |")
+    out.append("| learner | `\"nipes\"` |")
     out.append("\n" + doc + "\n")
     return "\n".join(out)
 

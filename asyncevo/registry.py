@@ -13,11 +13,9 @@ import importlib
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+from asyncevo.errors import DuplicateName
+
 T = TypeVar("T")
-
-
-class DuplicateName(ValueError):
-    """A registry name, or a config key, claimed by two owners."""
 
 
 def owner(entry: Any) -> str:
@@ -29,6 +27,8 @@ def owner(entry: Any) -> str:
 
 class Registry(dict[str, Any]):
     """``name -> class`` (or ``"module:Class"``) of one ``kind`` of plug-in, in registration order."""
+
+    HINT = "a plug-in of your own: name its module in ASYNCEVO_PLUGINS"  # what an unknown name's message adds
 
     def __init__(self, kind: str, entries: dict[str, Any] | None = None) -> None:
         super().__init__()
@@ -48,9 +48,19 @@ class Registry(dict[str, Any]):
     def add(self, name: str, entry: Any) -> None:
         """Register ``entry`` (a class or ``"module:Class"``) as ``name``; DuplicateName when another
         owner holds the name (the same owner again, as on a module reload, is allowed)."""
-        if name in self and owner(self[name]) != owner(entry):
+        if dict.__contains__(self, name) and owner(self[name]) != owner(entry):
             raise DuplicateName(f"{self.kind} {name!r} is registered twice: by {owner(self[name])} and by {owner(entry)}; rename one")
         self[name] = entry
+
+    def __contains__(self, name: object) -> bool:
+        """Whether ``name`` is registered; a name not found loads the user's plug-ins
+        (:mod:`asyncevo.plugins`) once and looks again, so every process sees them."""
+        if dict.__contains__(self, name):
+            return True
+        from asyncevo.plugins import load_plugins
+
+        load_plugins()
+        return dict.__contains__(self, name)
 
     def copy(self) -> "Registry":  # type: ignore[override]
         """A registry of the same kind and entries (tests register into a copy)."""
@@ -58,9 +68,9 @@ class Registry(dict[str, Any]):
 
     def load(self, name: str) -> Any:
         """The class registered as ``name`` (imported now if lazy); ValueError naming the choices."""
-        entry = self.get(name)
-        if entry is None:
-            raise ValueError(f"unknown {self.kind} {name!r}; choose from {', '.join(self)}")
+        if name not in self:
+            raise ValueError(f"unknown {self.kind} {name!r}; choose from {', '.join(self)} ({self.HINT})")
+        entry = self[name]
         if isinstance(entry, str):
             module, attr = entry.split(":")
             entry = getattr(importlib.import_module(module), attr)

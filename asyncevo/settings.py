@@ -34,7 +34,8 @@ def registered(module: str, registry: str) -> Check:
 
     def check(v: Any) -> str | None:
         names = getattr(importlib.import_module(module), registry)
-        return None if v in names else f"must be one of {', '.join(names)}"
+        hint = getattr(names, "HINT", "")  # a Registry says how a plug-in of one's own is named
+        return None if v in names else f"must be one of {', '.join(names)}" + (f" ({hint})" if hint else "")
 
     return check
 

@@ -221,6 +221,43 @@ def check_body_encoding(name: str, cls: Any, tmp_path: Path) -> None:
     assert (enc.to_json(a), enc.to_json(b)) == before
 
 
+def check_learner(name: str, make_factory: Any, tmp_path: Path) -> None:
+    """Built from a config, per robot; asks and is told until done, recording what the engine reads:
+    candidates with id, params, generation and restart; scores for the candidates it was told about;
+    the best result among them; the same learner again for the same seed tree."""
+    from asyncevo.body import random_viable
+    from asyncevo.control import n_params
+    from asyncevo.evaluators.trivial import TrivialEvaluator
+    from asyncevo.evolution import Robot
+    from engine_helpers import small_config
+
+    config = small_config(task={"evaluator": "trivial"}, learning={"learner": name, "budget": 12, "pop_size": 4})
+    genome, plan, _ = random_viable(np.random.default_rng(2))
+
+    def learn() -> list[tuple[int, list[float]]]:
+        learner = make_factory(config)(Robot(0, genome, plan), None, SeedTree(4).child("learner", 0))
+        assert isinstance(learner, protocols.Learner)
+        asked: list[tuple[int, list[float]]] = []
+        told: dict[int, float] = {}
+        for _ in range(10_000):
+            if learner.done:
+                break
+            candidates = learner.ask()
+            assert candidates and all(isinstance(c, protocols.Candidate) for c in candidates)
+            for c in candidates:
+                assert np.asarray(c.params).shape == (n_params(*plan.controller_shape),) and c.generation >= 0 and c.restart >= 0
+                result = TrivialEvaluator().evaluate(EvalRequest(plan, c.params, 7 + c.id, TASK, c.id))
+                told[c.id] = float(result.fitness)
+                asked.append((c.id, [float(x) for x in c.params]))
+                for score in learner.tell(c.id, result):
+                    assert isinstance(score, protocols.Score) and score.id in told
+        assert learner.done and learner.stop_reason and learner.n_evals == len(asked)
+        assert learner.best_id in told and learner.best_fitness == max(told.values())
+        return asked
+
+    assert learn() == learn()
+
+
 def check_documented(name: str, entry: Any, tmp_path: Path) -> None:
     """The least a new registry's line can start with: every entry is a documented class or function."""
     assert callable(entry) and (entry.__doc__ or "").strip(), f"{name}: registered entries need a docstring"
@@ -246,6 +283,7 @@ CONTRACTS = [
     Contract("dispatch order", "asyncevo.engine.queue:DISPATCH_ORDERS", check_dispatch_order),
     Contract("run report part", "test_contracts:_run_parts", check_run_report_part),
     Contract("body encoding", "asyncevo.body.encoding:BODY_ENCODINGS", check_body_encoding),
+    Contract("learner", "asyncevo.learning.learners:LEARNERS", check_learner),
 ]
 SLOW = {("executor", "ray")}  # starting Ray takes tens of seconds: run with the slow tests
 

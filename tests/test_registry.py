@@ -116,5 +116,5 @@ def test_an_unknown_executor_is_one_line():
 
     from asyncevo.executors import EXECUTORS
 
-    with pytest.raises(UserError, match=f"unknown executor 'moon'; choose from {', '.join(EXECUTORS)}$"):
+    with pytest.raises(UserError, match=f"unknown executor 'moon'; choose from {', '.join(EXECUTORS)} \\(a plug-in of your own: name its module in ASYNCEVO_PLUGINS\\)$"):
         make_executor("moon", TrivialEvaluator)

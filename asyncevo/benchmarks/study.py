@@ -44,7 +44,7 @@ from asyncevo.config import config_from_dict, to_toml
 from asyncevo.engine import Engine
 from asyncevo.executors.inline import InlineExecutor
 from asyncevo.engine import driver as driver_module
-from asyncevo.engine.driver import nipes_factory
+from asyncevo.learning.learners import nipes_factory
 from asyncevo.evaluators import evaluator_for
 from asyncevo.evolution import EvolutionPolicy
 from asyncevo.record import RunStore

@@ -24,6 +24,7 @@ from asyncevo.engine.cluster import Job, VirtualCluster
 from asyncevo.costs import cost_model
 from asyncevo.engine.queue import ReadyQueue
 from asyncevo.evolution import EvolutionPolicy, PoolUpdate, Robot
+from asyncevo.learning.learners import LearnerFactory, learner_factory as config_learner_factory, nipes_factory  # noqa: F401
 from asyncevo.protocols import Candidate, CostModel, EvalRequest, Learner, RunningExecutor, Score
 from asyncevo.record import rows
 from asyncevo.record.store import RunStore
@@ -33,29 +34,7 @@ def _missing(trajectory: Any) -> bool:
     return trajectory is None or (isinstance(trajectory, np.ndarray) and trajectory.dtype == object)
 
 
-LearnerFactory = Callable[[Robot, "np.ndarray | None", SeedTree], Learner]
-
-
-def nipes_factory(config: RunConfig) -> LearnerFactory:
-    """Learners of the config's NIP-ES settings (start point from the controller archive if on)."""
-    from asyncevo.control import n_params
-    from asyncevo.learning import NIPESLearner
-    from asyncevo.learning.dead_inputs import DeadInputs, full_params, reference_inputs
-    from asyncevo.learning.k_rule import SharedK
-
-    nipes = config.nipes()
-    shared_k = SharedK()  # the run's learners share it (novelty_k_rule = "reference")
-
-    def make(robot: Robot, start: np.ndarray | None, tree: SeedTree) -> Learner:
-        n_in, n_out = robot.plan.controller_shape
-        if nipes.inputs == "tof":
-            return NIPESLearner(n_params(n_in, n_out), tree, config=nipes, start=start, shared_k=shared_k)
-        n_total = reference_inputs(n_in)  # learning.inputs = "reference": dead IR and camera inputs
-        full = None if start is None else full_params(start, n_in, n_total, n_out)
-        inner = NIPESLearner(n_params(n_total, n_out), tree, config=nipes, start=full, shared_k=shared_k)
-        return DeadInputs(inner, n_in, n_total, n_out)  # type: ignore[return-value]
-
-    return make
+# the learner registry and NIP-ES's factory live in asyncevo.learning.learners (re-exported here)
 
 
 @dataclass
@@ -101,7 +80,7 @@ class Engine:
         self.cost = cost if cost is not None else cost_model(config.cost, self.tree)
         queue = ReadyQueue(config.cluster.dispatch, self.tree.rng("dispatch"))
         self.cluster = VirtualCluster(self.env, config.cluster.cores, queue, self.cost, on_done=self._record_evaluation)
-        self.make_learner = learner_factory or nipes_factory(config)
+        self.make_learner = learner_factory or config_learner_factory(config)
         self.task = config.task.settings()
         self._progress_cb = progress
         self.trajectory_source = trajectory_source or self._live_trajectory
