@@ -1,6 +1,14 @@
-"""The house rules, checked on the source: no import circle, no arrow up the layers (LAYERS), no private
-names imported across modules nor private attributes of other objects written, no name registered
-twice, SimPy only in the engine, small modules and functions."""
+"""The house rules, checked on the source: no import circle, no arrow up the layers, no private names
+imported across modules nor private attributes of other objects or modules written, no name registered
+twice, SimPy only in the engine, small modules and functions.
+
+The layer order enforced (``LAYERS``, lowest first; a module imports its own layer and those below,
+never one above; docs/architecture.md "Layers" says the same):
+0 ground floor (errors, interrupts, settings, registry, plugins, seeding, protocols, trace) <
+1 the robot and its task (body, control, task) < 2 learning and evolution < 3 plug-ins that compute
+(evaluators, costs) < 4 config and records (config, profiles, limits, record) < 5 running (engine,
+executors) < 6 the application (runner, sweep, replay, verify, report, benchmarks, ...) < 7 the
+interfaces (the asyncevo namespace, api, commands, cli, __main__)."""
 
 from __future__ import annotations
 
@@ -176,26 +184,43 @@ MUTATORS = {"append", "extend", "update", "setdefault", "pop", "popitem", "clear
 
 
 def private_writes(source: str) -> list[str]:
-    """Writes to a private attribute (``_name``) of an object that is not ``self``/``cls``: assignment
-    (also of an item of it) or a mutating method call on it. The module's own classes may write the
-    private attributes they define (``self._name = ...`` somewhere in the module)."""
+    """Writes to a private attribute (``_name``) of an object that is not ``self``/``cls``: assignment,
+    augmented assignment or ``del`` (also of an item of it), a mutating method call on it,
+    ``setattr(obj, "_name", ...)`` / ``object.__setattr__(obj, "_name", ...)`` and
+    ``obj.__dict__["_name"] = ...``. The module's own classes may write the private attributes they
+    define (``self._name = ...`` somewhere in the module), but never those of an imported module or of
+    a name imported from one (``plan._cache[...]`` with ``plan`` imported is always foreign)."""
     tree = ast.parse(source)
     own = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute) and isinstance(n.ctx, ast.Store)
            and isinstance(n.value, ast.Name) and n.value.id in ("self", "cls")}
+    imported = {(a.asname or a.name).split(".")[0] for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom)) for a in n.names}
+
+    def private(name: object) -> bool:
+        return isinstance(name, str) and name.startswith("_") and not name.startswith("__")
+
+    def foreign_owner(value: ast.AST, attr: str) -> bool:
+        if isinstance(value, ast.Name) and value.id in ("self", "cls"):
+            return False
+        return (isinstance(value, ast.Name) and value.id in imported) or attr not in own
 
     def foreign(node: ast.AST) -> bool:
-        return (isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__")
-                and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")) and node.attr not in own)
+        if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Attribute) and node.value.attr == "__dict__" \
+                and isinstance(node.slice, ast.Constant) and private(node.slice.value):
+            return foreign_owner(node.value.value, str(node.slice.value))
+        return isinstance(node, ast.Attribute) and private(node.attr) and foreign_owner(node.value, node.attr)
 
     found = []
     for node in ast.walk(tree):
         targets: list[ast.AST] = []
-        if isinstance(node, ast.Assign):
+        if isinstance(node, (ast.Assign, ast.Delete)):
             targets = list(node.targets)
         elif isinstance(node, (ast.AugAssign, ast.AnnAssign)):
             targets = [node.target]
         elif isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr in MUTATORS:
             targets = [ast.Subscript(value=node.func.value, slice=ast.Constant(0))]
+        elif isinstance(node, ast.Call) and ast.unparse(node.func) in ("setattr", "object.__setattr__") and len(node.args) >= 2 \
+                and isinstance(node.args[1], ast.Constant) and private(node.args[1].value):
+            targets = [ast.Attribute(value=node.args[0], attr=node.args[1].value)]
         for target in targets:
             if any(foreign(t) for t in _written(target)):
                 found.append(f"line {node.lineno}: {ast.unparse(target)}")
@@ -207,7 +232,7 @@ def _written(target: ast.AST) -> list[ast.AST]:
     if isinstance(target, (ast.Tuple, ast.List)):
         return [w for elt in target.elts for w in _written(elt)]
     if isinstance(target, ast.Subscript):
-        return _written(target.value)
+        return [target, *_written(target.value)]
     return [target]
 
 
@@ -215,6 +240,20 @@ def test_the_private_write_checker_sees_the_old_body_memo():
     old = 'def body_features(plan):\n    plan._cache["cost_features"] = 1\n    plan._seen.add(2)\n    plan._n += 1\n'
     assert len(private_writes(old)) == 3
     assert private_writes("class A:\n    def f(self, other):\n        self._x = 1\n        other._x = 2\n") == []
+
+
+def test_the_private_write_checker_sees_every_way_of_writing():
+    writes = [
+        "setattr(robot, '_state', 1)", "object.__setattr__(plan, '_memo', {})", "plan.__dict__['_memo'] = 1",
+        "del plan._memo", "plan._memo['k'] += 1", "plan._memo.setdefault('k', 1)", "a, plan._n = 1, 2",
+    ]
+    for line in writes:
+        assert len(private_writes(f"def f(plan, robot):\n    {line}\n")) == 1, line
+    # a module's own private attribute, written on an imported module, is still another module's
+    assert private_writes("import asyncevo.body.plan as plan\n\n\nclass A:\n    def __init__(self):\n        self._cache = {}\n\n\n"
+                          "def f():\n    plan._cache['x'] = 1\n") == ["line 10: plan._cache['x']"]
+    assert private_writes("class A:\n    def __init__(self):\n        setattr(self, '_x', 1)\n        object.__setattr__(self, '_y', 2)\n") == []
+    assert private_writes("def f(obj):\n    setattr(obj, 'public', 1)\n    obj.__dict__['name'] = 2\n") == []
 
 
 def test_no_module_writes_another_objects_private_attribute():
