@@ -167,7 +167,7 @@ def _build_section(name: str, cls: type, data: dict[str, Any]) -> Any:
         problem = check(value) if check else None
         if problem:
             raise UserError(f"config key {name}.{key} = {value!r} {problem}")
-        values[key] = value
+        values[key] = getattr(check, "canonical", lambda v: v)(value)  # a renamed plug-in's old name reads as its new one
     return cls(**values)
 
 
@@ -190,6 +190,7 @@ def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
             problem = "must be a string" if not isinstance(value, str) else _check_learner(value)
             if problem:
                 raise UserError(f"config key learning.learner = {value!r} {problem}")
+            data = {**data, "learner": _check_learner.canonical(value)}  # type: ignore[attr-defined]
             continue
         if key not in known:
             raise UserError(

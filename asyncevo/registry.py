@@ -33,6 +33,7 @@ class Registry(dict[str, Any]):
     def __init__(self, kind: str, entries: dict[str, Any] | None = None) -> None:
         super().__init__()
         self.kind = kind
+        self.aliases: dict[str, str] = {}  # old name -> the name it is read as (a renamed entry)
         for name, entry in (entries or {}).items():
             self.add(name, entry)
 
@@ -50,27 +51,41 @@ class Registry(dict[str, Any]):
         owner holds the name (the same owner again, as on a module reload, is allowed)."""
         if dict.__contains__(self, name) and owner(self[name]) != owner(entry):
             raise DuplicateName(f"{self.kind} {name!r} is registered twice: by {owner(self[name])} and by {owner(entry)}; rename one")
+        if name in self.aliases:
+            raise DuplicateName(f"{self.kind} {name!r} is the old name of {self.aliases[name]!r} (old configs read it so); choose another")
         self[name] = entry
+
+    def alias(self, old: str, new: str) -> None:
+        """Read ``old`` (a renamed entry's former name, in old configs and run directories) as ``new``."""
+        if dict.__contains__(self, old):
+            raise DuplicateName(f"{self.kind} {old!r} is registered, so it cannot also be the old name of {new!r}")
+        self.aliases[old] = new
+
+    def canonical(self, name: str) -> str:
+        """``name``, or the name it was renamed to."""
+        return self.aliases.get(name, name)
 
     def __contains__(self, name: object) -> bool:
         """Whether ``name`` is registered; a name not found loads the user's plug-ins
         (:mod:`asyncevo.plugins`) once and looks again, so every process sees them."""
-        if dict.__contains__(self, name):
+        if dict.__contains__(self, name) or name in self.aliases:
             return True
         from asyncevo.plugins import load_plugins
 
         load_plugins()
-        return dict.__contains__(self, name)
+        return dict.__contains__(self, name) or name in self.aliases
 
     def copy(self) -> "Registry":  # type: ignore[override]
         """A registry of the same kind and entries (tests register into a copy)."""
-        return Registry(self.kind, dict(self))
+        out = Registry(self.kind, dict(self))
+        out.aliases = dict(self.aliases)
+        return out
 
     def load(self, name: str) -> Any:
         """The class registered as ``name`` (imported now if lazy); ValueError naming the choices."""
         if name not in self:
             raise ValueError(f"unknown {self.kind} {name!r}; choose from {', '.join(self)} ({self.HINT})")
-        entry = self[name]
+        entry = self[self.canonical(name)]
         if isinstance(entry, str):
             module, attr = entry.split(":")
             entry = getattr(importlib.import_module(module), attr)

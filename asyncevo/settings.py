@@ -32,11 +32,17 @@ def registered(module: str, registry: str) -> Check:
     """A check that the value names an entry of ``module.registry`` (imported when first checked, so
     that the registry's module may import the one declaring the setting)."""
 
+    def canonical(v: Any) -> Any:
+        """The name ``v`` is read as (a renamed entry's old name gives the new one)."""
+        names = getattr(importlib.import_module(module), registry)
+        return names.canonical(v) if isinstance(v, str) and hasattr(names, "canonical") else v
+
     def check(v: Any) -> str | None:
         names = getattr(importlib.import_module(module), registry)
         hint = getattr(names, "HINT", "")  # a Registry says how a plug-in of one's own is named
         return None if v in names else f"must be one of {', '.join(names)}" + (f" ({hint})" if hint else "")
 
+    check.canonical = canonical  # type: ignore[attr-defined]  # the config loader reads old names as new ones
     return check
 
 

@@ -118,3 +118,19 @@ def test_an_unknown_executor_is_one_line():
 
     with pytest.raises(UserError, match=f"unknown executor 'moon'; choose from {', '.join(EXECUTORS)} \\(a plug-in of your own: name its module in ASYNCEVO_PLUGINS\\)$"):
         make_executor("moon", TrivialEvaluator)
+
+
+def test_an_old_name_reads_as_the_new_one_and_cannot_be_taken():
+    from asyncevo.registry import DuplicateName, Registry
+
+    class New:
+        """The renamed entry."""
+
+    reg = Registry("gadget", {"new": New})
+    reg.alias("old", "new")
+    assert "old" in reg and reg.load("old") is New and reg.canonical("old") == "new" and list(reg) == ["new"]
+    assert reg.copy().canonical("old") == "new"
+    with pytest.raises(DuplicateName, match="'old' is the old name of 'new'"):
+        reg.add("old", New)
+    with pytest.raises(DuplicateName, match="'new' is registered"):
+        reg.alias("new", "other")
