@@ -14,7 +14,7 @@ profile = "paper"   # or "reference": a consistent set of the keys below (asynce
 [task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, move_threshold,
               still_moves
 [cluster]     cores, dispatch (fifo | lifo | random | shortest_first: the DISPATCH_ORDERS registry)
-[cost]        model (body | sim_time | lognormal | fixed | measured | trace) and each model's settings
+[cost]        model (body | sim_time | lognormal | fixed | measured | trace_durations) and each model's settings
 [stop]        robots, evaluations, virtual_time (0 = no limit; at least one must be set)
 ```
 """
@@ -260,8 +260,8 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     if stop.robots == 0 and stop.evaluations == 0 and stop.virtual_time == 0:
         raise UserError("config [stop] sets no limit; set stop.robots, stop.evaluations or stop.virtual_time")
     cost = sections["cost"]
-    if cost.model == "trace" and not cost.trace:
-        raise UserError("config cost.model = 'trace' needs cost.trace = 'path/to/times.csv'")
+    if cost.model == "trace_durations" and not cost.trace:
+        raise UserError("config cost.model = 'trace_durations' needs cost.trace = 'path/to/times.csv'")
     learning = _build_learning(data.get("learning", {}))
     return RunConfig(seed=seed, name=name, profile=profile, learning=learning, **sections)
 

@@ -22,7 +22,7 @@ from asyncevo.costs import is_deterministic
 from asyncevo.engine import Engine
 from asyncevo.errors import UserError
 from asyncevo.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, EvaluationFailed, ExecutorOptions, make_executor
-from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
+from asyncevo.executors.recorded import RecordedExecutor, RecordMismatch
 from asyncevo.record.checkpoint import load_checkpoint
 from asyncevo.record.inputs import INPUTS, check_inputs, record_inputs
 from asyncevo.record.lock import RunLock
@@ -172,7 +172,7 @@ def check_before_start(config: RunConfig, out: Path) -> None:
         load_arena(config.task.arena)
     except ValueError as exc:
         raise UserError(f"task.arena = {config.task.arena!r}: {exc}") from None
-    if config.cost.model == "trace":
+    if config.cost.model == "trace_durations":
         from asyncevo.costs import read_trace_durations
 
         if not Path(config.cost.trace).is_file():
@@ -295,16 +295,16 @@ def _resume_locked(run_dir: Path, executor: "str | ExecutorSpec", workers: int |
     def go(failures: list) -> Any:
         with spec.make(config) as live:
             store.manifest["workers"] = int(getattr(live, "workers", spec.workers or 0))
-            replay = ReplayExecutor(checkpoint.evaluations, live)
+            recorded_first = RecordedExecutor(checkpoint.evaluations, live)
 
             def recompute_trajectory(robot: Any, request: Any) -> Any:
                 # the records keep no per-evaluation trajectory: a replayed best is computed again
                 return live.submit([request])[0].result()[0].trajectory
 
             try:
-                engine = Engine(config, replay, store=store, progress=progress, trajectory_source=recompute_trajectory)
+                engine = Engine(config, recorded_first, store=store, progress=progress, trajectory_source=recompute_trajectory)
                 return engine.run()
-            except ReplayMismatch as exc:
+            except RecordMismatch as exc:
                 raise UserError(f"cannot resume {run_dir}: its records do not match its config ({exc})") from None
             finally:
                 failures.extend(live.failures)

@@ -1,4 +1,4 @@
-"""``replay --verify``: does a run directory hold what its config and seed produce?
+"""``asyncevo verify``: does a run directory hold what its config and seed produce?
 
 Four checks, each reported with what it covered:
 
@@ -33,7 +33,7 @@ from asyncevo.costs import cost_model, is_deterministic
 from asyncevo.engine import Engine
 from asyncevo.errors import UserError
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult
-from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
+from asyncevo.executors.recorded import RecordedExecutor, RecordMismatch
 from asyncevo.protocols import Evaluator, Handle
 from asyncevo.record import RunStore
 from asyncevo.record.checkpoint import recorded_from_frame
@@ -143,7 +143,7 @@ def recompute_sample(evaluations: pl.DataFrame, count: int | None) -> set[int]:
     return set(spread(dropped, n_dropped)) | set(spread(moved, n_moved))
 
 
-class RecomputingReplay(ReplayExecutor):
+class RecomputingExecutor(RecordedExecutor):
     """Recorded results, as for a replay; the requests of ``sample`` are also evaluated again by
     ``evaluator`` and compared with their records (differences go to ``problems``)."""
 
@@ -185,12 +185,12 @@ def verify(run_dir: str | Path, recompute: int | None = DEFAULT_RECOMPUTE) -> Ve
     report.problems += _segment_problems(run, recorded, report)
     both = pl.concat([recorded["evaluations"].select(recorded["unfinished"].columns), recorded["unfinished"]])
     sample = recompute_sample(recorded["evaluations"], recompute)
-    executor = RecomputingReplay(recorded_from_frame(both), evaluator_for(config.task.evaluator), sample, recorded["evaluations"])
+    executor = RecomputingExecutor(recorded_from_frame(both), evaluator_for(config.task.evaluator), sample, recorded["evaluations"])
     trajectories = {rid: f.sort("point").select("x", "y").to_numpy() for (rid,), f in recorded["trajectories"].group_by("robot_id")}
 
     def trajectory_of(robot: Any, request: EvalRequest) -> np.ndarray:
         if robot.robot_id not in trajectories:
-            raise ReplayMismatch(f"robot {robot.robot_id} has no recorded trajectory")
+            raise RecordMismatch(f"robot {robot.robot_id} has no recorded trajectory")
         return trajectories[robot.robot_id]
 
     with tempfile.TemporaryDirectory(prefix="asyncevo-verify-") as tmp:
@@ -199,7 +199,7 @@ def verify(run_dir: str | Path, recompute: int | None = DEFAULT_RECOMPUTE) -> Ve
         store.create(to_toml(config.to_dict()), seed=config.seed, deterministic=True)
         try:
             outcome = Engine(config, executor, store=store, trajectory_source=trajectory_of).run()
-        except ReplayMismatch as exc:
+        except RecordMismatch as exc:
             report.problems.append(f"replay diverged from the records: {exc}")
             report.ok = False
             return report

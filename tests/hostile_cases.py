@@ -440,7 +440,7 @@ def arena_file_edited_after_the_run(ws: Path, cli: Callable) -> tuple[str, str]:
                 "--set", "stop.robots=4", "--set", "learning.budget=8"])
     assert made.returncode == 0, made.stderr
     arena.write_text(arena.read_text().replace("size = 2.0", "size = 3.0"))
-    proc = cli(["replay", str(out), "--verify", "--recompute", "4"])
+    proc = cli(["verify", str(out), "--recompute", "4"])
     if proc.returncode == 1 or proc.returncode == 0:
         return "wrong result" if proc.returncode == 1 else "silent success", "verify judged the run on the edited arena"
     return _judge(proc.returncode, proc.stderr.decode(), 2, "was changed after"), proc.stderr.decode().strip()[-200:]

@@ -132,7 +132,7 @@ def test_every_allowed_long_function_still_needs_its_exception():
 # above (top-level package or module of asyncevo -> layer). docs/architecture.md "Layers" says the same.
 LAYERS: dict[str, int] = {
     # 0 ground floor: the contract (request/result types, protocols), settings, registries, seeds, errors
-    "errors": 0, "interrupts": 0, "settings": 0, "registry": 0, "seeding": 0, "protocols": 0, "trace": 0,
+    "errors": 0, "interrupts": 0, "settings": 0, "registry": 0, "seeding": 0, "protocols": 0, "schedule_trace": 0,
     "plugins": 0,
     # 1 the robot and its task: body-plans, controllers, arenas and scoring
     "body": 1, "control": 1, "task": 1,
@@ -145,7 +145,7 @@ LAYERS: dict[str, int] = {
     # 5 running: the virtual cluster (engine) and real compute (executors)
     "engine": 5, "executors": 5,
     # 6 the application: runs, sweeps, replay/verify, reports, benchmarks
-    "runner": 6, "sweep": 6, "replay": 6, "verify": 6, "report": 6, "progress": 6, "benchmarks": 6,
+    "runner": 6, "sweep": 6, "retime": 6, "verify": 6, "report": 6, "progress": 6, "benchmarks": 6,
     "config_reference": 6, "design": 6, "sweep_jobs": 6, "results": 6, "estimate": 6, "executor_choice": 6,
     "sweep_overrides": 6, "sweep_plan": 6, "sweep_progress": 6, "api_reference": 6,
     # 7 the interfaces: the package's own namespace, the command line

@@ -94,7 +94,7 @@ def _trace_file(tmp_path: Path) -> dict[str, Any]:
 
 
 # cost models whose default settings cannot build (they need a file only a user can give): an example
-INPUTS: dict[str, Callable[[Path], dict[str, Any]]] = {"trace": _trace_file}
+INPUTS: dict[str, Callable[[Path], dict[str, Any]]] = {"trace_durations": _trace_file}
 
 
 def check_cost_model(name: str, cls: Any, tmp_path: Path) -> None:
@@ -156,7 +156,7 @@ def _retiming_reproduces_the_schedule(order: str, tmp_path: Path) -> None:
     expected durations differ between bodies), then re-timed on its own cluster."""
     from asyncevo.config import config_from_dict
     from asyncevo.engine.queue import DISPATCH_ORDERS
-    from asyncevo.replay import retime_run
+    from asyncevo.retime import retime_run
     from asyncevo.runner import run
 
     config = config_from_dict({

@@ -159,7 +159,7 @@ def test_an_unregistered_cost_model_is_rejected_naming_the_registered_ones():
 
 def test_expected_durations_are_known_before_the_evaluation_runs():
     """What dispatch orders see: no result, no real timing; the whole task at the body's rate."""
-    from asyncevo.costs import FixedCost, LognormalCost, MeasuredCost, TraceCost
+    from asyncevo.costs import FixedCost, LognormalCost, MeasuredCost, TraceDurationsCost
     from asyncevo.protocols import TaskSettings
 
     few, many = viable_bodies(2, seed=5)
@@ -173,7 +173,7 @@ def test_expected_durations_are_known_before_the_evaluation_runs():
     assert LognormalCost(0.8, 0.3, SeedTree(0)).expected(5, few, task) == 0.8
     assert FixedCost(0.5).expected(1, few, task) == 0.5
     assert MeasuredCost().expected(1, few, task) == 0.0
-    assert TraceCost(np.array([1.0, 2.0, 6.0])).expected(7, few, task) == 3.0
+    assert TraceDurationsCost(np.array([1.0, 2.0, 6.0])).expected(7, few, task) == 3.0
 
 
 def test_body_features_read_the_plans_memoised_counts():

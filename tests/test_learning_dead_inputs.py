@@ -65,6 +65,6 @@ def test_a_run_with_reference_inputs_completes_and_verifies(tmp_path) -> None:
     assert proc.returncode == 0, proc.stderr
     robots = pl.read_parquet(out / "robots.parquet").filter(pl.col("best_params").is_not_null())
     assert robots.height > 0  # ToF-only controllers in the records
-    verify = subprocess.run([sys.executable, "-m", "asyncevo", "replay", str(out), "--verify", "--recompute", "4"],
+    verify = subprocess.run([sys.executable, "-m", "asyncevo", "verify", str(out), "--recompute", "4"],
                             capture_output=True, text=True)
     assert verify.returncode == 0, verify.stdout + verify.stderr

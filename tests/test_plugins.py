@@ -125,7 +125,7 @@ def check_dispatch_order(run: Path, tmp: Path) -> None:
     assert pairs.height > 0 and pairs.filter(~picked_first).height == 0
     assert pairs.filter(pl.col("eval_id") > pl.col("eval_id_b")).height > 0  # not fifo
     # re-timing reads the order from the run's config, in a process that loads the plug-in on its own
-    retimed = asyncevo(["replay", str(run), "--cores", "2", "--out", "retimed"], tmp, plugins="plugin_dispatch_order")
+    retimed = asyncevo(["retime", str(run), "--cores", "2", "--out", "retimed"], tmp, plugins="plugin_dispatch_order")
     assert retimed.returncode == 0, retimed.stderr
     schedule = pl.read_parquet(tmp / "retimed" / "schedule_2_newest_robot_first.parquet").select("eval_id", "t_start")
     assert schedule.join(ev.select("eval_id", "t_start"), on="eval_id", suffix="_run").filter(
@@ -166,7 +166,7 @@ def check_evaluator(run: Path, tmp: Path) -> None:
     ev = table(run, "evaluations")
     assert ev.height > 20 and ev["fitness"].to_list() == [(s % 64 + 1) / 64 for s in ev["seed"].to_list()]
     # verify recomputes results with the run's evaluator, loaded as a plug-in in its own process
-    verified = asyncevo(["replay", str(run), "--verify", "--recompute", "4"], tmp, plugins="plugin_evaluator")
+    verified = asyncevo(["verify", str(run), "--recompute", "4"], tmp, plugins="plugin_evaluator")
     assert verified.returncode == 0, verified.stdout + verified.stderr
 
 

@@ -95,7 +95,7 @@ def test_both_profiles_run_and_verify_on_both_evaluators(tmp_path: Path, evaluat
     recorded = config_from_dict(tomllib.loads((out / "config.toml").read_text()))
     assert recorded.profile == profile and recorded.task.evaluator == evaluator
     assert (recorded.evolution.update_sequence == "reference") == (profile == "reference")
-    verify = subprocess.run([sys.executable, "-m", "asyncevo", "replay", str(out), "--verify", "--recompute", "8"],
+    verify = subprocess.run([sys.executable, "-m", "asyncevo", "verify", str(out), "--recompute", "8"],
                             capture_output=True, text=True)
     assert verify.returncode == 0, verify.stdout + verify.stderr
 

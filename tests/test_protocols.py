@@ -21,11 +21,11 @@ def test_the_fault_injector_is_an_evaluator(tmp_path):
 def test_the_recorded_results_executor_is_a_running_executor_but_not_a_registered_one():
     from asyncevo.evaluators.trivial import TrivialEvaluator
     from asyncevo.executors.inline import InlineExecutor
-    from asyncevo.executors.replay import ReplayExecutor
+    from asyncevo.executors.recorded import RecordedExecutor
 
     request = EvalRequest(body=None, params=np.full(3, 0.2), seed=1, task=TaskSettings(), eval_id=0)
     with InlineExecutor(TrivialEvaluator) as inline:
-        replay = ReplayExecutor({}, inline)
+        replay = RecordedExecutor({}, inline)
         assert isinstance(replay, protocols.RunningExecutor) and replay.failures is inline.failures
         assert not isinstance(replay, protocols.Executor)  # built from records, not from options
         assert isinstance(replay.submit([request])[0], protocols.Handle)

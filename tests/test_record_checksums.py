@@ -154,7 +154,7 @@ def test_an_arena_file_edited_after_the_run_is_refused_and_the_report_keeps_the_
         assert run_cli("resume", str(crashed), "--quiet") == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and f"task.arena = '{arena}' was changed after" in err[0], err
-        assert run_cli("replay", str(runs / "ref"), "--verify") == 2
+        assert run_cli("verify", str(runs / "ref")) == 2
         assert run_arena(RunDir(runs / "ref")).size == load_arena("side_obstacles").size  # the run's arena, not the edit
     finally:
         arena.write_text(original)

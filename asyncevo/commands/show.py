@@ -26,13 +26,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="PNG of a random viable robot with a random controller in the arena, and its trajectory",
         description="Evaluate a random viable body with a random controller (both from --seed) in PyBullet "
         "and render the robot at its final pose, the tiles it visited and its trajectory with PyBullet's "
-        "own renderer (DIRECT mode). --gui also replays the evaluation live in a window.",
+        "own renderer (DIRECT mode). --gui also runs the evaluation again, live, in a window.",
     )
     robot.add_argument("--seed", type=int, default=0, help="seed of the random body and controller (default 0)")
     robot.add_argument("--out", type=Path, required=True, metavar="FILE.png", help="PNG file to write")
     robot.add_argument("--arena", default="side_obstacles", help="arena name or TOML path (default side_obstacles)")
     robot.add_argument("--size", type=int, default=800, metavar="PX", help="image width and height in pixels (default 800)")
-    robot.add_argument("--gui", action="store_true", help="also replay the evaluation live in a PyBullet window (needs a display)")
+    robot.add_argument("--gui", action="store_true", help="also run the evaluation again, live, in a PyBullet window (needs a display)")
     robot.add_argument("--moving", action="store_true",
                        help="draw robots from the seed until one moves (many random robots stand still)")
     robot.add_argument("--run", type=Path, metavar="RUN_DIR",
@@ -111,7 +111,7 @@ def _show_robot(args: argparse.Namespace) -> int:
         raise UserError(f"--arena: {exc}") from exc
     if args.gui and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise UserError("--gui needs a display, and DISPLAY is not set here; drop --gui to write the PNG only")
-    from asyncevo.evaluators.pybullet.render import gui_replay, robot_picture, write_png
+    from asyncevo.evaluators.pybullet.render import gui_rerun, robot_picture, write_png
 
     if (args.run is None) != (args.robot is None):
         raise UserError("--run and --robot go together: --run RUN_DIR --robot ID")
@@ -128,7 +128,7 @@ def _show_robot(args: argparse.Namespace) -> int:
         import pybullet as p
 
         try:
-            gui_replay(plan, params, args.seed, task)
+            gui_rerun(plan, params, args.seed, task)
         except (RuntimeError, p.error) as exc:
             raise UserError(f"--gui: {exc}; the PNG was written") from exc
     return 0

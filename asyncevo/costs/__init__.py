@@ -9,7 +9,8 @@ evaluation runs, which dispatch orders see (the :class:`~asyncevo.protocols.Cost
   organ counts, fitted to PyBullet CPU time (``asyncevo bench cost``);
 - ``sim_time``, ``lognormal``, ``fixed``, ``measured`` (:mod:`.simple`): body-blind models; ``measured``
   (real CPU seconds) makes a run non-deterministic;
-- ``trace`` (:mod:`.trace`): the durations of a recorded ``times.csv``.
+- ``trace_durations`` (:mod:`.trace_durations`; ``trace`` in old configs): the durations of a recorded
+  ``times.csv``.
 
 Each model owns its settings: a frozen dataclass ``Settings`` whose fields are its keys in ``[cost]``.
 ``CostConfig`` (the ``[cost]`` section) is ``model`` plus every registered model's settings, in
@@ -26,7 +27,7 @@ from asyncevo.costs.registry import COST_MODELS
 # each import registers its module's models, in this order (which is the order of [cost]'s keys)
 from asyncevo.costs.body import BODY_FEATURES, BODY_ORGANS, BodyCost, body_features
 from asyncevo.costs.simple import FixedCost, LognormalCost, MeasuredCost, SimTimeCost
-from asyncevo.costs.trace import TraceCost, read_trace_durations
+from asyncevo.costs.trace_durations import TraceDurationsCost, read_trace_durations
 from asyncevo.errors import UserError
 from asyncevo.protocols import CostModel
 from asyncevo.seeding import SeedTree
@@ -73,7 +74,7 @@ __all__ = [
     "LognormalCost",
     "MeasuredCost",
     "SimTimeCost",
-    "TraceCost",
+    "TraceDurationsCost",
     "body_features",
     "cost_model",
     "is_deterministic",

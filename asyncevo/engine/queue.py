@@ -14,7 +14,7 @@ order is one module with a class following :class:`~asyncevo.protocols.DispatchO
 (``push_many(jobs)``, ``pop()``, ``__len__``, built as ``cls(rng)`` on the run's dispatch generator;
 it reads only the :class:`~asyncevo.protocols.QueuedJob` attributes ``eval_id``, ``robot_id``,
 ``t_ready``, ``expected_s``) plus one ``DISPATCH_ORDERS.add`` line below; config validation and
-``replay --dispatch`` read the names from it, and ``tests/test_contracts.py`` checks every entry
+``retime --dispatch`` read the names from it, and ``tests/test_contracts.py`` checks every entry
 (re-timing a run under it reproduces the run's schedule).
 """
 

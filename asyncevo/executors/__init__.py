@@ -9,7 +9,7 @@ workers change speed, never results.
 - ``inline`` (:mod:`.inline`): computes in this process, lazily, when a result is first needed;
 - ``process`` (:mod:`.process`, :mod:`.worker_pool`): a pool of local worker processes with retries;
 - ``ray`` (:mod:`.ray_actors`, optional extra): the same over a Ray cluster;
-- :mod:`.replay`: answers from a run's records (resume, ``replay --verify``); built from records, so
+- :mod:`.recorded`: answers from a run's records (resume, ``verify``); built from records, so
   not registered.
 
 ``EXECUTORS`` is the registry (name -> ``"module:Class"``, imported when used): a new executor is one

@@ -1,6 +1,6 @@
 """What every executor shares: the work function, the future handle, chunks and failure accounting.
 
-A leaf module (it imports no other executor), so the inline, process, Ray and replay executors each
+A leaf module (it imports no other executor), so the inline, process, Ray and recorded executors each
 import it and never one another.
 """
 

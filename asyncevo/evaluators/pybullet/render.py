@@ -165,7 +165,7 @@ def robot_picture(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSetti
     return img, result
 
 
-def gui_replay(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSettings = TaskSettings()) -> EvalResult:
+def gui_rerun(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSettings = TaskSettings()) -> EvalResult:
     """Replay the evaluation in a PyBullet GUI window in real time (needs a display).
 
     The same episode with visual shapes; a body with more than 16 visual boxes carries the extra ones
@@ -188,4 +188,4 @@ def gui_replay(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSettings
         p.disconnect(client)
 
 
-__all__ = ["draw_text", "gui_replay", "robot_picture", "write_png"]
+__all__ = ["draw_text", "gui_rerun", "robot_picture", "write_png"]

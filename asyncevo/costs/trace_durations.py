@@ -1,4 +1,4 @@
-"""The ``trace`` cost model: the durations of a recorded ``times.csv`` (``eval,id,start_us,end_us``),
+"""The ``trace_durations`` cost model (``trace`` before: old configs still say so): the durations of a recorded ``times.csv`` (``eval,id,start_us,end_us``),
 the i-th evaluation of the run taking the i-th recorded duration (cycling when the run is longer)."""
 
 from __future__ import annotations
@@ -17,17 +17,17 @@ from asyncevo.settings import setting
 
 
 @dataclass(frozen=True)
-class TraceSettings:
-    trace: str = setting("", None, "trace: path to a times.csv (eval,id,start_us,end_us) whose durations are replayed")
+class TraceDurationsSettings:
+    trace: str = setting("", None, "trace: path to a schedule trace, a times.csv (eval,id,start_us,end_us), whose durations the trace_durations model uses")
 
 
-@COST_MODELS.register("trace")
-class TraceCost:
-    Settings = TraceSettings
+@COST_MODELS.register("trace_durations")
+class TraceDurationsCost:
+    Settings = TraceDurationsSettings
     deterministic = True
 
     @classmethod
-    def from_settings(cls, settings: TraceSettings, tree: SeedTree) -> "TraceCost":
+    def from_settings(cls, settings: TraceDurationsSettings, tree: SeedTree) -> "TraceDurationsCost":
         return cls(read_trace_durations(Path(settings.trace)))
 
     def __init__(self, durations_s: np.ndarray) -> None:
@@ -44,8 +44,11 @@ class TraceCost:
         return self.mean_s
 
 
+COST_MODELS.alias("trace", "trace_durations")  # its name before the rename: old configs and run directories
+
+
 def read_trace_durations(path: Path) -> np.ndarray:
     """Durations in seconds, in file order, from a ``eval,id,start_us,end_us`` trace."""
-    from asyncevo.trace import read_times_csv
+    from asyncevo.schedule_trace import read_times_csv
 
     return read_times_csv(Path(path))["duration_s"].to_numpy()

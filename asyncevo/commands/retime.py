@@ -1,8 +1,10 @@
-"""``asyncevo replay``: verify a run, re-time it on other clusters, or analyse an external trace.
+"""``asyncevo retime``: re-time a run on other clusters, or analyse an external schedule trace.
 
-    asyncevo replay RUN --verify
-    asyncevo replay RUN --cores M [M ...] [--dispatch fifo|lifo|random|shortest_first] --out DIR
-    asyncevo replay --import-times FILE.csv [--out DIR]
+    asyncevo retime RUN --cores M [M ...] [--dispatch fifo|lifo|random|shortest_first] --out DIR
+    asyncevo retime --import-times FILE.csv [--out DIR]
+
+``asyncevo replay`` (the old name of ``retime`` and ``verify``) is this command with ``--verify`` too:
+``asyncevo verify RUN`` is ``asyncevo verify RUN`` (:mod:`asyncevo.commands.verify`).
 """
 
 from __future__ import annotations
@@ -17,9 +19,8 @@ from asyncevo.errors import UserError
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("run_dir", type=Path, nargs="?", metavar="RUN", help="a complete run directory")
-    p.add_argument("--verify", action="store_true", help="re-run from the config with results from the records; check every record")
-    p.add_argument("--recompute", default="32", metavar="N|all",
-                   help="with --verify: evaluate this many recorded results again (dropped ones first), or all (default 32)")
+    p.add_argument("--verify", action="store_true", help="the same as asyncevo verify RUN (kept for the old asyncevo replay)")
+    p.add_argument("--recompute", default="32", metavar="N|all", help="with --verify: as asyncevo verify --recompute")
     p.add_argument("--cores", type=int, nargs="+", metavar="M", help="re-time the run's work on these core counts")
     p.add_argument("--dispatch", choices=tuple(DISPATCH_ORDERS), default=None, help="dispatch order for re-timing (default: the run's)")
     p.add_argument("--import-times", type=Path, metavar="FILE.csv", help="analyse a trace eval,id,start_us,end_us (id = worker)")
@@ -33,36 +34,12 @@ def run(args: argparse.Namespace) -> int:
     if args.import_times:
         return _import(args)
     if args.run_dir is None:
-        raise UserError("name the run directory: asyncevo replay RUN --verify | --cores M ...")
+        raise UserError("name the run directory: asyncevo retime RUN --cores M ... (or asyncevo verify RUN)")
     if args.verify:
-        return _verify(args)
+        from asyncevo.commands.verify import run as verify_run
+
+        return verify_run(args)
     return _retime(args)
-
-
-def _recompute(text: str) -> int | None:
-    if text.strip().lower() == "all":
-        return None
-    if not text.strip().isdigit():
-        raise UserError(f"--recompute {text}: give a number of evaluations (0 or more) or all")
-    return int(text)
-
-
-def _verify(args: argparse.Namespace) -> int:
-    from asyncevo.verify import verify
-
-    report = verify(args.run_dir, recompute=_recompute(args.recompute))
-    rows = ", ".join(f"{n} {t}" for t, n in report.checked.items())
-    if report.ok:
-        print(f"verified: {args.run_dir} replays to identical records ({rows}); its segments ({report.segments} rows) "
-              f"consolidate to its tables; every record is self-consistent")
-        print(f"  {report.recomputed} results evaluated again and identical ({report.recomputed_dropped} of them dropped evaluations); "
-              f"{report.not_recomputed} results checked for consistency only, not recomputed"
-              + (" (--recompute all evaluates every one)" if report.not_recomputed else ""))
-        return 0
-    print(f"NOT verified: {args.run_dir} does not replay to its records:")
-    for problem in report.problems:
-        print(f"  - {problem}")
-    return 1
 
 
 def _out_dir(path: Path | None) -> Path | None:
@@ -71,12 +48,12 @@ def _out_dir(path: Path | None) -> Path | None:
     if path.exists() and not path.is_dir():
         raise UserError(f"--out {path} exists and is not a directory")
     if path.exists() and (path / "summary.json").exists():
-        raise UserError(f"--out {path} already holds a replay summary; choose another directory")
+        raise UserError(f"--out {path} already holds a re-timing summary; choose another directory")
     return path
 
 
 def _retime(args: argparse.Namespace) -> int:
-    from asyncevo.replay import retime_run, schedule_outputs
+    from asyncevo.retime import retime_run, schedule_outputs
 
     if any(m < 1 for m in args.cores):
         raise UserError(f"--cores {' '.join(map(str, args.cores))}: every core count must be >= 1")
@@ -109,7 +86,7 @@ def _retime(args: argparse.Namespace) -> int:
 
 
 def _import(args: argparse.Namespace) -> int:
-    from asyncevo.replay import import_times, schedule_outputs
+    from asyncevo.retime import import_times, schedule_outputs
 
     if args.run_dir is not None:
         raise UserError("--import-times analyses a trace file; do not also name a run directory")
@@ -119,7 +96,7 @@ def _import(args: argparse.Namespace) -> int:
     print(f"  makespan {a.makespan_s:.2f} s, mean utilisation {a.utilisation:.1%}, mean idle gap between evaluations {a.idle_gap_mean_s:.3f} s")
     print(f"  durations: median {float(sorted(a.durations_s)[len(a.durations_s) // 2]):.3f} s; lognormal fit mean {a.lognormal_mean_s:.3f} s, sigma {a.lognormal_sigma:.3f} (KS {a.ks_statistic:.3f})")
     print(f"  as a cost model: --set cost.model=lognormal --set cost.mean_s={a.lognormal_mean_s:.6g} --set cost.sigma={a.lognormal_sigma:.6g}")
-    print(f"  or replay the durations themselves: --set cost.model=trace --set cost.trace={args.import_times}")
+    print(f"  or use the durations themselves: --set cost.model=trace_durations --set cost.trace={args.import_times}")
     if out is not None:
         schedule_outputs(out, "trace", a.jobs, a.cores)
         (out / "summary.json").write_text(json.dumps({

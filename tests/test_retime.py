@@ -1,4 +1,4 @@
-"""replay --verify, re-timing and imported traces."""
+"""verify, re-timing and imported schedule traces; the old names (``asyncevo replay``, cost model ``trace``)."""
 
 import json
 import subprocess
@@ -10,7 +10,7 @@ import polars as pl
 import pytest
 
 from asyncevo.cli import main
-from asyncevo.replay import import_times, retime_run
+from asyncevo.retime import import_times, retime_run
 from asyncevo.verify import verify
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,7 +37,7 @@ def test_verify_passes_on_fresh_runs(sync_run, async_run, capsys):
         report = verify(run)
         assert report.ok, report.problems
         assert report.checked["evaluations"] > 100
-    assert main(["replay", str(async_run), "--verify"]) == 0
+    assert main(["verify", str(async_run)]) == 0
     assert "verified" in capsys.readouterr().out
 
 
@@ -54,7 +54,7 @@ def test_verify_fails_clearly_on_altered_records(tmp_path, async_run, capsys, co
     ev.with_columns(pl.Series(column, col, dtype=ev[column].dtype)).write_parquet(run / "evaluations.parquet")
     report = verify(run)
     assert not report.ok and report.problems
-    assert main(["replay", str(run), "--verify"]) == 1
+    assert main(["verify", str(run)]) == 1
     out = capsys.readouterr().out
     assert "NOT verified" in out
 
@@ -79,7 +79,7 @@ def test_more_cores_never_make_the_makespan_grow(sync_run, async_run):
 
 def test_retime_cli_writes_schedules_and_says_what_it_means(tmp_path, async_run, capsys):
     out = tmp_path / "rt"
-    assert main(["replay", str(async_run), "--cores", "4", "64", "--dispatch", "lifo", "--out", str(out)]) == 0
+    assert main(["retime", str(async_run), "--cores", "4", "64", "--dispatch", "lifo", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "asynchronous" in text and "recorded work fixed" in text
     summary = json.loads((out / "summary.json").read_text())
@@ -108,12 +108,12 @@ def test_import_times_analyses_a_trace_and_fits_a_cost_model(tmp_path, capsys):
     assert 0.95 < a.utilisation <= 1.0
     assert a.lognormal_sigma == pytest.approx(0.3, abs=0.05)
     assert a.lognormal_mean_s == pytest.approx(2.0 * np.exp(0.045), rel=0.1)
-    assert main(["replay", "--import-times", str(trace), "--out", str(tmp_path / "imp")]) == 0
+    assert main(["retime", "--import-times", str(trace), "--out", str(tmp_path / "imp")]) == 0
     out = capsys.readouterr().out
     assert "cost.model=lognormal" in out and (tmp_path / "imp" / "schedule_trace.parquet").is_file()
     # and the trace works as a cost model
     run = tmp_path / "traced"
-    assert main(["run", *BASE, "--out", str(run), "--set", "stop.robots=10", "--set", "cost.model=trace", "--set", f"cost.trace={trace}"]) == 0
+    assert main(["run", *BASE, "--out", str(run), "--set", "stop.robots=10", "--set", "cost.model=trace_durations", "--set", f"cost.trace={trace}"]) == 0
     ev = pl.read_parquet(run / "evaluations.parquet").sort("eval_id")
     durations = (ev["t_end"] - ev["t_start"]).to_numpy()
     expected = np.array([(r[3] - r[2]) / 1e6 for r in rows])
@@ -133,13 +133,13 @@ def test_import_times_analyses_a_trace_and_fits_a_cost_model(tmp_path, capsys):
 def test_bad_traces_get_a_one_line_error(tmp_path, content, message):
     path = tmp_path / "t.csv"
     path.write_bytes(content.encode("latin-1"))
-    proc = subprocess.run([sys.executable, "-m", "asyncevo", "replay", "--import-times", str(path)], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "asyncevo", "retime", "--import-times", str(path)], capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and message in proc.stderr
 
 
 def test_replay_needs_a_complete_run(tmp_path, capsys):
-    assert main(["replay", str(tmp_path), "--verify"]) == 2
+    assert main(["verify", str(tmp_path)]) == 2
     assert "not a run directory" in capsys.readouterr().err
     assert main(["replay", "--verify"]) == 2
 
@@ -196,7 +196,7 @@ def test_verify_catches_a_consistent_change_to_a_dropped_evaluation(tmp_path, as
     assert not report.ok and report.recomputed == ev.height and report.recomputed_dropped == dropped.height
     fitness = ev.filter(pl.col("eval_id") == eid)["fitness"][0]
     assert f"evaluations: eval {eid} recorded fitness = {fitness + 1 / 64!r}, evaluating it again gives {fitness!r}" in report.problems
-    assert main(["replay", str(async_run), "--verify", "--recompute", "all"]) == 0
+    assert main(["verify", str(async_run), "--recompute", "all"]) == 0
     out = capsys.readouterr().out
     assert f"{ev.height} results evaluated again and identical ({dropped.height} of them dropped evaluations); 0 results" in out
 
@@ -217,6 +217,31 @@ def test_a_reference_sequence_run_with_n_equal_p_is_not_called_synchronous(tmp_p
     schedules, info = retime_run(run, [16])
     assert not info["synchronous"]
     assert schedules[0].makespan_s == pytest.approx(info["recorded_makespan_s"], rel=0, abs=1e-9)  # its own cores
-    assert main(["replay", str(run), "--cores", "4", "--out", str(tmp_path / "re")]) == 0
+    assert main(["retime", str(run), "--cores", "4", "--out", str(tmp_path / "re")]) == 0
     text = capsys.readouterr().out
     assert "timing-dependent (N = P = 8 under the reference's update sequence)" in text and "depends on timing" in text
+
+
+def test_old_names_keep_working(async_run, tmp_path, capsys):
+    """``asyncevo replay RUN --verify | --cores ...`` and a run directory recorded when the cost model
+    was called ``trace`` (its config.toml says so): it loads, verifies and counts as complete on resume."""
+    import hashlib
+
+    from asyncevo.record.rundir import RunDir
+
+    assert main(["replay", str(async_run), "--verify", "--recompute", "2"]) == 0
+    assert main(["replay", str(async_run), "--cores", "4", "--out", str(tmp_path / "old-retime")]) == 0
+    assert "verified:" in capsys.readouterr().out and (tmp_path / "old-retime" / "summary.json").is_file()
+    rows = [(i, i % 2, 1000 * i, 1000 * i + 700 + 50 * (i % 5)) for i in range(40)]
+    trace = write_trace(tmp_path / "times.csv", rows)
+    run = tmp_path / "old"
+    assert main(["run", *BASE, "--out", str(run), "--set", "stop.robots=10", "--set", "cost.model=trace", "--set", f"cost.trace={trace}"]) == 0
+    text = (run / "config.toml").read_text()
+    assert 'model = "trace_durations"' in text  # the old name is read as the new one
+    (run / "config.toml").write_text(text.replace('model = "trace_durations"', 'model = "trace"'))  # as 0.2 wrote it
+    manifest = json.loads((run / "manifest.json").read_text())
+    manifest["config_hash"] = hashlib.sha256((run / "config.toml").read_bytes()).hexdigest()
+    (run / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    assert RunDir(run).config.cost.model == "trace_durations"
+    assert main(["verify", str(run), "--recompute", "2"]) == 0
+    assert main(["resume", str(run)]) == 0

@@ -24,7 +24,7 @@ from asyncevo.errors import UserError
 from asyncevo.record.rundir import RunDir
 from asyncevo.report.utilisation import utilisation_over_time
 from asyncevo.seeding import SeedTree
-from asyncevo.trace import read_times_csv
+from asyncevo.schedule_trace import read_times_csv
 
 
 def expected_durations(config: Any, work: pl.DataFrame, robots: pl.DataFrame) -> dict[int, float]:

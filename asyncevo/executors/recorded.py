@@ -15,7 +15,7 @@ from asyncevo.protocols import Executor, Handle
 from asyncevo.record.checkpoint import RecordedEvaluation
 
 
-class ReplayMismatch(Exception):
+class RecordMismatch(Exception):
     """The run asked for an evaluation its records do not hold (or hold with another seed)."""
 
 
@@ -38,13 +38,13 @@ class _Missing:
         self._eval_id = eval_id
 
     def result(self) -> tuple[EvalResult, float]:
-        raise ReplayMismatch(f"evaluation {self._eval_id} is not in the records")
+        raise RecordMismatch(f"evaluation {self._eval_id} is not in the records")
 
 
-class ReplayExecutor(ClosingContext):
+class RecordedExecutor(ClosingContext):
     """Recorded results by eval id; ``live`` (or None) computes the rest."""
 
-    name = "replay"
+    name = "recorded"
 
     def __init__(self, recorded: dict[int, RecordedEvaluation], live: Executor | None = None) -> None:
         self.recorded = recorded
@@ -67,7 +67,7 @@ class ReplayExecutor(ClosingContext):
                 missing.append(i)
                 continue
             if rec.seed != request.seed:
-                raise ReplayMismatch(
+                raise RecordMismatch(
                     f"evaluation {request.eval_id}: the records hold seed {rec.seed}, the run asks for {request.seed}"
                 )
             handles[i] = _Ready((rec.result, rec.duration_s))
