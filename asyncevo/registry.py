@@ -30,10 +30,10 @@ class Registry(dict[str, Any]):
 
     HINT = "a plug-in of your own: name its module in ASYNCEVO_PLUGINS"  # what an unknown name's message adds
 
-    def __init__(self, kind: str, entries: dict[str, Any] | None = None) -> None:
+    def __init__(self, kind: str, entries: dict[str, Any] | None = None, aliases: dict[str, str] | None = None) -> None:
         super().__init__()
         self.kind = kind
-        self.aliases: dict[str, str] = {}  # old name -> the name it is read as (a renamed entry)
+        self.aliases: dict[str, str] = dict(aliases or {})  # old name -> the name it is read as (a renamed entry)
         for name, entry in (entries or {}).items():
             self.add(name, entry)
 
@@ -77,9 +77,7 @@ class Registry(dict[str, Any]):
 
     def copy(self) -> "Registry":  # type: ignore[override]
         """A registry of the same kind and entries (tests register into a copy)."""
-        out = Registry(self.kind, dict(self))
-        out.aliases = dict(self.aliases)
-        return out
+        return Registry(self.kind, dict(self), self.aliases)
 
     def load(self, name: str) -> Any:
         """The class registered as ``name`` (imported now if lazy); ValueError naming the choices."""
