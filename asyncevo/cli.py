@@ -26,7 +26,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("run", "run one study (a scenario TOML) into a run directory"),
     "resume": ("resume", "finish an interrupted run from its records"),
     "sweep": ("sweep", "run a grid of scenarios over replicate seeds into one sweep directory"),
-    "replay": ("replay", "verify a run, re-time it on other clusters, or analyse a trace"),
+    "verify": ("verify", "check a run: re-run it from its records, recompute a sample of results, check every record"),
+    "retime": ("retime", "re-time a run's work on other clusters, or analyse an external schedule trace"),
+    "replay": ("retime", "old name of verify (replay RUN --verify) and retime (replay RUN --cores M ...)"),
     "show": ("show", "look at a body, a robot or a recorded run"),
     "report": ("report", "write an interactive HTML report of a run, several runs or a sweep"),
     "figures": ("figures", "write every figure and table of a run or a sweep as paper-ready PDF/SVG/PNG and CSV files"),
@@ -50,6 +52,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from asyncevo.plugins import load_plugins
+
+    try:
+        load_plugins()  # before the parser: its choices (--executor, --dispatch) read the registries
+    except UserError as exc:
+        print(f"asyncevo: error: {exc}", file=sys.stderr)
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):

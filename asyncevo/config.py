@@ -14,7 +14,7 @@ profile = "paper"   # or "reference": a consistent set of the keys below (asynce
 [task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, move_threshold,
               still_moves
 [cluster]     cores, dispatch (fifo | lifo | random | shortest_first: the DISPATCH_ORDERS registry)
-[cost]        model (body | sim_time | lognormal | fixed | measured | trace) and each model's settings
+[cost]        model (body | sim_time | lognormal | fixed | measured | trace_durations) and each model's settings
 [stop]        robots, evaluations, virtual_time (0 = no limit; at least one must be set)
 ```
 """
@@ -93,7 +93,12 @@ class RunConfig:
         """The learner's config (asyncevo.learning.NIPESConfig)."""
         from asyncevo.learning import NIPESConfig
 
-        return NIPESConfig(**{k: v for k, v in self.learning.items() if k != "use_archive"})
+        return NIPESConfig(**{k: v for k, v in self.learning.items() if k not in LEARNING_EXTRA})
+
+    @property
+    def learner(self) -> str:
+        """The ``learning.learner`` name (the LEARNERS registry)."""
+        return str(self.learning.get("learner", DEFAULT_LEARNER))
 
     @property
     def use_archive(self) -> bool:
@@ -162,8 +167,13 @@ def _build_section(name: str, cls: type, data: dict[str, Any]) -> Any:
         problem = check(value) if check else None
         if problem:
             raise UserError(f"config key {name}.{key} = {value!r} {problem}")
-        values[key] = value
+        values[key] = getattr(check, "canonical", lambda v: v)(value)  # a renamed plug-in's old name reads as its new one
     return cls(**values)
+
+
+DEFAULT_LEARNER = "nipes"
+LEARNING_EXTRA = ("learner", "use_archive")  # the [learning] keys besides NIPESConfig's fields
+_check_learner = registered("asyncevo.learning.learners", "LEARNERS")
 
 
 def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
@@ -176,9 +186,15 @@ def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
             if not isinstance(value, bool):
                 raise UserError(f"config key learning.use_archive = {value!r} must be true or false")
             continue
+        if key == "learner":
+            problem = "must be a string" if not isinstance(value, str) else _check_learner(value)
+            if problem:
+                raise UserError(f"config key learning.learner = {value!r} {problem}")
+            data = {**data, "learner": _check_learner.canonical(value)}  # type: ignore[attr-defined]
+            continue
         if key not in known:
             raise UserError(
-                f"unknown config key learning.{key}; known keys in [learning]: {', '.join([*known, 'use_archive'])}"
+                f"unknown config key learning.{key}; known keys in [learning]: {', '.join([*known, *LEARNING_EXTRA])}"
             )
         default = getattr(NIPESConfig(), key)
         expected = float if default is None or isinstance(default, float) else type(default)
@@ -191,6 +207,8 @@ def _build_learning(data: dict[str, Any]) -> dict[str, Any]:
     except (ValueError, TypeError) as exc:
         raise UserError(f"config [learning]: {exc}") from None
     full = dataclasses.asdict(resolved)
+    if data.get("learner", DEFAULT_LEARNER) != DEFAULT_LEARNER:  # written only when chosen: old config.toml stay as they were
+        full["learner"] = data["learner"]
     full["use_archive"] = data.get("use_archive", True)
     return full
 
@@ -242,8 +260,8 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     if stop.robots == 0 and stop.evaluations == 0 and stop.virtual_time == 0:
         raise UserError("config [stop] sets no limit; set stop.robots, stop.evaluations or stop.virtual_time")
     cost = sections["cost"]
-    if cost.model == "trace" and not cost.trace:
-        raise UserError("config cost.model = 'trace' needs cost.trace = 'path/to/times.csv'")
+    if cost.model == "trace_durations" and not cost.trace:
+        raise UserError("config cost.model = 'trace_durations' needs cost.trace = 'path/to/times.csv'")
     learning = _build_learning(data.get("learning", {}))
     return RunConfig(seed=seed, name=name, profile=profile, learning=learning, **sections)
 

@@ -25,13 +25,13 @@ from asyncevo.engine.queue import ReadyQueue
 from asyncevo.evolution import EvolutionPolicy
 from asyncevo.errors import UserError
 from asyncevo.executors import DEFAULT_RETRIES, DEFAULT_TIMEOUT_S, EvaluationFailed, ExecutorOptions, make_executor
-from asyncevo.executors.replay import ReplayExecutor, ReplayMismatch
+from asyncevo.executors.recorded import RecordedExecutor, RecordMismatch
 from asyncevo.record.checkpoint import load_checkpoint
 from asyncevo.record.inputs import INPUTS, check_inputs, record_inputs
 from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
 from asyncevo.interrupts import as_interrupted
-from asyncevo.learning.factory import LearnerFactory, nipes_factory
+from asyncevo.learning.learners import LearnerFactory, learner_factory as config_learner_factory
 from asyncevo.limits import check_fits
 from asyncevo.protocols import RunningExecutor
 from asyncevo.record.store import CONFIG, MANIFEST, RecordsNotWritten, RunStore, consolidated_frames
@@ -99,7 +99,7 @@ def engine_parts(config: RunConfig, executor: RunningExecutor, store: RunStore |
         cost=cost_model(config.cost, tree),
         queue=ReadyQueue(config.cluster.dispatch, tree.rng("dispatch")),
         policy=policy if policy is not None else EvolutionPolicy(config.evolution, tree),
-        make_learner=learner_factory if learner_factory is not None else nipes_factory(config.nipes()),
+        make_learner=learner_factory if learner_factory is not None else config_learner_factory(config),
         store=store,
         trajectory_source=trajectory_source,
     )
@@ -198,7 +198,7 @@ def check_before_start(config: RunConfig, out: Path) -> None:
         load_arena(config.task.arena)
     except ValueError as exc:
         raise UserError(f"task.arena = {config.task.arena!r}: {exc}") from None
-    if config.cost.model == "trace":
+    if config.cost.model == "trace_durations":
         from asyncevo.costs import read_trace_durations
 
         if not Path(config.cost.trace).is_file():
@@ -321,16 +321,16 @@ def _resume_locked(run_dir: Path, executor: "str | ExecutorSpec", workers: int |
     def go(failures: list) -> Any:
         with spec.make(config) as live:
             store.manifest["workers"] = int(getattr(live, "workers", spec.workers or 0))
-            replay = ReplayExecutor(checkpoint.evaluations, live)
+            recorded_first = RecordedExecutor(checkpoint.evaluations, live)
 
             def recompute_trajectory(robot: Any, request: Any) -> Any:
                 # the records keep no per-evaluation trajectory: a replayed best is computed again
                 return live.submit([request])[0].result()[0].trajectory
 
             try:
-                parts = engine_parts(config, replay, store, trajectory_source=recompute_trajectory)
+                parts = engine_parts(config, recorded_first, store, trajectory_source=recompute_trajectory)
                 return Engine(config, parts, progress=progress).run()
-            except ReplayMismatch as exc:
+            except RecordMismatch as exc:
                 raise UserError(f"cannot resume {run_dir}: its records do not match its config ({exc})") from None
             finally:
                 failures.extend(live.failures)

@@ -35,10 +35,18 @@ def registered(module: str, registry: str) -> Check:
     def names() -> list[str]:
         return list(getattr(importlib.import_module(module), registry))
 
+    def canonical(v: Any) -> Any:
+        """The name ``v`` is read as (a renamed entry's old name gives the new one)."""
+        found = getattr(importlib.import_module(module), registry)
+        return found.canonical(v) if isinstance(v, str) and hasattr(found, "canonical") else v
+
     def check(v: Any) -> str | None:
-        return None if v in names() else f"must be one of {', '.join(names())}"
+        found = getattr(importlib.import_module(module), registry)
+        hint = getattr(found, "HINT", "")  # a Registry says how a plug-in of one's own is named
+        return None if v in found else f"must be one of {', '.join(names())}" + (f" ({hint})" if hint else "")
 
     check.names = names  # type: ignore[attr-defined]  # docs/config.md lists the registered names
+    check.canonical = canonical  # type: ignore[attr-defined]  # the config loader reads old names as new ones
     return check
 
 

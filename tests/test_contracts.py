@@ -94,7 +94,7 @@ def _trace_file(tmp_path: Path) -> dict[str, Any]:
 
 
 # cost models whose default settings cannot build (they need a file only a user can give): an example
-INPUTS: dict[str, Callable[[Path], dict[str, Any]]] = {"trace": _trace_file}
+INPUTS: dict[str, Callable[[Path], dict[str, Any]]] = {"trace_durations": _trace_file}
 
 
 def check_cost_model(name: str, cls: Any, tmp_path: Path) -> None:
@@ -156,7 +156,7 @@ def _retiming_reproduces_the_schedule(order: str, tmp_path: Path) -> None:
     expected durations differ between bodies), then re-timed on its own cluster."""
     from asyncevo.config import config_from_dict
     from asyncevo.engine.queue import DISPATCH_ORDERS
-    from asyncevo.replay import retime_run
+    from asyncevo.retime import retime_run
     from asyncevo.runner import run
 
     config = config_from_dict({
@@ -304,6 +304,41 @@ def check_nonviable_rule(name: str, cls: Any, tmp_path: Path) -> None:
     assert rule.child(lambda: ("mated", viable, (1, 2)), random) == ("mated", viable, (1, 2))
     assert rule.child(lambda: ("mated", dead, (1, 2)), random) == ("random", viable, (-1, -1))
     _rule_study("nonviable", name, tmp_path)
+def check_learner(name: str, make_factory: Any, tmp_path: Path) -> None:
+    """Built from a config, per robot; asks and is told until done, recording what the engine reads:
+    candidates with id, params, generation and restart; scores for the candidates it was told about;
+    the best result among them; the same learner again for the same seed tree."""
+    from asyncevo.body import random_viable
+    from asyncevo.control import n_params
+    from asyncevo.evaluators.trivial import TrivialEvaluator
+    from asyncevo.evolution import Robot
+    from engine_helpers import small_config
+
+    config = small_config(task={"evaluator": "trivial"}, learning={"learner": name, "budget": 12, "pop_size": 4})
+    genome, plan, _ = random_viable(np.random.default_rng(2))
+
+    def learn() -> list[tuple[int, list[float]]]:
+        learner = make_factory(config)(Robot(0, genome, plan), None, SeedTree(4).child("learner", 0))
+        assert isinstance(learner, protocols.Learner)
+        asked: list[tuple[int, list[float]]] = []
+        told: dict[int, float] = {}
+        for _ in range(10_000):
+            if learner.done:
+                break
+            candidates = learner.ask()
+            assert candidates and all(isinstance(c, protocols.Candidate) for c in candidates)
+            for c in candidates:
+                assert np.asarray(c.params).shape == (n_params(*plan.controller_shape),) and c.generation >= 0 and c.restart >= 0
+                result = TrivialEvaluator().evaluate(EvalRequest(plan, c.params, 7 + c.id, TASK, c.id))
+                told[c.id] = float(result.fitness)
+                asked.append((c.id, [float(x) for x in c.params]))
+                for score in learner.tell(c.id, result):
+                    assert isinstance(score, protocols.Score) and score.id in told
+        assert learner.done and learner.stop_reason and learner.n_evals == len(asked)
+        assert learner.best_id in told and learner.best_fitness == max(told.values())
+        return asked
+
+    assert learn() == learn()
 
 
 def check_documented(name: str, entry: Any, tmp_path: Path) -> None:
@@ -334,6 +369,7 @@ CONTRACTS = [
     Contract("removal rule", "asyncevo.evolution.removal:REMOVAL_RULES", check_removal_rule),
     Contract("objective", "asyncevo.evolution.objective:OBJECTIVES", check_objective),
     Contract("non-viable rule", "asyncevo.evolution.nonviable:NONVIABLE_RULES", check_nonviable_rule),
+    Contract("learner", "asyncevo.learning.learners:LEARNERS", check_learner),
 ]
 SLOW = {("executor", "ray")}  # starting Ray takes tens of seconds: run with the slow tests
 

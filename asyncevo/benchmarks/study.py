@@ -45,7 +45,7 @@ from asyncevo.engine import Engine
 from asyncevo.runner import engine_parts
 from asyncevo.executors.inline import InlineExecutor
 from asyncevo.engine import driver as driver_module
-from asyncevo.learning.factory import nipes_factory
+from asyncevo.learning.learners import nipes_factory
 from asyncevo.evaluators import evaluator_for
 from asyncevo.evolution import EvolutionPolicy
 from asyncevo.record import RunStore
@@ -145,7 +145,7 @@ def measure(config) -> dict[str, float]:
     policy = EvolutionPolicy(config.evolution, SeedTree(config.seed))
     for method in ("initial_population", "finished", "start_point"):
         setattr(policy, method, clocks["policy"].wrap(getattr(policy, method)))
-    make = nipes_factory(config.nipes())
+    make = nipes_factory(config)
     timed_make = clocks["learner"].wrap(make)
 
     def factory(robot, start, tree):

@@ -27,7 +27,7 @@ import simpy
 from asyncevo.config import RunConfig
 from asyncevo.engine.cluster import Job, VirtualCluster, generations
 from asyncevo.evolution import EvolutionPolicy, Learned, PoolUpdate, Robot
-from asyncevo.learning.factory import LearnerFactory
+from asyncevo.learning.learners import LearnerFactory
 from asyncevo.protocols import Candidate, CostModel, DispatchOrder, EvalRequest, Learner, RunningExecutor, Score
 from asyncevo.record import rows
 from asyncevo.record.store import RunStore
