@@ -29,7 +29,7 @@ from asyncevo.control.elman import N_CONTEXT, N_HIDDEN, n_params
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, collides, collides_exact, near_obstacles, ray_hit, start_pose
 from asyncevo.evaluators.kinematic_jit_math import (
-    act, clip, counter_noise, dot6, dot8, dot16, fmin, mod, resample, sincos32, unpack_controller,
+    act, clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, resample, sincos32, unpack_controller,
 )
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
@@ -63,30 +63,29 @@ _TOUCH = TOL  # a stance leg: tip z - LEG_HALF <= ground + TOL
 
 
 @njit(cache=True)
-def _advance(pose, vx, vy, w, dt):
-    """``kinematic_model.advance`` in place on ``pose`` (3,)."""
+def _advance(x, y, yaw, vx, vy, w, dt):
+    """``kinematic_model.advance`` of the pose ``(x, y, yaw)``: the new pose."""
     th = w * dt
     t2 = th * th
     s = dt * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0)))
     c = dt * th * (0.5 - t2 / 24.0 * (1.0 - t2 / 30.0))
     dx = s * vx - c * vy
     dy = c * vx + s * vy
-    sin, cos = sincos32(pose[2])
-    pose[0] = pose[0] + cos * dx - sin * dy
-    pose[1] = pose[1] + sin * dx + cos * dy
-    pose[2] = mod(pose[2] + th + math.pi, _TWO_PI) - math.pi
+    sin, cos = sincos32(yaw)
+    return x + cos * dx - sin * dy, y + sin * dx + cos * dy, mod(yaw + th + math.pi, _TWO_PI) - math.pi
 
 
 @njit(cache=True)
-def _leg_tips(cmd, legs, n_l, tips):
-    """``kinematic.leg_tips`` for one set of joint commands ``cmd`` (2L,) into ``tips`` (L, 3)."""
+def _leg_tips(cmds, row, legs, n_l, tips, at):
+    """``kinematic.leg_tips`` for the joint commands ``cmds[row]`` (2L,) into ``tips[at]`` (L, 3) (rows by
+    index: no array views in the control loop)."""
     for j in range(n_l):
-        sy, cy = sincos32(cmd[2 * j])
-        sp, cp = sincos32(cmd[2 * j + 1])
+        sy, cy = sincos32(cmds[row, 2 * j])
+        sp, cp = sincos32(cmds[row, 2 * j + 1])
         reach = LEG_SEG1 + LEG_SEG2 * cp
         down = LEG_SEG2 * sp
         for d in range(3):
-            tips[j, d] = legs[j, d] + reach * (cy * legs[j, 3 + d] + sy * legs[j, 6 + d]) - down * legs[j, 9 + d]
+            tips[at, j, d] = legs[j, d] + reach * (cy * legs[j, 3 + d] + sy * legs[j, 6 + d]) - down * legs[j, 9 + d]
 
 
 @njit(cache=True, error_model="numpy")
@@ -102,7 +101,9 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     tests/test_architecture.py): split into per-step njit functions (sense, network, legs, drive,
     move; inlined or not) the kernel took 543-687 us per evaluation instead of 452-509 (quiet 2-core
     machine, min of 9 batches of 150 bodies, interleaved runs), because every call passes a dozen
-    arrays. Its steps are marked by comments in the order of ``kinematic.simulate``."""
+    arrays. The pose is three scalars and arrays are read by index, never sliced: a view made in the
+    loop costs a reference count (an atomic operation) each time. Its steps are marked by comments in
+    the order of ``kinematic.simulate``."""
     half, tile, tiles_half = consts[_C_HALF], consts[_C_TILE], consts[_C_TILES_HALF]
     period, dt_leg, move_thr = consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE]
     phase_rate, servo_step, leg_ref = consts[_C_PHASE_RATE], consts[_C_SERVO_STEP], consts[_C_LEG_REF] != 0.0
@@ -118,9 +119,8 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     radius = body_f[B_R]
     n_j = 2 * n_l
     legged = n_l > 0
-    pose = start.copy()
-    new = np.empty(3)
-    cand = np.empty(3)
+    g_rows = gains.reshape((gains.shape[0] * 3, N_SLOTS))  # pattern p's (vx, vy, w) gains: rows 3p .. 3p + 2
+    px, py, pa = start[0], start[1], start[2]
     inputs = np.zeros(MAX_ORGANS)
     hidden = np.empty(N_HIDDEN)
     ctx = np.zeros(N_CONTEXT)
@@ -128,27 +128,27 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     out = np.empty(n_out)
     rhs = np.zeros(N_SLOTS)
     phase = np.zeros(max(n_j, 1))
-    command = np.zeros(max(n_j, 1))
+    command = np.zeros((1, max(n_j, 1)))
     targets = np.empty((LEG_SUBSTEPS, max(n_j, 1)))
     cmds = np.empty((LEG_SUBSTEPS, max(n_j, 1)))
     tips = np.empty((LEG_SUBSTEPS + 1, max(n_l, 1), 3))
     patterns = np.zeros(LEG_SUBSTEPS, dtype=np.int64)
     max_tile = tiles - 1
     if legged:
-        _leg_tips(command, legs, n_l, tips[0])
+        _leg_tips(command, 0, legs, n_l, tips, 0)
 
-    xy[0, 0], xy[0, 1] = pose[0], pose[1]
-    ix = int(min(max(math.floor(pose[0] / tile + tiles_half), 0.0), max_tile))
-    iy = int(min(max(math.floor(pose[1] / tile + tiles_half), 0.0), max_tile))
+    xy[0, 0], xy[0, 1] = px, py
+    ix = int(min(max(math.floor(px / tile + tiles_half), 0.0), max_tile))
+    iy = int(min(max(math.floor(py / tile + tiles_half), 0.0), max_tile))
     visited[ix, iy] = True
     moves = 0
     for k in range(n_ctrl):
         # sensing (kinematic.ray_distances, robot_io.sensor_reading)
-        sin, cos = sincos32(pose[2])
+        sin, cos = sincos32(pa)
         for s in range(n_s):
             rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
-            ox = pose[0] + cos * rox - sin * roy
-            oy = pose[1] + sin * rox + cos * roy
+            ox = px + cos * rox - sin * roy
+            oy = py + sin * rox + cos * roy
             dx = cos * rdx - sin * rdy
             dy = sin * rdx + cos * rdy
             inv_x, inv_y = 1.0 / dx, 1.0 / dy
@@ -165,12 +165,13 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                 inputs[s] = 0.0
         # the Elman network (elman.ElmanBatch.step)
         for h in range(N_HIDDEN):
-            hidden[h] = act(dot8(w_in[h], inputs) + ctrl_v[0, h] + dot6(w_ctx[h], ctx))
+            hidden[h] = act(dot8r(w_in, h, inputs) + ctrl_v[0, h] + dot6r(w_ctx, h, ctx))
         for o in range(n_out):
-            out[o] = act(dot6(w_out[o], hidden) + b_out[o])
+            out[o] = act(dot6r(w_out, o, hidden) + b_out[o])
         for c in range(N_CONTEXT):
             ctx_new[c] = act(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c])
-        ctx[:] = ctx_new
+        for c in range(N_CONTEXT):
+            ctx[c] = ctx_new[c]
         for i in range(n_w):
             rhs[i] = out[i] * _WHEEL_GAIN
         # legs (robot_io.leg_commands, kinematic.leg_tips)
@@ -189,20 +190,20 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                         targets[s, j] = LEG_MAX_ANGLE * sincos32(p)[0]
                         if s == LEG_SUBSTEPS - 1:
                             phase[j] = mod(p, _TWO_PI)
-                c = command[j]
+                c = command[0, j]
                 for s in range(LEG_SUBSTEPS):
                     c = c + clip(targets[s, j] - c, -servo_step, servo_step)
                     cmds[s, j] = c
-                command[j] = c
+                command[0, j] = c
             for s in range(LEG_SUBSTEPS):
-                _leg_tips(cmds[s], legs, n_l, tips[s + 1])
+                _leg_tips(cmds, s, legs, n_l, tips, s + 1)
                 pat = 0
                 for j in range(n_l):
                     if tips[s + 1, j, 2] - LEG_HALF <= legs[j, 12] + _TOUCH:
                         pat += 1 << j
                 patterns[s] = pat
         # motion: the twist per model step, advance, then one collision check
-        new[:] = pose
+        nx, ny, na = px, py, pa
         n_sub = LEG_SUBSTEPS if legged else 1
         dt = dt_leg if legged else period
         for s in range(n_sub):
@@ -210,31 +211,33 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                 for j in range(n_l):
                     rhs[MAX_ORGANS + 2 * j] = -((tips[s + 1, j, 0] - tips[s, j, 0]) / dt_leg)
                     rhs[MAX_ORGANS + 2 * j + 1] = -((tips[s + 1, j, 1] - tips[s, j, 1]) / dt_leg)
-            g = gains[patterns[s] if legged else 0]
-            vx = dot16(g[0], rhs)
-            vy = dot16(g[1], rhs)
-            w = dot16(g[2], rhs) / ELL
-            _advance(new, vx, vy, w, dt)
+            g = 3 * (patterns[s] if legged else 0)
+            vx = dot16r(g_rows, g, rhs)
+            vy = dot16r(g_rows, g + 1, rhs)
+            w = dot16r(g_rows, g + 2, rhs) / ELL
+            nx, ny, na = _advance(nx, ny, na, vx, vy, w, dt)
         if legged:
-            tips[0] = tips[LEG_SUBSTEPS]
+            for j in range(n_l):
+                for d in range(3):
+                    tips[0, j, d] = tips[LEG_SUBSTEPS, j, d]
         # kinematic.move: the new pose where free, else slide (x+yaw, y+yaw, x, y, yaw), else stay
-        n_near = near_obstacles(min(pose[0], new[0]) - radius, max(pose[0], new[0]) + radius,
-                                min(pose[1], new[1]) - radius, max(pose[1], new[1]) + radius,
+        n_near = near_obstacles(min(px, nx) - radius, max(px, nx) + radius,
+                                min(py, ny) - radius, max(py, ny) + radius,
                                 grid_start, grid_obs, use_grid, tiles, tile, mark, k, near)
-        if collides(new[0], new[1], new[2], body_f, obs, near, n_near, half):
+        if collides(nx, ny, na, body_f, obs, near, n_near, half):
             for m in range(5):  # blocked everywhere: the pose stays
-                cand[0] = new[0] if (m == 0 or m == 2) else pose[0]
-                cand[1] = new[1] if (m == 1 or m == 3) else pose[1]
-                cand[2] = new[2] if (m == 0 or m == 1 or m == 4) else pose[2]
-                if not collides_exact(cand[0], cand[1], cand[2], body_f, obs, near, n_near, half):
-                    pose[:] = cand
+                cx = nx if (m == 0 or m == 2) else px
+                cy = ny if (m == 1 or m == 3) else py
+                ca = na if (m == 0 or m == 1 or m == 4) else pa
+                if not collides_exact(cx, cy, ca, body_f, obs, near, n_near, half):
+                    px, py, pa = cx, cy, ca
                     break
         else:
-            pose[:] = new
+            px, py, pa = nx, ny, na
         # recording, tiles, the not-moved rule
-        xy[k + 1, 0], xy[k + 1, 1] = pose[0], pose[1]
-        ix = int(min(max(math.floor(pose[0] / tile + tiles_half), 0.0), max_tile))
-        iy = int(min(max(math.floor(pose[1] / tile + tiles_half), 0.0), max_tile))
+        xy[k + 1, 0], xy[k + 1, 1] = px, py
+        ix = int(min(max(math.floor(px / tile + tiles_half), 0.0), max_tile))
+        iy = int(min(max(math.floor(py / tile + tiles_half), 0.0), max_tile))
         visited[ix, iy] = True
         if abs(xy[k + 1, 0] - xy[k, 0]) > move_thr or abs(xy[k + 1, 1] - xy[k, 1]) > move_thr:
             moves += 1

@@ -269,6 +269,35 @@ def dot16(a, b):
     return 0.0 + (l0 + l1)
 
 
+# the same sums over row ``i`` of a 2-D array ``a`` (``a[i]`` without making a view of it: a view in the
+# control loop costs a reference count each time)
+@njit(cache=True)
+def dot6r(a, i, b):
+    l0 = a[i, 0] * b[0] + 0.0
+    l1 = a[i, 1] * b[1] + 0.0
+    l0 = a[i, 2] * b[2] + l0
+    l1 = a[i, 3] * b[3] + l1
+    l0 = a[i, 4] * b[4] + l0
+    l1 = a[i, 5] * b[5] + l1
+    return 0.0 + (l0 + l1)
+
+
+@njit(cache=True)
+def dot8r(a, i, b):
+    l0 = a[i, 0] * b[0] + (a[i, 2] * b[2] + (a[i, 4] * b[4] + (a[i, 6] * b[6] + 0.0)))
+    l1 = a[i, 1] * b[1] + (a[i, 3] * b[3] + (a[i, 5] * b[5] + (a[i, 7] * b[7] + 0.0)))
+    return 0.0 + (l0 + l1)
+
+
+@njit(cache=True)
+def dot16r(a, i, b):
+    l0 = a[i, 0] * b[0] + (a[i, 2] * b[2] + (a[i, 4] * b[4] + (a[i, 6] * b[6] + 0.0)))
+    l1 = a[i, 1] * b[1] + (a[i, 3] * b[3] + (a[i, 5] * b[5] + (a[i, 7] * b[7] + 0.0)))
+    l0 = a[i, 8] * b[8] + (a[i, 10] * b[10] + (a[i, 12] * b[12] + (a[i, 14] * b[14] + l0)))
+    l1 = a[i, 9] * b[9] + (a[i, 11] * b[11] + (a[i, 13] * b[13] + (a[i, 15] * b[15] + l1)))
+    return 0.0 + (l0 + l1)
+
+
 @njit(cache=True, error_model="numpy")
 def resample(xy, m, period, query, out):
     """``resample_trajectory(arange(m) * period, xy[:m], ...)`` at the times ``query`` into ``out``
