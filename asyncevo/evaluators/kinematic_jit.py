@@ -29,7 +29,7 @@ from asyncevo.control.elman import N_CONTEXT, N_HIDDEN, n_params
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, collides, collides_exact, near_obstacles, ray_hit, start_pose
 from asyncevo.evaluators.kinematic_jit_math import (
-    act, clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, resample, sincos32, unpack_controller,
+    TANH_TABLE, act_t, clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, resample, sincos32, unpack_controller,
 )
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
@@ -114,6 +114,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     w_out, ctrl_v, b_out = np.empty((n_out, N_HIDDEN)), np.empty((4, N_HIDDEN)), np.empty(n_out)
     unpack_controller(params, n_in, n_out, w_in, w_ctx, w_out, ctrl_v, b_out)
     counter_stream = noise.shape[0] == 0
+    lut = TANH_TABLE.copy()  # a table in memory, not compiled-in constants (see kinematic_jit_math.tanh_t)
     near = np.empty(obs.shape[0], dtype=np.int64)
     mark = np.full(obs.shape[0], -1, dtype=np.int64)
     radius = body_f[B_R]
@@ -165,11 +166,11 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                 inputs[s] = 0.0
         # the Elman network (elman.ElmanBatch.step)
         for h in range(N_HIDDEN):
-            hidden[h] = act(dot8r(w_in, h, inputs) + ctrl_v[0, h] + dot6r(w_ctx, h, ctx))
+            hidden[h] = act_t(dot8r(w_in, h, inputs) + ctrl_v[0, h] + dot6r(w_ctx, h, ctx), lut)
         for o in range(n_out):
-            out[o] = act(dot6r(w_out, o, hidden) + b_out[o])
+            out[o] = act_t(dot6r(w_out, o, hidden) + b_out[o], lut)
         for c in range(N_CONTEXT):
-            ctx_new[c] = act(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c])
+            ctx_new[c] = act_t(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c], lut)
         for c in range(N_CONTEXT):
             ctx[c] = ctx_new[c]
         for i in range(n_w):

@@ -171,30 +171,45 @@ def _tanh_table() -> np.ndarray:
 
 
 _TANH_LUT = _tanh_table()
+TANH_TABLE = _TANH_LUT  # (16, 18): numpy's tanh table (read-only use)
 _SIGN_BIT = np.int64(-0x8000000000000000)
 
 
 @njit(cache=True)
-def tanh(x):
-    """``np.tanh(x)`` (float64) as numpy's SIMD kernel computes it."""
+def tanh_t(x, lut):
+    """``np.tanh(x)`` (float64) as numpy's SIMD kernel computes it, with its table ``lut``
+    (:data:`TANH_TABLE`, or a copy of it: a table in an array the caller holds is read with one
+    instruction a coefficient, where the compiled-in constant takes two)."""
     bits = _bits(x)
     nd = bits & 0x7FF8000000000000
     hi = (nd >> 32) - 0x3FC00000
     hi = min(max(hi, 0), 0x780000)
-    t = _TANH_LUT[hi >> 19]
-    y = abs(x) - t[0]
-    r = _fma64(t[17], y, t[16])
+    i = hi >> 19
+    y = abs(x) - lut[i, 0]
+    r = _fma64(lut[i, 17], y, lut[i, 16])
     for k in range(15, 0, -1):
-        r = _fma64(r, y, t[k])
+        r = _fma64(r, y, lut[i, k])
     if nd > 0x7FE0000000000000:  # |x| huge, inf (nan stays nan through the polynomial)
         r = 1.0
     return _from_bits(_bits(r) | (bits & _SIGN_BIT))
 
 
 @njit(cache=True)
+def tanh(x):
+    """``np.tanh(x)`` (float64) as numpy's SIMD kernel computes it."""
+    return tanh_t(x, _TANH_LUT)
+
+
+@njit(cache=True)
 def act(x):
     """The Elman activation ``tanh(0.5 x)``."""
     return tanh(0.5 * x)
+
+
+@njit(cache=True)
+def act_t(x, lut):
+    """:func:`act` with the table ``lut`` (see :func:`tanh_t`)."""
+    return tanh_t(0.5 * x, lut)
 
 
 @njit(cache=True)
