@@ -84,7 +84,7 @@ def start_pose(arena: Arena, fp: tuple[float, float, float, float]) -> tuple[flo
     return arena.start_pose(fp)  # nowhere: the arena's own error
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _slab(best, o, ox, oy, inv_x, inv_y, obs):
     """``fmin(best, t_in)`` if the ray enters obstacle ``o`` ahead (``kinematic.ray_distances``)."""
     t1, t2 = (obs[o, 0] - ox) * inv_x, (obs[o, 1] - ox) * inv_x
@@ -96,7 +96,7 @@ def _slab(best, o, ox, oy, inv_x, inv_y, obs):
     return best
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, below, start, listed, use_grid, tiles, tile, half):
     """The nearest of ``best`` (the walls' distance, metres) and the obstacles sensor ``s`` sees (``below``)
     along the ray from ``(ox, oy)`` in direction ``(dx, dy)`` -- exactly where that is within
@@ -135,7 +135,7 @@ def ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, below, start, listed, us
             return best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def near_obstacles(x0, x1, y0, y1, start, listed, use_grid, tiles, tile, mark, stamp, out):
     """Fill ``out`` with the obstacles (each once) listed in the tiles under the box ``x0..x1, y0..y1``
     (metres; every obstacle when not ``use_grid``); returns how many. ``mark[o] == stamp`` marks those
@@ -161,7 +161,7 @@ def near_obstacles(x0, x1, y0, y1, start, listed, use_grid, tiles, tile, mark, s
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def collides_exact(x, y, yaw, body_f, obs, near, n_near, half):
     """``kinematic.collides_exact`` for one pose, against the obstacles ``near[:n_near]`` (all that can
     touch it)."""
@@ -184,7 +184,7 @@ def collides_exact(x, y, yaw, body_f, obs, near, n_near, half):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def collides(x, y, yaw, body_f, obs, near, n_near, half):
     """``kinematic.collides`` for one pose: the radius pre-check, then the exact test (obstacles
     ``near[:n_near]``)."""

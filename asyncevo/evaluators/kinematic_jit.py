@@ -62,7 +62,7 @@ _WHEEL_GAIN = WHEEL_MAX_SPEED * WHEEL_RADIUS
 _TOUCH = TOL  # a stance leg: tip z - LEG_HALF <= ground + TOL
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _advance(x, y, yaw, vx, vy, w, dt):
     """``kinematic_model.advance`` of the pose ``(x, y, yaw)``: the new pose."""
     th = w * dt
@@ -75,7 +75,7 @@ def _advance(x, y, yaw, vx, vy, w, dt):
     return x + cos * dx - sin * dy, y + sin * dx + cos * dy, mod(yaw + th + math.pi, _TWO_PI) - math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _leg_tips(cmds, row, legs, n_l, tips, at):
     """``kinematic.leg_tips`` for the joint commands ``cmds[row]`` (2L,) into ``tips[at]`` (L, 3) (rows by
     index: no array views in the control loop)."""
