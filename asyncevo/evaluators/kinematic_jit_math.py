@@ -171,30 +171,45 @@ def _tanh_table() -> np.ndarray:
 
 
 _TANH_LUT = _tanh_table()
+TANH_TABLE = _TANH_LUT  # (16, 18): numpy's tanh table (read-only use)
 _SIGN_BIT = np.int64(-0x8000000000000000)
 
 
 @njit(cache=True)
-def tanh(x):
-    """``np.tanh(x)`` (float64) as numpy's SIMD kernel computes it."""
+def tanh_t(x, lut):
+    """``np.tanh(x)`` (float64) as numpy's SIMD kernel computes it, with its table ``lut``
+    (:data:`TANH_TABLE`, or a copy of it: a table in an array the caller holds is read with one
+    instruction a coefficient, where the compiled-in constant takes two)."""
     bits = _bits(x)
     nd = bits & 0x7FF8000000000000
     hi = (nd >> 32) - 0x3FC00000
     hi = min(max(hi, 0), 0x780000)
-    t = _TANH_LUT[hi >> 19]
-    y = abs(x) - t[0]
-    r = _fma64(t[17], y, t[16])
+    i = hi >> 19
+    y = abs(x) - lut[i, 0]
+    r = _fma64(lut[i, 17], y, lut[i, 16])
     for k in range(15, 0, -1):
-        r = _fma64(r, y, t[k])
+        r = _fma64(r, y, lut[i, k])
     if nd > 0x7FE0000000000000:  # |x| huge, inf (nan stays nan through the polynomial)
         r = 1.0
     return _from_bits(_bits(r) | (bits & _SIGN_BIT))
 
 
 @njit(cache=True)
+def tanh(x):
+    """``np.tanh(x)`` (float64) as numpy's SIMD kernel computes it."""
+    return tanh_t(x, _TANH_LUT)
+
+
+@njit(cache=True)
 def act(x):
     """The Elman activation ``tanh(0.5 x)``."""
     return tanh(0.5 * x)
+
+
+@njit(cache=True)
+def act_t(x, lut):
+    """:func:`act` with the table ``lut`` (see :func:`tanh_t`)."""
+    return tanh_t(0.5 * x, lut)
 
 
 @njit(cache=True)
@@ -266,6 +281,35 @@ def dot16(a, b):
     l1 = a[1] * b[1] + (a[3] * b[3] + (a[5] * b[5] + (a[7] * b[7] + 0.0)))
     l0 = a[8] * b[8] + (a[10] * b[10] + (a[12] * b[12] + (a[14] * b[14] + l0)))
     l1 = a[9] * b[9] + (a[11] * b[11] + (a[13] * b[13] + (a[15] * b[15] + l1)))
+    return 0.0 + (l0 + l1)
+
+
+# the same sums over row ``i`` of a 2-D array ``a`` (``a[i]`` without making a view of it: a view in the
+# control loop costs a reference count each time)
+@njit(cache=True)
+def dot6r(a, i, b):
+    l0 = a[i, 0] * b[0] + 0.0
+    l1 = a[i, 1] * b[1] + 0.0
+    l0 = a[i, 2] * b[2] + l0
+    l1 = a[i, 3] * b[3] + l1
+    l0 = a[i, 4] * b[4] + l0
+    l1 = a[i, 5] * b[5] + l1
+    return 0.0 + (l0 + l1)
+
+
+@njit(cache=True)
+def dot8r(a, i, b):
+    l0 = a[i, 0] * b[0] + (a[i, 2] * b[2] + (a[i, 4] * b[4] + (a[i, 6] * b[6] + 0.0)))
+    l1 = a[i, 1] * b[1] + (a[i, 3] * b[3] + (a[i, 5] * b[5] + (a[i, 7] * b[7] + 0.0)))
+    return 0.0 + (l0 + l1)
+
+
+@njit(cache=True)
+def dot16r(a, i, b):
+    l0 = a[i, 0] * b[0] + (a[i, 2] * b[2] + (a[i, 4] * b[4] + (a[i, 6] * b[6] + 0.0)))
+    l1 = a[i, 1] * b[1] + (a[i, 3] * b[3] + (a[i, 5] * b[5] + (a[i, 7] * b[7] + 0.0)))
+    l0 = a[i, 8] * b[8] + (a[i, 10] * b[10] + (a[i, 12] * b[12] + (a[i, 14] * b[14] + l0)))
+    l1 = a[i, 9] * b[9] + (a[i, 11] * b[11] + (a[i, 13] * b[13] + (a[i, 15] * b[15] + l1)))
     return 0.0 + (l0 + l1)
 
 
