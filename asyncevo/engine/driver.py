@@ -21,6 +21,7 @@ import simpy
 
 from asyncevo.config import RunConfig
 from asyncevo.engine.cluster import Job, VirtualCluster
+from asyncevo.engine.gc_policy import run_collector
 from asyncevo.costs import cost_model
 from asyncevo.engine.queue import ReadyQueue
 from asyncevo.evolution import EvolutionPolicy, PoolUpdate, Robot
@@ -213,10 +214,7 @@ class Engine:
             return
         self.store.add_many(
             "scores",
-            [
-                {"eval_id": job.eval_id, "novelty": float(scores[job.candidate.id].novelty), "objective": float(scores[job.candidate.id].objective)}
-                for job in jobs
-            ],
+            [(job.eval_id, float(score.novelty), float(score.objective)) for job in jobs for score in (scores[job.candidate.id],)],
         )
 
     def _request_stop(self, reason: str) -> None:
@@ -256,7 +254,8 @@ class Engine:
         if self.config.stop.virtual_time:
             until = self.env.any_of([self._stop, self.env.timeout(self.config.stop.virtual_time)])
         try:
-            self.env.run(until=until)
+            with run_collector():  # fewer garbage collections while simulating (records unchanged)
+                self.env.run(until=until)
         except RuntimeError as exc:  # simpy: "No scheduled events left but "until" event was not triggered"
             if "No scheduled events" not in str(exc):
                 raise

@@ -64,15 +64,14 @@ def robot_row(robot: Any) -> dict[str, Any]:
     }
 
 
-def trajectory_rows(robot: Any) -> list[dict[str, Any]]:
-    traj = np.asarray(robot.best_trajectory, dtype=float)
-    return [
-        {"robot_id": robot.robot_id, "point": i, "x": float(x), "y": float(y)} for i, (x, y) in enumerate(traj)
-    ]
+def trajectory_rows(robot: Any) -> list[tuple]:
+    """Rows of the trajectories table (schema order: robot_id, point, x, y; metres)."""
+    traj = np.asarray(robot.best_trajectory, dtype=float).reshape(-1, 2).tolist()
+    rid = robot.robot_id
+    return [(rid, i, x, y) for i, (x, y) in enumerate(traj)]
 
 
-def pool_rows(update: Any) -> list[dict[str, Any]]:
-    return [
-        {"update": update.index, "time": float(update.time), "entered": update.entered, "robot_id": rid, "position": pos}
-        for pos, rid in enumerate(update.members)
-    ]
+def pool_rows(update: Any) -> list[tuple]:
+    """Rows of the pool table (schema order: update, time, entered, robot_id, position)."""
+    index, time, entered = update.index, float(update.time), update.entered
+    return [(index, time, entered, rid, pos) for pos, rid in enumerate(update.members)]

@@ -230,8 +230,13 @@ class RunStore:
         self._buffers[table].append(row)
 
     def add_many(self, table: str, rows: "list[dict[str, Any]] | list[tuple]") -> None:
-        for row in rows:
-            self.add(table, row)
+        """Buffer rows (as :meth:`add` does, each a dict or a tuple in schema order)."""
+        if table == "evaluations":
+            for row in rows:
+                self.add(table, row)
+            return
+        names = TABLES[table]
+        self._buffers[table].extend(tuple(row[n] for n in names) if isinstance(row, dict) else row for row in rows)
 
     def maybe_flush(self) -> None:
         """Write every buffer as a segment when ``flush_seconds`` have passed since the last flush."""
