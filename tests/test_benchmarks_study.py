@@ -8,10 +8,11 @@ from asyncevo.benchmarks.study import measure, study_config
 
 def test_study_breakdown_covers_every_part_and_adds_up():
     figures = measure(study_config(robots=6, pool_size=4, budget=20))
-    parts = ["evaluator", "learner", "policy", "records", "engine"]
+    parts = ["evaluator", "learner", "policy", "records", "gc", "engine"]
     assert figures["evaluations"] > 0 and figures["robots"] >= 6
-    for part in parts[:-1]:
+    for part in ("evaluator", "learner", "policy", "records"):
         assert figures[f"{part}_us_per_eval"] > 0, part
+    assert figures["gc_us_per_eval"] >= 0 and figures["gc_collections"] >= 0
     assert sum(figures[f"{p}_us_per_eval"] for p in parts) == pytest.approx(figures["timed_cpu_us_per_eval"])
     assert figures["engine_us_per_eval"] > 0
     # the timed run costs more than the plain one only by its timers (no wall-clock bound: a ratio of CPU times)
@@ -61,3 +62,17 @@ def test_study_reports_the_grid_estimate_from_its_own_figures():
 
     assert figures["grid_estimate_cpu_h"] == pytest.approx(
         grid_estimate_cpu_h(figures["cpu_us_per_eval"], figures["evals_per_robot"]))
+
+
+def test_a_collection_inside_a_timed_call_is_charged_to_the_collector():
+    import gc
+
+    from asyncevo.benchmarks.study import CpuClock, GcClock
+
+    with GcClock() as gc_clock:
+        clock = CpuClock(gc_clock)
+        clock.wrap(gc.collect)()
+        clock.wrap(lambda: sum(range(1000)))()
+    assert gc_clock.collections >= 1 and gc_clock.spent > 0
+    assert clock.calls == 2 and clock.spent >= 0.0
+    assert gc.callbacks.count(gc_clock._callback) == 0  # uninstalled on exit

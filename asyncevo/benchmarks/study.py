@@ -4,22 +4,36 @@ A fixed end-to-end run: the AGW variant (asynchronous, remove worst, goal), the 
 P = 25, 200 evaluations per learner, 100 robots into the parents' pool (30 when ``quick``), the
 inline executor, the default cost model, records written to a temporary run directory (the report is
 not written). Everything runs in this process, so the process CPU time (``time.process_time``) of the
-run divided by its evaluations is ``cpu_us_per_eval``.
+run divided by its evaluations is ``cpu_us_per_eval`` -- the figure the issue's goals are about.
 
-The breakdown, in CPU microseconds per evaluation, times the calls into each part:
+The run is made twice (after a small warm-up run that loads the compiled kernel): once plainly
+(``cpu_us_per_eval``) and once with its parts timed (``timed_cpu_us_per_eval``). The breakdown, in CPU
+microseconds per evaluation of the timed run, times the calls into each part:
 
-- ``evaluator_us_per_eval``: the evaluator's ``evaluate_many`` (the inline executor's batches);
+- ``evaluator_us_per_eval``: the evaluator's ``evaluate_many`` (the inline executor's batches): the
+  compiled kernel and the Python around it (grouping, controller packing, noise keys, the results);
 - ``learner_us_per_eval``: making the NIP-ES learners and their ``ask`` / ``tell``;
 - ``policy_us_per_eval``: the evolution policy (initial population, pool updates with mating and
   decoding, controller-archive look-ups);
 - ``records_us_per_eval``: building the record rows, the run store's buffering, segment writes and the
   final consolidation;
+- ``gc_us_per_eval``: Python's garbage collector (timed by ``gc.callbacks``; a collection triggered
+  inside a timed part is charged here, not to that part);
 - ``engine_us_per_eval``: the rest of the run -- SimPy, the driver, ready queue, dispatch, cost model,
-  executor hand-off: what the timed parts leave of the timed run's CPU time.
+  executor hand-off, and the timers' own cost: what the timed parts leave of the timed run's CPU time.
+
+The six parts add up to ``timed_cpu_us_per_eval`` exactly (``engine`` is the remainder). The timers
+are ``timed_calls`` wrapped calls (about 4 per evaluation: the learner's ``tell`` of every result,
+the evaluation row, the store's ``add`` and ``maybe_flush``, plus the batched evaluator calls and
+the learner's ``ask``), each costing two ``process_time`` reads (about a microsecond together); so
+``timed_cpu_us_per_eval - cpu_us_per_eval`` is the timers' cost plus timing noise, and the breakdown is
+checked against an untimed total instead of adding up to it by construction. On a busy machine the
+two runs see different loads: compare the parts with each other, and figures across commits only as
+interleaved ratios.
 
 ``grid_estimate_cpu_h`` is the CPU time of the full published grid (:data:`PUBLISHED_GRID`: the five
 variants x 15 seeds x 1000 robots of ``scenarios/sweeps/paper_variants.toml``) on the kinematic
-evaluator, extrapolated from this run::
+evaluator, extrapolated from this run's measured figures::
 
     grid_estimate_cpu_h = variants * seeds * robots * evals_per_robot * cpu_us_per_eval * 1e-6 / 3600
     evals_per_robot     = evaluations / robots      (this run's; ``evals_per_robot``)
@@ -27,15 +41,10 @@ evaluator, extrapolated from this run::
 It assumes every variant costs what AGW costs per evaluation and per robot, and it counts the
 evaluations of the learners still running at the stop against the finished robots (a slight
 overestimate, smaller at 1000 robots than here).
-
-The run is made twice: once plainly (``cpu_us_per_eval``) and once with the parts timed
-(``timed_cpu_us_per_eval``, which the five parts add up to). Their difference is the timers' own
-cost (``timed_calls`` of them, about a microsecond each), so the breakdown is checked against an
-untimed total instead of adding up by construction.
 """
-
 from __future__ import annotations
 
+import gc
 import tempfile
 import time
 from pathlib import Path
@@ -61,25 +70,53 @@ def grid_estimate_cpu_h(cpu_us_per_eval: float, evals_per_robot: float, grid: di
     return evaluations * cpu_us_per_eval * 1e-6 / 3600.0
 
 
-class CpuClock:
-    """Accumulates the process CPU time spent inside wrapped calls (not counting nested wraps twice)."""
-
-    depth = 0  # shared by every clock: a wrapped call inside another is charged to the outer one only
+class GcClock:
+    """Accumulates the process CPU time of Python's garbage collections while installed (``with``)."""
 
     def __init__(self) -> None:
         self.spent = 0.0
+        self.collections = 0
+        self._t0 = 0.0
+
+    def _callback(self, phase: str, info: dict) -> None:
+        if phase == "start":
+            self._t0 = time.process_time()
+        else:
+            self.spent += time.process_time() - self._t0
+            self.collections += 1
+
+    def __enter__(self) -> "GcClock":
+        gc.callbacks.append(self._callback)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        gc.callbacks.remove(self._callback)
+
+
+class CpuClock:
+    """Accumulates the process CPU time spent inside wrapped calls (not counting nested wraps twice),
+    less the garbage collections ``gc_clock`` saw meanwhile (those are charged to the collector)."""
+
+    depth = 0  # shared by every clock: a wrapped call inside another is charged to the outer one only
+
+    def __init__(self, gc_clock: GcClock | None = None) -> None:
+        self.spent = 0.0
         self.calls = 0
+        self.gc_clock = gc_clock
 
     def wrap(self, fn):
         def timed(*args, **kwargs):
             if CpuClock.depth:
                 return fn(*args, **kwargs)
             CpuClock.depth += 1
+            g0 = self.gc_clock.spent if self.gc_clock is not None else 0.0
             t0 = time.process_time()
             try:
                 return fn(*args, **kwargs)
             finally:
                 self.spent += time.process_time() - t0
+                if self.gc_clock is not None:
+                    self.spent -= self.gc_clock.spent - g0
                 self.calls += 1
                 CpuClock.depth -= 1
 
@@ -140,7 +177,8 @@ def measure(config) -> dict[str, float]:
     time per evaluation, and with its parts timed, for the breakdown."""
     plain_cpu_s(study_config(robots=2, pool_size=4, budget=20))  # warm-up: load the kernel, fill caches
     plain_s, plain_evals = plain_cpu_s(config)
-    clocks = {name: CpuClock() for name in ("evaluator", "learner", "policy", "records")}
+    gc_clock = GcClock()
+    clocks = {name: CpuClock(gc_clock) for name in ("evaluator", "learner", "policy", "records")}
     policy = EvolutionPolicy(config.evolution, SeedTree(config.seed))
     for method in ("initial_population", "finished", "start_point"):
         setattr(policy, method, clocks["policy"].wrap(getattr(policy, method)))
@@ -161,10 +199,10 @@ def measure(config) -> dict[str, float]:
             for name, fn in originals.items():
                 setattr(rows, name, clocks["records"].wrap(fn))
             c0, w0 = time.process_time(), time.perf_counter()
-            with InlineExecutor(lambda: _TimedEvaluator(clocks["evaluator"])) as executor:
+            with gc_clock, InlineExecutor(lambda: _TimedEvaluator(clocks["evaluator"])) as executor:
                 engine = Engine(config, executor, store=store, learner_factory=factory, policy=policy)
                 outcome = engine.run()
-            store.finalize(outcome.status, outcome.counts)
+                store.finalize(outcome.status, outcome.counts)
             cpu, wall = time.process_time() - c0, time.perf_counter() - w0
         finally:
             for name, fn in originals.items():
@@ -175,12 +213,14 @@ def measure(config) -> dict[str, float]:
         raise RuntimeError(f"the timed run made {evals} evaluations, the plain one {plain_evals}: not deterministic")
     out = {"cpu_us_per_eval": plain_s / evals * 1e6}
     out.update({f"{name}_us_per_eval": value for name, value in per.items()})
-    out["engine_us_per_eval"] = cpu / evals * 1e6 - sum(per.values())
+    out["gc_us_per_eval"] = gc_clock.spent / evals * 1e6
+    out["engine_us_per_eval"] = cpu / evals * 1e6 - sum(per.values()) - out["gc_us_per_eval"]
     out["timed_cpu_us_per_eval"] = cpu / evals * 1e6  # the timed run: parts add up to this
     out["wall_us_per_eval"] = wall / evals * 1e6
     out["evaluations"] = float(evals)
     out["robots"] = float(outcome.counts["robots_finished"])
     out["timed_calls"] = float(sum(clock.calls for clock in clocks.values()))
+    out["gc_collections"] = float(gc_clock.collections)
     out["evals_per_robot"] = evals / max(outcome.counts["robots_finished"], 1)
     out["grid_estimate_cpu_h"] = grid_estimate_cpu_h(out["cpu_us_per_eval"], out["evals_per_robot"])
     return out
