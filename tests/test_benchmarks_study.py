@@ -8,11 +8,13 @@ from asyncevo.benchmarks.study import measure, study_config
 
 def test_study_breakdown_covers_every_part_and_adds_up():
     figures = measure(study_config(robots=6, pool_size=4, budget=20))
-    parts = ["evaluator", "learner", "policy", "records", "gc", "engine"]
+    parts = ["evaluator", "learner", "policy", "records", "gc", "timers", "engine"]
     assert figures["evaluations"] > 0 and figures["robots"] >= 6
     for part in ("evaluator", "learner", "policy", "records"):
         assert figures[f"{part}_us_per_eval"] > 0, part
     assert figures["gc_us_per_eval"] >= 0 and figures["gc_collections"] >= 0
+    assert figures["timers_us_per_eval"] == pytest.approx(
+        2 * (figures["timed_calls"] + figures["gc_collections"]) * figures["timer_read_us"] / figures["evaluations"])
     assert sum(figures[f"{p}_us_per_eval"] for p in parts) == pytest.approx(figures["timed_cpu_us_per_eval"])
     assert figures["engine_us_per_eval"] > 0
     # the timed run costs more than the plain one only by its timers (no wall-clock bound: a ratio of CPU times)

@@ -19,16 +19,18 @@ microseconds per evaluation of the timed run, times the calls into each part:
   final consolidation;
 - ``gc_us_per_eval``: Python's garbage collector (timed by ``gc.callbacks``; a collection triggered
   inside a timed part is charged here, not to that part);
+- ``timers_us_per_eval``: the timers' own cost, which the plain run does not pay: ``timed_calls``
+  wrapped calls (about 4 per evaluation: the learner's ``tell`` of every result, the evaluation row,
+  the store's ``add`` and ``maybe_flush``, plus the batched evaluator calls and the learner's
+  ``ask``) and ``gc_collections`` collections, each two ``process_time`` reads, at the cost of one
+  read measured here (``timer_read_us``: a system call, 0.3-5 us depending on the machine and its load);
 - ``engine_us_per_eval``: the rest of the run -- SimPy, the driver, ready queue, dispatch, cost model,
-  executor hand-off, and the timers' own cost: what the timed parts leave of the timed run's CPU time.
+  executor hand-off: what the timed parts and the timers leave of the timed run's CPU time.
 
-The six parts add up to ``timed_cpu_us_per_eval`` exactly (``engine`` is the remainder). The timers
-are ``timed_calls`` wrapped calls (about 4 per evaluation: the learner's ``tell`` of every result,
-the evaluation row, the store's ``add`` and ``maybe_flush``, plus the batched evaluator calls and
-the learner's ``ask``), each costing two ``process_time`` reads (about a microsecond together); so
-``timed_cpu_us_per_eval - cpu_us_per_eval`` is the timers' cost plus timing noise, and the breakdown is
-checked against an untimed total instead of adding up to it by construction. On a busy machine the
-two runs see different loads: compare the parts with each other, and figures across commits only as
+The seven parts add up to ``timed_cpu_us_per_eval`` exactly (``engine`` is the remainder), and
+``timed_cpu_us_per_eval - timers_us_per_eval`` estimates ``cpu_us_per_eval``: the breakdown is checked
+against an untimed total instead of adding up to it by construction. On a busy machine the two runs
+see different loads: compare the parts with each other, and figures across commits only as
 interleaved ratios.
 
 ``grid_estimate_cpu_h`` is the CPU time of the full published grid (:data:`PUBLISHED_GRID`: the five
@@ -68,6 +70,17 @@ def grid_estimate_cpu_h(cpu_us_per_eval: float, evals_per_robot: float, grid: di
     and evaluations per robot (see the module docstring)."""
     evaluations = grid["variants"] * grid["seeds"] * grid["robots"] * evals_per_robot
     return evaluations * cpu_us_per_eval * 1e-6 / 3600.0
+
+
+def timer_read_s(reads: int = 2000, repeats: int = 5) -> float:
+    """CPU seconds of one ``time.process_time()`` read (the least of ``repeats`` means of ``reads``)."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.process_time()
+        for _ in range(reads):
+            time.process_time()
+        best = min(best, (time.process_time() - t0) / (reads + 1))
+    return best
 
 
 class GcClock:
@@ -214,12 +227,16 @@ def measure(config) -> dict[str, float]:
     out = {"cpu_us_per_eval": plain_s / evals * 1e6}
     out.update({f"{name}_us_per_eval": value for name, value in per.items()})
     out["gc_us_per_eval"] = gc_clock.spent / evals * 1e6
-    out["engine_us_per_eval"] = cpu / evals * 1e6 - sum(per.values()) - out["gc_us_per_eval"]
+    calls = sum(clock.calls for clock in clocks.values())
+    read_s = timer_read_s()
+    out["timers_us_per_eval"] = 2 * (calls + gc_clock.collections) * read_s / evals * 1e6
+    out["engine_us_per_eval"] = cpu / evals * 1e6 - sum(per.values()) - out["gc_us_per_eval"] - out["timers_us_per_eval"]
     out["timed_cpu_us_per_eval"] = cpu / evals * 1e6  # the timed run: parts add up to this
     out["wall_us_per_eval"] = wall / evals * 1e6
     out["evaluations"] = float(evals)
     out["robots"] = float(outcome.counts["robots_finished"])
-    out["timed_calls"] = float(sum(clock.calls for clock in clocks.values()))
+    out["timed_calls"] = float(calls)
+    out["timer_read_us"] = read_s * 1e6
     out["gc_collections"] = float(gc_clock.collections)
     out["evals_per_robot"] = evals / max(outcome.counts["robots_finished"], 1)
     out["grid_estimate_cpu_h"] = grid_estimate_cpu_h(out["cpu_us_per_eval"], out["evals_per_robot"])
