@@ -303,26 +303,15 @@ class KinematicEvaluator:
         from asyncevo.evaluators.kinematic_jit import simulate_jit
 
         decoded: dict[int, BodyPlan] = {}
-        tasks: dict[int, TaskSettings] = {}  # id -> task: one task object is hashed once, not per request
-        by_id: dict[int, list[int]] = {}
+        groups: dict[TaskSettings, list[int]] = {}
         for i, r in enumerate(requests):
-            body, task = r.body, r.task
-            if id(body) not in decoded:
-                decoded[id(body)] = as_plan(body)
-            members = by_id.get(id(task))
-            if members is None:
-                members = by_id[id(task)] = []
-                tasks[id(task)] = task
-            members.append(i)
-        groups: dict[TaskSettings, list[int]] = {}  # equal tasks (distinct objects) share one group
-        for key, members in by_id.items():
-            groups.setdefault(tasks[key], []).extend(members)
+            if id(r.body) not in decoded:
+                decoded[id(r.body)] = as_plan(r.body)
+            groups.setdefault(r.task, []).append(i)
         if len(self._models) > self.MODEL_CACHE:
             self._models.clear()
         out: list[EvalResult] = [None] * len(requests)  # type: ignore[list-item]
         for task, members in groups.items():
-            if len(by_id) > 1:
-                members.sort()  # request order within a group, as when grouped request by request
             results = simulate_jit([decoded[id(requests[i].body)] for i in members],
                                    [np.asarray(requests[i].params, dtype=np.float64) for i in members],
                                    [requests[i].seed for i in members], task, models=self._models)
