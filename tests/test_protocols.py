@@ -4,6 +4,7 @@ tests/test_contracts.py): the parts that are not registered, and what the protoc
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from asyncevo import protocols
 from asyncevo.evaluators import EVALUATORS, EvalRequest, TaskSettings
@@ -63,3 +64,26 @@ def test_the_old_home_of_the_request_types_re_exports_them():
 
     assert old.EvalRequest is protocols.EvalRequest and old.EvalResult is protocols.EvalResult
     assert old.TaskSettings is protocols.TaskSettings and old.N_TRAJECTORY_POINTS == protocols.N_TRAJECTORY_POINTS == 180
+
+
+def test_request_and_result_init_match_their_fields_and_stay_frozen():
+    import dataclasses
+    import inspect
+    import pickle
+
+    from asyncevo.protocols import EvalRequest, EvalResult, TaskSettings
+
+    for cls in (EvalRequest, EvalResult):  # the hand-written __init__ takes exactly the fields, in order
+        names = list(inspect.signature(cls.__init__).parameters)[1:]
+        assert names == [f.name for f in dataclasses.fields(cls)], cls
+    request = EvalRequest(body=None, params=np.full(3, 0.2), seed=1)
+    assert request.task == TaskSettings() and request.eval_id == -1  # the fields' defaults
+    result = EvalResult(fitness=0.5, descriptor=np.zeros((8, 8), bool), trajectory=np.zeros((180, 2)), moved=True,
+                        sim_time=60.0, steps=600)
+    for obj in (request, result):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            obj.seed = 2  # type: ignore[misc]
+        back = pickle.loads(pickle.dumps(obj))  # what the process and Ray executors send
+        assert all(type(getattr(back, f.name)) is type(getattr(obj, f.name)) for f in dataclasses.fields(obj))
+    assert dataclasses.replace(result, fitness=0.25).fitness == 0.25 and dataclasses.replace(request, seed=7).seed == 7
+    assert pickle.loads(pickle.dumps(request)).seed == 1 and pickle.loads(pickle.dumps(result)).steps == 600
