@@ -13,10 +13,15 @@ profile = "paper"   # or "reference": a consistent set of the keys below (asynce
 [learning]    the fields of asyncevo.learning.NIPESConfig, plus use_archive
 [task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, move_threshold,
               still_moves
+[task.pybullet]  the PyBullet evaluator's physics: time_step, solver_iterations
 [cluster]     cores, dispatch (fifo | lifo | random | shortest_first: the DISPATCH_ORDERS registry)
-[cost]        model (body | sim_time | lognormal | fixed | measured | trace) and each model's settings
+[cost]        model (body | sim_time | lognormal | fixed | measured | trace)
+[cost.body]   the chosen model's settings in its own table: [cost.body], [cost.sim_time], [cost.trace], ...
 [stop]        robots, evaluations, virtual_time (0 = no limit; at least one must be set)
 ```
+
+A plug-in's table is read only when the plug-in is chosen; the tables of the others are checked and
+ignored, and never written to a run's ``config.toml`` (:mod:`asyncevo.config_tables`).
 """
 
 from __future__ import annotations
@@ -29,12 +34,13 @@ from pathlib import Path
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from asyncevo.config_tables import build_with_plugins, moved_hint, nest_plugins
 from asyncevo.costs import CostConfig
 from asyncevo.errors import UserError
 from asyncevo.evolution.config import EvolutionConfig
 from asyncevo.evaluators.protocol import TaskSettings
 from asyncevo.profiles import DEFAULT_PROFILE, PROFILES, apply_profile
-from asyncevo.settings import MAX_VIRTUAL_S, at_least, between, registered, section
+from asyncevo.settings import MAX_VIRTUAL_S, Plugins, at_least, between, keys, registered, section
 from asyncevo.settings import setting as _f  # short: every field below uses it
 
 
@@ -49,7 +55,8 @@ TaskConfig = section(
     [TaskSettings],
     namespace={"settings": _task_settings},
     module=__name__,
-    doc="The [task] section: the evaluator, then the task settings every evaluator reads.",
+    doc="The [task] section: the evaluator, then the task settings every evaluator reads; [task.<evaluator>] its own settings.",
+    plugins=[Plugins("evaluator", "asyncevo.evaluators", "EVALUATORS")],
 )
 
 
@@ -100,8 +107,12 @@ class RunConfig:
         return bool(self.learning.get("use_archive", True))
 
     def to_dict(self) -> dict[str, Any]:
+        """The resolved config as nested dicts, as ``config.toml`` holds it (each chosen plug-in's
+        settings in its own table)."""
         out = dataclasses.asdict(self)
         out["evolution"].pop("sync_ratio")
+        for name in SECTIONS:
+            nest_plugins(getattr(self, name), out[name])
         return out
 
 
@@ -146,11 +157,12 @@ _TYPES = {"int": int, "float": float, "str": str, "bool": bool}
 
 
 def _build_section(name: str, cls: type, data: dict[str, Any]) -> Any:
-    known = {f.name: f for f in fields(cls)}
+    known = keys(cls)
     values = {}
     for key, value in data.items():
         if key not in known:
-            raise UserError(f"unknown config key {name}.{key}; known keys in [{name}]: {', '.join(known)}")
+            hint = moved_hint(f"{name}.{key}") or f"; known keys in [{name}]: {', '.join(known) or 'none (this plug-in has no settings)'}"
+            raise UserError(f"unknown config key {name}.{key}{hint}")
         f = known[key]
         expected = _TYPES.get(f.type, f.type) if isinstance(f.type, str) else f.type
         problem = _type_problem(value, expected)
@@ -219,7 +231,7 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
         raise UserError(f"config key name = {name!r} must be a string")
     if any(_is_control(ch) for ch in name) or len(name) > MAX_NAME:
         raise UserError(f"config key name = {name[:40]!r}: a name is one line of at most {MAX_NAME} printable characters")
-    sections = {k: _build_section(k, cls, data.get(k, {})) for k, cls in SECTIONS.items()}
+    sections = {k: build_with_plugins(k, cls, data.get(k, {}), _build_section) for k, cls in SECTIONS.items()}
     evo_data = data.get("evolution", {})
     evo: EvolutionConfig = sections["evolution"]
     if "sync_ratio" in evo_data:
@@ -241,9 +253,6 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     stop: StopConfig = sections["stop"]
     if stop.robots == 0 and stop.evaluations == 0 and stop.virtual_time == 0:
         raise UserError("config [stop] sets no limit; set stop.robots, stop.evaluations or stop.virtual_time")
-    cost = sections["cost"]
-    if cost.model == "trace" and not cost.trace:
-        raise UserError("config cost.model = 'trace' needs cost.trace = 'path/to/times.csv'")
     learning = _build_learning(data.get("learning", {}))
     return RunConfig(seed=seed, name=name, profile=profile, learning=learning, **sections)
 
@@ -358,11 +367,18 @@ def toml_value(v: Any) -> str:
 
 
 def to_toml(data: dict[str, Any]) -> str:
-    """A TOML text for a dict of scalars and one level of tables (what configs are); None values
-    (TOML has no null) are left out, so they read back as their defaults."""
+    """A TOML text for a dict of scalars and tables (what configs are: sections, and plug-in tables
+    within them, each table after its parent's keys); None values (TOML has no null) are left out, so
+    they read back as their defaults."""
     lines = [f"{k} = {toml_value(v)}" for k, v in data.items() if not isinstance(v, dict) and v is not None]
+    return "\n".join(lines + _toml_tables(data, "")) + "\n"
+
+
+def _toml_tables(data: dict[str, Any], prefix: str) -> list[str]:
+    lines = []
     for k, v in data.items():
         if isinstance(v, dict):
-            lines.append(f"\n[{k}]")
-            lines.extend(f"{kk} = {toml_value(vv)}" for kk, vv in v.items() if vv is not None)
-    return "\n".join(lines) + "\n"
+            lines.append(f"\n[{prefix}{k}]")
+            lines.extend(f"{kk} = {toml_value(vv)}" for kk, vv in v.items() if not isinstance(vv, dict) and vv is not None)
+            lines.extend(_toml_tables(v, f"{prefix}{k}."))
+    return lines

@@ -11,6 +11,8 @@ from __future__ import annotations
 import dataclasses
 
 from asyncevo.config import SECTIONS, toml_value
+from asyncevo.config_tables import plugin_tables
+from asyncevo.settings import keys
 from asyncevo.learning import NIPESConfig
 
 INTRO = """# Config reference
@@ -24,6 +26,16 @@ default below; or `"reference"`: the code as it ran for the paper, the values of
 framework; where an option keeps another behaviour, docs/architecture.md ("Where we follow the
 reference, where we do not") says why.
 
+Each plug-in's own settings have their own table, named after it: the cost model's in
+`[cost.<model>]` (`[cost.body]`, `[cost.trace]`, ...), the evaluator's in `[task.<evaluator>]`
+(`[task.pybullet]`); set them in a file or with `--set cost.body.setup_s=0.03`. Only the chosen
+plug-in's table is read: the tables of the others are checked (an unknown key or a bad value is still
+an error) and otherwise ignored, and a run's `config.toml` carries only the chosen plug-ins' tables.
+So one file may keep several models' tables and switch with `--set cost.model=...` or a sweep grid.
+A `config.toml` recorded before these tables existed (every model's keys in `[cost]`) reads as the
+same run (`asyncevo/profiles.py`, `FLAT_LAYOUT`); in a new config such a key is an error naming its
+new place.
+
 This file is generated: `python -m asyncevo.config_reference > docs/config.md`.
 """
 
@@ -36,17 +48,26 @@ def _default(value: object) -> str:
     return "none" if value is None else f"`{toml_value(value)}`"
 
 
+def _table(out: list[str], cls: type, name: str) -> None:
+    out.append("| key | default | meaning |\n| --- | --- | --- |")
+    for f in keys(cls).values():
+        if name == "evolution" and f.name == "sync_ratio":
+            out.append("| sync_ratio | unset | instead of n_sync: N = max(1, int(P * ratio)), ratio in [0, 1] (the reference's `#synchronicity`) |")
+            continue
+        out.append(f"| {f.name} | {_default(f.default)} | {f.metadata.get('doc', '')} |")
+
+
 def markdown() -> str:
     """The whole reference as Markdown."""
     out = [INTRO]
     for name, cls in SECTIONS.items():
         out.append(f"\n## [{name}]\n")
-        out.append("| key | default | meaning |\n| --- | --- | --- |")
-        for f in dataclasses.fields(cls):
-            if name == "evolution" and f.name == "sync_ratio":
-                out.append("| sync_ratio | unset | instead of n_sync: N = max(1, int(P * ratio)), ratio in [0, 1] (the reference's `#synchronicity`) |")
-                continue
-            out.append(f"| {f.name} | {_default(f.default)} | {f.metadata.get('doc', '')} |")
+        _table(out, cls, name)
+        for table, plugin in plugin_tables(cls).items():
+            settings = plugin.settings(table)
+            if dataclasses.fields(settings):
+                out.append(f"\n### [{name}.{table}]\n\nread when {name}.{plugin.key} = \"{table}\"\n")
+                _table(out, settings, f"{name}.{table}")
     out.append("\n## [learning]\n")
     out.append(LEARNING + "\n")
     doc = " ".join(line.strip() for line in (NIPESConfig.__doc__ or "").splitlines()[2:] if line.strip())

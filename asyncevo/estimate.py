@@ -94,14 +94,14 @@ def pybullet_cpu_s(config: Any) -> float:
     from asyncevo.seeding import SeedTree
 
     settings = BodyCostSettings()
-    model = BodyCost(settings.body_setup_s, settings.body_s_per_sim_s, settings.per_organ())
+    model = BodyCost(settings.setup_s, settings.s_per_sim_s, settings.per_organ())
     rng = SeedTree(0).rng("estimate", "bodies")  # a fixed sample: the estimate is the same every time
     rate = sum(model.rate(random_viable(rng)[1]) for _ in range(BODY_SAMPLE)) / BODY_SAMPLE
     task, nipes = config.task, config.nipes()
     still = min(_generation_round(nipes.budget, nipes.pop_size), _generation_round(nipes.max_not_moved + 1, nipes.pop_size))
     dropped = STILL_SHARE * still / evaluations_per_robot(config)  # share of evaluations stopped early
     sim_s = (1.0 - dropped) * task.duration + dropped * min(task.stop_if_still_after, task.duration)
-    return settings.body_setup_s + rate * sim_s + OVERHEAD_CPU_S
+    return settings.setup_s + rate * sim_s + OVERHEAD_CPU_S
 
 
 def cpu_s_per_evaluation(config: Any) -> float:

@@ -35,14 +35,28 @@ PROFILES: dict[str, dict[str, Any]] = {
 DEFAULT_PROFILE = "paper"
 
 
+def _copy(data: dict[str, Any]) -> dict[str, Any]:
+    return {k: (_copy(v) if isinstance(v, dict) else v) for k, v in data.items()}
+
+
+def _table(out: dict[str, Any], path: list[str]) -> dict[str, Any] | None:
+    """The table at ``path`` in ``out`` (made when missing); None when a non-table is in the way (the
+    config loader reports it)."""
+    for part in path:
+        out = out.setdefault(part, {})
+        if not isinstance(out, dict):
+            return None
+    return out
+
+
 def fill_missing(data: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
-    """A copy of the config dict ``data`` with each dotted ``values`` key filled in where ``data`` sets
-    none (tables copied, never modified in place)."""
-    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+    """A copy of the config dict ``data`` with each dotted ``values`` key (``task.sensor_noise``,
+    ``cost.body.setup_s``) filled in where ``data`` sets none (tables copied, never modified in place)."""
+    out = _copy(data)
     for dotted, value in values.items():
-        section, key = dotted.split(".")
-        table = out.setdefault(section, {})
-        if isinstance(table, dict):  # a non-table is reported by the config loader
+        *path, key = dotted.split(".")
+        table = _table(out, path)
+        if table is not None:
             table.setdefault(key, value)
     return out
 
@@ -61,7 +75,49 @@ RECORDED_BEFORE: dict[str, Any] = {
 }
 
 
+# The layout before each plug-in's settings had a table of their own (issue 22): [cost] held every cost
+# model's keys, prefixed where they would have collided (a run's config.toml carried all 15). Each flat
+# key -> where it lives now; a recorded config.toml in that layout reads through current_layout. One
+# line per moved key; the section's plug-in key (FLAT_CHOOSERS) says which table was in use.
+FLAT_LAYOUT: dict[str, str] = {
+    "cost.body_setup_s": "cost.body.setup_s",
+    "cost.body_s_per_sim_s": "cost.body.s_per_sim_s",
+    "cost.body_s_per_sim_s_per_leg": "cost.body.s_per_sim_s_per_leg",
+    "cost.body_s_per_sim_s_per_wheel": "cost.body.s_per_sim_s_per_wheel",
+    "cost.body_s_per_sim_s_per_caster": "cost.body.s_per_sim_s_per_caster",
+    "cost.body_s_per_sim_s_per_sensor": "cost.body.s_per_sim_s_per_sensor",
+    "cost.setup_s": "cost.sim_time.setup_s",
+    "cost.s_per_sim_s": "cost.sim_time.s_per_sim_s",
+    "cost.mean_s": "cost.lognormal.mean_s",
+    "cost.sigma": "cost.lognormal.sigma",
+    "cost.duration_s": "cost.fixed.duration_s",
+    "cost.trace": "cost.trace.path",
+}
+FLAT_CHOOSERS = {"cost": ("model", "body")}  # section -> (its plug-in key, that key's default then)
+
+
+def current_layout(data: dict[str, Any]) -> dict[str, Any]:
+    """A copy of a recorded config dict in today's layout: each :data:`FLAT_LAYOUT` key moved into the
+    table of its plug-in when that plug-in is the one chosen, and dropped when it is not (a plug-in not
+    chosen never read its keys, and today's config.toml does not carry them). A config already in
+    today's layout is returned as it is."""
+    out = _copy(data)
+    for flat, new in FLAT_LAYOUT.items():
+        section, key = flat.split(".")
+        table = out.get(section)
+        if not isinstance(table, dict) or key not in table or isinstance(table[key], dict):
+            continue
+        value = table.pop(key)
+        chooser, default = FLAT_CHOOSERS[section]
+        *path, new_key = new.split(".")
+        if table.get(chooser, default) == path[1]:
+            target = _table(out, path)
+            if target is not None:
+                target.setdefault(new_key, value)
+    return out
+
+
 def recorded_config(data: dict[str, Any]) -> dict[str, Any]:
-    """A run directory's recorded config dict, with :data:`RECORDED_BEFORE` filled in where it has no
-    value (what the run ran with)."""
-    return fill_missing(data, RECORDED_BEFORE)
+    """A run directory's recorded config dict as it ran: in today's layout (:func:`current_layout`),
+    with :data:`RECORDED_BEFORE` filled in where it has no value."""
+    return fill_missing(current_layout(data), RECORDED_BEFORE)

@@ -2,7 +2,8 @@
 gives, the task settings, the trajectory size, and the plug-in interfaces as ``typing.Protocol``s.
 
 - :class:`Evaluator` computes one :class:`EvalResult` per :class:`EvalRequest`
-  (registry: ``asyncevo.evaluators.EVALUATORS``, built as ``cls(**options)``);
+  (registry: ``asyncevo.evaluators.EVALUATORS``, built as ``cls(settings)`` from its ``Settings``, the
+  ``[task.<name>]`` table, or as ``cls()`` when it declares none);
 - :class:`Executor` is where evaluators run; ``submit`` returns one :class:`Handle` per request
   (registry: ``asyncevo.executors.EXECUTORS``, built by ``from_options``); :class:`RunningExecutor` is
   the part the engine uses (the recorded-results executor of resume has only that part);
@@ -12,7 +13,10 @@ gives, the task settings, the trajectory size, and the plug-in interfaces as ``t
   (registry: ``asyncevo.costs.COST_MODELS``, built by ``from_settings``); :class:`Durations` is the
   part the virtual cluster uses;
 - :class:`DispatchOrder` is the virtual ready queue over :class:`QueuedJob`\\ s (registry:
-  ``asyncevo.engine.queue.DISPATCH_ORDERS``, built as ``cls(rng)``).
+  ``asyncevo.engine.queue.DISPATCH_ORDERS``, built as ``cls(rng)``);
+- :class:`PluginSettings` is a plug-in's own settings, its config table (``[cost.body]``,
+  ``[task.pybullet]``); :class:`CheckedSettings` adds the ``check(task)`` hook through which a plug-in
+  validates its settings and inputs before a run starts.
 
 A plug-in satisfies its protocol structurally: it needs no base class, only these attributes. This
 module imports nothing of asyncevo but :mod:`asyncevo.settings` (a leaf), so every layer may import it;
@@ -104,6 +108,28 @@ class EvalResult:
     moved: bool
     sim_time: float
     steps: int
+
+
+# -- plug-in settings -----------------------------------------------------------------------------
+@runtime_checkable
+class PluginSettings(Protocol):
+    """The settings of one plug-in: a frozen dataclass whose fields (made with
+    :func:`asyncevo.settings.setting`: a default, a per-key check, a one-line doc with units) are the
+    keys of its own config table, ``[<section>.<plug-in name>]``. Read only when the plug-in is chosen
+    (:mod:`asyncevo.config_tables`); a plug-in without keys has :class:`asyncevo.settings.NoSettings`."""
+
+    __dataclass_fields__: ClassVar[dict[str, Any]]
+
+
+@runtime_checkable
+class CheckedSettings(PluginSettings, Protocol):
+    """Settings with the ``check`` hook: ``check(task)`` raises :class:`asyncevo.errors.UserError` (one
+    line naming the key and the fix) for what the per-key checks cannot see: a rule across keys or with
+    the task (the physics step must divide the control period), an input file (a cost trace). Called
+    for every chosen plug-in before a run starts (``asyncevo.config_tables.check_plugins``), never on a
+    recorded run (its input files are checked by their hashes instead)."""
+
+    def check(self, task: TaskSettings) -> None: ...
 
 
 # -- evaluators and executors ---------------------------------------------------------------------
@@ -238,8 +264,8 @@ class Durations(Protocol):
 
 @runtime_checkable
 class CostModel(Durations, Protocol):
-    """A registered cost model. ``Settings``: the frozen dataclass of its ``[cost]`` keys (made with
-    :func:`asyncevo.settings.setting`); ``from_settings(settings, tree)`` builds it; ``deterministic``
+    """A registered cost model. ``Settings``: its :class:`PluginSettings`, the ``[cost.<name>]`` table
+    (a :class:`CheckedSettings` to check them before a run); ``from_settings(settings, tree)`` builds it; ``deterministic``
     is False when durations depend on real timing. ``expected(eval_id, body, task)``: the virtual
     seconds the evaluation is expected to take, known before it runs (no result, no real timing): what
     dispatch orders see as :attr:`QueuedJob.expected_s`."""
@@ -291,6 +317,7 @@ class DispatchOrder(Protocol[J]):
 __all__ = [
     "N_TRAJECTORY_POINTS",
     "Candidate",
+    "CheckedSettings",
     "CostModel",
     "DispatchOrder",
     "Durations",
@@ -301,6 +328,7 @@ __all__ = [
     "Executor",
     "Handle",
     "Learner",
+    "PluginSettings",
     "QueuedJob",
     "RunningExecutor",
     "Score",

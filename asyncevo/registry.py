@@ -2,7 +2,9 @@
 
 A registry maps a name (what a config or a command-line flag says) to a class, or to a lazy
 ``"module:Class"`` string imported only when the name is used (PyBullet, numba and Ray load only in
-the processes that need them). Config validation and the CLI's choice lists read the names from it.
+the processes that need them). A lazy entry whose module is heavy may name its settings apart, as a
+pair ``("module:Class", "light_module:Settings")``: :meth:`Registry.settings` then reads the settings
+(the plug-in's ``[kind.name]`` config table) without importing the class. Config validation and the CLI's choice lists read the names from it.
 A name registered twice by two different owners raises at import (:class:`DuplicateName`), so a new
 plug-in can never silently replace another.
 """
@@ -24,6 +26,8 @@ def owner(entry: Any) -> str:
     """``"module:Name"`` of a registry entry (a lazy entry already is one)."""
     if isinstance(entry, str):
         return entry
+    if isinstance(entry, tuple):
+        return entry[0]
     return f"{getattr(entry, '__module__', '?')}:{getattr(entry, '__qualname__', type(entry).__qualname__)}"
 
 
@@ -61,7 +65,22 @@ class Registry(dict[str, Any]):
         entry = self.get(name)
         if entry is None:
             raise ValueError(f"unknown {self.kind} {name!r}; choose from {', '.join(self)}")
-        if isinstance(entry, str):
-            module, attr = entry.split(":")
-            entry = getattr(importlib.import_module(module), attr)
-        return entry
+        return _resolve(entry[0] if isinstance(entry, tuple) else entry)
+
+    def settings(self, name: str) -> type:
+        """The settings dataclass of the plug-in ``name`` (its ``Settings``; a class without one has
+        :class:`~asyncevo.settings.NoSettings`), read without importing a lazy pair's class."""
+        from asyncevo.settings import NoSettings
+
+        entry = self.get(name)
+        if isinstance(entry, tuple):
+            return _resolve(entry[1])
+        return getattr(self.load(name), "Settings", NoSettings)
+
+
+def _resolve(entry: Any) -> Any:
+    """A class, or the class a ``"module:Class"`` string names (imported now)."""
+    if isinstance(entry, str):
+        module, attr = entry.split(":")
+        return getattr(importlib.import_module(module), attr)
+    return entry

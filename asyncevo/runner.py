@@ -32,22 +32,23 @@ from asyncevo.limits import check_fits
 from asyncevo.record.store import CONFIG, MANIFEST, RecordsNotWritten, RunStore, consolidated_frames
 
 
-def make_evaluator(name: str) -> Any:
-    """The evaluator called ``name``: pybullet, kinematic, or trivial (a synthetic one for engine tests).
-    With ``ASYNCEVO_INJECT_FAULTS`` set it is wrapped in a fault injector (:mod:`asyncevo.evaluators.faults`)."""
+def make_evaluator(name: str, settings: Any = None) -> Any:
+    """The evaluator called ``name`` (pybullet, kinematic, or trivial: a synthetic one for engine tests)
+    with its ``settings`` (the ``[task.<name>]`` table; None: its defaults). With
+    ``ASYNCEVO_INJECT_FAULTS`` set it is wrapped in a fault injector (:mod:`asyncevo.evaluators.faults`)."""
     faults = os.environ.get("ASYNCEVO_INJECT_FAULTS")
     if faults:
         from asyncevo.evaluators.faults import FaultyEvaluator, parse_faults
 
         marker_dir = os.environ.get("ASYNCEVO_FAULT_DIR") or "."
-        return FaultyEvaluator(functools.partial(_plain_evaluator, name), marker_dir, parse_faults(faults))
-    return _plain_evaluator(name)
+        return FaultyEvaluator(functools.partial(_plain_evaluator, name, settings), marker_dir, parse_faults(faults))
+    return _plain_evaluator(name, settings)
 
 
-def _plain_evaluator(name: str) -> Any:
+def _plain_evaluator(name: str, settings: Any = None) -> Any:
     from asyncevo.evaluators import evaluator_for
 
-    return evaluator_for(name)
+    return evaluator_for(name, settings)
 
 
 @dataclass(frozen=True)
@@ -75,8 +76,8 @@ def _spec(executor: "str | ExecutorSpec", workers: int | None) -> ExecutorSpec:
 
 
 def evaluator_factory(config: RunConfig):
-    """A picklable zero-argument factory of the config's evaluator (for worker processes)."""
-    return functools.partial(make_evaluator, config.task.evaluator)
+    """A picklable zero-argument factory of the config's evaluator with its settings (for worker processes)."""
+    return functools.partial(make_evaluator, config.task.evaluator, config.task.evaluator_settings)
 
 
 def _finish(store: RunStore, engine_run: Callable[[list], Any], progress: Any) -> dict[str, Any]:
@@ -165,20 +166,16 @@ def check_out_path(out: Path, flag: str = "--out") -> None:
 
 def check_before_start(config: RunConfig, out: Path) -> None:
     """Every input a run reads besides its config, checked before anything is created: the arena,
-    a cost trace, an injected-fault spec, and that ``out`` can be written. One UserError each."""
+    each chosen plug-in's own check (a cost trace, the physics step), an injected-fault spec, and that
+    ``out`` can be written. One UserError each."""
+    from asyncevo.config_tables import check_plugins
     from asyncevo.task.arena import load_arena
 
     try:
         load_arena(config.task.arena)
     except ValueError as exc:
         raise UserError(f"task.arena = {config.task.arena!r}: {exc}") from None
-    if config.cost.model == "trace":
-        from asyncevo.costs import read_trace_durations
-
-        if not Path(config.cost.trace).is_file():
-            raise UserError(f"cost.trace = {config.cost.trace!r}: no such file")
-        if read_trace_durations(Path(config.cost.trace)).size == 0:
-            raise UserError(f"cost.trace = {config.cost.trace!r}: the trace holds no evaluation")
+    check_plugins(config)
     faults = os.environ.get("ASYNCEVO_INJECT_FAULTS")
     if faults:
         from asyncevo.evaluators.faults import parse_faults
@@ -214,7 +211,7 @@ def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", wo
     text = to_toml(config.to_dict())
     if (out / MANIFEST).exists():
         recorded = (out / CONFIG).read_text(encoding="utf-8") if (out / CONFIG).exists() else ""
-        if recorded != text:
+        if recorded != text and not _same_config(out, text):
             raise UserError(f"output directory {out} already holds another run; choose another --out")
         return _resume_locked(out, executor, workers, progress, flush_rows)
     spec = _spec(executor, workers)
@@ -235,6 +232,15 @@ def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", wo
                 failures.extend(ex.failures)
 
     return _finish(store, go, progress)
+
+
+def _same_config(out: Path, text: str) -> bool:
+    """Whether the run in ``out``, read as it ran (an older layout of config.toml included), has the
+    resolved config ``text``."""
+    try:
+        return to_toml(RunDir(out).config.to_dict()) == text
+    except UserError:
+        return False
 
 
 def load_run_config(run_dir: Path) -> RunConfig:

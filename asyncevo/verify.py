@@ -185,7 +185,7 @@ def verify(run_dir: str | Path, recompute: int | None = DEFAULT_RECOMPUTE) -> Ve
     report.problems += _segment_problems(run, recorded, report)
     both = pl.concat([recorded["evaluations"].select(recorded["unfinished"].columns), recorded["unfinished"]])
     sample = recompute_sample(recorded["evaluations"], recompute)
-    executor = RecomputingReplay(recorded_from_frame(both), evaluator_for(config.task.evaluator), sample, recorded["evaluations"])
+    executor = RecomputingReplay(recorded_from_frame(both), evaluator_for(config.task.evaluator, config.task.evaluator_settings), sample, recorded["evaluations"])
     trajectories = {rid: f.sort("point").select("x", "y").to_numpy() for (rid,), f in recorded["trajectories"].group_by("robot_id")}
 
     def trajectory_of(robot: Any, request: EvalRequest) -> np.ndarray:

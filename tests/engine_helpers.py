@@ -24,7 +24,7 @@ def small_config(**sections):
         "evolution": {"pool_size": 6, "n_sync": 1},
         "task": {"evaluator": "kinematic"},
         "cluster": {"cores": 4},
-        "cost": {"model": "lognormal", "mean_s": 1.0, "sigma": 0.5},
+        "cost": {"model": "lognormal", "lognormal": {"mean_s": 1.0, "sigma": 0.5}},
         "stop": {"robots": 18},
     }
     for key, value in sections.items():

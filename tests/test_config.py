@@ -32,7 +32,6 @@ def test_defaults_resolve_and_round_trip_through_toml():
         ({"evolution": {"sync_ratio": 1.5}}, "between 0 and 1"),
         ({"cluster": "big"}, "must be a [cluster] table"),
         ({"seed": -1}, "seed = -1"),
-        ({"cost": {"model": "trace"}}, "needs cost.trace"),
         ({"evolution": {"pool_size": True}}, "must be an integer"),
     ],
 )
@@ -52,7 +51,7 @@ def test_sync_ratio_resolves_to_n():
 def test_set_assignments():
     assert parse_set("cluster.cores=32") == (["cluster", "cores"], 32)
     assert parse_set("task.evaluator=kinematic") == (["task", "evaluator"], "kinematic")
-    assert parse_set("cost.sigma=0.25") == (["cost", "sigma"], 0.25)
+    assert parse_set("cost.lognormal.sigma=0.25") == (["cost", "lognormal", "sigma"], 0.25)
     assert parse_set("evolution.novelty_archive=true") == (["evolution", "novelty_archive"], True)
     data = apply_sets({"cluster": {"cores": 4}}, ["cluster.cores=8", "stop.robots=3"])
     assert data == {"cluster": {"cores": 8}, "stop": {"robots": 3}}

@@ -59,9 +59,16 @@ def _a_valid_result(result: EvalResult, task: TaskSettings) -> None:
 
 # -- the checks, one per kind of plug-in ---------------------------------------------------------
 def check_evaluator(name: str, cls: Any, tmp_path: Path) -> None:
-    """Built by name with no options; deterministic; ``evaluate_many`` gives ``evaluate``'s results."""
-    from asyncevo.evaluators import evaluator_for
+    """Built by name with no options, and from a config (its settings table); deterministic;
+    ``evaluate_many`` gives ``evaluate``'s results."""
+    from asyncevo.config import config_from_dict
+    from asyncevo.evaluators import EVALUATORS, evaluator_for
+    from asyncevo.runner import evaluator_factory
 
+    task = config_from_dict({"task": {"evaluator": name}}).task
+    assert type(task.evaluator_settings) is EVALUATORS.settings(name)
+    _checks_its_own_settings(task.evaluator_settings)
+    assert isinstance(evaluator_factory(config_from_dict({"task": {"evaluator": name}}))(), cls)
     evaluator = evaluator_for(name)
     assert isinstance(evaluator, protocols.Evaluator) and evaluator.batch_size >= 1 and evaluator.name
     requests = _requests()
@@ -70,6 +77,18 @@ def check_evaluator(name: str, cls: Any, tmp_path: Path) -> None:
         _a_valid_result(result, TASK)
     assert all(_same(a, b) for a, b in zip(one, evaluator.evaluate_many(requests)))
     assert _same(evaluator_for(name).evaluate(requests[0]), one[0])  # a fresh evaluator: the same result
+
+
+def _checks_its_own_settings(settings: Any) -> None:
+    """A plug-in's settings: a frozen dataclass of documented keys whose defaults pass their own checks;
+    its optional ``check(task)`` hook accepts the settings a run would start with."""
+    assert dataclasses.is_dataclass(settings) and isinstance(settings, protocols.PluginSettings)
+    for f in dataclasses.fields(settings):
+        assert f.metadata.get("doc"), f"setting {f.name} has no doc"
+        check = f.metadata.get("check")
+        assert check is None or check(f.default) is None, f"the default of {f.name} fails its own check"
+    if hasattr(settings, "check"):
+        settings.check(TaskSettings())
 
 
 def check_executor(name: str, cls: Any, tmp_path: Path) -> None:
@@ -90,7 +109,7 @@ def check_executor(name: str, cls: Any, tmp_path: Path) -> None:
 def _trace_file(tmp_path: Path) -> dict[str, Any]:
     path = tmp_path / "times.csv"
     path.write_text("eval,id,start_us,end_us\n0,0,0,1000\n1,0,1000,3000\n2,1,0,2500\n")
-    return {"trace": str(path)}
+    return {"path": str(path)}
 
 
 # cost models whose default settings cannot build (they need a file only a user can give): an example
@@ -100,7 +119,7 @@ INPUTS: dict[str, Callable[[Path], dict[str, Any]]] = {"trace": _trace_file}
 def check_cost_model(name: str, cls: Any, tmp_path: Path) -> None:
     """Documented, checked settings; built by ``from_settings`` and by the config alike; finite positive
     durations and finite non-negative expected durations; deterministic models repeat themselves."""
-    from asyncevo.costs import CostConfig, cost_model
+    from asyncevo.costs import cost_model
 
     assert isinstance(cls.deterministic, bool) and dataclasses.is_dataclass(cls.Settings)
     for f in dataclasses.fields(cls.Settings):
@@ -117,7 +136,12 @@ def check_cost_model(name: str, cls: Any, tmp_path: Path) -> None:
     durations = [model.duration(i, plan, result, 0.01) for i in range(3)]
     expected = [model.expected(i, plan, TASK) for i in range(3)]
     assert all(math.isfinite(d) and d > 0 for d in durations) and all(math.isfinite(e) and e >= 0 for e in expected)
-    from_config = cost_model(CostConfig(model=name, **values), SeedTree(0))
+    from asyncevo.config import config_from_dict
+
+    section = config_from_dict({"cost": {"model": name, **({name: values} if values else {})}}).cost
+    assert section.model_settings == dataclasses.replace(cls.Settings(), **values)
+    _checks_its_own_settings(section.model_settings)
+    from_config = cost_model(section, SeedTree(0))
     assert [from_config.expected(i, plan, TASK) for i in range(3)] == expected
     if cls.deterministic:
         assert [from_config.duration(i, plan, result, 0.5) for i in range(3)] == durations

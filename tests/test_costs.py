@@ -76,7 +76,7 @@ def test_sim_time_model_is_body_blind():
 
 
 def test_every_body_cost_setting_is_a_config_key():
-    cfg = config_from_dict({"stop": {"robots": 1}, "cost": {"body_s_per_sim_s_per_leg": 0.01, "body_setup_s": 0.5}})
+    cfg = config_from_dict({"stop": {"robots": 1}, "cost": {"body": {"s_per_sim_s_per_leg": 0.01, "setup_s": 0.5}}})
     model = cost_model(cfg.cost, SeedTree(0))
     assert model.setup_s == 0.5 and model.per_organ[BODY_FEATURES.index("n_legs")] == 0.01
 
@@ -136,18 +136,21 @@ def test_a_new_cost_model_is_one_class_and_one_registration(monkeypatch):
     assert costs.is_deterministic("per_leg_second") and not costs.is_deterministic("measured")
 
 
-def test_each_cost_model_owns_its_settings_and_the_cost_section_is_their_union():
+def test_each_cost_model_owns_its_settings_in_its_own_table():
+    """[cost] holds model alone; the chosen model's keys are its own table's, unprefixed, and two
+    models may share a key name without colliding."""
     from dataclasses import fields
 
     from asyncevo import costs
+    from asyncevo.settings import keys
 
-    keys = [f.name for f in fields(CostConfig)]
-    assert keys[0] == "model"
-    owned = [f.name for cls in costs.COST_MODELS.values() for f in fields(cls.Settings)]
-    assert keys[1:] == list(dict.fromkeys(owned))
-    assert [f.name for f in fields(costs.BodyCost.Settings)] == [k for k in keys if k.startswith("body_")]
-    cfg = config_from_dict({"stop": {"robots": 1}, "cost": {"model": "fixed", "duration_s": 2.5}})
-    assert costs.model_settings(costs.FixedCost, cfg.cost) == costs.FixedCost.Settings(duration_s=2.5)
+    assert list(keys(CostConfig)) == ["model"]
+    assert [f.name for f in fields(costs.BodyCost.Settings)][0] == "setup_s" == [f.name for f in fields(costs.SimTimeCost.Settings)][0]
+    cfg = config_from_dict({"stop": {"robots": 1}, "cost": {"model": "fixed", "fixed": {"duration_s": 2.5}}})
+    assert cfg.cost.model_settings == costs.FixedCost.Settings(duration_s=2.5)
+    assert cfg.to_dict()["cost"] == {"model": "fixed", "fixed": {"duration_s": 2.5}}
+    sim = config_from_dict({"stop": {"robots": 1}, "cost": {"model": "sim_time", "sim_time": {"setup_s": 0.5}}})
+    assert cost_model(sim.cost, SeedTree(0)).setup_s == 0.5 and CostConfig(model="sim_time").model_settings.setup_s == 0.04
 
 
 def test_an_unregistered_cost_model_is_rejected_naming_the_registered_ones():

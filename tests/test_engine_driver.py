@@ -107,7 +107,7 @@ def test_synchronous_updates_keep_best_or_youngest(tmp_path, removal):
 
 
 def test_synchronous_runs_idle_cores_more_than_asynchronous(tmp_path):
-    base = dict(cluster={"cores": 24}, stop={"robots": 24}, cost={"model": "lognormal", "mean_s": 1.0, "sigma": 0.8})
+    base = dict(cluster={"cores": 24}, stop={"robots": 24}, cost={"model": "lognormal", "lognormal": {"mean_s": 1.0, "sigma": 0.8}})
     _, sync = run_trivial(small_config(evolution={"pool_size": 6, "n_sync": 6}, **base), None)
     _, asyn = run_trivial(small_config(evolution={"pool_size": 6, "n_sync": 1}, **base), None)
     assert sync.counts["mean_core_utilisation"] < asyn.counts["mean_core_utilisation"]

@@ -80,16 +80,29 @@ def _with_model() -> type:
     return Model
 
 
-def test_the_registered_config_sections_hold_no_shared_key():
-    """Every key of [cost] and [task] comes from exactly one owner (building them at import checks it)."""
-    from dataclasses import fields
+def test_every_plugin_of_a_section_has_its_own_table_named_after_no_key():
+    """[cost] and [task] hold their own keys; each registered plug-in's settings are the table named
+    after it, which no key of the section shares (config_tables.plugin_tables checks it)."""
+    from asyncevo.config import SECTIONS
+    from asyncevo.config_tables import plugin_tables
+    from asyncevo.costs import COST_MODELS
+    from asyncevo.evaluators import EVALUATORS
+    from asyncevo.settings import keys
 
-    from asyncevo.config import TaskConfig
-    from asyncevo.costs import COST_MODELS, CostConfig
+    assert list(plugin_tables(SECTIONS["cost"])) == list(COST_MODELS)
+    assert list(plugin_tables(SECTIONS["task"])) == list(EVALUATORS)
+    for name, cls in SECTIONS.items():
+        assert not set(plugin_tables(cls)) & set(keys(cls)), name
 
-    owned = [f.name for cls in COST_MODELS.values() for f in fields(cls.Settings)]
-    assert len(owned) == len(set(owned)) and [f.name for f in fields(CostConfig)] == ["model", *owned]
-    assert len({f.name for f in fields(TaskConfig)}) == len(fields(TaskConfig))
+
+def test_a_lazy_pair_gives_its_settings_without_importing_the_class():
+    import subprocess
+    import sys
+
+    code = ("import sys; from asyncevo.evaluators import EVALUATORS; s = EVALUATORS.settings('pybullet'); "
+            "print(s.__name__, 'pybullet' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["PhysicsSettings", "False"] and out.stderr == ""
 
 
 def test_a_new_executor_is_one_class_and_one_registration_line(monkeypatch):

@@ -113,7 +113,7 @@ def test_import_times_analyses_a_trace_and_fits_a_cost_model(tmp_path, capsys):
     assert "cost.model=lognormal" in out and (tmp_path / "imp" / "schedule_trace.parquet").is_file()
     # and the trace works as a cost model
     run = tmp_path / "traced"
-    assert main(["run", *BASE, "--out", str(run), "--set", "stop.robots=10", "--set", "cost.model=trace", "--set", f"cost.trace={trace}"]) == 0
+    assert main(["run", *BASE, "--out", str(run), "--set", "stop.robots=10", "--set", "cost.model=trace", "--set", f"cost.trace.path={trace}"]) == 0
     ev = pl.read_parquet(run / "evaluations.parquet").sort("eval_id")
     durations = (ev["t_end"] - ev["t_start"]).to_numpy()
     expected = np.array([(r[3] - r[2]) / 1e6 for r in rows])

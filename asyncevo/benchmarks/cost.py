@@ -33,7 +33,7 @@ measured now:
 
 ``corr_<feature>`` is the correlation of the held-out bodies' mean CPU time with each feature. The
 fitted coefficients are the figures ``setup_s``, ``s_per_sim_s`` and ``s_per_sim_s_per_<feature>``:
-the ``cost.body_*`` defaults in :mod:`asyncevo.config` come from this benchmark on the reference
+the ``[cost.body]`` defaults (:mod:`asyncevo.costs.body`) come from this benchmark on the reference
 machine (the JSON file of ``asyncevo bench --json`` records which machine).
 """
 

@@ -78,7 +78,7 @@ def _once(robots: int, store_dir: Path | None) -> tuple[float, int, float, float
             "evolution": {"pool_size": 25, "n_sync": 1},
             "task": {"evaluator": "trivial"},
             "cluster": {"cores": 64},
-            "cost": {"model": "lognormal", "mean_s": 1.0, "sigma": 0.5},
+            "cost": {"model": "lognormal", "lognormal": {"mean_s": 1.0, "sigma": 0.5}},
             "stop": {"robots": robots},
         }
     )

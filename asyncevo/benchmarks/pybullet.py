@@ -19,7 +19,7 @@ def run(quick: bool) -> dict[str, float]:
     ``p90_s_per_eval``, ``median_cpu_s_per_eval`` (process CPU time: less sensitive to a shared machine),
     ``steps_per_s`` (physics steps per wall-clock second over all evaluations), ``moved_share``, and
     ``calibrated_setup_s`` / ``calibrated_s_per_sim_s``: the ``sim_time`` cost model's two constants
-    (the defaults in ``asyncevo.config.CostConfig`` come from this benchmark).
+    (the ``[cost.sim_time]`` defaults, :mod:`asyncevo.costs.simple`, come from this benchmark).
     """
     n = 6 if quick else 30
     task = TaskSettings(stop_if_still_after=60.0)

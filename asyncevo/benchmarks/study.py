@@ -129,7 +129,7 @@ def plain_cpu_s(config) -> tuple[float, int]:
         store = RunStore(Path(tmp) / "run")
         store.create(to_toml(config.to_dict()), seed=config.seed, deterministic=True)
         c0 = time.process_time()
-        with InlineExecutor(lambda: evaluator_for(config.task.evaluator)) as executor:
+        with InlineExecutor(lambda: evaluator_for(config.task.evaluator, config.task.evaluator_settings)) as executor:
             outcome = Engine(config, executor, store=store).run()
         store.finalize(outcome.status, outcome.counts)
         return time.process_time() - c0, outcome.counts["evaluations"]

@@ -118,8 +118,8 @@ def _import(args: argparse.Namespace) -> int:
     print(f"trace {args.import_times}: {a.jobs.height} evaluations on {a.cores} workers")
     print(f"  makespan {a.makespan_s:.2f} s, mean utilisation {a.utilisation:.1%}, mean idle gap between evaluations {a.idle_gap_mean_s:.3f} s")
     print(f"  durations: median {float(sorted(a.durations_s)[len(a.durations_s) // 2]):.3f} s; lognormal fit mean {a.lognormal_mean_s:.3f} s, sigma {a.lognormal_sigma:.3f} (KS {a.ks_statistic:.3f})")
-    print(f"  as a cost model: --set cost.model=lognormal --set cost.mean_s={a.lognormal_mean_s:.6g} --set cost.sigma={a.lognormal_sigma:.6g}")
-    print(f"  or replay the durations themselves: --set cost.model=trace --set cost.trace={args.import_times}")
+    print(f"  as a cost model: --set cost.model=lognormal --set cost.lognormal.mean_s={a.lognormal_mean_s:.6g} --set cost.lognormal.sigma={a.lognormal_sigma:.6g}")
+    print(f"  or replay the durations themselves: --set cost.model=trace --set cost.trace.path={args.import_times}")
     if out is not None:
         schedule_outputs(out, "trace", a.jobs, a.cores)
         (out / "summary.json").write_text(json.dumps({

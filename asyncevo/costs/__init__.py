@@ -11,50 +11,47 @@ evaluation runs, which dispatch orders see (the :class:`~asyncevo.protocols.Cost
   (real CPU seconds) makes a run non-deterministic;
 - ``trace`` (:mod:`.trace`): the durations of a recorded ``times.csv``.
 
-Each model owns its settings: a frozen dataclass ``Settings`` whose fields are its keys in ``[cost]``.
-``CostConfig`` (the ``[cost]`` section) is ``model`` plus every registered model's settings, in
-registration order; a key two models declare raises at import. A new model is one module with a
-``@COST_MODELS.register("name")`` class plus its import line here.
+Each model owns its settings: a frozen dataclass ``Settings`` whose fields are its keys in its own
+table ``[cost.<model>]`` (``[cost.body]``, ``[cost.trace]``, ...), so two models' keys never collide;
+it may check them before a run starts (``Settings.check(task)``, :class:`~asyncevo.protocols.PluginSettings`).
+``CostConfig`` (the ``[cost]`` section) is ``model`` plus the chosen model's settings
+(``model_settings``). A new model is one module with a ``@COST_MODELS.register("name")`` class plus its
+import line here.
 """
 
 from __future__ import annotations
 
-from dataclasses import fields
 from typing import Any
 
 from asyncevo.costs.registry import COST_MODELS
-# each import registers its module's models, in this order (which is the order of [cost]'s keys)
+# each import registers its module's models, in this order (the order of their tables in docs/config.md)
 from asyncevo.costs.body import BODY_FEATURES, BODY_ORGANS, BodyCost, body_features
 from asyncevo.costs.simple import FixedCost, LognormalCost, MeasuredCost, SimTimeCost
 from asyncevo.costs.trace import TraceCost, read_trace_durations
 from asyncevo.errors import UserError
 from asyncevo.protocols import CostModel
 from asyncevo.seeding import SeedTree
-from asyncevo.settings import registered, section, setting
+from asyncevo.settings import Plugins, registered, section, setting
 
 
 CostConfig = section(
     "CostConfig",
     [("model", "str", setting("body", registered("asyncevo.costs", "COST_MODELS"),
                               "virtual duration of an evaluation (body: set-up + simulated seconds x a linear function of the body, fitted to PyBullet)"))],
-    (cls.Settings for cls in COST_MODELS.values()),
+    (),
     module=__name__,
-    doc="The [cost] section: model, then every registered cost model's settings.",
+    doc="The [cost] section: model; [cost.<model>] the chosen model's settings (model_settings).",
+    plugins=[Plugins("model", "asyncevo.costs", "COST_MODELS")],
 )
 
 
-def model_settings(cls: type, config: Any) -> Any:
-    """The ``Settings`` of cost model ``cls`` taken from a ``[cost]`` section."""
-    return cls.Settings(**{f.name: getattr(config, f.name) for f in fields(cls.Settings)})
-
-
 def cost_model(config: Any, tree: SeedTree) -> CostModel:
-    """The cost model a ``[cost]`` section names, built from its own settings."""
+    """The cost model a ``[cost]`` section names, built from its own settings (``config.model_settings``)."""
     try:
         cls = COST_MODELS.load(config.model)
     except ValueError as exc:
         raise UserError(f"cost.model: {exc}") from None
-    return cls.from_settings(model_settings(cls, config), tree)
+    return cls.from_settings(config.model_settings, tree)
 
 
 def is_deterministic(model: str) -> bool:
@@ -77,6 +74,5 @@ __all__ = [
     "body_features",
     "cost_model",
     "is_deterministic",
-    "model_settings",
     "read_trace_durations",
 ]

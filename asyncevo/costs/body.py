@@ -31,16 +31,18 @@ _FEATURE_INDEX = np.array([ORGAN_KINDS.index(organ) for organ in BODY_ORGANS])  
 class BodyCostSettings:
     # defaults: `asyncevo bench cost` on the reference 2-core machine, quiet, at commit f9e964d
     # (r2_holdout 0.91, median_rel_error_holdout 0.039; see asyncevo/benchmarks/cost.py)
-    body_setup_s: float = setting(0.027, between(0.0, MAX_EVAL_S), "body: seconds of set-up per evaluation (connect, build, settle)")
-    body_s_per_sim_s: float = setting(0.00029, between(0.0, 100.0), "body: virtual seconds per simulated second, before the organs below")
-    body_s_per_sim_s_per_leg: float = setting(0.00047, between(-100.0, 100.0), "body: added virtual seconds per simulated second per leg")
-    body_s_per_sim_s_per_wheel: float = setting(0.00019, between(-100.0, 100.0), "body: added virtual seconds per simulated second per wheel")
-    body_s_per_sim_s_per_caster: float = setting(0.000053, between(-100.0, 100.0), "body: added virtual seconds per simulated second per caster")
-    body_s_per_sim_s_per_sensor: float = setting(0.000059, between(-100.0, 100.0), "body: added virtual seconds per simulated second per proximity sensor")
+    """The ``[cost.body]`` table."""
+
+    setup_s: float = setting(0.027, between(0.0, MAX_EVAL_S), "seconds of set-up per evaluation (connect, build, settle)")
+    s_per_sim_s: float = setting(0.00029, between(0.0, 100.0), "virtual seconds per simulated second, before the organs below")
+    s_per_sim_s_per_leg: float = setting(0.00047, between(-100.0, 100.0), "added virtual seconds per simulated second per leg")
+    s_per_sim_s_per_wheel: float = setting(0.00019, between(-100.0, 100.0), "added virtual seconds per simulated second per wheel")
+    s_per_sim_s_per_caster: float = setting(0.000053, between(-100.0, 100.0), "added virtual seconds per simulated second per caster")
+    s_per_sim_s_per_sensor: float = setting(0.000059, between(-100.0, 100.0), "added virtual seconds per simulated second per proximity sensor")
 
     def per_organ(self) -> tuple[float, ...]:
         """The per-organ rates in :data:`BODY_ORGANS` order (virtual s per simulated s per organ)."""
-        return tuple(getattr(self, f"body_s_per_sim_s_per_{organ}") for organ in BODY_ORGANS)
+        return tuple(getattr(self, f"s_per_sim_s_per_{organ}") for organ in BODY_ORGANS)
 
 
 def body_features(body: Any) -> np.ndarray:
@@ -59,7 +61,7 @@ class BodyCost:
 
     @classmethod
     def from_settings(cls, settings: BodyCostSettings, tree: SeedTree) -> "BodyCost":
-        return cls(settings.body_setup_s, settings.body_s_per_sim_s, settings.per_organ())
+        return cls(settings.setup_s, settings.s_per_sim_s, settings.per_organ())
 
     def __init__(self, setup_s: float, s_per_sim_s: float, per_organ: tuple[float, ...]) -> None:
         if len(per_organ) != len(BODY_FEATURES):

@@ -21,14 +21,16 @@ import numpy as np
 from asyncevo.costs.registry import COST_MODELS
 from asyncevo.protocols import EvalResult, TaskSettings
 from asyncevo.seeding import SeedTree
-from asyncevo.settings import MAX_EVAL_S, above, between, setting
+from asyncevo.settings import MAX_EVAL_S, NoSettings, above, between, setting
 
 
 @dataclass(frozen=True)
 class SimTimeSettings:
+    """The ``[cost.sim_time]`` table."""
+
     # defaults: `asyncevo bench pybullet` (calibrated_setup_s, calibrated_s_per_sim_s) on the reference 2-core machine
-    setup_s: float = setting(0.04, between(0.0, MAX_EVAL_S), "sim_time: seconds of set-up per evaluation (connect, build, settle)")
-    s_per_sim_s: float = setting(0.0043, between(0.0, 100.0), "sim_time: virtual seconds per simulated second (calibrated by the pybullet bench)")
+    setup_s: float = setting(0.04, between(0.0, MAX_EVAL_S), "seconds of set-up per evaluation (connect, build, settle)")
+    s_per_sim_s: float = setting(0.0043, between(0.0, 100.0), "virtual seconds per simulated second (calibrated by the pybullet bench)")
 
 
 @COST_MODELS.register("sim_time")
@@ -53,8 +55,10 @@ class SimTimeCost:
 
 @dataclass(frozen=True)
 class LognormalSettings:
-    mean_s: float = setting(0.8, above(0.0, MAX_EVAL_S), "lognormal: mean duration in seconds")
-    sigma: float = setting(0.3, between(0.0, 5.0), "lognormal: sigma of the underlying normal")
+    """The ``[cost.lognormal]`` table."""
+
+    mean_s: float = setting(0.8, above(0.0, MAX_EVAL_S), "mean duration in seconds")
+    sigma: float = setting(0.3, between(0.0, 5.0), "sigma of the underlying normal")
 
 
 @COST_MODELS.register("lognormal")
@@ -92,7 +96,9 @@ class LognormalCost:
 
 @dataclass(frozen=True)
 class FixedSettings:
-    duration_s: float = setting(0.8, above(0.0, MAX_EVAL_S), "fixed: seconds per evaluation")
+    """The ``[cost.fixed]`` table."""
+
+    duration_s: float = setting(0.8, above(0.0, MAX_EVAL_S), "seconds per evaluation")
 
 
 @COST_MODELS.register("fixed")
@@ -112,11 +118,6 @@ class FixedCost:
 
     def expected(self, eval_id: int, body: Any, task: TaskSettings) -> float:
         return self.duration_s
-
-
-@dataclass(frozen=True)
-class NoSettings:
-    """A cost model without keys of its own."""
 
 
 @COST_MODELS.register("measured")

@@ -18,7 +18,18 @@ from asyncevo.settings import setting
 
 @dataclass(frozen=True)
 class TraceSettings:
-    trace: str = setting("", None, "trace: path to a times.csv (eval,id,start_us,end_us) whose durations are replayed")
+    """The ``[cost.trace]`` table."""
+
+    path: str = setting("", None, "path to a times.csv (eval,id,start_us,end_us) whose durations are replayed")
+
+    def check(self, task: TaskSettings) -> None:
+        """A UserError unless ``path`` names a readable trace holding at least one evaluation."""
+        if not self.path:
+            raise UserError("config cost.model = 'trace' needs cost.trace.path = 'path/to/times.csv'")
+        if not Path(self.path).is_file():
+            raise UserError(f"cost.trace.path = {self.path!r}: no such file")
+        if read_trace_durations(Path(self.path)).size == 0:
+            raise UserError(f"cost.trace.path = {self.path!r}: the trace holds no evaluation")
 
 
 @COST_MODELS.register("trace")
@@ -28,7 +39,7 @@ class TraceCost:
 
     @classmethod
     def from_settings(cls, settings: TraceSettings, tree: SeedTree) -> "TraceCost":
-        return cls(read_trace_durations(Path(settings.trace)))
+        return cls(read_trace_durations(Path(settings.path)))
 
     def __init__(self, durations_s: np.ndarray) -> None:
         if durations_s.size == 0:

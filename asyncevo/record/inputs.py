@@ -26,8 +26,8 @@ def input_files(config: Any) -> dict[str, Path]:
     arena = str(config.task.arena)
     if arena not in known_arenas() and Path(arena).is_file():
         files["task.arena"] = Path(arena)
-    if config.cost.model == "trace" and config.cost.trace:
-        files["cost.trace"] = Path(config.cost.trace)
+    if config.cost.model == "trace" and config.cost.model_settings.path:
+        files["cost.trace.path"] = Path(config.cost.model_settings.path)
     return files
 
 

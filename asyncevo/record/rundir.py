@@ -110,13 +110,18 @@ class RunDir:
 
     @cached_property
     def raw_config(self) -> dict[str, Any]:
+        """The recorded config as a dict in today's layout (a config.toml written in an older layout
+        reads as today's writes it: :func:`asyncevo.profiles.current_layout`), so runs of several
+        versions compare key by key."""
         from asyncevo.config import parse_toml
+        from asyncevo.profiles import current_layout
 
-        return parse_toml(self.config_text, self.path / CONFIG)
+        return current_layout(parse_toml(self.config_text, self.path / CONFIG))
 
     @cached_property
     def config(self) -> Any:
-        """The run's :class:`~asyncevo.config.RunConfig`."""
+        """The run's :class:`~asyncevo.config.RunConfig`, as it ran (:func:`asyncevo.profiles.recorded_config`:
+        an older layout read, defaults changed since filled in as they were)."""
         from asyncevo.config import config_from_dict
         from asyncevo.profiles import recorded_config
 

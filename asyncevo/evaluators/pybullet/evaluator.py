@@ -16,7 +16,8 @@ step the chassis centre is recorded; the step "moved" the robot when it went mor
 A robot with at most ``still_moves`` (10) moving control steps in the first ``stop_if_still_after``
 (10 s) is stopped there and dropped: ``moved=False``, ``sim_time=10``.
 
-Physics settings (defaults of :class:`PyBulletEvaluator`), chosen on measurements on this machine
+Physics settings (the ``[task.pybullet]`` table, :class:`~asyncevo.evaluators.pybullet_settings.PhysicsSettings`;
+the defaults), chosen on measurements on this machine
 (24 random viable robots with random controllers, 60 s each, against a 1/240 s, 50-iteration reference;
 CPU seconds per evaluation on a shared 2-core machine):
 
@@ -54,6 +55,7 @@ from asyncevo.body.plan import BodyPlan
 from asyncevo.control.elman import unpack
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult, TaskSettings
 from asyncevo.evaluators.pybullet.build import ARENA_GROUP, RobotModel, build_arena, build_robot
+from asyncevo.evaluators.pybullet_settings import PhysicsSettings
 from asyncevo.task.arena import Arena, load_arena
 from asyncevo.task.robot_io import (
     ControllerLayout,
@@ -66,14 +68,6 @@ from asyncevo.task.scoring import fitness, resample_trajectory, visited_matrix
 
 SETTLE_TIME = 0.5  # seconds of physics before the task clock starts
 LEG_POSITION_GAIN = 0.3
-
-
-@dataclass(frozen=True)
-class PhysicsSettings:
-    """Physics step (seconds) and solver iterations (see the module docstring for the choice)."""
-
-    time_step: float = 1.0 / 40.0
-    solver_iterations: int = 10
 
 
 @dataclass
@@ -148,10 +142,7 @@ def _world(plan: BodyPlan, task: TaskSettings, client: int, physics: PhysicsSett
 
 def _substeps(task: TaskSettings, physics: PhysicsSettings) -> int:
     """Physics steps per control period (the period must be a whole number of steps)."""
-    sub = int(round(task.control_period / physics.time_step))
-    if sub < 1 or abs(sub * physics.time_step - task.control_period) > 1e-9:
-        raise ValueError(f"the control period {task.control_period} s must be a multiple of the physics step {physics.time_step} s")
-    return sub
+    return physics.substeps(task.control_period)
 
 
 def run_episode(
@@ -239,10 +230,12 @@ def score(episode: Episode, task: TaskSettings, arena: Arena) -> EvalResult:
 
 
 class PyBulletEvaluator:
-    """``evaluate(request) -> EvalResult`` in a fresh PyBullet DIRECT client per evaluation."""
+    """``evaluate(request) -> EvalResult`` in a fresh PyBullet DIRECT client per evaluation, with the
+    physics of its settings (``[task.pybullet]``)."""
 
     name = "pybullet"
     batch_size = 1
+    Settings = PhysicsSettings
 
     def __init__(self, physics: PhysicsSettings = PhysicsSettings()) -> None:
         self.physics = physics
