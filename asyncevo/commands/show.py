@@ -112,12 +112,14 @@ def _show_robot(args: argparse.Namespace) -> int:
     if args.gui and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise UserError("--gui needs a display, and DISPLAY is not set here; drop --gui to write the PNG only")
     from asyncevo.evaluators.pybullet.render import gui_replay, robot_picture, write_png
+    from asyncevo.evaluators.pybullet_settings import PhysicsSettings
 
     if (args.run is None) != (args.robot is None):
         raise UserError("--run and --robot go together: --run RUN_DIR --robot ID")
+    physics = PhysicsSettings()
     if args.run is not None:
-        plan, params, task, caption = _recorded_robot(args.run, args.robot)
-        img, res = robot_picture(plan, params, args.seed, task, size=args.size, caption=caption)
+        plan, params, task, caption, physics = _recorded_robot(args.run, args.robot)
+        img, res = robot_picture(plan, params, args.seed, task, size=args.size, caption=caption, physics=physics)
         counts = ", ".join(f"{plan.count(k)} {k}s" for k in ("wheel", "sensor", "leg", "caster"))
     else:
         plan, params, task, img, res, counts = _random_robot(args)
@@ -128,7 +130,7 @@ def _show_robot(args: argparse.Namespace) -> int:
         import pybullet as p
 
         try:
-            gui_replay(plan, params, args.seed, task)
+            gui_replay(plan, params, args.seed, task, physics)
         except (RuntimeError, p.error) as exc:
             raise UserError(f"--gui: {exc}; the PNG was written") from exc
     return 0
@@ -154,8 +156,11 @@ def _random_robot(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, Any, st
     raise UserError(f"--moving: none of 50 random robots from seed {args.seed} moved; try another seed")
 
 
-def _recorded_robot(run: Path, robot_id: int) -> tuple[Any, Any, Any, str]:
-    """(plan, best controller parameters, the run's task settings, caption) of a recorded robot."""
+def _recorded_robot(run: Path, robot_id: int) -> tuple[Any, Any, Any, str, Any]:
+    """(plan, best controller parameters, the run's task settings, caption, the run's PyBullet physics
+    settings: its [task.pybullet], or the defaults for a run of another evaluator) of a recorded robot."""
+    from asyncevo.evaluators.pybullet_settings import PhysicsSettings
+
     import numpy as np
     import polars as pl
 
@@ -173,4 +178,6 @@ def _recorded_robot(run: Path, robot_id: int) -> tuple[Any, Any, Any, str]:
     plan = plan_from_json(row["genome"], recorded.config.evolution.body_encoding)
     fit = row.get("fitness")
     caption = f"run {run.name} robot {robot_id}" + ("" if fit is None else f": recorded fitness {fit:.3f}")
-    return plan, np.asarray(row["best_params"], dtype=np.float64), task, caption
+    physics = recorded.config.task.evaluator_settings
+    physics = physics if isinstance(physics, PhysicsSettings) else PhysicsSettings()
+    return plan, np.asarray(row["best_params"], dtype=np.float64), task, caption, physics

@@ -19,7 +19,8 @@ import pybullet as p
 from asyncevo.body.plan import BodyPlan
 from asyncevo.evaluators.protocol import EvalResult, TaskSettings
 from asyncevo.evaluators.pybullet.build import build_arena, build_robot
-from asyncevo.evaluators.pybullet.evaluator import PhysicsSettings, run_episode, score
+from asyncevo.evaluators.pybullet.evaluator import run_episode, score
+from asyncevo.evaluators.pybullet_settings import PhysicsSettings
 from asyncevo.task.arena import Arena, load_arena
 from asyncevo.task.scoring import visited_matrix
 
@@ -124,12 +125,13 @@ def _dot(img: np.ndarray, at: np.ndarray, radius: float, colour: tuple[int, int,
 
 
 def robot_picture(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSettings = TaskSettings(),
-                  size: int = 800, caption: str = "") -> tuple[np.ndarray, EvalResult]:
-    """Evaluate ``plan`` with ``params`` and return the picture ``(size, size, 3)`` and the result."""
+                  size: int = 800, caption: str = "", physics: PhysicsSettings = PhysicsSettings()) -> tuple[np.ndarray, EvalResult]:
+    """Evaluate ``plan`` with ``params`` (under ``physics``, a run's ``[task.pybullet]``) and return the
+    picture ``(size, size, 3)`` and the result."""
     arena = load_arena(task.arena)
     client = p.connect(p.DIRECT)
     try:  # the evaluation itself, exactly as the evaluator runs it
-        episode = run_episode(plan, params, seed, task, client, PhysicsSettings())
+        episode = run_episode(plan, params, seed, task, client, physics)
     finally:
         p.disconnect(client)
     result = score(episode, task, arena)
@@ -165,7 +167,8 @@ def robot_picture(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSetti
     return img, result
 
 
-def gui_replay(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSettings = TaskSettings()) -> EvalResult:
+def gui_replay(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSettings = TaskSettings(),
+               physics: PhysicsSettings = PhysicsSettings()) -> EvalResult:
     """Replay the evaluation in a PyBullet GUI window in real time (needs a display).
 
     The same episode with visual shapes; a body with more than 16 visual boxes carries the extra ones
@@ -182,7 +185,7 @@ def gui_replay(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSettings
             if delay > 0:
                 time.sleep(delay)
 
-        episode = run_episode(plan, params, seed, task, client, PhysicsSettings(), visual=True, on_control_step=pace)
+        episode = run_episode(plan, params, seed, task, client, physics, visual=True, on_control_step=pace)
         return score(episode, task, load_arena(task.arena))
     finally:
         p.disconnect(client)
