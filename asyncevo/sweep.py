@@ -178,12 +178,14 @@ class Sweep:
         if jobs < 1:
             raise UserError(f"--jobs {jobs}: need at least one job")
         points = self.points()
+        from asyncevo.config_tables import check_plugins
         from asyncevo.limits import check_fits
         from asyncevo.runner import check_out_path
 
         check_out_path(out)
         for p in points:
             check_fits(p.config, jobs if jobs > 1 else 0, flag="--jobs")
+            check_plugins(p.config)  # every point's plug-ins (a cost trace, the physics step) before any starts
         with RunLock(out):  # one writer per sweep directory: a second sweep into it is refused at once
             return self._run_locked(out, points, jobs, progress, executor, ray_address)
 

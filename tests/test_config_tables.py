@@ -133,3 +133,14 @@ def test_a_flat_layout_run_resumes_to_the_records_of_an_uninterrupted_run(tmp_pa
         assert pl.read_parquet(old / f"{table}.parquet").equals(pl.read_parquet(fresh / f"{table}.parquet")), table
     # running the same config into the old directory finds the run there (it is complete: left as it is)
     assert run(RunDir(old).config, old)["already_complete"]
+
+
+def test_a_sweep_checks_every_points_plugins_before_any_run_starts(tmp_path: Path) -> None:
+    from asyncevo.sweep import Sweep
+    from engine_helpers import small_config
+
+    base = tomllib.loads(to_toml(small_config(task={"evaluator": "trivial"}).to_dict()))
+    sweep = Sweep(base=base, seeds=[1], grid={"cost.model": ["lognormal", "trace"]})
+    with pytest.raises(UserError, match="needs cost.trace.path"):
+        sweep.run(tmp_path / "sweep", progress=False)
+    assert not any((tmp_path / "sweep").glob("*/manifest.json"))
