@@ -113,3 +113,18 @@ def test_a_recorded_config_without_a_later_key_reads_as_it_ran() -> None:
     assert recorded_config(set_explicitly)["task"]["noise_stream"] == "counter"
     assert old == {"seed": 3, "task": {"evaluator": "kinematic"}}  # not modified in place
     assert all(k.count(".") == 1 for k in RECORDED_BEFORE)
+
+
+def test_the_flat_cost_layout_reads_in_todays_tables() -> None:
+    # before issue 22 every cost model's keys sat in [cost]: the chosen model's move to its table, the
+    # others (never read by the run) are dropped; today's layout passes unchanged
+    from asyncevo.profiles import FLAT_LAYOUT, current_layout, recorded_config
+
+    flat = {"cost": {"model": "trace", "trace": "t.csv", "mean_s": 2.0, "body_setup_s": 0.5}, "task": {"evaluator": "trivial"}}
+    assert current_layout(flat) == {"cost": {"model": "trace", "trace": {"path": "t.csv"}}, "task": {"evaluator": "trivial"}}
+    assert current_layout(current_layout(flat)) == current_layout(flat)
+    assert recorded_config(flat)["task"]["noise_stream"] == "seed_sequence" and flat["cost"]["trace"] == "t.csv"
+    body = current_layout({"cost": {"model": "body", "body_setup_s": 0.5, "setup_s": 0.1}})
+    assert body == {"cost": {"model": "body", "body": {"setup_s": 0.5}}}
+    assert config_from_dict(body).cost.model_settings.setup_s == 0.5
+    assert all(new.startswith(old.split(".")[0] + ".") and new.count(".") == 2 for old, new in FLAT_LAYOUT.items())
