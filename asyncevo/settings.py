@@ -129,7 +129,7 @@ def section(name: str, leading: list[tuple[str, str, Any]], owners: Iterable[typ
     for plugin in plugins:
         if plugin.key not in names or plugin.field in names:
             raise ValueError(f"config section {name}: plug-in key {plugin.key!r} must be a leading field, and {plugin.field!r} none")
-        spec.append((plugin.field, "Any", field(default=None, metadata={"plugin": plugin})))
+        spec.append((plugin.field, Any, field(default=None, metadata={"plugin": plugin})))
     extra = {"PLUGINS": plugins, "__post_init__": _chosen_settings} if plugins else {}
     cls = make_dataclass(name, spec, frozen=True, namespace={**(namespace or {}), **extra})
     cls.__module__, cls.__doc__ = module, doc or cls.__doc__
