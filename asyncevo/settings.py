@@ -138,10 +138,15 @@ def section(name: str, leading: list[tuple[str, str, Any]], owners: Iterable[typ
 
 def _chosen_settings(self: Any) -> None:
     """A section's ``__post_init__``: a plug-in settings field left unset holds the defaults of the
-    plug-in its key names."""
+    plug-in its key names; settings of another plug-in raise ``TypeError``."""
     for plugin in type(self).PLUGINS:
-        if getattr(self, plugin.field) is None:
-            object.__setattr__(self, plugin.field, plugin.settings(getattr(self, plugin.key))())
+        expected = plugin.settings(getattr(self, plugin.key))
+        given = getattr(self, plugin.field)
+        if given is None:
+            object.__setattr__(self, plugin.field, expected())
+        elif type(given) is not expected:
+            raise TypeError(f"{type(self).__name__}: {plugin.field} must be {expected.__name__} for {plugin.key} = "
+                            f"{getattr(self, plugin.key)!r}, not {type(given).__name__}")
 
 
 def keys(cls: type) -> dict[str, Any]:

@@ -144,3 +144,12 @@ def test_a_sweep_checks_every_points_plugins_before_any_run_starts(tmp_path: Pat
     with pytest.raises(UserError, match="needs cost.trace.path"):
         sweep.run(tmp_path / "sweep", progress=False)
     assert not any((tmp_path / "sweep").glob("*/manifest.json"))
+
+
+def test_a_section_built_in_code_holds_the_settings_of_the_plugin_it_names() -> None:
+    from asyncevo.costs import CostConfig
+    from asyncevo.costs.simple import FixedSettings, LognormalSettings
+
+    assert CostConfig(model="fixed").model_settings == FixedSettings()
+    with pytest.raises(TypeError, match="model_settings must be FixedSettings for model = 'fixed', not LognormalSettings"):
+        CostConfig(model="fixed", model_settings=LognormalSettings())
