@@ -153,3 +153,15 @@ def test_a_section_built_in_code_holds_the_settings_of_the_plugin_it_names() -> 
     assert CostConfig(model="fixed").model_settings == FixedSettings()
     with pytest.raises(TypeError, match="model_settings must be FixedSettings for model = 'fixed', not LognormalSettings"):
         CostConfig(model="fixed", model_settings=LognormalSettings())
+
+
+def test_reports_compare_runs_of_both_layouts_key_by_key(tmp_path: Path) -> None:
+    from asyncevo.record.rundir import RunDir
+    from asyncevo.report.inputs import Run, differing_keys
+    from asyncevo.runner import run
+
+    fresh = tmp_path / "fresh"
+    run(RunDir(FLAT / "complete").config, fresh)  # today's layout, the same config
+    assert differing_keys([Run(FLAT / "complete"), Run(fresh)]) == []
+    # another cost model: its key tells the runs apart, not every key of the two models' tables
+    assert differing_keys([Run(FLAT / "complete"), Run(FLAT / "interrupted")]) == ["cost.model", "stop.robots"]

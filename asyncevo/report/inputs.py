@@ -148,10 +148,17 @@ def flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def differing_keys(runs: list[Run]) -> list[str]:
-    """Config keys (dotted) whose value is not the same in every run, the seed aside, in config order."""
+    """Config keys (dotted) whose value is not the same in every run, the seed aside, in config order.
+    A key of a plug-in's own table (``cost.body.setup_s``) that only some runs have, with one value in
+    all of them, does not count: those runs chose another plug-in, which its own key already tells."""
     flats = [flatten(r.raw_config) for r in runs]
     keys = list(dict.fromkeys(k for f in flats for k in f))
-    return [k for k in keys if k not in IGNORED_KEYS and len({json.dumps(f.get(k), sort_keys=True, default=str) for f in flats}) > 1]
+
+    def differs(key: str) -> bool:
+        values = {json.dumps(f.get(key), sort_keys=True, default=str) for f in flats if key in f or key.count(".") < 2}
+        return len(values) > 1
+
+    return [k for k in keys if k not in IGNORED_KEYS and differs(k)]
 
 
 def _sort_value(value: Any) -> tuple[int, float, str]:
