@@ -76,7 +76,7 @@ def test_sim_time_model_is_body_blind():
 
 
 def test_every_body_cost_setting_is_a_config_key():
-    cfg = config_from_dict({"stop": {"robots": 1}, "cost": {"body_s_per_sim_s_per_leg": 0.01, "body_setup_s": 0.5}})
+    cfg = config_from_dict({"stop": {"robots": 1}, "cost": {"body": {"s_per_sim_s_per_leg": 0.01, "setup_s": 0.5}}})
     model = cost_model(cfg.cost, SeedTree(0))
     assert model.setup_s == 0.5 and model.per_organ[BODY_FEATURES.index("n_legs")] == 0.01
 
@@ -136,18 +136,21 @@ def test_a_new_cost_model_is_one_class_and_one_registration(monkeypatch):
     assert costs.is_deterministic("per_leg_second") and not costs.is_deterministic("measured")
 
 
-def test_each_cost_model_owns_its_settings_and_the_cost_section_is_their_union():
+def test_each_cost_model_owns_its_settings_in_its_own_table():
+    """[cost] holds model alone; the chosen model's keys are its own table's, unprefixed, and two
+    models may share a key name without colliding."""
     from dataclasses import fields
 
     from asyncevo import costs
+    from asyncevo.settings import keys
 
-    keys = [f.name for f in fields(CostConfig)]
-    assert keys[0] == "model"
-    owned = [f.name for cls in costs.COST_MODELS.values() for f in fields(cls.Settings)]
-    assert keys[1:] == list(dict.fromkeys(owned))
-    assert [f.name for f in fields(costs.BodyCost.Settings)] == [k for k in keys if k.startswith("body_")]
-    cfg = config_from_dict({"stop": {"robots": 1}, "cost": {"model": "fixed", "duration_s": 2.5}})
-    assert costs.model_settings(costs.FixedCost, cfg.cost) == costs.FixedCost.Settings(duration_s=2.5)
+    assert list(keys(CostConfig)) == ["model"]
+    assert [f.name for f in fields(costs.BodyCost.Settings)][0] == "setup_s" == [f.name for f in fields(costs.SimTimeCost.Settings)][0]
+    cfg = config_from_dict({"stop": {"robots": 1}, "cost": {"model": "fixed", "fixed": {"duration_s": 2.5}}})
+    assert cfg.cost.model_settings == costs.FixedCost.Settings(duration_s=2.5)
+    assert cfg.to_dict()["cost"] == {"model": "fixed", "fixed": {"duration_s": 2.5}}
+    sim = config_from_dict({"stop": {"robots": 1}, "cost": {"model": "sim_time", "sim_time": {"setup_s": 0.5}}})
+    assert cost_model(sim.cost, SeedTree(0)).setup_s == 0.5 and CostConfig(model="sim_time").model_settings.setup_s == 0.04
 
 
 def test_an_unregistered_cost_model_is_rejected_naming_the_registered_ones():
@@ -159,7 +162,7 @@ def test_an_unregistered_cost_model_is_rejected_naming_the_registered_ones():
 
 def test_expected_durations_are_known_before_the_evaluation_runs():
     """What dispatch orders see: no result, no real timing; the whole task at the body's rate."""
-    from asyncevo.costs import FixedCost, LognormalCost, MeasuredCost, TraceDurationsCost
+    from asyncevo.costs import FixedCost, LognormalCost, MeasuredCost, TraceCost
     from asyncevo.protocols import TaskSettings
 
     few, many = viable_bodies(2, seed=5)
@@ -173,7 +176,7 @@ def test_expected_durations_are_known_before_the_evaluation_runs():
     assert LognormalCost(0.8, 0.3, SeedTree(0)).expected(5, few, task) == 0.8
     assert FixedCost(0.5).expected(1, few, task) == 0.5
     assert MeasuredCost().expected(1, few, task) == 0.0
-    assert TraceDurationsCost(np.array([1.0, 2.0, 6.0])).expected(7, few, task) == 3.0
+    assert TraceCost(np.array([1.0, 2.0, 6.0])).expected(7, few, task) == 3.0
 
 
 def test_body_features_read_the_plans_memoised_counts():

@@ -113,7 +113,7 @@ def test_import_times_analyses_a_trace_and_fits_a_cost_model(tmp_path, capsys):
     assert "cost.model=lognormal" in out and (tmp_path / "imp" / "schedule_trace.parquet").is_file()
     # and the trace works as a cost model
     run = tmp_path / "traced"
-    assert main(["run", *BASE, "--out", str(run), "--set", "stop.robots=10", "--set", "cost.model=trace_durations", "--set", f"cost.trace={trace}"]) == 0
+    assert main(["run", *BASE, "--out", str(run), "--set", "stop.robots=10", "--set", "cost.model=trace", "--set", f"cost.trace.path={trace}"]) == 0
     ev = pl.read_parquet(run / "evaluations.parquet").sort("eval_id")
     durations = (ev["t_end"] - ev["t_start"]).to_numpy()
     expected = np.array([(r[3] - r[2]) / 1e6 for r in rows])
@@ -223,25 +223,8 @@ def test_a_reference_sequence_run_with_n_equal_p_is_not_called_synchronous(tmp_p
 
 
 def test_old_names_keep_working(async_run, tmp_path, capsys):
-    """``asyncevo replay RUN --verify | --cores ...`` and a run directory recorded when the cost model
-    was called ``trace`` (its config.toml says so): it loads, verifies and counts as complete on resume."""
-    import hashlib
-
-    from asyncevo.record.rundir import RunDir
-
+    """``asyncevo replay RUN --verify | --cores ...`` still verify and re-time (``verify`` and ``retime``
+    are their names now)."""
     assert main(["replay", str(async_run), "--verify", "--recompute", "2"]) == 0
     assert main(["replay", str(async_run), "--cores", "4", "--out", str(tmp_path / "old-retime")]) == 0
     assert "verified:" in capsys.readouterr().out and (tmp_path / "old-retime" / "summary.json").is_file()
-    rows = [(i, i % 2, 1000 * i, 1000 * i + 700 + 50 * (i % 5)) for i in range(40)]
-    trace = write_trace(tmp_path / "times.csv", rows)
-    run = tmp_path / "old"
-    assert main(["run", *BASE, "--out", str(run), "--set", "stop.robots=10", "--set", "cost.model=trace", "--set", f"cost.trace={trace}"]) == 0
-    text = (run / "config.toml").read_text()
-    assert 'model = "trace_durations"' in text  # the old name is read as the new one
-    (run / "config.toml").write_text(text.replace('model = "trace_durations"', 'model = "trace"'))  # as 0.2 wrote it
-    manifest = json.loads((run / "manifest.json").read_text())
-    manifest["config_hash"] = hashlib.sha256((run / "config.toml").read_bytes()).hexdigest()
-    (run / "manifest.json").write_text(json.dumps(manifest, indent=2))
-    assert RunDir(run).config.cost.model == "trace_durations"
-    assert main(["verify", str(run), "--recompute", "2"]) == 0
-    assert main(["resume", str(run)]) == 0

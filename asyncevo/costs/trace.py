@@ -1,4 +1,4 @@
-"""The ``trace_durations`` cost model (``trace`` before: old configs still say so): the durations of a recorded ``times.csv`` (``eval,id,start_us,end_us``),
+"""The ``trace`` cost model: the durations of a recorded ``times.csv`` (``eval,id,start_us,end_us``),
 the i-th evaluation of the run taking the i-th recorded duration (cycling when the run is longer)."""
 
 from __future__ import annotations
@@ -17,18 +17,29 @@ from asyncevo.settings import setting
 
 
 @dataclass(frozen=True)
-class TraceDurationsSettings:
-    trace: str = setting("", None, "trace: path to a schedule trace, a times.csv (eval,id,start_us,end_us), whose durations the trace_durations model uses")
+class TraceSettings:
+    """The ``[cost.trace]`` table."""
+
+    path: str = setting("", None, "path to a times.csv (eval,id,start_us,end_us) whose durations are replayed")
+
+    def check(self, task: TaskSettings) -> None:
+        """A UserError unless ``path`` names a readable trace holding at least one evaluation."""
+        if not self.path:
+            raise UserError("config cost.model = 'trace' needs cost.trace.path = 'path/to/times.csv'")
+        if not Path(self.path).is_file():
+            raise UserError(f"cost.trace.path = {self.path!r}: no such file")
+        if read_trace_durations(Path(self.path)).size == 0:
+            raise UserError(f"cost.trace.path = {self.path!r}: the trace holds no evaluation")
 
 
-@COST_MODELS.register("trace_durations")
-class TraceDurationsCost:
-    Settings = TraceDurationsSettings
+@COST_MODELS.register("trace")
+class TraceCost:
+    Settings = TraceSettings
     deterministic = True
 
     @classmethod
-    def from_settings(cls, settings: TraceDurationsSettings, tree: SeedTree) -> "TraceDurationsCost":
-        return cls(read_trace_durations(Path(settings.trace)))
+    def from_settings(cls, settings: TraceSettings, tree: SeedTree) -> "TraceCost":
+        return cls(read_trace_durations(Path(settings.path)))
 
     def __init__(self, durations_s: np.ndarray) -> None:
         if durations_s.size == 0:
@@ -43,8 +54,6 @@ class TraceDurationsCost:
         """The trace's mean duration: which recorded duration an evaluation gets is no property of it."""
         return self.mean_s
 
-
-COST_MODELS.alias("trace", "trace_durations")  # its name before the rename: old configs and run directories
 
 
 def read_trace_durations(path: Path) -> np.ndarray:
