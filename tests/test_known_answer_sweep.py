@@ -35,7 +35,7 @@ def test_n1_wins_at_large_m_when_learning_times_are_heavy_tailed(tmp_path):
     the test also checks that the rule gives targets that measure N here."""
     base = read_toml(ROOT / "scenarios" / "quickstart.toml")
     sets = {"task.evaluator": "trivial", "evolution.pool_size": P, "evolution.removal": "worst", "learning.pop_size": LAMBDA,
-            "learning.budget": LAMBDA, "cost.model": "lognormal", "cost.mean_s": 1.0, "cost.sigma": 1.5, "stop.robots": 60}
+            "learning.budget": LAMBDA, "cost.model": "lognormal", "cost.lognormal.mean_s": 1.0, "cost.lognormal.sigma": 1.5, "stop.robots": 60}
     spec = Sweep(base=base, sets=sets, grid={"evolution.n_sync": [1, P], "cluster.cores": [64]}, seeds=[1, 2, 3])
     out = tmp_path / "sweep"
     study = asyncevo.sweep(spec, out, progress=False)  # from Python: Sweep.run writes the answer table itself
