@@ -51,38 +51,44 @@ def table(run: Path, name: str) -> pl.DataFrame:
 
 # -- the plug-ins: each a whole file, one line of which registers it ------------------------------
 COST_MODEL = '''
-"""A cost model: 2 ms of virtual time per voxel of the evaluated body, whatever it did."""
+"""A cost model: s_per_voxel seconds of virtual time per voxel of the evaluated body, whatever it did."""
 from dataclasses import dataclass
 
 from asyncevo.costs import COST_MODELS
+from asyncevo.settings import positive, setting
 
 
 @COST_MODELS.register("per_voxel")
 class PerVoxelCost:
-    """Duration = 0.002 s x the body's voxels."""
+    """Duration = s_per_voxel x the body's voxels."""
 
     @dataclass(frozen=True)
     class Settings:
-        """No settings."""
+        """The [cost.per_voxel] table."""
+
+        s_per_voxel: float = setting(0.002, positive, "virtual seconds per voxel of the body")
 
     deterministic = True
 
+    def __init__(self, s_per_voxel):
+        self.s_per_voxel = s_per_voxel
+
     @classmethod
     def from_settings(cls, settings, tree):
-        return cls()
+        return cls(settings.s_per_voxel)
 
     def duration(self, eval_id, body, result, cpu_s):
-        return 0.002 * body.n_voxels
+        return self.s_per_voxel * body.n_voxels
 
     def expected(self, eval_id, body, task):
-        return 0.002 * body.n_voxels
+        return self.s_per_voxel * body.n_voxels
 '''
 
 
 def check_cost_model(run: Path, tmp: Path) -> None:
     ev = table(run, "evaluations").join(table(run, "robots").select("robot_id", "n_voxels"), on="robot_id")
     took = (ev["t_end"] - ev["t_start"]).to_numpy()
-    assert ev.height > 20 and (abs(took - 0.002 * ev["n_voxels"].to_numpy()) < 1e-9).all()
+    assert ev.height > 20 and (abs(took - 0.003 * ev["n_voxels"].to_numpy()) < 1e-9).all()  # its own key, set
 
 
 DISPATCH_ORDER = '''
@@ -344,8 +350,8 @@ class Plugin:
 
 
 PLUGINS = [
-    Plugin("cost model", COST_MODEL, '@COST_MODELS.register("per_voxel")', ("--set", "cost.model=per_voxel"),
-           check_cost_model, "cost.model = 'per_voxel' must be one of"),
+    Plugin("cost model", COST_MODEL, '@COST_MODELS.register("per_voxel")', ("--set", "cost.model=per_voxel", "--set", "cost.per_voxel.s_per_voxel=0.003"),
+           check_cost_model, "unknown config table [cost.per_voxel]"),
     Plugin("dispatch order", DISPATCH_ORDER, 'DISPATCH_ORDERS.add("newest_robot_first", NewestRobotFirst)',
            ("--set", "cluster.dispatch=newest_robot_first"), check_dispatch_order, "cluster.dispatch = 'newest_robot_first' must be one of"),
     Plugin("evaluator", EVALUATOR, 'EVALUATORS.add("seed_tiles", SeedTiles)', ("--set", "task.evaluator=seed_tiles"),
