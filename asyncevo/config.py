@@ -11,12 +11,10 @@ profile = "paper"   # or "reference": a consistent set of the keys below (asynce
 [evolution]   pool_size, n_sync | sync_ratio, removal, objective, novelty_k, novelty_archive, novelty_archive_probability,
               morph_distance, tournament_size, nonviable, warmup, body_encoding, morph_extent
 [learning]    the fields of asyncevo.learning.NIPESConfig, plus use_archive
-[task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, move_threshold,
-              still_moves
+[task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, ...
 [task.pybullet]  the PyBullet evaluator's physics: time_step, solver_iterations
 [cluster]     cores, dispatch (fifo | lifo | random | shortest_first: the DISPATCH_ORDERS registry)
-[cost]        model (body | sim_time | lognormal | fixed | measured | trace)
-[cost.body]   the chosen model's settings in its own table: [cost.body], [cost.sim_time], [cost.trace], ...
+[cost]        model (body | sim_time | lognormal | fixed | measured | trace); its settings in [cost.<model>]
 [stop]        robots, evaluations, virtual_time (0 = no limit; at least one must be set)
 ```
 
