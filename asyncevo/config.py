@@ -13,13 +13,12 @@ profile = "paper"   # or "reference": a consistent set of the keys below (asynce
 [learning]    the fields of asyncevo.learning.NIPESConfig, plus use_archive
 [task]        evaluator (pybullet | kinematic), arena, duration, control_period, stop_if_still_after, ...
 [task.pybullet]  the PyBullet evaluator's physics: time_step, solver_iterations
-[cluster]     cores, dispatch (fifo | lifo | random | shortest_first: the DISPATCH_ORDERS registry)
+[cluster]     cores, dispatch (fifo | lifo | random | shortest_first: the DISPATCH_ORDERS registry), update_s
 [cost]        model (body | sim_time | lognormal | fixed | measured | trace); its settings in [cost.<model>]
 [stop]        robots, evaluations, virtual_time (0 = no limit; at least one must be set)
 ```
 
-A plug-in's table is read only when the plug-in is chosen; the tables of the others are checked and
-ignored, and never written to a run's ``config.toml`` (:mod:`asyncevo.config_tables`).
+A plug-in's table is read only when it is chosen; others' are checked, ignored, never written (:mod:`asyncevo.config_tables`).
 """
 
 from __future__ import annotations
@@ -62,6 +61,7 @@ TaskConfig = section(
 class ClusterConfig:
     cores: int = _f(8, between(1, 10**7), "M: virtual cores")
     dispatch: str = _f("fifo", registered("asyncevo.engine.queue", "DISPATCH_ORDERS"), "order in which ready evaluations take free cores")
+    update_s: float = _f(0.0, between(0.0, MAX_VIRTUAL_S), "virtual seconds the master spends on one pool update, one update at a time; the update's children start learning after it (0 = instantaneous)")
 
 
 @dataclass(frozen=True)

@@ -46,7 +46,7 @@ def work_graph(run_dir: str | Path) -> tuple[WorkGraph, dict]:
     run = RunDir(run_dir).require_complete()
     evaluations, unfinished, robots = run.table("evaluations"), run.table("unfinished"), run.table("robots")
     expected = expected_durations(run.config, pl.concat([evaluations.select("eval_id", "robot_id"), unfinished.select("eval_id", "robot_id")]), robots)
-    graph = WorkGraph.from_tables(run.config.seed, evaluations, unfinished, robots, run.table("pool"), expected)
+    graph = WorkGraph.from_tables(run.config.seed, evaluations, unfinished, robots, run.table("pool"), expected, run.config.cluster.update_s)
     return graph, {"config": run.config, "manifest": run.manifest, "run": run}
 
 

@@ -53,3 +53,32 @@ def test_n1_wins_at_large_m_when_learning_times_are_heavy_tailed(tmp_path):
         first_update = float(pl.read_parquet(out / row["run"] / "pool.parquet")["time"].min())
         assert row["time_s"] > first_update, row
     assert set(answer["signal"].to_list()) <= set(SIGNALS)
+
+
+def test_np_wins_when_the_master_pays_for_every_pool_update(tmp_path):
+    """Why N = P must win (known by construction):
+
+    - *Fitness is a function of how many robots have finished*, as above (``removal = "worst"``, the
+      trivial evaluator), and the pool mean is read at pool updates.
+    - *The master is the bottleneck.* Every evaluation takes 1 s (``cost.model = "fixed"``) and no
+      evaluation queues (M = 64 >= P x lambda), but every pool update keeps the master busy for
+      ``cluster.update_s = 10`` s, one update at a time, and an update's children start only when the
+      master is done with it. N = 1 pays the master once per robot: at most one robot per 10 s enters
+      the pool. N = P pays once per P robots: P robots per (10 + 1) s. So every target above the
+      start-up pool is reached sooner by N = P (after the start-up, which both share, about P x 10 / 11 ~
+      3.6 times as many robots per second)."""
+    base = read_toml(ROOT / "scenarios" / "quickstart.toml")
+    sets = {"task.evaluator": "trivial", "evolution.pool_size": P, "evolution.removal": "worst", "learning.pop_size": LAMBDA,
+            "learning.budget": LAMBDA, "cost.model": "fixed", "cost.fixed.duration_s": 1.0, "cluster.update_s": 10.0, "stop.robots": 40}
+    spec = Sweep(base=base, sets=sets, grid={"evolution.n_sync": [1, P], "cluster.cores": [64]}, seeds=[1, 2, 3])
+    out = tmp_path / "sweep"
+    asyncevo.sweep(spec, out, progress=False)
+    mean = pl.read_parquet(out / "answer.parquet").filter(pl.col("signal") == "mean")
+    assert mean.height >= 1
+    assert (mean["best_n"] == P).all(), mean
+    assert (mean["speedup"] == 1.0).all()  # the best N is the reference itself
+    ttt = pl.read_parquet(out / "time_to_target.parquet").filter(pl.col("signal") == "mean")
+    for target in mean["target"].to_list():
+        at = ttt.filter(pl.col("target") == target)
+        slow, fast = (at.filter(pl.col("n_sync") == n)["time_s"].median() for n in (1, P))
+        assert slow > 1.5 * fast, (target, slow, fast)  # the start-up (the same for both) dilutes the ratio

@@ -27,6 +27,7 @@ import simpy
 from asyncevo.config import RunConfig
 from asyncevo.engine.cluster import Job, VirtualCluster, generations
 from asyncevo.engine.gc_policy import run_collector
+from asyncevo.engine.master import Master
 from asyncevo.evolution import EvolutionPolicy, Learned, PoolUpdate, Robot
 from asyncevo.learning.learners import LearnerFactory
 from asyncevo.protocols import Candidate, CostModel, DispatchOrder, EvalRequest, Learner, RunningExecutor, Score
@@ -97,6 +98,7 @@ class Engine:
         self.cost = parts.cost
         self.cluster = VirtualCluster(self.env, config.cluster.cores, parts.queue, self.cost, on_done=self._record_evaluation)
         self.make_learner = parts.make_learner
+        self.master = Master(config.cluster.update_s)
         self.task = config.task.settings()
         self._progress_cb = progress
         self.trajectory_source = parts.trajectory_source or self._live_trajectory
@@ -190,10 +192,20 @@ class Engine:
             self.store.add_many("pool", rows.pool_rows(update))
             for rid in update.removed:
                 self.store.add("removals", {"robot_id": rid, "removed_at": update.time})
+        start = self.master.children_start(self.env.now)
         for child in update.children:
-            if self._stop.triggered:  # born at the update that ended the run: recorded, never learning
+            if self._stop.triggered or start > self.env.now:  # born at the update that ended the run: recorded, never learning
                 self.robots[child.robot_id] = child
             else:
+                self._start_robot(child)
+        if start > self.env.now and not self._stop.triggered and update.children:
+            self.env.process(self._after_master(update.children, start - self.env.now))
+
+    def _after_master(self, children: Sequence[Robot], delay_s: float):
+        """Start ``children`` once the master has finished their update (``delay_s`` virtual seconds)."""
+        yield self.env.timeout(delay_s)
+        for child in children:
+            if not self._stop.triggered:
                 self._start_robot(child)
 
     # -- records ----------------------------------------------------------------------------------

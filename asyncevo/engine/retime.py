@@ -4,7 +4,8 @@ The recorded *work* is kept fixed: the same robots, each learner's generations w
 evaluations and their recorded virtual durations, and the same pool updates. Dependencies: a
 learner's generation becomes ready when its previous generation has completed; a robot is born at the
 pool update that made it; update k waits for the N robots whose finishing triggered it in the records
-(and for update k - 1). The schedule is simulated with the engine's own virtual cluster, ready queue and
+(and for update k - 1), and its children start when the master has finished it (``cluster.update_s``,
+:mod:`asyncevo.engine.master`). The schedule is simulated with the engine's own virtual cluster, ready queue and
 event structure (each learner runs :func:`~asyncevo.engine.cluster.generations`, the engine's own
 generation wait, on its recorded generations), and dispatch orders
 see the same job attributes as in the run (eval id, robot, ready time and the cost model's expected
@@ -29,6 +30,7 @@ import polars as pl
 import simpy
 
 from asyncevo.engine.cluster import Job, VirtualCluster, generations
+from asyncevo.engine.master import Master
 from asyncevo.engine.queue import ReadyQueue
 from asyncevo.protocols import EvalResult
 from asyncevo.seeding import SeedTree
@@ -111,10 +113,11 @@ class WorkGraph:
     evaluations: pl.DataFrame  # eval_id, robot_id, candidate, generation, restart, duration_s, expected_s, completed
     robots: pl.DataFrame  # robot_id, born_update, pool_index
     entered: tuple[int, ...]  # per pool update: robots that had entered the pool when it happened
+    update_s: float = 0.0  # the master's virtual seconds per pool update (cluster.update_s)
 
     @classmethod
     def from_tables(cls, seed: int, evaluations: pl.DataFrame, unfinished: pl.DataFrame, robots: pl.DataFrame,
-                    pool: pl.DataFrame, expected_s: dict[int, float]) -> "WorkGraph":
+                    pool: pl.DataFrame, expected_s: dict[int, float], update_s: float = 0.0) -> "WorkGraph":
         """``expected_s``: eval id -> the expected duration (s) the run's dispatch order saw."""
         cols = ["eval_id", "robot_id", "candidate", "generation", "restart"]
         done = evaluations.select(*cols, (pl.col("t_end") - pl.col("t_start")).alias("duration_s"), pl.lit(True).alias("completed"))
@@ -122,7 +125,7 @@ class WorkGraph:
         work = pl.concat([done, busy]).sort("eval_id")
         work = work.with_columns(pl.Series("expected_s", [expected_s[e] for e in work["eval_id"].to_list()], dtype=pl.Float64))
         entered = pool.group_by("update").agg(pl.col("entered").first()).sort("update")["entered"].to_list()
-        return cls(seed, work, robots.select("robot_id", "born_update", "pool_index").sort("robot_id"), tuple(int(e) for e in entered))
+        return cls(seed, work, robots.select("robot_id", "born_update", "pool_index").sort("robot_id"), tuple(int(e) for e in entered), update_s)
 
 
 def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
@@ -154,6 +157,13 @@ def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
     def start(rid: int) -> None:
         env.process(learn(rid))
 
+    master = Master(graph.update_s)
+
+    def start_after(rids: list[int], delay_s: float) -> Generator[simpy.Event, Any, None]:
+        yield env.timeout(delay_s)
+        for rid in rids:
+            start(rid)
+
     def learn(rid: int) -> Generator[simpy.Event, Any, None]:
         recorded = iter(by_robot.get(rid, []))
 
@@ -169,8 +179,13 @@ def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
         if rid in finished_ids:
             done_robots.add(rid)
             while state["next_update"] in trigger and trigger[state["next_update"]] <= done_robots:
-                for child in children.get(state["next_update"], []):
-                    start(child)
+                at = master.children_start(env.now)  # the master takes update_s per update, one at a time
+                born = children.get(state["next_update"], [])
+                if at > env.now and born:
+                    env.process(start_after(born, at - env.now))
+                else:
+                    for child in born:
+                        start(child)
                 state["next_update"] += 1
 
     for rid in children.get(-1, []):
