@@ -191,6 +191,11 @@ def retime(graph: WorkGraph, cores: int, dispatch: str = "fifo") -> Schedule:
     for rid in children.get(-1, []):
         start(rid)
     env.run()
+    return _schedule(graph, records, cores, dispatch)
+
+
+def _schedule(graph: WorkGraph, records: list[Job], cores: int, dispatch: str) -> Schedule:
+    """The re-timed jobs as a table, with the makespan, utilisation and waits of the completed ones."""
     completed = set(graph.evaluations.filter(pl.col("completed"))["eval_id"].to_list())
     frame = pl.DataFrame(
         {

@@ -13,7 +13,7 @@ from typing import Any
 import polars as pl
 
 from asyncevo.report import metrics
-from asyncevo.report.inputs import Run, SweepInput, differing_keys, flatten, short_key
+from asyncevo.report.inputs import Run, SweepInput, differing_keys, resolved, short_key
 from asyncevo.report.run_report import run_arena
 
 DEFAULT_LEVELS = (0.1, 0.2, 0.3)
@@ -100,7 +100,7 @@ def factors_of(runs: list[Run]) -> tuple[dict[str, dict[str, Any]], dict[str, st
     factors: dict[str, dict[str, Any]] = {}
     designs: dict[str, str] = {}
     for run in runs:
-        flat = flatten(run.raw_config)
+        flat = resolved(run)
         values = {k: flat.get(k) for k in keys}
         values.setdefault("evolution.n_sync", run.n_sync)
         values.setdefault("cluster.cores", run.cores)

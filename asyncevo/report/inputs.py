@@ -147,11 +147,19 @@ def flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def resolved(run: Run) -> dict[str, Any]:
+    """The run's config as it ran, flattened (dotted keys): every key filled in, including keys added
+    after the run was recorded (their value then, :data:`asyncevo.profiles.RECORDED_BEFORE`, else the
+    default), so runs recorded by several versions compare by what they did, not by what their
+    config.toml spells out."""
+    return flatten(run.config.to_dict())
+
+
 def differing_keys(runs: list[Run]) -> list[str]:
     """Config keys (dotted) whose value is not the same in every run, the seed aside, in config order.
     A key of a plug-in's own table (``cost.body.setup_s``) that only some runs have, with one value in
     all of them, does not count: those runs chose another plug-in, which its own key already tells."""
-    flats = [flatten(r.raw_config) for r in runs]
+    flats = [resolved(r) for r in runs]
     keys = list(dict.fromkeys(k for f in flats for k in f))
 
     def differs(key: str) -> bool:
@@ -174,7 +182,7 @@ def label_runs(runs: list[Run]) -> list[str]:
     the config ``name`` when it alone tells the groups apart, else ``key=value`` pairs. Returns the
     variant labels in a natural order (numbers ascending)."""
     keys = differing_keys(runs)
-    flats = [flatten(r.raw_config) for r in runs]
+    flats = [resolved(r) for r in runs]
     others = [k for k in keys if k != "name"]
     by_name = "name" in keys and len({f.get("name") for f in flats}) == len({tuple(json.dumps(f.get(k), default=str) for k in keys) for f in flats})
     if by_name or (keys and not others):
