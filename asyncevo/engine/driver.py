@@ -194,7 +194,7 @@ class Engine:
                 self.store.add("removals", {"robot_id": rid, "removed_at": update.time})
         start = self.master.children_start(self.env.now)
         for child in update.children:
-            if self._stop.triggered or start > self.env.now:  # born at the update that ended the run: recorded, never learning
+            if self._stop.triggered or start > self.env.now:  # recorded now; learning starts after the master (never, if the run ended)
                 self.robots[child.robot_id] = child
             else:
                 self._start_robot(child)
