@@ -37,12 +37,15 @@ def vtime(seconds: float) -> str:
 
 class ProgressLine:
     """The progress display. ``expected_evaluations`` and ``expected_real_s`` (the run's estimate)
-    give the ETA before robots finish; ``tick_s`` starts a thread redrawing the line while nothing
-    happens (None: no thread); ``every_s``: real seconds between lines on a pipe."""
+    give the ETA before robots finish; ``initial``: what the line shows until progress arrives;
+    ``tick_s`` starts a thread redrawing the line every ``tick_s`` real seconds while nothing happens
+    (None: no thread), paced by ``stop_event.wait(tick_s)`` (a ``threading.Event`` unless given: its
+    ``set()`` ends the thread); ``every_s``: real seconds between lines on a pipe."""
 
     def __init__(self, label: str = "", stream: TextIO | None = None, every_s: float = PIPE_EVERY_S,
                  expected_evaluations: float | None = None, expected_real_s: float | None = None,
-                 tick_s: float | None = None) -> None:
+                 tick_s: float | None = None, initial: Progress | None = None,
+                 stop_event: threading.Event | None = None) -> None:
         self.stream = stream or sys.stderr
         self.tty = self.stream.isatty()
         self.every_s = every_s
@@ -52,11 +55,11 @@ class ProgressLine:
         self._t0 = time.monotonic()
         self._last: float | None = None  # monotonic time of the last printed line (None: none yet)
         self._printed: Progress | None = None  # the progress of the last line printed on a pipe
-        self.initial = Progress()  # shown while no progress has arrived (a warm-up)
+        self.initial = initial or Progress()  # shown while no progress has arrived (a warm-up); set before the thread starts
         self._shown = False
         self._latest: Progress | None = None
         self._lock = threading.Lock()
-        self._stop = threading.Event()
+        self._stop = stop_event or threading.Event()
         self._thread: threading.Thread | None = None
         if tick_s:
             self._thread = threading.Thread(target=self._tick_loop, args=(tick_s,), daemon=True, name="asyncevo-progress")
@@ -143,6 +146,5 @@ def run_progress(config: object, workers: int = 1, label: str = "") -> ProgressL
 
     est = estimate_run(config)
     real = None if est.cpu_s is None else est.cpu_s / max(1, workers)
-    line = ProgressLine(label, expected_evaluations=est.evaluations, expected_real_s=real, tick_s=TICK_S)
-    line.initial = Progress(robots_target=config.stop.robots)  # type: ignore[attr-defined]
-    return line
+    initial = Progress(robots_target=config.stop.robots)  # type: ignore[attr-defined]
+    return ProgressLine(label, expected_evaluations=est.evaluations, expected_real_s=real, tick_s=TICK_S, initial=initial)

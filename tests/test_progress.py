@@ -1,5 +1,5 @@
 import io
-import time as real_time
+import threading
 from types import SimpleNamespace
 
 from asyncevo.engine.driver import Progress
@@ -69,15 +69,31 @@ def test_the_first_line_comes_at_once_even_just_after_a_boot(monkeypatch):
     assert len(lines) == 2 and "robots 0/4" in lines[0] and "robots 3/4" in lines[1]
 
 
+class Ticks:
+    """A stop event for the ticker that lets ``ticks`` ticks through at once (whatever the clock or
+    the load), then waits, for real, until it is set."""
+
+    def __init__(self, ticks: int) -> None:
+        self.left, self.stopped = ticks, threading.Event()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        if self.left > 0:
+            self.left -= 1
+            return False  # not stopped: the ticker redraws
+        return self.stopped.wait()
+
+    def set(self) -> None:
+        self.stopped.set()
+
+
 def test_while_nothing_arrives_the_ticker_keeps_the_line_going():
+    """Two ticks, possibly before the constructor has even returned: each draws the initial state given
+    to the constructor, with the estimate's ETA; closing waits for the ticker, so the lines are known."""
     out = io.StringIO()
-    show = ProgressLine(stream=out, every_s=0.0, expected_real_s=60.0, tick_s=0.01)
-    show.initial = Progress(robots_target=7)
-    deadline = real_time.monotonic() + 60  # a bound against a hung test, not a timing check
-    while not out.getvalue() and real_time.monotonic() < deadline:
-        real_time.sleep(0.01)
+    show = ProgressLine(stream=out, every_s=0.0, expected_real_s=60.0, tick_s=0.01, initial=Progress(robots_target=7), stop_event=Ticks(2))
     show.close()
-    assert "robots 0/7" in out.getvalue() and "(estimate)" in out.getvalue()
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 2 and all("robots 0/7" in line and "(estimate)" in line for line in lines), lines
 
 
 def test_a_run_display_knows_the_runs_estimate():
