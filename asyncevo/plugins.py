@@ -2,7 +2,7 @@
 
 A plug-in module (an evaluator, cost model, dispatch order, executor, learner or report figure) is one
 file that registers itself with one line (``@EVALUATORS.register("mine")``, ``DISPATCH_ORDERS.add(...)``,
-``RUN_PARTS["evolution"].append(...)``). asyncevo imports it from either place:
+``RUN_PARTS["evolution"].add("name", ...)``). asyncevo imports it from either place:
 
 - ``ASYNCEVO_PLUGINS``: a comma-separated list of module names (``mylab.orders``: importable, e.g. on
   ``PYTHONPATH``) or of paths to ``.py`` files (``./my_cost.py``: its directory is put on ``sys.path``);

@@ -207,9 +207,9 @@ def _retiming_reproduces_the_schedule(order: str, tmp_path: Path) -> None:
 
 
 def _run_parts() -> dict[str, Any]:
-    from asyncevo.report.run_report import RUN_PARTS, _part
+    from asyncevo.report.run_report import RUN_PARTS
 
-    return {f"{section}[{i}]": _part(entry) for section, parts in RUN_PARTS.items() for i, entry in enumerate(parts)}
+    return {f"{section}[{name}]": parts.load(name) for section, parts in RUN_PARTS.items() for name in parts}
 
 
 def check_run_report_part(name: str, part: Any, tmp_path: Path) -> None:

@@ -330,12 +330,22 @@ def evaluations_per_robot(view):
     return ReportFigure("evaluations_per_robot", fig, "Evaluations each robot's learner used.")
 
 
-RUN_PARTS["evolution"].append(evaluations_per_robot)
+RUN_PARTS["evolution"].add("evaluations_per_robot", evaluations_per_robot)
 '''
 
 
 def check_figure(run: Path, tmp: Path) -> None:
     assert "Plug-in figure: evaluations per robot" in (run / "report.html").read_text(encoding="utf-8")
+    from asyncevo.report.browser import find_chromium
+
+    if find_chromium() is None:
+        return  # the export below needs Chromium (test_report_export says when it must be there)
+    # asyncevo figures, in a process that loads the plug-in on its own, writes its figure by its registered name
+    exported = asyncevo(["figures", str(run), "--out", "figs", "--format", "svg"], tmp, plugins="plugin_report_figure")
+    assert exported.returncode == 0, exported.stderr
+    svg = (tmp / "figs" / "figures" / "evaluations_per_robot.svg").read_text(encoding="utf-8")
+    assert svg.startswith("<svg") and "Plug-in figure: evaluations per robot" in svg
+    assert "`evaluations_per_robot`" in (tmp / "figs" / "index.md").read_text(encoding="utf-8")
 
 
 @dataclass(frozen=True)
@@ -359,7 +369,7 @@ PLUGINS = [
     Plugin("executor", EXECUTOR, 'EXECUTORS.add("eager", EagerExecutor)', ("--executor", "eager"), check_executor, "invalid choice: 'eager'"),
     Plugin("learner", LEARNER, 'LEARNERS.add("random_search", random_search)', ("--set", "learning.learner=random_search"),
            check_learner, "learning.learner = 'random_search' must be one of"),
-    Plugin("report figure", FIGURE, 'RUN_PARTS["evolution"].append(evaluations_per_robot)', (), check_figure, report=True),
+    Plugin("report figure", FIGURE, 'RUN_PARTS["evolution"].add("evaluations_per_robot", evaluations_per_robot)', (), check_figure, report=True),
 ]
 
 

@@ -118,11 +118,19 @@ def evaluations_per_core_figure(view) -> ReportFigure:
 def test_a_new_run_figure_is_one_function_and_one_line(monkeypatch):
     from asyncevo.report import run_report
 
-    parts = {k: list(v) for k, v in run_report.RUN_PARTS.items()}
-    parts["cluster"].append("test_report_figures:evaluations_per_core_figure")
+    parts = {k: v.copy() for k, v in run_report.RUN_PARTS.items()}
+    parts["cluster"].add("evaluations-per-core", "test_report_figures:evaluations_per_core_figure")
     monkeypatch.setattr(run_report, "RUN_PARTS", parts)
     kind, runs, _ = classify([report_data().run_async])
     cluster = next(s for s in run_sections(runs[0]) if s.key == "cluster")
     added = cluster.items[-1]
-    assert isinstance(added, ReportFigure) and added.key == "per-core"
+    assert isinstance(added, ReportFigure) and added.key == "evaluations-per-core"  # the registered name keys it (its files' name)
     assert sum(added.fig.data[0].y) == runs[0].table("evaluations").height
+
+
+def test_a_run_figure_cannot_take_a_name_another_holds():
+    from asyncevo.errors import DuplicateName
+    from asyncevo.report import run_report
+
+    with pytest.raises(DuplicateName, match="run report part 'gantt' is registered twice"):
+        run_report.RUN_PARTS["cluster"].copy().add("gantt", evaluations_per_core_figure)

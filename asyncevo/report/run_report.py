@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import importlib
+import dataclasses
 import json
 import tomllib
 from collections.abc import Callable
@@ -26,6 +26,7 @@ from asyncevo.report.run_figures import (
     waiting_figure,
 )
 from asyncevo.record.inputs import recorded_arena_text
+from asyncevo.registry import Registry
 from asyncevo.task import Arena, arena_from_dict, load_arena
 
 
@@ -113,33 +114,35 @@ class RunView:
 
 Part = Callable[[RunView], ReportFigure | Html]
 
-# The run report's parts, section by section: functions of a RunView giving a figure (or HTML), or
-# "module:function" strings naming one (imported when the report is built). A new figure is one module
-# with such a function plus one line here.
-RUN_PARTS: dict[str, list[Part | str]] = {
-    "evolution": [
-        lambda v: pool_fitness_figure(v.stats, v.run.n_sync, v.run.config.evolution.pool_size),
-        lambda v: pool_fitness_time_figure(v.stats, v.unit),
-        lambda v: morph_variance_figure(v.stats),
-    ],
-    "cluster": [
-        lambda v: gantt_figure(v.evaluations, v.unfinished, v.run.cores, v.unit),
-        lambda v: learner_growth_figure(v.evaluations, v.unfinished, v.robots, v.run.cores, v.unit),
-        lambda v: waiting_figure(v.evaluations, v.unit),
-    ],
-    "robots": [
-        lambda v: Html(top_table(v.robots)),
-        lambda v: trajectories_figure(v.robots, v.trajectories, run_arena(v.run)),
-        lambda v: gallery_figure(v.robots),
-    ],
-    "bias": [
-        lambda v: bias_figure(v.robots, v.stats, v.pool),
-    ],
-    "records": [
-        lambda v: Html(table_html(["what", "value"], run_summary_rows(v.run), text_columns=2)),
-        lambda v: Html(pre_block("config.toml (resolved)", v.run.config_text, open_=False)),
-        lambda v: Html(pre_block("manifest.json", json.dumps(v.run.manifest, indent=2, sort_keys=True), open_=False)),
-    ],
+# The run report's parts, section by section: each section a registry of named functions of a RunView
+# giving a figure (or HTML), or of "module:function" strings naming one (imported when the report is
+# built). A part's name is its figure's key: the page's div id and the figure's file names
+# (``asyncevo figures``: figures/NAME.pdf). A new figure is one module with such a function plus one
+# line: ``RUN_PARTS["SECTION"].add("name", function)`` (a name taken already is an error at import).
+RUN_PARTS: dict[str, Registry] = {
+    "evolution": Registry("run report part", {
+        "pool-fitness": lambda v: pool_fitness_figure(v.stats, v.run.n_sync, v.run.config.evolution.pool_size),
+        "pool-fitness-time": lambda v: pool_fitness_time_figure(v.stats, v.unit),
+        "morph-variance": lambda v: morph_variance_figure(v.stats),
+    }),
+    "cluster": Registry("run report part", {
+        "gantt": lambda v: gantt_figure(v.evaluations, v.unfinished, v.run.cores, v.unit),
+        "learner-growth": lambda v: learner_growth_figure(v.evaluations, v.unfinished, v.robots, v.run.cores, v.unit),
+        "waiting": lambda v: waiting_figure(v.evaluations, v.unit),
+    }),
+    "robots": Registry("run report part", {
+        "top-robots": lambda v: Html(top_table(v.robots)),
+        "trajectories": lambda v: trajectories_figure(v.robots, v.trajectories, run_arena(v.run)),
+        "gallery": lambda v: gallery_figure(v.robots),
+    }),
+    "bias": Registry("run report part", {
+        "bias": lambda v: bias_figure(v.robots, v.stats, v.pool),
+    }),
+    "records": Registry("run report part", {
+        "summary": lambda v: Html(table_html(["what", "value"], run_summary_rows(v.run), text_columns=2)),
+        "config": lambda v: Html(pre_block("config.toml (resolved)", v.run.config_text, open_=False)),
+        "manifest": lambda v: Html(pre_block("manifest.json", json.dumps(v.run.manifest, indent=2, sort_keys=True), open_=False)),
+    }),
 }
 SECTION_TITLES = {
     "evolution": ("Evolution", "How the parents' pool improves and diversifies as robots finish learning and the pool is updated."),
@@ -150,11 +153,12 @@ SECTION_TITLES = {
 }
 
 
-def _part(entry: Part | str) -> Part:
-    if isinstance(entry, str):
-        module, name = entry.split(":")
-        return getattr(importlib.import_module(module), name)
-    return entry
+def run_part(parts: Registry, name: str, view: RunView) -> ReportFigure | Html:
+    """The part registered as ``name`` in ``parts``, made for ``view``; a figure is keyed by ``name``."""
+    made = parts.load(name)(view)
+    if isinstance(made, ReportFigure) and made.key != name:
+        made = dataclasses.replace(made, key=name)
+    return made
 
 
 def run_sections(run: Run) -> list[Section]:
@@ -163,7 +167,7 @@ def run_sections(run: Run) -> list[Section]:
     sections = []
     for key, parts in RUN_PARTS.items():
         title, intro = SECTION_TITLES[key]
-        sections.append(Section(key, title, [_part(entry)(view) for entry in parts], intro=intro))
+        sections.append(Section(key, title, [run_part(parts, name, view) for name in parts], intro=intro))
     return sections
 
 
