@@ -12,7 +12,10 @@ file that registers itself with one line (``@EVALUATORS.register("mine")``, ``DI
 They are imported once per process: at the start of every ``asyncevo`` command and of
 ``asyncevo.run`` / ``load`` / ``sweep``, and, in any other process (a worker, a sweep point), the first
 time a registry is asked for a name it does not hold. The environment variable is inherited by the
-worker processes and sweep points a run starts, so they see the same plug-ins. A module that cannot
+worker processes and sweep points a run starts, so they see the same plug-ins. Ray's workers do not
+inherit it (on a cluster they were started by ``ray start`` on their own node): the Ray executor and a
+Ray sweep send :func:`plugins_for_workers` with each actor or task, which loads them with
+:func:`load_worker_plugins` before it reads anything that may name a plug-in. A module that cannot
 be found, or that registers a name another plug-in already holds, is a one-line error.
 """
 
@@ -83,3 +86,19 @@ def load_plugins() -> list[str]:
     finally:
         _loading = False
     return list(_loaded.values())
+
+
+def plugins_for_workers() -> str:
+    """This process's ``$ASYNCEVO_PLUGINS`` for a worker that does not inherit it, ``.py`` paths made
+    absolute (a worker's working directory is not ours; on another node the path must exist there,
+    e.g. on a shared file system). Entry points are not included: each node finds its own installed ones."""
+    specs = [part.strip() for part in os.environ.get(ENV, "").split(",") if part.strip()]
+    return ",".join(str(Path(s).expanduser().resolve()) if s.endswith(".py") or os.sep in s or "/" in s else s for s in specs)
+
+
+def load_worker_plugins(specs: str) -> list[str]:
+    """In a worker: take ``specs`` (from :func:`plugins_for_workers`) as ``$ASYNCEVO_PLUGINS`` (unless
+    empty: then the worker's own is kept) and import them; the module names loaded."""
+    if specs:
+        os.environ[ENV] = specs
+    return load_plugins()

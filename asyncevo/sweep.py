@@ -206,9 +206,12 @@ class Sweep:
         if executor == "ray":
             from asyncevo.executors.ray_actors import init_ray
 
+            from asyncevo.plugins import plugins_for_workers
+
             ray = init_ray(ray_address, None if ray_address else jobs)
-            remote = ray.remote(num_cpus=1)(_run_point)
-            refs = {remote.remote(p.config, str((out / p.name).resolve())): p for p in todo}
+            remote = ray.remote(num_cpus=1)(_run_ray_point)
+            plugins = plugins_for_workers()  # Ray's workers do not inherit $ASYNCEVO_PLUGINS
+            refs = {remote.remote(plugins, ray.cloudpickle.dumps(p.config), str((out / p.name).resolve())): p for p in todo}
             while refs:
                 ready, _ = ray.wait(list(refs), num_returns=1)
                 for ref in ready:
@@ -263,6 +266,17 @@ def _run_point(config: RunConfig, out: str) -> dict[str, Any]:
     from asyncevo.runner import run
 
     return run(config, out, executor="inline")
+
+
+def _run_ray_point(plugins: str, config: bytes, out: str) -> dict[str, Any]:
+    """A point on a Ray worker: the driver's plug-ins loaded before its pickled config (which may name
+    a plug-in's settings classes) is read."""
+    import pickle
+
+    from asyncevo.plugins import load_worker_plugins
+
+    load_worker_plugins(plugins)
+    return _run_point(pickle.loads(config), out)
 
 
 def run_summary(run_dir: Path, levels: list[float], targets: list[float] | None = None) -> dict[str, Any]:

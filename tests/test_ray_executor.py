@@ -79,3 +79,95 @@ def test_more_workers_than_the_cluster_has_cpus_is_refused_not_left_waiting(ray)
     cpus = int(ray.cluster_resources()["CPU"])
     with pytest.raises(UserError, match=f"has {cpus} CPU.*at most --workers {cpus}"):
         RayExecutor(TrivialEvaluator, workers=cpus + 1)
+
+
+RAY_PLUGIN = '''
+"""An evaluator plug-in with its own settings class (pickled by reference: a worker must import this
+module before it can read the evaluator's factory): fitness (seed % modulus) / modulus, no physics."""
+from dataclasses import dataclass
+
+import numpy as np
+
+from asyncevo.evaluators import EVALUATORS
+from asyncevo.protocols import N_TRAJECTORY_POINTS, EvalResult
+from asyncevo.settings import at_least, setting
+
+
+@EVALUATORS.register("ray_plugin_tiles")
+class RayPluginTiles:
+    @dataclass(frozen=True)
+    class Settings:
+        modulus: int = setting(16, at_least(1), "fitness = (seed % modulus) / modulus")
+
+    name = "ray_plugin_tiles"
+    batch_size = 1
+
+    def __init__(self, settings):
+        self.modulus = settings.modulus
+
+    def evaluate(self, request):
+        trajectory = np.column_stack([np.linspace(0.0, 1.0, N_TRAJECTORY_POINTS), np.zeros(N_TRAJECTORY_POINTS)])
+        steps = int(round(request.task.duration / 0.01))
+        return EvalResult((request.seed % self.modulus) / self.modulus, np.ones((8, 8), dtype=bool), trajectory, True,
+                          request.task.duration, steps)
+
+    def evaluate_many(self, requests):
+        return [self.evaluate(r) for r in requests]
+'''
+
+
+@pytest.mark.slow
+def test_ray_workers_load_the_drivers_plugins(ray, tmp_path, monkeypatch):
+    """Ray was started before $ASYNCEVO_PLUGINS named the plug-in (so its workers do not inherit it, as
+    on a cluster), and the plug-in is named by a path relative to the driver's directory: the actors
+    still load it, then read a factory that names its settings class, and give the inline results."""
+    from asyncevo import plugins
+    from asyncevo.evaluators import EVALUATORS
+    from asyncevo.executors.ray_actors import RayExecutor
+    from asyncevo.runner import make_evaluator
+
+    (tmp_path / "ray_plugin_tiles.py").write_text(RAY_PLUGIN)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv(plugins.ENV, "./ray_plugin_tiles.py")
+    monkeypatch.setattr(sys, "path", list(sys.path))
+    try:
+        assert "ray_plugin_tiles" in EVALUATORS  # loaded in the driver
+        assert plugins.plugins_for_workers() == str(tmp_path / "ray_plugin_tiles.py")
+        settings = EVALUATORS.settings("ray_plugin_tiles")(modulus=7)
+        factory = functools.partial(make_evaluator, "ray_plugin_tiles", settings)
+        inline = outcome(InlineExecutor(factory))
+        assert outcome(RayExecutor(factory, workers=2)) == inline
+        assert inline[1] and all(abs(f * 7 - round(f * 7)) < 1e-9 for _, f, _, _ in inline[1])  # the plug-in's fitness, in sevenths
+    finally:
+        dict.pop(EVALUATORS, "ray_plugin_tiles", None)
+        sys.modules.pop("ray_plugin_tiles", None)
+
+
+@pytest.mark.slow
+def test_a_ray_sweep_runs_its_points_with_the_drivers_plugins(ray, tmp_path, monkeypatch):
+    """A sweep's points on Ray tasks whose workers did not inherit $ASYNCEVO_PLUGINS: each loads the
+    plug-in cost model before it reads its config (which holds the plug-in's settings class)."""
+    import polars as pl
+
+    from asyncevo import plugins
+    from asyncevo.costs import COST_MODELS
+    from asyncevo.sweep import Sweep
+    from test_plugins import COST_MODEL, STUDY
+
+    (tmp_path / "ray_per_voxel.py").write_text(COST_MODEL)
+    (tmp_path / "study.toml").write_text(STUDY)
+    monkeypatch.setenv(plugins.ENV, str(tmp_path / "ray_per_voxel.py"))
+    monkeypatch.setattr(sys, "path", list(sys.path))
+    try:
+        plugins.load_plugins()  # in the driver, as every asyncevo command and asyncevo.sweep do first
+        sweep = Sweep.from_base(tmp_path / "study.toml", sets={"cost.model": "per_voxel", "cost.per_voxel.s_per_voxel": 0.003},
+                                grid={"evolution.n_sync": [1, 2]})
+        summary = sweep.run(tmp_path / "out", jobs=2, progress=False, executor="ray")
+        assert summary.height == 2
+        for run in summary["run"].to_list():
+            ev = pl.read_parquet(tmp_path / "out" / run / "evaluations.parquet").join(
+                pl.read_parquet(tmp_path / "out" / run / "robots.parquet").select("robot_id", "n_voxels"), on="robot_id")
+            assert ev.height > 20 and ((ev["t_end"] - ev["t_start"]) - 0.003 * ev["n_voxels"]).abs().max() < 1e-9  # the plug-in's durations
+    finally:
+        dict.pop(COST_MODELS, "per_voxel", None)
+        sys.modules.pop("ray_per_voxel", None)

@@ -14,6 +14,7 @@ requests, so where they were computed never changes them.
 from __future__ import annotations
 
 import os
+import pickle
 import threading
 import time
 from collections import deque
@@ -62,10 +63,15 @@ def init_ray(address: str | None, cpus: int | None) -> Any:
 
 
 class _Evaluating:
-    """The actor's body: one warm evaluator."""
+    """The actor's body: one warm evaluator. ``plugins``: the driver's plug-ins
+    (:func:`asyncevo.plugins.plugins_for_workers`), loaded before the pickled ``factory`` is read (it
+    may name a plug-in's classes, e.g. its settings)."""
 
-    def __init__(self, make_evaluator: EvaluatorFactory) -> None:
-        self.evaluator = make_evaluator()
+    def __init__(self, plugins: str, factory: bytes) -> None:
+        from asyncevo.plugins import load_worker_plugins
+
+        load_worker_plugins(plugins)
+        self.evaluator = pickle.loads(factory)()
 
     def evaluate(self, requests: list[EvalRequest]) -> list[Any]:
         return evaluate_group(self.evaluator, requests)
@@ -102,7 +108,10 @@ class RayExecutor(ClosingContext):
         self.timeout_s = timeout_s
         self._queue = ChunkQueue(retries)
         self.failures = self._queue.failures
-        self._make = make_evaluator
+        from asyncevo.plugins import plugins_for_workers
+
+        self._plugins = plugins_for_workers()  # Ray's workers do not inherit $ASYNCEVO_PLUGINS
+        self._factory = self.ray.cloudpickle.dumps(make_evaluator)
         self._actor_cls = self.ray.remote(num_cpus=1, max_restarts=0)(_Evaluating)
         self._actors = [self._new_actor() for _ in range(self.workers)]
         self.ray.get([a.pid.remote() for a in self._actors])  # built and warm: the time limit starts now
@@ -116,7 +125,7 @@ class RayExecutor(ClosingContext):
         self._thread.start()
 
     def _new_actor(self) -> Any:
-        return self._actor_cls.remote(self._make)
+        return self._actor_cls.remote(self._plugins, self._factory)
 
     def submit(self, requests: list[EvalRequest]) -> list[Handle]:
         handles = submit_in_chunks(self._queue.add, requests, self.batch_size)
