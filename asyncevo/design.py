@@ -13,6 +13,10 @@ through :func:`print_warnings`, and the reports the same of the runs they read. 
   runs in a group that is compared with another (a two-sided Mann-Whitney test cannot reach p < 0.05).
 - *N compared across different M only*: N varies, but never between two groups that agree on every
   other setting (M in particular), so N's effect cannot be told from the other settings'.
+- *the master is the bottleneck*: with ``cluster.update_s > 0``, a group whose master needs at least
+  as long for its pool updates (updates x update_s) as its evaluations need on the cores they can use
+  (:func:`asyncevo.estimate.estimate_virtual`): its virtual time is then mostly the master's, whatever
+  the learning does -- what a study of the master's cost wants, a surprise otherwise.
 """
 
 from __future__ import annotations
@@ -22,18 +26,11 @@ from collections.abc import Mapping, Sequence
 from typing import Any, TextIO
 
 from asyncevo.config import RunConfig
+from asyncevo.estimate import estimate_virtuals, pool_updates
 
 MIN_SYNC_UPDATES = 3  # pool updates of a synchronous run below which N cannot matter
 MIN_REPLICATES = 4  # runs per group below which a two-sided Mann-Whitney test cannot reach p < 0.05 (3 vs 3: p >= 0.1)
 N_KEY, M_KEY = "evolution.n_sync", "cluster.cores"
-
-
-def pool_updates(robots: int, pool_size: int, n_sync: int, warmup: str) -> int:
-    """Pool updates of a run that stops when ``robots`` robots entered the pool: under ``fill`` one
-    when the P initial robots are in, then one every N robots; under ``breed`` one every N robots."""
-    if warmup == "fill":
-        return 0 if robots < pool_size else 1 + (robots - pool_size) // n_sync
-    return robots // n_sync
 
 
 def config_warnings(config: RunConfig) -> list[str]:
@@ -50,6 +47,22 @@ def config_warnings(config: RunConfig) -> list[str]:
         return [f"stop.robots = {robots} with P = {p}: a synchronous run (N = P) would update its pool only {updates} time(s), "
                 f"too few for N to matter; raise stop.robots to at least {need}"]
     return []
+
+
+def master_warnings(configs: Sequence[RunConfig]) -> list[str]:
+    """One warning naming every config (a group's) with ``cluster.update_s > 0`` whose master is the
+    bottleneck (:attr:`asyncevo.estimate.VirtualEstimate.master_bound`)."""
+    timed = [c for c in configs if c.cluster.update_s > 0.0]
+    bound = [(c, e) for c, e in zip(timed, estimate_virtuals(timed)) if e is not None and e.master_bound]
+    if not bound:
+        return []
+    config, est = max(bound, key=lambda ce: ce[1].master_s / max(ce[1].cores_s, 1e-12))
+    cases = sorted({(c.evolution.n_sync, c.cluster.cores, c.cluster.update_s) for c, _ in bound})
+    named = "; ".join(f"N = {n}, M = {m}, update_s = {u:g}" for n, m, u in cases[:6]) + (" ..." if len(cases) > 6 else "")
+    return [f"the master is the bottleneck in {len(bound)} of {len(configs)} group(s) ({named}): e.g. at N = {config.evolution.n_sync}, "
+            f"M = {config.cluster.cores} its {est.updates} pool updates x cluster.update_s = {config.cluster.update_s:g} s take "
+            f"{est.master_s:.4g} virtual s, the evaluations at least {est.cores_s:.4g} virtual s on {est.cores} usable cores, so virtual time "
+            "measures the master more than learning; if that is not the question, lower cluster.update_s or raise N"]
 
 
 def replicate_warnings(counts: Mapping[str, int]) -> list[str]:
@@ -98,6 +111,7 @@ def design_warnings(groups: Mapping[str, Sequence[RunConfig]], keys: Sequence[st
             for w in config_warnings(config):
                 if w not in seen:
                     seen.append(w)
+    seen += master_warnings([c[0] for c in groups.values() if c])
     seen += replicate_warnings({g: len(c) for g, c in groups.items()})
     seen += confound_warnings(group_factors([c[0] for c in groups.values() if c], keys))
     return seen
@@ -123,7 +137,7 @@ def print_warnings(points: Sequence[Any] | RunConfig, command: str, stream: Text
     line each as ``asyncevo COMMAND: warning: ...`` on stderr (or ``stream``); returns them. The one
     place ``run``, ``sweep``, ``report`` and ``figures`` print warnings from."""
     if isinstance(points, RunConfig):
-        warnings = config_warnings(points)
+        warnings = config_warnings(points) + master_warnings([points])
     elif all(isinstance(p, str) for p in points):
         warnings = list(points)
     else:

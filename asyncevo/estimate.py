@@ -21,6 +21,12 @@ estimate 18562 (0.99); synchronous (N = 25, M = 8), 60 robots, budget 50: 3840, 
 records), from :data:`COSTS`, plus :data:`RUN_START_S` per run. **Real time** of a sweep: each run is one
 process (the sweep's runs use the inline executor), so the runs are dealt longest first to ``J`` job
 slots and the busiest slot's total is the real time -- on J free cores; a loaded machine is slower.
+
+**Virtual time** (:class:`VirtualEstimate`): the evaluations' expected virtual durations (the cost
+model's own ``expected``) over the cores that can be busy at once, and the master's load, its pool
+updates x ``cluster.update_s``. The master's seconds are virtual: they change no evaluation count, CPU
+or real time; when its load is at least the cores' time the master is the bottleneck (a design
+warning, :func:`asyncevo.design.master_warnings`).
 """
 
 from __future__ import annotations
@@ -111,6 +117,90 @@ def cpu_s_per_evaluation(config: Any) -> float:
         return pybullet_cpu_s(config)
     entry = COSTS.get(name)
     return float(entry["cpu_s"]) if entry and entry["cpu_s"] is not None else float(COSTS["kinematic"]["cpu_s"])
+
+
+def pool_updates(robots: int, pool_size: int, n_sync: int, warmup: str) -> int:
+    """Pool updates of a run that stops when ``robots`` robots entered the pool: under ``fill`` one
+    when the P initial robots are in, then one every N robots; under ``breed`` one every N robots."""
+    if warmup == "fill":
+        return 0 if robots < pool_size else 1 + (robots - pool_size) // n_sync
+    return robots // n_sync
+
+
+@dataclass(frozen=True)
+class VirtualEstimate:
+    """A run's virtual time, in virtual seconds. ``cores_s``: its evaluations' expected virtual durations
+    spread over the ``cores`` that can be busy at once (at most P robots learn at a time, each with at
+    most one generation of ``pop_size`` evaluations): the run cannot be shorter. ``master_s``: the
+    master's load, its ``updates`` pool updates x ``cluster.update_s``, one at a time. ``synchronous``:
+    N >= P, where nothing learns while the master works."""
+
+    cores_s: float
+    master_s: float
+    updates: int
+    cores: int
+    synchronous: bool
+
+    @property
+    def virtual_s(self) -> float:
+        """The makespan, roughly: the cores' and the master's time added when synchronous, else the
+        larger (they overlap). Checked on trivial runs (P = 6, M = 8, fixed 1 s evaluations, 18 robots):
+        27 / 54 / 37 / 30 virtual s measured for N = 1 / N = 1, update_s = 5 / N = 6, update_s = 5 /
+        N = 3, update_s = 2, estimated 27 / 65 / 42 / 27; kinematic n_by_cores points (body cost model,
+        update_s = 0): N = 1, M = 8: 805 measured, 691 estimated; N = 25, M = 512: 40, 22 (a
+        synchronous generation waits for its slowest evaluation)."""
+        return self.cores_s + self.master_s if self.synchronous else max(self.cores_s, self.master_s)
+
+    @property
+    def master_bound(self) -> bool:
+        """Whether the master's load is at least the evaluations' time on the cores: the master is the
+        bottleneck, and the run's virtual time is mostly its."""
+        return self.master_s > 0.0 and self.master_s >= self.cores_s
+
+
+def virtual_s_per_evaluation(config: Any) -> float | None:
+    """The cost model's expected virtual seconds of one evaluation (its ``expected`` averaged over
+    :data:`BODY_SAMPLE` random viable bodies, a fixed sample); None when the model cannot tell
+    beforehand (``measured``: real CPU time)."""
+    from asyncevo.body import random_viable
+    from asyncevo.costs import cost_model
+    from asyncevo.seeding import SeedTree
+
+    tree = SeedTree(0)
+    model = cost_model(config.cost, tree)
+    rng = tree.rng("estimate", "bodies")
+    task = config.task.settings()
+    mean = sum(model.expected(i, random_viable(rng)[1], task) for i in range(BODY_SAMPLE)) / BODY_SAMPLE
+    return mean if mean > 0.0 else None
+
+
+def estimate_virtual(config: Any, evaluations: float | None = None, per_eval_s: float | None = None) -> VirtualEstimate | None:
+    """:class:`VirtualEstimate` of a run of ``config`` (None: its evaluations or their virtual durations
+    cannot be told). ``evaluations`` / ``per_eval_s``: already known (else computed)."""
+    evaluations = expected_evaluations(config) if evaluations is None else evaluations
+    per_eval_s = virtual_s_per_evaluation(config) if per_eval_s is None else per_eval_s
+    if evaluations is None or per_eval_s is None:
+        return None
+    evo = config.evolution
+    robots = config.stop.robots or int(evaluations / evaluations_per_robot(config))
+    if config.stop.robots and config.stop.evaluations:
+        robots = min(robots, int(config.stop.evaluations / evaluations_per_robot(config)))
+    cores = max(1, min(config.cluster.cores, evo.pool_size * config.nipes().pop_size))
+    updates = pool_updates(robots, evo.pool_size, evo.n_sync, evo.warmup)
+    return VirtualEstimate(evaluations * per_eval_s / cores, updates * config.cluster.update_s, updates, cores, evo.n_sync >= evo.pool_size)
+
+
+def estimate_virtuals(configs: list[Any]) -> list[VirtualEstimate | None]:
+    """:func:`estimate_virtual` of each config, the cost model's expectation computed once per
+    (cost model, task) pair."""
+    per_eval: dict[str, float | None] = {}
+    out = []
+    for config in configs:
+        key = repr((config.cost, config.task))
+        if key not in per_eval:
+            per_eval[key] = virtual_s_per_evaluation(config)
+        out.append(estimate_virtual(config, per_eval_s=per_eval[key]) if per_eval[key] is not None else None)
+    return out
 
 
 def estimate_run(config: Any, cpu_cache: dict[tuple, float] | None = None) -> RunEstimate:

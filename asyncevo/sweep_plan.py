@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from asyncevo.estimate import COSTS, SweepEstimate, duration_text, estimate_sweep, evaluations_per_robot
+from asyncevo.estimate import COSTS, SweepEstimate, duration_text, estimate_sweep, estimate_virtuals, evaluations_per_robot
 from asyncevo.record.rundir import RunDir
 from asyncevo.errors import UserError
 
@@ -59,6 +59,24 @@ def dry_run_text(path: Path, sweep: Any, jobs: int, out: Path | None = None) -> 
     lines.append(f"  evaluations  {est.evaluations:,.0f}" + (f" ({est.evaluations / max(1, est.runs):,.0f} per run)" if est.runs else ""))
     lines.append(f"  CPU time     {duration_text(est.cpu_s or 0.0)} ({(est.cpu_s or 0.0) / 3600:.3g} CPU-hours)")
     lines.append(f"  real time    {duration_text(est.real_s or 0.0)} with --jobs {jobs} (on {jobs} free core(s); a loaded machine is slower)")
+    lines += _virtual_lines(todo)
     for name in evaluators:
         lines.append(f"  cost of one {name} evaluation: {COSTS.get(name, COSTS['kinematic'])['source']}")
     return "\n".join(lines)
+
+
+def _virtual_lines(todo: list[Any]) -> list[str]:
+    """The runs' virtual time (:func:`asyncevo.estimate.estimate_virtual`: the range over the runs), and the
+    master's part when ``cluster.update_s`` is set."""
+    known = [e for e in estimate_virtuals([p.config for p in todo]) if e is not None]
+    if not known:
+        return []
+    spans = sorted(e.virtual_s for e in known)
+    lines = [f"  virtual time about {spans[0]:.4g} - {spans[-1]:.4g} virtual s per run (the evaluations on the cores they can use"
+             + (", and the master's updates; cluster.update_s is virtual time: it changes no real time)" if any(e.master_s for e in known) else ")")]
+    master = sorted(e.master_s for e in known if e.master_s > 0)
+    if master:
+        bottleneck = sum(e.master_bound for e in known)
+        lines.append(f"  master       {master[0]:.4g} - {master[-1]:.4g} virtual s per run (pool updates x cluster.update_s, one at a time); "
+                     f"the bottleneck in {bottleneck} of {len(known)} runs")
+    return lines

@@ -3,6 +3,7 @@ across different M only, and stay quiet on every shipped scenario and sweep."""
 
 from __future__ import annotations
 
+import io
 import subprocess
 import sys
 from pathlib import Path
@@ -104,3 +105,25 @@ def test_run_and_sweep_commands_print_the_warnings(tmp_path):
                          capture_output=True, text=True, cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert res.stderr.count("asyncevo run: warning: stop.robots = 8 <= P = 8") == 1, res.stderr
+
+
+def test_a_master_that_is_the_bottleneck_is_named():
+    kinematic = ("task.evaluator=\"kinematic\"", "stop.robots=250")
+    assert design.master_warnings([cfg(*kinematic, "evolution.n_sync=1", "cluster.cores=512")]) == []  # update_s = 0: no master cost
+    slow = [cfg(*kinematic, f"evolution.n_sync={n}", f"cluster.cores={m}", "cluster.update_s=0.5") for n in (1, 25) for m in (8, 512)]
+    (w,) = design.master_warnings(slow)
+    assert w.startswith("the master is the bottleneck in 1 of 4 group(s) (N = 1, M = 512, update_s = 0.5)")
+    assert "its 226 pool updates x cluster.update_s = 0.5 s take 113 virtual s" in w and "on 250 usable cores" in w
+    assert "raise N" in w
+    assert design.print_warnings(slow[1], "run", stream=io.StringIO()) == [w.replace("1 of 4", "1 of 1")]  # one run's config too
+
+
+def test_the_master_warning_reaches_a_sweeps_dry_run(tmp_path):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(f'base = "{ROOT / "scenarios" / "paper" / "ago.toml"}"\nreplicates = 4\n[set]\n"task.evaluator" = "kinematic"\n'
+                     '"stop.robots" = 250\n"cluster.update_s" = 0.5\n[grid]\n"evolution.n_sync" = [1, 25]\n"cluster.cores" = [8, 512]\n')
+    done = subprocess.run([sys.executable, "-m", "asyncevo", "sweep", str(sweep), "--dry-run"], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert "asyncevo sweep: warning: the master is the bottleneck in 1 of 4 group(s)" in done.stderr
+    assert "master       5 - 113 virtual s per run" in done.stdout and "the bottleneck in 4 of 16 runs" in done.stdout
+    assert "it changes no real time" in done.stdout

@@ -3,7 +3,7 @@
 import pytest
 
 from asyncevo.config import config_from_dict
-from asyncevo.estimate import (COSTS, RUN_START_S, STILL_SHARE, cpu_s_per_evaluation, duration_text, estimate_run, estimate_sweep,
+from asyncevo.estimate import (COSTS, RUN_START_S, STILL_SHARE, cpu_s_per_evaluation, duration_text, estimate_run, estimate_sweep, estimate_virtual, pool_updates,
                                evaluations_per_robot, expected_evaluations, pybullet_cpu_s, real_time)
 
 
@@ -39,3 +39,41 @@ def test_real_time_deals_the_longest_runs_first_to_the_least_busy_slot():
 def test_durations_read_well():
     assert duration_text(42) == "42 s" and duration_text(720) == "12 min" and duration_text(3.4 * 3600) == "3.4 h"
     assert duration_text(3 * 86400) == "3.0 days"
+
+
+def trivial_run_config(n_sync: int, update_s: float, cost: dict | None = None):
+    return config_from_dict({"seed": 3, "evolution": {"pool_size": 6, "n_sync": n_sync}, "learning": {"pop_size": 4, "budget": 12},
+                             "task": {"evaluator": "trivial"}, "cluster": {"cores": 8, "update_s": update_s},
+                             "cost": cost or {"model": "fixed", "fixed": {"duration_s": 1.0}}, "stop": {"robots": 18}})
+
+
+def test_the_masters_time_is_virtual_its_load_counted_and_the_real_time_unchanged():
+    slow_master = trivial_run_config(1, 5.0)
+    assert estimate_run(slow_master) == estimate_run(trivial_run_config(1, 0.0))  # evaluations and CPU (real) time unchanged
+    est = estimate_virtual(slow_master)
+    assert est.updates == pool_updates(18, 6, 1, "fill") == 13 and est.master_s == 13 * 5.0
+    assert est.cores == 8 and est.cores_s == pytest.approx(expected_evaluations(slow_master) * 1.0 / 8)
+    assert est.virtual_s == max(est.cores_s, est.master_s) and est.master_bound
+    sync = estimate_virtual(trivial_run_config(6, 5.0))
+    assert sync.synchronous and sync.virtual_s == pytest.approx(sync.cores_s + sync.master_s)  # nothing learns while the master works
+    assert not estimate_virtual(trivial_run_config(1, 0.0)).master_bound
+    assert estimate_virtual(trivial_run_config(1, 5.0, {"model": "measured"})) is None  # real CPU time: no virtual duration is known beforehand
+
+
+@pytest.mark.parametrize("n_sync, update_s", [(1, 5.0), (6, 5.0), (3, 2.0)])
+def test_a_master_said_to_be_the_bottleneck_is_one_in_a_real_run(tmp_path, n_sync, update_s):
+    """The same run with and without the master's cost: where the estimate calls the master the
+    bottleneck, it makes the run at least 1.5 x longer; where not (and N < P: the master works while
+    others learn), at most 1.2 x; it never adds more than its load. The cores' time (with the run's own
+    evaluation count) is never more than the makespan, and the estimate is within 1.5 x of it."""
+    from asyncevo.runner import run
+
+    config = trivial_run_config(n_sync, update_s)
+    slow = run(config, tmp_path / "slow")
+    free = run(trivial_run_config(n_sync, 0.0), tmp_path / "free")
+    est = estimate_virtual(config, evaluations=slow["evaluations"])
+    assert est.cores_s <= free["virtual_makespan_s"] + 1e-9 and est.cores_s <= slow["virtual_makespan_s"] + 1e-9
+    ratio = slow["virtual_makespan_s"] / free["virtual_makespan_s"]
+    assert ratio >= 1.5 if est.master_bound else (est.synchronous or ratio <= 1.2), (est, slow["virtual_makespan_s"], free["virtual_makespan_s"])
+    assert slow["virtual_makespan_s"] - free["virtual_makespan_s"] <= est.master_s + 1e-9
+    assert est.virtual_s / 1.5 <= slow["virtual_makespan_s"] <= est.virtual_s * 1.5
