@@ -4,23 +4,23 @@
 
 - a learner stops at its budget, checked when a generation closes, so a robot that moves uses
   ``ceil(budget / pop_size) * pop_size`` evaluations (population growth on restarts ignored);
-- a robot that never moves is stopped by the not-moved rule after ``max_not_moved + 1`` dropped
-  evaluations (rounded up to a generation), or its budget if that is smaller; :data:`STILL_SHARE` of
-  the robots are such robots (measured, below);
-- the run stops when ``stop.robots`` robots entered the parents' pool, with about P more learners
-  part-way (the P children started together at the start-up, then one per robot that enters), on
-  average half done: ``robots = stop.robots + P / 2``;
+- a robot that does not move is stopped by the not-moved rule after ``max_not_moved + 1`` dropped
+  evaluations; about :data:`STILL_DROPPED_SHARE` of such a robot's evaluations are dropped (it moves
+  now and then), so it uses ``(max_not_moved + 1) / STILL_DROPPED_SHARE`` evaluations, rounded up to a
+  generation, or its budget if that is smaller; :data:`STILL_SHARE` of the robots are such robots;
+- the run stops when ``stop.robots`` robots entered the parents' pool, with learners part-way: the P
+  learning robots less the ``j`` of the current update's batch of N that finished (``j = N`` when the
+  stop falls on an update), on average half done: ``robots = stop.robots + (P - j) / 2`` (N = 1: about
+  P / 2; N = P stopping on an update: none);
 - ``stop.evaluations`` caps the count; a run that stops only at ``stop.virtual_time`` cannot be
   estimated (None).
 
-Checked against real runs of the ago variant, kinematic model, P = 25, seed 1 (counts, commit a1f68fe):
-stop.robots 60, budget 50: 3945 evaluations, estimate 3625 (0.92); stop.robots 100, budget 200: 18774,
-estimate 18562 (0.99); synchronous (N = 25, M = 8), 60 robots, budget 50: 3840, estimate 3625 (0.94).
-
-**CPU time** = evaluations x the measured cost of one evaluation, all-in (evaluator, learner, engine,
-records), from :data:`COSTS`, plus :data:`RUN_START_S` per run. **Real time** of a sweep: each run is one
-process (the sweep's runs use the inline executor), so the runs are dealt longest first to ``J`` job
-slots and the busiest slot's total is the real time -- on J free cores; a loaded machine is slower.
+**CPU time** = evaluations x the cost of one evaluation, all-in (evaluator, learner, engine, records),
+from :data:`COSTS`, plus :data:`RUN_START_S` per run. **Real time** of a sweep: each run is one process
+(the sweep's runs use the inline executor), started in the sweep's order as soon as one of the ``J``
+job slots is free (as :func:`asyncevo.sweep_jobs.run_points` does); the last slot to finish, plus the
+summary and answer table (:data:`SUMMARY_S_PER_RUN`), is the real time -- on J free cores; a loaded
+machine is slower.
 
 **Virtual time** (:class:`VirtualEstimate`): the evaluations' expected virtual durations (the cost
 model's own ``expected``) over the cores that can be busy at once, and the master's load, its pool
@@ -35,19 +35,47 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-# -- the measured figures, in one place --------------------------------------------------------------
-# Real CPU seconds per evaluation, all-in, on the reference 2-core machine, quiet:
+# -- the calibration: every measured figure of the model, in one place -------------------------------
+# Measured at cdb0f25 on the reference 2-core machine. The points: scenarios/sweeps/n_by_cores.toml
+# (ago, kinematic, P = 25, budget 200), seed 1, one `asyncevo run --executor inline` process each,
+# CPU = user + sys of the process, under the load of 3 other sessions (the bench study below gave
+# 578 and 588 us per evaluation in the same session against 577 quiet: CPU time moves ~2 % with load).
+#
+# Evaluations (7 points of 250 robots: N x M = 1x8, 1x64, 1x512, 5x32, 12x128, 25x8, 25x512): 45280
+# - 48067 per run, mean 46606; the rule gives 45275 - 47448 (0.96 - 1.04 of each), mean over the grid 46633 (the old rule,
+# P / 2 robots in flight whatever N and still robots at 60 evaluations: 43312). 21 % of the finished
+# robots stopped by the not-moved rule (13 - 27 % per run) after 108 evaluations on average (102 - 112;
+# 51 dropped ones needed); the learners part-way at the stop held 1972 / 2477 / 2218 evaluations at
+# N = 1, 1750 at N = 5, 1753 at N = 12, none at N = 25.
+STILL_SHARE = 0.21  # robots stopped by the not-moved rule
+STILL_DROPPED_SHARE = 0.5  # share of such a robot's evaluations that are dropped (51 of 108: 0.47)
+#
+# CPU per evaluation: `asyncevo bench study` (AGW, 100 robots, in-process, after a warm-up) at main,
+# quiet: 577 us (evaluator 412, learner 103, engine 29, policy 14, records 16, gc 5); its non-evaluator
+# part 167 us. A whole run's process costs more per evaluation: its CPU against its evaluations,
+# 100 and 250 robots of the same point (4 points: N x M = 1x8, 1x512, 25x8, 25x512), has a slope of
+# 564 - 708 us (mean 631; M = 8: 658, 708, M = 512: 564, 595) and an intercept of 2.0 - 3.4 s, against
+# 578 / 588 for the bench study then: the run's own extra is :data:`RUN_EXTRA_CPU_S` per evaluation
+# (the records' consolidation, the archive of a longer run, ...), and :data:`RUN_START_S` per run (the
+# process, imports, the compiled kernel from its cache; a 10-evaluation run's process: 2.3 s CPU; a
+# sweep's spawned point: 2.2 s more than the same point in the sweep's own process).
+OVERHEAD_CPU_S = 167e-6  # learner + engine + records + policy + gc per evaluation (bench study, main, quiet)
+RUN_EXTRA_CPU_S = 48e-6  # a whole run's process over the bench study, per evaluation (631 - 583 us)
+RUN_START_S = 2.6  # per run: the fitted intercept (2.0 - 3.4 s)
+SUMMARY_S_PER_RUN = 0.13  # the sweep's summary and answer table at its end: 0.5 s for 4 runs of 250 robots
 COSTS: dict[str, dict[str, Any]] = {
-    "kinematic": {"cpu_s": 528e-6, "source": "asyncevo bench study @ 445b148 (AGW, P = 25, budget 200): evaluator 370 us, learner 115, engine 29, records 24, policy 12"},
-    "trivial": {"cpu_s": 158e-6, "source": "asyncevo bench study @ 445b148, its non-evaluator part (learner, engine, records, policy)"},
+    "kinematic": {"cpu_s": 577e-6 + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at main (AGW, P = 25, budget 200): 577 us (evaluator 412, learner 103, engine 29, policy 14, records 16, gc 5), + 48 us of a whole run's process"},
+    "trivial": {"cpu_s": OVERHEAD_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at main, its non-evaluator part (learner, engine, records, policy, gc), + 48 us of a whole run's process"},
     # pybullet: the body cost model's fit of PyBullet CPU time (asyncevo bench cost @ f9e964d, the
     # defaults of asyncevo.costs.body.BodyCostSettings) averaged over random viable bodies, plus the
     # non-evaluator part above.
-    "pybullet": {"cpu_s": None, "source": "the body cost model's PyBullet fit (asyncevo bench cost @ f9e964d) over 64 random viable bodies, + 158 us"},
+    "pybullet": {"cpu_s": None, "source": "the body cost model's PyBullet fit (asyncevo bench cost @ f9e964d) over 64 random viable bodies, + 167 + 48 us"},
 }
-OVERHEAD_CPU_S = 158e-6  # learner + engine + records + policy per evaluation (bench study @ 445b148)
-RUN_START_S = 2.0  # per run: imports, the compiled kernel loaded from its cache, PyBullet connect (rough)
-STILL_SHARE = 0.25  # robots that never move: fitted to the budget-200 run above (kinematic model)
+# Checked against whole sweeps measured on the quiet machine (tests/test_estimate.py holds the model to
+# within MEASURED_TOLERANCE of each). n_by_cores.toml, --jobs 2: 23 min 50 s at 48edce6 (whose bench
+# study gave 529 - 615 us quiet); this model says 21.3 min, the old one 17 min.
+MEASURED_SWEEPS = {"scenarios/sweeps/n_by_cores.toml": {"jobs": 2, "real_s": 23 * 60 + 50.0}}
+MEASURED_TOLERANCE = 0.15
 BODY_SAMPLE = 64  # random viable bodies averaged for the PyBullet cost
 
 
@@ -74,12 +102,26 @@ def _generation_round(n: float, pop: int) -> int:
     return int(math.ceil(n / pop) * pop)
 
 
+def still_evaluations(config: Any) -> int:
+    """Evaluations of a robot the not-moved rule stops (the rule above)."""
+    nipes = config.nipes()
+    moving = _generation_round(nipes.budget, nipes.pop_size)
+    return min(moving, _generation_round((nipes.max_not_moved + 1) / STILL_DROPPED_SHARE, nipes.pop_size))
+
+
 def evaluations_per_robot(config: Any) -> float:
     """Expected evaluations of one robot that finishes learning (the rule above)."""
     nipes = config.nipes()
     moving = _generation_round(nipes.budget, nipes.pop_size)
-    still = min(moving, _generation_round(nipes.max_not_moved + 1, nipes.pop_size))
-    return (1.0 - STILL_SHARE) * moving + STILL_SHARE * still
+    return (1.0 - STILL_SHARE) * moving + STILL_SHARE * still_evaluations(config)
+
+
+def robots_in_flight(config: Any) -> float:
+    """Robots' worth of learning part-way when the run stops at ``stop.robots`` (the rule above)."""
+    evo, robots = config.evolution, config.stop.robots
+    since = robots - evo.pool_size if evo.warmup == "fill" and robots >= evo.pool_size else robots
+    finished = since % evo.n_sync or evo.n_sync  # of the current update's batch
+    return max(evo.pool_size - finished, 0) / 2.0
 
 
 def expected_evaluations(config: Any) -> float | None:
@@ -87,7 +129,7 @@ def expected_evaluations(config: Any) -> float | None:
     stop = config.stop
     count = None
     if stop.robots:
-        count = (stop.robots + config.evolution.pool_size / 2.0) * evaluations_per_robot(config)
+        count = (stop.robots + robots_in_flight(config)) * evaluations_per_robot(config)
     if stop.evaluations:
         count = stop.evaluations if count is None else min(count, stop.evaluations)
     return count
@@ -103,11 +145,10 @@ def pybullet_cpu_s(config: Any) -> float:
     model = BodyCost(settings.setup_s, settings.s_per_sim_s, settings.per_organ())
     rng = SeedTree(0).rng("estimate", "bodies")  # a fixed sample: the estimate is the same every time
     rate = sum(model.rate(random_viable(rng)[1]) for _ in range(BODY_SAMPLE)) / BODY_SAMPLE
-    task, nipes = config.task, config.nipes()
-    still = min(_generation_round(nipes.budget, nipes.pop_size), _generation_round(nipes.max_not_moved + 1, nipes.pop_size))
-    dropped = STILL_SHARE * still / evaluations_per_robot(config)  # share of evaluations stopped early
+    task = config.task
+    dropped = STILL_SHARE * (config.nipes().max_not_moved + 1) / evaluations_per_robot(config)  # share of evaluations stopped early
     sim_s = (1.0 - dropped) * task.duration + dropped * min(task.stop_if_still_after, task.duration)
-    return settings.setup_s + rate * sim_s + OVERHEAD_CPU_S
+    return settings.setup_s + rate * sim_s + OVERHEAD_CPU_S + RUN_EXTRA_CPU_S
 
 
 def cpu_s_per_evaluation(config: Any) -> float:
@@ -219,12 +260,13 @@ def estimate_run(config: Any, cpu_cache: dict[tuple, float] | None = None) -> Ru
 
 
 def real_time(cpu_per_run: list[float], jobs: int) -> float:
-    """Real seconds for runs of these CPU seconds on ``jobs`` slots: longest first to the least busy slot."""
+    """Real seconds for runs of these CPU seconds on ``jobs`` slots: each run, in the given order, to
+    the slot that is free first (as a sweep starts them), then the summary (:data:`SUMMARY_S_PER_RUN`)."""
     slots = [0.0] * max(1, jobs)
-    for cost in sorted(cpu_per_run, reverse=True):
+    for cost in cpu_per_run:
         i = slots.index(min(slots))
         slots[i] += cost
-    return max(slots)
+    return max(slots) + SUMMARY_S_PER_RUN * len(cpu_per_run)
 
 
 def estimate_sweep(configs: list[Any], jobs: int) -> SweepEstimate:

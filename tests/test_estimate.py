@@ -3,19 +3,22 @@
 import pytest
 
 from asyncevo.config import config_from_dict
-from asyncevo.estimate import (COSTS, RUN_START_S, STILL_SHARE, cpu_s_per_evaluation, duration_text, estimate_run, estimate_sweep, estimate_virtual, pool_updates,
-                               evaluations_per_robot, expected_evaluations, pybullet_cpu_s, real_time)
+from asyncevo.estimate import (COSTS, MEASURED_SWEEPS, MEASURED_TOLERANCE, RUN_START_S, STILL_SHARE, SUMMARY_S_PER_RUN, cpu_s_per_evaluation,
+                               duration_text, estimate_run, estimate_sweep, estimate_virtual, evaluations_per_robot, expected_evaluations,
+                               pool_updates, pybullet_cpu_s, real_time)
 
 
-def config(**stop):
-    return config_from_dict({"evolution": {"pool_size": 10, "n_sync": 1}, "learning": {"pop_size": 10, "budget": 200},
+def config(n_sync: int = 1, **stop):
+    return config_from_dict({"evolution": {"pool_size": 10, "n_sync": n_sync}, "learning": {"pop_size": 10, "budget": 200},
                              "task": {"evaluator": "kinematic"}, "stop": {"robots": 100, **stop}})
 
 
 def test_evaluations_follow_the_documented_rule():
-    per = (1 - STILL_SHARE) * 200 + STILL_SHARE * 60  # still robots stop after 51 dropped evaluations, rounded to a generation
+    per = (1 - STILL_SHARE) * 200 + STILL_SHARE * 110  # still robots: 51 dropped evaluations are about half of theirs, 102 -> 110
     assert evaluations_per_robot(config()) == pytest.approx(per)
-    assert expected_evaluations(config()) == pytest.approx((100 + 5) * per)
+    assert expected_evaluations(config()) == pytest.approx((100 + 9 / 2) * per)  # N = 1: the other 9 learners part-way, half done
+    assert expected_evaluations(config(10)) == pytest.approx(100 * per)  # N = P stopping on an update: nobody is learning
+    assert expected_evaluations(config(10, robots=95)) == pytest.approx((95 + 5 / 2) * per)  # 5 of the batch of 10 still learning
     assert expected_evaluations(config(evaluations=500)) == 500
     assert expected_evaluations(config(robots=0, virtual_time=60.0)) is None
     assert estimate_run(config(robots=0, virtual_time=60.0)).cpu_s is None
@@ -29,11 +32,25 @@ def test_cpu_time_is_the_measured_cost_per_evaluation_plus_the_start():
     assert cpu_s_per_evaluation(pybullet) == pybullet_cpu_s(pybullet)
 
 
-def test_real_time_deals_the_longest_runs_first_to_the_least_busy_slot():
-    assert real_time([2.0, 3.0, 2.0, 3.0], 2) == 5.0 and real_time([3.0, 3.0, 2.0, 2.0, 2.0], 2) == 7.0
-    assert real_time([5.0], 4) == 5.0
+def test_real_time_starts_the_runs_in_order_on_the_first_free_slot_then_summarises():
+    summary = SUMMARY_S_PER_RUN
+    assert real_time([2.0, 3.0, 2.0, 3.0], 2) == pytest.approx(6.0 + 4 * summary)  # longest first would say 5
+    assert real_time([3.0, 3.0, 2.0, 2.0, 2.0], 2) == pytest.approx(7.0 + 5 * summary)
+    assert real_time([5.0], 4) == pytest.approx(5.0 + summary)
     sweep = estimate_sweep([config(), config()], 2)
-    assert sweep.real_s == pytest.approx(sweep.cpu_s / 2) and sweep.runs == 2
+    assert sweep.real_s == pytest.approx(sweep.cpu_s / 2 + 2 * summary) and sweep.runs == 2
+
+
+@pytest.mark.parametrize("path", sorted(MEASURED_SWEEPS))
+def test_the_estimate_agrees_with_the_sweeps_measured_on_the_quiet_machine(path):
+    from pathlib import Path
+
+    from asyncevo.sweep import Sweep
+
+    measured = MEASURED_SWEEPS[path]
+    points = Sweep.from_toml(Path(__file__).resolve().parents[1] / path).points()
+    estimate = estimate_sweep([p.config for p in points], measured["jobs"]).real_s
+    assert abs(estimate / measured["real_s"] - 1.0) <= MEASURED_TOLERANCE, (estimate, measured)
 
 
 def test_durations_read_well():
