@@ -215,7 +215,7 @@ class Sweep:
             while refs:
                 ready, _ = ray.wait(list(refs), num_returns=1)
                 for ref in ready:
-                    _settle(tracker, refs.pop(ref).name, lambda: ray.get(ref))
+                    _settle(tracker, refs.pop(ref).name, lambda: _ray_result(ray, ref))
         elif executor != "local":
             raise UserError(f"unknown sweep executor {executor!r}; choose local or ray")
         elif jobs == 1:
@@ -253,6 +253,17 @@ def _settle(tracker: Any, name: str, result: Any) -> None:
         tracker.failed(name, exc)
     else:
         tracker.finished(name)
+
+
+def _ray_result(ray: Any, ref: Any) -> Any:
+    """A Ray task's result; its failure as the error the point itself raised (not Ray's wrapper)."""
+    try:
+        return ray.get(ref)
+    except ray.exceptions.RayTaskError as exc:
+        cause = getattr(exc, "cause", None)
+        if isinstance(cause, Exception):
+            raise cause from None
+        raise
 
 
 def _complete(run_dir: Path) -> bool:

@@ -171,3 +171,29 @@ def test_a_ray_sweep_runs_its_points_with_the_drivers_plugins(ray, tmp_path, mon
     finally:
         dict.pop(COST_MODELS, "per_voxel", None)
         sys.modules.pop("ray_per_voxel", None)
+
+
+@pytest.mark.slow
+def test_a_plugin_the_ray_workers_cannot_load_is_one_line(ray, monkeypatch):
+    from asyncevo import plugins
+    from asyncevo.executors.ray_actors import RayExecutor
+
+    monkeypatch.setattr(plugins, "plugins_for_workers", lambda: "/nonexistent/lab_plugin.py")  # on the driver it exists; not on the node
+    with pytest.raises(UserError) as caught:
+        RayExecutor(TrivialEvaluator, workers=1)
+    message = str(caught.value)
+    assert message.startswith("a Ray evaluation actor could not start: ") and "'/nonexistent/lab_plugin.py' is not a Python file" in message
+    assert len(message.splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_a_ray_sweep_point_that_fails_says_why(ray, tmp_path, monkeypatch):
+    from asyncevo import plugins
+    from asyncevo.sweep import Sweep
+    from engine_helpers import trivial_toml
+
+    (tmp_path / "base.toml").write_text(trivial_toml(8))
+    monkeypatch.setattr(plugins, "plugins_for_workers", lambda: "/nonexistent/lab_plugin.py")
+    with pytest.raises(UserError) as caught:
+        Sweep.from_base(tmp_path / "base.toml").run(tmp_path / "out", progress=False, executor="ray")
+    assert "1 of 1 runs failed (s1: ASYNCEVO_PLUGINS: '/nonexistent/lab_plugin.py' is not a Python file" in str(caught.value)

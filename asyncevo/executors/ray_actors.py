@@ -114,7 +114,13 @@ class RayExecutor(ClosingContext):
         self._factory = self.ray.cloudpickle.dumps(make_evaluator)
         self._actor_cls = self.ray.remote(num_cpus=1, max_restarts=0)(_Evaluating)
         self._actors = [self._new_actor() for _ in range(self.workers)]
-        self.ray.get([a.pid.remote() for a in self._actors])  # built and warm: the time limit starts now
+        try:
+            self.ray.get([a.pid.remote() for a in self._actors])  # built and warm: the time limit starts now
+        except self.ray.exceptions.RayActorError as exc:  # e.g. a plug-in the workers cannot find
+            for actor in self._actors:
+                self.ray.kill(actor)
+            lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+            raise UserError(f"a Ray evaluation actor could not start: {lines[-1] if lines else type(exc).__name__}") from None
         self._busy: dict[Any, tuple[int, Chunk, float]] = {}  # object ref -> (actor index, chunk, start)
         self._starting: dict[Any, int] = {}  # readiness ref of a replacement actor -> its index
         self._idle = deque(range(self.workers))
