@@ -58,7 +58,13 @@ STILL_DROPPED_SHARE = 0.5  # share of such a robot's evaluations that are droppe
 # 578 / 588 for the bench study then: the run's own extra is :data:`RUN_EXTRA_CPU_S` per evaluation
 # (the records' consolidation, the archive of a longer run, ...), and :data:`RUN_START_S` per run (the
 # process, imports, the compiled kernel from its cache; a 10-evaluation run's process: 2.3 s CPU; a
-# sweep's spawned point: 2.2 s more than the same point in the sweep's own process).
+# sweep's spawned point: 2.2 s more than the same point in the sweep's own process). The spread between
+# runs follows the bodies evolution produced, not N or M: (CPU - 2.6 s) / evaluations of the 7
+# 250-robot points is 581 - 697 us, rising with the evaluated bodies' mean legs (1.15 -> 581,
+# 1.34 -> 604, 1.53 -> 623, 1.60 -> 644, 1.91 -> 697; the kernel's legs dominate it), so one run's
+# cost is known to about +-10 %, a sweep's average better. Check of the whole: a 4-point sweep
+# (N = 1, 25 x M = 8, 512, 100 robots, --jobs 2) used 60.5 CPU s (user + sys, children included),
+# estimated 58 s.
 OVERHEAD_CPU_S = 167e-6  # learner + engine + records + policy + gc per evaluation (bench study, main, quiet)
 RUN_EXTRA_CPU_S = 48e-6  # a whole run's process over the bench study, per evaluation (631 - 583 us)
 RUN_START_S = 2.6  # per run: the fitted intercept (2.0 - 3.4 s)
