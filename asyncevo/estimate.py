@@ -208,13 +208,18 @@ class VirtualEstimate:
 def virtual_s_per_evaluation(config: Any) -> float | None:
     """The cost model's expected virtual seconds of one evaluation (its ``expected`` averaged over
     :data:`BODY_SAMPLE` random viable bodies, a fixed sample); None when the model cannot tell
-    beforehand (``measured``: real CPU time)."""
+    beforehand (``measured``: real CPU time) or cannot be built here (a trace file or plug-in missing,
+    as for a report read elsewhere)."""
     from asyncevo.body import random_viable
     from asyncevo.costs import cost_model
+    from asyncevo.errors import UserError
     from asyncevo.seeding import SeedTree
 
     tree = SeedTree(0)
-    model = cost_model(config.cost, tree)
+    try:
+        model = cost_model(config.cost, tree)
+    except (UserError, OSError, ValueError):
+        return None
     rng = tree.rng("estimate", "bodies")
     task = config.task.settings()
     mean = sum(model.expected(i, random_viable(rng)[1], task) for i in range(BODY_SAMPLE)) / BODY_SAMPLE

@@ -94,3 +94,15 @@ def test_a_master_said_to_be_the_bottleneck_is_one_in_a_real_run(tmp_path, n_syn
     assert ratio >= 1.5 if est.master_bound else (est.synchronous or ratio <= 1.2), (est, slow["virtual_makespan_s"], free["virtual_makespan_s"])
     assert slow["virtual_makespan_s"] - free["virtual_makespan_s"] <= est.master_s + 1e-9
     assert est.virtual_s / 1.5 <= slow["virtual_makespan_s"] <= est.virtual_s * 1.5
+
+
+def test_a_cost_model_that_cannot_be_built_here_gives_no_virtual_estimate(tmp_path):
+    """A report read where the run's trace file is gone: no virtual time, and no master warning, not an error."""
+    from asyncevo.design import master_warnings
+
+    trace = tmp_path / "times.csv"
+    trace.write_text("eval,id,start_us,end_us\n0,0,0,2000000\n1,1,0,4000000\n")
+    config = trivial_run_config(1, 50.0, {"model": "trace", "trace": {"path": str(trace)}})
+    assert estimate_virtual(config).cores_s == pytest.approx(expected_evaluations(config) * 3.0 / 8) and master_warnings([config])
+    trace.unlink()
+    assert estimate_virtual(config) is None and master_warnings([config]) == []
