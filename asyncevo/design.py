@@ -59,8 +59,9 @@ def master_warnings(configs: Sequence[RunConfig]) -> list[str]:
     config, est = max(bound, key=lambda ce: ce[1].master_s / max(ce[1].cores_s, 1e-12))
     cases = sorted({(c.evolution.n_sync, c.cluster.cores, c.cluster.update_s) for c, _ in bound})
     named = "; ".join(f"N = {n}, M = {m}, update_s = {u:g}" for n, m, u in cases[:6]) + (" ..." if len(cases) > 6 else "")
-    return [f"the master is the bottleneck in {len(bound)} of {len(configs)} group(s) ({named}): e.g. at N = {config.evolution.n_sync}, "
-            f"M = {config.cluster.cores} its {est.updates} pool updates x cluster.update_s = {config.cluster.update_s:g} s take "
+    where = f"in {len(bound)} of {len(configs)} group(s) ({named}): e.g. at" if len(configs) > 1 else "at"
+    return [f"the master is the bottleneck {where} N = {config.evolution.n_sync}, "
+            f"M = {config.cluster.cores}: its {est.updates} pool updates x cluster.update_s = {config.cluster.update_s:g} s take "
             f"{est.master_s:.4g} virtual s, the evaluations at least {est.cores_s:.4g} virtual s on {est.cores} usable cores, so virtual time "
             "measures the master more than learning; if that is not the question, lower cluster.update_s or raise N"]
 

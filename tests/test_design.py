@@ -113,9 +113,10 @@ def test_a_master_that_is_the_bottleneck_is_named():
     slow = [cfg(*kinematic, f"evolution.n_sync={n}", f"cluster.cores={m}", "cluster.update_s=0.5") for n in (1, 25) for m in (8, 512)]
     (w,) = design.master_warnings(slow)
     assert w.startswith("the master is the bottleneck in 1 of 4 group(s) (N = 1, M = 512, update_s = 0.5)")
-    assert "its 226 pool updates x cluster.update_s = 0.5 s take 113 virtual s" in w and "on 250 usable cores" in w
+    assert "e.g. at N = 1, M = 512: its 226 pool updates x cluster.update_s = 0.5 s take 113 virtual s" in w and "on 250 usable cores" in w
     assert "raise N" in w
-    assert design.print_warnings(slow[1], "run", stream=io.StringIO()) == [w.replace("1 of 4", "1 of 1")]  # one run's config too
+    (one,) = design.print_warnings(slow[1], "run", stream=io.StringIO())  # one run's config too
+    assert one.startswith("the master is the bottleneck at N = 1, M = 512: its 226 pool updates")
 
 
 def test_the_master_warning_reaches_a_sweeps_dry_run(tmp_path):
