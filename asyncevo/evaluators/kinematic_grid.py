@@ -64,24 +64,39 @@ def arena_grid(arena: Arena) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
 
 
 def start_pose(arena: Arena, fp: tuple[float, float, float, float]) -> tuple[float, float, float]:
-    """``arena.start_pose(fp)`` with the candidate offsets tested all at once (the same float
+    """``arena.start_pose(fp)`` with the candidate offsets tested by a compiled loop (the same float
     operations, so the same pose; the Python loop costs ~1 ms for big bodies that need a nudge)."""
     corners = np.array([[fp[0], fp[2]], [fp[0], fp[3]], [fp[1], fp[2]], [fp[1], fp[3]]])
     c, s = math.cos(arena.start_heading), math.sin(arena.start_heading)
     world = corners @ np.array([[c, s], [-s, c]])
     lo, hi = world.min(axis=0), world.max(axis=0)
-    all_off = start_offsets()
-    m, h = START_CLEARANCE, arena.half
-    for off in (all_off[:256], all_off[256:4096], all_off[4096:]):  # nearest first: the few nearest usually do
-        x, y = arena.start_xy[0] + off[:, 0], arena.start_xy[1] + off[:, 1]
-        lo_x, lo_y, hi_x, hi_y = lo[0] + x, lo[1] + y, hi[0] + x, hi[1] + y
-        ok = ~((lo_x - m < -h) | (lo_y - m < -h) | (hi_x + m > h) | (hi_y + m > h))
-        for ob in arena.obstacles:
-            ok &= ~((lo_x - m < ob.x[1]) & (hi_x + m > ob.x[0]) & (lo_y - m < ob.y[1]) & (hi_y + m > ob.y[0]))
-        if ok.any():
-            i = int(np.argmax(ok))
-            return float(x[i]), float(y[i]), arena.start_heading
-    return arena.start_pose(fp)  # nowhere: the arena's own error
+    off = start_offsets()
+    x0, y0 = float(arena.start_xy[0]), float(arena.start_xy[1])
+    i = _first_clear(off, x0, y0, float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]), START_CLEARANCE,
+                     float(arena.half), arena_grid(arena)[0])
+    if i < 0:
+        return arena.start_pose(fp)  # nowhere: the arena's own error
+    return float(x0 + off[i, 0]), float(y0 + off[i, 1]), arena.start_heading
+
+
+@njit(cache=True)
+def _first_clear(off, x0, y0, lo_x0, lo_y0, hi_x0, hi_y0, m, h, obs):
+    """The first of the offsets ``off (N, 2)`` (metres) at which the footprint's world box
+    ``lo + (x0, y0) + off .. hi + ...`` stays ``m`` metres clear of the walls (``+-h``) and of every
+    obstacle row of ``obs`` (``obstacle_rows``); -1 if none (``Arena.rect_clear``'s tests)."""
+    for i in range(off.shape[0]):
+        x, y = x0 + off[i, 0], y0 + off[i, 1]
+        lo_x, lo_y, hi_x, hi_y = lo_x0 + x, lo_y0 + y, hi_x0 + x, hi_y0 + y
+        if lo_x - m < -h or lo_y - m < -h or hi_x + m > h or hi_y + m > h:
+            continue
+        clear = True
+        for o in range(obs.shape[0]):
+            if lo_x - m < obs[o, 1] and hi_x + m > obs[o, 0] and lo_y - m < obs[o, 3] and hi_y + m > obs[o, 2]:
+                clear = False
+                break
+        if clear:
+            return i
+    return -1
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -277,11 +277,13 @@ def _body_arrays(body: KinematicBody, n_obs: int) -> tuple:
     legs (L, 13: face, n, a, u, floor z under the tip), gains (2**L, 3, N_SLOTS) in the padded slots."""
     rc, rh = body.rect_centre, body.rect_half
     body_f = np.array([rc[0], rc[1], rh[0], rh[1], body.radius], dtype=np.float64)
-    rays = np.ascontiguousarray(np.concatenate([body.ray_origin, body.ray_dir], axis=1), dtype=np.float64).reshape(-1, 4)
-    below = np.array(body.ray_below, dtype=np.bool_).reshape(n_obs, rays.shape[0])
-    legs = np.concatenate([body.leg_face, body.leg_n, body.leg_a, body.leg_u, body.leg_ground[:, None]], axis=1)
-    legs = np.ascontiguousarray(legs, dtype=np.float64).reshape(-1, 13)
-    n_w, n_l = len(body.layout.wheels), body.n_legs
+    n_s, n_w, n_l = body.ray_origin.shape[0], len(body.layout.wheels), body.n_legs
+    rays = np.empty((n_s, 4))
+    rays[:, :2], rays[:, 2:] = body.ray_origin, body.ray_dir
+    below = np.array(body.ray_below, dtype=np.bool_).reshape(n_obs, n_s)
+    legs = np.empty((n_l, 13))
+    legs[:, 0:3], legs[:, 3:6], legs[:, 6:9], legs[:, 9:12], legs[:, 12] = (
+        body.leg_face, body.leg_n, body.leg_a, body.leg_u, body.leg_ground)
     gains = np.zeros((2 ** n_l, 3, N_SLOTS))
     gains[:, :, :n_w] = body.gains[:, :, :n_w]
     gains[:, :, MAX_ORGANS : MAX_ORGANS + 2 * n_l] = body.gains[:, :, n_w:]
@@ -291,7 +293,9 @@ def _body_arrays(body: KinematicBody, n_obs: int) -> tuple:
 def _model(plan: BodyPlan, arena: Arena) -> tuple:
     """Everything the kernel needs of one body in one arena (built once per plan object)."""
     body = build_body(plan, arena)
-    start = np.array(start_pose(arena, footprint(plan)), dtype=np.float64)
+    corners = body.corners  # footprint(plan): (xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)
+    fp = (float(corners[0, 0]), float(corners[1, 0]), float(corners[0, 1]), float(corners[2, 1]))
+    start = np.array(start_pose(arena, fp), dtype=np.float64)
     return body, start, _body_arrays(body, len(arena.obstacles))
 
 

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numba import njit
 from scipy.spatial import ConvexHull, QhullError
 
 from asyncevo.body.geometry import (
@@ -42,6 +43,7 @@ from asyncevo.body.geometry import (
     VOXEL_SIZE,
 )
 from asyncevo.body.plan import BodyPlan
+from asyncevo.evaluators.kinematic_stance import ELL, W_CHASSIS, stance_systems, supported
 from asyncevo.task.arena import Arena
 from asyncevo.task.robot_io import (
     CASTER_DOWN,
@@ -53,15 +55,11 @@ from asyncevo.task.robot_io import (
     WHEEL_OFFSET,
     WHEEL_RADIUS,
     ControllerLayout,
+    SENSOR_BOARD,
     footprint,
-    organ_axes,
-    sensor_rays,
 )
 
 TOL = 0.003  # metres: features this close to the ground level touch it
-W_ROLL, W_LAT, W_LEG, W_CHASSIS = 4.0, 1.0, 0.8, 0.5  # constraint weights (motor, friction coefficients)
-EPS = 1e-4  # regularisation of the least-squares twist
-ELL = 0.1  # metres: length scale turning the yaw rate into a velocity in the least squares
 
 
 def fcos(x: np.ndarray) -> np.ndarray:
@@ -75,42 +73,21 @@ def fsin(x: np.ndarray) -> np.ndarray:
     return np.sin(np.asarray(x, dtype=np.float32)).astype(np.float64)
 
 
-def _row(point: np.ndarray, direction: np.ndarray) -> np.ndarray:
-    """Row mapping the scaled twist (vx, vy, w * ELL) to the velocity of ``point`` along ``direction``."""
-    return np.array([direction[0], direction[1], (point[0] * direction[1] - point[1] * direction[0]) / ELL])
-
-
-def _inside(points: list[np.ndarray], q: np.ndarray) -> bool:
-    """Whether ``q`` (2,) lies in the convex hull of ``points`` (False when they span no area)."""
-    if len(points) < 3:
-        return False
-    try:
-        hull = ConvexHull(np.array(points))
-    except QhullError:  # collinear or coincident points: no support area
-        return False
-    return bool(np.all(hull.equations[:, :2] @ q + hull.equations[:, 2] <= 1e-12))
-
-
 def _support_plane(points: np.ndarray, com: np.ndarray) -> tuple[float, float, float]:
     """The plane ``z = a x + b y + c`` (body frame) the body rests on: the facet of the lower convex hull
     of the candidate contact points ``(N, 3)`` above the centre of mass ``com (2,)`` (small tilts: the
-    vertical through the centre of mass), i.e. the highest of the lower facets' planes at ``com``."""
+    vertical through the centre of mass), i.e. the highest of the lower facets' planes at ``com`` (the
+    first of them on a tie)."""
     try:
         hull = ConvexHull(points)
     except QhullError:  # all candidates in one plane (or too few): a level rest on the lowest points
         return 0.0, 0.0, float(points[:, 2].min())
-    best: tuple[float, float, float] | None = None
-    for nx, ny, nz, d in hull.equations:
-        if nz >= -1e-9:
-            continue
-        a, b, c = -nx / nz, -ny / nz, -d / nz
-        if best is None or a * com[0] + b * com[1] + c > best[0] * com[0] + best[1] * com[1] + best[2]:
-            best = (float(a), float(b), float(c))
-    return best if best is not None else (0.0, 0.0, float(points[:, 2].min()))
-
-
-def _height(plane: tuple[float, float, float], xy: np.ndarray) -> float:
-    return float(plane[0] * xy[0] + plane[1] * xy[1] + plane[2])
+    eq = hull.equations[hull.equations[:, 2] < -1e-9]  # the lower facets
+    if not len(eq):
+        return 0.0, 0.0, float(points[:, 2].min())
+    a, b, c = -eq[:, 0] / eq[:, 2], -eq[:, 1] / eq[:, 2], -eq[:, 3] / eq[:, 2]
+    k = int(np.argmax(a * com[0] + b * com[1] + c))
+    return float(a[k]), float(b[k]), float(c[k])
 
 
 @dataclass(frozen=True)
@@ -152,123 +129,172 @@ class KinematicBody:
         return float(np.sqrt((self.corners ** 2).sum(axis=1)).max())
 
 
-Feature = tuple[str, int, np.ndarray, float]  # (kind, organ index or -1, contact xy, lowest z at rest)
+_KIND = {"wheel": 0, "caster": 1, "leg": 2}  # feature kinds (organs); the chassis' corners are 3
+_CHASSIS = 3
+_HEAD_CORNERS = np.array([[sx * HEAD_SIZE[0] / 2, sy * HEAD_SIZE[1] / 2] for sx in (-1, 1) for sy in (-1, 1)])
 
 
-def _centre_of_mass(plan: BodyPlan, idx: np.ndarray) -> np.ndarray:
-    """The xy centre of mass of voxels (``idx``: voxel indices about the centre), head and organs (m)."""
-    masses = [np.full(len(idx), VOXEL_MASS + SKELETON_BASE_MASS / max(len(idx), 1)), np.array([HEAD_MASS])]
-    points = [idx * VOXEL_SIZE, np.array([HEAD_CENTRE])]
-    for o in plan.organs:
-        masses.append(np.array([ORGAN_SPECS[o.kind].mass]))
-        points.append(np.asarray(o.position)[None] + ORGAN_SPECS[o.kind].reach / 2 * np.asarray(o.normal)[None])
-    m, pts = np.concatenate(masses), np.concatenate(points)
+@dataclass(frozen=True)
+class _Features:
+    """Candidate ground contacts at rest, organs (in organ order) then the chassis' bottom-face corners
+    (ascending x, then y): ``kind (N,)`` (0 wheel, 1 caster, 2 leg, 3 chassis), ``organ (N,)`` (index into
+    ``plan.organs``, -1 for the chassis), ``points (N, 3)`` (contact xy, lowest z at rest); and the
+    chassis' drag points ``chassis (C, 2)`` (its bottom voxels, or the head's corners when there is no voxel)."""
+
+    kind: np.ndarray
+    organ: np.ndarray
+    points: np.ndarray
+    chassis: np.ndarray
+
+
+def _centre_of_mass(idx: np.ndarray, pos: np.ndarray, nrm: np.ndarray, specs: list) -> np.ndarray:
+    """The xy centre of mass of voxels (``idx``: voxel indices about the centre), head and organs (m;
+    organ mounting faces ``pos`` and normals ``nrm``, (K, 3), kinds ``specs``)."""
+    n_v, n_o = len(idx), len(specs)
+    m, pts = np.empty(n_v + 1 + n_o), np.empty((n_v + 1 + n_o, 3))
+    m[:n_v], m[n_v] = VOXEL_MASS + SKELETON_BASE_MASS / max(n_v, 1), HEAD_MASS
+    pts[:n_v], pts[n_v] = idx * VOXEL_SIZE, HEAD_CENTRE
+    m[n_v + 1:] = [s.mass for s in specs]
+    pts[n_v + 1:] = pos + np.array([s.reach / 2 for s in specs]).reshape(-1, 1) * nrm
     return (m[:, None] * pts).sum(axis=0)[:2] / m.sum()
 
 
-def _contact_features(plan: BodyPlan, idx: np.ndarray) -> tuple[list[Feature], np.ndarray]:
-    """Candidate ground contacts at rest (organs, and the chassis' bottom-face corners) and the chassis'
-    drag points (its bottom voxels, or the head's corners when there is no voxel)."""
-    features: list[Feature] = []
-    for i, o in enumerate(plan.organs):
-        n, a, u = organ_axes(o)
-        face = np.asarray(o.position, dtype=np.float64)
-        if o.kind == "wheel":
-            features.append(("wheel", i, (face + WHEEL_OFFSET * n)[:2], face[2] - WHEEL_RADIUS))
-        elif o.kind == "caster":
-            features.append(("caster", i, (face + CASTER_OUT * n)[:2], face[2] - CASTER_DOWN - CASTER_RADIUS))
-        elif o.kind == "leg":
-            features.append(("leg", i, (face + (LEG_SEG1 + LEG_SEG2) * n)[:2], face[2] - LEG_HALF * (abs(u[2]) + abs(a[2]))))
-    if len(idx):
-        zmin = idx[:, 2].min()
-        bottom = idx[idx[:, 2] == zmin][:, :2]
-        chassis_pts = bottom * VOXEL_SIZE
-        corners = np.unique((bottom[:, None, :] + np.array([[-0.5, -0.5], [-0.5, 0.5], [0.5, -0.5], [0.5, 0.5]])).reshape(-1, 2), axis=0)
-        chassis_z = (zmin - 0.5) * VOXEL_SIZE
-        features += [("chassis", -1, c * VOXEL_SIZE, chassis_z) for c in corners]
-    else:
-        chassis_pts = np.array([[sx * HEAD_SIZE[0] / 2, sy * HEAD_SIZE[1] / 2] for sx in (-1, 1) for sy in (-1, 1)])
-        features += [("chassis", -1, c, HEAD_CENTRE[2] - HEAD_SIZE[2] / 2) for c in chassis_pts]
-    return features, chassis_pts
-
-
-def _gains(plan: BodyPlan, layout: ControllerLayout, com: np.ndarray, chassis_pts: np.ndarray, chassis_touch: bool,
-           static_support: list[np.ndarray], wheel_contact: np.ndarray) -> np.ndarray:
-    """The least-squares twist gains ``(2**L, 3, W + 2L)``, one matrix per stance pattern of the L legs:
-    the body twist that best satisfies the rolling wheels, the standing legs and the chassis' drag."""
-    organs = plan.organs
-    n_w, n_l = len(layout.wheels), len(layout.legs)
-    cp = np.asarray(chassis_pts, dtype=np.float64).reshape(-1, 2)
-    rows = np.concatenate([np.stack([np.ones(len(cp)), np.zeros(len(cp)), -cp[:, 1] / ELL], axis=1),   # x
-                           np.stack([np.zeros(len(cp)), np.ones(len(cp)), cp[:, 0] / ELL], axis=1)])   # y
-    chassis_normal = W_CHASSIS / max(len(cp), 1) * rows.T @ rows
-    base = EPS * np.eye(3)
-    rhs_cols = np.zeros((3, n_w + 2 * n_l))
-    for k, i in enumerate(layout.wheels):
-        if not wheel_contact[k]:
+@njit(cache=True)
+def _features(vox, shape_x, shape_y, kind, pos, nrm, lift):
+    """``(kind, organ, points, chassis)`` of :class:`_Features` (the chassis part only when there are
+    voxels, ``vox (V, 3)``: their array indices; grid ``shape_x x shape_y`` cells in x and y), from the
+    organs' ``kind`` codes (-1: no contact), faces ``pos``, normals ``nrm`` and, for legs, ``lift`` =
+    ``|u_z| + |a_z|``: the same float operations as the numpy expressions they replace."""
+    n_o = 0
+    for i in range(kind.shape[0]):
+        n_o += kind[i] >= 0
+    grid = np.zeros((2 * shape_x + 1, 2 * shape_y + 1), dtype=np.bool_)  # corners, in half voxels
+    n_cells, zmin = 0, 1 << 30
+    for v in range(vox.shape[0]):
+        zmin = min(zmin, vox[v, 2])
+    for v in range(vox.shape[0]):
+        if vox[v, 2] == zmin:
+            n_cells += 1
+            for dx in (0, 2):
+                for dy in (0, 2):
+                    grid[2 * vox[v, 0] + dx, 2 * vox[v, 1] + dy] = True
+    chassis = np.empty((n_cells, 2))
+    c = 0
+    for v in range(vox.shape[0]):
+        if vox[v, 2] == zmin:
+            chassis[c, 0], chassis[c, 1] = (vox[v, 0] - HALF) * VOXEL_SIZE, (vox[v, 1] - HALF) * VOXEL_SIZE
+            c += 1
+    n = n_o + grid.sum()
+    kinds, organs, points = np.full(n, _CHASSIS), np.full(n, -1), np.empty((n, 3))
+    f = 0
+    for i in range(kind.shape[0]):
+        k = kind[i]
+        if k < 0:
             continue
-        n = np.asarray(organs[i].normal, dtype=np.float64)[:2]
-        c = (np.asarray(organs[i].position)[:2] + WHEEL_OFFSET * n)
-        roll, lat = _row(c, np.array([n[1], -n[0]])), _row(c, n)  # rolling direction n x z
-        base = base + W_ROLL * np.outer(roll, roll) + W_LAT * np.outer(lat, lat)
-        rhs_cols[:, k] = W_ROLL * roll
-    leg_rows = []
-    for j, i in enumerate(layout.legs):
-        n = np.asarray(organs[i].normal, dtype=np.float64)[:2]
-        tip = np.asarray(organs[i].position)[:2] + (LEG_SEG1 + LEG_SEG2) * n
-        leg_rows.append((tip, _row(tip, np.array([1.0, 0.0])), _row(tip, np.array([0.0, 1.0]))))
-    gains = np.zeros((2 ** n_l, 3, n_w + 2 * n_l))
-    for pattern in range(2 ** n_l):
-        a_mat, cols = base.copy(), rhs_cols.copy()
-        support = list(static_support)
-        for j, (tip, rx, ry) in enumerate(leg_rows):
-            if pattern >> j & 1:
-                a_mat += W_LEG * (np.outer(rx, rx) + np.outer(ry, ry))
-                cols[:, n_w + 2 * j] = W_LEG * rx
-                cols[:, n_w + 2 * j + 1] = W_LEG * ry
-                support.append(tip)
-        if chassis_touch or not _inside(support, com):
-            a_mat += chassis_normal
-        gains[pattern] = np.linalg.solve(a_mat, cols)
-    return gains
+        if k == 0:
+            off, z = WHEEL_OFFSET, pos[i, 2] - WHEEL_RADIUS
+        elif k == 1:
+            off, z = CASTER_OUT, pos[i, 2] - CASTER_DOWN - CASTER_RADIUS
+        else:
+            off, z = LEG_SEG1 + LEG_SEG2, pos[i, 2] - LEG_HALF * lift[i]
+        kinds[f], organs[f] = k, i
+        points[f, 0], points[f, 1], points[f, 2] = pos[i, 0] + off * nrm[i, 0], pos[i, 1] + off * nrm[i, 1], z
+        f += 1
+    corner_z = ((zmin - HALF) - 0.5) * VOXEL_SIZE
+    for a in range(grid.shape[0]):  # ascending x, then y, as np.unique sorts them
+        for b in range(grid.shape[1]):
+            if grid[a, b]:
+                points[f, 0], points[f, 1] = ((a - 1) / 2 - HALF) * VOXEL_SIZE, ((b - 1) / 2 - HALF) * VOXEL_SIZE
+                points[f, 2] = corner_z
+                f += 1
+    return kinds, organs, points, chassis
+
+
+def _contact_features(plan: BodyPlan, vox: np.ndarray, pos: np.ndarray, nrm: np.ndarray, legs: np.ndarray) -> _Features:
+    """The candidate contacts and drag points (:class:`_Features`) of ``plan`` (``vox``: its voxels'
+    array indices; ``pos``, ``nrm``: its organs' faces and normals; ``legs (L, 3, 3)``: its legs' axes)."""
+    kind = np.array([_KIND.get(o.kind, -1) for o in plan.organs], dtype=np.int64)
+    lift = np.zeros(len(kind))
+    lift[kind == _KIND["leg"]] = np.abs(legs[:, 2, 2]) + np.abs(legs[:, 1, 2])  # |u_z| + |a_z|
+    kinds, organs, points, chassis = _features(vox, plan.voxels.shape[0], plan.voxels.shape[1], kind, pos, nrm, lift)
+    if not len(vox):  # no chassis: the head's bottom corners
+        points = np.concatenate([points, np.column_stack([_HEAD_CORNERS, np.full(4, HEAD_CENTRE[2] - HEAD_SIZE[2] / 2)])])
+        kinds, organs, chassis = np.append(kinds, [_CHASSIS] * 4), np.append(organs, [-1] * 4), _HEAD_CORNERS
+    return _Features(kinds, organs, points, chassis)
+
+
+def _plane_heights(plane: tuple[float, float, float], xy: np.ndarray) -> np.ndarray:
+    """Body-frame z of ``plane`` under the points ``xy (N, 2)``."""
+    return plane[0] * xy[:, 0] + plane[1] * xy[:, 1] + plane[2]
+
+
+def _gains(layout: ControllerLayout, pos: np.ndarray, nrm: np.ndarray, com: np.ndarray, chassis_pts: np.ndarray,
+           chassis_touch: bool, static_support: np.ndarray, wheel_contact: np.ndarray) -> np.ndarray:
+    """The least-squares twist gains ``(2**L, 3, W + 2L)``, one matrix per stance pattern of the L legs:
+    the body twist that best satisfies the rolling wheels, the standing legs and the chassis' drag
+    (``pos``, ``nrm``: the organs' faces and normals; ``static_support (S, 2)``: the touching wheels and
+    casters)."""
+    wheels, legs = list(layout.wheels), list(layout.legs)
+    n_p = 2 ** len(legs)
+    wheel_c = pos[wheels, :2] + WHEEL_OFFSET * nrm[wheels, :2]
+    tips = pos[legs, :2] + (LEG_SEG1 + LEG_SEG2) * nrm[legs, :2]
+    if chassis_touch:
+        drag = np.ones(n_p, dtype=np.bool_)
+    else:
+        stance = (np.arange(n_p)[:, None] >> np.arange(len(legs))[None, :]) & 1 == 1  # (patterns, legs)
+        drag = ~supported(static_support, tips, stance, com)
+    chassis_normal = np.zeros((3, 3))
+    if drag.any():
+        cp = np.asarray(chassis_pts, dtype=np.float64).reshape(-1, 2)
+        rows = np.empty((2 * len(cp), 3))  # x rows, then y rows
+        rows[:len(cp), 0], rows[:len(cp), 1], rows[:len(cp), 2] = 1.0, 0.0, -cp[:, 1] / ELL
+        rows[len(cp):, 0], rows[len(cp):, 1], rows[len(cp):, 2] = 0.0, 1.0, cp[:, 0] / ELL
+        chassis_normal = W_CHASSIS / max(len(cp), 1) * rows.T @ rows
+    a_mat, cols = stance_systems(wheel_c, nrm[wheels, :2], wheel_contact, tips, drag, chassis_normal)
+    return np.linalg.solve(a_mat, cols)  # one LAPACK solve per pattern, as one call each would do
 
 
 def build_body(plan: BodyPlan, arena: Arena) -> KinematicBody:
     """The planar model of ``plan`` in ``arena`` (see the module docstring)."""
     layout = ControllerLayout.of(plan)
     organs = plan.organs
-    idx = np.argwhere(plan.voxels).astype(np.float64) - HALF
-    com = _centre_of_mass(plan, idx)
-    features, chassis_pts = _contact_features(plan, idx)
-    plane = _support_plane(np.array([[*f[2], f[3]] for f in features]), com)
-    touching = [f for f in features if f[3] - _height(plane, f[2]) <= TOL]
-    static = [f for f in touching if f[0] in ("wheel", "caster")]
-    chassis_touch = any(f[0] == "chassis" for f in touching)
-    if chassis_touch:  # drag only where the chassis touches
-        chassis_pts = np.array([f[2] for f in touching if f[0] == "chassis"])
-    ground = _height(plane, np.zeros(2))
-    leg_ground = np.array([_height(plane, f[2]) for f in features if f[0] == "leg"])
-    wheel_contact = np.array([any(f[1] == i for f in static) for i in layout.wheels], dtype=bool)
-    gains = _gains(plan, layout, com, chassis_pts, chassis_touch, [f[2] for f in static], wheel_contact)
-    legs = [organ_axes(organs[i]) for i in layout.legs]
-    origins, dirs = sensor_rays(plan, layout)
+    vox = np.argwhere(plan.voxels)
+    idx = vox.astype(np.float64) - HALF
+    pos = np.array([o.position for o in organs], dtype=np.float64).reshape(-1, 3)
+    nrm = np.array([o.normal for o in organs], dtype=np.float64).reshape(-1, 3)
+    legs = np.array([organs[i].axes for i in layout.legs], dtype=np.float64).reshape(-1, 3, 3)  # n, a, u
+    com = _centre_of_mass(idx, pos, nrm, [ORGAN_SPECS[o.kind] for o in organs])
+    feats = _contact_features(plan, vox, pos, nrm, legs)
+    plane = _support_plane(feats.points, com)
+    xy = feats.points[:, :2]
+    heights = _plane_heights(plane, xy)
+    touching = feats.points[:, 2] - heights <= TOL
+    static = touching & (feats.kind <= 1)  # wheels and casters
+    chassis_on = touching & (feats.kind == _CHASSIS)
+    chassis_touch = bool(chassis_on.any())
+    chassis_pts = xy[chassis_on] if chassis_touch else feats.chassis  # drag only where the chassis touches
+    wheel_contact = touching[np.searchsorted(feats.organ[:len(organs) - len(layout.sensors)], layout.wheels)]
+    gains = _gains(layout, pos, nrm, com, chassis_pts, chassis_touch, xy[static], wheel_contact)
+    sensors = list(layout.sensors)
+    origins, dirs = pos[sensors] + SENSOR_BOARD * nrm[sensors], nrm[sensors]  # robot_io.sensor_rays
     fp = footprint(plan)
-    ray_height = origins[:, 2] - np.array([_height(plane, o[:2]) for o in origins]).reshape(-1)
+    ray_height = origins[:, 2] - _plane_heights(plane, origins)
+    below = ray_height[None, :] < np.array([ob.height for ob in arena.obstacles]).reshape(-1, 1)
     return KinematicBody(
         layout=layout,
         corners=np.array([[fp[0], fp[2]], [fp[1], fp[2]], [fp[1], fp[3]], [fp[0], fp[3]]]),
         ray_origin=origins[:, :2].copy(),
         ray_dir=dirs[:, :2].copy(),
         ray_height=ray_height,
-        leg_face=np.array([organs[i].position for i in layout.legs], dtype=np.float64).reshape(-1, 3),
-        leg_n=np.array([x[0] for x in legs]).reshape(-1, 3),
-        leg_a=np.array([x[1] for x in legs]).reshape(-1, 3),
-        leg_u=np.array([x[2] for x in legs]).reshape(-1, 3),
-        ground_z=float(ground),
-        leg_ground=leg_ground,
+        leg_face=pos[list(layout.legs)],
+        leg_n=legs[:, 0].copy(),
+        leg_a=legs[:, 1].copy(),
+        leg_u=legs[:, 2].copy(),
+        ground_z=float(plane[0] * 0.0 + plane[1] * 0.0 + plane[2]),
+        leg_ground=heights[feats.kind == _KIND["leg"]],
         gains=gains,
         wheel_contact=wheel_contact,
-        ray_below=tuple(ray_height < ob.height for ob in arena.obstacles),
+        ray_below=tuple(below),
     )
 
 

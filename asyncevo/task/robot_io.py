@@ -195,22 +195,23 @@ def footprint(plan: BodyPlan) -> tuple[float, float, float, float]:
     """Body-frame rectangle ``(xmin, xmax, ymin, ymax)`` (metres) holding the chassis, the head and
     every organ envelope at rest."""
     idx = np.argwhere(plan.voxels)
-    lo = [-HEAD_SIZE[0] / 2, -HEAD_SIZE[1] / 2]
-    hi = [HEAD_SIZE[0] / 2, HEAD_SIZE[1] / 2]
+    lo_x, lo_y, hi_x, hi_y = -HEAD_SIZE[0] / 2, -HEAD_SIZE[1] / 2, HEAD_SIZE[0] / 2, HEAD_SIZE[1] / 2
     if idx.size:
         cells = idx[:, :2] - HALF
-        lo = np.minimum(lo, (cells.min(axis=0) - 0.5) * VOXEL_SIZE)
-        hi = np.maximum(hi, (cells.max(axis=0) + 0.5) * VOXEL_SIZE)
-    lo, hi = np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
-    for organ in plan.organs:
+        c_lo_x, c_lo_y = ((cells.min(axis=0) - 0.5) * VOXEL_SIZE).tolist()  # plain floats: cheap to compare
+        c_hi_x, c_hi_y = ((cells.max(axis=0) + 0.5) * VOXEL_SIZE).tolist()
+        lo_x, lo_y, hi_x, hi_y = min(lo_x, c_lo_x), min(lo_y, c_lo_y), max(hi_x, c_hi_x), max(hi_y, c_hi_y)
+    for organ in plan.organs:  # the four corners of the envelope's rest outline, in plain floats
         spec = ORGAN_SPECS[organ.kind]
-        n = np.asarray(organ.normal[:2], dtype=np.float64)
+        nx, ny = float(organ.normal[0]), float(organ.normal[1])
         side = abs(spec.half_width * math.cos(organ.roll)) + abs(spec.half_height * math.sin(organ.roll))
-        p = np.asarray(organ.position[:2], dtype=np.float64)
-        across = np.array([-n[1], n[0]])
-        for pt in (p - side * across, p + side * across, p + spec.reach * n - side * across, p + spec.reach * n + side * across):
-            lo, hi = np.minimum(lo, pt), np.maximum(hi, pt)
-    return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
+        px, py = float(organ.position[0]), float(organ.position[1])
+        ax, ay = -ny, nx  # across
+        fx, fy = px + spec.reach * nx, py + spec.reach * ny
+        xs = (px - side * ax, px + side * ax, fx - side * ax, fx + side * ax)
+        ys = (py - side * ay, py + side * ay, fy - side * ay, fy + side * ay)
+        lo_x, lo_y, hi_x, hi_y = min(lo_x, *xs), min(lo_y, *ys), max(hi_x, *xs), max(hi_y, *ys)
+    return float(lo_x), float(hi_x), float(lo_y), float(hi_y)
 
 
 def as_plan(body: object) -> BodyPlan:
