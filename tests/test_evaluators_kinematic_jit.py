@@ -119,18 +119,22 @@ def test_one_request_alone_equals_it_inside_a_mixed_batch_of_300() -> None:
     assert sum(not r.moved for r in batch) > 0 and sum(r.moved for r in batch) > 0
 
 
-def test_repeated_calls_and_a_kept_model_cache_give_the_same_results() -> None:
+def test_repeated_calls_and_a_kept_model_cache_give_the_same_results(monkeypatch) -> None:
     reqs = random_requests(5, 2, seed=9)
     args = ([r.body for r in reqs], [r.params for r in reqs], [r.seed for r in reqs], TaskSettings())
     first = simulate_jit(*args)
+    built = []
+    build = kj._model
+    monkeypatch.setattr(kj, "_model", lambda plan, arena: built.append(plan) or build(plan, arena))
     models: dict = {}
     again = simulate_jit(*args, models=models)
     cached = simulate_jit(*args, models=models)
-    assert len(models) == 5
+    assert len(built) == 5  # once per body, kept across calls
     assert all(same(a, b) and same(a, c) for a, b, c in zip(first, again, cached))
     twin = BodyPlan(voxels=reqs[0].body.voxels.copy(), organs=reqs[0].body.organs)  # equal body, new object
     assert same(simulate_jit([twin], [reqs[0].params], [reqs[0].seed], TaskSettings(), models=models)[0], first[0])
-    assert len(models) == 5
+    assert len(built) == 5  # found by value
+    assert len(models) == 5 + 6  # one entry per body, one per plan object (the fast path)
 
 
 def _in_fresh_process(request: EvalRequest) -> EvalResult:
@@ -169,6 +173,11 @@ def test_the_kernel_takes_the_numpy_models_constants() -> None:
 def test_wrong_parameter_count_is_a_clear_error() -> None:
     with pytest.raises(ValueError, match="parameters"):
         simulate_jit([examples.two_wheeler()], [np.zeros(3)], [0], TaskSettings())
+    plan = examples.two_wheeler()
+    good = np.zeros(n_params(*plan.controller_shape))
+    for bad in ([good, np.zeros(3)], [good, good[None]], [good[None], good[None]]):  # mixed, 2-D, all 2-D
+        with pytest.raises(ValueError, match="parameters, got a vector of shape"):
+            simulate_jit([plan, plan], bad, [0, 1], TaskSettings())
 
 
 def test_start_pose_equals_the_arenas() -> None:

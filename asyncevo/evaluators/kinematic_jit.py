@@ -25,13 +25,14 @@ from numba import njit
 
 from asyncevo.body.geometry import LEG_MAX_ANGLE, MAX_ORGANS, SENSOR_RANGE, WHEEL_MAX_SPEED
 from asyncevo.body.plan import BodyPlan
-from asyncevo.control.elman import N_CONTEXT, N_HIDDEN, n_params
+from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, collides, collides_exact, near_obstacles, ray_hit, start_pose
 from asyncevo.evaluators.kinematic_jit_math import (
     TANH_TABLE, act_t, clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, resample, sincos32, unpack_controller,
 )
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
+from asyncevo.evaluators.kinematic_inputs import controller_matrix, stream_states
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
 from asyncevo.task.arena import Arena, load_arena
 from asyncevo.task.robot_io import (
@@ -42,10 +43,9 @@ from asyncevo.task.robot_io import (
     LEG_SEG1,
     LEG_SEG2,
     WHEEL_RADIUS,
-    footprint,
     sensor_noise,
 )
-from asyncevo.task.noise_stream import QUANTILES, stream_state
+from asyncevo.task.noise_stream import QUANTILES
 
 LEG_SUBSTEPS = 3  # model steps per control period for legged bodies: kinematic.LEG_SUBSTEPS (not imported,
 # so that kinematic.py can import this module)
@@ -324,67 +324,73 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     ``(plans[i], params[i], seeds[i])``, each computed alone (a result never depends on the batch).
 
     ``positions``, if given, receives each member's recorded (x, y) positions (metres, at t = 0 and
-    after every control step it ran). The body models (``build_body`` and the start pose, ~1.5 ms a
+    after every control step it ran). The body models (``build_body`` and the start pose, ~0.5 ms a
     body: more than the compiled evaluation) are built once per distinct body per call; ``models``, a
     dict the caller owns, keeps them across calls (keyed by the body's voxels and organs and the
-    arena, so equal bodies decoded twice share one entry; the caller bounds its size). The members of
-    one body run in one kernel call."""
+    arena, so equal bodies decoded twice share one entry, and by the plan object itself, so a plan seen
+    before is found without hashing it; the caller bounds its size). The members of one body run in
+    one kernel call; the noise streams' states of all members are seeded in one compiled call."""
     arena, consts, n_ctrl, n_still, query = _task_arrays(task)
     cache: dict = {} if models is None else models
     groups: dict[int, list[int]] = {}  # id(plan) -> members, each plan object keyed once per call
-    entries: dict[int, tuple] = {}
     for i, plan in enumerate(plans):
-        if id(plan) not in entries:
-            key = (plan.voxels.shape, plan.voxels.tobytes(), plan.organs, arena)  # what the model depends on
-            entry = cache.get(key)
-            if entry is None:
-                entry = cache[key] = _model(plan, arena)
-            entries[id(plan)] = entry
-        groups.setdefault(id(plan), []).append(i)
+        members = groups.get(id(plan))
+        if members is None:
+            groups[id(plan)] = [i]
+        else:
+            members.append(i)
+    states = stream_states(seeds) if task.noise_stream == "counter" else None
     results: list[EvalResult] = [None] * len(plans)  # type: ignore[list-item]
-    xys: list[np.ndarray] = [None] * len(plans)  # type: ignore[list-item]
-    for pid, members in groups.items():
-        done = _run_group(entries[pid], [params[i] for i in members], [seeds[i] for i in members], task, arena,
-                          consts, n_ctrl, n_still, query)
-        for i, (res, xy) in zip(members, done):
-            results[i], xys[i] = res, xy
+    xys: list[np.ndarray] | None = None if positions is None else [None] * len(plans)  # type: ignore[list-item]
+    for members in groups.values():
+        _run_group(_entry(cache, plans[members[0]], arena), members, params, seeds, states, task, arena, consts,
+                   n_ctrl, n_still, query, results, xys)
     if positions is not None:
         positions.extend(xy.copy() for xy in xys)
     return results
 
 
-def _run_group(entry: tuple, params: list[np.ndarray], seeds: list[int], task: TaskSettings, arena: Arena,
-               consts: np.ndarray, n_ctrl: int, n_still: int, query: np.ndarray) -> list[tuple[EvalResult, np.ndarray]]:
-    """The results of one body's members, from one kernel call, each with its recorded positions."""
+def _entry(cache: dict, plan: BodyPlan, arena: Arena) -> tuple:
+    """``plan``'s model in ``arena`` from ``cache`` (built and kept there if missing): first by the plan
+    and arena objects (their ids, the value holding both, so the ids stay theirs), then by value."""
+    hit = cache.get((id(plan), id(arena)))
+    if hit is not None and hit[0] is plan and hit[1] is arena:
+        return hit[2]
+    key = (plan.voxels.shape, plan.voxels.tobytes(), plan.organs, arena)  # what the model depends on
+    entry = cache.get(key)
+    if entry is None:
+        entry = cache[key] = _model(plan, arena)
+    cache[(id(plan), id(arena))] = (plan, arena, entry)
+    return entry
+
+
+def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds: list[int], states: np.ndarray | None,
+               task: TaskSettings, arena: Arena, consts: np.ndarray, n_ctrl: int, n_still: int, query: np.ndarray,
+               results: list, xys: list | None) -> None:
+    """One body's members (indices into ``params``, ``seeds``, ``states`` and ``results``) from one kernel
+    call: their results into ``results`` and, when ``xys`` is given, their recorded positions into it."""
     body, start, (body_f, rays, below, legs, gains, n_w, n_l) = entry
-    n_in, n_out = body.layout.n_in, body.layout.n_out
-    n, size = len(params), n_params(n_in, n_out)
-    mat = np.empty((n, size))
-    for i, p in enumerate(params):
-        v = np.asarray(p, dtype=np.float64)
-        if v.shape != (size,):
-            raise ValueError(f"an Elman network with {n_in} inputs and {n_out} outputs has {size} parameters, "
-                             f"got a vector of shape {v.shape}")
-        mat[i] = v
-    if task.noise_stream == "counter":
-        states = np.array([stream_state(s) for s in seeds], dtype=np.uint64)
+    n_in, n = body.layout.n_in, len(members)
+    mat = controller_matrix(params, members, n_in, body.layout.n_out)
+    if states is not None:
+        group_states = states[members]
         noises = np.empty((n, 0, n_in))
     else:
-        states = np.zeros(n, dtype=np.uint64)
-        noises = np.array([sensor_noise(s, n_ctrl, n_in, task.noise_stream, task.sensor_noise) for s in seeds]).reshape(n, n_ctrl, n_in)
+        group_states = np.zeros(n, dtype=np.uint64)
+        noises = np.array([sensor_noise(seeds[i], n_ctrl, n_in, task.noise_stream, task.sensor_noise)
+                           for i in members]).reshape(n, n_ctrl, n_in)
     xy = np.empty((n, n_ctrl + 1, 2))
     visited = np.zeros((n, arena.tiles, arena.tiles), dtype=np.bool_)
     n_rec, dropped, n_visited = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.int64)
     traj = np.empty((n, N_TRAJECTORY_POINTS, 2))
     obs, grid_start, grid_obs, use_grid = arena_grid(arena)
     _run_body(consts, n_ctrl, n_still, task.still_rule()[1], arena.tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
-              below, body_f, rays, legs, gains, mat, n_in, states, noises, QUANTILES, start, query,
+              below, body_f, rays, legs, gains, mat, n_in, group_states, noises, QUANTILES, start, query,
               xy, visited, n_rec, dropped, n_visited, traj)
     steps = LEG_SUBSTEPS if n_l > 0 else 1
-    out = []
-    for i in range(n):
-        m = int(n_rec[i])
-        out.append((EvalResult(fitness=float(n_visited[i]) / arena.n_tiles, descriptor=visited[i], trajectory=traj[i],
-                               moved=not dropped[i], sim_time=(m - 1) * task.control_period, steps=(m - 1) * steps),
-                    xy[i, :m]))
-    return out
+    period, n_tiles = task.control_period, arena.n_tiles
+    for i, m, gone, count, seen, path in zip(members, n_rec.tolist(), dropped.tolist(), n_visited.tolist(), visited, traj):
+        results[i] = EvalResult(count / n_tiles, seen, path, not gone, (m - 1) * period, (m - 1) * steps)
+    if xys is not None:
+        for k, (i, m) in enumerate(zip(members, n_rec.tolist())):
+            xys[i] = xy[k, :m]

@@ -32,7 +32,7 @@ NOISE_STREAMS = ("counter", "seed_sequence")
 QUANTILE_BITS = 14
 SALT = 0x5E9503C0FFEE1234  # separates this stream from any other splitmix64 use of the same seed
 GOLDEN = 0x9E3779B97F4A7C15  # splitmix64's increment
-_M1, _M2 = 0xBF58476D1CE4E5B9, 0x94D049BB133111EB  # splitmix64's finaliser multipliers
+MIX1, MIX2 = 0xBF58476D1CE4E5B9, 0x94D049BB133111EB  # splitmix64's finaliser multipliers
 FRACTION_BITS = 39
 _MASK64 = (1 << 64) - 1
 
@@ -54,15 +54,15 @@ def stream_state(seed: int) -> int:
     """The splitmix64 state (uint64 as a Python int) of a request's counter stream: ``mix64(seed + SALT)``
     (in Python integers, the same bits as :func:`_mix`; a few numpy calls would cost more)."""
     z = (int(seed) + SALT) & _MASK64
-    z = ((z ^ (z >> 30)) * _M1) & _MASK64
-    z = ((z ^ (z >> 27)) * _M2) & _MASK64
+    z = ((z ^ (z >> 30)) * MIX1) & _MASK64
+    z = ((z ^ (z >> 27)) * MIX2) & _MASK64
     return z ^ (z >> 31)
 
 
 def _mix(z: np.ndarray) -> np.ndarray:
     """splitmix64's finaliser on a uint64 array (wrapping arithmetic)."""
-    z = (z ^ (z >> np.uint64(30))) * np.uint64(_M1)
-    z = (z ^ (z >> np.uint64(27))) * np.uint64(_M2)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(MIX1)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(MIX2)
     return z ^ (z >> np.uint64(31))
 
 
