@@ -4,14 +4,18 @@ in the re-timer, :mod:`asyncevo.engine.retime`).
 A job holds an evaluation's candidate, body, pending real result, expected and actual virtual times.
 When a core takes a job, the cluster waits in real time for the job's result, asks the cost model for
 the virtual duration and schedules the completion; on completion the cluster calls its ``on_done``
-(the engine records the evaluation), succeeds the job's own ``done`` event and the core takes the next
+(the engine records the evaluation), counts the job off its generation and the core takes the next
 job at once. Cores are numbered 0..M-1 and a free core with the lowest number is taken first (a
 deterministic rule).
 
-:meth:`VirtualCluster.submit` returns SimPy's ``all_of`` over the submitted jobs' ``done`` events;
+:meth:`VirtualCluster.submit` returns an event that fires once every submitted job has completed;
 :func:`generations` is the one SimPy process of a learner that waits on it, generation after
 generation: the engine (asking a real learner) and the re-timer (replaying recorded generations) both
-run it.
+run it. The event is scheduled as SimPy's ``all_of`` over one ``done`` event per job would be (the
+engine before issue 23), so that events at the same virtual time keep their order and runs their
+records: the last job's completion schedules a stand-in for its ``done`` event, whose processing
+schedules the generation's event (``all_of``'s own). The other jobs' ``done`` events had no effect but
+their cost (one SimPy event per evaluation, about 3 us), so they are gone.
 """
 
 from __future__ import annotations
@@ -42,8 +46,8 @@ class Job:
     t_ready: float  # virtual s: when it became ready
     expected_s: float  # virtual s it is expected to take (the cost model's ``expected``)
     body: BodyPlan | None  # what the cost model prices (None when durations are recorded: re-timing)
-    done: simpy.Event  # succeeds, with the job as value, when it completes
     seed: int = 0
+    generation: "_Generation | None" = None  # the submitted generation it belongs to
     core: int = -1
     t_start: float = -1.0
     t_end: float = -1.0
@@ -81,14 +85,19 @@ class VirtualCluster:
     def job(self, eval_id: int, robot_id: int, candidate: Candidate, pending: Handle, expected_s: float,
             body: BodyPlan | None = None, seed: int = 0) -> Job:
         """A job that becomes ready now, with its own ``done`` event."""
-        return Job(eval_id, robot_id, candidate, pending, self.env.now, expected_s, body, self.env.event(), seed)
+        return Job(eval_id, robot_id, candidate, pending, self.env.now, expected_s, body, seed)
 
     def submit(self, jobs: list[Job]) -> simpy.Event:
-        """Queue jobs that became ready now, give free cores work; the returned event (SimPy's
-        ``all_of`` on the jobs' ``done`` events) fires when every one of them has completed."""
+        """Queue jobs that became ready now, give free cores work; the returned event fires when every
+        one of them has completed (at once, as ``all_of([])`` does, when there is none)."""
+        generation = _Generation(len(jobs), self.env.event())
+        for job in jobs:
+            job.generation = generation
         self.queue.push_many(jobs)
         self._dispatch()
-        return self.env.all_of([job.done for job in jobs])
+        if not jobs:
+            generation.event.succeed()
+        return generation.event
 
     def _dispatch(self) -> None:
         while self._idle and len(self.queue) and not self.stopped:
@@ -116,8 +125,26 @@ class VirtualCluster:
         heapq.heappush(self._idle, job.core)
         if self.on_done is not None:
             self.on_done(job)
-        job.done.succeed(job)
+        generation = job.generation
+        generation.left -= 1
+        if generation.left == 0:  # the last job's ``done`` event, processed in its turn, fires all_of's
+            stand_in = self.env.event()
+            stand_in.callbacks.append(generation.fire)
+            stand_in.succeed(job)
         self._dispatch()
+
+
+class _Generation:
+    """The jobs of one submitted generation still running or waiting (``left``) and the event fired
+    when none is left."""
+
+    __slots__ = ("left", "event")
+
+    def __init__(self, left: int, event: simpy.Event) -> None:
+        self.left, self.event = left, event
+
+    def fire(self, _stand_in: simpy.Event) -> None:
+        self.event.succeed()
 
 
 def generations(cluster: VirtualCluster, ask: Callable[[], "list[Job] | None"],
