@@ -2,7 +2,7 @@
 
 One SimPy process per learning robot drives its learner: it asks for a generation, submits the
 requests to the real executor at once, queues the jobs on the virtual cluster and waits (in virtual
-time, SimPy's ``all_of`` on the jobs' own events) until the whole generation has completed; then it
+time, on the event :meth:`VirtualCluster.submit` returns) until the whole generation has completed; then it
 tells the learner, whose closing tell returns the generation's scores. When the learner is done
 the robot enters the parents' pool, and every N finished robots the evolution policy updates the pool
 and starts the children's processes. Everything that happens is recorded in the run store.
