@@ -138,6 +138,7 @@ def moving_steps(xyz: np.ndarray, threshold: float, steps: int) -> int:
 
 def test_not_moved_rule_drops_at_most_still_moves_moving_steps_in_the_first_ten_seconds() -> None:
     from asyncevo.evaluators.kinematic import simulate
+    from asyncevo.evaluators.kinematic_settings import KinematicSettings
 
     plan = examples.two_wheeler()
     params = examples.constant_output_params(plan, [1, -1])  # drives into the wall ahead, then stands
@@ -147,7 +148,8 @@ def test_not_moved_rule_drops_at_most_still_moves_moving_steps_in_the_first_ten_
     m = moving_steps(positions[0], base.move_threshold, 100)
     assert 10 < m < 100  # it moved, then stood still against the wall within the first 10 s
     for still_moves, dropped in ((m, True), (m - 1, False), (10, False)):
-        res = evaluator_for("kinematic").evaluate(EvalRequest(plan, params, seed=0, task=TaskSettings(still_moves=still_moves)))
+        numpy_bits = evaluator_for("kinematic", KinematicSettings(arithmetic="numpy"))  # the positions above are simulate's
+        res = numpy_bits.evaluate(EvalRequest(plan, params, seed=0, task=TaskSettings(still_moves=still_moves)))
         assert res.moved is not dropped
         assert res.sim_time == pytest.approx(10.0 if dropped else 60.0)
     # the default: 10 moving steps of the first 10 s are dropped, 11 are not

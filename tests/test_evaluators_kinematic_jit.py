@@ -15,6 +15,7 @@ from asyncevo.evaluators import kinematic_jit as kj
 from asyncevo.evaluators import kinematic_jit_math as km
 from asyncevo.evaluators.kinematic import simulate
 from asyncevo.evaluators.kinematic_jit import simulate_jit
+from asyncevo.evaluators.kinematic_settings import ARITHMETICS
 from asyncevo.evaluators.kinematic_model import fcos, fsin
 from asyncevo.seeding import SeedTree
 from asyncevo.task import examples
@@ -67,10 +68,11 @@ def numpy_results(reqs: list[EvalRequest]) -> list[EvalResult]:
     return out
 
 
-def jit_results(reqs: list[EvalRequest]) -> list[EvalResult]:
+def jit_results(reqs: list[EvalRequest], arithmetic: str = "numpy") -> list[EvalResult]:
+    """The kernel's results, one call per request (any tasks); numpy's arithmetic (the oracle's) unless told."""
     out = []
-    for r in reqs:  # any tasks: one call per request
-        out += simulate_jit([r.body], [r.params], [r.seed], r.task)
+    for r in reqs:
+        out += simulate_jit([r.body], [r.params], [r.seed], r.task, arithmetic=arithmetic)
     return out
 
 
@@ -105,43 +107,49 @@ def test_positions_are_those_of_the_numpy_evaluator() -> None:
     a: list[np.ndarray] = []
     b: list[np.ndarray] = []
     simulate([plan], [params], [0], task, positions=a)
-    simulate_jit([plan], [params], [0], task, positions=b)
+    simulate_jit([plan], [params], [0], task, positions=b, arithmetic="numpy")
     assert a[0].shape == (601, 2) and np.array_equal(a[0], b[0])
 
 
-def test_one_request_alone_equals_it_inside_a_mixed_batch_of_300() -> None:
+@pytest.mark.parametrize("arithmetic", ARITHMETICS)
+def test_one_request_alone_equals_it_inside_a_mixed_batch_of_300(arithmetic: str) -> None:
     reqs = random_requests(60, 5, seed=8)
     assert len(reqs) == 300
-    batch = simulate_jit([r.body for r in reqs], [r.params for r in reqs], [r.seed for r in reqs], TaskSettings())
+    batch = simulate_jit([r.body for r in reqs], [r.params for r in reqs], [r.seed for r in reqs], TaskSettings(),
+                         arithmetic=arithmetic)
     for i in (0, 1, 77, 150, 299):
-        alone = simulate_jit([reqs[i].body], [reqs[i].params], [reqs[i].seed], TaskSettings())[0]
+        alone = simulate_jit([reqs[i].body], [reqs[i].params], [reqs[i].seed], TaskSettings(), arithmetic=arithmetic)[0]
         assert same(alone, batch[i])
     assert sum(not r.moved for r in batch) > 0 and sum(r.moved for r in batch) > 0
 
 
-def test_repeated_calls_and_a_kept_model_cache_give_the_same_results() -> None:
+@pytest.mark.parametrize("arithmetic", ARITHMETICS)
+def test_repeated_calls_and_a_kept_model_cache_give_the_same_results(arithmetic: str) -> None:
     reqs = random_requests(5, 2, seed=9)
     args = ([r.body for r in reqs], [r.params for r in reqs], [r.seed for r in reqs], TaskSettings())
-    first = simulate_jit(*args)
+    first = simulate_jit(*args, arithmetic=arithmetic)
     models: dict = {}
-    again = simulate_jit(*args, models=models)
-    cached = simulate_jit(*args, models=models)
+    again = simulate_jit(*args, models=models, arithmetic=arithmetic)
+    cached = simulate_jit(*args, models=models, arithmetic=arithmetic)
     assert len(models) == 5
     assert all(same(a, b) and same(a, c) for a, b, c in zip(first, again, cached))
     twin = BodyPlan(voxels=reqs[0].body.voxels.copy(), organs=reqs[0].body.organs)  # equal body, new object
-    assert same(simulate_jit([twin], [reqs[0].params], [reqs[0].seed], TaskSettings(), models=models)[0], first[0])
+    assert same(simulate_jit([twin], [reqs[0].params], [reqs[0].seed], TaskSettings(), models=models,
+                             arithmetic=arithmetic)[0], first[0])
     assert len(models) == 5
 
 
-def _in_fresh_process(request: EvalRequest) -> EvalResult:
-    return simulate_jit([request.body], [request.params], [request.seed], request.task)[0]
+def _in_fresh_process(job: tuple[EvalRequest, str]) -> EvalResult:
+    request, arithmetic = job
+    return simulate_jit([request.body], [request.params], [request.seed], request.task, arithmetic=arithmetic)[0]
 
 
 def test_same_request_in_a_fresh_process_is_identical() -> None:
     (req,) = random_requests(1, 1, seed=5)
+    jobs = [(req, a) for a in ARITHMETICS]
     with mp.get_context("spawn").Pool(1) as pool:
-        other = pool.map(_in_fresh_process, [req])[0]
-    assert same(other, _in_fresh_process(req))
+        other = pool.map(_in_fresh_process, jobs)
+    assert all(same(o, _in_fresh_process(j)) for o, j in zip(other, jobs))
 
 
 def test_two_wheeler_driven_forward_moves_forward() -> None:
@@ -213,7 +221,7 @@ def test_equal_to_the_numpy_evaluator_with_the_seed_sequence_noise_stream() -> N
     reqs = random_requests(10, 1, seed=13, task=task) + example_requests(task)
     ref, got = numpy_results(reqs), jit_results(reqs)
     assert all(same(a, b) for a, b in zip(ref, got))
-    counter = jit_results(random_requests(10, 1, seed=13))
+    counter = jit_results(random_requests(10, 1, seed=13))  # numpy's arithmetic, the counter stream
     assert any(not np.array_equal(a.trajectory, b.trajectory) for a, b in zip(got, counter))  # another stream
 
 

@@ -112,7 +112,22 @@ def test_a_recorded_config_without_a_later_key_reads_as_it_ran() -> None:
     set_explicitly = {"task": {"noise_stream": "counter"}}
     assert recorded_config(set_explicitly)["task"]["noise_stream"] == "counter"
     assert old == {"seed": 3, "task": {"evaluator": "kinematic"}}  # not modified in place
-    assert all(k.count(".") == 1 for k in RECORDED_BEFORE)
+    assert all(k.count(".") in (1, 2) for k in RECORDED_BEFORE)  # a section's key, or a plug-in table's
+
+
+def test_a_recorded_kinematic_run_without_its_table_ran_numpys_arithmetic() -> None:
+    # [task.kinematic] arithmetic's default became "fast": a config.toml without the table (every run
+    # recorded before it) ran the numpy arithmetic; a run of another evaluator ignores the table
+    from asyncevo.config import config_from_dict
+    from asyncevo.profiles import recorded_config
+
+    old = {"seed": 3, "task": {"evaluator": "kinematic"}}
+    assert config_from_dict(recorded_config(old)).task.evaluator_settings.arithmetic == "numpy"
+    assert config_from_dict(old).task.evaluator_settings.arithmetic == "fast"
+    new = {"task": {"evaluator": "kinematic", "kinematic": {"arithmetic": "fast"}}}
+    assert config_from_dict(recorded_config(new)).task.evaluator_settings.arithmetic == "fast"
+    pybullet = config_from_dict(recorded_config({"task": {"evaluator": "pybullet"}}))
+    assert "kinematic" not in pybullet.to_dict()["task"] and pybullet.task.evaluator_settings.time_step == 1 / 40
 
 
 def test_the_flat_cost_layout_reads_in_todays_tables() -> None:

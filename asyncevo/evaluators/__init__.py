@@ -24,7 +24,7 @@ from asyncevo.registry import Registry
 
 EVALUATORS = Registry("evaluator", {
     "pybullet": ("asyncevo.evaluators.pybullet.evaluator:PyBulletEvaluator", "asyncevo.evaluators.pybullet_settings:PhysicsSettings"),
-    "kinematic": "asyncevo.evaluators.kinematic:KinematicEvaluator",
+    "kinematic": ("asyncevo.evaluators.kinematic:KinematicEvaluator", "asyncevo.evaluators.kinematic_settings:KinematicSettings"),
     "trivial": "asyncevo.evaluators.trivial:TrivialEvaluator",
 })
 

@@ -44,6 +44,7 @@ import numpy as np
 from asyncevo.body.geometry import MAX_ORGANS, WHEEL_MAX_SPEED
 from asyncevo.body.plan import BodyPlan
 from asyncevo.evaluators.kinematic_batch import N_SLOTS, Batch, assemble, padded_controllers, take_controllers
+from asyncevo.evaluators.kinematic_settings import KinematicSettings
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, advance, build_body, fcos, fsin
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult, TaskSettings
 from asyncevo.task.arena import Arena, load_arena
@@ -286,14 +287,17 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
 class KinematicEvaluator:
     """``evaluate(request)``; ``evaluate_many(requests)`` (any number, any mix of bodies and tasks)
     through the compiled kernel. Body models (~1.5 ms to build, more than an evaluation) are kept
-    across calls; past ``MODEL_CACHE`` bodies the cache is emptied and starts again."""
+    across calls; past ``MODEL_CACHE`` bodies the cache is emptied and starts again. ``settings``: the
+    ``[task.kinematic]`` table (:class:`~asyncevo.evaluators.kinematic_settings.KinematicSettings`: the
+    arithmetic; None: its defaults)."""
 
     name = "kinematic"
     batch_size = 256  # executors hand it requests in chunks of this size
     MODEL_CACHE = 4096
 
-    def __init__(self) -> None:
+    def __init__(self, settings: KinematicSettings | None = None) -> None:
         self._models: dict = {}
+        self.settings = KinematicSettings() if settings is None else settings
 
     def evaluate(self, request: EvalRequest) -> EvalResult:
         return self.evaluate_many([request])[0]
@@ -314,7 +318,8 @@ class KinematicEvaluator:
         for task, members in groups.items():
             results = simulate_jit([decoded[id(requests[i].body)] for i in members],
                                    [np.asarray(requests[i].params, dtype=np.float64) for i in members],
-                                   [requests[i].seed for i in members], task, models=self._models)
+                                   [requests[i].seed for i in members], task, models=self._models,
+                                   arithmetic=self.settings.arithmetic)
             for i, res in zip(members, results):
                 out[i] = res
         return out

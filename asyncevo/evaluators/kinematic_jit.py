@@ -31,6 +31,8 @@ from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, collides, collid
 from asyncevo.evaluators.kinematic_jit_math import (
     TANH_TABLE, act_t, clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, resample, sincos32, unpack_controller,
 )
+from asyncevo.evaluators import kinematic_jit_fast as fast_math
+from asyncevo.evaluators.kinematic_settings import ARITHMETICS, DEFAULT_ARITHMETIC
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
 from asyncevo.task.arena import Arena, load_arena
@@ -60,42 +62,84 @@ _N_CONSTS = 10
 _TWO_PI = 2 * math.pi
 _WHEEL_GAIN = WHEEL_MAX_SPEED * WHEEL_RADIUS
 _TOUCH = TOL  # a stance leg: tip z - LEG_HALF <= ground + TOL
+_SIXTH, _TWENTIETH, _FORTY_SECOND, _TWENTY_FOURTH, _THIRTIETH = 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 24.0, 1.0 / 30.0
+_INV_ELL = 1.0 / ELL
 
 
 @njit(cache=True, inline="always")
-def _advance(x, y, yaw, vx, vy, w, dt):
+def _sincos(x, fast):
+    """``(sin x, cos x)`` of a heading or phase: numpy's float32 bits, or the fast arithmetic's."""
+    if fast:
+        return fast_math.sincos(x)
+    return sincos32(x)
+
+
+@njit(cache=True, inline="always")
+def _act(x, lut, fast):
+    """The Elman activation ``tanh(0.5 x)``: numpy's bits (``lut``: its table), or the fast arithmetic's."""
+    if fast:
+        return fast_math.act(x)
+    return act_t(x, lut)
+
+
+@njit(cache=True, inline="always")
+def _advance(x, y, yaw, vx, vy, w, dt, fast):
     """``kinematic_model.advance`` of the pose ``(x, y, yaw)``: the new pose."""
     th = w * dt
     t2 = th * th
-    s = dt * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0)))
-    c = dt * th * (0.5 - t2 / 24.0 * (1.0 - t2 / 30.0))
+    if fast:  # the same series, multiplying by the reciprocals (a division is ~4x a multiplication's latency)
+        s = dt * (1.0 - t2 * _SIXTH * (1.0 - t2 * _TWENTIETH * (1.0 - t2 * _FORTY_SECOND)))
+        c = dt * th * (0.5 - t2 * _TWENTY_FOURTH * (1.0 - t2 * _THIRTIETH))
+    else:
+        s = dt * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0)))
+        c = dt * th * (0.5 - t2 / 24.0 * (1.0 - t2 / 30.0))
     dx = s * vx - c * vy
     dy = c * vx + s * vy
-    sin, cos = sincos32(yaw)
+    sin, cos = _sincos(yaw, fast)
     return x + cos * dx - sin * dy, y + sin * dx + cos * dy, mod(yaw + th + math.pi, _TWO_PI) - math.pi
 
 
 @njit(cache=True, inline="always")
-def _leg_tips(cmds, row, legs, n_l, tips, at):
+def _leg_tips(cmds, row, legs, n_l, tips, at, fast):
     """``kinematic.leg_tips`` for the joint commands ``cmds[row]`` (2L,) into ``tips[at]`` (L, 3) (rows by
     index: no array views in the control loop)."""
     for j in range(n_l):
-        sy, cy = sincos32(cmds[row, 2 * j])
-        sp, cp = sincos32(cmds[row, 2 * j + 1])
+        if fast:  # the commands are within LEG_MAX_ANGLE: no range reduction
+            sy, cy = fast_math.sincos_leg(cmds[row, 2 * j])
+            sp, cp = fast_math.sincos_leg(cmds[row, 2 * j + 1])
+        else:
+            sy, cy = sincos32(cmds[row, 2 * j])
+            sp, cp = sincos32(cmds[row, 2 * j + 1])
         reach = LEG_SEG1 + LEG_SEG2 * cp
         down = LEG_SEG2 * sp
         for d in range(3):
             tips[at, j, d] = legs[j, d] + reach * (cy * legs[j, 3 + d] + sy * legs[j, 6 + d]) - down * legs[j, 9 + d]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True)
+def _scratch(n_out, n_l, n_obs):
+    """The arrays :func:`_run_member` works in (``scratch``), for a body with ``n_out`` outputs, ``n_l``
+    legs, in an arena of ``n_obs`` obstacles: made once per body, set afresh by each member."""
+    n_j = max(2 * n_l, 1)
+    return (np.zeros((N_HIDDEN, MAX_ORGANS)), np.empty((N_HIDDEN, N_CONTEXT)), np.empty((n_out, N_HIDDEN)),
+            np.empty((4, N_HIDDEN)), np.empty(n_out),
+            TANH_TABLE.copy(),  # a table in memory, not compiled-in constants (see kinematic_jit_math.tanh_t)
+            np.empty(n_obs, dtype=np.int64), np.full(n_obs, -1, dtype=np.int64),
+            np.zeros(MAX_ORGANS), np.empty(N_HIDDEN), np.zeros(N_CONTEXT), np.empty(N_CONTEXT), np.empty(n_out),
+            np.zeros(N_SLOTS), np.zeros(n_j), np.zeros((1, n_j)), np.empty((LEG_SUBSTEPS, n_j)),
+            np.empty((LEG_SUBSTEPS, n_j)), np.empty((LEG_SUBSTEPS + 1, max(n_l, 1), 3)), np.zeros(LEG_SUBSTEPS, dtype=np.int64))
+
+
+@njit(inline="always")
 def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                 obs, grid_start, grid_obs, use_grid, ray_below, body_f, rays, legs, gains,
-                params, n_in, noise_state, noise, quantiles, start, xy, visited):
+                params, n_in, noise_state, noise, quantiles, start, xy, visited, fast, scratch):
     """One member's whole evaluation (``kinematic.simulate`` for a batch of one). Fills ``xy``
     (n_ctrl + 1, 2) and ``visited`` (tiles, tiles); returns (recorded positions, dropped).
     ``params``: the controller's flat parameter vector; the sensor noise is the counter stream of
     ``noise_state`` (``noise_stream.stream_state``) when ``noise`` is empty, else ``noise[k, s]``.
+    ``fast``: the ``"fast"`` arithmetic (:mod:`kinematic_jit_fast`) for tanh, sin and cos, else numpy's
+    bits (``"numpy"``, :mod:`kinematic_jit_math`).
 
     One function on purpose (the house's one exception to "no function over 80 lines", listed in
     tests/test_architecture.py): split into per-step njit functions (sense, network, legs, drive,
@@ -108,35 +152,29 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     period, dt_leg, move_thr = consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE]
     phase_rate, servo_step, leg_ref = consts[_C_PHASE_RATE], consts[_C_SERVO_STEP], consts[_C_LEG_REF] != 0.0
     noise_sd = consts[_C_NOISE_SD]
+    inv_dt_leg = 1.0 / dt_leg
     n_s = rays.shape[0]
     n_out = n_w + 2 * n_l
-    w_in, w_ctx = np.zeros((N_HIDDEN, MAX_ORGANS)), np.empty((N_HIDDEN, N_CONTEXT))
-    w_out, ctrl_v, b_out = np.empty((n_out, N_HIDDEN)), np.empty((4, N_HIDDEN)), np.empty(n_out)
+    (w_in, w_ctx, w_out, ctrl_v, b_out, lut, near, mark, inputs, hidden, ctx, ctx_new, out, rhs, phase, command,
+     targets, cmds, tips, patterns) = scratch
+    w_in[:, :] = 0.0
     unpack_controller(params, n_in, n_out, w_in, w_ctx, w_out, ctrl_v, b_out)
     counter_stream = noise.shape[0] == 0
-    lut = TANH_TABLE.copy()  # a table in memory, not compiled-in constants (see kinematic_jit_math.tanh_t)
-    near = np.empty(obs.shape[0], dtype=np.int64)
-    mark = np.full(obs.shape[0], -1, dtype=np.int64)
+    mark[:] = -1
     radius = body_f[B_R]
     n_j = 2 * n_l
     legged = n_l > 0
     g_rows = gains.reshape((gains.shape[0] * 3, N_SLOTS))  # pattern p's (vx, vy, w) gains: rows 3p .. 3p + 2
     px, py, pa = start[0], start[1], start[2]
-    inputs = np.zeros(MAX_ORGANS)
-    hidden = np.empty(N_HIDDEN)
-    ctx = np.zeros(N_CONTEXT)
-    ctx_new = np.empty(N_CONTEXT)
-    out = np.empty(n_out)
-    rhs = np.zeros(N_SLOTS)
-    phase = np.zeros(max(n_j, 1))
-    command = np.zeros((1, max(n_j, 1)))
-    targets = np.empty((LEG_SUBSTEPS, max(n_j, 1)))
-    cmds = np.empty((LEG_SUBSTEPS, max(n_j, 1)))
-    tips = np.empty((LEG_SUBSTEPS + 1, max(n_l, 1), 3))
-    patterns = np.zeros(LEG_SUBSTEPS, dtype=np.int64)
+    inputs[:] = 0.0
+    ctx[:] = 0.0
+    rhs[:] = 0.0
+    phase[:] = 0.0
+    command[:, :] = 0.0
+    patterns[:] = 0
     max_tile = tiles - 1
     if legged:
-        _leg_tips(command, 0, legs, n_l, tips, 0)
+        _leg_tips(command, 0, legs, n_l, tips, 0, fast)
 
     xy[0, 0], xy[0, 1] = px, py
     ix = int(min(max(math.floor(px / tile + tiles_half), 0.0), max_tile))
@@ -145,7 +183,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     moves = 0
     for k in range(n_ctrl):
         # sensing (kinematic.ray_distances, robot_io.sensor_reading)
-        sin, cos = sincos32(pa)
+        sin, cos = _sincos(pa, fast)
         for s in range(n_s):
             rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
             ox = px + cos * rox - sin * roy
@@ -166,11 +204,11 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                 inputs[s] = 0.0
         # the Elman network (elman.ElmanBatch.step)
         for h in range(N_HIDDEN):
-            hidden[h] = act_t(dot8r(w_in, h, inputs) + ctrl_v[0, h] + dot6r(w_ctx, h, ctx), lut)
+            hidden[h] = _act(dot8r(w_in, h, inputs) + ctrl_v[0, h] + dot6r(w_ctx, h, ctx), lut, fast)
         for o in range(n_out):
-            out[o] = act_t(dot6r(w_out, o, hidden) + b_out[o], lut)
+            out[o] = _act(dot6r(w_out, o, hidden) + b_out[o], lut, fast)
         for c in range(N_CONTEXT):
-            ctx_new[c] = act_t(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c], lut)
+            ctx_new[c] = _act(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c], lut, fast)
         for c in range(N_CONTEXT):
             ctx[c] = ctx_new[c]
         for i in range(n_w):
@@ -180,7 +218,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
             for j in range(n_j):
                 if leg_ref:  # robot_io.reference_leg_target: phase[j] holds the target
                     f = LEG_BASE_FREQUENCY * (out[n_w + j] + 1.0)
-                    phase[j] = clip(phase[j] + LEG_MAX_ANGLE * f * LEG_REFERENCE_GAIN * sincos32(f * (k * period))[1],
+                    phase[j] = clip(phase[j] + LEG_MAX_ANGLE * f * LEG_REFERENCE_GAIN * _sincos(f * (k * period), fast)[1],
                                     -LEG_MAX_ANGLE, LEG_MAX_ANGLE)
                     for s in range(LEG_SUBSTEPS):
                         targets[s, j] = phase[j]
@@ -188,16 +226,19 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                     step = LEG_BASE_FREQUENCY * (out[n_w + j] + 1.0) * phase_rate
                     for s in range(LEG_SUBSTEPS):
                         p = phase[j] + step * (s + 1.0)
-                        targets[s, j] = LEG_MAX_ANGLE * sincos32(p)[0]
+                        targets[s, j] = LEG_MAX_ANGLE * (fast_math.sin(p) if fast else sincos32(p)[0])
                         if s == LEG_SUBSTEPS - 1:
                             phase[j] = mod(p, _TWO_PI)
                 c = command[0, j]
                 for s in range(LEG_SUBSTEPS):
-                    c = c + clip(targets[s, j] - c, -servo_step, servo_step)
+                    if fast:  # finite: no NaN rules
+                        c = c + min(max(targets[s, j] - c, -servo_step), servo_step)
+                    else:
+                        c = c + clip(targets[s, j] - c, -servo_step, servo_step)
                     cmds[s, j] = c
                 command[0, j] = c
             for s in range(LEG_SUBSTEPS):
-                _leg_tips(cmds, s, legs, n_l, tips, s + 1)
+                _leg_tips(cmds, s, legs, n_l, tips, s + 1, fast)
                 pat = 0
                 for j in range(n_l):
                     if tips[s + 1, j, 2] - LEG_HALF <= legs[j, 12] + _TOUCH:
@@ -208,15 +249,19 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
         n_sub = LEG_SUBSTEPS if legged else 1
         dt = dt_leg if legged else period
         for s in range(n_sub):
-            if legged:
+            if legged and fast:
+                for j in range(n_l):
+                    rhs[MAX_ORGANS + 2 * j] = (tips[s, j, 0] - tips[s + 1, j, 0]) * inv_dt_leg
+                    rhs[MAX_ORGANS + 2 * j + 1] = (tips[s, j, 1] - tips[s + 1, j, 1]) * inv_dt_leg
+            elif legged:
                 for j in range(n_l):
                     rhs[MAX_ORGANS + 2 * j] = -((tips[s + 1, j, 0] - tips[s, j, 0]) / dt_leg)
                     rhs[MAX_ORGANS + 2 * j + 1] = -((tips[s + 1, j, 1] - tips[s, j, 1]) / dt_leg)
             g = 3 * (patterns[s] if legged else 0)
             vx = dot16r(g_rows, g, rhs)
             vy = dot16r(g_rows, g + 1, rhs)
-            w = dot16r(g_rows, g + 2, rhs) / ELL
-            nx, ny, na = _advance(nx, ny, na, vx, vy, w, dt)
+            w = dot16r(g_rows, g + 2, rhs) * _INV_ELL if fast else dot16r(g_rows, g + 2, rhs) / ELL
+            nx, ny, na = _advance(nx, ny, na, vx, vy, w, dt, fast)
         if legged:
             for j in range(n_l):
                 for d in range(3):
@@ -247,18 +292,45 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     return n_ctrl + 1, False
 
 
+# One compiled kernel per arithmetic (the flag a constant: the other arithmetic's branches compiled away),
+# without reference counting (NRT off: the arrays are the caller's; counting them where the kernel passes
+# them to inlined helpers cost an atomic operation each, ~20 % of the time).
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _member_numpy(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid, ray_below,
+                  body_f, rays, legs, gains, params, n_in, noise_state, noise, quantiles, start, xy, visited, scratch):
+    """:func:`_run_member` with numpy's arithmetic."""
+    return _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
+                       ray_below, body_f, rays, legs, gains, params, n_in, noise_state, noise, quantiles, start, xy,
+                       visited, False, scratch)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _member_fast(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid, ray_below,
+                 body_f, rays, legs, gains, params, n_in, noise_state, noise, quantiles, start, xy, visited, scratch):
+    """:func:`_run_member` with the fast arithmetic."""
+    return _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
+                       ray_below, body_f, rays, legs, gains, params, n_in, noise_state, noise, quantiles, start, xy,
+                       visited, True, scratch)
+
+
 @njit(cache=True, error_model="numpy")
 def _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
               ray_below, body_f, rays, legs, gains, params, n_in, states, noises, quantiles, start, query,
-              xy, visited, n_rec, dropped, n_visited, traj):
+              xy, visited, n_rec, dropped, n_visited, traj, fast):
     """:func:`_run_member` for each member ``i`` of one body (controller ``params[i]``, noise stream
     ``states[i]`` or noise ``noises[i]``): its positions ``xy[i]``, tiles ``visited[i]`` (and their
     number ``n_visited[i]``), ``n_rec[i]``, ``dropped[i]``, and the trajectory resampled at ``query``
-    (seconds) into ``traj[i]``."""
+    (seconds) into ``traj[i]``; ``fast``: the arithmetic (see :func:`_run_member`)."""
+    scratch = _scratch(n_w + 2 * n_l, n_l, obs.shape[0])
     for i in range(params.shape[0]):
-        m, gone = _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs,
-                              use_grid, ray_below, body_f, rays, legs, gains, params[i], n_in, states[i], noises[i],
-                              quantiles, start, xy[i], visited[i])
+        if fast:
+            m, gone = _member_fast(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs,
+                                   use_grid, ray_below, body_f, rays, legs, gains, params[i], n_in, states[i], noises[i],
+                                   quantiles, start, xy[i], visited[i], scratch)
+        else:
+            m, gone = _member_numpy(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs,
+                                    use_grid, ray_below, body_f, rays, legs, gains, params[i], n_in, states[i], noises[i],
+                                    quantiles, start, xy[i], visited[i], scratch)
         n_rec[i], dropped[i] = m, gone
         count = 0
         for a in range(tiles):
@@ -315,7 +387,8 @@ def _task_arrays(task: TaskSettings) -> tuple:
 
 
 def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], task: TaskSettings,
-                 positions: list[np.ndarray] | None = None, models: dict | None = None) -> list[EvalResult]:
+                 positions: list[np.ndarray] | None = None, models: dict | None = None,
+                 arithmetic: str = DEFAULT_ARITHMETIC) -> list[EvalResult]:
     """:func:`asyncevo.evaluators.kinematic.simulate`, compiled: the same results for the members
     ``(plans[i], params[i], seeds[i])``, each computed alone (a result never depends on the batch).
 
@@ -324,7 +397,10 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     body: more than the compiled evaluation) are built once per distinct body per call; ``models``, a
     dict the caller owns, keeps them across calls (keyed by the body's voxels and organs and the
     arena, so equal bodies decoded twice share one entry; the caller bounds its size). The members of
-    one body run in one kernel call."""
+    one body run in one kernel call. ``arithmetic``: ``"numpy"`` (numpy's bits, the results of
+    ``kinematic.simulate``) or ``"fast"`` (:mod:`kinematic_jit_fast`), ``[task.kinematic]``'s key."""
+    if arithmetic not in ARITHMETICS:
+        raise ValueError(f"arithmetic must be one of {', '.join(ARITHMETICS)}, got {arithmetic!r}")
     arena, consts, n_ctrl, n_still, query = _task_arrays(task)
     cache: dict = {} if models is None else models
     groups: dict[int, list[int]] = {}  # id(plan) -> members, each plan object keyed once per call
@@ -341,7 +417,7 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     xys: list[np.ndarray] = [None] * len(plans)  # type: ignore[list-item]
     for pid, members in groups.items():
         done = _run_group(entries[pid], [params[i] for i in members], [seeds[i] for i in members], task, arena,
-                          consts, n_ctrl, n_still, query)
+                          consts, n_ctrl, n_still, query, arithmetic == "fast")
         for i, (res, xy) in zip(members, done):
             results[i], xys[i] = res, xy
     if positions is not None:
@@ -350,7 +426,7 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
 
 
 def _run_group(entry: tuple, params: list[np.ndarray], seeds: list[int], task: TaskSettings, arena: Arena,
-               consts: np.ndarray, n_ctrl: int, n_still: int, query: np.ndarray) -> list[tuple[EvalResult, np.ndarray]]:
+               consts: np.ndarray, n_ctrl: int, n_still: int, query: np.ndarray, fast: bool = False) -> list[tuple[EvalResult, np.ndarray]]:
     """The results of one body's members, from one kernel call, each with its recorded positions."""
     body, start, (body_f, rays, below, legs, gains, n_w, n_l) = entry
     n_in, n_out = body.layout.n_in, body.layout.n_out
@@ -375,7 +451,7 @@ def _run_group(entry: tuple, params: list[np.ndarray], seeds: list[int], task: T
     obs, grid_start, grid_obs, use_grid = arena_grid(arena)
     _run_body(consts, n_ctrl, n_still, task.still_rule()[1], arena.tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
               below, body_f, rays, legs, gains, mat, n_in, states, noises, QUANTILES, start, query,
-              xy, visited, n_rec, dropped, n_visited, traj)
+              xy, visited, n_rec, dropped, n_visited, traj, fast)
     steps = LEG_SUBSTEPS if n_l > 0 else 1
     out = []
     for i in range(n):

@@ -48,6 +48,7 @@ def _fma_intrinsic(nb_type, ir_type):
 
 _fma32 = _fma_intrinsic(types.float32, ir.FloatType())
 _fma64 = _fma_intrinsic(types.float64, ir.DoubleType())
+fma64 = _fma64  # ``a * b + c`` rounded once (float64), for the "fast" arithmetic (kinematic_jit_fast)
 
 
 @intrinsic
@@ -72,6 +73,7 @@ def _from_bits(typingctx, a):
     return sig, codegen
 
 
+from_bits = _from_bits  # for kinematic_jit_fast
 _F = np.float32
 _TWO_OVER_PI = _F(float.fromhex("0x1.45f306p-1"))
 _PIO2_HI = _F(float.fromhex("-0x1.921fb0p+00"))
