@@ -14,6 +14,7 @@ import numpy as np
 
 from asyncevo.benchmarks._robots import random_bodies, random_controllers
 from asyncevo.evaluators.kinematic import KinematicEvaluator
+from asyncevo.evaluators.kinematic_settings import ARITHMETICS, KinematicSettings
 from asyncevo.evaluators.protocol import EvalRequest, TaskSettings
 
 BATCH = 20  # controllers per body per batch: a NIP-ES population after its first restart
@@ -26,7 +27,9 @@ def run(quick: bool) -> dict[str, float]:
     Figures: ``median_s_per_eval`` (median over bodies of one body's batch wall-clock time / ``BATCH``:
     what a learner's generation costs), ``s_per_eval_mixed`` (all bodies' requests in one
     ``evaluate_many`` call), ``s_per_eval_single`` (median of one request alone, its body seen before:
-    the usual case, a learner evaluates one body 200 times), ``s_per_eval_single_new_body`` (one
+    the usual case, a learner evaluates one body 200 times; ``s_per_eval_single_numpy``,
+    ``s_per_eval_single_fast``: the same with each ``[task.kinematic]`` arithmetic, measured interleaved
+    with it), ``s_per_eval_single_new_body`` (one
     request of a body never seen: building the body's model included), ``cpu_s_per_eval_mixed``,
     ``batch``, ``moved_share``; and, in fresh processes, ``compile_s_first_call`` (the first evaluation
     with an empty numba cache: compiling), ``cached_first_call_s`` (the first evaluation in a new
@@ -36,11 +39,14 @@ def run(quick: bool) -> dict[str, float]:
     task = TaskSettings(stop_if_still_after=60.0)
     compile_figures = _fresh_process_figures()
     evaluator = KinematicEvaluator()
+    other = {a: KinematicEvaluator(KinematicSettings(arithmetic=a)) for a in ARITHMETICS}  # each arithmetic alone
     bodies = random_bodies(n, "kinematic")
     warm = random_bodies(1, "kinematic-warm-up")[0]
-    evaluator.evaluate(EvalRequest(warm, random_controllers(warm, 1, "kinematic-warm-up", 0)[0], 0, task))
+    for ev in (evaluator, *other.values()):
+        ev.evaluate(EvalRequest(warm, random_controllers(warm, 1, "kinematic-warm-up", 0)[0], 0, task))
     requests = []
     per_eval, alone, new_body, moved = [], [], [], 0
+    alone_in: dict[str, list[float]] = {a: [] for a in ARITHMETICS}
     for i, plan in enumerate(bodies):
         params = random_controllers(plan, BATCH, "kinematic", i)
         group = [EvalRequest(plan, params[j], seed=j, task=task) for j in range(BATCH)]
@@ -54,6 +60,11 @@ def run(quick: bool) -> dict[str, float]:
         t0 = time.perf_counter()
         evaluator.evaluate(group[1])
         alone.append(time.perf_counter() - t0)
+        for a, ev in other.items():  # interleaved with the default's: the same load
+            ev.evaluate(group[0])  # its model built
+            t0 = time.perf_counter()
+            ev.evaluate(group[1])
+            alone_in[a].append(time.perf_counter() - t0)
         moved += sum(r.moved for r in results)
     t0, c0 = time.perf_counter(), time.process_time()
     evaluator.evaluate_many(requests)
@@ -64,6 +75,7 @@ def run(quick: bool) -> dict[str, float]:
         "cpu_s_per_eval_mixed": mixed_cpu / len(requests),
         "s_per_eval_single": float(np.median(alone)),
         "s_per_eval_single_new_body": float(np.median(new_body)),
+        **{f"s_per_eval_single_{a}": float(np.median(t)) for a, t in alone_in.items()},
         "batch": float(BATCH),
         "moved_share": moved / len(requests),
         **compile_figures,

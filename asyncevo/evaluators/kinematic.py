@@ -24,14 +24,16 @@ are reached at once), wheel slip and the Coulomb-friction "jamming" of wheels th
 during motion, legs lifting the body, joint tracking lag, the legs' swing beyond the footprint, contact
 with the walls by anything but the footprint, and friction against walls (a blocked body slides
 freely). The not-moved rule counts moves in x and y only (the model has no z). Trigonometry runs in float32
-(~1e-7 relative; deterministic). Legged bodies take 3 model steps per control period, others one.
+(~1e-7 relative; deterministic) here; the kernel's default ``"fast"`` arithmetic (``[task.kinematic]``,
+:mod:`kinematic_settings`) computes tanh, sin and cos in float64 within 3e-10 instead (a new version of
+the model; ``"numpy"`` is this code's bits). Legged bodies take 3 model steps per control period, others one.
 
 The evaluator runs the compiled kernel (:mod:`kinematic_jit`, numba): each member alone through one
 compiled control loop, 0.2-0.6 ms per 60 s evaluation, so a single request costs what a batch member
 does. :func:`simulate` below is the same model as numpy batches of up to ``batch_size`` members --
 controllers of one body, or of many bodies (:mod:`kinematic_batch` pads every member to the same fixed
 shapes); it is kept as the readable definition of the model and the kernel's test oracle (the kernel
-reproduces its arithmetic bit for bit). Either way a result equals that of a single evaluation bit for
+with ``arithmetic = "numpy"`` reproduces its arithmetic bit for bit). Either way a result equals that of a single evaluation bit for
 bit, whatever the batch.
 """
 

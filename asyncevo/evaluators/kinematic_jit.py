@@ -1,7 +1,8 @@
 """A compiled (numba) kernel of the kinematic evaluator: :func:`simulate_jit` is
 :func:`asyncevo.evaluators.kinematic.simulate` with the per-step loop compiled, one member at a time.
 
-Same model, same arithmetic. The per-body precomputation (``build_body``: rest pose, gains, rays,
+Same model; with ``arithmetic = "numpy"`` the same arithmetic, with ``"fast"`` (the default,
+:mod:`asyncevo.evaluators.kinematic_jit_fast`) float64 approximations of tanh, sin and cos within 3e-10. The per-body precomputation (``build_body``: rest pose, gains, rays,
 footprint, legs) and the start pose stay in Python/numpy, done exactly as ``kinematic.simulate`` does
 them, once per body; the control loop runs compiled, and so do the controller's unpacking (``tanh`` of
 each parameter), the sensor noise of the ``"counter"`` stream (:mod:`asyncevo.task.noise_stream`, drawn
@@ -9,7 +10,7 @@ where a reading needs it), the tiles' count and the trajectory's resampling. The
 in one kernel call (:func:`_run_body`), so a request costs a few microseconds of Python. Rays and
 footprints meet only the obstacles of the tiles they cross (:mod:`kinematic_grid`). To give the *same
 bits* as the numpy code, the kernel computes what numpy computes, not just the formulas: the scalar
-arithmetic is :mod:`asyncevo.evaluators.kinematic_jit_math`.
+arithmetic is :mod:`asyncevo.evaluators.kinematic_jit_math` (``"numpy"``).
 
 A member's result depends only on its request: the compiled loop runs each member alone, with scalar
 code, so a batch is just a loop over its members (bit for bit the same as each member run alone).
@@ -26,14 +27,15 @@ from numba import njit
 from asyncevo.body.geometry import LEG_MAX_ANGLE, MAX_ORGANS, SENSOR_RANGE, WHEEL_MAX_SPEED
 from asyncevo.body.plan import BodyPlan
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN, n_params
+from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, collides, collides_exact, near_obstacles, ray_hit, start_pose
 from asyncevo.evaluators.kinematic_jit_math import (
-    TANH_TABLE, act_t, clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, resample, sincos32, unpack_controller,
+    clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, resample, sincos32, unpack_controller,
 )
-from asyncevo.evaluators import kinematic_jit_fast as fast_math
-from asyncevo.evaluators.kinematic_settings import ARITHMETICS, DEFAULT_ARITHMETIC
+from asyncevo.evaluators.kinematic_jit_steps import LEG_SUBSTEPS, act, advance, leg_tips, scratch_arrays, sincos
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
+from asyncevo.evaluators.kinematic_settings import ARITHMETICS, DEFAULT_ARITHMETIC
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
 from asyncevo.task.arena import Arena, load_arena
 from asyncevo.task.robot_io import (
@@ -41,16 +43,12 @@ from asyncevo.task.robot_io import (
     LEG_HALF,
     LEG_MAX_VELOCITY,
     LEG_REFERENCE_GAIN,
-    LEG_SEG1,
-    LEG_SEG2,
     WHEEL_RADIUS,
     footprint,
     sensor_noise,
 )
 from asyncevo.task.noise_stream import QUANTILES, stream_state
 
-LEG_SUBSTEPS = 3  # model steps per control period for legged bodies: kinematic.LEG_SUBSTEPS (not imported,
-# so that kinematic.py can import this module)
 assert N_HIDDEN == 6 and N_CONTEXT == 6 and MAX_ORGANS == 8 and N_SLOTS == 16  # the unrolled dot products
 
 # --------------------------------------------------------------------------------------------------
@@ -62,72 +60,7 @@ _N_CONSTS = 10
 _TWO_PI = 2 * math.pi
 _WHEEL_GAIN = WHEEL_MAX_SPEED * WHEEL_RADIUS
 _TOUCH = TOL  # a stance leg: tip z - LEG_HALF <= ground + TOL
-_SIXTH, _TWENTIETH, _FORTY_SECOND, _TWENTY_FOURTH, _THIRTIETH = 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 24.0, 1.0 / 30.0
 _INV_ELL = 1.0 / ELL
-
-
-@njit(cache=True, inline="always")
-def _sincos(x, fast):
-    """``(sin x, cos x)`` of a heading or phase: numpy's float32 bits, or the fast arithmetic's."""
-    if fast:
-        return fast_math.sincos(x)
-    return sincos32(x)
-
-
-@njit(cache=True, inline="always")
-def _act(x, lut, fast):
-    """The Elman activation ``tanh(0.5 x)``: numpy's bits (``lut``: its table), or the fast arithmetic's."""
-    if fast:
-        return fast_math.act(x)
-    return act_t(x, lut)
-
-
-@njit(cache=True, inline="always")
-def _advance(x, y, yaw, vx, vy, w, dt, fast):
-    """``kinematic_model.advance`` of the pose ``(x, y, yaw)``: the new pose."""
-    th = w * dt
-    t2 = th * th
-    if fast:  # the same series, multiplying by the reciprocals (a division is ~4x a multiplication's latency)
-        s = dt * (1.0 - t2 * _SIXTH * (1.0 - t2 * _TWENTIETH * (1.0 - t2 * _FORTY_SECOND)))
-        c = dt * th * (0.5 - t2 * _TWENTY_FOURTH * (1.0 - t2 * _THIRTIETH))
-    else:
-        s = dt * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0)))
-        c = dt * th * (0.5 - t2 / 24.0 * (1.0 - t2 / 30.0))
-    dx = s * vx - c * vy
-    dy = c * vx + s * vy
-    sin, cos = _sincos(yaw, fast)
-    return x + cos * dx - sin * dy, y + sin * dx + cos * dy, mod(yaw + th + math.pi, _TWO_PI) - math.pi
-
-
-@njit(cache=True, inline="always")
-def _leg_tips(cmds, row, legs, n_l, tips, at, fast):
-    """``kinematic.leg_tips`` for the joint commands ``cmds[row]`` (2L,) into ``tips[at]`` (L, 3) (rows by
-    index: no array views in the control loop)."""
-    for j in range(n_l):
-        if fast:  # the commands are within LEG_MAX_ANGLE: no range reduction
-            sy, cy = fast_math.sincos_leg(cmds[row, 2 * j])
-            sp, cp = fast_math.sincos_leg(cmds[row, 2 * j + 1])
-        else:
-            sy, cy = sincos32(cmds[row, 2 * j])
-            sp, cp = sincos32(cmds[row, 2 * j + 1])
-        reach = LEG_SEG1 + LEG_SEG2 * cp
-        down = LEG_SEG2 * sp
-        for d in range(3):
-            tips[at, j, d] = legs[j, d] + reach * (cy * legs[j, 3 + d] + sy * legs[j, 6 + d]) - down * legs[j, 9 + d]
-
-
-@njit(cache=True)
-def _scratch(n_out, n_l, n_obs):
-    """The arrays :func:`_run_member` works in (``scratch``), for a body with ``n_out`` outputs, ``n_l``
-    legs, in an arena of ``n_obs`` obstacles: made once per body, set afresh by each member."""
-    n_j = max(2 * n_l, 1)
-    return (np.zeros((N_HIDDEN, MAX_ORGANS)), np.empty((N_HIDDEN, N_CONTEXT)), np.empty((n_out, N_HIDDEN)),
-            np.empty((4, N_HIDDEN)), np.empty(n_out),
-            TANH_TABLE.copy(),  # a table in memory, not compiled-in constants (see kinematic_jit_math.tanh_t)
-            np.empty(n_obs, dtype=np.int64), np.full(n_obs, -1, dtype=np.int64),
-            np.zeros(MAX_ORGANS), np.empty(N_HIDDEN), np.zeros(N_CONTEXT), np.empty(N_CONTEXT), np.empty(n_out),
-            np.zeros(N_SLOTS), np.zeros(n_j), np.zeros((1, n_j)), np.empty((LEG_SUBSTEPS, n_j)),
-            np.empty((LEG_SUBSTEPS, n_j)), np.empty((LEG_SUBSTEPS + 1, max(n_l, 1), 3)), np.zeros(LEG_SUBSTEPS, dtype=np.int64))
 
 
 @njit(inline="always")
@@ -139,7 +72,8 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     ``params``: the controller's flat parameter vector; the sensor noise is the counter stream of
     ``noise_state`` (``noise_stream.stream_state``) when ``noise`` is empty, else ``noise[k, s]``.
     ``fast``: the ``"fast"`` arithmetic (:mod:`kinematic_jit_fast`) for tanh, sin and cos, else numpy's
-    bits (``"numpy"``, :mod:`kinematic_jit_math`).
+    bits (``"numpy"``, :mod:`kinematic_jit_math`); ``scratch``: the arrays it works in (:func:`~asyncevo.evaluators.kinematic_jit_steps.scratch_arrays`).
+    Inlined into :func:`_member_numpy` and :func:`_member_fast`, where ``fast`` is a constant.
 
     One function on purpose (the house's one exception to "no function over 80 lines", listed in
     tests/test_architecture.py): split into per-step njit functions (sense, network, legs, drive,
@@ -174,7 +108,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     patterns[:] = 0
     max_tile = tiles - 1
     if legged:
-        _leg_tips(command, 0, legs, n_l, tips, 0, fast)
+        leg_tips(command, 0, legs, n_l, tips, 0, fast)
 
     xy[0, 0], xy[0, 1] = px, py
     ix = int(min(max(math.floor(px / tile + tiles_half), 0.0), max_tile))
@@ -183,7 +117,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     moves = 0
     for k in range(n_ctrl):
         # sensing (kinematic.ray_distances, robot_io.sensor_reading)
-        sin, cos = _sincos(pa, fast)
+        sin, cos = sincos(pa, fast)
         for s in range(n_s):
             rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
             ox = px + cos * rox - sin * roy
@@ -204,11 +138,11 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                 inputs[s] = 0.0
         # the Elman network (elman.ElmanBatch.step)
         for h in range(N_HIDDEN):
-            hidden[h] = _act(dot8r(w_in, h, inputs) + ctrl_v[0, h] + dot6r(w_ctx, h, ctx), lut, fast)
+            hidden[h] = act(dot8r(w_in, h, inputs) + ctrl_v[0, h] + dot6r(w_ctx, h, ctx), lut, fast)
         for o in range(n_out):
-            out[o] = _act(dot6r(w_out, o, hidden) + b_out[o], lut, fast)
+            out[o] = act(dot6r(w_out, o, hidden) + b_out[o], lut, fast)
         for c in range(N_CONTEXT):
-            ctx_new[c] = _act(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c], lut, fast)
+            ctx_new[c] = act(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c], lut, fast)
         for c in range(N_CONTEXT):
             ctx[c] = ctx_new[c]
         for i in range(n_w):
@@ -218,7 +152,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
             for j in range(n_j):
                 if leg_ref:  # robot_io.reference_leg_target: phase[j] holds the target
                     f = LEG_BASE_FREQUENCY * (out[n_w + j] + 1.0)
-                    phase[j] = clip(phase[j] + LEG_MAX_ANGLE * f * LEG_REFERENCE_GAIN * _sincos(f * (k * period), fast)[1],
+                    phase[j] = clip(phase[j] + LEG_MAX_ANGLE * f * LEG_REFERENCE_GAIN * sincos(f * (k * period), fast)[1],
                                     -LEG_MAX_ANGLE, LEG_MAX_ANGLE)
                     for s in range(LEG_SUBSTEPS):
                         targets[s, j] = phase[j]
@@ -238,7 +172,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                     cmds[s, j] = c
                 command[0, j] = c
             for s in range(LEG_SUBSTEPS):
-                _leg_tips(cmds, s, legs, n_l, tips, s + 1, fast)
+                leg_tips(cmds, s, legs, n_l, tips, s + 1, fast)
                 pat = 0
                 for j in range(n_l):
                     if tips[s + 1, j, 2] - LEG_HALF <= legs[j, 12] + _TOUCH:
@@ -261,7 +195,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
             vx = dot16r(g_rows, g, rhs)
             vy = dot16r(g_rows, g + 1, rhs)
             w = dot16r(g_rows, g + 2, rhs) * _INV_ELL if fast else dot16r(g_rows, g + 2, rhs) / ELL
-            nx, ny, na = _advance(nx, ny, na, vx, vy, w, dt, fast)
+            nx, ny, na = advance(nx, ny, na, vx, vy, w, dt, fast)
         if legged:
             for j in range(n_l):
                 for d in range(3):
@@ -321,7 +255,7 @@ def _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_s
     ``states[i]`` or noise ``noises[i]``): its positions ``xy[i]``, tiles ``visited[i]`` (and their
     number ``n_visited[i]``), ``n_rec[i]``, ``dropped[i]``, and the trajectory resampled at ``query``
     (seconds) into ``traj[i]``; ``fast``: the arithmetic (see :func:`_run_member`)."""
-    scratch = _scratch(n_w + 2 * n_l, n_l, obs.shape[0])
+    scratch = scratch_arrays(n_w + 2 * n_l, n_l, obs.shape[0])
     for i in range(params.shape[0]):
         if fast:
             m, gone = _member_fast(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs,
