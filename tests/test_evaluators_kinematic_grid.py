@@ -125,7 +125,8 @@ def test_the_kernel_equals_the_numpy_model_on_crowded_arenas(tmp_path: Path) -> 
         for legged in (False, True):
             group = [r for r in reqs if (r.body.n_legs > 0) == legged]
             ref = simulate([r.body for r in group], [r.params for r in group], [r.seed for r in group], task)
-            got = simulate_jit([r.body for r in group], [r.params for r in group], [r.seed for r in group], task)
+            got = simulate_jit([r.body for r in group], [r.params for r in group], [r.seed for r in group], task,
+                               arithmetic="numpy")  # the oracle's bits
             bad = [i for i, (a, b) in enumerate(zip(ref, got)) if not same(a, b)]
             assert not bad, f"{len(bad)} of {len(group)} differ"
 
