@@ -52,13 +52,14 @@ SINCOS_MAX_ARG = 2.0 ** 20  # radians: sincos's range (q * _PI_HI exact)
 
 @njit(cache=True, inline="always")
 def _sin_poly(x, z):
-    p = _fma64(_fma64(_fma64(_fma64(_fma64(_S5, z, _S4), z, _S3), z, _S2), z, _S1), z, _S0)
-    return x * p
+    z2 = z * z  # Estrin's scheme: three short chains, not one of five (the latency is the kernel's cost)
+    return x * _fma64(_fma64(_S5, z, _S4), z2 * z2, _fma64(_fma64(_S3, z, _S2), z2, _fma64(_S1, z, _S0)))
 
 
 @njit(cache=True, inline="always")
 def _cos_poly(z):
-    return _fma64(_fma64(_fma64(_fma64(_fma64(_K5, z, _K4), z, _K3), z, _K2), z, _K1), z, _K0)
+    z2 = z * z
+    return _fma64(_fma64(_K5, z, _K4), z2 * z2, _fma64(_fma64(_K3, z, _K2), z2, _fma64(_K1, z, _K0)))
 
 
 @njit(cache=True, inline="always")
@@ -98,16 +99,17 @@ def sin(x):
 @njit(cache=True, inline="always")
 def tanh(x):
     """``tanh x`` for every float64 (nan stays nan): ``(1 - t) / (1 + t)``, ``t = exp(-2|x|)`` computed
-    as ``2**n * 2**f`` (``n`` the nearest integer, ``2**f`` a degree-7 polynomial, ``2**n`` made from
-    its bits), ``+-1`` beyond ``|x| = 20``. Largest absolute error 5e-11 (``TANH_MAX_ERROR``), odd
-    and monotone to that accuracy."""
+    as ``2**n * 2**f`` (``n`` the nearest integer, ``2**f`` a degree-7 polynomial by Estrin's scheme,
+    ``2**n`` made from its bits), ``+-1`` beyond ``|x| = 20``. Largest absolute error 5e-11
+    (``TANH_MAX_ERROR``), exactly odd."""
     a = abs(x)
     if a > TANH_SATURATES:
         a = TANH_SATURATES
     y = a * _M2_LOG2E  # in [-57.8, 0]
     n = (y + _RINT) - _RINT
     f = y - n  # exact, |f| <= 1/2
-    p = _fma64(_fma64(_fma64(_fma64(_fma64(_fma64(_fma64(_E7, f, _E6), f, _E5), f, _E4), f, _E3), f, _E2), f, _E1), f, _E0)
+    f2 = f * f  # Estrin's scheme (see _sin_poly)
+    p = _fma64(_fma64(_fma64(_E7, f, _E6), f2, _fma64(_E5, f, _E4)), f2 * f2, _fma64(_fma64(_E3, f, _E2), f2, _fma64(_E1, f, _E0)))
     t = p * _from_bits((np.int64(n) + 1023) << 52)
     return math.copysign((1.0 - t) / (1.0 + t), x)
 
