@@ -2,8 +2,8 @@
 :func:`asyncevo.evaluators.kinematic.simulate` with the per-step loop compiled, one member at a time.
 
 Same model; with ``arithmetic = "numpy"`` the same arithmetic, with ``"fast"`` (the default,
-:mod:`asyncevo.evaluators.kinematic_jit_fast`) float64 approximations of tanh, sin and cos within 3e-10. The per-body precomputation (``build_body``: rest pose, gains, rays,
-footprint, legs) and the start pose stay in Python/numpy, done exactly as ``kinematic.simulate`` does
+:mod:`asyncevo.evaluators.kinematic_jit_fast`) float64 approximations of tanh, sin and cos within
+3e-10. The per-body precomputation (``build_body``: rest pose, gains, rays, footprint, legs) and the start pose stay in Python/numpy, done exactly as ``kinematic.simulate`` does
 them, once per body; the control loop runs compiled, and so do the controller's unpacking (``tanh`` of
 each parameter), the sensor noise of the ``"counter"`` stream (:mod:`asyncevo.task.noise_stream`, drawn
 where a reading needs it), the tiles' count and the trajectory's resampling. The members of one body run
@@ -72,7 +72,8 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     ``params``: the controller's flat parameter vector; the sensor noise is the counter stream of
     ``noise_state`` (``noise_stream.stream_state``) when ``noise`` is empty, else ``noise[k, s]``.
     ``fast``: the ``"fast"`` arithmetic (:mod:`kinematic_jit_fast`) for tanh, sin and cos, else numpy's
-    bits (``"numpy"``, :mod:`kinematic_jit_math`); ``scratch``: the arrays it works in (:func:`~asyncevo.evaluators.kinematic_jit_steps.scratch_arrays`).
+    bits (``"numpy"``, :mod:`kinematic_jit_math`); ``scratch``: the arrays it works in
+    (:func:`~asyncevo.evaluators.kinematic_jit_steps.scratch_arrays`).
     Inlined into :func:`_member_numpy` and :func:`_member_fast`, where ``fast`` is a constant.
 
     One function on purpose (the house's one exception to "no function over 80 lines", listed in

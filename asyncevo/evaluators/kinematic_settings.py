@@ -5,7 +5,8 @@ kernel uses (:mod:`asyncevo.evaluators.kinematic_jit`), i.e. which version of th
   ``kinematic.simulate`` (the model's readable numpy definition) bit for bit; every run recorded before
   the setting existed ran with it (``profiles.RECORDED_BEFORE``);
 - ``"fast"``: cheap float64 approximations of tanh, sin and cos, each within 3e-10 of the exact
-  function (:mod:`asyncevo.evaluators.kinematic_jit_fast`): the same model, ~1e-10 away from the
+  function (:mod:`asyncevo.evaluators.kinematic_jit_fast`; the footprint's collision test keeps
+  numpy's float32 sin/cos in both versions): the same model, ~1e-10 away from the
   ``"numpy"`` arithmetic at every step (itself ~1e-7 away from exact trigonometry: float32), so single
   trajectories part where a contact or a tile boundary amplifies the difference but the distribution
   of results is the same (docs/architecture.md, "The kinematic model").
