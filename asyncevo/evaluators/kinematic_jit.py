@@ -63,7 +63,9 @@ _TOUCH = TOL  # a stance leg: tip z - LEG_HALF <= ground + TOL
 _INV_ELL = 1.0 / ELL
 
 
-@njit(inline="always")
+# Without reference counting (NRT off: the arrays are the caller's; numba counted every array an inlined
+# helper takes, an atomic add and subtract each time: ~20 % of the kernel's time).
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                 obs, grid_start, grid_obs, use_grid, ray_below, body_f, rays, legs, gains,
                 params, n_in, noise_state, noise, quantiles, start, xy, visited, fast, scratch):
@@ -74,7 +76,6 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     ``fast``: the ``"fast"`` arithmetic (:mod:`kinematic_jit_fast`) for tanh, sin and cos, else numpy's
     bits (``"numpy"``, :mod:`kinematic_jit_math`); ``scratch``: the arrays it works in
     (:func:`~asyncevo.evaluators.kinematic_jit_steps.scratch_arrays`).
-    Inlined into :func:`_member_numpy` and :func:`_member_fast`, where ``fast`` is a constant.
 
     One function on purpose (the house's one exception to "no function over 80 lines", listed in
     tests/test_architecture.py): split into per-step njit functions (sense, network, legs, drive,
@@ -227,27 +228,6 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     return n_ctrl + 1, False
 
 
-# One compiled kernel per arithmetic (the flag a constant: the other arithmetic's branches compiled away),
-# without reference counting (NRT off: the arrays are the caller's; counting them where the kernel passes
-# them to inlined helpers cost an atomic operation each, ~20 % of the time).
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _member_numpy(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid, ray_below,
-                  body_f, rays, legs, gains, params, n_in, noise_state, noise, quantiles, start, xy, visited, scratch):
-    """:func:`_run_member` with numpy's arithmetic."""
-    return _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
-                       ray_below, body_f, rays, legs, gains, params, n_in, noise_state, noise, quantiles, start, xy,
-                       visited, False, scratch)
-
-
-@njit(cache=True, error_model="numpy", _nrt=False)
-def _member_fast(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid, ray_below,
-                 body_f, rays, legs, gains, params, n_in, noise_state, noise, quantiles, start, xy, visited, scratch):
-    """:func:`_run_member` with the fast arithmetic."""
-    return _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
-                       ray_below, body_f, rays, legs, gains, params, n_in, noise_state, noise, quantiles, start, xy,
-                       visited, True, scratch)
-
-
 @njit(cache=True, error_model="numpy")
 def _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
               ray_below, body_f, rays, legs, gains, params, n_in, states, noises, quantiles, start, query,
@@ -258,14 +238,9 @@ def _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_s
     (seconds) into ``traj[i]``; ``fast``: the arithmetic (see :func:`_run_member`)."""
     scratch = scratch_arrays(n_w + 2 * n_l, n_l, obs.shape[0])
     for i in range(params.shape[0]):
-        if fast:
-            m, gone = _member_fast(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs,
-                                   use_grid, ray_below, body_f, rays, legs, gains, params[i], n_in, states[i], noises[i],
-                                   quantiles, start, xy[i], visited[i], scratch)
-        else:
-            m, gone = _member_numpy(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs,
-                                    use_grid, ray_below, body_f, rays, legs, gains, params[i], n_in, states[i], noises[i],
-                                    quantiles, start, xy[i], visited[i], scratch)
+        m, gone = _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs,
+                              use_grid, ray_below, body_f, rays, legs, gains, params[i], n_in, states[i], noises[i],
+                              quantiles, start, xy[i], visited[i], fast, scratch)
         n_rec[i], dropped[i] = m, gone
         count = 0
         for a in range(tiles):
