@@ -24,14 +24,16 @@ are reached at once), wheel slip and the Coulomb-friction "jamming" of wheels th
 during motion, legs lifting the body, joint tracking lag, the legs' swing beyond the footprint, contact
 with the walls by anything but the footprint, and friction against walls (a blocked body slides
 freely). The not-moved rule counts moves in x and y only (the model has no z). Trigonometry runs in float32
-(~1e-7 relative; deterministic). Legged bodies take 3 model steps per control period, others one.
+(~1e-7 relative; deterministic) here; the kernel's default ``"fast"`` arithmetic (``[task.kinematic]``,
+:mod:`kinematic_settings`) computes tanh, sin and cos in float64 within 3e-10 instead (a new version of
+the model; ``"numpy"`` is this code's bits). Legged bodies take 3 model steps per control period, others one.
 
 The evaluator runs the compiled kernel (:mod:`kinematic_jit`, numba): each member alone through one
 compiled control loop, 0.2-0.6 ms per 60 s evaluation, so a single request costs what a batch member
 does. :func:`simulate` below is the same model as numpy batches of up to ``batch_size`` members --
 controllers of one body, or of many bodies (:mod:`kinematic_batch` pads every member to the same fixed
 shapes); it is kept as the readable definition of the model and the kernel's test oracle (the kernel
-reproduces its arithmetic bit for bit). Either way a result equals that of a single evaluation bit for
+with ``arithmetic = "numpy"`` reproduces its arithmetic bit for bit). Either way a result equals that of a single evaluation bit for
 bit, whatever the batch.
 """
 
@@ -44,6 +46,7 @@ import numpy as np
 from asyncevo.body.geometry import MAX_ORGANS, WHEEL_MAX_SPEED
 from asyncevo.body.plan import BodyPlan
 from asyncevo.evaluators.kinematic_batch import N_SLOTS, Batch, assemble, padded_controllers, take_controllers
+from asyncevo.evaluators.kinematic_settings import KinematicSettings
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, advance, build_body, fcos, fsin
 from asyncevo.evaluators.protocol import EvalRequest, EvalResult, TaskSettings
 from asyncevo.task.arena import Arena, load_arena
@@ -285,15 +288,19 @@ def simulate(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], 
 
 class KinematicEvaluator:
     """``evaluate(request)``; ``evaluate_many(requests)`` (any number, any mix of bodies and tasks)
-    through the compiled kernel. Body models (~1.5 ms to build, more than an evaluation) are kept
-    across calls; past ``MODEL_CACHE`` bodies the cache is emptied and starts again."""
+    through the compiled kernel. Body models (~0.5 ms to build, more than an evaluation) are kept
+    across calls; past ``MODEL_CACHE`` entries (two per body: by value and by plan object) the cache is
+    emptied and starts again. ``settings``: the
+    ``[task.kinematic]`` table (:class:`~asyncevo.evaluators.kinematic_settings.KinematicSettings`: the
+    arithmetic; None: its defaults)."""
 
     name = "kinematic"
     batch_size = 256  # executors hand it requests in chunks of this size
-    MODEL_CACHE = 4096
+    MODEL_CACHE = 8192  # entries: 4096 bodies
 
-    def __init__(self) -> None:
+    def __init__(self, settings: KinematicSettings | None = None) -> None:
         self._models: dict = {}
+        self.settings = KinematicSettings() if settings is None else settings
 
     def evaluate(self, request: EvalRequest) -> EvalResult:
         return self.evaluate_many([request])[0]
@@ -314,7 +321,8 @@ class KinematicEvaluator:
         for task, members in groups.items():
             results = simulate_jit([decoded[id(requests[i].body)] for i in members],
                                    [np.asarray(requests[i].params, dtype=np.float64) for i in members],
-                                   [requests[i].seed for i in members], task, models=self._models)
+                                   [requests[i].seed for i in members], task, models=self._models,
+                                   arithmetic=self.settings.arithmetic)
             for i, res in zip(members, results):
                 out[i] = res
         return out
