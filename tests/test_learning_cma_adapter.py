@@ -1,4 +1,4 @@
-"""The pycma adapter: bounds map equal to pycma's, own random source, cached options, silence."""
+"""The pycma adapter: own random source, cached options, silence (the bounds map: test_learning_box_transform)."""
 
 from __future__ import annotations
 
@@ -6,37 +6,9 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from hypothesis.extra.numpy import arrays
 
 from asyncevo.learning import BoxTransform, CMAAdapter
 from asyncevo.learning.cma_adapter import _QUIET, _GeneratorRandn, cma, pycma_lazy_gap
-
-
-@settings(deadline=None, max_examples=60)
-@given(x=arrays(np.float64, st.integers(1, 30), elements=st.floats(-50, 50, allow_nan=False)),
-       bounds=st.sampled_from([(-1.0, 1.0), (-3.0, 2.0), (0.0, 0.5), (-20.0, 30.0)]))
-def test_box_transform_equals_pycma_linquad_transform(x, bounds) -> None:
-    ours = BoxTransform(*bounds)
-    theirs = cma.transformations.BoxConstraintsLinQuadTransformation([list(bounds)])
-    y = ours(x)
-    np.testing.assert_array_equal(y, np.asarray(theirs(x.copy()), dtype=np.float64))
-    assert np.all((y >= bounds[0]) & (y <= bounds[1]))
-    np.testing.assert_allclose(ours(ours.inverse(y)), y, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(ours.inverse(y), np.asarray(theirs.inverse(list(y))), rtol=0, atol=1e-12)
-
-
-def test_box_transform_is_identity_inside_and_validates() -> None:
-    t = BoxTransform(-1.0, 1.0)
-    inner = np.linspace(-0.95, 0.95, 41)
-    np.testing.assert_array_equal(t(inner), inner)
-    np.testing.assert_array_equal(t.inverse(inner), inner)
-    assert t(np.array([1.05]))[0] == 1.0 and t(np.array([-1.05]))[0] == -1.0
-    with pytest.raises(ValueError):
-        t.inverse(np.array([1.01]))
-    with pytest.raises(ValueError):
-        BoxTransform(1.0, 1.0)
 
 
 def stream(adapter: CMAAdapter, iters: int) -> list[np.ndarray]:

@@ -11,7 +11,7 @@ import pytest
 
 from asyncevo.learning import CMAAdapter
 from asyncevo.learning.cma_adapter import _construct, _LeanCMA, cma, cma_options, pycma_instance
-from asyncevo.learning.cma_fast import sampler_update
+from asyncevo.learning.cma_fast import covariance_update
 
 
 def _ranks(x: np.ndarray, n: int) -> list[float]:
@@ -52,6 +52,52 @@ def test_fast_ask_and_tell_equal_pycmas_bit_for_bit(n: int, popsize: int, lazy_g
     assert b.sm.count_eigen >= 2  # eigendecompositions happened on the way
     for u, v in zip(_state(a), _state(b)):
         assert np.array_equal(u, v)
+
+
+def _linear_ranks(x: np.ndarray, n: int) -> list[float]:
+    """Ranks on a linear slope: systematic selection, a long evolution path (hsig stalls the rank-one update)."""
+    return [float(v) for v in np.argsort(np.argsort(-x @ np.linspace(1.0, 2.0, n)))]
+
+
+def _step_by_step(a, b, iters: int, ranks) -> int:
+    """Run pycma's ask/tell on ``a`` and the fast ones on ``b``; every sample and the whole state equal after
+    every iteration; returns how many iterations stalled the rank-one update (hsig false)."""
+    stalls = 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for _ in range(iters):
+            x, y = np.asarray(a.ask()), b.fast_ask()
+            assert np.array_equal(x, y)
+            values = ranks(x, a.N)
+            a.tell(list(x), values)
+            b.fast_tell(y, values)
+            for u, v in zip(_state(a), _state(b)):
+                assert np.array_equal(u, v)
+            assert a.adapt_sigma.delta == b.adapt_sigma.delta and np.array_equal(a.isotropic_mean_shift, b.isotropic_mean_shift)
+            stalls += not a.adapt_sigma.hsig(a)
+    return stalls
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("n, popsize", [(120, 10), (120, 20), (67, 40), (170, 10), (10, 8), (30, 13)])
+def test_fast_path_equals_pycma_every_iteration_over_seeds_and_sizes(seed: int, n: int, popsize: int) -> None:
+    rng = np.random.default_rng(seed)
+    lazy_gap = float(rng.choice([0.0, 1.0, 2.5, 12.0]))
+    mean, sigma0 = rng.uniform(-1, 1, n), float(rng.choice([0.3, 1.0, 2.0]))
+    a = pycma_instance(mean, sigma0, popsize, np.random.default_rng([seed, 1]), lazy_gap)
+    b = pycma_instance(mean, sigma0, popsize, np.random.default_rng([seed, 1]), lazy_gap)
+    assert b.fast_supported()
+    stalls = _step_by_step(a, b, 15, _linear_ranks) + _step_by_step(a, b, 25, _ranks)
+    assert stalls < 40
+
+
+def test_the_step_by_step_comparison_sees_hsig_stalls_and_a_one_bit_change() -> None:
+    a = pycma_instance(np.zeros(20), 1.0, 10, np.random.default_rng(1), 0.0)
+    b = pycma_instance(np.zeros(20), 1.0, 10, np.random.default_rng(1), 0.0)
+    assert _step_by_step(a, b, 10, _linear_ranks) > 0  # the linear slope exercises the stalled branch
+    b.adapt_sigma.ps[3] = np.nextafter(b.adapt_sigma.ps[3], np.inf)
+    with pytest.raises(AssertionError):
+        _step_by_step(a, b, 3, _ranks)
 
 
 def _instance(condition: list[float], n: int = 6, cls=_LeanCMA):
@@ -96,7 +142,7 @@ def test_unsupported_configurations_are_refused() -> None:
         assert not _construct(np.zeros(5), 1.0, o).fast_supported(), key
 
 
-def test_sampler_update_equals_pycmas() -> None:
+def test_covariance_update_equals_pycmas() -> None:
     rng = np.random.default_rng(0)
     es = pycma_instance(np.zeros(30), 1.0, 10, rng, 0.0)
     _run(es, 5, fast=True)
@@ -104,7 +150,7 @@ def test_sampler_update_equals_pycmas() -> None:
     assert type(b) is cma.sampler.GaussFullSampler
     vectors = rng.standard_normal((11, 30))
     weights = [0.01, 0.3, 0.2, 0.1, 0.0, -0.05, -0.1, -0.2, -0.3, -0.4, -0.5]
-    sampler_update(a, vectors.copy(), weights)
+    covariance_update(a, vectors.copy(), weights, [i for i, w in enumerate(weights) if w < 0])
     b.update(list(vectors.copy()), weights)
     assert np.array_equal(a.C, b.C) and a.count_tell == b.count_tell
 

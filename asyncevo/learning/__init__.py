@@ -6,7 +6,8 @@ them whenever its virtual cores allow, and tells it the results in whatever orde
 """
 
 from asyncevo.learning.archive import ArchiveEntry, ControllerArchive, key_of, make_key
-from asyncevo.learning.cma_adapter import BoxTransform, CMAAdapter
+from asyncevo.learning.box_transform import BoxTransform
+from asyncevo.learning.cma_adapter import CMAAdapter
 from asyncevo.learning.config import NIPESConfig
 from asyncevo.learning.nipes import Candidate, NIPESLearner, Scored
 from asyncevo.learning.novelty import NoveltyArchive, euclidean_matrix, knn_mean, novelty_scores

@@ -13,9 +13,9 @@ How pycma is kept in line:
 - **Bounds**: pycma's bound handling (``BoundTransform``) repairs each solution in a Python loop and
   caps every coordinate's standard deviation at a third of the range, which costs more than 100 us
   per evaluation at 120 parameters. Instead the ES runs unbounded in genotype space and
-  :class:`BoxTransform` -- the same piecewise linear/quadratic periodic map as pycma's
-  ``BoxConstraintsLinQuadTransformation`` (and libcmaes' ``pwqBoundStrategy`` used by the reference
-  framework), vectorised over the population -- maps genotypes into ``[lower, upper]``.
+  :class:`~asyncevo.learning.box_transform.BoxTransform` -- the same piecewise linear/quadratic periodic
+  map as pycma's ``BoxConstraintsLinQuadTransformation`` (and libcmaes' ``pwqBoundStrategy`` used by the
+  reference framework), one compiled pass over the population -- maps genotypes into ``[lower, upper]``.
 - **Cost**: pycma evaluates ~160 option strings at construction; the evaluated options are cached per
   (dimension, population size) so that restarts are cheaper (tested equal to a fresh evaluation).
   Construction itself (options checked, parameters, sampler, loggers: about 1.7 ms on a quiet
@@ -53,6 +53,7 @@ from typing import Any
 
 import numpy as np
 
+from asyncevo.learning.box_transform import BoxTransform
 from asyncevo.learning.cma_fast import FastAskTell
 
 with warnings.catch_warnings():
@@ -81,53 +82,6 @@ class _GeneratorRandn:
 
     def __call__(self, *shape: int) -> np.ndarray:
         return self.rng.standard_normal(shape)
-
-
-class BoxTransform:
-    """Bijective-on-a-band, periodic, C^1 map from R onto ``[lower, upper]`` (pycma's LinQuad transform).
-
-    Identity on ``[lower + a, upper - a]``, quadratic in margins of width ``a = max(1, |bound|) / 20``
-    (capped at half the range) next to each bound, mirrored and periodic outside.
-    """
-
-    def __init__(self, lower: float, upper: float) -> None:
-        if not (math.isfinite(lower) and math.isfinite(upper) and lower < upper):
-            raise ValueError(f"BoxTransform needs finite lower < upper, got {lower}, {upper}")
-        self.lower = float(lower)
-        self.upper = float(upper)
-        half = (self.upper - self.lower) / 2
-        self.al = min(half, max(1.0, abs(self.lower)) / 20)
-        self.au = min(half, max(1.0, abs(self.upper)) / 20)
-        self._period = 2 * (self.upper - self.lower + self.al + self.au)
-        self._far_low = self.lower - 2 * self.al - (self.upper - self.lower) / 2.0  # also the period's start
-        self._far_high = self.upper + 2 * self.au + (self.upper - self.lower) / 2.0
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        """Phenotype (in bounds) of genotype array ``x`` (any shape); a new array."""
-        # the same arithmetic, in the same order, as pycma's per-vector implementation (tested equal);
-        # every step is a no-op on the values inside the identity band [lb + al, ub - au]
-        lb, ub, al, au = self.lower, self.upper, self.al, self.au
-        y = np.array(x, dtype=np.float64, copy=True)
-        far = (y < self._far_low) | (y > self._far_high)
-        if far.any():
-            y[far] -= self._period * np.floor_divide(y[far] - self._far_low, self._period)
-        y = np.where(y > ub + au, y - 2 * (y - ub - au), y)
-        y = np.where(y < lb - al, y + 2 * (lb - al - y), y)
-        y = np.where(y < lb + al, lb + (y - (lb - al)) ** 2 / 4 / al, y)
-        return np.where(y > ub - au, ub - (y - (ub + au)) ** 2 / 4 / au, y)
-
-    def inverse(self, y: np.ndarray) -> np.ndarray:
-        """The genotype in ``[lower - al, upper + au]`` mapping to phenotype ``y`` (must be in bounds)."""
-        lb, ub, al, au = self.lower, self.upper, self.al, self.au
-        y = np.asarray(y, dtype=np.float64)
-        if not np.all((y >= lb) & (y <= ub)):
-            raise ValueError(f"BoxTransform.inverse needs values in [{lb}, {ub}]")
-        x = y.copy()
-        low = y < lb + al
-        x[low] = (lb - al) + 2 * np.sqrt(al * (y[low] - lb))
-        high = y >= ub - au
-        x[high] = (ub + au) - 2 * np.sqrt(au * (ub - y[high]))
-        return x
 
 
 @functools.lru_cache(maxsize=256)

@@ -4,18 +4,23 @@
 sent-solutions archive (every solution hashed, stored, looked up and removed again), option look-ups,
 argument checks, the boundary handler, the best-solution tracker, fitness histories, timers and
 loggers. For the configuration the adapter builds (no bounds, no integer variables, no injections or
-mirrors, no elitism, no diagonal phase or decoding, CSA step size, the identity genotype-phenotype map;
-checked by :meth:`FastAskTell.fast_supported`), the mixin's ``fast_ask`` and ``fast_tell`` perform exactly the steps of
-pycma's ``ask_geno`` and ``tell2`` that change the distribution -- calling pycma's own sampler
-(``sm.sample``, ``sm.update``: sampling, lazy eigendecomposition, covariance update) and step-size
-adaptation (``adapt_sigma.hsig``, ``update2``) on the same arguments, in the same order -- and skip
-the rest. Rare branches (conditioning alleviation, sigma redistribution) run pycma's own methods.
-Tested equal, bit for bit, to pycma's ``ask``/``tell`` (tests/test_cma_fast.py): the same samples,
-mean, covariance, evolution paths and step size at every iteration.
+mirrors, no elitism, no diagonal phase or decoding, CSA step size without clipping, the identity
+genotype-phenotype map; checked by :meth:`FastAskTell.fast_supported`), the mixin's ``fast_ask`` and
+``fast_tell`` perform exactly the steps of pycma's ``ask_geno`` and ``tell2`` that change the
+distribution, and skip the rest. Sampling and the lazy eigendecomposition are pycma's own
+(``sm.sample``); the evolution paths, the CSA step-size update (``adapt_sigma.hsig``/``update2``) and
+the covariance update (``sm.update``) are computed here, on pycma's state arrays, with pycma's
+arithmetic in pycma's order (every elementwise operation and every BLAS call as pycma makes it, so
+every result has the same bits), with the constants of a run computed once (:class:`_Constants`)
+instead of looked up in options, properties and dicts at every iteration. Rare branches (conditioning
+alleviation, sigma redistribution) run pycma's own methods. Tested equal, bit for bit, to pycma's
+``ask``/``tell`` (tests/test_learning_cma_fast.py): the same samples, mean, covariance, evolution
+paths and step size at every iteration, over many seeds, dimensions and population sizes.
 
 What is not kept up to date (nothing of the adapter reads it): ``es.fit`` (fitness histories for
-pycma's stop criteria), ``es.best``, the sent-solutions archive, the timer and the tolx-stagnation
-reference.
+pycma's stop criteria), ``es.best``, the sent-solutions archive, the timer, the tolx-stagnation
+reference, and the step-size object's private marks of the iteration it last updated (pycma's own
+``tell``, should it take over, updates the path since its iteration count is ahead of the mark).
 """
 
 from __future__ import annotations
@@ -34,10 +39,43 @@ with warnings.catch_warnings():
     from cma import transformations as _tf
     from cma.options_parameters import CMAOptions
     from cma.utilities import utils as _utils
+    from cma.utilities.math import Mh
+
+
+class _Constants:
+    """What ``tell2`` and the CSA recompute or look up at every iteration and which cannot change during
+    a run of the supported configuration (taken once the negative weights are final, after the first
+    iteration's ``finalize_negative_weights``)."""
+
+    def __init__(self, es: Any, c1: float, cmu: float) -> None:
+        sp, a = es.sp, es.adapt_sigma
+        w = sp.weights
+        self.c1, self.cmu, self.cc, self.cmean, self.mueff, self.mu = c1, cmu, sp.cc, sp.cmean, w.mueff, w.mu
+        self.lam = len(w)
+        self.positive_weights = np.asarray(w[:w.mu])
+        self.cmu_weights = [cmu * x for x in w(self.lam)]  # the sampler weights after [c1a], as tell2 forms them
+        self.negative = [i + 1 for i, x in enumerate(self.cmu_weights) if x < 0]  # their rows in the update
+        self.pc_gain = (self.cc * (2 - self.cc) * self.mueff)**0.5
+        self.cs, self.damps = a.cs, a.damps
+        self.ps_gain = np.sqrt(self.cs * (2 - self.cs))
+        self.chi_n = Mh.chiN(es.N)
+        self.dampfac, self.dampdown, self.max_delta = es.opts["CSA_dampfac"], a.dampdown_fac, a.max_delta_log_sigma
+        self.hsig_limit = 1 + 4. / (es.N + 1)
+        self.mindx = es.opts["mindx"]
+        self.cc2_dim, self.cc2 = -1, 0.0
+
+    def cc2_for(self, sigma_vec: Any) -> float:
+        """``sigma_vec.parameters(mueff, 1, 1)["cc"]``, looked up again only when ``sigma_vec``'s size changed."""
+        if sigma_vec.dim != self.cc2_dim:
+            self.cc2 = sigma_vec.parameters(self.mueff, c1_factor=1.0, cmu_factor=1.0)["cc"]
+            self.cc2_dim = sigma_vec.dim
+        return self.cc2
 
 
 class FastAskTell:
     """Mixin for a ``cma.CMAEvolutionStrategy`` subclass: :meth:`fast_ask` / :meth:`fast_tell` (module doc)."""
+
+    _fast_k: _Constants | None = None
 
     def fast_supported(self) -> bool:
         """True if ``self`` runs a configuration :meth:`fast_ask` / :meth:`fast_tell` reproduce exactly."""
@@ -45,7 +83,7 @@ class FastAskTell:
         cond = o["conditioncov_alleviate"]
         return bool(
             type(self.sm) is _sampler.GaussFullSampler
-            and type(self.adapt_sigma) is _sigma.CMAAdaptSigmaCSA
+            and type(self.adapt_sigma) is _sigma.CMAAdaptSigmaCSA and self.adapt_sigma.is_initialized is True
             and type(self.boundary_handler) is cma.boundary_handler.BoundNone
             and type(self.sigma_vec) is _tf.DiagonalDecoding and np.ndim(self.sigma_vec.scaling) == 0
             and self.sigma_vec.scaling == 1.0 and self.gp.isidentity
@@ -53,7 +91,8 @@ class FastAskTell:
             and not o["CMA_diagonal_decoding"] and not o["CMA_elitist"]
             and not self.sp.lam_mirr and self.sp.cmean == 1 and not self.mean_shift_samples
             and not o["integer_variables"] and not o["fixed_variables"] and not o["vv"]
-            and not o["CSA_invariant_path"] and not o["pc_line_samples"]
+            and not o["CSA_invariant_path"] and not o["pc_line_samples"] and not o["CSA_squared"]
+            and o.normalize_value("CSA_clip_length_value") is None and np.isscalar(o["CSA_dampfac"])
             and not o["stall_sigma_change_on_divergence_iterations"]
             and o["CMA_on"] == 1 and o["CMA_rankone"] == 1 and o["CMA_rankmu"] == 1
             and self.c1_dynamic is None and self.cc_dynamic is None and self.cmu_dynamic is None
@@ -71,7 +110,8 @@ class FastAskTell:
         scaling into ``sigma_vec``) is applied by pycma's own method; False if the second one (a linear
         genotype-phenotype map, after which phenotypes differ from genotypes) would apply."""
         cond_coord, cond = self.opts["conditioncov_alleviate"]
-        if cond_coord and np.isfinite(cond_coord) and not np.max(self.dC) / np.min(self.dC) < cond_coord:
+        dc = self.dC
+        if cond_coord and np.isfinite(cond_coord) and not dc.max() / dc.min() < cond_coord:
             self.alleviate_conditioning_in_coordinates(cond_coord)
         d = self.sm.D
         return not (cond and not (d[-1] / d[0]) ** 2 < cond)
@@ -90,9 +130,10 @@ class FastAskTell:
         sigma = self.sigma
         if self._flgtelldone:
             self._flgtelldone = False
-            self.ary = []
-        ary = self.sigma_vec * np.asarray(self.sm.sample(lam))
-        self._updateBDfromSM(self.sm)
+        sm = self.sm
+        ary = self.sigma_vec * sm.sample(lam)
+        self.C, self.B, self.D = sm.C, sm.B, sm.D  # _updateBDfromSM for a full sampler
+        self.dC = np.diag(sm.C)
         pop = self.mean + sigma * ary
         self.evaluations_per_f_value = 1
         self.ary = ary
@@ -100,12 +141,17 @@ class FastAskTell:
         self._is_independent_sample = lam * [True]
         return pop
 
-    def _rates(self) -> tuple[float, float]:
-        """``(c1, cmu)`` as ``tell2`` computes them (``CMA_on``, ``CMA_rankone``, ``CMA_rankmu`` are 1)."""
-        sp = self.sp
-        c1 = 1 * 1.0 * self.sm.parameters(mueff=sp.weights.mueff, lam=sp.weights.lambda_).get("c1", sp.c1)
-        cmu = 1 * 1.0 * self.sm.parameters().get("cmu", sp.cmu)
-        return c1, cmu
+    def _constants(self) -> _Constants:
+        """The run's constants; on the first iteration also ``tell2``'s finalisation of the negative weights."""
+        k = self._fast_k
+        if k is None:
+            sp = self.sp
+            c1 = 1 * 1.0 * self.sm.parameters(mueff=sp.weights.mueff, lam=sp.weights.lambda_).get("c1", sp.c1)
+            cmu = 1 * 1.0 * self.sm.parameters().get("cmu", sp.cmu)
+            if self.countiter <= 1:
+                sp.weights.finalize_negative_weights(self.N, c1, cmu, pos_def=True)
+            k = self._fast_k = _Constants(self, c1, cmu)
+        return k
 
     def fast_tell(self, pop_geno: np.ndarray, values: list[float]) -> None:
         """``self.tell(pop_geno, values)`` for the solutions of the last :meth:`fast_ask` (``values``:
@@ -113,52 +159,75 @@ class FastAskTell:
         if self._flgtelldone:
             raise RuntimeError("tell can currently only be called once per iteration")
         lam = len(values)
-        sp, n = self.sp, self.N
         self.number_of_solutions_asked = 0
         self.countiter += 1
         self.countevals += lam * self.evaluations_per_f_value
         pop = np.asarray(pop_geno)[np.argsort(np.asarray(values, dtype=np.float64))]
         if self.countiter > 1:
             self.mean_old_old = self.mean_old
-        self.mean_old = self.mean
-        mold = self.mean_old
+        mold = self.mean_old = self.mean
         self.pop_sorted = pop
-        self.mean = np.dot(sp.weights.positive_weights, pop[:sp.weights.mu])
-        cmean = sp.cmean
-        cc = sp.cc
-        c1, cmu = self._rates()
-        if self.countiter <= 1:
-            sp.weights.finalize_negative_weights(n, c1, cmu, pos_def=True)
-        hsig = self.adapt_sigma.hsig(self)
-        c1a = c1 * (1 - (1 - hsig**2) * cc * (2 - cc))
-        self.pc = (1 - cc) * self.pc + hsig * (
-            (cc * (2 - cc) * sp.weights.mueff)**0.5 / self.sigma / cmean) * (self.mean - mold) / self.sigma_vec.scaling
-        cc2 = self.sigma_vec.parameters(sp.weights.mueff, c1_factor=1.0, cmu_factor=1.0)["cc"]
+        k = self._fast_k
+        if k is None:  # the first iteration: weights from pycma's list (the mean is taken before finalising)
+            self.mean = np.dot(self.sp.weights.positive_weights, pop[:self.sp.weights.mu])
+            k = self._constants()
+        else:
+            self.mean = np.dot(k.positive_weights, pop[:k.mu])
+        if lam != k.lam:
+            raise ValueError(f"fast_tell needs the {k.lam} solutions of fast_ask, got {lam}")
+        shift = self.mean - mold
+        squares = self._update_ps(k, shift)
+        hsig = squares / (1 - (1 - k.cs)**(2 * self.countiter)) / self.N - 1 < k.hsig_limit
+        c1a = k.c1 * (1 - (1 - hsig**2) * k.cc * (2 - k.cc))
+        sigma, scaling = self.sigma, self.sigma_vec.scaling
+        self.pc = (1 - k.cc) * self.pc + hsig * (k.pc_gain / sigma / k.cmean) * shift / scaling
+        cc2 = k.cc2_for(self.sigma_vec)
         self.pc2 *= 1 - cc2
         if hsig:
-            self.pc2 += hsig * (cc2 * (2 - cc2) * sp.weights.mueff)**0.5 * ((1 / self.sigma / cmean)) * (self.mean - mold)
-        self.isotropic_mean_shift  # computed before C is updated, as tell2 does
-        pop_zero = pop - mold
-        if c1a + cmu > 0:
-            weights = sp.weights(len(pop_zero))
-            sampler_weights = [c1a] + [cmu * w for w in weights]
-            pop_zero_encoded = pop_zero / (self.sigma * self.sigma_vec.scaling)
-            vectors = np.vstack([((c1 / (c1a + 1e-23))**0.5 * self.pc)[None, :], pop_zero_encoded])
-            sampler_update(self.sm, vectors, sampler_weights)
+            self.pc2 += hsig * (cc2 * (2 - cc2) * k.mueff)**0.5 * ((1 / sigma / k.cmean)) * shift
+        if c1a + k.cmu > 0:
+            vectors = np.empty((lam + 1, self.N))
+            vectors[0] = (k.c1 / (c1a + 1e-23))**0.5 * self.pc
+            np.subtract(pop, mold, out=vectors[1:])
+            vectors[1:] /= sigma * scaling
+            covariance_update(self.sm, vectors, [c1a] + k.cmu_weights, k.negative)
             self.itereigenupdated = self.countiter
-            if np.any(np.asarray(self.sm.variances) < 0):
+            if self.sm.C.diagonal().min() < 0:
                 raise RuntimeError("A sampler variance has become negative after the update (pycma bug)")
-        self._updateBDfromSM(self.sm)
-        self._sigma_old = self.sigma
-        self.sigma *= self.adapt_sigma.update2(self, function_values=values)
-        if self.sigma * np.min(self.D) < self.opts["mindx"]:
-            self.sigma = float(self.opts["mindx"] / np.min(self.D))
+        self._sigma_old = sigma
+        self.sigma *= self._csa_factor(k, squares)
+        if self.sigma * self.D.min() < k.mindx:
+            self.sigma = float(k.mindx / np.min(self.D))
         self._redistribute_sigma()
         self.pop_injection_directions = []
         self.number_of_injections_delivered = 0
         self.pop = []
         self.mean_after_tell[:] = self.mean
         self._flgtelldone = True
+
+    def _update_ps(self, k: _Constants, shift: np.ndarray) -> np.floating:
+        """The CSA path update of ``hsig`` (with ``isotropic_mean_shift``, from the B and D of before the
+        covariance update); returns ``sum(ps**2)``, which ``hsig`` and ``update2`` both compute."""
+        sm = self.sm
+        z = np.dot(sm.B, np.dot(sm.B.T, shift / self.sigma_vec.scaling) / sm.D)  # sm.transform_inverse
+        z *= (k.mueff**0.5 / self.sigma / k.cmean)
+        self._isotropic_mean_shift = z
+        self._isotropic_mean_shift_iteration = self.countiter
+        ps = self.adapt_sigma.ps
+        ps *= 1 - k.cs
+        ps += k.ps_gain * z
+        return np.add.reduce(ps**2)  # np.sum(ps**2) == np.sum(np.square(ps))
+
+    def _csa_factor(self, k: _Constants, squares: np.floating) -> np.floating:
+        """``CMAAdaptSigmaCSA.update2``: the step-size factor (also multiplied into ``adapt_sigma.delta``)."""
+        s = np.sqrt(squares) / k.chi_n - 1
+        s *= k.cs / k.damps
+        s /= k.dampfac
+        if s < 0:
+            s /= k.dampdown
+        factor = np.exp(Mh.minmax(s, -k.max_delta, k.max_delta))
+        self.adapt_sigma.delta *= factor
+        return factor
 
     def _redistribute_sigma(self) -> None:
         """``tell2``'s rescaling of a step size grown beyond ``_redistribute_sigma_above`` x sigma0."""
@@ -180,19 +249,31 @@ class FastAskTell:
             self._updateBDfromSM()
 
 
-def sampler_update(sm: Any, vectors: np.ndarray, weights: list[float]) -> None:
-    """``GaussFullSampler.update(vectors, weights)`` (no ``c1_times_delta_hsigma``), the same numbers:
-    its Mahalanobis norms sum the squares left to right in Python floats, as pycma's builtin ``sum``
-    over a numpy vector does, instead of one numpy scalar at a time."""
-    weights = np.array(weights, copy=True)
-    sm.C *= 1 + 0 - sum(weights.tolist())
+def covariance_update(sm: Any, vectors: np.ndarray, weights: list[float], negative: list[int]) -> None:
+    """``GaussFullSampler.update(vectors, weights)`` (no ``c1_times_delta_hsigma``), the same numbers;
+    ``negative``: the indices of the negative weights. The decay sums the weights left to right; each
+    negative vector's Mahalanobis norm is one ``B.T @ v`` (as pycma's ``norm``), its squares summed left to
+    right (``cumsum``: what pycma's builtin ``sum`` over a numpy vector does, for all rows at once)."""
+    w = np.array(weights)
+    total = 0
+    for x in weights:  # left to right, uncompensated (the builtin sum of Python >= 3.12 compensates floats)
+        total = total + x
+    sm.C *= 1 + 0 - total
     if not np.isfinite(vectors[0][0]):
         raise AssertionError("non-finite update vector (pycma's assertion)")
-    b_t, d = sm.B.T, sm.D
-    for k in np.nonzero(weights < 0)[0]:
-        norm = np.float64(sum(((np.dot(b_t, vectors[k]) / d)**2).tolist()))**0.5
-        if not np.isfinite(norm):
-            raise AssertionError("non-finite Mahalanobis norm (pycma's assertion)")
-        weights[k] *= len(vectors[k]) / (norm + 1e-9)**2
-    sm.C += np.dot(weights * vectors.T, vectors)
+    if negative:
+        b_t = sm.B.T
+        y = np.empty((len(negative), vectors.shape[1]))
+        for row, i in enumerate(negative):
+            y[row] = np.dot(b_t, vectors[i])
+        y /= sm.D
+        y *= y
+        sums = np.cumsum(y, axis=1)[:, -1].tolist()
+        n = vectors.shape[1]
+        for row, i in enumerate(negative):
+            norm = np.float64(sums[row])**0.5
+            if not np.isfinite(norm):
+                raise AssertionError("non-finite Mahalanobis norm (pycma's assertion)")
+            w[i] *= n / (norm + 1e-9)**2
+    sm.C += np.dot(w * vectors.T, vectors)
     sm.count_tell += 1
