@@ -25,10 +25,12 @@ reference, and the step-size object's private marks of the iteration it last upd
 
 from __future__ import annotations
 
+import math
 import warnings
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # "Could not import matplotlib.pyplot" and similar import-time notes
@@ -56,6 +58,8 @@ class _Constants:
         self.cmu_weights = [cmu * x for x in w(self.lam)]  # the sampler weights after [c1a], as tell2 forms them
         self.negative = [i + 1 for i, x in enumerate(self.cmu_weights) if x < 0]  # their rows in the update
         self.pc_gain = (self.cc * (2 - self.cc) * self.mueff)**0.5
+        # c1a of tell2 for hsig false / true, the same expression on the same numpy booleans
+        self.c1a = {bool(h): c1 * (1 - (1 - h**2) * self.cc * (2 - self.cc)) for h in (np.False_, np.True_)}
         self.cs, self.damps = a.cs, a.damps
         self.ps_gain = np.sqrt(self.cs * (2 - self.cs))
         self.chi_n = Mh.chiN(es.N)
@@ -178,9 +182,11 @@ class FastAskTell:
         shift = self.mean - mold
         squares = self._update_ps(k, shift)
         hsig = squares / (1 - (1 - k.cs)**(2 * self.countiter)) / self.N - 1 < k.hsig_limit
-        c1a = k.c1 * (1 - (1 - hsig**2) * k.cc * (2 - k.cc))
+        c1a = k.c1a[bool(hsig)]
         sigma, scaling = self.sigma, self.sigma_vec.scaling
-        self.pc = (1 - k.cc) * self.pc + hsig * (k.pc_gain / sigma / k.cmean) * shift / scaling
+        unit = self.sigma_vec.is_identity  # scaling all ones: x / scaling == x, sigma * scaling == sigma
+        step = hsig * (k.pc_gain / sigma / k.cmean) * shift
+        self.pc = (1 - k.cc) * self.pc + (step if unit else step / scaling)
         cc2 = k.cc2_for(self.sigma_vec)
         self.pc2 *= 1 - cc2
         if hsig:
@@ -189,7 +195,7 @@ class FastAskTell:
             vectors = np.empty((lam + 1, self.N))
             vectors[0] = (k.c1 / (c1a + 1e-23))**0.5 * self.pc
             np.subtract(pop, mold, out=vectors[1:])
-            vectors[1:] /= sigma * scaling
+            vectors[1:] /= sigma if unit else sigma * scaling
             covariance_update(self.sm, vectors, [c1a] + k.cmu_weights, k.negative)
             self.itereigenupdated = self.countiter
             if self.sm.C.diagonal().min() < 0:
@@ -208,8 +214,8 @@ class FastAskTell:
     def _update_ps(self, k: _Constants, shift: np.ndarray) -> np.floating:
         """The CSA path update of ``hsig`` (with ``isotropic_mean_shift``, from the B and D of before the
         covariance update); returns ``sum(ps**2)``, which ``hsig`` and ``update2`` both compute."""
-        sm = self.sm
-        z = np.dot(sm.B, np.dot(sm.B.T, shift / self.sigma_vec.scaling) / sm.D)  # sm.transform_inverse
+        sm, sv = self.sm, self.sigma_vec
+        z = np.dot(sm.B, np.dot(sm.B.T, shift if sv.is_identity else shift / sv.scaling) / sm.D)  # transform_inverse
         z *= (k.mueff**0.5 / self.sigma / k.cmean)
         self._isotropic_mean_shift = z
         self._isotropic_mean_shift_iteration = self.countiter
@@ -219,8 +225,9 @@ class FastAskTell:
         return np.add.reduce(ps**2)  # np.sum(ps**2) == np.sum(np.square(ps))
 
     def _csa_factor(self, k: _Constants, squares: np.floating) -> np.floating:
-        """``CMAAdaptSigmaCSA.update2``: the step-size factor (also multiplied into ``adapt_sigma.delta``)."""
-        s = np.sqrt(squares) / k.chi_n - 1
+        """``CMAAdaptSigmaCSA.update2``: the step-size factor (also multiplied into ``adapt_sigma.delta``);
+        in Python floats (the same IEEE operations; square roots are exact-rounded either way), numpy's exp."""
+        s = math.sqrt(squares) / k.chi_n - 1
         s *= k.cs / k.damps
         s /= k.dampfac
         if s < 0:
@@ -252,28 +259,38 @@ class FastAskTell:
 def covariance_update(sm: Any, vectors: np.ndarray, weights: list[float], negative: list[int]) -> None:
     """``GaussFullSampler.update(vectors, weights)`` (no ``c1_times_delta_hsigma``), the same numbers;
     ``negative``: the indices of the negative weights. The decay sums the weights left to right; each
-    negative vector's Mahalanobis norm is one ``B.T @ v`` (as pycma's ``norm``), its squares summed left to
-    right (``cumsum``: what pycma's builtin ``sum`` over a numpy vector does, for all rows at once)."""
+    negative vector's Mahalanobis norm is one ``B.T @ v`` (as pycma's ``norm``) divided by ``D``, its squares
+    summed left to right (what pycma's builtin ``sum`` over a numpy vector does; compiled, all rows at once)."""
     w = np.array(weights)
     total = 0
     for x in weights:  # left to right, uncompensated (the builtin sum of Python >= 3.12 compensates floats)
         total = total + x
     sm.C *= 1 + 0 - total
-    if not np.isfinite(vectors[0][0]):
+    if not math.isfinite(vectors[0, 0]):
         raise AssertionError("non-finite update vector (pycma's assertion)")
     if negative:
         b_t = sm.B.T
         y = np.empty((len(negative), vectors.shape[1]))
         for row, i in enumerate(negative):
             y[row] = np.dot(b_t, vectors[i])
-        y /= sm.D
-        y *= y
-        sums = np.cumsum(y, axis=1)[:, -1].tolist()
         n = vectors.shape[1]
-        for row, i in enumerate(negative):
-            norm = np.float64(sums[row])**0.5
-            if not np.isfinite(norm):
+        for i, squares in zip(negative, _scaled_square_sums(y, sm.D).tolist()):
+            norm = np.float64(squares)**0.5
+            if not math.isfinite(norm):
                 raise AssertionError("non-finite Mahalanobis norm (pycma's assertion)")
             w[i] *= n / (norm + 1e-9)**2
     sm.C += np.dot(w * vectors.T, vectors)
     sm.count_tell += 1
+
+
+@njit(cache=True)
+def _scaled_square_sums(y: np.ndarray, d: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+    """Per row of ``y``: ``(y / d)**2`` summed left to right (IEEE operations in that order, no reassociation)."""
+    out = np.empty(y.shape[0])
+    for r in range(y.shape[0]):
+        total = 0.0
+        for j in range(y.shape[1]):
+            t = y[r, j] / d[j]
+            total += t * t
+        out[r] = total
+    return out

@@ -98,6 +98,30 @@ class Scored(NamedTuple):
     rank: int
 
 
+class _Told:
+    """The results of one generation told so far, a row per candidate in candidate-id order."""
+
+    __slots__ = ("fitness", "moved", "descriptors")
+
+    def __init__(self, lam: int, width: int) -> None:
+        self.fitness = np.zeros(lam)
+        self.moved = np.zeros(lam, dtype=bool)
+        self.descriptors = np.zeros((lam, width))
+
+
+def _descriptors_stagnate(descs: np.ndarray, limit: float) -> bool:
+    """Every dimension's sample standard deviation (ddof 1) across the rows of ``descs`` is <= ``limit``.
+    A dimension whose values span ``r`` has a standard deviation of at least ``r / sqrt(2 (n - 1))`` (the
+    two extremes alone); when that bound is well above ``limit`` for some dimension the answer is no
+    without computing the deviations, else it is ``np.std``'s."""
+    n = len(descs)
+    if n > 1:
+        span = float((descs.max(axis=0) - descs.min(axis=0)).max())
+        if span / math.sqrt(2.0 * (n - 1)) > 1.01 * limit:
+            return False
+    return bool(np.std(descs, axis=0, ddof=1).max() <= limit)
+
+
 class NIPESLearner:
     """One body's controller learning run (see the module docstring for the exact rules)."""
 
@@ -137,7 +161,7 @@ class NIPESLearner:
         self._next_id = 0
         self._current: list[Candidate] = []
         self._results: dict[int, EvalResult] = {}
-        self._descriptors: dict[int, np.ndarray] = {}
+        self._told: _Told | None = None  # the current generation's fitness, moved flags and descriptors
         self._desc_size: int | None = None
         self._n_evals = 0
         self._dropped = 0  # what the not-moved stop compares: dropped evaluations in total or in a row
@@ -269,14 +293,20 @@ class NIPESLearner:
         fitness = float(result.fitness)
         if not math.isfinite(fitness):
             raise ValueError(f"candidate {candidate_id}: fitness must be finite, got {result.fitness!r}")
-        desc = np.asarray(result.descriptor, dtype=np.float64).ravel()
+        desc = np.asarray(result.descriptor, dtype=np.float64)
         if self._desc_size is None:
             self._desc_size = desc.size
         elif desc.size != self._desc_size:
             raise ValueError(f"candidate {candidate_id}: descriptor has {desc.size} values, "
                              f"earlier ones {self._desc_size}")
+        told = self._told
+        if told is None:
+            told = self._told = _Told(len(cur), desc.size)
+        row = candidate_id - cur[0].id  # rows in candidate-id order
+        told.fitness[row] = fitness
+        told.moved[row] = bool(result.moved)
+        told.descriptors[row] = desc.reshape(-1)
         self._results[candidate_id] = result
-        self._descriptors[candidate_id] = desc
         if len(self._results) < len(cur):
             return ()
         return self._close()
@@ -286,50 +316,49 @@ class NIPESLearner:
         c = self.config
         cands = self._current
         lam = len(cands)
-        results = [self._results[x.id] for x in cands]
-        moved = np.fromiter((bool(r.moved) for r in results), dtype=bool, count=lam)
-        fitness = np.fromiter((float(r.fitness) for r in results), dtype=np.float64, count=lam)
-        descs = np.stack([self._descriptors[x.id] for x in cands])
+        told = self._told
+        moved, fitness, descs = told.moved, told.fitness, told.descriptors
 
         reached = self._count_dropped(moved)
         self._n_evals += lam
 
         ratio = self.novelty_ratio
-        novelty = np.full(lam, math.nan)
-        objective = np.full(lam, math.nan)
         scored = moved | (c.dropped == "ordinary")
         live = np.flatnonzero(scored)
-        if live.size:
-            k = self.shared_k.next(lam, c.novelty_k) if c.novelty_k_rule == "reference" else c.novelty_k
-            novelty[live] = self.novelty_archive.score_and_update(descs[live], self._rng, k, c.novelty_self)
-            objective[live] = ratio * novelty[live] + (1.0 - ratio) * fitness[live]
-        # scored candidates by objective (highest first), then the unscored ones; ties by candidate id
-        order = np.lexsort((np.arange(lam), np.where(scored, -objective, 0.0), ~scored))
+        k = c.novelty_k
+        if live.size and c.novelty_k_rule == "reference":
+            k = self.shared_k.next(lam, c.novelty_k)
+        if live.size == lam:  # every candidate scored (always with dropped = "ordinary"): no masks
+            novelty = self.novelty_archive.score_and_update(descs, self._rng, k, c.novelty_self)
+            objective = ratio * novelty + (1.0 - ratio) * fitness
+            order = np.argsort(-objective, kind="stable")  # highest first, ties by candidate id
+            best = int(np.argmax(fitness))  # the first of the generation's highest fitness
+        else:
+            novelty, objective, order = self._score_some(descs, fitness, scored, live, ratio, k)
+            best = int(live[np.argmax(fitness[live])]) if live.size else -1
         ranks = np.empty(lam, dtype=np.int64)
         ranks[order] = np.arange(lam)
         self.cma.tell(ranks)
 
-        if live.size:
-            i = int(live[np.argmax(fitness[live])])  # the first of the generation's highest fitness
-            if self._best_params is None or fitness[i] > self._best_fitness:
-                r = results[i]
-                self._best_id = cands[i].id
-                self._best_params = cands[i].params
-                self._best_fitness = float(fitness[i])
+        if best >= 0:
+            if self._best_params is None or fitness[best] > self._best_fitness:
+                r = self._results[cands[best].id]
+                self._best_id = cands[best].id
+                self._best_params = cands[best].params
+                self._best_fitness = float(fitness[best])
                 self._best_descriptor = np.array(r.descriptor, copy=True)
                 self._best_trajectory = np.array(r.trajectory, copy=True)
-            self._history.append(float(fitness[i]))
+            self._history.append(float(fitness[best]))
         else:
             self._history.append(0.0)
 
-        moved_l, fitness_l, ranks_l = moved.tolist(), fitness.tolist(), ranks.tolist()
-        novelty_l, objective_l = novelty.tolist(), objective.tolist()
-        scores = tuple(Scored(cands[i].id, moved_l[i], fitness_l[i], novelty_l[i], objective_l[i], ranks_l[i])
-                       for i in range(lam))
+        first = cands[0].id
+        scores = tuple(map(Scored, range(first, first + lam), moved.tolist(), fitness.tolist(), novelty.tolist(),
+                           objective.tolist(), ranks.tolist()))
         self._last_scores = scores
         self._current = []
         self._results = {}
-        self._descriptors = {}
+        self._told = None
         closed = self._generation
         self._generation += 1
 
@@ -347,15 +376,26 @@ class NIPESLearner:
         if (c.fitness_stagnation_std is not None and len(window) == c.stagnation_length
                 and np.std(window, ddof=1) <= c.fitness_stagnation_std):
             reason = "fitness"
-        elif (c.descriptor_stagnation_std is not None
-              and np.std(descs, axis=0, ddof=1).max()
-              <= c.descriptor_stagnation_std):
+        elif c.descriptor_stagnation_std is not None and _descriptors_stagnate(descs, c.descriptor_stagnation_std):
             reason = "descriptor"
         if reason is None:
             self._gen_in_restart += 1
         else:
             self._restart_now(closed, reason)
         return scores
+
+    def _score_some(self, descs: np.ndarray, fitness: np.ndarray, scored: np.ndarray, live: np.ndarray,
+                    ratio: float, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Novelty, objective (NaN where unscored) and the rank order when only ``live`` are scored: scored
+        candidates by objective (highest first), then the unscored ones; ties by candidate id."""
+        lam = len(fitness)
+        novelty = np.full(lam, math.nan)
+        objective = np.full(lam, math.nan)
+        if live.size:
+            novelty[live] = self.novelty_archive.score_and_update(descs[live], self._rng, k, self.config.novelty_self)
+            objective[live] = ratio * novelty[live] + (1.0 - ratio) * fitness[live]
+        order = np.lexsort((np.arange(lam), np.where(scored, -objective, 0.0), ~scored))
+        return novelty, objective, order
 
     def _count_dropped(self, moved: np.ndarray) -> bool:
         """Count the generation's dropped evaluations (candidate-id order) for the not-moved stop;

@@ -30,6 +30,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+from numba import njit
 from scipy.spatial.distance import cdist
 
 PairDistance = Callable[[Any, Any], float]
@@ -59,7 +60,16 @@ def euclidean_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _small_integers(x: np.ndarray) -> bool:
     """True if every value of ``x`` is an integer of magnitude <= 2**20 (no NaN, no inf)."""
-    return bool(x.size == 0 or (np.abs(x).max() <= _EXACT_LIMIT and (x == np.trunc(x)).all()))
+    return bool(x.size == 0 or _all_small_integers(np.ascontiguousarray(x, dtype=np.float64).reshape(-1)))
+
+
+@njit(cache=True)
+def _all_small_integers(values: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """:func:`_small_integers` of a 1-D array, in one pass (stops at the first other value)."""
+    for v in values:
+        if not (abs(v) <= _EXACT_LIMIT and v == np.trunc(v)):  # NaN fails both tests
+            return False
+    return True
 
 
 def knn_mean(distances: np.ndarray, k: int) -> np.ndarray:
@@ -204,6 +214,10 @@ class NoveltyArchive:
             for row in rows:
                 self.add(row)
             return
+        self._append(rows, np.einsum("ij,ij->i", rows, rows), _small_integers(rows))
+
+    def _append(self, rows: np.ndarray, sq: np.ndarray, integral: bool) -> None:
+        """Append float rows ``(k, d)`` (Euclidean) with their squared norms and whether all are small integers."""
         if self._buf is None:
             self._buf = np.empty((16, rows.shape[1]))
         elif rows.shape[1] != self._buf.shape[1]:
@@ -216,48 +230,57 @@ class NoveltyArchive:
         self._buf[self._size: need] = rows
         if len(self._sq) < len(self._buf):
             self._sq = np.concatenate([self._sq, np.empty(len(self._buf) - len(self._sq))])
-        self._sq[self._size: need] = np.einsum("ij,ij->i", rows, rows)
-        self._integral = self._integral and _small_integers(rows)
+        self._sq[self._size: need] = sq
+        self._integral = self._integral and integral
         self._size = need
 
-    def _exact_distances(self, pop: np.ndarray) -> np.ndarray:
-        """:func:`euclidean_matrix` of ``pop`` against ``pop`` + the archive, from the archive's cached
-        squared norms (every value a small integer: exact, equal to ``cdist``)."""
-        sq_pop = np.einsum("ij,ij->i", pop, pop)
-        sq = np.concatenate([sq_pop, self._sq[: self._size]])[None, :] + sq_pop[:, None]
-        sq[:, : len(pop)] -= 2.0 * (pop @ pop.T)
-        sq[:, len(pop):] -= 2.0 * (pop @ self._buf[: self._size].T)
-        return np.sqrt(sq)
+    def _exact_distances(self, pop: np.ndarray, sq_pop: np.ndarray) -> np.ndarray:
+        """:func:`euclidean_matrix` of ``pop`` (squared norms ``sq_pop``) against ``pop`` + the archive, from
+        the archive's cached squared norms (every value a small integer: exact, equal to ``cdist``)."""
+        n = len(pop)
+        sq = np.empty((n, n + self._size))
+        sq[:, :n] = sq_pop
+        sq[:, n:] = self._sq[: self._size]
+        sq += sq_pop[:, None]
+        gram = pop @ pop.T
+        gram *= 2.0
+        sq[:, :n] -= gram
+        gram = pop @ self._buf[: self._size].T
+        gram *= 2.0
+        sq[:, n:] -= gram
+        return np.sqrt(sq, out=sq)
+
+    def _exact_population(self, population: Sequence[Any] | np.ndarray, k: int) -> np.ndarray | None:
+        """``population`` as a float ``(n, d)`` array when its distances to the archive are exact integers
+        (a non-empty archive and a population of small integers), else None."""
+        if not (self._euclid and self._size and len(population)):
+            return None
+        width = np.asarray(population[0]).size
+        if width != self._buf.shape[1]:
+            raise ValueError(f"descriptor of size {width} does not match the archive's {self._buf.shape[1]}")
+        pop = np.asarray(population, dtype=np.float64).reshape(len(population), -1)
+        return pop if self._integral and k >= 1 and _small_integers(pop) else None
 
     def scores(self, population: Sequence[Any] | np.ndarray, k: int | None = None,
                include_self: bool | None = None) -> np.ndarray:
         """Novelty of each member against the archive + the rest of ``population`` (archive unchanged);
         ``k`` and ``include_self`` (as in :func:`novelty_scores`) override the archive's own."""
-        archive: Any = self._buf[: self._size] if self._euclid and self._buf is not None else (
-            [] if self._euclid else self._list)
         k = self.k if k is None else k
         include_self = self.include_self if include_self is None else include_self
-        if self._euclid and len(population) and len(archive):
-            width = np.asarray(population[0]).size
-            if width != archive.shape[1]:
-                raise ValueError(f"descriptor of size {width} does not match the archive's {archive.shape[1]}")
-            pop = np.asarray(population, dtype=np.float64).reshape(len(population), -1)
-            if self._integral and k >= 1 and _small_integers(pop):
-                return _knn_novelty(self._exact_distances(pop), k, include_self)
-        return novelty_scores(population, archive, self.k if k is None else k,
-                              include_self=include_self, distance=self.distance, matrix=self.matrix)
+        pop = self._exact_population(population, k)
+        if pop is not None:
+            return _knn_novelty(self._exact_distances(pop, np.einsum("ij,ij->i", pop, pop)), k, include_self)
+        archive: Any = self._buf[: self._size] if self._euclid and self._buf is not None else (
+            [] if self._euclid else self._list)
+        return novelty_scores(population, archive, k, include_self=include_self, distance=self.distance,
+                              matrix=self.matrix)
 
     def update(self, population: Sequence[Any] | np.ndarray, scores: np.ndarray,
                rng: np.random.Generator) -> list[int]:
         """Apply the add rule to each member in order; returns the indices that joined."""
         if len(scores) != len(population):
             raise ValueError(f"{len(scores)} scores for {len(population)} members")
-        scores = np.asarray(scores, dtype=np.float64)
-        join = scores > self.threshold if self.threshold is not None else np.zeros(len(scores), dtype=bool)
-        if self.probability > 0.0:
-            rest = np.flatnonzero(~join)  # one draw each, in member order (as many single draws would be)
-            join[rest] = rng.random(rest.size) < self.probability
-        added = np.flatnonzero(join).tolist()
+        added = self._joining(scores, rng)
         if self._euclid and added and isinstance(population, np.ndarray):
             self.add_rows(population[added])
         else:
@@ -265,9 +288,29 @@ class NoveltyArchive:
                 self.add(population[i])
         return added
 
+    def _joining(self, scores: np.ndarray, rng: np.random.Generator) -> list[int]:
+        """The add rule: indices of the members that join (draws from ``rng``, see the class doc)."""
+        scores = np.asarray(scores, dtype=np.float64)
+        join = scores > self.threshold if self.threshold is not None else np.zeros(len(scores), dtype=bool)
+        if self.probability > 0.0:
+            rest = np.flatnonzero(~join)  # one draw each, in member order (as many single draws would be)
+            join[rest] = rng.random(rest.size) < self.probability
+        return np.flatnonzero(join).tolist()
+
     def score_and_update(self, population: Sequence[Any] | np.ndarray, rng: np.random.Generator,
                          k: int | None = None, include_self: bool | None = None) -> np.ndarray:
-        """:meth:`scores` then :meth:`update` (novelty is computed before any member joins)."""
-        s = self.scores(population, k, include_self)
-        self.update(population, s, rng)
+        """:meth:`scores` then :meth:`update` (novelty is computed before any member joins); on the exact
+        path, the population's conversion, integer check and squared norms serve both."""
+        k = self.k if k is None else k
+        include_self = self.include_self if include_self is None else include_self
+        pop = self._exact_population(population, k)
+        if pop is None:
+            s = self.scores(population, k, include_self)
+            self.update(population, s, rng)
+            return s
+        sq_pop = np.einsum("ij,ij->i", pop, pop)
+        s = _knn_novelty(self._exact_distances(pop, sq_pop), k, include_self)
+        added = self._joining(s, rng)
+        if added:
+            self._append(pop[added], sq_pop[added], True)
         return s
