@@ -69,6 +69,7 @@ import numpy as np
 from asyncevo.protocols import EvalResult
 from asyncevo.learning.cma_adapter import CMAAdapter
 from asyncevo.learning.config import NIPESConfig
+from asyncevo.learning.generation import ToldRows, descriptors_stagnate, score_generation
 from asyncevo.learning.k_rule import SharedK
 from asyncevo.learning.novelty import NoveltyArchive
 from asyncevo.seeding import SeedTree
@@ -96,30 +97,6 @@ class Scored(NamedTuple):
     novelty: float
     objective: float
     rank: int
-
-
-class _Told:
-    """The results of one generation told so far, a row per candidate in candidate-id order."""
-
-    __slots__ = ("fitness", "moved", "descriptors")
-
-    def __init__(self, lam: int, width: int) -> None:
-        self.fitness = np.zeros(lam)
-        self.moved = np.zeros(lam, dtype=bool)
-        self.descriptors = np.zeros((lam, width))
-
-
-def _descriptors_stagnate(descs: np.ndarray, limit: float) -> bool:
-    """Every dimension's sample standard deviation (ddof 1) across the rows of ``descs`` is <= ``limit``.
-    A dimension whose values span ``r`` has a standard deviation of at least ``r / sqrt(2 (n - 1))`` (the
-    two extremes alone); when that bound is well above ``limit`` for some dimension the answer is no
-    without computing the deviations, else it is ``np.std``'s."""
-    n = len(descs)
-    if n > 1:
-        span = float((descs.max(axis=0) - descs.min(axis=0)).max())
-        if span / math.sqrt(2.0 * (n - 1)) > 1.01 * limit:
-            return False
-    return bool(np.std(descs, axis=0, ddof=1).max() <= limit)
 
 
 class NIPESLearner:
@@ -161,7 +138,7 @@ class NIPESLearner:
         self._next_id = 0
         self._current: list[Candidate] = []
         self._results: dict[int, EvalResult] = {}
-        self._told: _Told | None = None  # the current generation's fitness, moved flags and descriptors
+        self._told: ToldRows | None = None  # the current generation's fitness, moved flags and descriptors
         self._desc_size: int | None = None
         self._n_evals = 0
         self._dropped = 0  # what the not-moved stop compares: dropped evaluations in total or in a row
@@ -301,7 +278,7 @@ class NIPESLearner:
                              f"earlier ones {self._desc_size}")
         told = self._told
         if told is None:
-            told = self._told = _Told(len(cur), desc.size)
+            told = self._told = ToldRows(len(cur), desc.size)
         row = candidate_id - cur[0].id  # rows in candidate-id order
         told.fitness[row] = fitness
         told.moved[row] = bool(result.moved)
@@ -322,20 +299,12 @@ class NIPESLearner:
         reached = self._count_dropped(moved)
         self._n_evals += lam
 
-        ratio = self.novelty_ratio
         scored = moved | (c.dropped == "ordinary")
-        live = np.flatnonzero(scored)
         k = c.novelty_k
-        if live.size and c.novelty_k_rule == "reference":
+        if scored.any() and c.novelty_k_rule == "reference":
             k = self.shared_k.next(lam, c.novelty_k)
-        if live.size == lam:  # every candidate scored (always with dropped = "ordinary"): no masks
-            novelty = self.novelty_archive.score_and_update(descs, self._rng, k, c.novelty_self)
-            objective = ratio * novelty + (1.0 - ratio) * fitness
-            order = np.argsort(-objective, kind="stable")  # highest first, ties by candidate id
-            best = int(np.argmax(fitness))  # the first of the generation's highest fitness
-        else:
-            novelty, objective, order = self._score_some(descs, fitness, scored, live, ratio, k)
-            best = int(live[np.argmax(fitness[live])]) if live.size else -1
+        novelty, objective, order, best = score_generation(told, scored, self.novelty_archive, self._rng,
+                                                           self.novelty_ratio, k, c.novelty_self)
         ranks = np.empty(lam, dtype=np.int64)
         ranks[order] = np.arange(lam)
         self.cma.tell(ranks)
@@ -376,26 +345,13 @@ class NIPESLearner:
         if (c.fitness_stagnation_std is not None and len(window) == c.stagnation_length
                 and np.std(window, ddof=1) <= c.fitness_stagnation_std):
             reason = "fitness"
-        elif c.descriptor_stagnation_std is not None and _descriptors_stagnate(descs, c.descriptor_stagnation_std):
+        elif c.descriptor_stagnation_std is not None and descriptors_stagnate(descs, c.descriptor_stagnation_std):
             reason = "descriptor"
         if reason is None:
             self._gen_in_restart += 1
         else:
             self._restart_now(closed, reason)
         return scores
-
-    def _score_some(self, descs: np.ndarray, fitness: np.ndarray, scored: np.ndarray, live: np.ndarray,
-                    ratio: float, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Novelty, objective (NaN where unscored) and the rank order when only ``live`` are scored: scored
-        candidates by objective (highest first), then the unscored ones; ties by candidate id."""
-        lam = len(fitness)
-        novelty = np.full(lam, math.nan)
-        objective = np.full(lam, math.nan)
-        if live.size:
-            novelty[live] = self.novelty_archive.score_and_update(descs[live], self._rng, k, self.config.novelty_self)
-            objective[live] = ratio * novelty[live] + (1.0 - ratio) * fitness[live]
-        order = np.lexsort((np.arange(lam), np.where(scored, -objective, 0.0), ~scored))
-        return novelty, objective, order
 
     def _count_dropped(self, moved: np.ndarray) -> bool:
         """Count the generation's dropped evaluations (candidate-id order) for the not-moved stop;

@@ -1,0 +1,77 @@
+"""generation: the told rows, the scoring of a closed generation (the unmasked path equals the masked
+one), and the descriptor-stagnation test (equal to the plain np.std rule)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from asyncevo.learning import NoveltyArchive
+from asyncevo.learning.generation import ToldRows, descriptors_stagnate, score_generation
+
+
+def test_told_rows_have_a_row_per_candidate() -> None:
+    rows = ToldRows(4, 6)
+    assert rows.fitness.shape == (4,) and rows.moved.dtype == bool and rows.descriptors.shape == (4, 6)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_descriptor_stagnation_equals_the_std_rule(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n, d = int(rng.integers(2, 41)), int(rng.integers(1, 70))
+    kind = seed % 4
+    if kind == 0:  # binary tiles, some generations all alike
+        descs = (rng.random((n, d)) < rng.choice([0.0, 0.05, 0.3])).astype(float)
+    elif kind == 1:  # tiny spreads around the limit
+        descs = rng.normal(0.0, rng.choice([0.01, 0.04, 0.05, 0.06, 0.2]), (n, d))
+    elif kind == 2:  # one dimension moves a little
+        descs = np.ones((n, d))
+        descs[0, 0] += rng.choice([0.0, 0.01, 0.1, 0.3])
+    else:
+        descs = rng.normal(0.0, 1.0, (n, d))
+    for limit in (0.0, 0.01, 0.05, 0.1, 0.5):
+        assert descriptors_stagnate(descs, limit) == bool(np.std(descs, axis=0, ddof=1).max() <= limit)
+
+
+def test_descriptor_stagnation_with_non_finite_values_follows_np_std() -> None:
+    for bad in (np.nan, np.inf):
+        descs = np.zeros((5, 3))
+        descs[2, 1] = bad
+        with np.errstate(invalid="ignore"):
+            assert descriptors_stagnate(descs, 0.05) is bool(np.std(descs, axis=0, ddof=1).max() <= 0.05)
+
+
+def _rows(rng: np.random.Generator, lam: int) -> ToldRows:
+    rows = ToldRows(lam, 16)
+    rows.fitness[:] = rng.integers(0, 5, lam) / 4  # ties in fitness and objective
+    rows.descriptors[:] = rng.random((lam, 16)) < 0.3
+    return rows
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_scoring_every_candidate_equals_the_masked_rule(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    rows = _rows(rng, 12)
+    archive_a, archive_b = NoveltyArchive(5), NoveltyArchive(5)
+    for archive in (archive_a, archive_b):
+        archive.add_rows(np.random.default_rng(seed + 100).random((20, 16)) < 0.3)
+    everyone = np.ones(12, dtype=bool)
+    novelty, objective, order, best = score_generation(rows, everyone, archive_a, np.random.default_rng(1), 0.4, 5, False)
+    lam = 12
+    expected = archive_b.score_and_update(rows.descriptors, np.random.default_rng(1), 5, False)
+    assert np.array_equal(novelty, expected)
+    assert np.array_equal(objective, 0.4 * expected + 0.6 * rows.fitness)
+    assert np.array_equal(order, np.lexsort((np.arange(lam), -objective, ~everyone)))
+    assert best == int(np.argmax(rows.fitness)) and np.array_equal(archive_a.items, archive_b.items)
+
+
+def test_unscored_candidates_rank_last_with_nan_scores() -> None:
+    rng = np.random.default_rng(3)
+    rows = _rows(rng, 6)
+    scored = np.array([True, False, True, True, False, True])
+    novelty, objective, order, best = score_generation(rows, scored, NoveltyArchive(3), rng, 1.0, 3, False)
+    assert np.isnan(novelty[~scored]).all() and np.isnan(objective[~scored]).all()
+    assert order.tolist()[-2:] == [1, 4] and sorted(order.tolist()[:4]) == [0, 2, 3, 5]
+    assert scored[best] and rows.fitness[best] == rows.fitness[scored].max()
+    none = score_generation(rows, np.zeros(6, dtype=bool), NoveltyArchive(3), rng, 1.0, 3, False)
+    assert none[3] == -1 and none[2].tolist() == list(range(6))
