@@ -14,25 +14,28 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _box_in_place(y: np.ndarray, lb: float, ub: float, al: float, au: float, far_low: float,
                   far_high: float, period: float) -> None:  # pragma: no cover - compiled
-    """Map every value of the 1-D array ``y`` in place (see :class:`BoxTransform`)."""
+    """Map every value of the 1-D array ``y`` in place (see :class:`BoxTransform`): the values outside
+    ``[far_low, far_high]`` into one period first, then every value through the mirror and margin steps,
+    each computed and selected by its condition (a branch-free loop the compiler vectorises)."""
     for i in range(y.size):
         v = y[i]
-        if v < far_low or v > far_high:  # into one period, by Python's (and numpy's) floor division
-            v -= period * ((v - far_low) // period)
-        if v > ub + au:  # mirrored at the upper and lower ends of the period
-            v = v - 2 * (v - ub - au)
-        if v < lb - al:
-            v = v + 2 * (lb - al - v)
-        if v < lb + al:  # the quadratic margins; the identity between them
-            d = v - (lb - al)
-            v = lb + d * d / 4 / al
-        if v > ub - au:
-            d = v - (ub + au)
-            v = ub - d * d / 4 / au
-        y[i] = v
+        if v < far_low or v > far_high:  # by Python's (and numpy's) floor division
+            y[i] = v - period * ((v - far_low) // period)
+    for i in range(y.size):
+        v = y[i]
+        w = v - 2 * (v - ub - au)  # mirrored at the upper and lower ends of the period
+        v = w if v > ub + au else v
+        w = v + 2 * (lb - al - v)
+        v = w if v < lb - al else v
+        d = v - (lb - al)  # the quadratic margins; the identity between them
+        w = lb + d * d / 4 / al
+        v = w if v < lb + al else v
+        d = v - (ub + au)
+        w = ub - d * d / 4 / au
+        y[i] = w if v > ub - au else v
 
 
 class BoxTransform:

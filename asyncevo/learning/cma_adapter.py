@@ -261,9 +261,10 @@ class CMAAdapter:
         """Update with ``ranks[i]`` of asked solution ``i`` (a permutation of ``0..popsize-1``)."""
         if self._asked is None:
             raise RuntimeError("CMAAdapter.tell() before ask()")
-        values = [float(r) for r in ranks]
+        values = ranks.tolist() if isinstance(ranks, np.ndarray) and ranks.ndim == 1 else [float(r) for r in ranks]
         if sorted(values) != list(range(self.popsize)):
             raise ValueError(f"tell() needs a permutation of 0..{self.popsize - 1}, got {list(ranks)}")
+        values = [float(r) for r in values] if not self._fast else values  # fast_tell takes any numbers
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             if self._fast:

@@ -253,14 +253,16 @@ class NIPESLearner:
         params.flags.writeable = False
         first = self._next_id
         self._next_id += len(params)
-        self._current = [Candidate(first + i, params[i], self._generation, self._restart) for i in range(len(params))]
+        gen, restart = self._generation, self._restart
+        self._current = [Candidate(first + i, row, gen, restart) for i, row in enumerate(params)]
         return list(self._current)
 
     def tell(self, candidate_id: int, result: EvalResult) -> tuple[Scored, ...]:
         """Record one result (any order); returns the generation's scores if this closed it, else ``()``."""
-        if isinstance(candidate_id, bool) or not isinstance(candidate_id, (int, np.integer)):
-            raise TypeError(f"candidate ids are integers, got {candidate_id!r}")
-        candidate_id = int(candidate_id)
+        if type(candidate_id) is not int:
+            if isinstance(candidate_id, bool) or not isinstance(candidate_id, (int, np.integer)):
+                raise TypeError(f"candidate ids are integers, got {candidate_id!r}")
+            candidate_id = int(candidate_id)
         cur = self._current
         if not cur or not cur[0].id <= candidate_id <= cur[-1].id:
             raise KeyError(f"candidate {candidate_id} is not out for evaluation (outstanding: "

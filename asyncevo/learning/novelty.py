@@ -26,6 +26,7 @@ threshold test failed and ``probability > 0``).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -136,19 +137,41 @@ def novelty_scores(population: Sequence[Any] | np.ndarray, archive: Sequence[Any
     return _knn_novelty(d, k, include_self)
 
 
-def _knn_novelty(d: np.ndarray, k: int, include_self: bool) -> np.ndarray:
+def _self_distance(n_columns: int, k: int, include_self: bool) -> float:
+    """What :func:`_knn_novelty` counts as a member's distance to itself: 0 (a neighbour at 0, or every
+    neighbour summed) or inf (not a neighbour)."""
+    available = n_columns if include_self else n_columns - 1
+    return 0.0 if include_self or min(k, available) == available else math.inf
+
+
+def _knn_novelty(d: np.ndarray, k: int, include_self: bool, self_set: bool = False) -> np.ndarray:
     """Novelty from ``d (n, n + m)``: distances to the population (first n columns) + the archive
-    (changed in place: the diagonal)."""
+    (changed in place: the diagonal, unless ``self_set``: it already holds :func:`_self_distance`)."""
     n = len(d)
     available = d.shape[1] if include_self else d.shape[1] - 1  # neighbours of every row
     kk = min(k, available)
     if kk == 0:
         return np.zeros(n)
+    if not self_set:
+        np.fill_diagonal(d[:, :n], _self_distance(d.shape[1], k, include_self))
     if kk == available:  # all of them: the row sum, its own distance counted as 0
-        np.fill_diagonal(d[:, :n], 0.0)
         return d.sum(axis=1) / kk
-    np.fill_diagonal(d[:, :n], 0.0 if include_self else np.inf)  # itself: at 0, or not a neighbour
     return np.partition(d, kk - 1, axis=1)[:, :kk].sum(axis=1) / kk
+
+
+@njit(cache=True)
+def _exact_matrix(sq_pop: np.ndarray, sq_arch: np.ndarray, gram_pop: np.ndarray, gram_arch: np.ndarray,
+                  self_distance: float) -> np.ndarray:  # pragma: no cover - compiled
+    """``sqrt(|a|^2 + |b|^2 - 2 a.b)`` for the population against itself then the archive, every term an
+    exact integer (so any order gives the same bits), ``self_distance`` on the diagonal."""
+    n, m = sq_pop.size, sq_arch.size
+    out = np.empty((n, n + m))
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = self_distance if i == j else math.sqrt(sq_pop[j] + sq_pop[i] - 2.0 * gram_pop[i, j])
+        for j in range(m):
+            out[i, n + j] = math.sqrt(sq_arch[j] + sq_pop[i] - 2.0 * gram_arch[i, j])
+    return out
 
 
 class NoveltyArchive:
@@ -234,21 +257,17 @@ class NoveltyArchive:
         self._integral = self._integral and integral
         self._size = need
 
-    def _exact_distances(self, pop: np.ndarray, sq_pop: np.ndarray) -> np.ndarray:
+    def _exact_distances(self, pop: np.ndarray, sq_pop: np.ndarray, self_distance: float) -> np.ndarray:
         """:func:`euclidean_matrix` of ``pop`` (squared norms ``sq_pop``) against ``pop`` + the archive, from
-        the archive's cached squared norms (every value a small integer: exact, equal to ``cdist``)."""
-        n = len(pop)
-        sq = np.empty((n, n + self._size))
-        sq[:, :n] = sq_pop
-        sq[:, n:] = self._sq[: self._size]
-        sq += sq_pop[:, None]
-        gram = pop @ pop.T
-        gram *= 2.0
-        sq[:, :n] -= gram
-        gram = pop @ self._buf[: self._size].T
-        gram *= 2.0
-        sq[:, n:] -= gram
-        return np.sqrt(sq, out=sq)
+        the archive's cached squared norms (every value a small integer: exact, equal to ``cdist``), with
+        ``self_distance`` on the diagonal."""
+        return _exact_matrix(sq_pop, self._sq[: self._size], pop @ pop.T, pop @ self._buf[: self._size].T,
+                             self_distance)
+
+    def _exact_novelty(self, pop: np.ndarray, sq_pop: np.ndarray, k: int, include_self: bool) -> np.ndarray:
+        """:func:`_knn_novelty` of the exact distance matrix (see :meth:`_exact_population`)."""
+        self_distance = _self_distance(len(pop) + self._size, k, include_self)
+        return _knn_novelty(self._exact_distances(pop, sq_pop, self_distance), k, include_self, self_set=True)
 
     def _exact_population(self, population: Sequence[Any] | np.ndarray, k: int) -> np.ndarray | None:
         """``population`` as a float ``(n, d)`` array when its distances to the archive are exact integers
@@ -269,7 +288,7 @@ class NoveltyArchive:
         include_self = self.include_self if include_self is None else include_self
         pop = self._exact_population(population, k)
         if pop is not None:
-            return _knn_novelty(self._exact_distances(pop, np.einsum("ij,ij->i", pop, pop)), k, include_self)
+            return self._exact_novelty(pop, np.einsum("ij,ij->i", pop, pop), k, include_self)
         archive: Any = self._buf[: self._size] if self._euclid and self._buf is not None else (
             [] if self._euclid else self._list)
         return novelty_scores(population, archive, k, include_self=include_self, distance=self.distance,
@@ -290,12 +309,13 @@ class NoveltyArchive:
 
     def _joining(self, scores: np.ndarray, rng: np.random.Generator) -> list[int]:
         """The add rule: indices of the members that join (draws from ``rng``, see the class doc)."""
-        scores = np.asarray(scores, dtype=np.float64)
-        join = scores > self.threshold if self.threshold is not None else np.zeros(len(scores), dtype=bool)
+        values = np.asarray(scores, dtype=np.float64).tolist()
+        join = [v > self.threshold for v in values] if self.threshold is not None else [False] * len(values)
         if self.probability > 0.0:
-            rest = np.flatnonzero(~join)  # one draw each, in member order (as many single draws would be)
-            join[rest] = rng.random(rest.size) < self.probability
-        return np.flatnonzero(join).tolist()
+            rest = [i for i, j in enumerate(join) if not j]  # one draw each, in member order
+            for i, u in zip(rest, rng.random(len(rest)).tolist()):
+                join[i] = u < self.probability
+        return [i for i, j in enumerate(join) if j]
 
     def score_and_update(self, population: Sequence[Any] | np.ndarray, rng: np.random.Generator,
                          k: int | None = None, include_self: bool | None = None) -> np.ndarray:
@@ -309,7 +329,7 @@ class NoveltyArchive:
             self.update(population, s, rng)
             return s
         sq_pop = np.einsum("ij,ij->i", pop, pop)
-        s = _knn_novelty(self._exact_distances(pop, sq_pop), k, include_self)
+        s = self._exact_novelty(pop, sq_pop, k, include_self)
         added = self._joining(s, rng)
         if added:
             self._append(pop[added], sq_pop[added], True)
