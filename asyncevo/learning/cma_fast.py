@@ -115,7 +115,7 @@ class FastAskTell:
         genotype-phenotype map, after which phenotypes differ from genotypes) would apply."""
         cond_coord, cond = self.opts["conditioncov_alleviate"]
         dc = self.dC
-        if cond_coord and np.isfinite(cond_coord) and not dc.max() / dc.min() < cond_coord:
+        if cond_coord and math.isfinite(cond_coord) and not dc.max() / dc.min() < cond_coord:
             self.alleviate_conditioning_in_coordinates(cond_coord)
         d = self.sm.D
         return not (cond and not (d[-1] / d[0]) ** 2 < cond)
@@ -137,8 +137,9 @@ class FastAskTell:
         sm = self.sm
         ary = self.sigma_vec * sm.sample(lam)
         self.C, self.B, self.D = sm.C, sm.B, sm.D  # _updateBDfromSM for a full sampler
-        self.dC = np.diag(sm.C)
-        pop = self.mean + sigma * ary
+        self.dC = sm.C.diagonal()  # np.diag's view
+        pop = np.empty_like(ary)
+        _shifted_rows(self.mean, sigma, ary, pop)  # self.mean + sigma * ary
         self.evaluations_per_f_value = 1
         self.ary = ary
         self.number_of_solutions_asked += lam
@@ -185,24 +186,33 @@ class FastAskTell:
         c1a = k.c1a[bool(hsig)]
         sigma, scaling = self.sigma, self.sigma_vec.scaling
         unit = self.sigma_vec.is_identity  # scaling all ones: x / scaling == x, sigma * scaling == sigma
-        step = hsig * (k.pc_gain / sigma / k.cmean) * shift
-        self.pc = (1 - k.cc) * self.pc + (step if unit else step / scaling)
+        gain = hsig * (k.pc_gain / sigma / k.cmean)
+        if unit:  # (1 - cc) * pc + gain * shift
+            pc = np.empty_like(shift)
+            _decay_add(self.pc, 1 - k.cc, gain, shift, pc)
+            self.pc = pc
+        else:
+            self.pc = (1 - k.cc) * self.pc + gain * shift / scaling
         cc2 = k.cc2_for(self.sigma_vec)
-        self.pc2 *= 1 - cc2
-        if hsig:
-            self.pc2 += hsig * (cc2 * (2 - cc2) * k.mueff)**0.5 * ((1 / sigma / k.cmean)) * shift
+        if hsig:  # pc2 *= 1 - cc2; pc2 += ... * shift
+            _decay_add(self.pc2, 1 - cc2, hsig * (cc2 * (2 - cc2) * k.mueff)**0.5 * ((1 / sigma / k.cmean)), shift,
+                       self.pc2)
+        else:
+            self.pc2 *= 1 - cc2
         if c1a + k.cmu > 0:
             vectors = np.empty((lam + 1, self.N))
-            vectors[0] = (k.c1 / (c1a + 1e-23))**0.5 * self.pc
-            np.subtract(pop, mold, out=vectors[1:])
-            vectors[1:] /= sigma if unit else sigma * scaling
-            covariance_update(self.sm, vectors, [c1a] + k.cmu_weights, k.negative)
-            self.itereigenupdated = self.countiter
-            if self.sm.C.diagonal().min() < 0:
+            if unit:
+                _update_vectors((k.c1 / (c1a + 1e-23))**0.5, self.pc, pop, mold, sigma, vectors)
+            else:
+                vectors[0] = (k.c1 / (c1a + 1e-23))**0.5 * self.pc
+                np.subtract(pop, mold, out=vectors[1:])
+                vectors[1:] /= sigma * scaling
+            if covariance_update(self.sm, vectors, [c1a] + k.cmu_weights, k.negative):
                 raise RuntimeError("A sampler variance has become negative after the update (pycma bug)")
+            self.itereigenupdated = self.countiter
         self._sigma_old = sigma
         self.sigma *= self._csa_factor(k, squares)
-        if self.sigma * self.D.min() < k.mindx:
+        if k.mindx > 0 and self.sigma * self.D.min() < k.mindx:  # sigma and D are positive: never below 0
             self.sigma = float(k.mindx / np.min(self.D))
         self._redistribute_sigma()
         self.pop_injection_directions = []
@@ -220,8 +230,7 @@ class FastAskTell:
         self._isotropic_mean_shift = z
         self._isotropic_mean_shift_iteration = self.countiter
         ps = self.adapt_sigma.ps
-        ps *= 1 - k.cs
-        ps += k.ps_gain * z
+        _decay_add(ps, 1 - k.cs, k.ps_gain, z, ps)  # ps *= 1 - cs; ps += gain * z
         return np.add.reduce(ps**2)  # np.sum(ps**2) == np.sum(np.square(ps))
 
     def _csa_factor(self, k: _Constants, squares: np.floating) -> np.floating:
@@ -256,16 +265,16 @@ class FastAskTell:
             self._updateBDfromSM()
 
 
-def covariance_update(sm: Any, vectors: np.ndarray, weights: list[float], negative: list[int]) -> None:
+def covariance_update(sm: Any, vectors: np.ndarray, weights: list[float], negative: list[int]) -> bool:
     """``GaussFullSampler.update(vectors, weights)`` (no ``c1_times_delta_hsigma``), the same numbers;
     ``negative``: the indices of the negative weights. The decay sums the weights left to right; each
     negative vector's Mahalanobis norm is one ``B.T @ v`` (as pycma's ``norm``) divided by ``D``, its squares
-    summed left to right (what pycma's builtin ``sum`` over a numpy vector does; compiled, all rows at once)."""
+    summed left to right (what pycma's builtin ``sum`` over a numpy vector does); ``C * decay + update`` in
+    one compiled pass (the norms do not read C). Returns True if a variance (diagonal entry) is negative."""
     w = np.array(weights)
     total = 0
     for x in weights:  # left to right, uncompensated (the builtin sum of Python >= 3.12 compensates floats)
         total = total + x
-    sm.C *= 1 + 0 - total
     if not math.isfinite(vectors[0, 0]):
         raise AssertionError("non-finite update vector (pycma's assertion)")
     if negative:
@@ -279,13 +288,16 @@ def covariance_update(sm: Any, vectors: np.ndarray, weights: list[float], negati
             if not math.isfinite(norm):
                 raise AssertionError("non-finite Mahalanobis norm (pycma's assertion)")
             w[i] *= n / (norm + 1e-9)**2
-    sm.C += np.dot(w * vectors.T, vectors)
     sm.count_tell += 1
+    return _decay_add_matrix(sm.C, 1 + 0 - total, np.dot(w * vectors.T, vectors))
 
+
+# The compiled steps: IEEE operations in numpy's order, one rounding each (no fast-math: no reassociation,
+# no contraction into fused multiply-adds), so every value has the bits of the numpy expression named.
 
 @njit(cache=True)
 def _scaled_square_sums(y: np.ndarray, d: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
-    """Per row of ``y``: ``(y / d)**2`` summed left to right (IEEE operations in that order, no reassociation)."""
+    """Per row of ``y``: ``(y / d)**2`` summed left to right (``sum((y[r] / d)**2)``, the builtin sum)."""
     out = np.empty(y.shape[0])
     for r in range(y.shape[0]):
         total = 0.0
@@ -294,3 +306,40 @@ def _scaled_square_sums(y: np.ndarray, d: np.ndarray) -> np.ndarray:  # pragma: 
             total += t * t
         out[r] = total
     return out
+
+
+@njit(cache=True)
+def _decay_add(x: np.ndarray, a: float, s: float, v: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    """``out = a * x + s * v`` (``x *= a; x += s * v`` when ``out`` is ``x``)."""
+    for i in range(x.size):
+        out[i] = a * x[i] + s * v[i]
+
+
+@njit(cache=True)
+def _shifted_rows(mean: np.ndarray, sigma: float, ary: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    """``out = mean + sigma * ary`` (rows)."""
+    for r in range(ary.shape[0]):
+        for j in range(ary.shape[1]):
+            out[r, j] = mean[j] + sigma * ary[r, j]
+
+
+@njit(cache=True)
+def _update_vectors(pc_gain: float, pc: np.ndarray, pop: np.ndarray, mold: np.ndarray, divisor: float,
+                    out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``out = [pc_gain * pc] + (pop - mold) / divisor`` (rows; tell2's update vectors)."""
+    for j in range(pc.size):
+        out[0, j] = pc_gain * pc[j]
+    for r in range(pop.shape[0]):
+        for j in range(pop.shape[1]):
+            out[r + 1, j] = (pop[r, j] - mold[j]) / divisor
+
+
+@njit(cache=True)
+def _decay_add_matrix(c: np.ndarray, decay: float, update: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """``c *= decay; c += update`` in place; True if a diagonal entry of the result is negative."""
+    negative = False
+    for i in range(c.shape[0]):
+        for j in range(c.shape[1]):
+            c[i, j] = c[i, j] * decay + update[i, j]
+        negative = negative or c[i, i] < 0
+    return negative
