@@ -11,7 +11,7 @@ import pytest
 
 from asyncevo.learning import CMAAdapter
 from asyncevo.learning.cma_adapter import _construct, _LeanCMA, cma, cma_options, pycma_instance
-from asyncevo.learning.cma_fast import covariance_update
+from asyncevo.learning.cma_fast import _max_over_min, covariance_update
 
 
 def _ranks(x: np.ndarray, n: int) -> list[float]:
@@ -168,3 +168,12 @@ def test_adapter_fast_and_pycma_paths_give_the_same_run() -> None:
     (o1, m1, s1, c1), (o2, m2, s2, c2) = streams
     assert all(np.array_equal(x, y) for x, y in zip(o1, o2))
     assert np.array_equal(m1, m2) and s1 == s2 and np.array_equal(c1, c2)
+
+
+def test_the_condition_in_coordinates_is_numpys_max_over_min() -> None:
+    rng = np.random.default_rng(4)
+    for x in (rng.uniform(0.1, 3.0, 50), np.array([2.0]), np.array([1.0, 0.0]), np.array([1.0, np.nan, 3.0])):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            expected = x.max() / x.min()
+        assert np.array_equal(_max_over_min(x), expected, equal_nan=True)
+    assert _max_over_min(np.diag(np.diag([4.0, 1.0, 2.0]))) == 4.0  # a strided diagonal view

@@ -114,8 +114,7 @@ class FastAskTell:
         scaling into ``sigma_vec``) is applied by pycma's own method; False if the second one (a linear
         genotype-phenotype map, after which phenotypes differ from genotypes) would apply."""
         cond_coord, cond = self.opts["conditioncov_alleviate"]
-        dc = self.dC
-        if cond_coord and math.isfinite(cond_coord) and not dc.max() / dc.min() < cond_coord:
+        if cond_coord and math.isfinite(cond_coord) and not _max_over_min(self.dC) < cond_coord:
             self.alleviate_conditioning_in_coordinates(cond_coord)
         d = self.sm.D
         return not (cond and not (d[-1] / d[0]) ** 2 < cond)
@@ -295,7 +294,7 @@ def covariance_update(sm: Any, vectors: np.ndarray, weights: list[float], negati
 # The compiled steps: IEEE operations in numpy's order, one rounding each (no fast-math: no reassociation,
 # no contraction into fused multiply-adds), so every value has the bits of the numpy expression named.
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _scaled_square_sums(y: np.ndarray, d: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
     """Per row of ``y``: ``(y / d)**2`` summed left to right (``sum((y[r] / d)**2)``, the builtin sum)."""
     out = np.empty(y.shape[0])
@@ -308,14 +307,14 @@ def _scaled_square_sums(y: np.ndarray, d: np.ndarray) -> np.ndarray:  # pragma: 
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _decay_add(x: np.ndarray, a: float, s: float, v: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
     """``out = a * x + s * v`` (``x *= a; x += s * v`` when ``out`` is ``x``)."""
     for i in range(x.size):
         out[i] = a * x[i] + s * v[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _shifted_rows(mean: np.ndarray, sigma: float, ary: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
     """``out = mean + sigma * ary`` (rows)."""
     for r in range(ary.shape[0]):
@@ -323,7 +322,7 @@ def _shifted_rows(mean: np.ndarray, sigma: float, ary: np.ndarray, out: np.ndarr
             out[r, j] = mean[j] + sigma * ary[r, j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _update_vectors(pc_gain: float, pc: np.ndarray, pop: np.ndarray, mold: np.ndarray, divisor: float,
                     out: np.ndarray) -> None:  # pragma: no cover - compiled
     """``out = [pc_gain * pc] + (pop - mold) / divisor`` (rows; tell2's update vectors)."""
@@ -334,7 +333,7 @@ def _update_vectors(pc_gain: float, pc: np.ndarray, pop: np.ndarray, mold: np.nd
             out[r + 1, j] = (pop[r, j] - mold[j]) / divisor
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _decay_add_matrix(c: np.ndarray, decay: float, update: np.ndarray) -> bool:  # pragma: no cover - compiled
     """``c *= decay; c += update`` in place; True if a diagonal entry of the result is negative."""
     negative = False
@@ -343,3 +342,15 @@ def _decay_add_matrix(c: np.ndarray, decay: float, update: np.ndarray) -> bool: 
             c[i, j] = c[i, j] * decay + update[i, j]
         negative = negative or c[i, i] < 0
     return negative
+
+
+@njit(cache=True, error_model="numpy")
+def _max_over_min(x: np.ndarray) -> float:  # pragma: no cover - compiled
+    """``x.max() / x.min()`` (NaN if any value is NaN, as numpy's max and min)."""
+    high = low = x[0]
+    for v in x:
+        if v != v:
+            return v
+        high = max(high, v)
+        low = min(low, v)
+    return high / low

@@ -64,7 +64,7 @@ def _small_integers(x: np.ndarray) -> bool:
     return bool(x.size == 0 or _all_small_integers(np.ascontiguousarray(x, dtype=np.float64).reshape(-1)))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _all_small_integers(values: np.ndarray) -> bool:  # pragma: no cover - compiled
     """:func:`_small_integers` of a 1-D array, in one pass (stops at the first other value)."""
     for v in values:
@@ -159,7 +159,7 @@ def _knn_novelty(d: np.ndarray, k: int, include_self: bool, self_set: bool = Fal
     return np.partition(d, kk - 1, axis=1)[:, :kk].sum(axis=1) / kk
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _exact_matrix(sq_pop: np.ndarray, sq_arch: np.ndarray, gram_pop: np.ndarray, gram_arch: np.ndarray,
                   self_distance: float) -> np.ndarray:  # pragma: no cover - compiled
     """``sqrt(|a|^2 + |b|^2 - 2 a.b)`` for the population against itself then the archive, every term an
