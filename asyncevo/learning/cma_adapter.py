@@ -27,7 +27,8 @@ How pycma is kept in line:
   ``_LeanCMA``, that skips bookkeeping the adapter never reads (best-solution tracking, the empty
   injection archive, disabled standard-deviation limits): about 15 % of pycma's ``tell``.
 - **ask and tell**: :mod:`asyncevo.learning.cma_fast` replaces ``es.ask()`` / ``es.tell()`` by the steps
-  that change the distribution, on pycma's own sampler and step-size objects, skipping the per-call
+  that change the distribution, on pycma's own state (pycma's sampler draws and decomposes; the paths,
+  step size and covariance update are computed there with pycma's arithmetic), skipping the per-call
   glue (sent-solutions archive, option look-ups, checks, histories): the same numbers, bit for bit
   (tested against pycma); ``fast=False`` calls pycma's own methods.
 - **Eigendecompositions**: pycma decomposes the covariance matrix every ``1 / (10 n (c1 + cmu))``

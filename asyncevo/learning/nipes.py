@@ -272,7 +272,7 @@ class NIPESLearner:
         fitness = float(result.fitness)
         if not math.isfinite(fitness):
             raise ValueError(f"candidate {candidate_id}: fitness must be finite, got {result.fitness!r}")
-        desc = np.asarray(result.descriptor, dtype=np.float64)
+        desc = np.asarray(result.descriptor)  # made float in its row
         if self._desc_size is None:
             self._desc_size = desc.size
         elif desc.size != self._desc_size:
@@ -282,9 +282,9 @@ class NIPESLearner:
         if told is None:
             told = self._told = ToldRows(len(cur), desc.size)
         row = candidate_id - cur[0].id  # rows in candidate-id order
+        told.descriptors[row] = desc.reshape(-1)
         told.fitness[row] = fitness
         told.moved[row] = bool(result.moved)
-        told.descriptors[row] = desc.reshape(-1)
         self._results[candidate_id] = result
         if len(self._results) < len(cur):
             return ()
