@@ -12,7 +12,7 @@ from asyncevo.learning.generation import ToldRows, descriptors_stagnate, score_g
 
 def test_told_rows_have_a_row_per_candidate() -> None:
     rows = ToldRows(4, 6)
-    assert rows.fitness.shape == (4,) and rows.moved.dtype == bool and rows.descriptors.shape == (4, 6)
+    assert rows.fitnesses.shape == (4,) and rows.moved.dtype == bool and rows.descriptors.shape == (4, 6)
 
 
 @pytest.mark.parametrize("seed", range(40))
@@ -43,7 +43,7 @@ def test_descriptor_stagnation_with_non_finite_values_follows_np_std() -> None:
 
 def _rows(rng: np.random.Generator, lam: int) -> ToldRows:
     rows = ToldRows(lam, 16)
-    rows.fitness[:] = rng.integers(0, 5, lam) / 4  # ties in fitness and objective
+    rows.fitnesses[:] = rng.integers(0, 5, lam) / 4  # ties in fitness and objective
     rows.descriptors[:] = rng.random((lam, 16)) < 0.3
     return rows
 
@@ -60,9 +60,9 @@ def test_scoring_every_candidate_equals_the_masked_rule(seed: int) -> None:
     lam = 12
     expected = archive_b.score_and_update(rows.descriptors, np.random.default_rng(1), 5, False)
     assert np.array_equal(novelty, expected)
-    assert np.array_equal(objective, 0.4 * expected + 0.6 * rows.fitness)
+    assert np.array_equal(objective, 0.4 * expected + 0.6 * rows.fitnesses)
     assert np.array_equal(order, np.lexsort((np.arange(lam), -objective, ~everyone)))
-    assert best == int(np.argmax(rows.fitness)) and np.array_equal(archive_a.items, archive_b.items)
+    assert best == int(np.argmax(rows.fitnesses)) and np.array_equal(archive_a.items, archive_b.items)
 
 
 def test_unscored_candidates_rank_last_with_nan_scores() -> None:
@@ -72,6 +72,6 @@ def test_unscored_candidates_rank_last_with_nan_scores() -> None:
     novelty, objective, order, best = score_generation(rows, scored, NoveltyArchive(3), rng, 1.0, 3, False)
     assert np.isnan(novelty[~scored]).all() and np.isnan(objective[~scored]).all()
     assert order.tolist()[-2:] == [1, 4] and sorted(order.tolist()[:4]) == [0, 2, 3, 5]
-    assert scored[best] and rows.fitness[best] == rows.fitness[scored].max()
+    assert scored[best] and rows.fitnesses[best] == rows.fitnesses[scored].max()
     none = score_generation(rows, np.zeros(6, dtype=bool), NoveltyArchive(3), rng, 1.0, 3, False)
     assert none[3] == -1 and none[2].tolist() == list(range(6))

@@ -19,10 +19,10 @@ from asyncevo.learning.novelty import NoveltyArchive
 class ToldRows:
     """The results of one generation told so far, a row per candidate in candidate-id order."""
 
-    __slots__ = ("fitness", "moved", "descriptors")
+    __slots__ = ("fitnesses", "moved", "descriptors")
 
     def __init__(self, lam: int, width: int) -> None:
-        self.fitness = np.zeros(lam)
+        self.fitnesses = np.zeros(lam)
         self.moved = np.zeros(lam, dtype=bool)
         self.descriptors = np.zeros((lam, width))
 
@@ -47,7 +47,7 @@ def score_generation(rows: ToldRows, scored: np.ndarray, archive: NoveltyArchive
     ``objective = ratio * novelty + (1 - ratio) * fitness`` (both NaN where unscored); ``order``: the rows
     by rank, scored ones by objective (highest first), then the unscored ones, ties by row (candidate id);
     ``best``: the first scored row of highest fitness (-1 if none is scored)."""
-    fitness, descs = rows.fitness, rows.descriptors
+    fitness, descs = rows.fitnesses, rows.descriptors
     lam = len(fitness)
     if scored.all():  # every candidate scored (always with dropped = "ordinary"): no masks
         novelty = archive.score_and_update(descs, rng, k, include_self)

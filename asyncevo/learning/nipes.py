@@ -283,7 +283,7 @@ class NIPESLearner:
             told = self._told = ToldRows(len(cur), desc.size)
         row = candidate_id - cur[0].id  # rows in candidate-id order
         told.descriptors[row] = desc.reshape(-1)
-        told.fitness[row] = fitness
+        told.fitnesses[row] = fitness
         told.moved[row] = bool(result.moved)
         self._results[candidate_id] = result
         if len(self._results) < len(cur):
@@ -296,7 +296,7 @@ class NIPESLearner:
         cands = self._current
         lam = len(cands)
         told = self._told
-        moved, fitness, descs = told.moved, told.fitness, told.descriptors
+        moved, fitness, descs = told.moved, told.fitnesses, told.descriptors
 
         reached = self._count_dropped(moved)
         self._n_evals += lam
