@@ -98,12 +98,9 @@ def _evaluated_options(n: int, popsize: int) -> tuple[tuple[str, Any], ...]:
 @functools.lru_cache(maxsize=256)
 def pycma_lazy_gap(n: int, popsize: int) -> float:
     """pycma's default number of iterations between two eigendecompositions of the covariance matrix:
-    ``1 / (10 n (c1 + cmu))`` (Hansen's tutorial; the sampler's ``lazy_update_gap``)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sp = cma.options_parameters.CMAParameters(n, cma.CMAOptions(dict(_evaluated_options(n, popsize))),
-                                                  verbose=False)
-    return 1.0 / (sp.c1 + sp.cmu + 1e-23) / n / 10
+    ``1 / (10 n (c1 + cmu))`` (Hansen's tutorial; the sampler's ``lazy_update_gap``), as pycma set it in
+    the pristine instance for ``(n, popsize)`` (sigma0 1: the learning rates do not depend on it)."""
+    return float(_pristine(n, popsize, 1.0)[0].sm.lazy_update_gap)
 
 
 def resolve_lazy_gap(n: int, popsize: int, lazy_gap: float | None, lazy_factor: float) -> float:
@@ -169,10 +166,12 @@ def _construct(mean_geno: np.ndarray, sigma0: float, opts: dict[str, Any],
 
 
 @functools.lru_cache(maxsize=32)
-def _pristine(n: int, popsize: int, sigma0: float, lazy_gap: float) -> tuple[Any, _GeneratorRandn]:
-    """A never-used pycma instance at mean 0 and the placeholder ``randn`` it holds."""
+def _pristine(n: int, popsize: int, sigma0: float) -> tuple[Any, _GeneratorRandn]:
+    """A never-used pycma instance at mean 0 with pycma's own lazy gap (``updatecovwait`` unset: pycma
+    evaluates its option strings once, here) and the placeholder ``randn`` it holds."""
     placeholder = _GeneratorRandn(None)  # type: ignore[arg-type]
-    opts = cma_options(n, popsize, np.random.default_rng(0), lazy_gap)
+    opts = cma_options(n, popsize, np.random.default_rng(0), math.nan, cached=False)
+    opts["updatecovwait"] = None
     opts["randn"] = placeholder
     return _construct(np.zeros(n), sigma0, opts), placeholder
 
@@ -180,12 +179,17 @@ def _pristine(n: int, popsize: int, sigma0: float, lazy_gap: float) -> tuple[Any
 def pycma_instance(mean_geno: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
                    lazy_gap: float) -> "cma.CMAEvolutionStrategy":
     """A fresh pycma run at genotype ``mean_geno`` sampling from ``rng``: a deep copy of the pristine
-    instance for these settings (see the module docstring), equal to ``CMAEvolutionStrategy(...)``."""
+    instance for these settings (see the module docstring) with ``updatecovwait = lazy_gap`` set where
+    pycma's construction puts it (the sampler's ``lazy_update_gap``, the options), equal to
+    ``CMAEvolutionStrategy(...)``."""
     mean_geno = np.asarray(mean_geno, dtype=np.float64)
-    template, placeholder = _pristine(mean_geno.size, int(popsize), float(sigma0), float(lazy_gap))
+    template, placeholder = _pristine(mean_geno.size, int(popsize), float(sigma0))
     es = copy.deepcopy(template, {id(placeholder): _GeneratorRandn(rng)})
     for arr in (es.x0, es.mean, es.mean_after_tell, es.mean0, es.inputargs["x0"], es._stoptolxstagnation.x):
         arr[...] = mean_geno
+    es.sm.lazy_update_gap = es.opts["updatecovwait"] = float(lazy_gap)
+    if isinstance(es.inputargs.get("inopts"), dict):
+        es.inputargs["inopts"]["updatecovwait"] = float(lazy_gap)
     return es
 
 
