@@ -13,9 +13,9 @@ How pycma is kept in line:
 - **Bounds**: pycma's bound handling (``BoundTransform``) repairs each solution in a Python loop and
   caps every coordinate's standard deviation at a third of the range, which costs more than 100 us
   per evaluation at 120 parameters. Instead the ES runs unbounded in genotype space and
-  :class:`BoxTransform` -- the same piecewise linear/quadratic periodic map as pycma's
-  ``BoxConstraintsLinQuadTransformation`` (and libcmaes' ``pwqBoundStrategy`` used by the reference
-  framework), vectorised over the population -- maps genotypes into ``[lower, upper]``.
+  :class:`~asyncevo.learning.box_transform.BoxTransform` -- the same piecewise linear/quadratic periodic
+  map as pycma's ``BoxConstraintsLinQuadTransformation`` (and libcmaes' ``pwqBoundStrategy`` used by the
+  reference framework), one compiled pass over the population -- maps genotypes into ``[lower, upper]``.
 - **Cost**: pycma evaluates ~160 option strings at construction; the evaluated options are cached per
   (dimension, population size) so that restarts are cheaper (tested equal to a fresh evaluation).
   Construction itself (options checked, parameters, sampler, loggers: about 1.7 ms on a quiet
@@ -27,7 +27,8 @@ How pycma is kept in line:
   ``_LeanCMA``, that skips bookkeeping the adapter never reads (best-solution tracking, the empty
   injection archive, disabled standard-deviation limits): about 15 % of pycma's ``tell``.
 - **ask and tell**: :mod:`asyncevo.learning.cma_fast` replaces ``es.ask()`` / ``es.tell()`` by the steps
-  that change the distribution, on pycma's own sampler and step-size objects, skipping the per-call
+  that change the distribution, on pycma's own state (pycma's sampler draws and decomposes; the paths,
+  step size and covariance update are computed there with pycma's arithmetic), skipping the per-call
   glue (sent-solutions archive, option look-ups, checks, histories): the same numbers, bit for bit
   (tested against pycma); ``fast=False`` calls pycma's own methods.
 - **Eigendecompositions**: pycma decomposes the covariance matrix every ``1 / (10 n (c1 + cmu))``
@@ -53,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from asyncevo.learning.box_transform import BoxTransform
 from asyncevo.learning.cma_fast import FastAskTell
 
 with warnings.catch_warnings():
@@ -83,53 +85,6 @@ class _GeneratorRandn:
         return self.rng.standard_normal(shape)
 
 
-class BoxTransform:
-    """Bijective-on-a-band, periodic, C^1 map from R onto ``[lower, upper]`` (pycma's LinQuad transform).
-
-    Identity on ``[lower + a, upper - a]``, quadratic in margins of width ``a = max(1, |bound|) / 20``
-    (capped at half the range) next to each bound, mirrored and periodic outside.
-    """
-
-    def __init__(self, lower: float, upper: float) -> None:
-        if not (math.isfinite(lower) and math.isfinite(upper) and lower < upper):
-            raise ValueError(f"BoxTransform needs finite lower < upper, got {lower}, {upper}")
-        self.lower = float(lower)
-        self.upper = float(upper)
-        half = (self.upper - self.lower) / 2
-        self.al = min(half, max(1.0, abs(self.lower)) / 20)
-        self.au = min(half, max(1.0, abs(self.upper)) / 20)
-        self._period = 2 * (self.upper - self.lower + self.al + self.au)
-        self._far_low = self.lower - 2 * self.al - (self.upper - self.lower) / 2.0  # also the period's start
-        self._far_high = self.upper + 2 * self.au + (self.upper - self.lower) / 2.0
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        """Phenotype (in bounds) of genotype array ``x`` (any shape); a new array."""
-        # the same arithmetic, in the same order, as pycma's per-vector implementation (tested equal);
-        # every step is a no-op on the values inside the identity band [lb + al, ub - au]
-        lb, ub, al, au = self.lower, self.upper, self.al, self.au
-        y = np.array(x, dtype=np.float64, copy=True)
-        far = (y < self._far_low) | (y > self._far_high)
-        if far.any():
-            y[far] -= self._period * np.floor_divide(y[far] - self._far_low, self._period)
-        y = np.where(y > ub + au, y - 2 * (y - ub - au), y)
-        y = np.where(y < lb - al, y + 2 * (lb - al - y), y)
-        y = np.where(y < lb + al, lb + (y - (lb - al)) ** 2 / 4 / al, y)
-        return np.where(y > ub - au, ub - (y - (ub + au)) ** 2 / 4 / au, y)
-
-    def inverse(self, y: np.ndarray) -> np.ndarray:
-        """The genotype in ``[lower - al, upper + au]`` mapping to phenotype ``y`` (must be in bounds)."""
-        lb, ub, al, au = self.lower, self.upper, self.al, self.au
-        y = np.asarray(y, dtype=np.float64)
-        if not np.all((y >= lb) & (y <= ub)):
-            raise ValueError(f"BoxTransform.inverse needs values in [{lb}, {ub}]")
-        x = y.copy()
-        low = y < lb + al
-        x[low] = (lb - al) + 2 * np.sqrt(al * (y[low] - lb))
-        high = y >= ub - au
-        x[high] = (ub + au) - 2 * np.sqrt(au * (ub - y[high]))
-        return x
-
-
 @functools.lru_cache(maxsize=256)
 def _evaluated_options(n: int, popsize: int) -> tuple[tuple[str, Any], ...]:
     """pycma's full option set for dimension ``n`` and ``popsize``, every string already evaluated."""
@@ -143,12 +98,9 @@ def _evaluated_options(n: int, popsize: int) -> tuple[tuple[str, Any], ...]:
 @functools.lru_cache(maxsize=256)
 def pycma_lazy_gap(n: int, popsize: int) -> float:
     """pycma's default number of iterations between two eigendecompositions of the covariance matrix:
-    ``1 / (10 n (c1 + cmu))`` (Hansen's tutorial; the sampler's ``lazy_update_gap``)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        sp = cma.options_parameters.CMAParameters(n, cma.CMAOptions(dict(_evaluated_options(n, popsize))),
-                                                  verbose=False)
-    return 1.0 / (sp.c1 + sp.cmu + 1e-23) / n / 10
+    ``1 / (10 n (c1 + cmu))`` (Hansen's tutorial; the sampler's ``lazy_update_gap``), as pycma set it in
+    the pristine instance for ``(n, popsize)`` (sigma0 1: the learning rates do not depend on it)."""
+    return float(_pristine(n, popsize, 1.0)[0].sm.lazy_update_gap)
 
 
 def resolve_lazy_gap(n: int, popsize: int, lazy_gap: float | None, lazy_factor: float) -> float:
@@ -214,10 +166,12 @@ def _construct(mean_geno: np.ndarray, sigma0: float, opts: dict[str, Any],
 
 
 @functools.lru_cache(maxsize=32)
-def _pristine(n: int, popsize: int, sigma0: float, lazy_gap: float) -> tuple[Any, _GeneratorRandn]:
-    """A never-used pycma instance at mean 0 and the placeholder ``randn`` it holds."""
+def _pristine(n: int, popsize: int, sigma0: float) -> tuple[Any, _GeneratorRandn]:
+    """A never-used pycma instance at mean 0 with pycma's own lazy gap (``updatecovwait`` unset: pycma
+    evaluates its option strings once, here) and the placeholder ``randn`` it holds."""
     placeholder = _GeneratorRandn(None)  # type: ignore[arg-type]
-    opts = cma_options(n, popsize, np.random.default_rng(0), lazy_gap)
+    opts = cma_options(n, popsize, np.random.default_rng(0), math.nan, cached=False)
+    opts["updatecovwait"] = None
     opts["randn"] = placeholder
     return _construct(np.zeros(n), sigma0, opts), placeholder
 
@@ -225,12 +179,17 @@ def _pristine(n: int, popsize: int, sigma0: float, lazy_gap: float) -> tuple[Any
 def pycma_instance(mean_geno: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
                    lazy_gap: float) -> "cma.CMAEvolutionStrategy":
     """A fresh pycma run at genotype ``mean_geno`` sampling from ``rng``: a deep copy of the pristine
-    instance for these settings (see the module docstring), equal to ``CMAEvolutionStrategy(...)``."""
+    instance for these settings (see the module docstring) with ``updatecovwait = lazy_gap`` set where
+    pycma's construction puts it (the sampler's ``lazy_update_gap``, the options), equal to
+    ``CMAEvolutionStrategy(...)``."""
     mean_geno = np.asarray(mean_geno, dtype=np.float64)
-    template, placeholder = _pristine(mean_geno.size, int(popsize), float(sigma0), float(lazy_gap))
+    template, placeholder = _pristine(mean_geno.size, int(popsize), float(sigma0))
     es = copy.deepcopy(template, {id(placeholder): _GeneratorRandn(rng)})
     for arr in (es.x0, es.mean, es.mean_after_tell, es.mean0, es.inputargs["x0"], es._stoptolxstagnation.x):
         arr[...] = mean_geno
+    es.sm.lazy_update_gap = es.opts["updatecovwait"] = float(lazy_gap)
+    if isinstance(es.inputargs.get("inopts"), dict):
+        es.inputargs["inopts"]["updatecovwait"] = float(lazy_gap)
     return es
 
 
@@ -307,9 +266,10 @@ class CMAAdapter:
         """Update with ``ranks[i]`` of asked solution ``i`` (a permutation of ``0..popsize-1``)."""
         if self._asked is None:
             raise RuntimeError("CMAAdapter.tell() before ask()")
-        values = [float(r) for r in ranks]
+        values = ranks.tolist() if isinstance(ranks, np.ndarray) and ranks.ndim == 1 else [float(r) for r in ranks]
         if sorted(values) != list(range(self.popsize)):
             raise ValueError(f"tell() needs a permutation of 0..{self.popsize - 1}, got {list(ranks)}")
+        values = [float(r) for r in values] if not self._fast else values  # fast_tell takes any numbers
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             if self._fast:

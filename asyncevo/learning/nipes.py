@@ -69,6 +69,7 @@ import numpy as np
 from asyncevo.protocols import EvalResult
 from asyncevo.learning.cma_adapter import CMAAdapter
 from asyncevo.learning.config import NIPESConfig
+from asyncevo.learning.generation import ToldRows, descriptors_stagnate, score_generation
 from asyncevo.learning.k_rule import SharedK
 from asyncevo.learning.novelty import NoveltyArchive
 from asyncevo.seeding import SeedTree
@@ -137,7 +138,7 @@ class NIPESLearner:
         self._next_id = 0
         self._current: list[Candidate] = []
         self._results: dict[int, EvalResult] = {}
-        self._descriptors: dict[int, np.ndarray] = {}
+        self._told: ToldRows | None = None  # the current generation's fitness, moved flags and descriptors
         self._desc_size: int | None = None
         self._n_evals = 0
         self._dropped = 0  # what the not-moved stop compares: dropped evaluations in total or in a row
@@ -252,14 +253,16 @@ class NIPESLearner:
         params.flags.writeable = False
         first = self._next_id
         self._next_id += len(params)
-        self._current = [Candidate(first + i, params[i], self._generation, self._restart) for i in range(len(params))]
+        gen, restart = self._generation, self._restart
+        self._current = [Candidate(first + i, row, gen, restart) for i, row in enumerate(params)]
         return list(self._current)
 
     def tell(self, candidate_id: int, result: EvalResult) -> tuple[Scored, ...]:
         """Record one result (any order); returns the generation's scores if this closed it, else ``()``."""
-        if isinstance(candidate_id, bool) or not isinstance(candidate_id, (int, np.integer)):
-            raise TypeError(f"candidate ids are integers, got {candidate_id!r}")
-        candidate_id = int(candidate_id)
+        if type(candidate_id) is not int:
+            if isinstance(candidate_id, bool) or not isinstance(candidate_id, (int, np.integer)):
+                raise TypeError(f"candidate ids are integers, got {candidate_id!r}")
+            candidate_id = int(candidate_id)
         cur = self._current
         if not cur or not cur[0].id <= candidate_id <= cur[-1].id:
             raise KeyError(f"candidate {candidate_id} is not out for evaluation (outstanding: "
@@ -269,14 +272,20 @@ class NIPESLearner:
         fitness = float(result.fitness)
         if not math.isfinite(fitness):
             raise ValueError(f"candidate {candidate_id}: fitness must be finite, got {result.fitness!r}")
-        desc = np.asarray(result.descriptor, dtype=np.float64).ravel()
+        desc = np.asarray(result.descriptor)  # made float in its row
         if self._desc_size is None:
             self._desc_size = desc.size
         elif desc.size != self._desc_size:
             raise ValueError(f"candidate {candidate_id}: descriptor has {desc.size} values, "
                              f"earlier ones {self._desc_size}")
+        told = self._told
+        if told is None:
+            told = self._told = ToldRows(len(cur), desc.size)
+        row = candidate_id - cur[0].id  # rows in candidate-id order
+        told.descriptors[row] = desc.reshape(-1)
+        told.fitnesses[row] = fitness
+        told.moved[row] = bool(result.moved)
         self._results[candidate_id] = result
-        self._descriptors[candidate_id] = desc
         if len(self._results) < len(cur):
             return ()
         return self._close()
@@ -286,50 +295,41 @@ class NIPESLearner:
         c = self.config
         cands = self._current
         lam = len(cands)
-        results = [self._results[x.id] for x in cands]
-        moved = np.fromiter((bool(r.moved) for r in results), dtype=bool, count=lam)
-        fitness = np.fromiter((float(r.fitness) for r in results), dtype=np.float64, count=lam)
-        descs = np.stack([self._descriptors[x.id] for x in cands])
+        told = self._told
+        moved, fitness, descs = told.moved, told.fitnesses, told.descriptors
 
         reached = self._count_dropped(moved)
         self._n_evals += lam
 
-        ratio = self.novelty_ratio
-        novelty = np.full(lam, math.nan)
-        objective = np.full(lam, math.nan)
         scored = moved | (c.dropped == "ordinary")
-        live = np.flatnonzero(scored)
-        if live.size:
-            k = self.shared_k.next(lam, c.novelty_k) if c.novelty_k_rule == "reference" else c.novelty_k
-            novelty[live] = self.novelty_archive.score_and_update(descs[live], self._rng, k, c.novelty_self)
-            objective[live] = ratio * novelty[live] + (1.0 - ratio) * fitness[live]
-        # scored candidates by objective (highest first), then the unscored ones; ties by candidate id
-        order = np.lexsort((np.arange(lam), np.where(scored, -objective, 0.0), ~scored))
+        k = c.novelty_k
+        if scored.any() and c.novelty_k_rule == "reference":
+            k = self.shared_k.next(lam, c.novelty_k)
+        novelty, objective, order, best = score_generation(told, scored, self.novelty_archive, self._rng,
+                                                           self.novelty_ratio, k, c.novelty_self)
         ranks = np.empty(lam, dtype=np.int64)
         ranks[order] = np.arange(lam)
         self.cma.tell(ranks)
 
-        if live.size:
-            i = int(live[np.argmax(fitness[live])])  # the first of the generation's highest fitness
-            if self._best_params is None or fitness[i] > self._best_fitness:
-                r = results[i]
-                self._best_id = cands[i].id
-                self._best_params = cands[i].params
-                self._best_fitness = float(fitness[i])
+        if best >= 0:
+            if self._best_params is None or fitness[best] > self._best_fitness:
+                r = self._results[cands[best].id]
+                self._best_id = cands[best].id
+                self._best_params = cands[best].params
+                self._best_fitness = float(fitness[best])
                 self._best_descriptor = np.array(r.descriptor, copy=True)
                 self._best_trajectory = np.array(r.trajectory, copy=True)
-            self._history.append(float(fitness[i]))
+            self._history.append(float(fitness[best]))
         else:
             self._history.append(0.0)
 
-        moved_l, fitness_l, ranks_l = moved.tolist(), fitness.tolist(), ranks.tolist()
-        novelty_l, objective_l = novelty.tolist(), objective.tolist()
-        scores = tuple(Scored(cands[i].id, moved_l[i], fitness_l[i], novelty_l[i], objective_l[i], ranks_l[i])
-                       for i in range(lam))
+        first = cands[0].id
+        scores = tuple(map(Scored, range(first, first + lam), moved.tolist(), fitness.tolist(), novelty.tolist(),
+                           objective.tolist(), ranks.tolist()))
         self._last_scores = scores
         self._current = []
         self._results = {}
-        self._descriptors = {}
+        self._told = None
         closed = self._generation
         self._generation += 1
 
@@ -347,9 +347,7 @@ class NIPESLearner:
         if (c.fitness_stagnation_std is not None and len(window) == c.stagnation_length
                 and np.std(window, ddof=1) <= c.fitness_stagnation_std):
             reason = "fitness"
-        elif (c.descriptor_stagnation_std is not None
-              and np.std(descs, axis=0, ddof=1).max()
-              <= c.descriptor_stagnation_std):
+        elif c.descriptor_stagnation_std is not None and descriptors_stagnate(descs, c.descriptor_stagnation_std):
             reason = "descriptor"
         if reason is None:
             self._gen_in_restart += 1

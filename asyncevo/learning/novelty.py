@@ -26,10 +26,12 @@ threshold test failed and ``probability > 0``).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
+from numba import njit
 from scipy.spatial.distance import cdist
 
 PairDistance = Callable[[Any, Any], float]
@@ -59,7 +61,16 @@ def euclidean_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _small_integers(x: np.ndarray) -> bool:
     """True if every value of ``x`` is an integer of magnitude <= 2**20 (no NaN, no inf)."""
-    return bool(x.size == 0 or (np.abs(x).max() <= _EXACT_LIMIT and (x == np.trunc(x)).all()))
+    return bool(x.size == 0 or _all_small_integers(np.ascontiguousarray(x, dtype=np.float64).reshape(-1)))
+
+
+@njit(cache=True, error_model="numpy")
+def _all_small_integers(values: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """:func:`_small_integers` of a 1-D array, in one pass (stops at the first other value)."""
+    for v in values:
+        if not (abs(v) <= _EXACT_LIMIT and v == np.trunc(v)):  # NaN fails both tests
+            return False
+    return True
 
 
 def knn_mean(distances: np.ndarray, k: int) -> np.ndarray:
@@ -126,19 +137,41 @@ def novelty_scores(population: Sequence[Any] | np.ndarray, archive: Sequence[Any
     return _knn_novelty(d, k, include_self)
 
 
-def _knn_novelty(d: np.ndarray, k: int, include_self: bool) -> np.ndarray:
+def _self_distance(n_columns: int, k: int, include_self: bool) -> float:
+    """What :func:`_knn_novelty` counts as a member's distance to itself: 0 (a neighbour at 0, or every
+    neighbour summed) or inf (not a neighbour)."""
+    available = n_columns if include_self else n_columns - 1
+    return 0.0 if include_self or min(k, available) == available else math.inf
+
+
+def _knn_novelty(d: np.ndarray, k: int, include_self: bool, self_set: bool = False) -> np.ndarray:
     """Novelty from ``d (n, n + m)``: distances to the population (first n columns) + the archive
-    (changed in place: the diagonal)."""
+    (changed in place: the diagonal, unless ``self_set``: it already holds :func:`_self_distance`)."""
     n = len(d)
     available = d.shape[1] if include_self else d.shape[1] - 1  # neighbours of every row
     kk = min(k, available)
     if kk == 0:
         return np.zeros(n)
+    if not self_set:
+        np.fill_diagonal(d[:, :n], _self_distance(d.shape[1], k, include_self))
     if kk == available:  # all of them: the row sum, its own distance counted as 0
-        np.fill_diagonal(d[:, :n], 0.0)
         return d.sum(axis=1) / kk
-    np.fill_diagonal(d[:, :n], 0.0 if include_self else np.inf)  # itself: at 0, or not a neighbour
     return np.partition(d, kk - 1, axis=1)[:, :kk].sum(axis=1) / kk
+
+
+@njit(cache=True, error_model="numpy")
+def _exact_matrix(sq_pop: np.ndarray, sq_arch: np.ndarray, gram_pop: np.ndarray, gram_arch: np.ndarray,
+                  self_distance: float) -> np.ndarray:  # pragma: no cover - compiled
+    """``sqrt(|a|^2 + |b|^2 - 2 a.b)`` for the population against itself then the archive, every term an
+    exact integer (so any order gives the same bits), ``self_distance`` on the diagonal."""
+    n, m = sq_pop.size, sq_arch.size
+    out = np.empty((n, n + m))
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = self_distance if i == j else math.sqrt(sq_pop[j] + sq_pop[i] - 2.0 * gram_pop[i, j])
+        for j in range(m):
+            out[i, n + j] = math.sqrt(sq_arch[j] + sq_pop[i] - 2.0 * gram_arch[i, j])
+    return out
 
 
 class NoveltyArchive:
@@ -204,6 +237,10 @@ class NoveltyArchive:
             for row in rows:
                 self.add(row)
             return
+        self._append(rows, np.einsum("ij,ij->i", rows, rows), _small_integers(rows))
+
+    def _append(self, rows: np.ndarray, sq: np.ndarray, integral: bool) -> None:
+        """Append float rows ``(k, d)`` (Euclidean) with their squared norms and whether all are small integers."""
         if self._buf is None:
             self._buf = np.empty((16, rows.shape[1]))
         elif rows.shape[1] != self._buf.shape[1]:
@@ -216,48 +253,53 @@ class NoveltyArchive:
         self._buf[self._size: need] = rows
         if len(self._sq) < len(self._buf):
             self._sq = np.concatenate([self._sq, np.empty(len(self._buf) - len(self._sq))])
-        self._sq[self._size: need] = np.einsum("ij,ij->i", rows, rows)
-        self._integral = self._integral and _small_integers(rows)
+        self._sq[self._size: need] = sq
+        self._integral = self._integral and integral
         self._size = need
 
-    def _exact_distances(self, pop: np.ndarray) -> np.ndarray:
-        """:func:`euclidean_matrix` of ``pop`` against ``pop`` + the archive, from the archive's cached
-        squared norms (every value a small integer: exact, equal to ``cdist``)."""
-        sq_pop = np.einsum("ij,ij->i", pop, pop)
-        sq = np.concatenate([sq_pop, self._sq[: self._size]])[None, :] + sq_pop[:, None]
-        sq[:, : len(pop)] -= 2.0 * (pop @ pop.T)
-        sq[:, len(pop):] -= 2.0 * (pop @ self._buf[: self._size].T)
-        return np.sqrt(sq)
+    def _exact_distances(self, pop: np.ndarray, sq_pop: np.ndarray, self_distance: float) -> np.ndarray:
+        """:func:`euclidean_matrix` of ``pop`` (squared norms ``sq_pop``) against ``pop`` + the archive, from
+        the archive's cached squared norms (every value a small integer: exact, equal to ``cdist``), with
+        ``self_distance`` on the diagonal."""
+        return _exact_matrix(sq_pop, self._sq[: self._size], pop @ pop.T, pop @ self._buf[: self._size].T,
+                             self_distance)
+
+    def _exact_novelty(self, pop: np.ndarray, sq_pop: np.ndarray, k: int, include_self: bool) -> np.ndarray:
+        """:func:`_knn_novelty` of the exact distance matrix (see :meth:`_exact_population`)."""
+        self_distance = _self_distance(len(pop) + self._size, k, include_self)
+        return _knn_novelty(self._exact_distances(pop, sq_pop, self_distance), k, include_self, self_set=True)
+
+    def _exact_population(self, population: Sequence[Any] | np.ndarray, k: int) -> np.ndarray | None:
+        """``population`` as a float ``(n, d)`` array when its distances to the archive are exact integers
+        (a non-empty archive and a population of small integers), else None."""
+        if not (self._euclid and self._size and len(population)):
+            return None
+        width = np.asarray(population[0]).size
+        if width != self._buf.shape[1]:
+            raise ValueError(f"descriptor of size {width} does not match the archive's {self._buf.shape[1]}")
+        pop = np.asarray(population, dtype=np.float64).reshape(len(population), -1)
+        return pop if self._integral and k >= 1 and _small_integers(pop) else None
 
     def scores(self, population: Sequence[Any] | np.ndarray, k: int | None = None,
                include_self: bool | None = None) -> np.ndarray:
         """Novelty of each member against the archive + the rest of ``population`` (archive unchanged);
         ``k`` and ``include_self`` (as in :func:`novelty_scores`) override the archive's own."""
-        archive: Any = self._buf[: self._size] if self._euclid and self._buf is not None else (
-            [] if self._euclid else self._list)
         k = self.k if k is None else k
         include_self = self.include_self if include_self is None else include_self
-        if self._euclid and len(population) and len(archive):
-            width = np.asarray(population[0]).size
-            if width != archive.shape[1]:
-                raise ValueError(f"descriptor of size {width} does not match the archive's {archive.shape[1]}")
-            pop = np.asarray(population, dtype=np.float64).reshape(len(population), -1)
-            if self._integral and k >= 1 and _small_integers(pop):
-                return _knn_novelty(self._exact_distances(pop), k, include_self)
-        return novelty_scores(population, archive, self.k if k is None else k,
-                              include_self=include_self, distance=self.distance, matrix=self.matrix)
+        pop = self._exact_population(population, k)
+        if pop is not None:
+            return self._exact_novelty(pop, np.einsum("ij,ij->i", pop, pop), k, include_self)
+        archive: Any = self._buf[: self._size] if self._euclid and self._buf is not None else (
+            [] if self._euclid else self._list)
+        return novelty_scores(population, archive, k, include_self=include_self, distance=self.distance,
+                              matrix=self.matrix)
 
     def update(self, population: Sequence[Any] | np.ndarray, scores: np.ndarray,
                rng: np.random.Generator) -> list[int]:
         """Apply the add rule to each member in order; returns the indices that joined."""
         if len(scores) != len(population):
             raise ValueError(f"{len(scores)} scores for {len(population)} members")
-        scores = np.asarray(scores, dtype=np.float64)
-        join = scores > self.threshold if self.threshold is not None else np.zeros(len(scores), dtype=bool)
-        if self.probability > 0.0:
-            rest = np.flatnonzero(~join)  # one draw each, in member order (as many single draws would be)
-            join[rest] = rng.random(rest.size) < self.probability
-        added = np.flatnonzero(join).tolist()
+        added = self._joining(scores, rng)
         if self._euclid and added and isinstance(population, np.ndarray):
             self.add_rows(population[added])
         else:
@@ -265,9 +307,30 @@ class NoveltyArchive:
                 self.add(population[i])
         return added
 
+    def _joining(self, scores: np.ndarray, rng: np.random.Generator) -> list[int]:
+        """The add rule: indices of the members that join (draws from ``rng``, see the class doc)."""
+        values = np.asarray(scores, dtype=np.float64).tolist()
+        join = [v > self.threshold for v in values] if self.threshold is not None else [False] * len(values)
+        if self.probability > 0.0:
+            rest = [i for i, j in enumerate(join) if not j]  # one draw each, in member order
+            for i, u in zip(rest, rng.random(len(rest)).tolist()):
+                join[i] = u < self.probability
+        return [i for i, j in enumerate(join) if j]
+
     def score_and_update(self, population: Sequence[Any] | np.ndarray, rng: np.random.Generator,
                          k: int | None = None, include_self: bool | None = None) -> np.ndarray:
-        """:meth:`scores` then :meth:`update` (novelty is computed before any member joins)."""
-        s = self.scores(population, k, include_self)
-        self.update(population, s, rng)
+        """:meth:`scores` then :meth:`update` (novelty is computed before any member joins); on the exact
+        path, the population's conversion, integer check and squared norms serve both."""
+        k = self.k if k is None else k
+        include_self = self.include_self if include_self is None else include_self
+        pop = self._exact_population(population, k)
+        if pop is None:
+            s = self.scores(population, k, include_self)
+            self.update(population, s, rng)
+            return s
+        sq_pop = np.einsum("ij,ij->i", pop, pop)
+        s = self._exact_novelty(pop, sq_pop, k, include_self)
+        added = self._joining(s, rng)
+        if added:
+            self._append(pop[added], sq_pop[added], True)
         return s
