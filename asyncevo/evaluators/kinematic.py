@@ -310,11 +310,14 @@ class KinematicEvaluator:
         from asyncevo.evaluators.kinematic_jit import simulate_jit
 
         decoded: dict[int, BodyPlan] = {}
-        groups: dict[TaskSettings, list[int]] = {}
+        by_object: dict[int, list[int]] = {}  # id(task) -> members: one hash per task object, not per request
         for i, r in enumerate(requests):
             if id(r.body) not in decoded:
                 decoded[id(r.body)] = as_plan(r.body)
-            groups.setdefault(r.task, []).append(i)
+            by_object.setdefault(id(r.task), []).append(i)
+        groups: dict[TaskSettings, list[int]] = {}  # equal tasks (distinct objects) run as one group
+        for members in by_object.values():
+            groups.setdefault(requests[members[0]].task, []).extend(members)
         if len(self._models) > self.MODEL_CACHE:
             self._models.clear()
         out: list[EvalResult] = [None] * len(requests)  # type: ignore[list-item]

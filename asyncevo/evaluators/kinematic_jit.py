@@ -283,8 +283,9 @@ def _model(plan: BodyPlan, arena: Arena) -> tuple:
 
 @lru_cache(maxsize=64)
 def _task_arrays(task: TaskSettings) -> tuple:
-    """What the kernel takes of a task: its arena, ``consts``, control steps, the not-moved step and
-    the resampling times (seconds)."""
+    """What the kernel takes of a task: its arena and the arena's grid (:func:`arena_grid`, looked up
+    once per task, not once per body: hashing an arena costs ~2 us), ``consts``, control steps, the
+    not-moved step and the resampling times (seconds)."""
     arena = load_arena(task.arena)
     n_ctrl = int(round(task.duration / task.control_period))
     n_still = int(round(task.stop_if_still_after / task.control_period))
@@ -297,7 +298,7 @@ def _task_arrays(task: TaskSettings) -> tuple:
     consts[_C_LEG_REF] = 1.0 if task.leg_rule == "reference" else 0.0
     consts[_C_NOISE_SD] = task.sensor_noise  # metres
     query = np.linspace(0.0, task.duration, N_TRAJECTORY_POINTS)  # resample_trajectory's times
-    return arena, consts, n_ctrl, n_still, query
+    return arena, arena_grid(arena), consts, n_ctrl, n_still, query
 
 
 def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[int], task: TaskSettings,
@@ -317,7 +318,7 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     (:mod:`kinematic_jit_fast`), ``[task.kinematic]``'s key."""
     if arithmetic not in ARITHMETICS:
         raise ValueError(f"arithmetic must be one of {', '.join(ARITHMETICS)}, got {arithmetic!r}")
-    arena, consts, n_ctrl, n_still, query = _task_arrays(task)
+    arena, grid, consts, n_ctrl, n_still, query = _task_arrays(task)
     cache: dict = {} if models is None else models
     groups: dict[int, list[int]] = {}  # id(plan) -> members, each plan object keyed once per call
     for i, plan in enumerate(plans):
@@ -330,7 +331,7 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     results: list[EvalResult] = [None] * len(plans)  # type: ignore[list-item]
     xys: list[np.ndarray] | None = None if positions is None else [None] * len(plans)  # type: ignore[list-item]
     for members in groups.values():
-        _run_group(_entry(cache, plans[members[0]], arena), members, params, seeds, states, task, arena, consts,
+        _run_group(_entry(cache, plans[members[0]], arena), members, params, seeds, states, task, arena, grid, consts,
                    n_ctrl, n_still, query, results, xys, arithmetic == "fast")
     if positions is not None:
         positions.extend(xy.copy() for xy in xys)
@@ -352,8 +353,8 @@ def _entry(cache: dict, plan: BodyPlan, arena: Arena) -> tuple:
 
 
 def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds: list[int], states: np.ndarray | None,
-               task: TaskSettings, arena: Arena, consts: np.ndarray, n_ctrl: int, n_still: int, query: np.ndarray,
-               results: list, xys: list | None, fast: bool = False) -> None:
+               task: TaskSettings, arena: Arena, grid: tuple, consts: np.ndarray, n_ctrl: int, n_still: int,
+               query: np.ndarray, results: list, xys: list | None, fast: bool = False) -> None:
     """One body's members (indices into ``params``, ``seeds``, ``states`` and ``results``) from one kernel
     call: their results into ``results`` and, when ``xys`` is given, their recorded positions into it;
     ``fast``: the arithmetic (see :func:`_run_member`)."""
@@ -371,7 +372,7 @@ def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds
     visited = np.zeros((n, arena.tiles, arena.tiles), dtype=np.bool_)
     n_rec, dropped, n_visited = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.int64)
     traj = np.empty((n, N_TRAJECTORY_POINTS, 2))
-    obs, grid_start, grid_obs, use_grid = arena_grid(arena)
+    obs, grid_start, grid_obs, use_grid = grid
     _run_body(consts, n_ctrl, n_still, task.still_rule()[1], arena.tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
               below, body_f, rays, legs, gains, mat, n_in, group_states, noises, QUANTILES, start, query,
               xy, visited, n_rec, dropped, n_visited, traj, fast)
