@@ -31,11 +31,12 @@ def _mix_states(seeds):
 
 def stream_states(seeds: list) -> np.ndarray:
     """The counter streams' states (uint64 ``(n,)``) of the requests' seeds, in one compiled call."""
+    ints = [int(s) for s in seeds]
     try:
-        arr = np.fromiter(seeds, dtype=np.uint64, count=len(seeds))
-    except (OverflowError, TypeError, ValueError):  # a negative seed (or one past 2**64): modulo 2**64, as stream_state takes it
-        arr = np.array([int(v) & 0xFFFFFFFFFFFFFFFF for v in seeds], dtype=np.uint64)
-    return _mix_states(arr)
+        arr = np.array(ints, dtype=np.uint64)
+    except OverflowError:  # a negative seed (or one past 2**64): modulo 2**64, as stream_state takes it
+        arr = np.array([v & 0xFFFFFFFFFFFFFFFF for v in ints], dtype=np.uint64)
+    return _mix_states(arr.reshape(-1))
 
 
 def controller_matrix(params: list[np.ndarray], members: list[int], n_in: int, n_out: int) -> np.ndarray:
