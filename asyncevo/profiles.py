@@ -72,6 +72,7 @@ def apply_profile(data: dict[str, Any], name: str) -> dict[str, Any]:
 # replays or verifies). One line per changed default.
 RECORDED_BEFORE: dict[str, Any] = {
     "task.noise_stream": "seed_sequence",  # the default became "counter" with issue 23's kernel
+    "evolution.cppn_sums": "blas",  # the default became "ordered" with issue 23 (mirror-image organ ties)
 }
 
 

@@ -37,7 +37,7 @@ def expected_durations(config: Any, work: pl.DataFrame, robots: pl.DataFrame) ->
     expected = {}
     for eid, rid in work.select("eval_id", "robot_id").iter_rows():
         if rid not in plans:
-            plans[rid] = plan_from_json(genomes[rid], config.evolution.body_encoding)
+            plans[rid] = plan_from_json(genomes[rid], config.evolution.body_encoding, config.evolution.cppn_sums)
         expected[eid] = cost.expected(eid, plans[rid], task)
     return expected
 

@@ -103,7 +103,7 @@ def _duration_problems(config: Any, evaluations: pl.DataFrame, robots: pl.DataFr
     for row in evaluations.select("eval_id", "robot_id", "t_start", "t_end", "sim_time", "fitness", "moved", "steps").iter_rows(named=True):
         rid = row["robot_id"]
         if rid not in bodies:
-            bodies[rid] = plan_from_json(genomes[rid], config.evolution.body_encoding) if rid in genomes else None
+            bodies[rid] = plan_from_json(genomes[rid], config.evolution.body_encoding, config.evolution.cppn_sums) if rid in genomes else None
         result = EvalResult(row["fitness"], None, None, row["moved"], row["sim_time"], row["steps"])  # type: ignore[arg-type]
         expected = max(cost.duration(row["eval_id"], bodies[rid], result, 0.0), 1e-9)
         if abs((row["t_end"] - row["t_start"]) - expected) > 1e-9 * max(1.0, expected):

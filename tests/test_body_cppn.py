@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from asyncevo.body import compile_cppn, mutate, random_genome
 from asyncevo.body import genome as G
-from asyncevo.body.cppn import apply_activation
+from asyncevo.body.cppn import SUM_RULES, apply_activation
 
 SEEDS = st.integers(min_value=0, max_value=2**63 - 1)
 
@@ -60,6 +60,48 @@ def test_one_pass_over_all_cells_equals_one_point_at_a_time() -> None:
     assert batch.shape == (7, 1331)
     singles = np.concatenate([cppn.evaluate(points[i : i + 1]) for i in range(0, 1331, 97)], axis=1)
     np.testing.assert_allclose(batch[:, ::97], singles, rtol=0, atol=1e-12)
+
+
+@settings(deadline=None, max_examples=25, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=SEEDS)
+def test_ordered_sums_make_each_point_independent_of_the_batch(seed: int) -> None:
+    # BLAS sums a point's terms by blocks of columns, so its last bits depend on where it sits in the
+    # batch; the ordered rule gives every point the same bits alone, shifted or permuted
+    rng = np.random.default_rng(seed)
+    genome = random_genome(rng)
+    for _ in range(int(rng.integers(0, 8))):
+        genome = mutate(genome, rng, rate=0.5)
+    cppn = compile_cppn(genome)
+    points = rng.uniform(-1, 1, size=(311, 3))
+    batch = cppn.evaluate(points)
+    perm = rng.permutation(311)
+    np.testing.assert_array_equal(cppn.evaluate(points[perm]), batch[:, perm])
+    np.testing.assert_array_equal(cppn.evaluate(points[1:]), batch[:, 1:])
+    for i in rng.choice(311, size=5, replace=False):
+        np.testing.assert_array_equal(cppn.evaluate(points[i : i + 1])[:, 0], batch[:, i])
+    np.testing.assert_allclose(cppn.evaluate(points, "blas"), batch, rtol=0, atol=1e-12)  # the same network
+
+
+def test_mirror_image_points_tie_exactly_when_the_network_cannot_tell_them_apart() -> None:
+    # x feeds nothing but the distance input: the outputs at (x, y, z) and (-x, y, z) are equal bit for bit
+    found_blas_difference = False
+    for seed in range(30):
+        genome = random_genome(np.random.default_rng(seed))
+        genome.remove_edges_from(list(genome.out_edges(0)))
+        cppn = compile_cppn(genome)
+        points = np.random.default_rng(seed).uniform(-1, 1, size=(157, 3))
+        mirrored = np.concatenate([points, points * [-1, 1, 1]])
+        out = cppn.evaluate(mirrored)
+        np.testing.assert_array_equal(out[:, :157], out[:, 157:])
+        blas = cppn.evaluate(mirrored, "blas")
+        found_blas_difference |= not np.array_equal(blas[:, :157], blas[:, 157:])
+    assert found_blas_difference, "the BLAS rule this replaces had the defect (if not, this test proves nothing)"
+
+
+def test_an_unknown_sum_rule_is_refused() -> None:
+    assert SUM_RULES == ("ordered", "blas")
+    with pytest.raises(ValueError, match="ordered, blas"):
+        compile_cppn(random_genome(np.random.default_rng(0))).evaluate(np.zeros((2, 3)), "pairwise")
 
 
 def test_activations() -> None:

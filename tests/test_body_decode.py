@@ -223,19 +223,50 @@ def test_random_bodies_satisfy_every_invariant(seed: int) -> None:
     check_plan(decode(random_genome(np.random.default_rng(seed))))
 
 
-@body_settings(15)
-@given(seed=SEEDS)
-def test_decoder_matches_the_reference(seed: int) -> None:
+def seeded_genome(seed: int):
     genome = random_genome(np.random.default_rng(seed))
     for _ in range(seed % 4):  # some mutated genomes too (hidden nodes from splits)
         genome = mutate(genome, np.random.default_rng(seed + 1), rate=0.5)
-    reference = reference_decode(genome)
-    assume(reference is not None)
+    return genome
+
+
+def assert_matches_the_reference(genome, reference) -> None:
     cells, organs = reference
     plan = decode(genome)
     assert filled_set(plan) == cells
     assert [(o.kind, o.cell, o.normal) for o in plan.organs] == [o[:3] for o in organs]
     assert [o.roll for o in plan.organs] == pytest.approx([o[3] for o in organs], abs=1e-9)
+
+
+@body_settings(15)
+@given(seed=SEEDS)
+def test_decoder_matches_the_reference(seed: int) -> None:
+    genome = seeded_genome(seed)
+    reference = reference_decode(genome)
+    assume(reference is not None)
+    assert_matches_the_reference(genome, reference)
+
+
+# Seeds whose organ presences tie exactly between mirror-image faces (the organ output reads x only
+# through the distance input): the cppn_sums = "blas" decoder broke the tie by the faces' places in
+# the BLAS batch, not by site order (found by scanning seeds 0..19999; 7565 is a close call elsewhere)
+MIRROR_TIE_SEEDS = [243, 3594]
+
+
+@pytest.mark.parametrize("seed", MIRROR_TIE_SEEDS)
+def test_decoder_matches_the_reference_on_mirror_image_ties(seed: int) -> None:
+    genome = seeded_genome(seed)
+    reference = reference_decode(genome)
+    assert reference is not None
+    assert_matches_the_reference(genome, reference)
+    old = decode(genome, "blas")  # as recorded before: kept, so that recorded runs re-decode as they ran
+    assert [(o.kind, o.cell, o.normal) for o in old.organs] != [o[:3] for o in reference[1]]
+
+
+def test_the_blas_sums_decode_seed_243_as_recorded_runs_did() -> None:
+    organs = decode(seeded_genome(243), "blas").organs
+    assert (organs[6].kind, organs[6].cell, organs[6].normal) == ("leg", (5, -5, 5), (0, -1, 0))
+    assert decode(seeded_genome(243)).organs[6].cell == (-5, -5, 5)  # the site order's first face
 
 
 @body_settings(12)

@@ -45,6 +45,19 @@ def test_asyncevo_encoding_is_todays_functions():
     assert enc.decode(g1).same_as(decode(g2))
 
 
+def test_the_run_s_cppn_sums_reach_the_asyncevo_decoder():
+    genome = random_genome(np.random.default_rng(243))
+    for _ in range(3):  # the seed of tests/test_body_decode.py's mirror-image tie
+        genome = mutate(genome, np.random.default_rng(244), rate=0.5)
+    text = genome_to_json(genome)
+    old, new = decode(genome, "blas"), decode(genome)
+    assert not old.same_as(new)
+    assert encoding("asyncevo", "blas").decode(genome).same_as(old) and encoding("asyncevo").decode(genome).same_as(new)
+    assert plan_from_json(text, "asyncevo", "blas").same_as(old) and plan_from_json(text, None, "blas").same_as(old)
+    assert plan_from_json(text, "asyncevo").same_as(new)
+    assert encoding("reference", "blas") is encoding("reference")  # read by the asyncevo encoding only
+
+
 @pytest.mark.parametrize("name", ["asyncevo", "reference", "reference_crossover"])
 def test_genomes_round_trip_through_json_and_re_decode(name):
     enc = encoding(name)

@@ -113,6 +113,9 @@ def test_a_recorded_config_without_a_later_key_reads_as_it_ran() -> None:
     assert recorded_config(set_explicitly)["task"]["noise_stream"] == "counter"
     assert old == {"seed": 3, "task": {"evaluator": "kinematic"}}  # not modified in place
     assert all(k.count(".") == 1 for k in RECORDED_BEFORE)
+    # evolution.cppn_sums became "ordered" (mirror-image organ ties): an older run re-decodes with BLAS sums
+    assert config_from_dict(recorded_config(old)).evolution.cppn_sums == "blas"
+    assert config_from_dict(old).evolution.cppn_sums == "ordered"
 
 
 def test_the_flat_cost_layout_reads_in_todays_tables() -> None:

@@ -6,6 +6,13 @@ its activation code, gain and bias. :meth:`CompiledCPPN.evaluate` then runs one 
 each step a vectorised operation over all query points (no loop over points). Nodes that reach no
 output are not evaluated.
 
+A node's weighted input sum is formed as :data:`SUM_RULES` says (``evolution.cppn_sums``):
+``ordered`` (the default) adds the terms ``weight * value`` elementwise, one predecessor after the
+other in id order, starting from 0, so every point's outputs are the same bits whichever other points
+share the batch (mirror-image faces of a body that the network cannot tell apart tie exactly); ``blas``
+is one matrix-vector product per node, as recorded before issue 23: BLAS accumulates columns in blocks,
+so a point's last bits depend on its place in the batch.
+
 Activations (every one maps onto [-1, 1], so the decoder's thresholds at 0 suit all of them):
 ``sine`` sin(a); ``sigmoid`` 2/(1+e^-a)-1; ``gaussian`` 2 e^(-a^2) - 1; ``linear`` a clamped to [-1, 1];
 where ``a = gain * (sum of weighted inputs) + bias``.
@@ -20,6 +27,7 @@ import numpy as np
 
 from asyncevo.body.genome import ACTIVATIONS, INPUT_IDS, OUTPUT_IDS, Genome
 
+SUM_RULES = ("ordered", "blas")
 _SINE, _SIGMOID, _GAUSSIAN, _LINEAR = (ACTIVATIONS.index(a) for a in ("sine", "sigmoid", "gaussian", "linear"))
 
 
@@ -41,6 +49,7 @@ class _Step:
     slot: int
     sources: np.ndarray  # int slots of the predecessors
     weights: np.ndarray  # float, aligned with ``sources``
+    terms: tuple[tuple[int, float], ...]  # (source slot, weight) pairs, in predecessor-id order
     activation: int
     gain: float
     bias: float
@@ -55,20 +64,32 @@ class CompiledCPPN:
     steps: tuple[_Step, ...]
     output_slots: np.ndarray
 
-    def evaluate(self, points: np.ndarray) -> np.ndarray:
-        """Outputs (7, n) at ``points`` (n, 3): normalised coordinates x, y, z in [-1, 1]."""
+    def evaluate(self, points: np.ndarray, sums: str = "ordered") -> np.ndarray:
+        """Outputs (7, n) at ``points`` (n, 3): normalised coordinates x, y, z in [-1, 1]; ``sums`` one
+        of :data:`SUM_RULES` (module docstring)."""
         points = np.asarray(points, dtype=np.float64)
         if points.ndim != 2 or points.shape[1] != 3:
             raise ValueError(f"points must have shape (n, 3), got {points.shape}")
-        values = np.zeros((self.n_slots, points.shape[0]))
+        if sums not in SUM_RULES:
+            raise ValueError(f"unknown CPPN sum rule {sums!r}; choose from {', '.join(SUM_RULES)}")
+        n = points.shape[0]
+        values = np.zeros((self.n_slots, n))
         values[0:3] = points.T
-        values[3] = np.sqrt(np.einsum("ij,ij->i", points, points))
+        if sums == "blas":
+            values[3] = np.sqrt(np.einsum("ij,ij->i", points, points))
+        else:
+            values[3] = np.sqrt(values[0] * values[0] + values[1] * values[1] + values[2] * values[2])
         values[4] = 1.0
+        term = np.empty(n)
         for step in self.steps:
-            if step.sources.size:
-                total = step.weights @ values[step.sources]
+            total = np.zeros(n)
+            if sums == "blas":
+                if step.sources.size:
+                    total = step.weights @ values[step.sources]
             else:
-                total = np.zeros(points.shape[0])
+                for source, weight in step.terms:
+                    np.multiply(values[source], weight, out=term)
+                    total += term
             values[step.slot] = apply_activation(step.activation, step.gain * total + step.bias)
         return values[self.output_slots]
 
@@ -116,6 +137,7 @@ def compile_cppn(genome: Genome) -> CompiledCPPN:
                 slot=slot[n],
                 sources=np.array([slot[p] for p in preds], dtype=np.intp),
                 weights=np.array([pred[n][p]["weight"] for p in preds], dtype=np.float64),
+                terms=tuple((slot[p], float(pred[n][p]["weight"])) for p in preds),
                 activation=ACTIVATIONS.index(data["activation"]),
                 gain=float(data["gain"]),
                 bias=float(data["bias"]),

@@ -24,6 +24,12 @@ Pipeline (deterministic; 1-2 ms per genome on one core):
    decreasing ``organ`` output (ties: site order, i.e. normal +x, -x, +y, -y then cell index): a
    proposal is kept unless it overlaps an organ kept before it, it would be a fifth leg, and the
    greedy pass stops at 8 organs. ``BodyPlan.organs`` lists them in that priority order.
+
+Equal ``organ`` outputs are common, not a float accident: when the network reads x (or y) only through
+the distance input, mirror-image faces get the same output. The tie rule holds because the CPPN sums
+each point on its own (``cppn_sums = "ordered"``, see :mod:`asyncevo.body.cppn`); with ``"blas"`` (the
+decoder as recorded before issue 23) the outputs of mirror-image faces could differ in the last bit,
+which ranked them by their place in the batch instead.
 """
 
 from __future__ import annotations
@@ -191,13 +197,14 @@ def hits_head(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.all((lo < _HEAD_HI - _OVERLAP_EPS) & (hi > _HEAD_LO + _OVERLAP_EPS), axis=1)
 
 
-def place_organs(voxels: np.ndarray, cppn: CompiledCPPN) -> tuple[Organ, ...]:
-    """Steps 3-5 of the pipeline: the organs of a repaired chassis, in priority order."""
+def place_organs(voxels: np.ndarray, cppn: CompiledCPPN, cppn_sums: str = "ordered") -> tuple[Organ, ...]:
+    """Steps 3-5 of the pipeline: the organs of a repaired chassis, in priority order (``cppn_sums``:
+    :data:`asyncevo.body.cppn.SUM_RULES`)."""
     cells, normals = surface_sites(voxels)
     if cells.shape[0] == 0:
         return ()
     faces = cells + 0.5 * normals  # grid units
-    out = cppn.evaluate(faces / COORD_SCALE)
+    out = cppn.evaluate(faces / COORD_SCALE, cppn_sums)
     presence = out[_OUT["organ"]]
     proposed = np.flatnonzero(presence > ORGAN_THRESHOLD)
     if proposed.size == 0:
@@ -250,9 +257,10 @@ def boxes_overlap(a_lo: list[float], a_hi: list[float], b_lo: list[float], b_hi:
     )
 
 
-def decode(genome: Genome) -> BodyPlan:
-    """The body-plan a genome encodes (see the module docstring for every step)."""
+def decode(genome: Genome, cppn_sums: str = "ordered") -> BodyPlan:
+    """The body-plan a genome encodes (see the module docstring for every step); ``cppn_sums`` is the
+    run's ``evolution.cppn_sums`` (:data:`asyncevo.body.cppn.SUM_RULES`)."""
     cppn = compile_cppn(genome)
-    material = (cppn.evaluate(_CELL_POINTS)[_OUT["material"]] > MATERIAL_THRESHOLD).reshape(GRID, GRID, GRID)
+    material = (cppn.evaluate(_CELL_POINTS, cppn_sums)[_OUT["material"]] > MATERIAL_THRESHOLD).reshape(GRID, GRID, GRID)
     voxels = repair_chassis(material)
-    return BodyPlan(voxels=voxels, organs=place_organs(voxels, cppn))
+    return BodyPlan(voxels=voxels, organs=place_organs(voxels, cppn, cppn_sums))

@@ -48,13 +48,16 @@ class AsyncevoEncoding:
     genome_type = Genome
     json_format = "asyncevo-cppn"
 
+    def __init__(self, cppn_sums: str = "ordered") -> None:
+        self.cppn_sums = cppn_sums  # evolution.cppn_sums: asyncevo.body.cppn.SUM_RULES
+
     def random(self, rng: np.random.Generator) -> Any:
         """A random genome (every draw from ``rng``)."""
         return random_genome(rng)
 
     def decode(self, genome: Any) -> BodyPlan:
         """The body-plan ``genome`` encodes (deterministic)."""
-        return _decode(genome)
+        return _decode(genome, self.cppn_sums)
 
     def mutate(self, genome: Any, rng: np.random.Generator) -> Any:
         """A mutated copy (the argument is not modified)."""
@@ -83,14 +86,17 @@ BODY_ENCODINGS = Registry("body encoding", {
     "reference_crossover": "asyncevo.body.nn2_decode:ReferenceCrossoverEncoding",
 })
 
-_INSTANCES: dict[str, Any] = {}
+_INSTANCES: dict[tuple[str, str], Any] = {}
 
 
-def encoding(name: str = "asyncevo") -> Any:
-    """The (stateless, shared) instance of the encoding registered as ``name``."""
-    if name not in _INSTANCES:
-        _INSTANCES[name] = BODY_ENCODINGS.load(name)()
-    return _INSTANCES[name]
+def encoding(name: str = "asyncevo", cppn_sums: str = "ordered") -> Any:
+    """The (stateless, shared) instance of the encoding registered as ``name``; ``cppn_sums`` is the
+    run's ``evolution.cppn_sums``, read by the ``asyncevo`` encoding only."""
+    key = (name, cppn_sums if name == AsyncevoEncoding.name else "")
+    if key not in _INSTANCES:
+        cls = BODY_ENCODINGS.load(name)
+        _INSTANCES[key] = cls(cppn_sums) if cls is AsyncevoEncoding else cls()
+    return _INSTANCES[key]
 
 
 def random_viable_with(enc: Any, rng: np.random.Generator, max_tries: int = 10_000) -> tuple[Any, BodyPlan, int]:
@@ -138,10 +144,14 @@ def genome_from_json_as(text: str, name: str | None = None) -> Any:
     return encoding(name).from_json(text)
 
 
-def plan_from_json(text: str, name: str | None = None) -> BodyPlan:
-    """The body-plan of a recorded genome (see :func:`genome_from_json_as`)."""
+def plan_from_json(text: str, name: str | None = None, cppn_sums: str = "ordered") -> BodyPlan:
+    """The body-plan of a recorded genome (see :func:`genome_from_json_as`), decoded with the run's
+    ``evolution.cppn_sums``."""
     genome = genome_from_json_as(text, name)
-    return encoding_of(genome).decode(genome)
+    enc = encoding_of(genome)
+    if isinstance(enc, AsyncevoEncoding):
+        enc = encoding(enc.name, cppn_sums)
+    return enc.decode(genome)
 
 
 def decode_any(genome: Any) -> BodyPlan:

@@ -175,7 +175,7 @@ def _recorded_robot(run: Path, robot_id: int) -> tuple[Any, Any, Any, str, Any]:
     if row.get("best_params") is None:
         raise UserError(f"--robot {robot_id}: it has no learned controller recorded (it never finished an evaluation)")
     task = recorded.config.task.settings()
-    plan = plan_from_json(row["genome"], recorded.config.evolution.body_encoding)
+    plan = plan_from_json(row["genome"], recorded.config.evolution.body_encoding, recorded.config.evolution.cppn_sums)
     fit = row.get("fitness")
     caption = f"run {run.name} robot {robot_id}" + ("" if fit is None else f": recorded fitness {fit:.3f}")
     physics = recorded.config.task.evaluator_settings

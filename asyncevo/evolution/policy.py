@@ -86,7 +86,7 @@ class EvolutionPolicy:
     def __init__(self, config: EvolutionConfig, tree: SeedTree) -> None:
         self.config = config
         self.n_sync = config.n_sync
-        self.encoding = encoding(config.body_encoding)
+        self.encoding = encoding(config.body_encoding, config.cppn_sums)
         self._rng = tree.rng("evolution", "choices")
         self._genome_rng = tree.rng("evolution", "genomes")
         self.parents: list[Robot] = []

@@ -27,7 +27,7 @@ def with_morph_value(robots: pl.DataFrame, evolution: Any = None) -> pl.DataFram
 
     cache: dict[str, float] = {}
     for text in robots["genome"].unique().to_list():
-        cache[text] = morph_variance_value(plan_from_json(text, evolution.body_encoding), "connectors")
+        cache[text] = morph_variance_value(plan_from_json(text, evolution.body_encoding, getattr(evolution, "cppn_sums", "ordered")), "connectors")
     return robots.with_columns(pl.Series("morph_value", [cache[t] for t in robots["genome"].to_list()], dtype=pl.Float64))
 
 
