@@ -113,6 +113,9 @@ def test_a_recorded_config_without_a_later_key_reads_as_it_ran() -> None:
     assert recorded_config(set_explicitly)["task"]["noise_stream"] == "counter"
     assert old == {"seed": 3, "task": {"evaluator": "kinematic"}}  # not modified in place
     assert all(k.count(".") in (1, 2) for k in RECORDED_BEFORE)  # a section's key, or a plug-in table's
+    # evolution.cppn_sums became "ordered" (mirror-image organ ties): an older run re-decodes with BLAS sums
+    assert config_from_dict(recorded_config(old)).evolution.cppn_sums == "blas"
+    assert config_from_dict(old).evolution.cppn_sums == "ordered"
 
 
 def test_a_recorded_kinematic_run_without_its_table_ran_numpys_arithmetic() -> None:
