@@ -134,3 +134,23 @@ def test_a_run_figure_cannot_take_a_name_another_holds():
 
     with pytest.raises(DuplicateName, match="run report part 'gantt' is registered twice"):
         run_report.RUN_PARTS["cluster"].copy().add("gantt", evaluations_per_core_figure)
+
+
+def test_the_gallery_decodes_each_body_with_its_runs_cppn_sums() -> None:
+    # seed 243's body (with one mutation, as test_body_decode builds it) puts a leg on another cell
+    # under the BLAS sums runs recorded before evolution.cppn_sums used: the gallery must draw it so
+    from asyncevo.body import mutate, random_genome
+    from asyncevo.body.genome import genome_to_json
+    from asyncevo.report.robot_figures import gallery_figure
+
+    genome = mutate(mutate(mutate(random_genome(np.random.default_rng(243)), np.random.default_rng(244), rate=0.5),
+                           np.random.default_rng(244), rate=0.5), np.random.default_rng(244), rate=0.5)
+    robots = pl.DataFrame({"genome": [genome_to_json(genome)]})
+
+    def coordinates(fig: ReportFigure) -> list:
+        return [np.nan_to_num(np.round(np.asarray(t.x, dtype=float), 6), nan=1e9).tolist() for t in fig.fig.data]  # NaN: a gap
+
+    ordered = coordinates(gallery_figure(robots, labels=["a"]))
+    blas = coordinates(gallery_figure(robots, labels=["a"], cppn_sums="blas"))
+    assert ordered != blas
+    assert coordinates(gallery_figure(robots.with_columns(pl.lit("blas").alias("cppn_sums")), labels=["a"])) == blas

@@ -88,7 +88,8 @@ def run_row(run: Run, levels: list[float], design: str, keep_paths: bool) -> dic
             sub = arr[:, ::step, :]
             paths = pl.DataFrame({"rank": [r for r in range(1, len(ids) + 1) for _ in range(sub.shape[1])],
                                   "x": sub[:, :, 0].ravel(), "y": sub[:, :, 1].ravel()}).with_columns(*tag)
-    best = {"variant": run.label, "run": run.name, "robot_id": top["robot_id"][0], "fitness": top["fitness"][0], "genome": top["genome"][0]} if top.height else None
+    best = {"variant": run.label, "run": run.name, "robot_id": top["robot_id"][0], "fitness": top["fitness"][0], "genome": top["genome"][0],
+            "cppn_sums": run.config.evolution.cppn_sums} if top.height else None
     run.drop_tables()
     return {"row": row, "curve": curve, "progress": progress, "top": top_frame, "paths": paths, "best": best}
 
@@ -122,7 +123,7 @@ def collect(runs: list[Run], sweep: SweepInput | None = None) -> Collected:
             if value is not None:
                 parts[key].append(value)
     best = pl.DataFrame(parts["best"]) if parts["best"] else pl.DataFrame(
-        schema={"variant": pl.String, "run": pl.String, "robot_id": pl.Int64, "fitness": pl.Float64, "genome": pl.String})
+        schema={"variant": pl.String, "run": pl.String, "robot_id": pl.Int64, "fitness": pl.Float64, "genome": pl.String, "cppn_sums": pl.String})
     paths = pl.concat(parts["paths"]) if parts["paths"] else pl.DataFrame(
         schema={"rank": pl.Int64, "x": pl.Float64, "y": pl.Float64, "run": pl.String, "variant": pl.String})
     return Collected(pl.DataFrame(parts["row"], infer_schema_length=None), pl.concat(parts["curve"]), best, levels, pl.concat(parts["progress"]),

@@ -84,9 +84,12 @@ def best_distinct(robots: pl.DataFrame, n: int) -> pl.DataFrame:
     return ranked.unique(subset=["genome"], keep="first", maintain_order=True).head(n)
 
 
-def gallery_figure(robots: pl.DataFrame, n: int = GALLERY_SIZE, title: str = "3D gallery of the best bodies", labels: list[str] | None = None) -> ReportFigure:
+def gallery_figure(robots: pl.DataFrame, n: int = GALLERY_SIZE, title: str = "3D gallery of the best bodies", labels: list[str] | None = None,
+                   cppn_sums: str = "ordered") -> ReportFigure:
     """The fittest distinct bodies side by side in one 3D scene (one WebGL context), each drawn with
-    the body figure's traces and labelled; ``labels`` given: ``robots`` are the bodies to show."""
+    the body figure's traces and labelled; ``labels`` given: ``robots`` are the bodies to show. Each is
+    decoded with its run's ``evolution.cppn_sums``: the ``cppn_sums`` column where ``robots`` has one
+    (bodies of several runs), else ``cppn_sums``."""
     best = best_distinct(robots, n) if labels is None else robots
     if best.height == 0:
         return empty_figure("gallery", title, "no robot entered the parents' pool", "x (m)", "y (m)")
@@ -95,8 +98,9 @@ def gallery_figure(robots: pl.DataFrame, n: int = GALLERY_SIZE, title: str = "3D
     rows = int(np.ceil(best.height / cols))
     fig = go.Figure()
     label_x, label_y, label_z = [], [], []
+    sums = best["cppn_sums"].to_list() if "cppn_sums" in best.columns else [cppn_sums] * best.height
     for i, genome in enumerate(best["genome"].to_list()):
-        plan = plan_from_json(genome)  # the JSON's format names its body encoding (runs of a study may differ)
+        plan = plan_from_json(genome, cppn_sums=sums[i])  # the JSON's format names its body encoding (runs of a study may differ)
         body = body_figure(plan, names[i])
         r, c = divmod(i, cols)
         dx, dy = c * GALLERY_SPACING, -r * GALLERY_ROW_SPACING

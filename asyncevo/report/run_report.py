@@ -133,7 +133,7 @@ RUN_PARTS: dict[str, Registry] = {
     "robots": Registry("run report part", {
         "top-robots": lambda v: Html(top_table(v.robots)),
         "trajectories": lambda v: trajectories_figure(v.robots, v.trajectories, run_arena(v.run)),
-        "gallery": lambda v: gallery_figure(v.robots),
+        "gallery": lambda v: gallery_figure(v.robots, cppn_sums=v.run.config.evolution.cppn_sums),
     }),
     "bias": Registry("run report part", {
         "bias": lambda v: bias_figure(v.robots, v.stats, v.pool),
