@@ -97,7 +97,7 @@ def _copy(name: str, tmp_path: Path) -> Path:
 
 
 def test_a_flat_layout_run_reads_as_the_run_it_was(tmp_path: Path) -> None:
-    from asyncevo.profiles import current_layout
+    from asyncevo.profiles import current_layout, recorded_config
     from asyncevo.record.rundir import RunDir
 
     for name, model, settings in (("complete", "body", {"setup_s": 0.027}), ("interrupted", "lognormal", {"mean_s": 1.5, "sigma": 0.4})):
@@ -108,7 +108,7 @@ def test_a_flat_layout_run_reads_as_the_run_it_was(tmp_path: Path) -> None:
         assert recorded.raw_config["cost"][model].items() >= settings.items()
         assert recorded.config.cost.model == model and current_layout(recorded.raw_config) == recorded.raw_config
         new = dict(flat, cost={"model": model, model: recorded.raw_config["cost"][model]})
-        assert recorded.config == config_from_dict(new)
+        assert recorded.config == config_from_dict(recorded_config(new))  # both recorded before later defaults (RECORDED_BEFORE)
 
 
 def test_a_flat_layout_run_verifies(tmp_path: Path) -> None:
