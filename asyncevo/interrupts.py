@@ -75,7 +75,15 @@ def as_interrupted(exc: KeyboardInterrupt) -> Interrupted:
 @contextmanager
 def sigint_blocked() -> Iterator[None]:
     """Around starting a child process: SIGINT blocked in this thread, so the child starts with it
-    blocked (the mask survives fork and exec) and a Ctrl-C cannot hit it before :func:`child_setup`."""
+    blocked (the mask survives fork and exec) and a Ctrl-C cannot hit it before :func:`child_setup`.
+
+    multiprocessing's resource tracker is started first: starting a spawned child starts it when it is
+    not running, and CPython's ``resource_tracker.ensure_running`` then *unblocks* SIGINT in this
+    thread (``SIG_UNBLOCK``, not a restore of the mask) just before the child is spawned, which let a
+    Ctrl-C kill a starting worker with a traceback (tests/test_signals.py, once in a few runs)."""
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
     previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield

@@ -42,3 +42,29 @@ def test_a_child_started_with_sigint_blocked_cannot_be_interrupted_before_it_is_
         proc = subprocess.run([sys.executable, "-c", code])
     assert proc.returncode == 0
     assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+
+
+def _send_sigint_blocked(conn) -> None:
+    conn.send(signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, []))
+    conn.close()
+
+
+def test_a_spawned_child_starts_with_sigint_blocked_even_when_it_starts_the_resource_tracker():
+    # starting the first spawned child starts multiprocessing's resource tracker, whose start unblocks
+    # SIGINT in the starting thread just before the child is spawned (CPython's ensure_running)
+    from multiprocessing import get_context
+
+    from asyncevo.interrupts import stop_helper_processes
+
+    ctx = get_context("spawn")
+    stop_helper_processes()  # the tracker not running: the next start starts it
+    reader, writer = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_send_sigint_blocked, args=(writer,))
+    with sigint_blocked():
+        proc.start()
+        assert signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, [])  # still blocked here
+    writer.close()
+    assert reader.recv() is True  # and the child started with it blocked
+    proc.join(timeout=60)
+    stop_helper_processes()
+    assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
