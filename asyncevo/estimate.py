@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from typing import Any
 
 # -- the calibration: every measured figure of the model, in one place -------------------------------
-# Measured at cdb0f25 on the reference 2-core machine. The points: scenarios/sweeps/n_by_cores.toml
+# Evaluation counts measured at cdb0f25 on the reference 2-core machine (CPU: b83e320, below). The points: scenarios/sweeps/n_by_cores.toml
 # (ago, kinematic, P = 25, budget 200), seed 1, one `asyncevo run --executor inline` process each,
 # CPU = user + sys of the process, under the load of 3 other sessions (the bench study below gave
 # 578 and 588 us per evaluation in the same session against 577 quiet: CPU time moves ~2 % with load).
@@ -50,37 +50,37 @@ from typing import Any
 STILL_SHARE = 0.21  # robots stopped by the not-moved rule
 STILL_DROPPED_SHARE = 0.5  # share of such a robot's evaluations that are dropped (51 of 108: 0.47)
 #
-# CPU per evaluation: `asyncevo bench study` (AGW, 100 robots, in-process, after a warm-up) at main,
-# quiet: 577 us (evaluator 412, learner 103, engine 29, policy 14, records 16, gc 5); its non-evaluator
-# part 167 us. A whole run's process costs more per evaluation: its CPU against its evaluations,
-# 100 and 250 robots of the same point (4 points: N x M = 1x8, 1x512, 25x8, 25x512), has a slope of
-# 564 - 708 us (mean 631; M = 8: 658, 708, M = 512: 564, 595) and an intercept of 2.0 - 3.4 s, against
-# 578 / 588 for the bench study then: the run's own extra is :data:`RUN_EXTRA_CPU_S` per evaluation
-# (the records' consolidation, the archive of a longer run, ...), and :data:`RUN_START_S` per run (the
-# process, imports, the compiled kernel from its cache; a 10-evaluation run's process: 2.3 s CPU; a
-# sweep's spawned point: 2.2 s more than the same point in the sweep's own process). The spread between
-# runs follows the bodies evolution produced, not N or M: (CPU - 2.6 s) / evaluations of the 7
-# 250-robot points is 581 - 697 us, rising with the evaluated bodies' mean legs (1.15 -> 581,
-# 1.34 -> 604, 1.53 -> 623, 1.60 -> 644, 1.91 -> 697; the kernel's legs dominate it), so one run's
-# cost is known to about +-10 %, a sweep's average better. Check of the whole: a 4-point sweep
-# (N = 1, 25 x M = 8, 512, 100 robots, --jobs 2) used 60.5 CPU s (user + sys, children included),
-# estimated 58 s.
-OVERHEAD_CPU_S = 167e-6  # learner + engine + records + policy + gc per evaluation (bench study, main, quiet)
-RUN_EXTRA_CPU_S = 48e-6  # a whole run's process over the bench study, per evaluation (631 - 583 us)
+# CPU per evaluation: `asyncevo bench study` (AGW, 100 robots, in-process, after a warm-up) at b83e320's
+# code, quiet, two interleaved rounds: 398 and 469 us (evaluator 265, learner 86, engine 29 - 31, policy
+# 16 - 18, records 18, gc 2 - 3), mean 433; its non-evaluator part 168 us. A whole run's process costs
+# a little more per evaluation (the records' consolidation, the archive of a longer run, ...): the
+# n_by_cores sweep below, at b83e320 on the quiet machine, used 1857 s user + 32 s sys for 3 723 311
+# evaluations in 80 runs, so (1890 s - 80 x RUN_START_S) / evaluations = 452 us, 19 us over the bench
+# (at cdb0f25 the fit of whole runs' CPU against their evaluations gave 48 us over it, 631 against
+# 583, with a spread of 564 - 708 between runs). :data:`RUN_START_S` per run: the process, imports, the
+# compiled kernel from its cache (the fitted intercept at cdb0f25: 2.0 - 3.4 s; a 10-evaluation run's
+# process: 2.3 s CPU; a sweep's spawned point: 2.2 s more than the same point in the sweep's own
+# process). The spread between runs follows the bodies evolution produced, not N or M: at cdb0f25
+# (CPU - 2.6 s) / evaluations of the 7 250-robot points was 581 - 697 us, rising with the evaluated
+# bodies' mean legs (1.15 -> 581, 1.34 -> 604, 1.53 -> 623, 1.60 -> 644, 1.91 -> 697; the kernel's legs
+# dominate it), so one run's cost is known to about +-10 %, a sweep's average better.
+STUDY_CPU_S = 433e-6  # bench study, all-in per evaluation (b83e320's code, quiet)
+OVERHEAD_CPU_S = 168e-6  # its learner + engine + records + policy + gc per evaluation
+RUN_EXTRA_CPU_S = 19e-6  # a whole run's process over the bench study, per evaluation (452 - 433 us)
 RUN_START_S = 2.6  # per run: the fitted intercept (2.0 - 3.4 s)
 SUMMARY_S_PER_RUN = 0.13  # the sweep's summary and answer table at its end: 0.5 s for 4 runs of 250 robots
 COSTS: dict[str, dict[str, Any]] = {
-    "kinematic": {"cpu_s": 577e-6 + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at main (AGW, P = 25, budget 200): 577 us (evaluator 412, learner 103, engine 29, policy 14, records 16, gc 5), + 48 us of a whole run's process"},
-    "trivial": {"cpu_s": OVERHEAD_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at main, its non-evaluator part (learner, engine, records, policy, gc), + 48 us of a whole run's process"},
+    "kinematic": {"cpu_s": STUDY_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at b83e320 (AGW, P = 25, budget 200): 433 us (evaluator 265, learner 86, engine 30, policy 17, records 18, gc 3), + 19 us of a whole run's process"},
+    "trivial": {"cpu_s": OVERHEAD_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at b83e320, its non-evaluator part (learner, engine, records, policy, gc), + 19 us of a whole run's process"},
     # pybullet: the body cost model's fit of PyBullet CPU time (asyncevo bench cost @ f9e964d, the
     # defaults of asyncevo.costs.body.BodyCostSettings) averaged over random viable bodies, plus the
     # non-evaluator part above.
-    "pybullet": {"cpu_s": None, "source": "the body cost model's PyBullet fit (asyncevo bench cost @ f9e964d) over 64 random viable bodies, + 167 + 48 us"},
+    "pybullet": {"cpu_s": None, "source": "the body cost model's PyBullet fit (asyncevo bench cost @ f9e964d) over 64 random viable bodies, + 168 + 19 us"},
 }
 # Checked against whole sweeps measured on the quiet machine (tests/test_estimate.py holds the model to
-# within MEASURED_TOLERANCE of each). n_by_cores.toml, --jobs 2: 23 min 50 s at 48edce6 (whose bench
-# study gave 529 - 615 us quiet); this model says 21.3 min, the old one 17 min.
-MEASURED_SWEEPS = {"scenarios/sweeps/n_by_cores.toml": {"jobs": 2, "real_s": 23 * 60 + 50.0}}
+# within MEASURED_TOLERANCE of each). n_by_cores.toml, --jobs 2: 16 min 11 s at b83e320 (80 runs, none
+# failed; 23 min 50 s at 48edce6, whose bench study gave 529 - 615 us quiet).
+MEASURED_SWEEPS = {"scenarios/sweeps/n_by_cores.toml": {"jobs": 2, "real_s": 16 * 60 + 11.0}}
 MEASURED_TOLERANCE = 0.15
 BODY_SAMPLE = 64  # random viable bodies averaged for the PyBullet cost
 
