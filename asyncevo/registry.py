@@ -6,7 +6,8 @@ the processes that need them). A lazy entry whose module is heavy may name its s
 pair ``("module:Class", "light_module:Settings")``: :meth:`Registry.settings` then reads the settings
 (the plug-in's ``[kind.name]`` config table) without importing the class. Config validation and the CLI's choice lists read the names from it.
 A name registered twice by two different owners raises at import (:class:`DuplicateName`), so a new
-plug-in can never silently replace another.
+plug-in can never silently replace another. Registries that share a ``namespace`` (the run report's
+sections: a part's name is its figure's file name) also refuse a name another of them holds.
 """
 
 from __future__ import annotations
@@ -34,9 +35,11 @@ class Registry(dict[str, Any]):
 
     HINT = "a plug-in of your own: name its module in ASYNCEVO_PLUGINS"  # what an unknown name's message adds
 
-    def __init__(self, kind: str, entries: dict[str, Any] | None = None, aliases: dict[str, str] | None = None) -> None:
+    def __init__(self, kind: str, entries: dict[str, Any] | None = None, aliases: dict[str, str] | None = None,
+                 namespace: dict[str, "Registry"] | None = None) -> None:
         super().__init__()
         self.kind = kind
+        self.namespace = namespace  # name -> the registry holding it, shared by sibling registries (or None)
         self.aliases: dict[str, str] = dict(aliases or {})  # old name -> the name it is read as (a renamed entry)
         for name, entry in (entries or {}).items():
             self.add(name, entry)
@@ -57,6 +60,12 @@ class Registry(dict[str, Any]):
             raise DuplicateName(f"{self.kind} {name!r} is registered twice: by {owner(self[name])} and by {owner(entry)}; rename one")
         if name in self.aliases:
             raise DuplicateName(f"{self.kind} {name!r} is the old name of {self.aliases[name]!r} (old configs read it so); choose another")
+        holder = None if self.namespace is None else self.namespace.get(name)
+        if holder is not None and holder is not self:
+            raise DuplicateName(f"{self.kind}: the name {name!r} is taken already by the {holder.kind} ({owner(holder[name])}), "
+                                "and the two share one namespace; rename one")
+        if self.namespace is not None:
+            self.namespace[name] = self
         self[name] = entry
 
     def alias(self, old: str, new: str) -> None:
@@ -79,9 +88,10 @@ class Registry(dict[str, Any]):
         load_plugins()
         return dict.__contains__(self, name) or name in self.aliases
 
-    def copy(self) -> "Registry":  # type: ignore[override]
-        """A registry of the same kind and entries (tests register into a copy)."""
-        return Registry(self.kind, dict(self), self.aliases)
+    def copy(self, namespace: dict[str, "Registry"] | None = None) -> "Registry":  # type: ignore[override]
+        """A registry of the same kind and entries (tests register into a copy), in ``namespace`` (a
+        new one shared by the copies of sibling registries; none: names checked within this one only)."""
+        return Registry(self.kind, dict(self), self.aliases, namespace)
 
     def load(self, name: str) -> Any:
         """The class registered as ``name`` (imported now if lazy); ValueError naming the choices."""

@@ -132,8 +132,24 @@ def test_a_run_figure_cannot_take_a_name_another_holds():
     from asyncevo.errors import DuplicateName
     from asyncevo.report import run_report
 
-    with pytest.raises(DuplicateName, match="run report part 'gantt' is registered twice"):
+    with pytest.raises(DuplicateName, match=r"run report part \(section 'cluster'\) 'gantt' is registered twice"):
         run_report.RUN_PARTS["cluster"].copy().add("gantt", evaluations_per_core_figure)
+
+
+def test_a_run_figure_cannot_take_a_name_another_section_holds():
+    # a part's name is its figure's file name (figures/NAME.pdf): two sections cannot share one
+    from asyncevo.errors import DuplicateName
+    from asyncevo.report import run_report
+
+    with pytest.raises(DuplicateName, match=r"section 'bias'\): the name 'gantt' is taken already by the run report part \(section 'cluster'\)"):
+        run_report.RUN_PARTS["bias"].add("gantt", evaluations_per_core_figure)
+    assert "gantt" not in dict(run_report.RUN_PARTS["bias"])  # refused before anything was registered
+    names: dict = {}
+    copies = {k: v.copy(names) for k, v in run_report.RUN_PARTS.items()}
+    copies["records"].add("evaluations-per-core", evaluations_per_core_figure)
+    with pytest.raises(DuplicateName, match="share one namespace"):
+        copies["evolution"].add("evaluations-per-core", evaluations_per_core_figure)
+    assert "evaluations-per-core" not in run_report._PART_NAMES  # the copies' names stay theirs
 
 
 def test_the_gallery_decodes_each_body_with_its_runs_cppn_sums() -> None:

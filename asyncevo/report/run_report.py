@@ -118,27 +118,29 @@ Part = Callable[[RunView], ReportFigure | Html]
 # giving a figure (or HTML), or of "module:function" strings naming one (imported when the report is
 # built). A part's name is its figure's key: the page's div id and the figure's file names
 # (``asyncevo figures``: figures/NAME.pdf). A new figure is one module with such a function plus one
-# line: ``RUN_PARTS["SECTION"].add("name", function)`` (a name taken already is an error at import).
+# line: ``RUN_PARTS["SECTION"].add("name", function)`` (a name taken already, in any section, is an
+# error at import: two figures of one name would write one file).
+_PART_NAMES: dict[str, Registry] = {}  # every section's part names, one namespace
 RUN_PARTS: dict[str, Registry] = {
-    "evolution": Registry("run report part", {
+    "evolution": Registry("run report part (section 'evolution')", namespace=_PART_NAMES, entries={
         "pool-fitness": lambda v: pool_fitness_figure(v.stats, v.run.n_sync, v.run.config.evolution.pool_size),
         "pool-fitness-time": lambda v: pool_fitness_time_figure(v.stats, v.unit),
         "morph-variance": lambda v: morph_variance_figure(v.stats),
     }),
-    "cluster": Registry("run report part", {
+    "cluster": Registry("run report part (section 'cluster')", namespace=_PART_NAMES, entries={
         "gantt": lambda v: gantt_figure(v.evaluations, v.unfinished, v.run.cores, v.unit),
         "learner-growth": lambda v: learner_growth_figure(v.evaluations, v.unfinished, v.robots, v.run.cores, v.unit),
         "waiting": lambda v: waiting_figure(v.evaluations, v.unit),
     }),
-    "robots": Registry("run report part", {
+    "robots": Registry("run report part (section 'robots')", namespace=_PART_NAMES, entries={
         "top-robots": lambda v: Html(top_table(v.robots)),
         "trajectories": lambda v: trajectories_figure(v.robots, v.trajectories, run_arena(v.run)),
         "gallery": lambda v: gallery_figure(v.robots, cppn_sums=v.run.config.evolution.cppn_sums),
     }),
-    "bias": Registry("run report part", {
+    "bias": Registry("run report part (section 'bias')", namespace=_PART_NAMES, entries={
         "bias": lambda v: bias_figure(v.robots, v.stats, v.pool),
     }),
-    "records": Registry("run report part", {
+    "records": Registry("run report part (section 'records')", namespace=_PART_NAMES, entries={
         "summary": lambda v: Html(table_html(["what", "value"], run_summary_rows(v.run), text_columns=2)),
         "config": lambda v: Html(pre_block("config.toml (resolved)", v.run.config_text, open_=False)),
         "manifest": lambda v: Html(pre_block("manifest.json", json.dumps(v.run.manifest, indent=2, sort_keys=True), open_=False)),
