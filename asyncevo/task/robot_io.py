@@ -215,7 +215,9 @@ def footprint(plan: BodyPlan) -> tuple[float, float, float, float]:
 
 
 def as_plan(body: object) -> BodyPlan:
-    """The request's body as a :class:`BodyPlan` (a genome is decoded by its body encoding)."""
+    """The request's body as a :class:`BodyPlan` (a genome is decoded by its body encoding, with today's
+    default ``evolution.cppn_sums``; for a genome of a run recorded before it, pass the plan
+    ``plan_from_json(text, name, run_config.evolution.cppn_sums)`` decodes instead, as ``verify`` does)."""
     if isinstance(body, BodyPlan):
         return body
     from asyncevo.body.encoding import decode_any  # the decoders are only needed for genome requests
