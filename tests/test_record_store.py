@@ -7,7 +7,7 @@ import pytest
 from asyncevo.errors import UserError
 from asyncevo.record import RunStore, read_manifest
 from asyncevo.record.checkpoint import load_checkpoint
-from asyncevo.record.schema import pack_descriptor, pack_voxels, unpack_descriptor, unpack_voxels
+from asyncevo.record.schema import pack_descriptor, pack_descriptors, pack_voxels, unpack_descriptor, unpack_voxels
 
 
 def test_descriptor_and_voxel_packing_round_trip():
@@ -21,6 +21,26 @@ def test_descriptor_and_voxel_packing_round_trip():
     one[1, 2] = True
     assert pack_descriptor(one) == 1 << 10
     assert pack_descriptor(np.ones((8, 8), bool)) == 2**64 - 1
+
+
+def test_descriptor_columns_pack_as_each_descriptor_does():
+    rng = np.random.default_rng(1)
+    matrices = [rng.random((8, 8)) < p for p in (0.0, 0.3, 0.7, 1.0)]
+    packed = [pack_descriptor(d) for d in matrices]
+    assert pack_descriptors(matrices).tolist() == packed
+    assert pack_descriptors([5, matrices[1], 7, matrices[2]]) == [5, packed[1], 7, packed[2]]
+    assert pack_descriptors([3, 4]) == [3, 4] and list(pack_descriptors([])) == []
+
+
+def test_a_visited_matrix_in_a_row_is_recorded_packed(tmp_path):
+    d = np.zeros((8, 8), bool)
+    d[7, 7] = d[0, 1] = True
+    store = RunStore(tmp_path / "run", flush_rows=2)
+    store.create("seed = 1\n", seed=1, deterministic=True)
+    for i in range(3):
+        store.add("evaluations", {**eval_row(i), "descriptor": d if i != 1 else pack_descriptor(d)})
+    store.finalize("complete", {})
+    assert pl.read_parquet(tmp_path / "run" / "evaluations.parquet")["descriptor"].to_list() == [pack_descriptor(d)] * 3
 
 
 def eval_row(i):

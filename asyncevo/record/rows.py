@@ -7,11 +7,13 @@ from typing import Any
 import numpy as np
 
 from asyncevo.body.encoding import genome_to_json_any
-from asyncevo.record.schema import pack_descriptor, pack_voxels
+from asyncevo.record.schema import pack_voxels
 
 
 def evaluation_row(job: Any) -> tuple:
-    """A row of the evaluations table, as a tuple in schema order (the hot path: one per evaluation)."""
+    """A row of the evaluations table, as a tuple in schema order (the hot path: one per evaluation).
+    Its ``descriptor`` is the result's visited matrix itself: the store packs a segment's descriptors
+    at once when it writes them (:func:`~asyncevo.record.schema.pack_descriptors`)."""
     result = job.result
     cand = job.candidate
     return (
@@ -28,7 +30,7 @@ def evaluation_row(job: Any) -> tuple:
         int(result.steps),
         bool(result.moved),
         float(result.fitness),
-        pack_descriptor(result.descriptor),
+        result.descriptor,
         job.seed,
     )
 

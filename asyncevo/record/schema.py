@@ -61,6 +61,25 @@ def pack_descriptor(descriptor: np.ndarray) -> int:
     return int.from_bytes(np.packbits(bits, bitorder="little").tobytes(), "little")
 
 
+def pack_descriptors(values: list) -> "np.ndarray | list":
+    """A descriptor column: each value a packed 64-bit integer or an 8x8 visited matrix -> the packed
+    integers, as :func:`pack_descriptor` gives them (matrices packed in one call: a uint64 array when
+    every value is one; a list when some are integers already)."""
+    if not values:
+        return []
+    matrices = [i for i, v in enumerate(values) if not isinstance(v, (int, np.integer))]
+    if not matrices:
+        return values
+    bits = np.asarray([values[i] for i in matrices], dtype=bool).reshape(len(matrices), 64)
+    packed = np.packbits(bits, axis=1, bitorder="little").view("<u8").reshape(-1)
+    if len(matrices) == len(values):
+        return packed
+    out = list(values)
+    for i, value in zip(matrices, packed.tolist()):
+        out[i] = value
+    return out
+
+
 def unpack_descriptor(value: int) -> np.ndarray:
     """64-bit integer -> 8x8 bool matrix (inverse of :func:`pack_descriptor`)."""
     bits = (np.uint64(value) & _BIT_WEIGHTS) != 0

@@ -24,7 +24,7 @@ import polars as pl
 
 from asyncevo import __version__
 from asyncevo.errors import UserError
-from asyncevo.record.schema import SORT_KEYS, TABLES
+from asyncevo.record.schema import SORT_KEYS, TABLES, pack_descriptors
 
 MANIFEST = "manifest.json"
 CONFIG = "config.toml"
@@ -217,7 +217,8 @@ class RunStore:
 
     # -- rows -------------------------------------------------------------------------------------
     def add(self, table: str, row: "dict[str, Any] | tuple") -> None:
-        """Buffer one row: a dict by column name, or a tuple in the table's schema order."""
+        """Buffer one row: a dict by column name, or a tuple in the table's schema order (an evaluation's
+        ``descriptor`` packed, or its 8x8 visited matrix, packed when the segment is written)."""
         if isinstance(row, dict):
             row = tuple(row[name] for name in TABLES[table])
         if table == "evaluations":
@@ -253,7 +254,10 @@ class RunStore:
         if not rows:
             return
         schema = TABLES[table]
-        frame = pl.DataFrame(dict(zip(schema, map(list, zip(*rows)))), schema=schema)
+        columns = dict(zip(schema, map(list, zip(*rows))))
+        if "descriptor" in columns:  # rows may carry visited matrices: packed here, a segment at once
+            columns["descriptor"] = pack_descriptors(columns["descriptor"])
+        frame = pl.DataFrame(columns, schema=schema)
         tmp = self.dir / SEGMENTS / f"{table}-{self._seq[table]:06d}.parquet.tmp"
         with writing(self.dir, tmp):
             frame.write_parquet(tmp, statistics=False)
