@@ -152,3 +152,15 @@ def test_a_generation_fires_in_the_order_all_of_over_done_events_would():
     log = _event_log(VirtualCluster)
     assert log == _event_log(_AllOfCluster)
     assert sum(entry[0] == "tell" for entry in log) == 15 and sum(entry[0] == "zero" for entry in log) > 3
+
+
+def test_the_jobs_of_a_generation_are_the_jobs_made_one_by_one():
+    env = simpy.Environment()
+    cluster = VirtualCluster(env, 2, ReadyQueue("fifo", np.random.default_rng(0)), ByEvalId())
+    env.run(until=2.5)
+    cands, handles = [Cand(i) for i in range(3)], [Ready() for _ in range(3)]
+    together = cluster.jobs(4, None, cands, handles, [11, 12, 13], 40, [1.0, 2.0, 3.0])
+    alone = [cluster.job(40 + i, 4, cands[i], handles[i], 1.0 + i, None, 11 + i) for i in range(3)]
+    fields = ("eval_id", "robot_id", "candidate", "pending", "t_ready", "expected_s", "body", "seed")
+    assert [[getattr(j, f) for f in fields] for j in together] == [[getattr(j, f) for f in fields] for j in alone]
+    assert together[0].t_ready == 2.5

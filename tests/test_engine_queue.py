@@ -53,6 +53,17 @@ def test_tie_keys_are_uniform():
     assert np.histogram(keys, bins=10, range=(0, 1))[0].min() > 1800
 
 
+def test_tie_keys_keep_their_values():
+    """The keys of runs recorded before (splitmix64 of seed and eval id); an order's precomputed base
+    gives the same ones."""
+    from asyncevo.engine.queue import tie_base, tie_key, tie_key_at
+
+    cases = [(0, 0), (123, 7), (2**63 - 2, 10**9), (987654321, 5)]
+    expected = ["0x1.5a485874402c0p-2", "0x1.f860c39a89920p-6", "0x1.d33cf330f5c00p-3", "0x1.ecdc31f4e6c30p-3"]
+    assert [tie_key(s, e).hex() for s, e in cases] == expected
+    assert [tie_key_at(tie_base(s), e).hex() for s, e in cases] == expected
+
+
 def test_fifo_ties_are_not_always_in_insertion_order():
     orders = set()
     for seed in range(10):

@@ -21,7 +21,7 @@ their cost (one SimPy event per evaluation, about 3 us), so they are gone.
 from __future__ import annotations
 
 import heapq
-from collections.abc import Callable, Generator
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -87,6 +87,14 @@ class VirtualCluster:
         """A job that becomes ready now, with its own ``done`` event."""
         return Job(eval_id, robot_id, candidate, pending, self.env.now, expected_s, body, seed)
 
+    def jobs(self, robot_id: int, body: BodyPlan | None, candidates: Sequence[Candidate], pending: Sequence[Handle],
+             seeds: Sequence[int], first_eval_id: int, expected_s: Sequence[float]) -> list[Job]:
+        """The jobs of one generation of ``robot_id`` becoming ready now, one per candidate (eval ids from
+        ``first_eval_id`` on, in order), as :meth:`job` makes each."""
+        now = self.env.now
+        return [Job(first_eval_id + i, robot_id, cand, handle, now, expected, body, seed)
+                for i, (cand, handle, seed, expected) in enumerate(zip(candidates, pending, seeds, expected_s))]
+
     def submit(self, jobs: list[Job]) -> simpy.Event:
         """Queue jobs that became ready now, give free cores work; the returned event fires when every
         one of them has completed (at once, as ``all_of([])`` does, when there is none)."""
@@ -100,20 +108,21 @@ class VirtualCluster:
         return generation.event
 
     def _dispatch(self) -> None:
-        while self._idle and len(self.queue) and not self.stopped:
-            job = self.queue.pop()
-            core = heapq.heappop(self._idle)
-            self._start(job, core)
+        idle, queue = self._idle, self.queue
+        while idle and len(queue) and not self.stopped:
+            self._start(queue.pop(), heapq.heappop(idle))
 
     def _start(self, job: Job, core: int) -> None:
+        now = self.env.now
         job.core = core
-        job.t_start = self.env.now
-        job.result, job.cpu_s = job.pending.result()  # real wait: the only place real compute is awaited
-        duration = max(self.cost.duration(job.eval_id, job.body, job.result, job.cpu_s), MIN_DURATION)
-        job.t_end = self.env.now + duration  # planned; the completion event fires then
+        job.t_start = now
+        job.result, job.cpu_s = result, cpu_s = job.pending.result()  # real wait: the only place real compute is awaited
+        duration = self.cost.duration(job.eval_id, job.body, result, cpu_s)
+        if duration < MIN_DURATION:
+            duration = MIN_DURATION
+        job.t_end = now + duration  # planned; the completion event fires then
         self._running[job.eval_id] = job
-        event = self.env.timeout(duration, value=job)
-        event.callbacks.append(self._finish)
+        self.env.timeout(duration, value=job).callbacks.append(self._finish)
 
     def _finish(self, event: simpy.Event) -> None:
         job: Job = event.value

@@ -105,6 +105,7 @@ class Engine:
         self._next_eval_id = 0
         self._stop = self.env.event()
         self.stop_reason = ""
+        self._eval_limit = config.stop.evaluations
         self.robots: dict[int, Robot] = {}
         self._t0 = time.monotonic()
         self._last_progress: float | None = None  # monotonic time of the last report (None: none yet)
@@ -144,17 +145,14 @@ class Engine:
         """Requests go to the executor now (real compute starts); jobs wait in virtual time.
         ``seeds``: the evaluations' own seeds, drawn from the robot's stream in ask order;
         ``requests`` (candidate id -> request) gets the new ones."""
-        new = []
-        for cand, seed in zip(candidates, seeds):
-            new.append(EvalRequest(body=robot.plan, params=cand.params, seed=seed, task=self.task, eval_id=self._next_eval_id + len(new)))
-            requests[cand.id] = new[-1]
+        plan, task, first = robot.plan, self.task, self._next_eval_id
+        new = [EvalRequest(plan, cand.params, seed, task, first + i) for i, (cand, seed) in enumerate(zip(candidates, seeds))]
+        for cand, request in zip(candidates, new):
+            requests[cand.id] = request
         handles = self.executor.submit(new)
-        jobs = [
-            self.cluster.job(request.eval_id, robot.robot_id, cand, handle, self.cost.expected(request.eval_id, robot.plan, self.task), robot.plan, seed)
-            for cand, handle, seed, request in zip(candidates, handles, seeds, new)
-        ]
         self._next_eval_id += len(new)
-        return jobs
+        return self.cluster.jobs(robot.robot_id, plan, candidates, handles, seeds, first,
+                                 [self.cost.expected(first + i, plan, task) for i in range(len(new))])
 
     def _finish_robot(self, robot: Robot, learner: Learner, requests: dict[int, EvalRequest]) -> None:
         trajectory = learner.best_trajectory
@@ -210,26 +208,29 @@ class Engine:
 
     # -- records ----------------------------------------------------------------------------------
     def _record_evaluation(self, job: Job) -> None:
-        if self.store is not None:
-            self.store.add("evaluations", rows.evaluation_row(job))
-        limit = self.config.stop.evaluations
+        store = self.store
+        if store is not None:
+            store.add("evaluations", rows.evaluation_row(job))
+        limit = self._eval_limit
         if limit and self.cluster.completed >= limit:
             self._request_stop("evaluations")
-        if self.store is not None:
-            self.store.maybe_flush()
-        self._report()
+        if store is not None:
+            store.maybe_flush()
+        if self._progress_cb is not None:
+            self._report()
 
     def _record_scores(self, robot: Robot, told: Sequence[Score], jobs: list[Job]) -> None:
         """The scores the generation's closing tell returned, one row per evaluation."""
         scores = {s.id: s for s in told}
-        missing = [job.candidate.id for job in jobs if job.candidate.id not in scores]
-        if missing:
-            raise RuntimeError(f"the learner of robot {robot.robot_id} closed a generation without scoring candidates {missing}")
+        try:
+            picked = [scores[job.candidate.id] for job in jobs]
+        except KeyError:
+            missing = [job.candidate.id for job in jobs if job.candidate.id not in scores]
+            raise RuntimeError(f"the learner of robot {robot.robot_id} closed a generation without scoring candidates {missing}") from None
         if self.store is None:
             return
         self.store.add_many(
-            "scores",
-            [(job.eval_id, float(score.novelty), float(score.objective)) for job in jobs for score in (scores[job.candidate.id],)],
+            "scores", [(job.eval_id, float(score.novelty), float(score.objective)) for job, score in zip(jobs, picked)],
         )
 
     def _request_stop(self, reason: str) -> None:

@@ -36,12 +36,22 @@ if TYPE_CHECKING:
 _MASK = (1 << 64) - 1
 
 
-def tie_key(seed: int, eval_id: int) -> float:
-    """A uniform number in [0, 1) from (seed, eval id): splitmix64, a well-mixed 64-bit hash."""
-    z = (seed * 0x9E3779B97F4A7C15 + eval_id + 1) & _MASK
+def tie_base(seed: int) -> int:
+    """The part of :func:`tie_key` that depends on the seed only (an order computes it once)."""
+    return (seed * 0x9E3779B97F4A7C15) & _MASK
+
+
+def tie_key_at(base: int, eval_id: int) -> float:
+    """:func:`tie_key` of the seed whose :func:`tie_base` is ``base``."""
+    z = (base + eval_id + 1) & _MASK
     z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
     z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK
-    return ((z ^ (z >> 31)) >> 11) / float(1 << 53)
+    return ((z ^ (z >> 31)) >> 11) / 9007199254740992.0  # 2**53
+
+
+def tie_key(seed: int, eval_id: int) -> float:
+    """A uniform number in [0, 1) from (seed, eval id): splitmix64, a well-mixed 64-bit hash."""
+    return tie_key_at(tie_base(seed), eval_id)
 
 
 DISPATCH_ORDERS = Registry("dispatch order")
@@ -55,6 +65,7 @@ class EarliestReady(Generic[J]):
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._tie_seed = int(rng.integers(0, 2**63 - 1))
+        self._tie_base = tie_base(self._tie_seed)
         self._heap: list[tuple[float, float, int, J]] = []
         self._seq = 0
 
@@ -62,9 +73,11 @@ class EarliestReady(Generic[J]):
         return len(self._heap)
 
     def push_many(self, jobs: Sequence[J]) -> None:
+        heap, base, sign, seq = self._heap, self._tie_base, self.sign, self._seq
         for job in jobs:
-            heapq.heappush(self._heap, (self.sign * job.t_ready, tie_key(self._tie_seed, job.eval_id), self._seq, job))
-            self._seq += 1
+            heapq.heappush(heap, (sign * job.t_ready, tie_key_at(base, job.eval_id), seq, job))
+            seq += 1
+        self._seq = seq
 
     def pop(self) -> J:
         return heapq.heappop(self._heap)[3]
