@@ -72,8 +72,12 @@ class InlineExecutor(ClosingContext):
         self._waiting: dict[int, _LazyGroup] = {}  # insertion-ordered: oldest first
 
     def submit(self, requests: list[EvalRequest]) -> list[Handle]:
-        handles: list[Handle] = []
         step = self.batch_size if self.batch_size > 1 else 1
+        if 0 < len(requests) <= step:  # one group (a generation that fits a batch: the usual case)
+            group = _LazyGroup(self, list(requests))
+            self._waiting[id(group)] = group
+            return [LazyHandle(group, i) for i in range(len(requests))]
+        handles: list[Handle] = []
         for start in range(0, len(requests), step):
             group = _LazyGroup(self, requests[start : start + step])
             self._waiting[id(group)] = group
@@ -108,14 +112,14 @@ class InlineExecutor(ClosingContext):
 
     def _attempts(self, requests: list[EvalRequest], attempts: int) -> "list[tuple[EvalResult, float]] | EvaluationFailed":
         """The requests' results, trying at most ``attempts`` times; every failure is logged."""
-        ids, reasons = [r.eval_id for r in requests], []
+        reasons: list[str] = []
         for attempt in range(1, attempts + 1):
             try:
                 return evaluate_group(self.evaluator, requests)
             except Exception as exc:  # logged and retried; the last failure reaches the run as one line
                 reasons.append(f"{type(exc).__name__}: {exc}")
-                self.failures.append({"eval_ids": ids, "attempt": attempt, "reason": reasons[-1]})
-        return gave_up(ids, reasons)
+                self.failures.append({"eval_ids": [r.eval_id for r in requests], "attempt": attempt, "reason": reasons[-1]})
+        return gave_up([r.eval_id for r in requests], reasons)
 
     def close(self) -> None:
         self._waiting.clear()

@@ -221,14 +221,15 @@ class RunStore:
         ``descriptor`` packed, or its 8x8 visited matrix, packed when the segment is written)."""
         if isinstance(row, dict):
             row = tuple(row[name] for name in TABLES[table])
+        buffer = self._buffers[table]
         if table == "evaluations":
-            if row[0] in self._skip_evals:
+            if self._skip_evals and row[0] in self._skip_evals:
                 return  # already in the checkpoint
-            self._buffers[table].append(row)
-            if len(self._buffers[table]) >= self.flush_rows:
+            buffer.append(row)
+            if len(buffer) >= self.flush_rows:
                 self.flush()  # every table at once: what is on disk stays a consistent prefix
             return
-        self._buffers[table].append(row)
+        buffer.append(row)
 
     def add_many(self, table: str, rows: "list[dict[str, Any]] | list[tuple]") -> None:
         """Buffer rows (as :meth:`add` does, each a dict or a tuple in schema order)."""
