@@ -94,3 +94,25 @@ def test_bad_manifest_is_a_clear_error(tmp_path):
     (tmp_path / "manifest.json").write_text("{ not json")
     with pytest.raises(UserError, match="not valid JSON"):
         read_manifest(tmp_path)
+
+
+def test_finalizing_pauses_the_collector_and_restores_it(tmp_path, monkeypatch):
+    import gc
+
+    import asyncevo.record.store as store_module
+
+    seen = []
+    consolidate = RunStore.consolidate
+    monkeypatch.setattr(RunStore, "consolidate", lambda self, *a: seen.append(gc.isenabled()) or consolidate(self, *a))
+    for enabled in (True, False):
+        store = RunStore(tmp_path / f"run-{enabled}")
+        store.create("seed = 1\n", seed=1, deterministic=True)
+        store.add("evaluations", eval_row(0))
+        (gc.enable if enabled else gc.disable)()
+        try:
+            store.finalize("complete", {})
+            assert gc.isenabled() is enabled
+        finally:
+            gc.enable()
+    assert seen == [False, False]
+    assert store_module.read_manifest(tmp_path / "run-True")["tables"]["evaluations"]["rows"] == 1

@@ -10,6 +10,7 @@ and ``robots.parquet`` the ``removed_at`` of removed robots.
 from __future__ import annotations
 
 import errno
+import gc
 import hashlib
 import json
 import os
@@ -270,8 +271,9 @@ class RunStore:
     # -- the end ----------------------------------------------------------------------------------
     def finalize(self, status: str, counts: dict[str, Any]) -> None:
         """Flush, consolidate every table into ``<table>.parquet`` and mark the run ``status``."""
-        self.flush()
-        self.manifest["tables"] = self.consolidate()
+        with _collector_paused():
+            self.flush()
+            self.manifest["tables"] = self.consolidate()
         self.manifest["status"] = status
         self.manifest["counts"] = counts
         self.write_manifest()
@@ -297,6 +299,22 @@ class RunStore:
                 tables[table] = {"rows": frame.height, "sha256": file_sha256(tmp)}
                 os.replace(tmp, self.dir / f"{table}.parquet")
         return tables
+
+
+@contextmanager
+def _collector_paused() -> Iterator[None]:
+    """No garbage collection inside the block (restored after it). Building a run's last segments and
+    its tables makes many short-lived objects and no reference cycles: with the collector running, a
+    young collection every 700 of them and an older one every ten of those (about 1 us per evaluation
+    of ``bench study``) would find nothing to free."""
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
 
 
 def consolidated_frames(run_dir: Path) -> dict[str, pl.DataFrame]:
