@@ -247,8 +247,10 @@ class RunStore:
             self.flush()
 
     def flush(self) -> None:
-        for table in TABLES:
-            self._flush_table(table)
+        """Write every buffer as a segment (the collector paused meanwhile: :func:`_collector_paused`)."""
+        with _collector_paused():
+            for table in TABLES:
+                self._flush_table(table)
         self._last_flush = time.monotonic()
 
     def _flush_table(self, table: str) -> None:
@@ -303,10 +305,10 @@ class RunStore:
 
 @contextmanager
 def _collector_paused() -> Iterator[None]:
-    """No garbage collection inside the block (restored after it). Building a run's last segments and
-    its tables makes many short-lived objects and no reference cycles: with the collector running, a
-    young collection every 700 of them and an older one every ten of those (about 1 us per evaluation
-    of ``bench study``) would find nothing to free."""
+    """No garbage collection inside the block (restored after it). Building segments and a run's tables
+    makes many short-lived objects and no reference cycles: with the collector running, young
+    collections (every 700 of them after a run, every 10 000 during one) and older ones every ten of
+    those (about 2 us per evaluation of ``bench study``) would find nothing to free."""
     if not gc.isenabled():
         yield
         return
