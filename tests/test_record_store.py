@@ -30,6 +30,8 @@ def test_descriptor_columns_pack_as_each_descriptor_does():
     assert pack_descriptors(matrices).tolist() == packed
     assert pack_descriptors([5, matrices[1], 7, matrices[2]]) == [5, packed[1], 7, packed[2]]
     assert pack_descriptors([3, 4]) == [3, 4] and list(pack_descriptors([])) == []
+    other_types = [matrices[1].astype(np.uint8) * 3, matrices[2].astype(np.float64), matrices[1].T, matrices[2][::-1]]
+    assert pack_descriptors(other_types).tolist() == [pack_descriptor(d) for d in other_types]
 
 
 def test_a_visited_matrix_in_a_row_is_recorded_packed(tmp_path):

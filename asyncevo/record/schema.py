@@ -67,13 +67,19 @@ def pack_descriptors(values: list) -> "np.ndarray | list":
     every value is one; a list when some are integers already)."""
     if not values:
         return []
+    kinds = set(map(type, values))
+    if kinds == {np.ndarray}:  # the engine's rows: every value a matrix
+        raw = b"".join(map(np.ndarray.tobytes, values))
+        if len(raw) == 64 * len(values):  # one byte per cell (bool): the matrices' cells, in order
+            bits = (np.frombuffer(raw, dtype=np.uint8) != 0).reshape(len(values), 64)
+        else:
+            bits = np.asarray(values, dtype=bool).reshape(len(values), 64)
+        return np.packbits(bits, axis=1, bitorder="little").view("<u8").reshape(-1)
     matrices = [i for i, v in enumerate(values) if not isinstance(v, (int, np.integer))]
     if not matrices:
         return values
     bits = np.asarray([values[i] for i in matrices], dtype=bool).reshape(len(matrices), 64)
     packed = np.packbits(bits, axis=1, bitorder="little").view("<u8").reshape(-1)
-    if len(matrices) == len(values):
-        return packed
     out = list(values)
     for i, value in zip(matrices, packed.tolist()):
         out[i] = value
