@@ -86,7 +86,8 @@ class BodyCost:
     def duration(self, eval_id: int, body: Any, result: EvalResult, cpu_s: float) -> float:
         if body is None:
             raise ValueError(f"evaluation {eval_id}: the body cost model needs the evaluated body")
-        return self.setup_s + result.sim_time * self.rate(body)
+        known = self.rates.get(body) if type(body) is BodyPlan else None  # the usual case, without a call
+        return self.setup_s + result.sim_time * (self.rate(body) if known is None else known)
 
     def expected(self, eval_id: int, body: Any, task: TaskSettings) -> float:
         """The duration of an evaluation that runs the whole task (a dropped one stops earlier)."""

@@ -51,7 +51,8 @@ class LazyHandle:
         self._group, self._index = group, index
 
     def result(self) -> tuple[EvalResult, float]:
-        return self._group.results()[self._index]
+        results = self._group._results  # computed already (the group's other handles): no call
+        return (results if results is not None else self._group.results())[self._index]
 
 
 class InlineExecutor(ClosingContext):
