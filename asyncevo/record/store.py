@@ -10,6 +10,7 @@ and ``robots.parquet`` the ``removed_at`` of removed robots.
 from __future__ import annotations
 
 import errno
+import gc
 import hashlib
 import json
 import os
@@ -24,7 +25,7 @@ import polars as pl
 
 from asyncevo import __version__
 from asyncevo.errors import UserError
-from asyncevo.record.schema import SORT_KEYS, TABLES
+from asyncevo.record.schema import SORT_KEYS, TABLES, pack_descriptors
 
 MANIFEST = "manifest.json"
 CONFIG = "config.toml"
@@ -217,17 +218,19 @@ class RunStore:
 
     # -- rows -------------------------------------------------------------------------------------
     def add(self, table: str, row: "dict[str, Any] | tuple") -> None:
-        """Buffer one row: a dict by column name, or a tuple in the table's schema order."""
+        """Buffer one row: a dict by column name, or a tuple in the table's schema order (an evaluation's
+        ``descriptor`` packed, or its 8x8 visited matrix, packed when the segment is written)."""
         if isinstance(row, dict):
             row = tuple(row[name] for name in TABLES[table])
+        buffer = self._buffers[table]
         if table == "evaluations":
-            if row[0] in self._skip_evals:
+            if self._skip_evals and row[0] in self._skip_evals:
                 return  # already in the checkpoint
-            self._buffers[table].append(row)
-            if len(self._buffers[table]) >= self.flush_rows:
+            buffer.append(row)
+            if len(buffer) >= self.flush_rows:
                 self.flush()  # every table at once: what is on disk stays a consistent prefix
             return
-        self._buffers[table].append(row)
+        buffer.append(row)
 
     def add_many(self, table: str, rows: "list[dict[str, Any]] | list[tuple]") -> None:
         """Buffer rows (as :meth:`add` does, each a dict or a tuple in schema order)."""
@@ -244,8 +247,10 @@ class RunStore:
             self.flush()
 
     def flush(self) -> None:
-        for table in TABLES:
-            self._flush_table(table)
+        """Write every buffer as a segment (the collector paused meanwhile: :func:`_collector_paused`)."""
+        with _collector_paused():
+            for table in TABLES:
+                self._flush_table(table)
         self._last_flush = time.monotonic()
 
     def _flush_table(self, table: str) -> None:
@@ -253,7 +258,10 @@ class RunStore:
         if not rows:
             return
         schema = TABLES[table]
-        frame = pl.DataFrame(dict(zip(schema, map(list, zip(*rows)))), schema=schema)
+        columns = dict(zip(schema, map(list, zip(*rows))))
+        if "descriptor" in columns:  # rows may carry visited matrices: packed here, a segment at once
+            columns["descriptor"] = pack_descriptors(columns["descriptor"])
+        frame = pl.DataFrame(columns, schema=schema)
         tmp = self.dir / SEGMENTS / f"{table}-{self._seq[table]:06d}.parquet.tmp"
         with writing(self.dir, tmp):
             frame.write_parquet(tmp, statistics=False)
@@ -265,8 +273,9 @@ class RunStore:
     # -- the end ----------------------------------------------------------------------------------
     def finalize(self, status: str, counts: dict[str, Any]) -> None:
         """Flush, consolidate every table into ``<table>.parquet`` and mark the run ``status``."""
-        self.flush()
-        self.manifest["tables"] = self.consolidate()
+        with _collector_paused():
+            self.flush()
+            self.manifest["tables"] = self.consolidate()
         self.manifest["status"] = status
         self.manifest["counts"] = counts
         self.write_manifest()
@@ -292,6 +301,22 @@ class RunStore:
                 tables[table] = {"rows": frame.height, "sha256": file_sha256(tmp)}
                 os.replace(tmp, self.dir / f"{table}.parquet")
         return tables
+
+
+@contextmanager
+def _collector_paused() -> Iterator[None]:
+    """No garbage collection inside the block (restored after it). Building segments and a run's tables
+    makes many short-lived objects and no reference cycles: with the collector running, young
+    collections (every 700 of them after a run, every 10 000 during one) and older ones every ten of
+    those (about 2 us per evaluation of ``bench study``) would find nothing to free."""
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
 
 
 def consolidated_frames(run_dir: Path) -> dict[str, pl.DataFrame]:
@@ -322,5 +347,5 @@ def read_segments(run_dir: Path, table: str) -> pl.DataFrame:
     schema = TABLES[table]
     if not paths:
         return pl.DataFrame(schema=schema)
-    frame = pl.concat([pl.read_parquet(p) for p in paths], how="vertical")
+    frame = pl.read_parquet(paths)  # one read of every segment, in order (half the time of one read each)
     return frame.sort(SORT_KEYS[table])
