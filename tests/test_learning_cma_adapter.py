@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import types
 
 import numpy as np
 import pytest
@@ -121,3 +122,50 @@ def test_copies_draw_from_their_own_generators_only() -> None:
     c = CMAAdapter(mean, 1.0, 10, np.random.default_rng(1))  # unaffected by a's and b's draws
     np.testing.assert_array_equal(c.ask()[1], a_first)
     assert not np.array_equal(b.ask()[1], a_first)
+
+
+def _arrays(es) -> dict[str, tuple]:
+    """Every array reachable from ``es`` through attribute dictionaries, dicts and lists, by path:
+    bytes, dtype, shape and memory order (what makes two instances compute the same bits)."""
+    out, seen, stack = {}, set(), [("es", es)]
+    while stack:
+        path, obj = stack.pop()
+        if isinstance(obj, np.ndarray):
+            out[path] = (obj.tobytes("A"), obj.dtype.str, obj.shape, obj.flags.c_contiguous, obj.flags.f_contiguous)
+            continue
+        if id(obj) in seen or isinstance(obj, (type, str, bytes, int, float, types.ModuleType, types.FunctionType,
+                                                types.BuiltinFunctionType, types.MethodType)):
+            continue
+        seen.add(id(obj))
+        items = obj.items() if isinstance(obj, dict) else enumerate(obj) if isinstance(obj, (list, tuple)) else (
+            vars(obj).items() if hasattr(obj, "__dict__") else ())
+        stack.extend((f"{path}.{k}", v) for k, v in items)
+    return out
+
+
+def _restarted_run(n: int, popsizes: tuple[int, ...], seed: int) -> list[tuple]:
+    """A learner's CMA runs: one per population size (a restart each), all from one generator."""
+    rng, out = np.random.default_rng(seed), []
+    for popsize in popsizes:
+        adapter = CMAAdapter(np.linspace(-0.9, 0.9, n), 1.0, popsize, rng, lazy_factor=5.0)
+        out.append(_arrays(adapter._es))
+        for pheno in stream(adapter, 12):
+            out.append((pheno.tobytes(), adapter._es.mean.tobytes(), adapter.sigma, adapter.covariance.tobytes(),
+                        adapter._es.sm.B.tobytes(), adapter._es.sm.D.tobytes(), adapter._es.adapt_sigma.ps.tobytes()))
+        out.append(_arrays(adapter._es))
+    return out
+
+
+@pytest.mark.parametrize("n, popsizes", [(12, (10, 20, 40)), (67, (10, 20)), (120, (10, 40))])
+def test_compacted_pristine_instances_run_as_the_uncompacted_ones(monkeypatch, n, popsizes) -> None:
+    from asyncevo.learning import cma_adapter
+
+    cma_adapter._pristine.cache_clear()
+    new = [_restarted_run(n, popsizes, seed) for seed in (1, 2)]  # the second: copies of kept instances
+    assert all(cma_adapter._pristine(n, p, 1.0)[2] for p in popsizes)  # its C and B stood in
+    with monkeypatch.context() as m:
+        m.setattr(cma_adapter, "compact_diagonals", lambda es, min_size: ())
+        cma_adapter._pristine.cache_clear()
+        old = [_restarted_run(n, popsizes, seed) for seed in (1, 2)]
+    cma_adapter._pristine.cache_clear()
+    assert new == old

@@ -23,7 +23,11 @@ How pycma is kept in line:
   sigma0, lazy gap): a never-used *pristine* instance is kept, and each new run is a deep copy of it
   (about a third of the time) with its own ``randn`` and the mean set in place -- the only state that
   depends on the initial point (``x0``, ``mean``, ``mean_after_tell``, ``mean0``, the ``tolxstagnation``
-  reference; tested to give the same runs as a fresh construction). The instances are of a subclass,
+  reference; tested to give the same runs as a fresh construction). A kept instance holds stand-ins for
+  its diagonal covariance and eigenvector matrices (:mod:`asyncevo.learning.pristine`; each copy gets
+  them rebuilt, tested equal to copies of the full instance), 20-40 kB instead of 250-350 kB, so the
+  cache keeps every (dimension, population size) of a run (a run of 100 robots meets about 76; at 32
+  kept, as before, the study rebuilt 106 instances of 3-4 ms each). The instances are of a subclass,
   ``_LeanCMA``, that skips bookkeeping the adapter never reads (best-solution tracking, the empty
   injection archive, disabled standard-deviation limits): about 15 % of pycma's ``tell``.
 - **ask and tell**: :mod:`asyncevo.learning.cma_fast` replaces ``es.ask()`` / ``es.tell()`` by the steps
@@ -56,6 +60,7 @@ import numpy as np
 
 from asyncevo.learning.box_transform import BoxTransform
 from asyncevo.learning.cma_fast import FastAskTell
+from asyncevo.learning.pristine import DiagonalStandIn, compact_diagonals, rebuilt_diagonals
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # "Could not import matplotlib.pyplot" and similar import-time notes
@@ -165,26 +170,31 @@ def _construct(mean_geno: np.ndarray, sigma0: float, opts: dict[str, Any],
         return cls(mean_geno, sigma0, opts)
 
 
-@functools.lru_cache(maxsize=32)
-def _pristine(n: int, popsize: int, sigma0: float) -> tuple[Any, _GeneratorRandn]:
+@functools.lru_cache(maxsize=512)
+def _pristine(n: int, popsize: int, sigma0: float) -> tuple[Any, _GeneratorRandn, tuple[DiagonalStandIn, ...]]:
     """A never-used pycma instance at mean 0 with pycma's own lazy gap (``updatecovwait`` unset: pycma
-    evaluates its option strings once, here) and the placeholder ``randn`` it holds."""
+    evaluates its option strings once, here), the placeholder ``randn`` it holds and the stand-ins of its
+    diagonal ``n x n`` matrices (:func:`~asyncevo.learning.pristine.compact_diagonals`: a kept instance is
+    a few tens of kB, so every (dimension, population size) of a run can stay cached)."""
     placeholder = _GeneratorRandn(None)  # type: ignore[arg-type]
     opts = cma_options(n, popsize, np.random.default_rng(0), math.nan, cached=False)
     opts["updatecovwait"] = None
     opts["randn"] = placeholder
-    return _construct(np.zeros(n), sigma0, opts), placeholder
+    es = _construct(np.zeros(n), sigma0, opts)
+    return es, placeholder, compact_diagonals(es, n * n)
 
 
 def pycma_instance(mean_geno: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
                    lazy_gap: float) -> "cma.CMAEvolutionStrategy":
     """A fresh pycma run at genotype ``mean_geno`` sampling from ``rng``: a deep copy of the pristine
-    instance for these settings (see the module docstring) with ``updatecovwait = lazy_gap`` set where
-    pycma's construction puts it (the sampler's ``lazy_update_gap``, the options), equal to
-    ``CMAEvolutionStrategy(...)``."""
+    instance for these settings (see the module docstring; its diagonal matrices rebuilt) with
+    ``updatecovwait = lazy_gap`` set where pycma's construction puts it (the sampler's
+    ``lazy_update_gap``, the options), equal to ``CMAEvolutionStrategy(...)``."""
     mean_geno = np.asarray(mean_geno, dtype=np.float64)
-    template, placeholder = _pristine(mean_geno.size, int(popsize), float(sigma0))
-    es = copy.deepcopy(template, {id(placeholder): _GeneratorRandn(rng)})
+    template, placeholder, stand_ins = _pristine(mean_geno.size, int(popsize), float(sigma0))
+    memo = rebuilt_diagonals(stand_ins)
+    memo[id(placeholder)] = _GeneratorRandn(rng)
+    es = copy.deepcopy(template, memo)
     for arr in (es.x0, es.mean, es.mean_after_tell, es.mean0, es.inputargs["x0"], es._stoptolxstagnation.x):
         arr[...] = mean_geno
     es.sm.lazy_update_gap = es.opts["updatecovwait"] = float(lazy_gap)

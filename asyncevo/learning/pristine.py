@@ -1,0 +1,109 @@
+"""Kept pycma instances made small: their large diagonal matrices stand in for themselves.
+
+A fresh pycma instance of dimension ``n`` holds two ``n x n`` matrices, the covariance matrix (diagonal,
+slightly perturbed) and its eigenvectors (the identity): about 90 % of its memory (230 kB at n = 120).
+:func:`compact_diagonals` replaces each such matrix, in every attribute dictionary of the instance that
+refers to it, by a :class:`DiagonalStandIn` holding only its diagonal; :func:`rebuilt_diagonals` gives the
+``copy.deepcopy`` memo that makes every copy of the instance hold a new ``np.diag(diagonal)`` there
+instead: the same bytes, layout and dtype as a deep copy of the original matrix, one new array per
+original (shared references stay shared).
+
+A matrix is replaced only if it is exactly diagonal (its bytes are those of ``np.diag`` of its
+diagonal: signed zeros and NaN payloads included) and every reference to it was found in an attribute
+dictionary (checked with the interpreter's reference count); otherwise it is kept as it is.
+"""
+
+from __future__ import annotations
+
+import sys
+import types
+from typing import Any
+
+import numpy as np
+
+
+class DiagonalStandIn:
+    """Stands in for a diagonal float matrix in a kept instance: its ``diagonal`` and memory ``order``."""
+
+    __slots__ = ("diagonal", "order")
+
+    def __init__(self, diagonal: np.ndarray, order: str) -> None:
+        self.diagonal = diagonal
+        self.order = order
+
+    def matrix(self) -> np.ndarray:
+        """What ``copy.deepcopy`` of the original matrix gives: the same bytes, a new array of the same order."""
+        return np.array(np.diag(self.diagonal), order=self.order)
+
+
+_OPAQUE = (type, types.ModuleType, types.FunctionType, types.BuiltinFunctionType, types.MethodType,
+           np.generic, str, bytes, int, float, complex)  # not searched: nothing of the instance's
+
+
+def _is_exact_diagonal(x: Any, min_size: int) -> bool:
+    return (type(x) is np.ndarray and x.ndim == 2 and x.shape[0] == x.shape[1] and x.size >= min_size
+            and x.dtype == np.float64 and (x.flags.c_contiguous or x.flags.f_contiguous)
+            and np.diag(np.diag(x)).tobytes() == np.ascontiguousarray(x).tobytes())
+
+
+def _entries(root: Any) -> list[tuple[dict, Any, np.ndarray]]:
+    """Every ``(dict, key, array)`` entry of the dicts and attribute dictionaries reachable from ``root``
+    through dicts, attribute dictionaries, lists and tuples; an array met in a list or tuple is recorded
+    with ``dict`` None."""
+    found: list[tuple[dict, Any, np.ndarray]] = []
+    seen: set[int] = set()
+    stack = [root]
+    while stack:
+        obj = stack.pop()
+        if id(obj) in seen or isinstance(obj, _OPAQUE):
+            continue
+        seen.add(id(obj))
+        mapping = obj if isinstance(obj, dict) else getattr(obj, "__dict__", None)
+        if isinstance(mapping, dict):
+            items: Any = mapping.items()
+        elif isinstance(obj, (list, tuple)):
+            mapping, items = None, enumerate(obj)
+        else:
+            continue
+        for key, value in items:
+            if type(value) is np.ndarray:
+                found.append((mapping, key, value))
+            else:
+                stack.append(value)
+    return found
+
+
+def compact_diagonals(root: Any, min_size: int) -> tuple[DiagonalStandIn, ...]:
+    """Replace, in place, every exactly diagonal float matrix of at least ``min_size`` values reachable
+    from ``root`` (see the module docstring) by a :class:`DiagonalStandIn`, and every view of one by its
+    own copy (what a deep copy of the view is anyway); returns the stand-ins."""
+    entries = _entries(root)
+    matrices = {id(a): a for _, _, a in entries if _is_exact_diagonal(a, min_size)}
+    for mapping, _, a in entries:
+        if mapping is None:  # in a list or tuple: left as it is
+            matrices.pop(id(a), None)
+    stand_ins = []
+    for key in list(matrices):
+        matrix = matrices.pop(key)
+        order = "C" if matrix.flags.c_contiguous else "F"
+        stand_in = DiagonalStandIn(np.diag(matrix).copy(), order)
+        places = [(m, k) for m, k, a in entries if a is matrix]
+        views = [(m, k, a) for m, k, a in entries if a.base is matrix]
+        for m, k in places:
+            m[k] = stand_in
+        for m, k, a in views:
+            m[k] = a.copy(order="K")
+        # references left: ``matrix``, getrefcount's argument, ``entries``' own and the views' bases
+        if sys.getrefcount(matrix) > 2 + len(places) + len(views):  # another one, not found above
+            for m, k in places:
+                m[k] = matrix
+            for m, k, a in views:
+                m[k] = a
+            continue
+        stand_ins.append(stand_in)
+    return tuple(stand_ins)
+
+
+def rebuilt_diagonals(stand_ins: tuple[DiagonalStandIn, ...]) -> dict[int, Any]:
+    """A ``copy.deepcopy`` memo that copies each stand-in as a new matrix (:meth:`DiagonalStandIn.matrix`)."""
+    return {id(s): s.matrix() for s in stand_ins}

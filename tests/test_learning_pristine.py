@@ -1,0 +1,74 @@
+"""pristine: kept pycma instances without their diagonal matrices, copied into the same instances."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from asyncevo.learning.pristine import DiagonalStandIn, compact_diagonals, rebuilt_diagonals
+
+
+class _Holder:
+    def __init__(self, **kw) -> None:
+        self.__dict__.update(kw)
+
+
+def _same(a, b) -> None:
+    """``a`` and ``b`` equal as deep copies: arrays by bytes, dtype, shape and memory order."""
+    assert type(a) is type(b)
+    if isinstance(a, np.ndarray):
+        assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes("A") == b.tobytes("A")
+        assert (a.flags.c_contiguous, a.flags.f_contiguous) == (b.flags.c_contiguous, b.flags.f_contiguous)
+    elif isinstance(a, dict):
+        assert a.keys() == b.keys()
+        for k in a:
+            _same(a[k], b[k])
+    elif isinstance(a, (list, tuple)):
+        assert len(a) == len(b)
+        for x, y in zip(a, b):
+            _same(x, y)
+    elif hasattr(a, "__dict__"):
+        _same(vars(a), vars(b))
+    else:
+        assert a == b or (a != a and b != b)
+
+
+def _instance_like() -> _Holder:
+    """Matrices referred to only from the returned object's attributes (as in a pycma instance)."""
+    eye_f = np.asfortranarray(np.eye(6))[:, np.arange(6)]  # F-ordered, not owning its data (as pycma's B)
+    c = np.diag(np.exp(np.arange(6) / 1e4))
+    neg_zero = np.diag(np.ones(6))
+    neg_zero[0, 1] = -0.0  # equal to a diagonal matrix, but not its bytes
+    inner = _Holder(C=c, B=eye_f, dC=np.diag(c), full=np.ones((6, 6)), z=neg_zero, small=np.eye(2))
+    return _Holder(C=c, sm=inner, listed=[np.eye(7)], x={"eye": np.eye(7)})
+
+
+def test_diagonal_matrices_stand_in_and_copies_rebuild_them() -> None:
+    root = _instance_like()
+    reference = copy.deepcopy(root)
+    assert not reference.sm.B.flags.c_contiguous and reference.sm.B.flags.f_contiguous
+    stand_ins = compact_diagonals(root, 36)
+    assert len(stand_ins) == 3  # C, B and the dict's eye; not the listed one, the full one, -0.0 nor the small one
+    assert isinstance(root.C, DiagonalStandIn) and root.sm.C is root.C and isinstance(root.sm.B, DiagonalStandIn)
+    assert root.sm.dC.base is None and isinstance(root.x["eye"], DiagonalStandIn)
+    assert isinstance(root.listed[0], np.ndarray) and isinstance(root.sm.z, np.ndarray)
+    for _ in range(2):
+        made = copy.deepcopy(root, rebuilt_diagonals(stand_ins))
+        _same(made, reference)
+        assert made.C is made.sm.C and made.sm.B.flags.f_contiguous and made.sm.B.flags.owndata
+
+
+def test_a_matrix_referred_to_from_elsewhere_is_kept() -> None:
+    c = np.eye(5)
+    root = _Holder(C=c, other=_Holder(C=c))
+    hidden = c  # a reference the search does not see
+    assert compact_diagonals(root, 25) == () and root.C is hidden and root.other.C is hidden
+
+
+@pytest.mark.parametrize("n", [3, 40])
+def test_non_diagonal_or_small_matrices_are_left(n: int) -> None:
+    full = np.arange(float(n * n)).reshape(n, n)
+    root = _Holder(a=full, b=np.eye(n).astype(np.float32))
+    assert compact_diagonals(root, 9) == () and root.a is full
