@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import copy
 import os
 import types
 
 import numpy as np
 import pytest
 
-from asyncevo.learning import BoxTransform, CMAAdapter
+from asyncevo.learning import BoxTransform, CMAAdapter, cma_adapter
 from asyncevo.learning.cma_adapter import _QUIET, _GeneratorRandn, cma, pycma_lazy_gap
 
 
@@ -131,7 +132,9 @@ def _arrays(es) -> dict[str, tuple]:
     while stack:
         path, obj = stack.pop()
         if isinstance(obj, np.ndarray):
-            out[path] = (obj.tobytes("A"), obj.dtype.str, obj.shape, obj.flags.c_contiguous, obj.flags.f_contiguous)
+            flags = obj.flags
+            out[path] = (obj.tobytes("A"), obj.dtype.str, obj.shape, flags.c_contiguous, flags.f_contiguous,
+                         flags.owndata, flags.writeable)
             continue
         if id(obj) in seen or isinstance(obj, (type, str, bytes, int, float, types.ModuleType, types.FunctionType,
                                                 types.BuiltinFunctionType, types.MethodType)):
@@ -156,16 +159,22 @@ def _restarted_run(n: int, popsizes: tuple[int, ...], seed: int) -> list[tuple]:
     return out
 
 
-@pytest.mark.parametrize("n, popsizes", [(12, (10, 20, 40)), (67, (10, 20)), (120, (10, 40))])
-def test_compacted_pristine_instances_run_as_the_uncompacted_ones(monkeypatch, n, popsizes) -> None:
-    from asyncevo.learning import cma_adapter
+def _deep_copied_instance(kept: dict):
+    """pycma_instance as it was before pristine instances were frozen: a deep copy of the live instance."""
+    def make(mean_geno, sigma0, popsize, rng, lazy_gap):
+        key = (mean_geno.size, popsize, sigma0)
+        if key not in kept:
+            kept[key] = cma_adapter._pristine_instance(*key)
+        es, placeholder = kept[key]
+        return cma_adapter.started(copy.deepcopy(es, {id(placeholder): _GeneratorRandn(rng)}), mean_geno, lazy_gap)
+    return make
 
+
+@pytest.mark.parametrize("n, popsizes", [(12, (10, 20, 40)), (67, (10, 20)), (120, (10, 40))])
+def test_frozen_pristine_instances_run_as_deep_copies_of_the_live_ones(monkeypatch, n, popsizes) -> None:
     cma_adapter._pristine.cache_clear()
     new = [_restarted_run(n, popsizes, seed) for seed in (1, 2)]  # the second: copies of kept instances
-    assert all(cma_adapter._pristine(n, p, 1.0)[2] for p in popsizes)  # its C and B stood in
-    with monkeypatch.context() as m:
-        m.setattr(cma_adapter, "compact_diagonals", lambda es, min_size: ())
-        cma_adapter._pristine.cache_clear()
-        old = [_restarted_run(n, popsizes, seed) for seed in (1, 2)]
-    cma_adapter._pristine.cache_clear()
+    assert all(len(cma_adapter._pristine(n, p, 1.0)[0]) < 50_000 for p in popsizes)  # C and B stood in
+    monkeypatch.setattr(cma_adapter, "pycma_instance", _deep_copied_instance({}))
+    old = [_restarted_run(n, popsizes, seed) for seed in (1, 2)]
     assert new == old

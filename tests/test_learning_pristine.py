@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import copy
+import pickle
 
 import numpy as np
 import pytest
 
-from asyncevo.learning.pristine import DiagonalStandIn, compact_diagonals, rebuilt_diagonals
+from asyncevo.learning.pristine import DiagonalStandIn, compact_diagonals, freeze, thaw
 
 
 class _Holder:
@@ -16,11 +17,12 @@ class _Holder:
 
 
 def _same(a, b) -> None:
-    """``a`` and ``b`` equal as deep copies: arrays by bytes, dtype, shape and memory order."""
+    """``a`` and ``b`` equal as deep copies: arrays by bytes, dtype, shape, memory order and ownership."""
     assert type(a) is type(b)
     if isinstance(a, np.ndarray):
         assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes("A") == b.tobytes("A")
-        assert (a.flags.c_contiguous, a.flags.f_contiguous) == (b.flags.c_contiguous, b.flags.f_contiguous)
+        flags = ("c_contiguous", "f_contiguous", "owndata", "writeable")
+        assert [getattr(a.flags, f) for f in flags] == [getattr(b.flags, f) for f in flags]
     elif isinstance(a, dict):
         assert a.keys() == b.keys()
         for k in a:
@@ -54,10 +56,24 @@ def test_diagonal_matrices_stand_in_and_copies_rebuild_them() -> None:
     assert isinstance(root.C, DiagonalStandIn) and root.sm.C is root.C and isinstance(root.sm.B, DiagonalStandIn)
     assert root.sm.dC.base is None and isinstance(root.x["eye"], DiagonalStandIn)
     assert isinstance(root.listed[0], np.ndarray) and isinstance(root.sm.z, np.ndarray)
-    for _ in range(2):
-        made = copy.deepcopy(root, rebuilt_diagonals(stand_ins))
+    for made in (copy.deepcopy(root), copy.deepcopy(root), thaw(pickle.dumps(root, protocol=4), None)):
         _same(made, reference)
         assert made.C is made.sm.C and made.sm.B.flags.f_contiguous and made.sm.B.flags.owndata
+
+
+def test_a_frozen_instance_thaws_into_new_copies_holding_the_given_object() -> None:
+    placeholder, marker = object(), object()
+    root = _instance_like()
+    root.randn = placeholder
+    root.sm.randn = placeholder
+    reference = copy.deepcopy(root, {id(placeholder): marker})
+    data = freeze(root, placeholder, 36)
+    assert len(data) < len(pickle.dumps(reference))
+    a, b = thaw(data, marker), thaw(data, marker)
+    assert a.randn is marker and a.sm.randn is marker and a.C is a.sm.C and a.C is not b.C
+    a.randn = b.randn = a.sm.randn = b.sm.randn = reference.randn = reference.sm.randn = None
+    _same(a, reference)
+    _same(b, reference)
 
 
 def test_a_matrix_referred_to_from_elsewhere_is_kept() -> None:

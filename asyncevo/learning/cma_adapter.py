@@ -20,14 +20,15 @@ How pycma is kept in line:
   (dimension, population size) so that restarts are cheaper (tested equal to a fresh evaluation).
   Construction itself (options checked, parameters, sampler, loggers: about 1.7 ms on a quiet
   machine, paid by every learner and at every restart) is paid once per (dimension, population size,
-  sigma0, lazy gap): a never-used *pristine* instance is kept, and each new run is a deep copy of it
-  (about a third of the time) with its own ``randn`` and the mean set in place -- the only state that
-  depends on the initial point (``x0``, ``mean``, ``mean_after_tell``, ``mean0``, the ``tolxstagnation``
-  reference; tested to give the same runs as a fresh construction). A kept instance holds stand-ins for
-  its diagonal covariance and eigenvector matrices (:mod:`asyncevo.learning.pristine`; each copy gets
-  them rebuilt, tested equal to copies of the full instance), 20-40 kB instead of 250-350 kB, so the
-  cache keeps every (dimension, population size) of a run (a run of 100 robots meets about 76; at 32
-  kept, as before, the study rebuilt 106 instances of 3-4 ms each). The instances are of a subclass,
+  sigma0, lazy gap): a never-used *pristine* instance is kept, and each new run is a copy of it with
+  its own ``randn`` and the mean set in place -- the only state that depends on the initial point
+  (``x0``, ``mean``, ``mean_after_tell``, ``mean0``, the ``tolxstagnation`` reference; tested to give the
+  same runs as a fresh construction). The instance is kept frozen (:mod:`asyncevo.learning.pristine`:
+  pickle bytes, its diagonal covariance and eigenvector matrices as diagonals), 20-40 kB instead of
+  250-350 kB, so the cache keeps every (dimension, population size) of a run (a run of 100 robots meets
+  about 76; keeping 32 live instances, the study rebuilt 106 of 3-4 ms each), and a copy is thawed from
+  it in about 0.25 ms instead of a 0.6 ms deep copy (tested equal to deep copies of the live instance,
+  through restarts). The instances are of a subclass,
   ``_LeanCMA``, that skips bookkeeping the adapter never reads (best-solution tracking, the empty
   injection archive, disabled standard-deviation limits): about 15 % of pycma's ``tell``.
 - **ask and tell**: :mod:`asyncevo.learning.cma_fast` replaces ``es.ask()`` / ``es.tell()`` by the steps
@@ -49,7 +50,6 @@ How pycma is kept in line:
 
 from __future__ import annotations
 
-import copy
 import functools
 import math
 import warnings
@@ -60,7 +60,7 @@ import numpy as np
 
 from asyncevo.learning.box_transform import BoxTransform
 from asyncevo.learning.cma_fast import FastAskTell
-from asyncevo.learning.pristine import DiagonalStandIn, compact_diagonals, rebuilt_diagonals
+from asyncevo.learning.pristine import freeze, thaw
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # "Could not import matplotlib.pyplot" and similar import-time notes
@@ -105,7 +105,7 @@ def pycma_lazy_gap(n: int, popsize: int) -> float:
     """pycma's default number of iterations between two eigendecompositions of the covariance matrix:
     ``1 / (10 n (c1 + cmu))`` (Hansen's tutorial; the sampler's ``lazy_update_gap``), as pycma set it in
     the pristine instance for ``(n, popsize)`` (sigma0 1: the learning rates do not depend on it)."""
-    return float(_pristine(n, popsize, 1.0)[0].sm.lazy_update_gap)
+    return _pristine(n, popsize, 1.0)[1]
 
 
 def resolve_lazy_gap(n: int, popsize: int, lazy_gap: float | None, lazy_factor: float) -> float:
@@ -170,37 +170,47 @@ def _construct(mean_geno: np.ndarray, sigma0: float, opts: dict[str, Any],
         return cls(mean_geno, sigma0, opts)
 
 
-@functools.lru_cache(maxsize=512)
-def _pristine(n: int, popsize: int, sigma0: float) -> tuple[Any, _GeneratorRandn, tuple[DiagonalStandIn, ...]]:
+def _pristine_instance(n: int, popsize: int, sigma0: float) -> tuple[Any, _GeneratorRandn]:
     """A never-used pycma instance at mean 0 with pycma's own lazy gap (``updatecovwait`` unset: pycma
-    evaluates its option strings once, here), the placeholder ``randn`` it holds and the stand-ins of its
-    diagonal ``n x n`` matrices (:func:`~asyncevo.learning.pristine.compact_diagonals`: a kept instance is
-    a few tens of kB, so every (dimension, population size) of a run can stay cached)."""
+    evaluates its option strings once, here) and the placeholder ``randn`` it holds."""
     placeholder = _GeneratorRandn(None)  # type: ignore[arg-type]
     opts = cma_options(n, popsize, np.random.default_rng(0), math.nan, cached=False)
     opts["updatecovwait"] = None
     opts["randn"] = placeholder
-    es = _construct(np.zeros(n), sigma0, opts)
-    return es, placeholder, compact_diagonals(es, n * n)
+    return _construct(np.zeros(n), sigma0, opts), placeholder
 
 
-def pycma_instance(mean_geno: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
-                   lazy_gap: float) -> "cma.CMAEvolutionStrategy":
-    """A fresh pycma run at genotype ``mean_geno`` sampling from ``rng``: a deep copy of the pristine
-    instance for these settings (see the module docstring; its diagonal matrices rebuilt) with
-    ``updatecovwait = lazy_gap`` set where pycma's construction puts it (the sampler's
-    ``lazy_update_gap``, the options), equal to ``CMAEvolutionStrategy(...)``."""
-    mean_geno = np.asarray(mean_geno, dtype=np.float64)
-    template, placeholder, stand_ins = _pristine(mean_geno.size, int(popsize), float(sigma0))
-    memo = rebuilt_diagonals(stand_ins)
-    memo[id(placeholder)] = _GeneratorRandn(rng)
-    es = copy.deepcopy(template, memo)
+@functools.lru_cache(maxsize=512)
+def _pristine(n: int, popsize: int, sigma0: float) -> tuple[bytes, float]:
+    """The pristine instance for these settings kept by :func:`~asyncevo.learning.pristine.freeze` with
+    its ``randn`` left out (20-40 kB: every (dimension, population size) of a run can stay cached), and
+    the sampler's lazy gap pycma set in it."""
+    es, placeholder = _pristine_instance(n, popsize, sigma0)
+    gap = float(es.sm.lazy_update_gap)
+    return freeze(es, placeholder, n * n), gap
+
+
+def started(es: Any, mean_geno: np.ndarray, lazy_gap: float) -> Any:
+    """A copy of a pristine instance made a run at genotype ``mean_geno`` (the state that depends on the
+    initial point: ``x0``, ``mean``, ``mean_after_tell``, ``mean0``, the ``tolxstagnation`` reference) with
+    ``updatecovwait = lazy_gap`` set where pycma's construction puts it (the sampler's ``lazy_update_gap``,
+    the options)."""
     for arr in (es.x0, es.mean, es.mean_after_tell, es.mean0, es.inputargs["x0"], es._stoptolxstagnation.x):
         arr[...] = mean_geno
     es.sm.lazy_update_gap = es.opts["updatecovwait"] = float(lazy_gap)
     if isinstance(es.inputargs.get("inopts"), dict):
         es.inputargs["inopts"]["updatecovwait"] = float(lazy_gap)
     return es
+
+
+def pycma_instance(mean_geno: np.ndarray, sigma0: float, popsize: int, rng: np.random.Generator,
+                   lazy_gap: float) -> "cma.CMAEvolutionStrategy":
+    """A fresh pycma run at genotype ``mean_geno`` sampling from ``rng``: a copy of the pristine instance
+    for these settings (see the module docstring) made :func:`started`, equal to
+    ``CMAEvolutionStrategy(...)``."""
+    mean_geno = np.asarray(mean_geno, dtype=np.float64)
+    return started(thaw(_pristine(mean_geno.size, int(popsize), float(sigma0))[0], _GeneratorRandn(rng)),
+                   mean_geno, lazy_gap)
 
 
 class CMAAdapter:

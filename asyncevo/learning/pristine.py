@@ -1,20 +1,26 @@
-"""Kept pycma instances made small: their large diagonal matrices stand in for themselves.
+"""Kept pycma instances, small and quick to copy: pickled, their large diagonal matrices as diagonals.
 
 A fresh pycma instance of dimension ``n`` holds two ``n x n`` matrices, the covariance matrix (diagonal,
 slightly perturbed) and its eigenvectors (the identity): about 90 % of its memory (230 kB at n = 120).
 :func:`compact_diagonals` replaces each such matrix, in every attribute dictionary of the instance that
-refers to it, by a :class:`DiagonalStandIn` holding only its diagonal; :func:`rebuilt_diagonals` gives the
-``copy.deepcopy`` memo that makes every copy of the instance hold a new ``np.diag(diagonal)`` there
-instead: the same bytes, layout and dtype as a deep copy of the original matrix, one new array per
-original (shared references stay shared).
+refers to it, by a :class:`DiagonalStandIn` holding only its diagonal, which copies (``copy.deepcopy``,
+pickling) as a new ``np.diag(diagonal)`` of the original's memory order: the same bytes, layout and dtype
+as a deep copy of the original matrix, one new array per original (shared references stay shared).
+A matrix is replaced only if it is exactly diagonal (its bytes are those of ``np.diag`` of its diagonal:
+signed zeros and NaN payloads included) and every reference to it was found in an attribute dictionary
+(checked with the interpreter's reference count); otherwise it is kept as it is.
 
-A matrix is replaced only if it is exactly diagonal (its bytes are those of ``np.diag`` of its
-diagonal: signed zeros and NaN payloads included) and every reference to it was found in an attribute
-dictionary (checked with the interpreter's reference count); otherwise it is kept as it is.
+:func:`freeze` keeps an instance as pickle bytes (protocol 4: every array is rebuilt owning its data, as
+a deep copy makes it), one object left out by name (the placeholder of a per-copy object, such as the
+random source); :func:`thaw` makes a copy with that object given: the same instance as
+``copy.deepcopy`` with the placeholder mapped to it, about 2.5 times faster (one C pass instead of
+Python's recursive copy of a few thousand objects).
 """
 
 from __future__ import annotations
 
+import io
+import pickle
 import sys
 import types
 from typing import Any
@@ -31,9 +37,13 @@ class DiagonalStandIn:
         self.diagonal = diagonal
         self.order = order
 
-    def matrix(self) -> np.ndarray:
-        """What ``copy.deepcopy`` of the original matrix gives: the same bytes, a new array of the same order."""
-        return np.array(np.diag(self.diagonal), order=self.order)
+    def __reduce__(self) -> tuple[Any, tuple[np.ndarray, str]]:
+        return diagonal_matrix, (self.diagonal, self.order)
+
+
+def diagonal_matrix(diagonal: np.ndarray, order: str) -> np.ndarray:
+    """A new diagonal matrix of memory ``order`` ("C" or "F"): what a deep copy of the original gives."""
+    return np.array(np.diag(diagonal), order=order)
 
 
 _OPAQUE = (type, types.ModuleType, types.FunctionType, types.BuiltinFunctionType, types.MethodType,
@@ -104,6 +114,34 @@ def compact_diagonals(root: Any, min_size: int) -> tuple[DiagonalStandIn, ...]:
     return tuple(stand_ins)
 
 
-def rebuilt_diagonals(stand_ins: tuple[DiagonalStandIn, ...]) -> dict[int, Any]:
-    """A ``copy.deepcopy`` memo that copies each stand-in as a new matrix (:meth:`DiagonalStandIn.matrix`)."""
-    return {id(s): s.matrix() for s in stand_ins}
+class _Pickler(pickle.Pickler):
+    def __init__(self, file: io.BytesIO, placeholder: Any) -> None:
+        super().__init__(file, protocol=4)
+        self.placeholder = placeholder
+
+    def persistent_id(self, obj: Any) -> str | None:
+        return "placeholder" if obj is self.placeholder else None
+
+
+class _Unpickler(pickle.Unpickler):
+    def __init__(self, data: bytes, value: Any) -> None:
+        super().__init__(io.BytesIO(data))
+        self.value = value
+
+    def persistent_load(self, pid: Any) -> Any:
+        if pid != "placeholder":
+            raise pickle.UnpicklingError(f"unknown persistent id {pid!r}")
+        return self.value
+
+
+def freeze(instance: Any, placeholder: Any, min_size: int) -> bytes:
+    """``instance`` (changed: :func:`compact_diagonals` of ``min_size``) as bytes, ``placeholder`` left out."""
+    compact_diagonals(instance, min_size)
+    buffer = io.BytesIO()
+    _Pickler(buffer, placeholder).dump(instance)
+    return buffer.getvalue()
+
+
+def thaw(data: bytes, value: Any) -> Any:
+    """A new copy of a :func:`freeze`-d instance holding ``value`` where the placeholder was."""
+    return _Unpickler(data, value).load()
