@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import copy
 import os
+import types
 
 import numpy as np
 import pytest
 
-from asyncevo.learning import BoxTransform, CMAAdapter
+from asyncevo.learning import BoxTransform, CMAAdapter, cma_adapter
 from asyncevo.learning.cma_adapter import _QUIET, _GeneratorRandn, cma, pycma_lazy_gap
 
 
@@ -121,3 +123,58 @@ def test_copies_draw_from_their_own_generators_only() -> None:
     c = CMAAdapter(mean, 1.0, 10, np.random.default_rng(1))  # unaffected by a's and b's draws
     np.testing.assert_array_equal(c.ask()[1], a_first)
     assert not np.array_equal(b.ask()[1], a_first)
+
+
+def _arrays(es) -> dict[str, tuple]:
+    """Every array reachable from ``es`` through attribute dictionaries, dicts and lists, by path:
+    bytes, dtype, shape and memory order (what makes two instances compute the same bits)."""
+    out, seen, stack = {}, set(), [("es", es)]
+    while stack:
+        path, obj = stack.pop()
+        if isinstance(obj, np.ndarray):
+            flags = obj.flags
+            out[path] = (obj.tobytes("A"), obj.dtype.str, obj.shape, flags.c_contiguous, flags.f_contiguous,
+                         flags.owndata, flags.writeable)
+            continue
+        if id(obj) in seen or isinstance(obj, (type, str, bytes, int, float, types.ModuleType, types.FunctionType,
+                                                types.BuiltinFunctionType, types.MethodType)):
+            continue
+        seen.add(id(obj))
+        items = obj.items() if isinstance(obj, dict) else enumerate(obj) if isinstance(obj, (list, tuple)) else (
+            vars(obj).items() if hasattr(obj, "__dict__") else ())
+        stack.extend((f"{path}.{k}", v) for k, v in items)
+    return out
+
+
+def _restarted_run(n: int, popsizes: tuple[int, ...], seed: int) -> list[tuple]:
+    """A learner's CMA runs: one per population size (a restart each), all from one generator."""
+    rng, out = np.random.default_rng(seed), []
+    for popsize in popsizes:
+        adapter = CMAAdapter(np.linspace(-0.9, 0.9, n), 1.0, popsize, rng, lazy_factor=5.0)
+        out.append(_arrays(adapter._es))
+        for pheno in stream(adapter, 12):
+            out.append((pheno.tobytes(), adapter._es.mean.tobytes(), adapter.sigma, adapter.covariance.tobytes(),
+                        adapter._es.sm.B.tobytes(), adapter._es.sm.D.tobytes(), adapter._es.adapt_sigma.ps.tobytes()))
+        out.append(_arrays(adapter._es))
+    return out
+
+
+def _deep_copied_instance(kept: dict):
+    """pycma_instance as it was before pristine instances were frozen: a deep copy of the live instance."""
+    def make(mean_geno, sigma0, popsize, rng, lazy_gap):
+        key = (mean_geno.size, popsize, sigma0)
+        if key not in kept:
+            kept[key] = cma_adapter._pristine_instance(*key)
+        es, placeholder = kept[key]
+        return cma_adapter.started(copy.deepcopy(es, {id(placeholder): _GeneratorRandn(rng)}), mean_geno, lazy_gap)
+    return make
+
+
+@pytest.mark.parametrize("n, popsizes", [(12, (10, 20, 40)), (67, (10, 20)), (120, (10, 40))])
+def test_frozen_pristine_instances_run_as_deep_copies_of_the_live_ones(monkeypatch, n, popsizes) -> None:
+    cma_adapter._pristine.cache_clear()
+    new = [_restarted_run(n, popsizes, seed) for seed in (1, 2)]  # the second: copies of kept instances
+    assert all(len(cma_adapter._pristine(n, p, 1.0)[0]) < 50_000 for p in popsizes)  # C and B stood in
+    monkeypatch.setattr(cma_adapter, "pycma_instance", _deep_copied_instance({}))
+    old = [_restarted_run(n, popsizes, seed) for seed in (1, 2)]
+    assert new == old
