@@ -43,6 +43,7 @@ from asyncevo.body.geometry import (
     VOXEL_SIZE,
 )
 from asyncevo.body.plan import BodyPlan
+from asyncevo.evaluators.kinematic_rest import R_NRM, R_POS, centre_of_mass, footprint_of, leg_axes, organ_rows
 from asyncevo.evaluators.kinematic_stance import ELL, W_CHASSIS, stance_systems, supported
 from asyncevo.task.arena import Arena
 from asyncevo.task.robot_io import (
@@ -56,7 +57,6 @@ from asyncevo.task.robot_io import (
     WHEEL_RADIUS,
     ControllerLayout,
     SENSOR_BOARD,
-    footprint,
 )
 
 TOL = 0.003  # metres: features this close to the ground level touch it
@@ -145,18 +145,6 @@ class _Features:
     organ: np.ndarray
     points: np.ndarray
     chassis: np.ndarray
-
-
-def _centre_of_mass(idx: np.ndarray, pos: np.ndarray, nrm: np.ndarray, specs: list) -> np.ndarray:
-    """The xy centre of mass of voxels (``idx``: voxel indices about the centre), head and organs (m;
-    organ mounting faces ``pos`` and normals ``nrm``, (K, 3), kinds ``specs``)."""
-    n_v, n_o = len(idx), len(specs)
-    m, pts = np.empty(n_v + 1 + n_o), np.empty((n_v + 1 + n_o, 3))
-    m[:n_v], m[n_v] = VOXEL_MASS + SKELETON_BASE_MASS / max(n_v, 1), HEAD_MASS
-    pts[:n_v], pts[n_v] = idx * VOXEL_SIZE, HEAD_CENTRE
-    m[n_v + 1:] = [s.mass for s in specs]
-    pts[n_v + 1:] = pos + np.array([s.reach / 2 for s in specs]).reshape(-1, 1) * nrm
-    return (m[:, None] * pts).sum(axis=0)[:2] / m.sum()
 
 
 @njit(cache=True)
@@ -259,11 +247,10 @@ def build_body(plan: BodyPlan, arena: Arena) -> KinematicBody:
     layout = ControllerLayout.of(plan)
     organs = plan.organs
     vox = np.argwhere(plan.voxels)
-    idx = vox.astype(np.float64) - HALF
-    pos = np.array([o.position for o in organs], dtype=np.float64).reshape(-1, 3)
-    nrm = np.array([o.normal for o in organs], dtype=np.float64).reshape(-1, 3)
-    legs = np.array([organs[i].axes for i in layout.legs], dtype=np.float64).reshape(-1, 3, 3)  # n, a, u
-    com = _centre_of_mass(idx, pos, nrm, [ORGAN_SPECS[o.kind] for o in organs])
+    rows = organ_rows(plan)
+    pos, nrm = rows[:, R_POS:R_POS + 3].copy(), rows[:, R_NRM:R_NRM + 3].copy()
+    legs = leg_axes(rows, np.array(layout.legs, dtype=np.int64))  # n, a, u
+    com = centre_of_mass(vox, rows)
     feats = _contact_features(plan, vox, pos, nrm, legs)
     plane = _support_plane(feats.points, com)
     xy = feats.points[:, :2]
@@ -277,7 +264,7 @@ def build_body(plan: BodyPlan, arena: Arena) -> KinematicBody:
     gains = _gains(layout, pos, nrm, com, chassis_pts, chassis_touch, xy[static], wheel_contact)
     sensors = list(layout.sensors)
     origins, dirs = pos[sensors] + SENSOR_BOARD * nrm[sensors], nrm[sensors]  # robot_io.sensor_rays
-    fp = footprint(plan)
+    fp = footprint_of(vox, rows)
     ray_height = origins[:, 2] - _plane_heights(plane, origins)
     below = ray_height[None, :] < np.array([ob.height for ob in arena.obstacles]).reshape(-1, 1)
     return KinematicBody(
