@@ -43,7 +43,15 @@ from asyncevo.body.geometry import (
     VOXEL_SIZE,
 )
 from asyncevo.body.plan import BodyPlan
-from asyncevo.evaluators.kinematic_rest import R_NRM, R_POS, centre_of_mass, footprint_of, leg_axes, organ_rows
+from asyncevo.evaluators.kinematic_rest import (
+    R_NRM,
+    R_POS,
+    centre_of_mass,
+    footprint_of,
+    leg_axes,
+    organ_rows,
+    voxel_indices,
+)
 from asyncevo.evaluators.kinematic_stance import ELL, W_CHASSIS, stance_systems, supported
 from asyncevo.task.arena import Arena
 from asyncevo.task.robot_io import (
@@ -131,6 +139,7 @@ class KinematicBody:
 
 _KIND = {"wheel": 0, "caster": 1, "leg": 2}  # feature kinds (organs); the chassis' corners are 3
 _CHASSIS = 3
+_LEG = _KIND["leg"]
 _HEAD_CORNERS = np.array([[sx * HEAD_SIZE[0] / 2, sy * HEAD_SIZE[1] / 2] for sx in (-1, 1) for sy in (-1, 1)])
 
 
@@ -211,25 +220,65 @@ def _contact_features(plan: BodyPlan, vox: np.ndarray, pos: np.ndarray, nrm: np.
     return _Features(kinds, organs, points, chassis)
 
 
-def _plane_heights(plane: tuple[float, float, float], xy: np.ndarray) -> np.ndarray:
-    """Body-frame z of ``plane`` under the points ``xy (N, 2)``."""
-    return plane[0] * xy[:, 0] + plane[1] * xy[:, 1] + plane[2]
+@njit(cache=True)
+def _rest_contacts(points, kind, a, b, c, pos, nrm, wheels, legs, sensors, obstacle_heights):
+    """What rests on the plane ``z = a x + b y + c`` (body frame): ``(heights (N,), touching (N,) bool,
+    static (S, 2), chassis (C, 2), wheel_c (W, 2), tips (L, 2), leg_ground (L,), origins (S', 3),
+    ray_height (S',), below (O, S'))``: the plane's z under the candidates ``points`` (kinds ``kind``),
+    which touch it, the touching wheels' and casters' contact points, the touching chassis points, the
+    wheels' contact points and the legs' tips at rest (organs ``wheels``, ``legs``), the plane under the
+    legs' tips, and the sensors' ray origins, heights above the plane and whether they are below each
+    obstacle; the float operations of the numpy expressions they replace."""
+    n = points.shape[0]
+    heights, touching = np.empty(n), np.empty(n, dtype=np.bool_)
+    n_static, n_chassis = 0, 0
+    for f in range(n):
+        heights[f] = a * points[f, 0] + b * points[f, 1] + c
+        touching[f] = points[f, 2] - heights[f] <= TOL
+        n_static += touching[f] and kind[f] <= 1
+        n_chassis += touching[f] and kind[f] == _CHASSIS
+    static, chassis, leg_ground = np.empty((n_static, 2)), np.empty((n_chassis, 2)), np.empty(legs.shape[0])
+    i_s, i_c, i_l = 0, 0, 0
+    for f in range(n):
+        if touching[f] and kind[f] <= 1:
+            static[i_s, 0], static[i_s, 1] = points[f, 0], points[f, 1]
+            i_s += 1
+        if touching[f] and kind[f] == _CHASSIS:
+            chassis[i_c, 0], chassis[i_c, 1] = points[f, 0], points[f, 1]
+            i_c += 1
+        if kind[f] == _LEG:
+            leg_ground[i_l] = heights[f]
+            i_l += 1
+    wheel_c, tips = np.empty((wheels.shape[0], 2)), np.empty((legs.shape[0], 2))
+    for q in range(wheels.shape[0]):
+        for j in range(2):
+            wheel_c[q, j] = pos[wheels[q], j] + WHEEL_OFFSET * nrm[wheels[q], j]
+    for q in range(legs.shape[0]):
+        for j in range(2):
+            tips[q, j] = pos[legs[q], j] + (LEG_SEG1 + LEG_SEG2) * nrm[legs[q], j]
+    origins, ray_height = np.empty((sensors.shape[0], 3)), np.empty(sensors.shape[0])
+    below = np.empty((obstacle_heights.shape[0], sensors.shape[0]), dtype=np.bool_)
+    for q in range(sensors.shape[0]):
+        for j in range(3):
+            origins[q, j] = pos[sensors[q], j] + SENSOR_BOARD * nrm[sensors[q], j]
+        ray_height[q] = origins[q, 2] - (a * origins[q, 0] + b * origins[q, 1] + c)
+        for o in range(obstacle_heights.shape[0]):
+            below[o, q] = ray_height[q] < obstacle_heights[o]
+    return heights, touching, static, chassis, wheel_c, tips, leg_ground, origins, ray_height, below
 
 
-def _gains(layout: ControllerLayout, pos: np.ndarray, nrm: np.ndarray, com: np.ndarray, chassis_pts: np.ndarray,
+def _gains(wheel_c: np.ndarray, wheel_n: np.ndarray, tips: np.ndarray, com: np.ndarray, chassis_pts: np.ndarray,
            chassis_touch: bool, static_support: np.ndarray, wheel_contact: np.ndarray) -> np.ndarray:
     """The least-squares twist gains ``(2**L, 3, W + 2L)``, one matrix per stance pattern of the L legs:
-    the body twist that best satisfies the rolling wheels, the standing legs and the chassis' drag
-    (``pos``, ``nrm``: the organs' faces and normals; ``static_support (S, 2)``: the touching wheels and
-    casters)."""
-    wheels, legs = list(layout.wheels), list(layout.legs)
-    n_p = 2 ** len(legs)
-    wheel_c = pos[wheels, :2] + WHEEL_OFFSET * nrm[wheels, :2]
-    tips = pos[legs, :2] + (LEG_SEG1 + LEG_SEG2) * nrm[legs, :2]
+    the body twist that best satisfies the rolling wheels (contact points ``wheel_c``, normals
+    ``wheel_n``, (W, 2)), the standing legs (tips ``tips (L, 2)``) and the chassis' drag
+    (``static_support (S, 2)``: the touching wheels and casters)."""
+    n_l = len(tips)
+    n_p = 2 ** n_l
     if chassis_touch:
         drag = np.ones(n_p, dtype=np.bool_)
     else:
-        stance = (np.arange(n_p)[:, None] >> np.arange(len(legs))[None, :]) & 1 == 1  # (patterns, legs)
+        stance = (np.arange(n_p)[:, None] >> np.arange(n_l)[None, :]) & 1 == 1  # (patterns, legs)
         drag = ~supported(static_support, tips, stance, com)
     chassis_normal = np.zeros((3, 3))
     if drag.any():
@@ -238,47 +287,41 @@ def _gains(layout: ControllerLayout, pos: np.ndarray, nrm: np.ndarray, com: np.n
         rows[:len(cp), 0], rows[:len(cp), 1], rows[:len(cp), 2] = 1.0, 0.0, -cp[:, 1] / ELL
         rows[len(cp):, 0], rows[len(cp):, 1], rows[len(cp):, 2] = 0.0, 1.0, cp[:, 0] / ELL
         chassis_normal = W_CHASSIS / max(len(cp), 1) * rows.T @ rows
-    a_mat, cols = stance_systems(wheel_c, nrm[wheels, :2], wheel_contact, tips, drag, chassis_normal)
+    a_mat, cols = stance_systems(wheel_c, wheel_n, wheel_contact, tips, drag, chassis_normal)
     return np.linalg.solve(a_mat, cols)  # one LAPACK solve per pattern, as one call each would do
 
 
 def build_body(plan: BodyPlan, arena: Arena) -> KinematicBody:
     """The planar model of ``plan`` in ``arena`` (see the module docstring)."""
     layout = ControllerLayout.of(plan)
-    organs = plan.organs
-    vox = np.argwhere(plan.voxels)
+    vox = voxel_indices(plan.voxels)
     rows = organ_rows(plan)
     pos, nrm = rows[:, R_POS:R_POS + 3].copy(), rows[:, R_NRM:R_NRM + 3].copy()
-    legs = leg_axes(rows, np.array(layout.legs, dtype=np.int64))  # n, a, u
+    wheels, legs_i, sensors = (np.array(ix, dtype=np.int64) for ix in (layout.wheels, layout.legs, layout.sensors))
+    legs = leg_axes(rows, legs_i)  # n, a, u
     com = centre_of_mass(vox, rows)
     feats = _contact_features(plan, vox, pos, nrm, legs)
     plane = _support_plane(feats.points, com)
-    xy = feats.points[:, :2]
-    heights = _plane_heights(plane, xy)
-    touching = feats.points[:, 2] - heights <= TOL
-    static = touching & (feats.kind <= 1)  # wheels and casters
-    chassis_on = touching & (feats.kind == _CHASSIS)
-    chassis_touch = bool(chassis_on.any())
-    chassis_pts = xy[chassis_on] if chassis_touch else feats.chassis  # drag only where the chassis touches
-    wheel_contact = touching[np.searchsorted(feats.organ[:len(organs) - len(layout.sensors)], layout.wheels)]
-    gains = _gains(layout, pos, nrm, com, chassis_pts, chassis_touch, xy[static], wheel_contact)
-    sensors = list(layout.sensors)
-    origins, dirs = pos[sensors] + SENSOR_BOARD * nrm[sensors], nrm[sensors]  # robot_io.sensor_rays
+    heights = np.array([ob.height for ob in arena.obstacles], dtype=np.float64)
+    _, touching, static, chassis_on, wheel_c, tips, leg_ground, origins, ray_height, below = _rest_contacts(
+        feats.points, feats.kind, *plane, pos, nrm, wheels, legs_i, sensors, heights)
+    chassis_touch = len(chassis_on) > 0
+    chassis_pts = chassis_on if chassis_touch else feats.chassis  # drag only where the chassis touches
+    wheel_contact = touching[feats.kind == _KIND["wheel"]]  # wheels' features, in organ order
+    gains = _gains(wheel_c, nrm[wheels, :2], tips, com, chassis_pts, chassis_touch, static, wheel_contact)
     fp = footprint_of(vox, rows)
-    ray_height = origins[:, 2] - _plane_heights(plane, origins)
-    below = ray_height[None, :] < np.array([ob.height for ob in arena.obstacles]).reshape(-1, 1)
     return KinematicBody(
         layout=layout,
         corners=np.array([[fp[0], fp[2]], [fp[1], fp[2]], [fp[1], fp[3]], [fp[0], fp[3]]]),
         ray_origin=origins[:, :2].copy(),
-        ray_dir=dirs[:, :2].copy(),
+        ray_dir=nrm[sensors, :2],
         ray_height=ray_height,
-        leg_face=pos[list(layout.legs)],
+        leg_face=pos[legs_i],
         leg_n=legs[:, 0].copy(),
         leg_a=legs[:, 1].copy(),
         leg_u=legs[:, 2].copy(),
         ground_z=float(plane[0] * 0.0 + plane[1] * 0.0 + plane[2]),
-        leg_ground=heights[feats.kind == _KIND["leg"]],
+        leg_ground=leg_ground,
         gains=gains,
         wheel_contact=wheel_contact,
         ray_below=tuple(below),

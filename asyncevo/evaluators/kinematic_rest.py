@@ -173,3 +173,22 @@ def footprint_of(vox, rows):
     out = np.empty(4)
     out[0], out[1], out[2], out[3] = lo_x, hi_x, lo_y, hi_y
     return out
+
+
+@njit(cache=True)
+def voxel_indices(voxels):
+    """``np.argwhere(voxels)`` of a bool (X, Y, Z) grid: ``(V, 3)`` int64, in C order."""
+    n = 0
+    for i in range(voxels.shape[0]):
+        for j in range(voxels.shape[1]):
+            for k in range(voxels.shape[2]):
+                n += voxels[i, j, k]
+    out = np.empty((n, 3), dtype=np.int64)
+    v = 0
+    for i in range(voxels.shape[0]):
+        for j in range(voxels.shape[1]):
+            for k in range(voxels.shape[2]):
+                if voxels[i, j, k]:
+                    out[v, 0], out[v, 1], out[v, 2] = i, j, k
+                    v += 1
+    return out
