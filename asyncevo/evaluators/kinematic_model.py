@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 from numba import njit
@@ -267,6 +267,25 @@ def _rest_contacts(points, kind, a, b, c, pos, nrm, wheels, legs, sensors, obsta
     return heights, touching, static, chassis, wheel_c, tips, leg_ground, origins, ray_height, below
 
 
+@lru_cache(maxsize=None)
+def _stance(n_l: int) -> np.ndarray:
+    """``(2**n_l, n_l)`` bool, read-only: leg ``j`` stands in pattern ``p`` when bit ``j`` of ``p`` is set."""
+    stance = (np.arange(2 ** n_l)[:, None] >> np.arange(n_l)[None, :]) & 1 == 1
+    stance.setflags(write=False)
+    return stance
+
+
+@njit(cache=True)
+def _chassis_rows(cp):
+    """``(2C, 3)``: the drag rows of the chassis points ``cp (C, 2)`` (x rows, then y rows)."""
+    n = cp.shape[0]
+    rows = np.empty((2 * n, 3))
+    for i in range(n):
+        rows[i, 0], rows[i, 1], rows[i, 2] = 1.0, 0.0, -cp[i, 1] / ELL
+        rows[n + i, 0], rows[n + i, 1], rows[n + i, 2] = 0.0, 1.0, cp[i, 0] / ELL
+    return rows
+
+
 def _gains(wheel_c: np.ndarray, wheel_n: np.ndarray, tips: np.ndarray, com: np.ndarray, chassis_pts: np.ndarray,
            chassis_touch: bool, static_support: np.ndarray, wheel_contact: np.ndarray) -> np.ndarray:
     """The least-squares twist gains ``(2**L, 3, W + 2L)``, one matrix per stance pattern of the L legs:
@@ -278,15 +297,11 @@ def _gains(wheel_c: np.ndarray, wheel_n: np.ndarray, tips: np.ndarray, com: np.n
     if chassis_touch:
         drag = np.ones(n_p, dtype=np.bool_)
     else:
-        stance = (np.arange(n_p)[:, None] >> np.arange(n_l)[None, :]) & 1 == 1  # (patterns, legs)
-        drag = ~supported(static_support, tips, stance, com)
+        drag = ~supported(static_support, tips, _stance(n_l), com)
     chassis_normal = np.zeros((3, 3))
     if drag.any():
-        cp = np.asarray(chassis_pts, dtype=np.float64).reshape(-1, 2)
-        rows = np.empty((2 * len(cp), 3))  # x rows, then y rows
-        rows[:len(cp), 0], rows[:len(cp), 1], rows[:len(cp), 2] = 1.0, 0.0, -cp[:, 1] / ELL
-        rows[len(cp):, 0], rows[len(cp):, 1], rows[len(cp):, 2] = 0.0, 1.0, cp[:, 0] / ELL
-        chassis_normal = W_CHASSIS / max(len(cp), 1) * rows.T @ rows
+        rows = _chassis_rows(chassis_pts)
+        chassis_normal = W_CHASSIS / max(len(chassis_pts), 1) * rows.T @ rows  # numpy's matmul: its bits
     a_mat, cols = stance_systems(wheel_c, wheel_n, wheel_contact, tips, drag, chassis_normal)
     return np.linalg.solve(a_mat, cols)  # one LAPACK solve per pattern, as one call each would do
 
