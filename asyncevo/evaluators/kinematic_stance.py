@@ -48,7 +48,7 @@ def _cross(o, a, b):
 
 
 @njit(cache=True)
-def _margin(pts, n, cx, cy, hull):
+def hull_margin(pts, n, cx, cy, hull):
     """The signed distance (metres, positive inside) from ``(cx, cy)`` to the boundary of the convex
     hull of ``pts[:n]`` (sorted by x, then y); NaN when the hull has no area."""
     h = 0
@@ -93,7 +93,7 @@ def _verdicts(static, tips, stance, cx, cy, out):
         if n < 3:
             out[p] = 0
             continue
-        m = _margin(pts, n, cx, cy, hull)
+        m = hull_margin(pts, n, cx, cy, hull)
         out[p] = 1 if m > MARGIN else (0 if m < -MARGIN else -1)  # NaN: -1
 
 
