@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull, QhullError
 
-from asyncevo.evaluators.kinematic_model import _level_rest, _support_plane
+from asyncevo.evaluators.kinematic_model import _support_plane
+from asyncevo.evaluators.kinematic_stance import level_rest
 
 from kinematic_model_cases import all_arrays, unpack
 
@@ -81,7 +82,7 @@ def test_level_rests_are_qhulls_planes() -> None:
         sets.append((pts, rng.uniform(-0.05, 0.05, 2)))
     taken = left = 0
     for pts, com in sets:
-        level = _level_rest(pts, float(com[0]), float(com[1]))
+        level = level_rest(pts, float(com[0]), float(com[1]))
         want = _qhull_plane(pts, com)
         if level == level:
             taken += 1

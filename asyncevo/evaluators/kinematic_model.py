@@ -52,7 +52,7 @@ from asyncevo.evaluators.kinematic_rest import (
     organ_rows,
     voxel_indices,
 )
-from asyncevo.evaluators.kinematic_stance import ELL, W_CHASSIS, hull_margin, stance_systems, supported
+from asyncevo.evaluators.kinematic_stance import ELL, W_CHASSIS, level_rest, stance_systems, supported
 from asyncevo.task.arena import Arena
 from asyncevo.task.robot_io import (
     CASTER_DOWN,
@@ -81,54 +81,12 @@ def fsin(x: np.ndarray) -> np.ndarray:
     return np.sin(np.asarray(x, dtype=np.float32)).astype(np.float64)
 
 
-LEVEL_BOUND = 1e-10  # metres: the least drop, at the centre of mass, of any tilted lower facet for the level shortcut
-
-
-@njit(cache=True)
-def _level_rest(points, cx, cy):
-    """The floor's body-frame z when the body provably rests level on its lowest points, else NaN.
-
-    Level: the centre ``(cx, cy)`` lies ``m`` metres inside the xy hull ``H`` of the points at the least
-    z, ``z0``, and every other point is ``g`` metres higher or more. A tilted lower facet of the hull
-    has a vertex ``g`` above ``z0`` at most ``D`` (the points' xy diameter) from ``H`` and lies at or
-    below ``z0`` on ``H``, so at the centre its plane is ``m g / D`` or more below ``z0``; with that
-    drop above ``LEVEL_BOUND`` (orders beyond Qhull's ~1e-16 m precision), the highest lower facet at the
-    centre is Qhull's bottom facet: all its vertices at ``z0``, its normal exactly (0, 0, -1) and its
-    plane ``z = z0`` exactly (``_support_plane`` takes the shortcut: the same values)."""
-    n = points.shape[0]
-    z0, gap = np.inf, np.inf
-    for f in range(n):
-        z0 = min(z0, points[f, 2])
-    x_lo, x_hi, y_lo, y_hi = np.inf, -np.inf, np.inf, -np.inf
-    pts = np.empty((n, 2))
-    k = 0
-    for f in range(n):
-        x, y, z = points[f, 0], points[f, 1], points[f, 2]
-        x_lo, x_hi, y_lo, y_hi = min(x_lo, x), max(x_hi, x), min(y_lo, y), max(y_hi, y)
-        if z != z0:
-            gap = min(gap, z - z0)
-            continue
-        j = k  # insertion sort by (x, y)
-        while j > 0 and (pts[j - 1, 0] > x or (pts[j - 1, 0] == x and pts[j - 1, 1] > y)):
-            pts[j, 0], pts[j, 1] = pts[j - 1, 0], pts[j - 1, 1]
-            j -= 1
-        pts[j, 0], pts[j, 1] = x, y
-        k += 1
-    if gap == np.inf:  # every point at z0: Qhull finds no volume, the rest is level at z0
-        return z0
-    if k < 3:
-        return np.nan
-    margin = hull_margin(pts, k, cx, cy, np.empty((2 * k + 2, 2)))
-    diameter = math.sqrt((x_hi - x_lo) ** 2 + (y_hi - y_lo) ** 2)
-    return z0 if margin * gap > LEVEL_BOUND * diameter else np.nan  # NaN margin (no area): not level
-
-
 def _support_plane(points: np.ndarray, com: np.ndarray) -> tuple[float, float, float]:
     """The plane ``z = a x + b y + c`` (body frame) the body rests on: the facet of the lower convex hull
     of the candidate contact points ``(N, 3)`` above the centre of mass ``com (2,)`` (small tilts: the
     vertical through the centre of mass), i.e. the highest of the lower facets' planes at ``com`` (the
-    first of them on a tie); level rests are decided without Qhull (:func:`_level_rest`)."""
-    level = _level_rest(points, float(com[0]), float(com[1]))
+    first of them on a tie); level rests are decided without Qhull (:func:`~asyncevo.evaluators.kinematic_stance.level_rest`)."""
+    level = level_rest(points, float(com[0]), float(com[1]))
     if level == level:
         return 0.0, 0.0, float(level)
     try:

@@ -11,6 +11,9 @@ answer is known (both hulls are the same polygon to within ~1e-16 m); only the p
 lies within ``MARGIN`` of an edge (symmetric bodies, degenerate supports) are left to :func:`inside`.
 So the answers are :func:`inside`'s, pattern for pattern.
 
+:func:`level_rest` decides, without Qhull, the rests that are provably level (the support plane of
+``build_body``).
+
 :func:`stance_systems` adds up the constraints' normal equations with the same float operations, in the
 same order, as numpy's ``outer`` products and sums did (elementwise arithmetic, no fused multiply-add:
 the same bits).
@@ -28,6 +31,7 @@ MARGIN = 1e-9  # metres: a centre this close to the compiled hull's boundary is 
 EPS = 1e-4  # regularisation of the least-squares twist
 ELL = 0.1  # metres: length scale turning the yaw rate into a velocity in the least squares
 W_ROLL, W_LAT, W_LEG, W_CHASSIS = 4.0, 1.0, 0.8, 0.5  # constraint weights (motor, friction coefficients)
+LEVEL_BOUND = 1e-10  # metres: the least drop, at the centre of mass, of any tilted lower facet for the level shortcut
 
 
 def inside(points: list[np.ndarray], q: np.ndarray) -> bool:
@@ -69,6 +73,45 @@ def hull_margin(pts, n, cx, cy, hull):
         ex, ey = hull[(e + 1) % h, 0] - ax, hull[(e + 1) % h, 1] - ay
         margin = min(margin, (ex * (cy - ay) - ey * (cx - ax)) / math.sqrt(ex * ex + ey * ey))
     return margin
+
+
+@njit(cache=True)
+def level_rest(points, cx, cy):
+    """The floor's body-frame z when the body provably rests level on its lowest points, else NaN.
+
+    Level: the centre ``(cx, cy)`` lies ``m`` metres inside the xy hull ``H`` of the points at the least
+    z, ``z0``, and every other point is ``g`` metres higher or more. A tilted lower facet of the hull
+    has a vertex ``g`` above ``z0`` at most ``D`` (the points' xy diameter) from ``H`` and lies at or
+    below ``z0`` on ``H``, so at the centre its plane is ``m g / D`` or more below ``z0``; with that
+    drop above ``LEVEL_BOUND`` (orders beyond Qhull's ~1e-16 m precision), the highest lower facet at the
+    centre is Qhull's bottom facet: all its vertices at ``z0``, its normal exactly (0, 0, -1) and its
+    plane ``z = z0`` exactly (``kinematic_model._support_plane`` takes the shortcut: the same values)."""
+    n = points.shape[0]
+    z0, gap = np.inf, np.inf
+    for f in range(n):
+        z0 = min(z0, points[f, 2])
+    x_lo, x_hi, y_lo, y_hi = np.inf, -np.inf, np.inf, -np.inf
+    pts = np.empty((n, 2))
+    k = 0
+    for f in range(n):
+        x, y, z = points[f, 0], points[f, 1], points[f, 2]
+        x_lo, x_hi, y_lo, y_hi = min(x_lo, x), max(x_hi, x), min(y_lo, y), max(y_hi, y)
+        if z != z0:
+            gap = min(gap, z - z0)
+            continue
+        j = k  # insertion sort by (x, y)
+        while j > 0 and (pts[j - 1, 0] > x or (pts[j - 1, 0] == x and pts[j - 1, 1] > y)):
+            pts[j, 0], pts[j, 1] = pts[j - 1, 0], pts[j - 1, 1]
+            j -= 1
+        pts[j, 0], pts[j, 1] = x, y
+        k += 1
+    if gap == np.inf:  # every point at z0: Qhull finds no volume, the rest is level at z0
+        return z0
+    if k < 3:
+        return np.nan
+    margin = hull_margin(pts, k, cx, cy, np.empty((2 * k + 2, 2)))
+    diameter = math.sqrt((x_hi - x_lo) ** 2 + (y_hi - y_lo) ** 2)
+    return z0 if margin * gap > LEVEL_BOUND * diameter else np.nan  # NaN margin (no area): not level
 
 
 @njit(cache=True)
