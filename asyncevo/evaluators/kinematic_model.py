@@ -160,11 +160,12 @@ class _Features:
 
 
 @njit(cache=True)
-def _features(vox, shape_x, shape_y, kind, pos, nrm, lift):
+def _features(vox, shape_x, shape_y, kind, pos, nrm, legs):
     """``(kind, organ, points, chassis)`` of :class:`_Features` (the chassis part only when there are
     voxels, ``vox (V, 3)``: their array indices; grid ``shape_x x shape_y`` cells in x and y), from the
-    organs' ``kind`` codes (-1: no contact), faces ``pos``, normals ``nrm`` and, for legs, ``lift`` =
-    ``|u_z| + |a_z|``: the same float operations as the numpy expressions they replace."""
+    organs' ``kind`` codes (-1: no contact), faces ``pos``, normals ``nrm`` and the legs' axes ``legs
+    (L, 3, 3)`` (a leg's tip is ``|u_z| + |a_z|`` half cross-sections low): the same float operations as
+    the numpy expressions they replace."""
     n_o = 0
     for i in range(kind.shape[0]):
         n_o += kind[i] >= 0
@@ -186,7 +187,7 @@ def _features(vox, shape_x, shape_y, kind, pos, nrm, lift):
             c += 1
     n = n_o + grid.sum()
     kinds, organs, points = np.full(n, _CHASSIS), np.full(n, -1), np.empty((n, 3))
-    f = 0
+    f, q = 0, 0
     for i in range(kind.shape[0]):
         k = kind[i]
         if k < 0:
@@ -196,7 +197,8 @@ def _features(vox, shape_x, shape_y, kind, pos, nrm, lift):
         elif k == 1:
             off, z = CASTER_OUT, pos[i, 2] - CASTER_DOWN - CASTER_RADIUS
         else:
-            off, z = LEG_SEG1 + LEG_SEG2, pos[i, 2] - LEG_HALF * lift[i]
+            off, z = LEG_SEG1 + LEG_SEG2, pos[i, 2] - LEG_HALF * (abs(legs[q, 2, 2]) + abs(legs[q, 1, 2]))
+            q += 1
         kinds[f], organs[f] = k, i
         points[f, 0], points[f, 1], points[f, 2] = pos[i, 0] + off * nrm[i, 0], pos[i, 1] + off * nrm[i, 1], z
         f += 1
@@ -214,9 +216,7 @@ def _contact_features(plan: BodyPlan, vox: np.ndarray, pos: np.ndarray, nrm: np.
     """The candidate contacts and drag points (:class:`_Features`) of ``plan`` (``vox``: its voxels'
     array indices; ``pos``, ``nrm``: its organs' faces and normals; ``legs (L, 3, 3)``: its legs' axes)."""
     kind = np.array([_KIND.get(o.kind, -1) for o in plan.organs], dtype=np.int64)
-    lift = np.zeros(len(kind))
-    lift[kind == _KIND["leg"]] = np.abs(legs[:, 2, 2]) + np.abs(legs[:, 1, 2])  # |u_z| + |a_z|
-    kinds, organs, points, chassis = _features(vox, plan.voxels.shape[0], plan.voxels.shape[1], kind, pos, nrm, lift)
+    kinds, organs, points, chassis = _features(vox, plan.voxels.shape[0], plan.voxels.shape[1], kind, pos, nrm, legs)
     if not len(vox):  # no chassis: the head's bottom corners
         points = np.concatenate([points, np.column_stack([_HEAD_CORNERS, np.full(4, HEAD_CENTRE[2] - HEAD_SIZE[2] / 2)])])
         kinds, organs, chassis = np.append(kinds, [_CHASSIS] * 4), np.append(organs, [-1] * 4), _HEAD_CORNERS
