@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 from numba import njit
@@ -43,7 +43,16 @@ from asyncevo.body.geometry import (
     VOXEL_SIZE,
 )
 from asyncevo.body.plan import BodyPlan
-from asyncevo.evaluators.kinematic_stance import ELL, W_CHASSIS, stance_systems, supported
+from asyncevo.evaluators.kinematic_rest import (
+    R_NRM,
+    R_POS,
+    centre_of_mass,
+    footprint_of,
+    leg_axes,
+    organ_rows,
+    voxel_indices,
+)
+from asyncevo.evaluators.kinematic_stance import ELL, W_CHASSIS, level_rest, stance_systems, supported
 from asyncevo.task.arena import Arena
 from asyncevo.task.robot_io import (
     CASTER_DOWN,
@@ -56,7 +65,6 @@ from asyncevo.task.robot_io import (
     WHEEL_RADIUS,
     ControllerLayout,
     SENSOR_BOARD,
-    footprint,
 )
 
 TOL = 0.003  # metres: features this close to the ground level touch it
@@ -77,7 +85,10 @@ def _support_plane(points: np.ndarray, com: np.ndarray) -> tuple[float, float, f
     """The plane ``z = a x + b y + c`` (body frame) the body rests on: the facet of the lower convex hull
     of the candidate contact points ``(N, 3)`` above the centre of mass ``com (2,)`` (small tilts: the
     vertical through the centre of mass), i.e. the highest of the lower facets' planes at ``com`` (the
-    first of them on a tie)."""
+    first of them on a tie); level rests are decided without Qhull (:func:`~asyncevo.evaluators.kinematic_stance.level_rest`)."""
+    level = level_rest(points, float(com[0]), float(com[1]))
+    if level == level:
+        return 0.0, 0.0, float(level)
     try:
         hull = ConvexHull(points)
     except QhullError:  # all candidates in one plane (or too few): a level rest on the lowest points
@@ -131,6 +142,7 @@ class KinematicBody:
 
 _KIND = {"wheel": 0, "caster": 1, "leg": 2}  # feature kinds (organs); the chassis' corners are 3
 _CHASSIS = 3
+_LEG = _KIND["leg"]
 _HEAD_CORNERS = np.array([[sx * HEAD_SIZE[0] / 2, sy * HEAD_SIZE[1] / 2] for sx in (-1, 1) for sy in (-1, 1)])
 
 
@@ -147,24 +159,13 @@ class _Features:
     chassis: np.ndarray
 
 
-def _centre_of_mass(idx: np.ndarray, pos: np.ndarray, nrm: np.ndarray, specs: list) -> np.ndarray:
-    """The xy centre of mass of voxels (``idx``: voxel indices about the centre), head and organs (m;
-    organ mounting faces ``pos`` and normals ``nrm``, (K, 3), kinds ``specs``)."""
-    n_v, n_o = len(idx), len(specs)
-    m, pts = np.empty(n_v + 1 + n_o), np.empty((n_v + 1 + n_o, 3))
-    m[:n_v], m[n_v] = VOXEL_MASS + SKELETON_BASE_MASS / max(n_v, 1), HEAD_MASS
-    pts[:n_v], pts[n_v] = idx * VOXEL_SIZE, HEAD_CENTRE
-    m[n_v + 1:] = [s.mass for s in specs]
-    pts[n_v + 1:] = pos + np.array([s.reach / 2 for s in specs]).reshape(-1, 1) * nrm
-    return (m[:, None] * pts).sum(axis=0)[:2] / m.sum()
-
-
 @njit(cache=True)
-def _features(vox, shape_x, shape_y, kind, pos, nrm, lift):
+def _features(vox, shape_x, shape_y, kind, pos, nrm, legs):
     """``(kind, organ, points, chassis)`` of :class:`_Features` (the chassis part only when there are
     voxels, ``vox (V, 3)``: their array indices; grid ``shape_x x shape_y`` cells in x and y), from the
-    organs' ``kind`` codes (-1: no contact), faces ``pos``, normals ``nrm`` and, for legs, ``lift`` =
-    ``|u_z| + |a_z|``: the same float operations as the numpy expressions they replace."""
+    organs' ``kind`` codes (-1: no contact), faces ``pos``, normals ``nrm`` and the legs' axes ``legs
+    (L, 3, 3)`` (a leg's tip is ``|u_z| + |a_z|`` half cross-sections low): the same float operations as
+    the numpy expressions they replace."""
     n_o = 0
     for i in range(kind.shape[0]):
         n_o += kind[i] >= 0
@@ -186,7 +187,7 @@ def _features(vox, shape_x, shape_y, kind, pos, nrm, lift):
             c += 1
     n = n_o + grid.sum()
     kinds, organs, points = np.full(n, _CHASSIS), np.full(n, -1), np.empty((n, 3))
-    f = 0
+    f, q = 0, 0
     for i in range(kind.shape[0]):
         k = kind[i]
         if k < 0:
@@ -196,7 +197,8 @@ def _features(vox, shape_x, shape_y, kind, pos, nrm, lift):
         elif k == 1:
             off, z = CASTER_OUT, pos[i, 2] - CASTER_DOWN - CASTER_RADIUS
         else:
-            off, z = LEG_SEG1 + LEG_SEG2, pos[i, 2] - LEG_HALF * lift[i]
+            off, z = LEG_SEG1 + LEG_SEG2, pos[i, 2] - LEG_HALF * (abs(legs[q, 2, 2]) + abs(legs[q, 1, 2]))
+            q += 1
         kinds[f], organs[f] = k, i
         points[f, 0], points[f, 1], points[f, 2] = pos[i, 0] + off * nrm[i, 0], pos[i, 1] + off * nrm[i, 1], z
         f += 1
@@ -214,84 +216,130 @@ def _contact_features(plan: BodyPlan, vox: np.ndarray, pos: np.ndarray, nrm: np.
     """The candidate contacts and drag points (:class:`_Features`) of ``plan`` (``vox``: its voxels'
     array indices; ``pos``, ``nrm``: its organs' faces and normals; ``legs (L, 3, 3)``: its legs' axes)."""
     kind = np.array([_KIND.get(o.kind, -1) for o in plan.organs], dtype=np.int64)
-    lift = np.zeros(len(kind))
-    lift[kind == _KIND["leg"]] = np.abs(legs[:, 2, 2]) + np.abs(legs[:, 1, 2])  # |u_z| + |a_z|
-    kinds, organs, points, chassis = _features(vox, plan.voxels.shape[0], plan.voxels.shape[1], kind, pos, nrm, lift)
+    kinds, organs, points, chassis = _features(vox, plan.voxels.shape[0], plan.voxels.shape[1], kind, pos, nrm, legs)
     if not len(vox):  # no chassis: the head's bottom corners
         points = np.concatenate([points, np.column_stack([_HEAD_CORNERS, np.full(4, HEAD_CENTRE[2] - HEAD_SIZE[2] / 2)])])
         kinds, organs, chassis = np.append(kinds, [_CHASSIS] * 4), np.append(organs, [-1] * 4), _HEAD_CORNERS
     return _Features(kinds, organs, points, chassis)
 
 
-def _plane_heights(plane: tuple[float, float, float], xy: np.ndarray) -> np.ndarray:
-    """Body-frame z of ``plane`` under the points ``xy (N, 2)``."""
-    return plane[0] * xy[:, 0] + plane[1] * xy[:, 1] + plane[2]
+@njit(cache=True)
+def _rest_contacts(points, kind, a, b, c, pos, nrm, wheels, legs, sensors, obstacle_heights):
+    """What rests on the plane ``z = a x + b y + c`` (body frame): ``(heights (N,), touching (N,) bool,
+    static (S, 2), chassis (C, 2), wheel_c (W, 2), tips (L, 2), leg_ground (L,), origins (S', 3),
+    ray_height (S',), below (O, S'))``: the plane's z under the candidates ``points`` (kinds ``kind``),
+    which touch it, the touching wheels' and casters' contact points, the touching chassis points, the
+    wheels' contact points and the legs' tips at rest (organs ``wheels``, ``legs``), the plane under the
+    legs' tips, and the sensors' ray origins, heights above the plane and whether they are below each
+    obstacle; the float operations of the numpy expressions they replace."""
+    n = points.shape[0]
+    heights, touching = np.empty(n), np.empty(n, dtype=np.bool_)
+    n_static, n_chassis = 0, 0
+    for f in range(n):
+        heights[f] = a * points[f, 0] + b * points[f, 1] + c
+        touching[f] = points[f, 2] - heights[f] <= TOL
+        n_static += touching[f] and kind[f] <= 1
+        n_chassis += touching[f] and kind[f] == _CHASSIS
+    static, chassis, leg_ground = np.empty((n_static, 2)), np.empty((n_chassis, 2)), np.empty(legs.shape[0])
+    i_s, i_c, i_l = 0, 0, 0
+    for f in range(n):
+        if touching[f] and kind[f] <= 1:
+            static[i_s, 0], static[i_s, 1] = points[f, 0], points[f, 1]
+            i_s += 1
+        if touching[f] and kind[f] == _CHASSIS:
+            chassis[i_c, 0], chassis[i_c, 1] = points[f, 0], points[f, 1]
+            i_c += 1
+        if kind[f] == _LEG:
+            leg_ground[i_l] = heights[f]
+            i_l += 1
+    wheel_c, tips = np.empty((wheels.shape[0], 2)), np.empty((legs.shape[0], 2))
+    for q in range(wheels.shape[0]):
+        for j in range(2):
+            wheel_c[q, j] = pos[wheels[q], j] + WHEEL_OFFSET * nrm[wheels[q], j]
+    for q in range(legs.shape[0]):
+        for j in range(2):
+            tips[q, j] = pos[legs[q], j] + (LEG_SEG1 + LEG_SEG2) * nrm[legs[q], j]
+    origins, ray_height = np.empty((sensors.shape[0], 3)), np.empty(sensors.shape[0])
+    below = np.empty((obstacle_heights.shape[0], sensors.shape[0]), dtype=np.bool_)
+    for q in range(sensors.shape[0]):
+        for j in range(3):
+            origins[q, j] = pos[sensors[q], j] + SENSOR_BOARD * nrm[sensors[q], j]
+        ray_height[q] = origins[q, 2] - (a * origins[q, 0] + b * origins[q, 1] + c)
+        for o in range(obstacle_heights.shape[0]):
+            below[o, q] = ray_height[q] < obstacle_heights[o]
+    return heights, touching, static, chassis, wheel_c, tips, leg_ground, origins, ray_height, below
 
 
-def _gains(layout: ControllerLayout, pos: np.ndarray, nrm: np.ndarray, com: np.ndarray, chassis_pts: np.ndarray,
+@lru_cache(maxsize=None)
+def _stance(n_l: int) -> np.ndarray:
+    """``(2**n_l, n_l)`` bool, read-only: leg ``j`` stands in pattern ``p`` when bit ``j`` of ``p`` is set."""
+    stance = (np.arange(2 ** n_l)[:, None] >> np.arange(n_l)[None, :]) & 1 == 1
+    stance.setflags(write=False)
+    return stance
+
+
+@njit(cache=True)
+def _chassis_rows(cp):
+    """``(2C, 3)``: the drag rows of the chassis points ``cp (C, 2)`` (x rows, then y rows)."""
+    n = cp.shape[0]
+    rows = np.empty((2 * n, 3))
+    for i in range(n):
+        rows[i, 0], rows[i, 1], rows[i, 2] = 1.0, 0.0, -cp[i, 1] / ELL
+        rows[n + i, 0], rows[n + i, 1], rows[n + i, 2] = 0.0, 1.0, cp[i, 0] / ELL
+    return rows
+
+
+def _gains(wheel_c: np.ndarray, wheel_n: np.ndarray, tips: np.ndarray, com: np.ndarray, chassis_pts: np.ndarray,
            chassis_touch: bool, static_support: np.ndarray, wheel_contact: np.ndarray) -> np.ndarray:
     """The least-squares twist gains ``(2**L, 3, W + 2L)``, one matrix per stance pattern of the L legs:
-    the body twist that best satisfies the rolling wheels, the standing legs and the chassis' drag
-    (``pos``, ``nrm``: the organs' faces and normals; ``static_support (S, 2)``: the touching wheels and
-    casters)."""
-    wheels, legs = list(layout.wheels), list(layout.legs)
-    n_p = 2 ** len(legs)
-    wheel_c = pos[wheels, :2] + WHEEL_OFFSET * nrm[wheels, :2]
-    tips = pos[legs, :2] + (LEG_SEG1 + LEG_SEG2) * nrm[legs, :2]
+    the body twist that best satisfies the rolling wheels (contact points ``wheel_c``, normals
+    ``wheel_n``, (W, 2)), the standing legs (tips ``tips (L, 2)``) and the chassis' drag
+    (``static_support (S, 2)``: the touching wheels and casters)."""
+    n_l = len(tips)
+    n_p = 2 ** n_l
     if chassis_touch:
         drag = np.ones(n_p, dtype=np.bool_)
     else:
-        stance = (np.arange(n_p)[:, None] >> np.arange(len(legs))[None, :]) & 1 == 1  # (patterns, legs)
-        drag = ~supported(static_support, tips, stance, com)
+        drag = ~supported(static_support, tips, _stance(n_l), com)
     chassis_normal = np.zeros((3, 3))
     if drag.any():
-        cp = np.asarray(chassis_pts, dtype=np.float64).reshape(-1, 2)
-        rows = np.empty((2 * len(cp), 3))  # x rows, then y rows
-        rows[:len(cp), 0], rows[:len(cp), 1], rows[:len(cp), 2] = 1.0, 0.0, -cp[:, 1] / ELL
-        rows[len(cp):, 0], rows[len(cp):, 1], rows[len(cp):, 2] = 0.0, 1.0, cp[:, 0] / ELL
-        chassis_normal = W_CHASSIS / max(len(cp), 1) * rows.T @ rows
-    a_mat, cols = stance_systems(wheel_c, nrm[wheels, :2], wheel_contact, tips, drag, chassis_normal)
+        rows = _chassis_rows(chassis_pts)
+        chassis_normal = W_CHASSIS / max(len(chassis_pts), 1) * rows.T @ rows  # numpy's matmul: its bits
+    a_mat, cols = stance_systems(wheel_c, wheel_n, wheel_contact, tips, drag, chassis_normal)
     return np.linalg.solve(a_mat, cols)  # one LAPACK solve per pattern, as one call each would do
 
 
 def build_body(plan: BodyPlan, arena: Arena) -> KinematicBody:
     """The planar model of ``plan`` in ``arena`` (see the module docstring)."""
     layout = ControllerLayout.of(plan)
-    organs = plan.organs
-    vox = np.argwhere(plan.voxels)
-    idx = vox.astype(np.float64) - HALF
-    pos = np.array([o.position for o in organs], dtype=np.float64).reshape(-1, 3)
-    nrm = np.array([o.normal for o in organs], dtype=np.float64).reshape(-1, 3)
-    legs = np.array([organs[i].axes for i in layout.legs], dtype=np.float64).reshape(-1, 3, 3)  # n, a, u
-    com = _centre_of_mass(idx, pos, nrm, [ORGAN_SPECS[o.kind] for o in organs])
+    vox = voxel_indices(plan.voxels)
+    rows = organ_rows(plan)
+    pos, nrm = rows[:, R_POS:R_POS + 3].copy(), rows[:, R_NRM:R_NRM + 3].copy()
+    wheels, legs_i, sensors = (np.array(ix, dtype=np.int64) for ix in (layout.wheels, layout.legs, layout.sensors))
+    legs = leg_axes(rows, legs_i)  # n, a, u
+    com = centre_of_mass(vox, rows)
     feats = _contact_features(plan, vox, pos, nrm, legs)
     plane = _support_plane(feats.points, com)
-    xy = feats.points[:, :2]
-    heights = _plane_heights(plane, xy)
-    touching = feats.points[:, 2] - heights <= TOL
-    static = touching & (feats.kind <= 1)  # wheels and casters
-    chassis_on = touching & (feats.kind == _CHASSIS)
-    chassis_touch = bool(chassis_on.any())
-    chassis_pts = xy[chassis_on] if chassis_touch else feats.chassis  # drag only where the chassis touches
-    wheel_contact = touching[np.searchsorted(feats.organ[:len(organs) - len(layout.sensors)], layout.wheels)]
-    gains = _gains(layout, pos, nrm, com, chassis_pts, chassis_touch, xy[static], wheel_contact)
-    sensors = list(layout.sensors)
-    origins, dirs = pos[sensors] + SENSOR_BOARD * nrm[sensors], nrm[sensors]  # robot_io.sensor_rays
-    fp = footprint(plan)
-    ray_height = origins[:, 2] - _plane_heights(plane, origins)
-    below = ray_height[None, :] < np.array([ob.height for ob in arena.obstacles]).reshape(-1, 1)
+    heights = np.array([ob.height for ob in arena.obstacles], dtype=np.float64)
+    _, touching, static, chassis_on, wheel_c, tips, leg_ground, origins, ray_height, below = _rest_contacts(
+        feats.points, feats.kind, *plane, pos, nrm, wheels, legs_i, sensors, heights)
+    chassis_touch = len(chassis_on) > 0
+    chassis_pts = chassis_on if chassis_touch else feats.chassis  # drag only where the chassis touches
+    wheel_contact = touching[feats.kind == _KIND["wheel"]]  # wheels' features, in organ order
+    gains = _gains(wheel_c, nrm[wheels, :2], tips, com, chassis_pts, chassis_touch, static, wheel_contact)
+    fp = footprint_of(vox, rows)
     return KinematicBody(
         layout=layout,
         corners=np.array([[fp[0], fp[2]], [fp[1], fp[2]], [fp[1], fp[3]], [fp[0], fp[3]]]),
         ray_origin=origins[:, :2].copy(),
-        ray_dir=dirs[:, :2].copy(),
+        ray_dir=nrm[sensors, :2],
         ray_height=ray_height,
-        leg_face=pos[list(layout.legs)],
+        leg_face=pos[legs_i],
         leg_n=legs[:, 0].copy(),
         leg_a=legs[:, 1].copy(),
         leg_u=legs[:, 2].copy(),
         ground_z=float(plane[0] * 0.0 + plane[1] * 0.0 + plane[2]),
-        leg_ground=heights[feats.kind == _KIND["leg"]],
+        leg_ground=leg_ground,
         gains=gains,
         wheel_contact=wheel_contact,
         ray_below=tuple(below),
