@@ -30,10 +30,14 @@ from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, collides, collides_exact, near_obstacles, ray_hit, start_pose
+from asyncevo.evaluators.kinematic_jit_lanes import run_lanes
 from asyncevo.evaluators.kinematic_jit_math import (
     clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, resample, sincos32, unpack_controller,
 )
-from asyncevo.evaluators.kinematic_jit_steps import LEG_SUBSTEPS, act, advance, leg_tips, scratch_arrays, sincos
+from asyncevo.evaluators.kinematic_jit_steps import (
+    C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF, INV_ELL,
+    LEG_SUBSTEPS, N_CONSTS, TOUCH, WHEEL_GAIN, act, advance, leg_tips, scratch_arrays, sincos,
+)
 from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
 from asyncevo.evaluators.kinematic_inputs import controller_matrix, stream_states
 from asyncevo.evaluators.kinematic_settings import ARITHMETICS, DEFAULT_ARITHMETIC
@@ -54,13 +58,8 @@ assert N_HIDDEN == 6 and N_CONTEXT == 6 and MAX_ORGANS == 8 and N_SLOTS == 16  #
 # --------------------------------------------------------------------------------------------------
 # the model, one member
 
-# scalar parameters, in this order, of ``consts``
-_C_HALF, _C_TILE, _C_TILES_HALF, _C_PERIOD, _C_DT_LEG, _C_MOVE, _C_PHASE_RATE, _C_SERVO_STEP, _C_LEG_REF, _C_NOISE_SD = range(10)
-_N_CONSTS = 10
 _TWO_PI = 2 * math.pi
-_WHEEL_GAIN = WHEEL_MAX_SPEED * WHEEL_RADIUS
-_TOUCH = TOL  # a stance leg: tip z - LEG_HALF <= ground + TOL
-_INV_ELL = 1.0 / ELL
+LANES_FROM = 2  # groups of this many members or more run in lanes (fast arithmetic; kinematic_jit_lanes)
 
 
 # Without reference counting (NRT off: the arrays are the caller's; numba counted every array an inlined
@@ -84,10 +83,10 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     arrays. The pose is three scalars and arrays are read by index, never sliced: a view made in the
     loop costs a reference count (an atomic operation) each time. Its steps are marked by comments in
     the order of ``kinematic.simulate``."""
-    half, tile, tiles_half = consts[_C_HALF], consts[_C_TILE], consts[_C_TILES_HALF]
-    period, dt_leg, move_thr = consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE]
-    phase_rate, servo_step, leg_ref = consts[_C_PHASE_RATE], consts[_C_SERVO_STEP], consts[_C_LEG_REF] != 0.0
-    noise_sd = consts[_C_NOISE_SD]
+    half, tile, tiles_half = consts[C_HALF], consts[C_TILE], consts[C_TILES_HALF]
+    period, dt_leg, move_thr = consts[C_PERIOD], consts[C_DT_LEG], consts[C_MOVE]
+    phase_rate, servo_step, leg_ref = consts[C_PHASE_RATE], consts[C_SERVO_STEP], consts[C_LEG_REF] != 0.0
+    noise_sd = consts[C_NOISE_SD]
     inv_dt_leg = 1.0 / dt_leg
     n_s = rays.shape[0]
     n_out = n_w + 2 * n_l
@@ -148,7 +147,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
         for c in range(N_CONTEXT):
             ctx[c] = ctx_new[c]
         for i in range(n_w):
-            rhs[i] = out[i] * _WHEEL_GAIN
+            rhs[i] = out[i] * WHEEL_GAIN
         # legs (robot_io.leg_commands, kinematic.leg_tips)
         if legged:
             for j in range(n_j):
@@ -177,7 +176,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                 leg_tips(cmds, s, legs, n_l, tips, s + 1, fast)
                 pat = 0
                 for j in range(n_l):
-                    if tips[s + 1, j, 2] - LEG_HALF <= legs[j, 12] + _TOUCH:
+                    if tips[s + 1, j, 2] - LEG_HALF <= legs[j, 12] + TOUCH:
                         pat += 1 << j
                 patterns[s] = pat
         # motion: the twist per model step, advance, then one collision check
@@ -196,7 +195,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
             g = 3 * (patterns[s] if legged else 0)
             vx = dot16r(g_rows, g, rhs)
             vy = dot16r(g_rows, g + 1, rhs)
-            w = dot16r(g_rows, g + 2, rhs) * _INV_ELL if fast else dot16r(g_rows, g + 2, rhs) / ELL
+            w = dot16r(g_rows, g + 2, rhs) * INV_ELL if fast else dot16r(g_rows, g + 2, rhs) / ELL
             nx, ny, na = advance(nx, ny, na, vx, vy, w, dt, fast)
         if legged:
             for j in range(n_l):
@@ -247,7 +246,7 @@ def _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_s
             for b in range(tiles):
                 count += visited[i, a, b]
         n_visited[i] = count
-        resample(xy[i], m, consts[_C_PERIOD], query, traj[i])
+        resample(xy[i], m, consts[C_PERIOD], query, traj[i])
 
 
 # --------------------------------------------------------------------------------------------------
@@ -290,13 +289,13 @@ def _task_arrays(task: TaskSettings) -> tuple:
     n_ctrl = int(round(task.duration / task.control_period))
     n_still = int(round(task.stop_if_still_after / task.control_period))
     dt_leg = task.control_period / LEG_SUBSTEPS
-    consts = np.zeros(_N_CONSTS)
-    consts[_C_HALF], consts[_C_TILE], consts[_C_TILES_HALF] = arena.half, arena.tile_size, arena.tiles / 2
-    consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE] = task.control_period, dt_leg, task.still_rule()[0]
-    consts[_C_PHASE_RATE] = 2.0 * math.pi * dt_leg  # leg_frequency(out) * (2 pi dt)
-    consts[_C_SERVO_STEP] = LEG_MAX_VELOCITY * dt_leg
-    consts[_C_LEG_REF] = 1.0 if task.leg_rule == "reference" else 0.0
-    consts[_C_NOISE_SD] = task.sensor_noise  # metres
+    consts = np.zeros(N_CONSTS)
+    consts[C_HALF], consts[C_TILE], consts[C_TILES_HALF] = arena.half, arena.tile_size, arena.tiles / 2
+    consts[C_PERIOD], consts[C_DT_LEG], consts[C_MOVE] = task.control_period, dt_leg, task.still_rule()[0]
+    consts[C_PHASE_RATE] = 2.0 * math.pi * dt_leg  # leg_frequency(out) * (2 pi dt)
+    consts[C_SERVO_STEP] = LEG_MAX_VELOCITY * dt_leg
+    consts[C_LEG_REF] = 1.0 if task.leg_rule == "reference" else 0.0
+    consts[C_NOISE_SD] = task.sensor_noise  # metres
     query = np.linspace(0.0, task.duration, N_TRAJECTORY_POINTS)  # resample_trajectory's times
     return arena, arena_grid(arena), consts, n_ctrl, n_still, query
 
@@ -373,9 +372,13 @@ def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds
     n_rec, dropped, n_visited = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.int64)
     traj = np.empty((n, N_TRAJECTORY_POINTS, 2))
     obs, grid_start, grid_obs, use_grid = grid
-    _run_body(consts, n_ctrl, n_still, task.still_rule()[1], arena.tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
-              below, body_f, rays, legs, gains, mat, n_in, group_states, noises, QUANTILES, start, query,
-              xy, visited, n_rec, dropped, n_visited, traj, fast)
+    args = (consts, n_ctrl, n_still, task.still_rule()[1], arena.tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
+            below, body_f, rays, legs, gains, mat, n_in, group_states, noises, QUANTILES, start, query,
+            xy, visited, n_rec, dropped, n_visited, traj)
+    if fast and n >= LANES_FROM and n_ctrl > 0:
+        run_lanes(*args)
+    else:
+        _run_body(*args, fast)
     steps = LEG_SUBSTEPS if n_l > 0 else 1
     period, n_tiles = task.control_period, arena.n_tiles
     for i, m, gone, count, seen, path in zip(members, n_rec.tolist(), dropped.tolist(), n_visited.tolist(), visited, traj):

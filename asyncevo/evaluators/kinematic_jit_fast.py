@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from asyncevo.evaluators.kinematic_jit_math import fma64 as _fma64
+from asyncevo.evaluators.kinematic_jit_math import bits as _bits
 from asyncevo.evaluators.kinematic_jit_math import from_bits as _from_bits
 
 _H = float.fromhex
@@ -39,6 +40,9 @@ _E0, _E1, _E2 = 1.0, _H("0x1.62e42ff0e194cp-1"), _H("0x1.ebfbe07787c53p-3")
 _E3, _E4, _E5 = _H("0x1.c6b08ac067a98p-5"), _H("0x1.3b29f39cc2e7cp-7"), _H("0x1.5d8a8601ea810p-10")
 _E6, _E7 = _H("0x1.445c847034c60p-13"), _H("0x1.fde5fb78a5200p-17")
 _RINT = 1.5 * 2.0 ** 52  # (y + _RINT) - _RINT rounds y to an integer (|y| < 2**51), ties to even
+# ... and the bits of y + _RINT are _RINT's plus that integer: read it there, not by a float-to-int conversion
+# (AVX2 has none for int64 lanes, so the conversion kept the lane kernel's tanh and sincos scalar)
+_RINT_BITS = int(np.float64(_RINT).view(np.int64))
 _PI_HI = _H("0x1.921fb54400000p+1")  # pi's leading 33 bits: q * _PI_HI is exact for |q| < 2**20
 _PI_LO = _H("0x1.0b4611a626331p-33")  # pi - _PI_HI
 _INV_PI = 1.0 / np.pi
@@ -73,9 +77,10 @@ def sincos_leg(x):
 @njit(cache=True, inline="always")
 def _reduce(x):
     """``(r, sign)``: ``x = q pi + r``, ``|r| <= pi/2``, ``sign = (-1)**q``."""
-    q = (x * _INV_PI + _RINT) - _RINT
+    big = x * _INV_PI + _RINT
+    q = big - _RINT
     r = _fma64(-q, _PI_LO, _fma64(-q, _PI_HI, x))
-    sign = 1.0 - 2.0 * (np.int64(q) & 1)
+    sign = 1.0 - 2.0 * ((_bits(big) - _RINT_BITS) & 1)  # q's parity
     return r, sign
 
 
@@ -106,11 +111,12 @@ def tanh(x):
     if a > TANH_SATURATES:
         a = TANH_SATURATES
     y = a * _M2_LOG2E  # in [-57.8, 0]
-    n = (y + _RINT) - _RINT
+    big = y + _RINT
+    n = big - _RINT
     f = y - n  # exact, |f| <= 1/2
     f2 = f * f  # Estrin's scheme (see _sin_poly)
     p = _fma64(_fma64(_fma64(_E7, f, _E6), f2, _fma64(_E5, f, _E4)), f2 * f2, _fma64(_fma64(_E3, f, _E2), f2, _fma64(_E1, f, _E0)))
-    t = p * _from_bits((np.int64(n) + 1023) << 52)
+    t = p * _from_bits((_bits(big) - (_RINT_BITS - 1023)) << 52)  # p * 2**n
     return math.copysign((1.0 - t) / (1.0 + t), x)
 
 

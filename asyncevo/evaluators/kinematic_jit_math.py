@@ -74,6 +74,7 @@ def _from_bits(typingctx, a):
 
 
 from_bits = _from_bits  # for kinematic_jit_fast
+bits = _bits  # for kinematic_jit_fast
 _F = np.float32
 _TWO_OVER_PI = _F(float.fromhex("0x1.45f306p-1"))
 _PIO2_HI = _F(float.fromhex("-0x1.921fb0p+00"))

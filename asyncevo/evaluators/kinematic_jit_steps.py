@@ -13,16 +13,23 @@ import math
 import numpy as np
 from numba import njit
 
-from asyncevo.body.geometry import MAX_ORGANS
+from asyncevo.body.geometry import MAX_ORGANS, WHEEL_MAX_SPEED
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_jit_math import TANH_TABLE, act_t, mod, sincos32
-from asyncevo.task.robot_io import LEG_SEG1, LEG_SEG2
+from asyncevo.evaluators.kinematic_model import ELL, TOL
+from asyncevo.task.robot_io import LEG_SEG1, LEG_SEG2, WHEEL_RADIUS
 
 LEG_SUBSTEPS = 3  # model steps per control period for legged bodies: kinematic.LEG_SUBSTEPS (not imported,
 # so that kinematic.py can import the kernel)
 _TWO_PI = 2 * math.pi
+# scalar parameters, in this order, of the kernels' ``consts`` (kinematic_jit._task_arrays fills them)
+C_HALF, C_TILE, C_TILES_HALF, C_PERIOD, C_DT_LEG, C_MOVE, C_PHASE_RATE, C_SERVO_STEP, C_LEG_REF, C_NOISE_SD = range(10)
+N_CONSTS = 10
+WHEEL_GAIN = WHEEL_MAX_SPEED * WHEEL_RADIUS
+TOUCH = TOL  # a stance leg: tip z - LEG_HALF <= ground + TOL
+INV_ELL = 1.0 / ELL
 _SIXTH, _TWENTIETH, _FORTY_SECOND, _TWENTY_FOURTH, _THIRTIETH = 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 24.0, 1.0 / 30.0
 
 
@@ -45,6 +52,20 @@ def act(x, lut, fast):
 @njit(cache=True, inline="always")
 def advance(x, y, yaw, vx, vy, w, dt, fast):
     """``kinematic_model.advance`` of the pose ``(x, y, yaw)``: the new pose."""
+    nx, ny, turned = advance_open(x, y, yaw, vx, vy, w, dt, fast)
+    return nx, ny, wrap_yaw(turned)
+
+
+@njit(cache=True, inline="always")
+def wrap_yaw(turned):
+    """The heading in ``[-pi, pi)`` of :func:`advance_open`'s ``turned`` (radians)."""
+    return mod(turned, _TWO_PI) - math.pi
+
+
+@njit(cache=True, inline="always")
+def advance_open(x, y, yaw, vx, vy, w, dt, fast):
+    """:func:`advance` without the heading's wrap, branch-free: ``(x, y, yaw + turn + pi)``, the last
+    for :func:`wrap_yaw`."""
     th = w * dt
     t2 = th * th
     if fast:  # the same series, multiplying by the reciprocals (a division is ~4x a multiplication's latency)
@@ -56,7 +77,7 @@ def advance(x, y, yaw, vx, vy, w, dt, fast):
     dx = s * vx - c * vy
     dy = c * vx + s * vy
     sin, cos = sincos(yaw, fast)
-    return x + cos * dx - sin * dy, y + sin * dx + cos * dy, mod(yaw + th + math.pi, _TWO_PI) - math.pi
+    return x + cos * dx - sin * dy, y + sin * dx + cos * dy, yaw + th + math.pi
 
 
 @njit(cache=True, inline="always")
