@@ -106,6 +106,7 @@ def test_the_engine_is_the_only_simpy_importer():
 # Functions allowed past 80 lines, each with the measured reason (see its docstring).
 LONG_FUNCTIONS = {
     "asyncevo.evaluators.kinematic_jit._run_member": "the compiled control loop: split into per-step functions it ran 20-25 % slower",
+    "asyncevo.evaluators.kinematic_jit_lanes._lanes": "the lane control loop, one function for _run_member's measured reason",
 }
 
 

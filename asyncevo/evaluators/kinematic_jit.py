@@ -24,7 +24,7 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
-from asyncevo.body.geometry import LEG_MAX_ANGLE, MAX_ORGANS, SENSOR_RANGE, WHEEL_MAX_SPEED
+from asyncevo.body.geometry import LEG_MAX_ANGLE, MAX_ORGANS, SENSOR_RANGE
 from asyncevo.body.plan import BodyPlan
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
@@ -38,7 +38,7 @@ from asyncevo.evaluators.kinematic_jit_steps import (
     C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF, INV_ELL,
     LEG_SUBSTEPS, N_CONSTS, TOUCH, WHEEL_GAIN, act, advance, leg_tips, scratch_arrays, sincos,
 )
-from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
+from asyncevo.evaluators.kinematic_model import ELL, KinematicBody, build_body
 from asyncevo.evaluators.kinematic_inputs import controller_matrix, stream_states
 from asyncevo.evaluators.kinematic_settings import ARITHMETICS, DEFAULT_ARITHMETIC
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
@@ -48,7 +48,6 @@ from asyncevo.task.robot_io import (
     LEG_HALF,
     LEG_MAX_VELOCITY,
     LEG_REFERENCE_GAIN,
-    WHEEL_RADIUS,
     sensor_noise,
 )
 from asyncevo.task.noise_stream import QUANTILES
