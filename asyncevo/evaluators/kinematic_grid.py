@@ -100,7 +100,7 @@ def _first_clear(off, x0, y0, lo_x0, lo_y0, hi_x0, hi_y0, m, h, obs):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _slab(best, o, ox, oy, inv_x, inv_y, obs):
+def slab(best, o, ox, oy, inv_x, inv_y, obs):
     """``fmin(best, t_in)`` if the ray enters obstacle ``o`` ahead (``kinematic.ray_distances``)."""
     t1, t2 = (obs[o, 0] - ox) * inv_x, (obs[o, 1] - ox) * inv_x
     t3, t4 = (obs[o, 2] - oy) * inv_y, (obs[o, 3] - oy) * inv_y
@@ -119,7 +119,7 @@ def ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, below, start, listed, us
     if not use_grid or not (-half < ox < half and -half < oy < half):  # few obstacles, or off the floor: all
         for o in range(obs.shape[0]):
             if below[o, s]:
-                best = _slab(best, o, ox, oy, inv_x, inv_y, obs)
+                best = slab(best, o, ox, oy, inv_x, inv_y, obs)
         return best
     ix = min(max(int(math.floor(ox / tile + tiles / 2)), 0), tiles - 1)
     iy = min(max(int(math.floor(oy / tile + tiles / 2)), 0), tiles - 1)
@@ -134,7 +134,7 @@ def ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, below, start, listed, us
         for q in range(start[c], start[c + 1]):
             o = listed[q]
             if below[o, s]:
-                best = _slab(best, o, ox, oy, inv_x, inv_y, obs)
+                best = slab(best, o, ox, oy, inv_x, inv_y, obs)
         reach = best if best <= SENSOR_RANGE else SENSOR_RANGE  # NaN or farther: the range
         if t_x < t_y:
             if t_x > reach + SLACK:

@@ -9,11 +9,13 @@ Careful: numba's cache tracks a compiled function's own file only; after editing
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
 from asyncevo.body.geometry import LEG_MAX_ANGLE
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
-from asyncevo.evaluators.kinematic_jit_math import clip
+from asyncevo.evaluators.kinematic_jit_math import clip, fmin
 from asyncevo.evaluators.kinematic_jit_steps import INV_ELL, TOUCH, advance_open
 from asyncevo.task.robot_io import LEG_BASE_FREQUENCY, LEG_HALF, LEG_REFERENCE_GAIN, LEG_SEG1, LEG_SEG2
 
@@ -124,6 +126,20 @@ def moved(g_rows, g, rhs, nps, l, dt):
     vy = _dot16g(g_rows, g + 1, rhs, l)
     w = _dot16g(g_rows, g + 2, rhs, l) * INV_ELL
     return advance_open(nps[0, l], nps[1, l], nps[2, l], vx, vy, w, dt, True)
+
+
+@njit(cache=True, inline="always")
+def ray_start(pose, sc, rays, s, half, l):
+    """Lane ``l``'s ray of sensor ``s`` (``sc[:, l]``: the sine and cosine of its heading): the origin, the
+    direction's reciprocals and the walls' distance (``_run_member``'s sensing)."""
+    px, py, sin, cos = pose[0, l], pose[1, l], sc[0, l], sc[1, l]
+    rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
+    ox = px + cos * rox - sin * roy
+    oy = py + sin * rox + cos * roy
+    dx = cos * rdx - sin * rdy
+    dy = sin * rdx + cos * rdy
+    inv_x, inv_y = 1.0 / dx, 1.0 / dy
+    return ox, oy, inv_x, inv_y, fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
 
 
 @njit(cache=True, inline="always")
