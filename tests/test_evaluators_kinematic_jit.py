@@ -241,3 +241,22 @@ def test_mod_is_numpys_on_its_fast_paths_and_off_them() -> None:
     with np.errstate(invalid="ignore"):
         got, ref = np.array([km.mod(v, b) for v in x]), np.mod(x, b)
     assert np.array_equal(got, ref, equal_nan=True) and np.array_equal(np.signbit(got), np.signbit(ref))
+
+
+def test_fmin_and_fmax_ignore_nan_and_take_the_second_on_ties_bit_for_bit() -> None:
+    from numba import njit
+
+    @njit
+    def both(a, b):
+        return km.fmin(a, b), km.fmax(a, b)
+
+    nan_a, nan_b = np.array([0x7FF8000000000001, 0xFFF8000000000002], dtype=np.uint64).view(np.float64)  # distinct NaNs
+    special = [0.0, -0.0, 1.0, -1.0, np.inf, -np.inf, 5e-324, nan_a, nan_b]
+    for a in special + list(np.random.default_rng(0).uniform(-2, 2, 30)):
+        for b in special:
+            lo, hi = both(a, b)
+            # the rule: b if a is NaN, else a if b is NaN, else the smaller (larger), b on a tie
+            want_lo = b if a != a else a if b != b else (a if a < b else b)
+            want_hi = b if a != a else a if b != b else (a if a > b else b)
+            assert np.float64(lo).view(np.int64) == np.float64(want_lo).view(np.int64), (a, b)
+            assert np.float64(hi).view(np.int64) == np.float64(want_hi).view(np.int64), (a, b)

@@ -106,9 +106,8 @@ def slab(best, o, ox, oy, inv_x, inv_y, obs):
     t3, t4 = (obs[o, 2] - oy) * inv_y, (obs[o, 3] - oy) * inv_y
     t_in = fmax(fmin(t1, t2), fmin(t3, t4))
     t_out = fmin(fmax(t1, t2), fmax(t3, t4))
-    if t_out >= t_in and t_in >= 0.0:
-        return fmin(best, t_in)
-    return best
+    near = fmin(best, t_in)
+    return near if (t_out >= t_in) & (t_in >= 0.0) else best  # a select: the lane kernel vectorizes it
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -1,5 +1,5 @@
 """A compiled (numba) kernel of the kinematic evaluator: :func:`simulate_jit` is
-:func:`asyncevo.evaluators.kinematic.simulate` with the per-step loop compiled, one member at a time.
+:func:`asyncevo.evaluators.kinematic.simulate` with the per-step loop compiled.
 
 Same model; with ``arithmetic = "numpy"`` the same arithmetic, with ``"fast"`` (the default,
 :mod:`asyncevo.evaluators.kinematic_jit_fast`) float64 approximations of tanh, sin and cos within
@@ -12,8 +12,10 @@ footprints meet only the obstacles of the tiles they cross (:mod:`kinematic_grid
 bits* as the numpy code, the kernel computes what numpy computes, not just the formulas: the scalar
 arithmetic is :mod:`asyncevo.evaluators.kinematic_jit_math` (``"numpy"``).
 
-A member's result depends only on its request: the compiled loop runs each member alone, with scalar
-code, so a batch is just a loop over its members (bit for bit the same as each member run alone).
+A member's result depends only on its request: the scalar loop (:func:`_run_member`) runs each member
+alone; with the ``"fast"`` arithmetic, groups of ``LANES_FROM`` members or more of one body run four
+side by side in lanes (:mod:`kinematic_jit_lanes`), each lane doing its member's operations in the
+scalar loop's order, so the results are bit for bit those of each member run alone.
 """
 
 from __future__ import annotations
@@ -58,7 +60,9 @@ assert N_HIDDEN == 6 and N_CONTEXT == 6 and MAX_ORGANS == 8 and N_SLOTS == 16  #
 # the model, one member
 
 _TWO_PI = 2 * math.pi
-LANES_FROM = 2  # groups of this many members or more run in lanes (fast arithmetic; kinematic_jit_lanes)
+# groups of this many members or more run in lanes (fast arithmetic; kinematic_jit_lanes): the same bits either
+# way; a lane step costs ~2.1 scalar member steps (cpu us/eval, groups of 2: lanes 307, scalar 285; of 3: 181, 236)
+LANES_FROM = 3
 
 
 # Without reference counting (NRT off: the arrays are the caller's; numba counted every array an inlined
@@ -354,7 +358,8 @@ def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds
                task: TaskSettings, arena: Arena, grid: tuple, consts: np.ndarray, n_ctrl: int, n_still: int,
                query: np.ndarray, results: list, xys: list | None, fast: bool = False) -> None:
     """One body's members (indices into ``params``, ``seeds``, ``states`` and ``results``) from one kernel
-    call: their results into ``results`` and, when ``xys`` is given, their recorded positions into it;
+    call (in lanes: ``kinematic_jit_lanes.run_lanes``, with ``fast`` and ``LANES_FROM`` members or more):
+    their results into ``results`` and, when ``xys`` is given, their recorded positions into it;
     ``fast``: the arithmetic (see :func:`_run_member`)."""
     body, start, (body_f, rays, below, legs, gains, n_w, n_l) = entry
     n_in, n = body.layout.n_in, len(members)

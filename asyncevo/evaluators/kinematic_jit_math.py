@@ -215,22 +215,20 @@ def act_t(x, lut):
     return tanh_t(0.5 * x, lut)
 
 
-@njit(cache=True)
+# fmin/fmax ignoring NaN: b if a is NaN, else a if b is NaN, else the smaller (larger), b on a tie -- as
+# selects, no branches, so the lane kernel's rays of four lanes go into vector instructions
+@njit(cache=True, inline="always")
 def fmin(a, b):
-    if a != a:
-        return b
-    if b != b:
-        return a
-    return a if a < b else b
+    r = a if a < b else b
+    r = a if b != b else r
+    return b if a != a else r
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fmax(a, b):
-    if a != a:
-        return b
-    if b != b:
-        return a
-    return a if a > b else b
+    r = a if a > b else b
+    r = a if b != b else r
+    return b if a != a else r
 
 
 @njit(cache=True)
