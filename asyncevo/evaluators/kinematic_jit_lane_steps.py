@@ -15,7 +15,7 @@ from numba import njit
 
 from asyncevo.body.geometry import LEG_MAX_ANGLE
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
-from asyncevo.evaluators.kinematic_jit_math import clip, fmin
+from asyncevo.evaluators.kinematic_jit_math import clip, fmin, mod
 from asyncevo.evaluators.kinematic_jit_steps import INV_ELL, TOUCH, advance_open
 from asyncevo.task.robot_io import LEG_BASE_FREQUENCY, LEG_HALF, LEG_REFERENCE_GAIN, LEG_SEG1, LEG_SEG2
 
@@ -126,6 +126,24 @@ def moved(g_rows, g, rhs, nps, l, dt):
     vy = _dot16g(g_rows, g + 1, rhs, l)
     w = _dot16g(g_rows, g + 2, rhs, l) * INV_ELL
     return advance_open(nps[0, l], nps[1, l], nps[2, l], vx, vy, w, dt, True)
+
+
+@njit(cache=True, inline="always")
+def _mod_near(a, b):
+    """``kinematic_jit_math.mod(a, b)`` for ``0 <= a < 2 b`` (its two fast paths), as selects."""
+    m = a if a < b else a - b
+    fixed = m + b if (b < 0.0) != (m < 0.0) else m
+    return fixed if m != 0.0 else math.copysign(0.0, b)
+
+
+@njit(cache=True, inline="always")
+def mod4(a0, a1, a2, a3, b):
+    """``kinematic_jit_math.mod(a, b)`` of four lanes' values (the same results): branch-free where all
+    four lie in ``[0, 2 b)`` (phases and headings nearly always do), else value by value."""
+    b2 = 2.0 * b
+    if (a0 >= 0.0) & (a0 < b2) & (a1 >= 0.0) & (a1 < b2) & (a2 >= 0.0) & (a2 < b2) & (a3 >= 0.0) & (a3 < b2):
+        return _mod_near(a0, b), _mod_near(a1, b), _mod_near(a2, b), _mod_near(a3, b)
+    return mod(a0, b), mod(a1, b), mod(a2, b), mod(a3, b)
 
 
 @njit(cache=True, inline="always")

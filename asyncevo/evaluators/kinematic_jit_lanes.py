@@ -31,12 +31,12 @@ from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import B_R, collides, collides_exact, near_obstacles, ray_hit, slab
 from asyncevo.evaluators.kinematic_jit_lane_steps import (
-    context_value, hidden_value, joint, joint_ref, moved, output_value, put, put3, put4, ray_start, tip, touch,
+    context_value, hidden_value, joint, joint_ref, mod4, moved, output_value, put, put3, put4, ray_start, tip, touch,
 )
-from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, fmin, mod, resample, unpack_controller
+from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, fmin, resample, unpack_controller
 from asyncevo.evaluators.kinematic_jit_steps import (
     C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF,
-    LEG_SUBSTEPS, WHEEL_GAIN, leg_tips, wrap_yaw,
+    LEG_SUBSTEPS, WHEEL_GAIN, leg_tips,
 )
 
 LANES = 4  # members side by side: four float64 lanes fill one AVX2 register (the kernel spells out four)
@@ -211,7 +211,8 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
                 if leg_ref:
                     put(phase, j, q0, q1, q2, q3)
                 else:
-                    put(phase, j, mod(q0, _TWO_PI), mod(q1, _TWO_PI), mod(q2, _TWO_PI), mod(q3, _TWO_PI))
+                    q0, q1, q2, q3 = mod4(q0, q1, q2, q3, _TWO_PI)
+                    put(phase, j, q0, q1, q2, q3)
             for s in range(LEG_SUBSTEPS):
                 pat0, pat1, pat2, pat3 = 0, 0, 0, 0
                 for j in range(n_l):
@@ -248,7 +249,8 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
             x3, y3, t3 = moved(g_rows, g3, rhs, nps, 3, dt)
             put(nps, 0, x0, x1, x2, x3)
             put(nps, 1, y0, y1, y2, y3)
-            put(nps, 2, wrap_yaw(t0), wrap_yaw(t1), wrap_yaw(t2), wrap_yaw(t3))
+            t0, t1, t2, t3 = mod4(t0, t1, t2, t3, _TWO_PI)  # kinematic_jit_steps.wrap_yaw's mod, then its - pi
+            put(nps, 2, t0 - math.pi, t1 - math.pi, t2 - math.pi, t3 - math.pi)
         if legged:
             for j in range(n_l):
                 for d in range(3):
