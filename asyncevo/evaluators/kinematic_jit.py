@@ -1,5 +1,5 @@
 """A compiled (numba) kernel of the kinematic evaluator: :func:`simulate_jit` is
-:func:`asyncevo.evaluators.kinematic.simulate` with the per-step loop compiled, one member at a time.
+:func:`asyncevo.evaluators.kinematic.simulate` with the per-step loop compiled.
 
 Same model; with ``arithmetic = "numpy"`` the same arithmetic, with ``"fast"`` (the default,
 :mod:`asyncevo.evaluators.kinematic_jit_fast`) float64 approximations of tanh, sin and cos within
@@ -12,8 +12,10 @@ footprints meet only the obstacles of the tiles they cross (:mod:`kinematic_grid
 bits* as the numpy code, the kernel computes what numpy computes, not just the formulas: the scalar
 arithmetic is :mod:`asyncevo.evaluators.kinematic_jit_math` (``"numpy"``).
 
-A member's result depends only on its request: the compiled loop runs each member alone, with scalar
-code, so a batch is just a loop over its members (bit for bit the same as each member run alone).
+A member's result depends only on its request: the scalar loop (:func:`_run_member`) runs each member
+alone; with the ``"fast"`` arithmetic, groups of ``LANES_FROM`` members or more of one body run four
+side by side in lanes (:mod:`kinematic_jit_lanes`), each lane doing its member's operations in the
+scalar loop's order, so the results are bit for bit those of each member run alone.
 """
 
 from __future__ import annotations
@@ -24,17 +26,21 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
-from asyncevo.body.geometry import LEG_MAX_ANGLE, MAX_ORGANS, SENSOR_RANGE, WHEEL_MAX_SPEED
+from asyncevo.body.geometry import LEG_MAX_ANGLE, MAX_ORGANS, SENSOR_RANGE
 from asyncevo.body.plan import BodyPlan
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, collides, collides_exact, near_obstacles, ray_hit, start_pose
+from asyncevo.evaluators.kinematic_jit_lanes import run_lanes
 from asyncevo.evaluators.kinematic_jit_math import (
     clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, resample, sincos32, unpack_controller,
 )
-from asyncevo.evaluators.kinematic_jit_steps import LEG_SUBSTEPS, act, advance, leg_tips, scratch_arrays, sincos
-from asyncevo.evaluators.kinematic_model import ELL, TOL, KinematicBody, build_body
+from asyncevo.evaluators.kinematic_jit_steps import (
+    C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF, INV_ELL,
+    LEG_SUBSTEPS, N_CONSTS, TOUCH, WHEEL_GAIN, act, advance, leg_tips, scratch_arrays, sincos,
+)
+from asyncevo.evaluators.kinematic_model import ELL, KinematicBody, build_body
 from asyncevo.evaluators.kinematic_inputs import controller_matrix, stream_states
 from asyncevo.evaluators.kinematic_settings import ARITHMETICS, DEFAULT_ARITHMETIC
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
@@ -44,7 +50,6 @@ from asyncevo.task.robot_io import (
     LEG_HALF,
     LEG_MAX_VELOCITY,
     LEG_REFERENCE_GAIN,
-    WHEEL_RADIUS,
     sensor_noise,
 )
 from asyncevo.task.noise_stream import QUANTILES
@@ -54,13 +59,10 @@ assert N_HIDDEN == 6 and N_CONTEXT == 6 and MAX_ORGANS == 8 and N_SLOTS == 16  #
 # --------------------------------------------------------------------------------------------------
 # the model, one member
 
-# scalar parameters, in this order, of ``consts``
-_C_HALF, _C_TILE, _C_TILES_HALF, _C_PERIOD, _C_DT_LEG, _C_MOVE, _C_PHASE_RATE, _C_SERVO_STEP, _C_LEG_REF, _C_NOISE_SD = range(10)
-_N_CONSTS = 10
 _TWO_PI = 2 * math.pi
-_WHEEL_GAIN = WHEEL_MAX_SPEED * WHEEL_RADIUS
-_TOUCH = TOL  # a stance leg: tip z - LEG_HALF <= ground + TOL
-_INV_ELL = 1.0 / ELL
+# groups of this many members or more run in lanes (fast arithmetic; kinematic_jit_lanes): the same bits either
+# way; a lane step costs ~2.1 scalar member steps (cpu us/eval, groups of 2: lanes 307, scalar 285; of 3: 181, 236)
+LANES_FROM = 3
 
 
 # Without reference counting (NRT off: the arrays are the caller's; numba counted every array an inlined
@@ -84,10 +86,10 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     arrays. The pose is three scalars and arrays are read by index, never sliced: a view made in the
     loop costs a reference count (an atomic operation) each time. Its steps are marked by comments in
     the order of ``kinematic.simulate``."""
-    half, tile, tiles_half = consts[_C_HALF], consts[_C_TILE], consts[_C_TILES_HALF]
-    period, dt_leg, move_thr = consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE]
-    phase_rate, servo_step, leg_ref = consts[_C_PHASE_RATE], consts[_C_SERVO_STEP], consts[_C_LEG_REF] != 0.0
-    noise_sd = consts[_C_NOISE_SD]
+    half, tile, tiles_half = consts[C_HALF], consts[C_TILE], consts[C_TILES_HALF]
+    period, dt_leg, move_thr = consts[C_PERIOD], consts[C_DT_LEG], consts[C_MOVE]
+    phase_rate, servo_step, leg_ref = consts[C_PHASE_RATE], consts[C_SERVO_STEP], consts[C_LEG_REF] != 0.0
+    noise_sd = consts[C_NOISE_SD]
     inv_dt_leg = 1.0 / dt_leg
     n_s = rays.shape[0]
     n_out = n_w + 2 * n_l
@@ -148,7 +150,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
         for c in range(N_CONTEXT):
             ctx[c] = ctx_new[c]
         for i in range(n_w):
-            rhs[i] = out[i] * _WHEEL_GAIN
+            rhs[i] = out[i] * WHEEL_GAIN
         # legs (robot_io.leg_commands, kinematic.leg_tips)
         if legged:
             for j in range(n_j):
@@ -177,7 +179,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                 leg_tips(cmds, s, legs, n_l, tips, s + 1, fast)
                 pat = 0
                 for j in range(n_l):
-                    if tips[s + 1, j, 2] - LEG_HALF <= legs[j, 12] + _TOUCH:
+                    if tips[s + 1, j, 2] - LEG_HALF <= legs[j, 12] + TOUCH:
                         pat += 1 << j
                 patterns[s] = pat
         # motion: the twist per model step, advance, then one collision check
@@ -196,7 +198,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
             g = 3 * (patterns[s] if legged else 0)
             vx = dot16r(g_rows, g, rhs)
             vy = dot16r(g_rows, g + 1, rhs)
-            w = dot16r(g_rows, g + 2, rhs) * _INV_ELL if fast else dot16r(g_rows, g + 2, rhs) / ELL
+            w = dot16r(g_rows, g + 2, rhs) * INV_ELL if fast else dot16r(g_rows, g + 2, rhs) / ELL
             nx, ny, na = advance(nx, ny, na, vx, vy, w, dt, fast)
         if legged:
             for j in range(n_l):
@@ -247,7 +249,7 @@ def _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_s
             for b in range(tiles):
                 count += visited[i, a, b]
         n_visited[i] = count
-        resample(xy[i], m, consts[_C_PERIOD], query, traj[i])
+        resample(xy[i], m, consts[C_PERIOD], query, traj[i])
 
 
 # --------------------------------------------------------------------------------------------------
@@ -290,13 +292,13 @@ def _task_arrays(task: TaskSettings) -> tuple:
     n_ctrl = int(round(task.duration / task.control_period))
     n_still = int(round(task.stop_if_still_after / task.control_period))
     dt_leg = task.control_period / LEG_SUBSTEPS
-    consts = np.zeros(_N_CONSTS)
-    consts[_C_HALF], consts[_C_TILE], consts[_C_TILES_HALF] = arena.half, arena.tile_size, arena.tiles / 2
-    consts[_C_PERIOD], consts[_C_DT_LEG], consts[_C_MOVE] = task.control_period, dt_leg, task.still_rule()[0]
-    consts[_C_PHASE_RATE] = 2.0 * math.pi * dt_leg  # leg_frequency(out) * (2 pi dt)
-    consts[_C_SERVO_STEP] = LEG_MAX_VELOCITY * dt_leg
-    consts[_C_LEG_REF] = 1.0 if task.leg_rule == "reference" else 0.0
-    consts[_C_NOISE_SD] = task.sensor_noise  # metres
+    consts = np.zeros(N_CONSTS)
+    consts[C_HALF], consts[C_TILE], consts[C_TILES_HALF] = arena.half, arena.tile_size, arena.tiles / 2
+    consts[C_PERIOD], consts[C_DT_LEG], consts[C_MOVE] = task.control_period, dt_leg, task.still_rule()[0]
+    consts[C_PHASE_RATE] = 2.0 * math.pi * dt_leg  # leg_frequency(out) * (2 pi dt)
+    consts[C_SERVO_STEP] = LEG_MAX_VELOCITY * dt_leg
+    consts[C_LEG_REF] = 1.0 if task.leg_rule == "reference" else 0.0
+    consts[C_NOISE_SD] = task.sensor_noise  # metres
     query = np.linspace(0.0, task.duration, N_TRAJECTORY_POINTS)  # resample_trajectory's times
     return arena, arena_grid(arena), consts, n_ctrl, n_still, query
 
@@ -356,7 +358,8 @@ def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds
                task: TaskSettings, arena: Arena, grid: tuple, consts: np.ndarray, n_ctrl: int, n_still: int,
                query: np.ndarray, results: list, xys: list | None, fast: bool = False) -> None:
     """One body's members (indices into ``params``, ``seeds``, ``states`` and ``results``) from one kernel
-    call: their results into ``results`` and, when ``xys`` is given, their recorded positions into it;
+    call (in lanes: ``kinematic_jit_lanes.run_lanes``, with ``fast`` and ``LANES_FROM`` members or more):
+    their results into ``results`` and, when ``xys`` is given, their recorded positions into it;
     ``fast``: the arithmetic (see :func:`_run_member`)."""
     body, start, (body_f, rays, below, legs, gains, n_w, n_l) = entry
     n_in, n = body.layout.n_in, len(members)
@@ -373,9 +376,13 @@ def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds
     n_rec, dropped, n_visited = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.int64)
     traj = np.empty((n, N_TRAJECTORY_POINTS, 2))
     obs, grid_start, grid_obs, use_grid = grid
-    _run_body(consts, n_ctrl, n_still, task.still_rule()[1], arena.tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
-              below, body_f, rays, legs, gains, mat, n_in, group_states, noises, QUANTILES, start, query,
-              xy, visited, n_rec, dropped, n_visited, traj, fast)
+    args = (consts, n_ctrl, n_still, task.still_rule()[1], arena.tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
+            below, body_f, rays, legs, gains, mat, n_in, group_states, noises, QUANTILES, start, query,
+            xy, visited, n_rec, dropped, n_visited, traj)
+    if fast and n >= LANES_FROM and n_ctrl > 0:
+        run_lanes(*args)
+    else:
+        _run_body(*args, fast)
     steps = LEG_SUBSTEPS if n_l > 0 else 1
     period, n_tiles = task.control_period, arena.n_tiles
     for i, m, gone, count, seen, path in zip(members, n_rec.tolist(), dropped.tolist(), n_visited.tolist(), visited, traj):
