@@ -1,10 +1,10 @@
 """Bodies and arenas whose kinematic models (every array ``kinematic_jit._model`` gives: the
 ``KinematicBody`` the numpy model reads, the start pose and the kernel's per-body arrays) are pinned by
-``tests/data/kinematic_models.npz``, written by main's code before ``build_body`` was reworked:
+``tests/data/kinematic_models.npz``, written by main b83e320's code before ``build_body`` was reworked:
 
-    /work/main/.venv/bin/python tests/kinematic_model_cases.py tests/data/kinematic_models.npz
+    PYTHONPATH=<checkout of b83e320> python tests/kinematic_model_cases.py tests/data/kinematic_models.npz
 
-(run with any checkout's interpreter: it imports whichever ``asyncevo`` that interpreter sees). The
+(it imports whichever ``asyncevo`` the interpreter sees, so any commit's models can be written). The
 cases: random viable bodies of the ``asyncevo`` and ``reference`` encodings, mutants of some of them
 (evolved-looking bodies), in the packaged arenas and in one with many obstacles of several heights (the
 tile grid's arena, sensors below some obstacles and not others). Used by
