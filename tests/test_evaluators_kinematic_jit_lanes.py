@@ -109,3 +109,21 @@ def test_groups_from_lanes_from_members_run_in_lanes_and_the_numpy_arithmetic_ne
                      arithmetic=arithmetic)
     assert calls == [kj.LANES_FROM]  # the group of LANES_FROM, fast; not the lone member, not numpy's
     assert kl.LANES == 4
+
+
+def test_mod4_is_mod_on_and_off_its_branch_free_path() -> None:
+    from numba import njit
+
+    from asyncevo.evaluators import kinematic_jit_math as km
+    from asyncevo.evaluators.kinematic_jit_lane_steps import mod4
+
+    @njit
+    def both(v, b):
+        return mod4(v[0], v[1], v[2], v[3], b), (km.mod(v[0], b), km.mod(v[1], b), km.mod(v[2], b), km.mod(v[3], b))
+
+    b = 2 * np.pi
+    edges = [0.0, -0.0, b, np.nextafter(b, 0.0), 2 * b, np.nextafter(2 * b, 0.0), -1e-300, 1e300, np.inf, np.nan]
+    values = np.concatenate([np.random.default_rng(1).uniform(-1.0, 3 * b, 4000), edges * 4])
+    for start in range(0, len(values) - 3):
+        got, want = both(values[start:start + 4], b)
+        assert np.array_equal(bits(np.array(got)), bits(np.array(want))), values[start:start + 4]

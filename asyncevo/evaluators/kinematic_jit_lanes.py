@@ -2,20 +2,28 @@
 
 :func:`run_lanes` is :func:`asyncevo.evaluators.kinematic_jit._run_body` for the ``"fast"`` arithmetic:
 every per-member value of ``_run_member`` is a row of ``LANES`` values here (the lane the last index of
-every scratch array), and each step runs as short loops over the lanes, so the compiler can put the
-branch-free parts (the network's dot products and tanh, the legs' oscillators, servos and tips, the
-twist and the pose's advance) in vector registers, and where it does not, the lanes' independent
-chains overlap. The branchy parts (rays, the collision test and slide rule, tiles, the not-moved rule)
-run lane by lane. When a lane's member ends (the not-moved rule drops most members early), the lane
-takes the group's next member at that member's step 0, so the lanes stay busy.
+every scratch array). Each part of a step is spelled out for lanes 0..3 (:mod:`kinematic_jit_lane_steps`:
+a lane's loads and arithmetic; then the four results stored at once), so LLVM's SLP vectorizer, which
+:func:`run_lanes` turns on while this kernel compiles, packs the four like trees into AVX2 instructions
+(a loop over the lanes that stores as it goes cannot be packed: the compiler cannot tell the arrays
+apart). Vectorized (``vfmadd...pd``/``vdivpd`` on ``ymm`` in the assembly): the network's dot products
+and tanh, the servo and the leg tips, the twist's advance with its sin/cos, the rays' setup and slab
+tests when every obstacle is tested; partly: the oscillators' sines, the phases' and headings' ``mod``;
+not: the twist's gain rows (a lane's own stance pattern), the sensor noise, the tile walk, the collision
+test and slide rule, tiles and the not-moved rule, which run lane by lane. When a lane's member ends
+(the not-moved rule drops most members early), the lane takes the group's next member at that member's
+step 0, so the lanes stay busy.
 
-Every lane does the IEEE operations ``_run_member`` does for its member, in the same order (no
-reassociation, no fast-math): a member's result is bit for bit the one it gets alone
-(tests/test_evaluators_kinematic_jit_lanes.py), whatever the group and the lane.
+Every lane does the IEEE operations ``_run_member`` does for its member, in the same order (the fma
+intrinsic, the same selects; SLP does not reassociate, and there is no fast-math): a member's result is
+bit for bit the one it gets alone (tests/test_evaluators_kinematic_jit_lanes.py), whatever the group
+and the lane. Measured (20 random bodies x 20 members, 60 s each, cpu us/eval, median over the bodies,
+load ~5 on 2 cores): 180 in lanes, 369 scalar; with the not-moved stop (most members stop at 10 s):
+119 and 217. Compiling it adds ~20-35 s to a process with an empty numba cache.
 
 Careful: numba's cache tracks a compiled function's own file only; after editing the helpers this
-kernel inlines (kinematic_jit_steps, kinematic_jit_fast, kinematic_grid) delete
-``asyncevo/evaluators/__pycache__/*.nb*``.
+kernel inlines (kinematic_jit_lane_steps, kinematic_jit_steps, kinematic_jit_fast, kinematic_jit_math,
+kinematic_grid) delete ``asyncevo/evaluators/__pycache__/*.nb*``.
 """
 
 from __future__ import annotations
