@@ -19,7 +19,9 @@ intrinsic, the same selects; SLP does not reassociate, and there is no fast-math
 bit for bit the one it gets alone (tests/test_evaluators_kinematic_jit_lanes.py), whatever the group
 and the lane. Measured (20 random bodies x 20 members, 60 s each, cpu us/eval, median over the bodies,
 load ~5 on 2 cores): 180 in lanes, 369 scalar; with the not-moved stop (most members stop at 10 s):
-119 and 217. Compiling it adds ~20-35 s to a process with an empty numba cache.
+119 and 217. Compiling it takes ~70 s (load ~1; the scalar kernel ~25 s) in a process with an empty numba
+cache, once: later processes load it (0.3 s). Its helpers inlined by LLVM instead of numba compile in
+44 s but run at 160 us/eval instead of 119.
 
 Careful: numba's cache tracks a compiled function's own file only; after editing the helpers this
 kernel inlines (kinematic_jit_lane_steps, kinematic_jit_steps, kinematic_jit_fast, kinematic_jit_math,
