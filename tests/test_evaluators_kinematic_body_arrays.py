@@ -1,5 +1,5 @@
 """Tests of asyncevo.evaluators.kinematic_body_arrays: the kernel's per-body arrays are, byte for byte,
-those main's ``kinematic_jit._body_arrays`` gave (``tests/data/kinematic_models.npz``) and those it gives now."""
+those ``kinematic_jit._body_arrays`` gave at b83e320, before it was replaced (``tests/data/kinematic_models.npz``)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from asyncevo.evaluators import kinematic_jit
 from asyncevo.evaluators.kinematic_body_arrays import kernel_arrays
 from asyncevo.evaluators.kinematic_model import build_body
 from kinematic_model_cases import KERNEL, arenas, bodies, unpack
@@ -18,27 +17,19 @@ FIXTURE = Path(__file__).parent / "data" / "kinematic_models.npz"
 
 @pytest.fixture(scope="module")
 def cases() -> list:
-    """``(kernel_arrays, kinematic_jit._body_arrays)`` of every case, body-major then arena."""
+    """``kernel_arrays`` of every case, body-major then arena."""
     out = []
     for plan in bodies():
         for arena in arenas():
             body = build_body(plan, arena)
-            out.append((kernel_arrays(body, len(arena.obstacles)), kinematic_jit._body_arrays(body, len(arena.obstacles))))
+            out.append(kernel_arrays(body, len(arena.obstacles)))
     return out
 
 
 def test_kernel_arrays_are_mains(cases: list) -> None:
     with np.load(FIXTURE) as data:
         pinned = {name: unpack(data, name) for name in KERNEL}
-    for i, (got, _) in enumerate(cases):
+    for i, got in enumerate(cases):
         for name, value in zip(KERNEL, got):
             want = pinned[name][i]
             assert np.asarray(value).dtype == want.dtype and np.asarray(value).tobytes() == want.tobytes(), (name, i)
-
-
-def test_kernel_arrays_are_body_arrays(cases: list) -> None:
-    for got, want in cases:
-        for a, b in zip(got, want):
-            assert type(a) is type(b)
-            assert np.asarray(a).dtype == np.asarray(b).dtype and np.asarray(a).shape == np.asarray(b).shape
-            assert np.asarray(a).tobytes() == np.asarray(b).tobytes()

@@ -1,5 +1,5 @@
 """A body's arrays for the compiled kinematic kernel (:mod:`kinematic_jit`), in one compiled call:
-``kinematic_jit._body_arrays``'s values (the same bits; ``tests/`` pins them), without its dozen small
+the values ``kinematic_jit._body_arrays`` gave before it (b83e320; the same bits, pinned by ``tests/``), without its dozen small
 numpy calls and the model's cached properties (~40 us a new body, now ~5).
 
 The arrays: footprint ``(5,)`` (``B_CX, B_CY, B_HX, B_HY, B_R`` of :mod:`kinematic_grid`: the footprint
@@ -55,7 +55,7 @@ def _arrays(corners, ray_origin, ray_dir, leg_face, leg_n, leg_a, leg_u, leg_gro
 def kernel_arrays(body: KinematicBody, n_obs: int) -> tuple:
     """``(body_f, rays, below, legs, gains, n_w, n_l)``: the kernel's per-body arrays of ``body`` (as
     :func:`~asyncevo.evaluators.kinematic_model.build_body` makes it: float64 arrays of its shapes) in an
-    arena of ``n_obs`` obstacles (``kinematic_jit._body_arrays``'s values)."""
+    arena of ``n_obs`` obstacles (the former ``kinematic_jit._body_arrays``'s values)."""
     n_s, n_w, n_l = body.ray_origin.shape[0], len(body.layout.wheels), body.n_legs
     below = np.array(body.ray_below, dtype=np.bool_).reshape(n_obs, n_s)
     body_f, rays, legs, gains = _arrays(body.corners, body.ray_origin, body.ray_dir, body.leg_face, body.leg_n,

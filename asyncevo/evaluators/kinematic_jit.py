@@ -31,6 +31,7 @@ from asyncevo.body.plan import BodyPlan
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
+from asyncevo.evaluators.kinematic_body_arrays import kernel_arrays
 from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, collides, collides_exact, near_obstacles, ray_hit, start_pose
 from asyncevo.evaluators.kinematic_jit_lanes import run_lanes
 from asyncevo.evaluators.kinematic_jit_math import (
@@ -40,7 +41,7 @@ from asyncevo.evaluators.kinematic_jit_steps import (
     C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF, INV_ELL,
     LEG_SUBSTEPS, N_CONSTS, TOUCH, WHEEL_GAIN, act, advance, leg_tips, scratch_arrays, sincos,
 )
-from asyncevo.evaluators.kinematic_model import ELL, KinematicBody, build_body
+from asyncevo.evaluators.kinematic_model import ELL, build_body
 from asyncevo.evaluators.kinematic_inputs import controller_matrix, stream_states
 from asyncevo.evaluators.kinematic_settings import ARITHMETICS, DEFAULT_ARITHMETIC
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
@@ -256,31 +257,13 @@ def _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_s
 # Python side: per-body and per-task arrays, results
 
 
-def _body_arrays(body: KinematicBody, n_obs: int) -> tuple:
-    """The kernel's per-body arrays: footprint (5,), rays (S, 4), sensors below each obstacle (O, S),
-    legs (L, 13: face, n, a, u, floor z under the tip), gains (2**L, 3, N_SLOTS) in the padded slots."""
-    rc, rh = body.rect_centre, body.rect_half
-    body_f = np.array([rc[0], rc[1], rh[0], rh[1], body.radius], dtype=np.float64)
-    n_s, n_w, n_l = body.ray_origin.shape[0], len(body.layout.wheels), body.n_legs
-    rays = np.empty((n_s, 4))
-    rays[:, :2], rays[:, 2:] = body.ray_origin, body.ray_dir
-    below = np.array(body.ray_below, dtype=np.bool_).reshape(n_obs, n_s)
-    legs = np.empty((n_l, 13))
-    legs[:, 0:3], legs[:, 3:6], legs[:, 6:9], legs[:, 9:12], legs[:, 12] = (
-        body.leg_face, body.leg_n, body.leg_a, body.leg_u, body.leg_ground)
-    gains = np.zeros((2 ** n_l, 3, N_SLOTS))
-    gains[:, :, :n_w] = body.gains[:, :, :n_w]
-    gains[:, :, MAX_ORGANS : MAX_ORGANS + 2 * n_l] = body.gains[:, :, n_w:]
-    return body_f, rays, below, legs, gains, n_w, n_l
-
-
 def _model(plan: BodyPlan, arena: Arena) -> tuple:
     """Everything the kernel needs of one body in one arena (built once per plan object)."""
     body = build_body(plan, arena)
     corners = body.corners  # footprint(plan): (xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)
     fp = (float(corners[0, 0]), float(corners[1, 0]), float(corners[0, 1]), float(corners[2, 1]))
     start = np.array(start_pose(arena, fp), dtype=np.float64)
-    return body, start, _body_arrays(body, len(arena.obstacles))
+    return body, start, kernel_arrays(body, len(arena.obstacles))
 
 
 @lru_cache(maxsize=64)
