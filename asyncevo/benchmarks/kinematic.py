@@ -32,8 +32,11 @@ def run(quick: bool) -> dict[str, float]:
     with it), ``s_per_eval_single_new_body`` (one
     request of a body never seen: building the body's model included), ``cpu_s_per_eval_mixed``,
     ``batch``, ``moved_share``; and, in fresh processes, ``compile_s_first_call`` (the first evaluation
-    with an empty numba cache: compiling), ``cached_first_call_s`` (the first evaluation in a new
-    process with the cache filled) and ``cached_import_s`` (importing the kernel then).
+    with an empty numba cache: compiling the scalar kernel), ``compile_s_first_group`` (then, in the
+    same process, the first generation of ``BATCH`` members of one body: compiling the lane
+    kernel, :mod:`~asyncevo.evaluators.kinematic_jit_lanes`), ``cached_first_call_s`` and
+    ``cached_first_group_s`` (the same calls in a new process with the cache filled) and
+    ``cached_import_s`` (importing the kernel then).
     """
     n = 4 if quick else 20
     task = TaskSettings(stop_if_still_after=60.0)
@@ -92,7 +95,10 @@ import asyncevo.evaluators.kinematic_jit
 t1 = time.perf_counter()
 plan = random_bodies(1, "kinematic-warm-up")[0]
 KinematicEvaluator().evaluate(EvalRequest(plan, random_controllers(plan, 1, "kinematic-warm-up", 0)[0], 0))
-print(json.dumps({"import_s": t1 - t0, "first_call_s": time.perf_counter() - t1}))
+t2 = time.perf_counter()
+group = [EvalRequest(plan, p, j) for j, p in enumerate(random_controllers(plan, {batch}, "kinematic-warm-up", 1))]
+KinematicEvaluator().evaluate_many(group)
+print(json.dumps({{"import_s": t1 - t0, "first_call_s": t2 - t1, "first_group_s": time.perf_counter() - t2}}))
 """
 
 
@@ -102,9 +108,11 @@ def _fresh_process_figures() -> dict[str, float]:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
 
         def once() -> dict[str, float]:
-            done = subprocess.run([sys.executable, "-c", _FIRST_CALL], env=env, capture_output=True, text=True, check=True)
+            done = subprocess.run([sys.executable, "-c", _FIRST_CALL.format(batch=BATCH)], env=env, capture_output=True,
+                                  text=True, check=True)
             return json.loads(done.stdout.strip().splitlines()[-1])
 
         cold, warm = once(), once()
-    return {"compile_s_first_call": cold["first_call_s"], "cached_first_call_s": warm["first_call_s"],
+    return {"compile_s_first_call": cold["first_call_s"], "compile_s_first_group": cold["first_group_s"],
+            "cached_first_call_s": warm["first_call_s"], "cached_first_group_s": warm["first_group_s"],
             "cached_import_s": warm["import_s"]}
