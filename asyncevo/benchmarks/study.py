@@ -111,7 +111,9 @@ class CpuClock:
     """Accumulates the process CPU time spent inside wrapped calls (not counting nested wraps twice),
     less the garbage collections ``gc_clock`` saw meanwhile (those are charged to the collector)."""
 
-    depth = 0  # shared by every clock: a wrapped call inside another is charged to the outer one only
+    depth = [0]  # shared by every clock: a wrapped call inside another is charged to the outer one only (a
+    # list's item, not a class attribute: writing a class attribute invalidates Python's type caches,
+    # ~1.3 us a call that fell outside every timer and was charged to the engine)
 
     def __init__(self, gc_clock: GcClock | None = None) -> None:
         self.spent = 0.0
@@ -120,9 +122,10 @@ class CpuClock:
 
     def wrap(self, fn):
         def timed(*args, **kwargs):
-            if CpuClock.depth:
+            depth = CpuClock.depth
+            if depth[0]:
                 return fn(*args, **kwargs)
-            CpuClock.depth += 1
+            depth[0] += 1
             g0 = self.gc_clock.spent if self.gc_clock is not None else 0.0
             t0 = time.process_time()
             try:
@@ -132,7 +135,7 @@ class CpuClock:
                 if self.gc_clock is not None:
                     self.spent -= self.gc_clock.spent - g0
                 self.calls += 1
-                CpuClock.depth -= 1
+                depth[0] -= 1
 
         return timed
 
