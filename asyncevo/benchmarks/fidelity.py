@@ -31,9 +31,12 @@ def compare(requests: list[EvalRequest]) -> dict[str, float]:
     pb = PyBulletEvaluator()
     default = KinematicSettings().arithmetic
     kin = {a: KinematicEvaluator(KinematicSettings(arithmetic=a)) for a in ARITHMETICS}
-    warm = random_bodies(1, "fidelity-warm-up")[0]  # load the compiled kernel before timing it (compile: `kinematic` bench)
+    # load the compiled kernels before timing them (compiling: the `kinematic` bench): a body's batch of
+    # PER_BODY, as timed, so the lane kernel (kinematic_jit_lanes) is loaded too, not only the scalar one
+    warm = random_bodies(1, "fidelity-warm-up")[0]
+    warm_batch = [EvalRequest(warm, p, j) for j, p in enumerate(random_controllers(warm, PER_BODY, "fidelity-warm-up", 0))]
     for a in ARITHMETICS:  # other evaluators: the timed ones build their bodies' models, as a fresh one does
-        KinematicEvaluator(KinematicSettings(arithmetic=a)).evaluate(EvalRequest(warm, random_controllers(warm, 1, "fidelity-warm-up", 0)[0], 0))
+        KinematicEvaluator(KinematicSettings(arithmetic=a)).evaluate_many(warm_batch)
     fast, t_kin = {}, {}
     for a, ev in kin.items():
         t0 = time.perf_counter()
