@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from typing import Any
 
 # -- the calibration: every measured figure of the model, in one place -------------------------------
-# Evaluation counts measured at cdb0f25 on the reference 2-core machine (CPU: b83e320, below). The points: scenarios/sweeps/n_by_cores.toml
+# Evaluation counts measured at cdb0f25 on the reference 2-core machine (CPU: 5181afc, below). The points: scenarios/sweeps/n_by_cores.toml
 # (ago, kinematic, P = 25, budget 200), seed 1, one `asyncevo run --executor inline` process each,
 # CPU = user + sys of the process, under the load of 3 other sessions (the bench study below gave
 # 578 and 588 us per evaluation in the same session against 577 quiet: CPU time moves ~2 % with load).
@@ -50,37 +50,38 @@ from typing import Any
 STILL_SHARE = 0.21  # robots stopped by the not-moved rule
 STILL_DROPPED_SHARE = 0.5  # share of such a robot's evaluations that are dropped (51 of 108: 0.47)
 #
-# CPU per evaluation: `asyncevo bench study` (AGW, 100 robots, in-process, after a warm-up) at b83e320's
-# code, quiet, two interleaved rounds: 398 and 469 us (evaluator 265, learner 86, engine 29 - 31, policy
-# 16 - 18, records 18, gc 2 - 3), mean 433; its non-evaluator part 168 us. A whole run's process costs
-# a little more per evaluation (the records' consolidation, the archive of a longer run, ...): the
-# n_by_cores sweep below, at b83e320 on the quiet machine, used 1857 s user + 32 s sys for 3 723 311
-# evaluations in 80 runs, so (1890 s - 80 x RUN_START_S) / evaluations = 452 us, 19 us over the bench
-# (at cdb0f25 the fit of whole runs' CPU against their evaluations gave 48 us over it, 631 against
-# 583, with a spread of 564 - 708 between runs). :data:`RUN_START_S` per run: the process, imports, the
-# compiled kernel from its cache (the fitted intercept at cdb0f25: 2.0 - 3.4 s; a 10-evaluation run's
-# process: 2.3 s CPU; a sweep's spawned point: 2.2 s more than the same point in the sweep's own
-# process). The spread between runs follows the bodies evolution produced, not N or M: at cdb0f25
-# (CPU - 2.6 s) / evaluations of the 7 250-robot points was 581 - 697 us, rising with the evaluated
-# bodies' mean legs (1.15 -> 581, 1.34 -> 604, 1.53 -> 623, 1.60 -> 644, 1.91 -> 697; the kernel's legs
-# dominate it), so one run's cost is known to about +-10 %, a sweep's average better.
-STUDY_CPU_S = 433e-6  # bench study, all-in per evaluation (b83e320's code, quiet)
-OVERHEAD_CPU_S = 168e-6  # its learner + engine + records + policy + gc per evaluation
-RUN_EXTRA_CPU_S = 19e-6  # a whole run's process over the bench study, per evaluation (452 - 433 us)
+# CPU per evaluation: `asyncevo bench study` (AGW, 100 robots, in-process, after a warm-up) at 5181afc,
+# quiet, two rounds interleaved with b83e320: 300 and 312 us (evaluator 178 / 173, learner 69 / 74,
+# engine 25 / 28, records 13 / 16, policy 19 / 18, gc 3), mean 306; its non-evaluator part 130 us
+# (b83e320: 424 / 388). A whole run's process costs a little more per evaluation (the records'
+# consolidation, the archive of a longer run, ...): the n_by_cores sweep below, at c524c79 (5181afc's
+# code) on the quiet machine, used 1457 s user + 27 s sys for 3 723 311 evaluations in 80 runs, so
+# (1484 s - 80 x RUN_START_S) / evaluations = 343 us, 37 us over the bench (b83e320: 452 against 433;
+# at cdb0f25 a fit of whole runs' CPU against their evaluations gave 48 us over it, with a spread of
+# 564 - 708 us between runs). :data:`RUN_START_S` per run: the process, imports, the compiled kernels
+# from their cache (the fitted intercept at cdb0f25: 2.0 - 3.4 s; a 10-evaluation run's process: 2.3 s
+# CPU; a sweep's spawned point: 2.2 s more than the same point in the sweep's own process). The spread
+# between runs follows the bodies evolution produced, not N or M: at cdb0f25 (CPU - 2.6 s) /
+# evaluations of the 7 250-robot points was 581 - 697 us, rising with the evaluated bodies' mean legs
+# (1.15 -> 581, 1.34 -> 604, 1.53 -> 623, 1.60 -> 644, 1.91 -> 697; the kernel's legs dominate it), so
+# one run's cost is known to about +-10 %, a sweep's average better.
+STUDY_CPU_S = 306e-6  # bench study, all-in per evaluation (5181afc, quiet)
+OVERHEAD_CPU_S = 130e-6  # its learner + engine + records + policy + gc per evaluation
+RUN_EXTRA_CPU_S = 37e-6  # a whole run's process over the bench study, per evaluation (343 - 306 us)
 RUN_START_S = 2.6  # per run: the fitted intercept (2.0 - 3.4 s)
 SUMMARY_S_PER_RUN = 0.13  # the sweep's summary and answer table at its end: 0.5 s for 4 runs of 250 robots
 COSTS: dict[str, dict[str, Any]] = {
-    "kinematic": {"cpu_s": STUDY_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at b83e320 (AGW, P = 25, budget 200): 433 us (evaluator 265, learner 86, engine 30, policy 17, records 18, gc 3), + 19 us of a whole run's process"},
-    "trivial": {"cpu_s": OVERHEAD_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at b83e320, its non-evaluator part (learner, engine, records, policy, gc), + 19 us of a whole run's process"},
+    "kinematic": {"cpu_s": STUDY_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at 5181afc (AGW, P = 25, budget 200): 306 us (evaluator 176, learner 71, engine 26, policy 18, records 14, gc 3), + 37 us of a whole run's process"},
+    "trivial": {"cpu_s": OVERHEAD_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at 5181afc, its non-evaluator part (learner, engine, records, policy, gc), + 37 us of a whole run's process"},
     # pybullet: the body cost model's fit of PyBullet CPU time (asyncevo bench cost @ f9e964d, the
     # defaults of asyncevo.costs.body.BodyCostSettings) averaged over random viable bodies, plus the
     # non-evaluator part above.
-    "pybullet": {"cpu_s": None, "source": "the body cost model's PyBullet fit (asyncevo bench cost @ f9e964d) over 64 random viable bodies, + 168 + 19 us"},
+    "pybullet": {"cpu_s": None, "source": "the body cost model's PyBullet fit (asyncevo bench cost @ f9e964d) over 64 random viable bodies, + 130 + 37 us"},
 }
 # Checked against whole sweeps measured on the quiet machine (tests/test_estimate.py holds the model to
-# within MEASURED_TOLERANCE of each). n_by_cores.toml, --jobs 2: 16 min 11 s at b83e320 (80 runs, none
-# failed; 23 min 50 s at 48edce6, whose bench study gave 529 - 615 us quiet).
-MEASURED_SWEEPS = {"scenarios/sweeps/n_by_cores.toml": {"jobs": 2, "real_s": 16 * 60 + 11.0}}
+# within MEASURED_TOLERANCE of each). n_by_cores.toml, --jobs 2: 12 min 35 s at c524c79 (80 runs, none
+# failed; 16 min 11 s at b83e320, 23 min 50 s at 48edce6).
+MEASURED_SWEEPS = {"scenarios/sweeps/n_by_cores.toml": {"jobs": 2, "real_s": 12 * 60 + 35.0}}
 MEASURED_TOLERANCE = 0.15
 BODY_SAMPLE = 64  # random viable bodies averaged for the PyBullet cost
 
