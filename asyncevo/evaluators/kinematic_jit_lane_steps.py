@@ -149,7 +149,7 @@ def mod4(a0, a1, a2, a3, b):
 @njit(cache=True, inline="always")
 def ray_start(pose, sc, rays, s, half, l):
     """Lane ``l``'s ray of sensor ``s`` (``sc[:, l]``: the sine and cosine of its heading): the origin, the
-    direction's reciprocals and the walls' distance (``_run_member``'s sensing)."""
+    direction, its reciprocals and the walls' distance (``_run_member``'s sensing)."""
     px, py, sin, cos = pose[0, l], pose[1, l], sc[0, l], sc[1, l]
     rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
     ox = px + cos * rox - sin * roy
@@ -157,7 +157,7 @@ def ray_start(pose, sc, rays, s, half, l):
     dx = cos * rdx - sin * rdy
     dy = sin * rdx + cos * rdy
     inv_x, inv_y = 1.0 / dx, 1.0 / dy
-    return ox, oy, inv_x, inv_y, fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
+    return ox, oy, dx, dy, inv_x, inv_y, fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
 
 
 @njit(cache=True, inline="always")

@@ -43,7 +43,7 @@ from asyncevo.evaluators.kinematic_grid import B_R, collides, collides_exact, ne
 from asyncevo.evaluators.kinematic_jit_lane_steps import (
     context_value, hidden_value, joint, joint_ref, mod4, moved, output_value, put, put3, put4, ray_start, tip, touch,
 )
-from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, fmin, resample, unpack_controller
+from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, resample, unpack_controller
 from asyncevo.evaluators.kinematic_jit_steps import (
     C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF,
     LEG_SUBSTEPS, WHEEL_GAIN, leg_tips,
@@ -127,20 +127,20 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
                 busy += 1
         if busy == 0:
             return
-        # sensing: with few obstacles (every one tested) the rays of every lane, then the readings lane by
-        # lane; else lane by lane (the tile walk branches)
+        # sensing: the rays' distances (with few obstacles, every one tested, the rays of every lane at
+        # once; else lane by lane: the tile walk branches), then the readings lane by lane
+        s0, c0 = fast_math.sincos(pose[2, 0])
+        s1, c1 = fast_math.sincos(pose[2, 1])
+        s2, c2 = fast_math.sincos(pose[2, 2])
+        s3, c3 = fast_math.sincos(pose[2, 3])
+        put(sc, 0, s0, s1, s2, s3)
+        put(sc, 1, c0, c1, c2, c3)
         if not use_grid:
-            s0, c0 = fast_math.sincos(pose[2, 0])
-            s1, c1 = fast_math.sincos(pose[2, 1])
-            s2, c2 = fast_math.sincos(pose[2, 2])
-            s3, c3 = fast_math.sincos(pose[2, 3])
-            put(sc, 0, s0, s1, s2, s3)
-            put(sc, 1, c0, c1, c2, c3)
             for s in range(n_s):
-                ox0, oy0, ix0, iy0, b0 = ray_start(pose, sc, rays, s, half, 0)
-                ox1, oy1, ix1, iy1, b1 = ray_start(pose, sc, rays, s, half, 1)
-                ox2, oy2, ix2, iy2, b2 = ray_start(pose, sc, rays, s, half, 2)
-                ox3, oy3, ix3, iy3, b3 = ray_start(pose, sc, rays, s, half, 3)
+                ox0, oy0, _, _, ix0, iy0, b0 = ray_start(pose, sc, rays, s, half, 0)
+                ox1, oy1, _, _, ix1, iy1, b1 = ray_start(pose, sc, rays, s, half, 1)
+                ox2, oy2, _, _, ix2, iy2, b2 = ray_start(pose, sc, rays, s, half, 2)
+                ox3, oy3, _, _, ix3, iy3, b3 = ray_start(pose, sc, rays, s, half, 3)
                 for o in range(obs.shape[0]):
                     if ray_below[o, s]:
                         b0 = slab(b0, o, ox0, oy0, ix0, iy0, obs)
@@ -148,47 +148,29 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
                         b2 = slab(b2, o, ox2, oy2, ix2, iy2, obs)
                         b3 = slab(b3, o, ox3, oy3, ix3, iy3, obs)
                 put(inputs, s, b0, b1, b2, b3)  # the distances, read below
-            for l in range(LANES):
-                i = lane_i[l]
-                if i < 0:
-                    continue
-                k = kl[l]
-                for s in range(n_s):
-                    best = inputs[s, l]
-                    if best <= SENSOR_RANGE:
-                        if counter_stream:
-                            nz = counter_noise(states[i], k * MAX_ORGANS + s, quantiles, noise_sd)
-                        else:
-                            nz = noises[i, k, s]
-                        inputs[s, l] = clip(best + nz, 0.0, SENSOR_RANGE)
-                    else:
-                        inputs[s, l] = 0.0
         else:
             for l in range(LANES):
-                i = lane_i[l]
-                if i < 0:
+                if lane_i[l] < 0:
                     continue
-                k = kl[l]
-                px, py = pose[0, l], pose[1, l]
-                sin, cos = fast_math.sincos(pose[2, l])
                 for s in range(n_s):
-                    rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
-                    ox = px + cos * rox - sin * roy
-                    oy = py + sin * rox + cos * roy
-                    dx = cos * rdx - sin * rdy
-                    dy = sin * rdx + cos * rdy
-                    inv_x, inv_y = 1.0 / dx, 1.0 / dy
-                    best = fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
-                    best = ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, ray_below, grid_start, grid_obs, use_grid,
-                                   tiles, tile, half)
-                    if best <= SENSOR_RANGE:
-                        if counter_stream:
-                            nz = counter_noise(states[i], k * MAX_ORGANS + s, quantiles, noise_sd)
-                        else:
-                            nz = noises[i, k, s]
-                        inputs[s, l] = clip(best + nz, 0.0, SENSOR_RANGE)
+                    ox, oy, dx, dy, inv_x, inv_y, best = ray_start(pose, sc, rays, s, half, l)
+                    inputs[s, l] = ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, ray_below, grid_start, grid_obs,
+                                           use_grid, tiles, tile, half)
+        for l in range(LANES):
+            i = lane_i[l]
+            if i < 0:
+                continue
+            k = kl[l]
+            for s in range(n_s):
+                best = inputs[s, l]
+                if best <= SENSOR_RANGE:
+                    if counter_stream:
+                        nz = counter_noise(states[i], k * MAX_ORGANS + s, quantiles, noise_sd)
                     else:
-                        inputs[s, l] = 0.0
+                        nz = noises[i, k, s]
+                    inputs[s, l] = clip(best + nz, 0.0, SENSOR_RANGE)
+                else:
+                    inputs[s, l] = 0.0
         # the Elman network, every lane (a context unit needs only its own hidden unit and old value)
         for h in range(N_HIDDEN):
             put(hidden, h, hidden_value(w_in, h, inputs, ctrl_v, w_ctx, ctx, 0), hidden_value(w_in, h, inputs, ctrl_v, w_ctx, ctx, 1),
