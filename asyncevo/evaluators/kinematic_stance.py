@@ -45,6 +45,17 @@ def inside(points: list[np.ndarray], q: np.ndarray) -> bool:
     return bool(np.all(hull.equations[:, :2] @ q + hull.equations[:, 2] <= 1e-12))
 
 
+@njit(cache=True, inline="always")
+def insert_sorted(pts, n, x, y):
+    """Insert the point ``(x, y)`` into ``pts[:n]``, kept sorted by (x, y) (insertion sort; ``pts`` has room
+    for ``n + 1`` rows)."""
+    j = n
+    while j > 0 and (pts[j - 1, 0] > x or (pts[j - 1, 0] == x and pts[j - 1, 1] > y)):
+        pts[j, 0], pts[j, 1] = pts[j - 1, 0], pts[j - 1, 1]
+        j -= 1
+    pts[j, 0], pts[j, 1] = x, y
+
+
 @njit(cache=True)
 def _cross(o, a, b):
     """z of ``(a - o) x (b - o)`` for rows of (n, 2) arrays given as (x, y) pairs."""
@@ -99,11 +110,7 @@ def level_rest(points, cx, cy):
         if z != z0:
             gap = min(gap, z - z0)
             continue
-        j = k  # insertion sort by (x, y)
-        while j > 0 and (pts[j - 1, 0] > x or (pts[j - 1, 0] == x and pts[j - 1, 1] > y)):
-            pts[j, 0], pts[j, 1] = pts[j - 1, 0], pts[j - 1, 1]
-            j -= 1
-        pts[j, 0], pts[j, 1] = x, y
+        insert_sorted(pts, k, x, y)
         k += 1
     if gap == np.inf:  # every point at z0: Qhull finds no volume, the rest is level at z0
         return z0
@@ -127,11 +134,7 @@ def _verdicts(static, tips, stance, cx, cy, out):
             if r >= n_s and not stance[p, r - n_s]:
                 continue
             x, y = (static[r, 0], static[r, 1]) if r < n_s else (tips[r - n_s, 0], tips[r - n_s, 1])
-            j = n  # insertion sort by (x, y)
-            while j > 0 and (pts[j - 1, 0] > x or (pts[j - 1, 0] == x and pts[j - 1, 1] > y)):
-                pts[j, 0], pts[j, 1] = pts[j - 1, 0], pts[j - 1, 1]
-                j -= 1
-            pts[j, 0], pts[j, 1] = x, y
+            insert_sorted(pts, n, x, y)
             n += 1
         if n < 3:
             out[p] = 0
