@@ -7,6 +7,10 @@ evaluation is done (a PyBullet warm-up) from the estimated CPU time. Rates and t
 from the moment the display was made, so a warm-up is part of them. On a terminal the line is redrawn
 in place; on a pipe or in a log a line is printed at once, then at most every ``every_s`` seconds, and
 the final state once more only if it was not the last line printed.
+
+While no evaluation has come back ``WARM_UP_NOTE_AFTER_S`` real seconds after the start, the line adds
+the evaluator's ``WARM_UP_NOTE`` (its settings class's attribute: what a first call does, e.g. the
+kinematic kernel compiling on a machine's first run), so a long silent start says why it is long.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from asyncevo.engine.driver import Progress
 
 PIPE_EVERY_S = 5.0  # real seconds between lines on a pipe or in a log
 TICK_S = 1.0  # real seconds between redraws while no progress arrives (a warm-up), when ticking
+WARM_UP_NOTE_AFTER_S = 3.0  # real seconds without an evaluation before the evaluator's warm-up note is shown
 
 
 def hms(seconds: float) -> str:
@@ -40,12 +45,14 @@ class ProgressLine:
     give the ETA before robots finish; ``initial``: what the line shows until progress arrives;
     ``tick_s`` starts a thread redrawing the line every ``tick_s`` real seconds while nothing happens
     (None: no thread), paced by ``stop_event.wait(tick_s)`` (a ``threading.Event`` unless given: its
-    ``set()`` ends the thread); ``every_s``: real seconds between lines on a pipe."""
+    ``set()`` ends the thread); ``every_s``: real seconds between lines on a pipe; ``warm_up_note``:
+    shown while no evaluation is done ``WARM_UP_NOTE_AFTER_S`` seconds after the start ("": none)."""
 
     def __init__(self, label: str = "", stream: TextIO | None = None, every_s: float = PIPE_EVERY_S,
                  expected_evaluations: float | None = None, expected_real_s: float | None = None,
                  tick_s: float | None = None, initial: Progress | None = None,
-                 stop_event: threading.Event | None = None) -> None:
+                 stop_event: threading.Event | None = None, warm_up_note: str = "") -> None:
+        self.warm_up_note = warm_up_note
         self.stream = stream or sys.stderr
         self.tty = self.stream.isatty()
         self.every_s = every_s
@@ -74,13 +81,13 @@ class ProgressLine:
         return by_robots
 
     def eta(self, p: Progress, real_s: float) -> float | None:
-        """Real seconds left (None: no basis yet)."""
+        """Real seconds left (None: no basis yet, or the estimate already spent before one)."""
         fraction = self._fraction(p)
         if fraction is not None and fraction > 0 and real_s > 0:
             return real_s * (1.0 - min(fraction, 1.0)) / fraction
-        if self.expected_real_s is not None:
-            return max(self.expected_real_s - real_s, 0.0)
-        return None
+        if self.expected_real_s is not None and real_s < self.expected_real_s:
+            return self.expected_real_s - real_s
+        return None  # an estimate overrun before any basis (a warm-up): no ETA rather than 0:00:00
 
     def format(self, p: Progress, real_s: float | None = None) -> str:
         """The line for ``p``; ``real_s``: real seconds since the start (default: the engine's own count)."""
@@ -92,9 +99,12 @@ class ProgressLine:
             pool = f"  pool mean {p.pool_mean_fitness:.3f} best {p.pool_best_fitness:.3f}"
         eta = self.eta(p, real_s)
         eta_text = "" if eta is None else f"  ETA {hms(eta)}" + ("" if p.evaluations else " (estimate)")
+        warm_up = ""
+        if self.warm_up_note and not p.evaluations and real_s >= WARM_UP_NOTE_AFTER_S:
+            warm_up = f"  ({self.warm_up_note})"
         return (
             f"{self.label}robots {p.robots_done}{target}{pool}  virtual {vtime(p.virtual_time)}  "
-            f"evals {p.evaluations} ({rate:.1f}/s)  real {hms(real_s)}{eta_text}"
+            f"evals {p.evaluations} ({rate:.1f}/s)  real {hms(real_s)}{eta_text}{warm_up}"
         )
 
     def _real_s(self) -> float:
@@ -141,10 +151,14 @@ def _same_state(a: Progress, b: Progress | None) -> bool:
 
 
 def run_progress(config: object, workers: int = 1, label: str = "") -> ProgressLine:
-    """The display of a run of ``config``: the ETA from its estimate from the start, redrawn every second."""
+    """The display of a run of ``config``: the ETA from its estimate from the start, redrawn every
+    second, and its evaluator's warm-up note."""
     from asyncevo.estimate import estimate_run
+    from asyncevo.evaluators import EVALUATORS
 
     est = estimate_run(config)
     real = None if est.cpu_s is None else est.cpu_s / max(1, workers)
     initial = Progress(robots_target=config.stop.robots)  # type: ignore[attr-defined]
-    return ProgressLine(label, expected_evaluations=est.evaluations, expected_real_s=real, tick_s=TICK_S, initial=initial)
+    note = getattr(EVALUATORS.settings(config.task.evaluator), "WARM_UP_NOTE", "")  # type: ignore[attr-defined]
+    return ProgressLine(label, expected_evaluations=est.evaluations, expected_real_s=real, tick_s=TICK_S, initial=initial,
+                        warm_up_note=note)

@@ -33,6 +33,7 @@ def test_the_eta_is_there_before_the_first_robot_and_before_the_first_evaluation
     assert "ETA 0:01:30 (estimate)" in show.format(Progress(robots_target=20), 0.0)
     assert "ETA 0:01:30 (estimate)" not in show.format(Progress(robots_target=20), 30.0) and "ETA 0:01:00" in show.format(Progress(robots_target=20), 30.0)
     assert "ETA 0:00:30" in show.format(Progress(robots_target=20, evaluations=250), 10.0)  # 25 % of the expected evaluations in 10 s
+    assert "ETA" not in show.format(Progress(robots_target=20), 120.0)  # the estimate spent in a warm-up: no basis, not 0:00:00
 
 
 def test_on_a_pipe_it_prints_now_and_then_and_the_final_state_once(monkeypatch):
@@ -122,3 +123,24 @@ def test_the_engine_reports_progress_at_once_even_just_after_a_boot(monkeypatch)
     engine.run()
     assert len(seen) >= 2 and seen[0].evaluations <= 1  # the first report came with the first completion
     assert seen[-1].pool_mean_fitness is not None and seen[-1].pool_best_fitness >= seen[-1].pool_mean_fitness
+
+
+def test_a_long_start_without_evaluations_says_what_the_evaluator_is_doing():
+    show = ProgressLine(stream=io.StringIO(), warm_up_note="compiling")
+    waiting = Progress(robots_target=20)
+    assert "(compiling)" not in show.format(waiting, 1.0)  # a normal start: no note yet
+    assert show.format(waiting, 10.0).endswith("(compiling)")
+    assert "(compiling)" not in show.format(Progress(robots_target=20, evaluations=1), 10.0)  # one is back: warmed up
+    assert "(" not in ProgressLine(stream=io.StringIO()).format(waiting, 10.0).split("real")[-1]  # no note given: none shown
+
+
+def test_a_run_gets_its_evaluators_warm_up_note():
+    from asyncevo.config import config_from_dict
+    from asyncevo.evaluators.kinematic_settings import KinematicSettings
+
+    kinematic = run_progress(config_from_dict({"task": {"evaluator": "kinematic"}, "stop": {"robots": 10}}))
+    kinematic.close()
+    physics = run_progress(config_from_dict({"task": {"evaluator": "pybullet"}, "stop": {"robots": 10}}))
+    physics.close()
+    assert kinematic.warm_up_note == KinematicSettings.WARM_UP_NOTE and "compiles" in kinematic.warm_up_note
+    assert physics.warm_up_note == ""
