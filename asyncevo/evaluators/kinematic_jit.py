@@ -253,6 +253,29 @@ def _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_s
         resample(xy[i], m, consts[C_PERIOD], query, traj[i])
 
 
+# ``fast`` a constant: each arithmetic's kernel compiled alone (when first used), the other's branches pruned
+# (kernel cpu us per 60 s evaluation of one member alone, median of 20 random bodies, interleaved runs, load ~3.5
+# on 2 cores: 306 and 306 with it a constant, 318 and 320 with it a flag)
+@njit(cache=True, error_model="numpy")
+def _run_body_fast(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
+                   ray_below, body_f, rays, legs, gains, params, n_in, states, noises, quantiles, start, query,
+                   xy, visited, n_rec, dropped, n_visited, traj):
+    """:func:`_run_body` with the fast arithmetic (the same arguments but ``fast``)."""
+    _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid, ray_below,
+              body_f, rays, legs, gains, params, n_in, states, noises, quantiles, start, query, xy, visited, n_rec,
+              dropped, n_visited, traj, True)
+
+
+@njit(cache=True, error_model="numpy")
+def _run_body_numpy(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
+                    ray_below, body_f, rays, legs, gains, params, n_in, states, noises, quantiles, start, query,
+                    xy, visited, n_rec, dropped, n_visited, traj):
+    """:func:`_run_body` with numpy's arithmetic (the same arguments but ``fast``)."""
+    _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid, ray_below,
+              body_f, rays, legs, gains, params, n_in, states, noises, quantiles, start, query, xy, visited, n_rec,
+              dropped, n_visited, traj, False)
+
+
 # --------------------------------------------------------------------------------------------------
 # Python side: per-body and per-task arrays, results
 
@@ -364,8 +387,10 @@ def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds
             xy, visited, n_rec, dropped, n_visited, traj)
     if fast and n >= LANES_FROM and n_ctrl > 0:
         run_lanes(*args)
+    elif fast:
+        _run_body_fast(*args)
     else:
-        _run_body(*args, fast)
+        _run_body_numpy(*args)
     steps = LEG_SUBSTEPS if n_l > 0 else 1
     period, n_tiles = task.control_period, arena.n_tiles
     for i, m, gone, count, seen, path in zip(members, n_rec.tolist(), dropped.tolist(), n_visited.tolist(), visited, traj):
