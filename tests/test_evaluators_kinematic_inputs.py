@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from asyncevo.control.elman import n_params
-from asyncevo.evaluators.kinematic_inputs import controller_matrix, stream_states
+from asyncevo.evaluators.kinematic_inputs import FEW_SEEDS, controller_matrix, stream_states
 from asyncevo.task import noise_stream as ns
 
 
@@ -19,6 +19,14 @@ def test_the_states_are_each_seeds_stream_state() -> None:
     assert stream_states([]).shape == (0,) and stream_states([]).dtype == np.uint64
 
 
+@pytest.mark.parametrize("n", range(1, FEW_SEEDS + 3))
+def test_few_seeds_mixed_in_python_give_the_compiled_calls_states(n) -> None:
+    seeds = [2**64 - 1, -5, np.int64(9), np.uint64(2**63), 0][:n]
+    many = stream_states(seeds * (FEW_SEEDS + 1))  # past FEW_SEEDS: the compiled call
+    got = stream_states(seeds)
+    assert got.dtype == np.uint64 and got.tolist() == many[:n].tolist() == [ns.stream_state(s) for s in seeds]
+
+
 def test_the_matrix_holds_the_members_vectors_in_order() -> None:
     size = n_params(3, 2)
     params = [np.full(size, float(i)) for i in range(5)]
@@ -26,6 +34,17 @@ def test_the_matrix_holds_the_members_vectors_in_order() -> None:
     assert mat.dtype == np.float64 and mat.shape == (3, size)
     assert mat[:, 0].tolist() == [4.0, 0.0, 2.0]
     assert controller_matrix([p.astype(np.float32) for p in params], [1], 3, 2).dtype == np.float64
+
+
+def test_one_members_matrix_is_its_vector_as_a_c_contiguous_writeable_row() -> None:
+    size = n_params(3, 2)
+    rows = np.arange(3.0 * size).reshape(3, size)
+    frozen = rows[1].copy()
+    frozen.flags.writeable = False
+    for vector in (rows[1], rows[1].astype(np.float32), rows[1].tolist(), np.repeat(rows[1], 2)[::2], frozen):
+        mat = controller_matrix([rows[0], vector], [1], 3, 2)
+        assert mat.shape == (1, size) and mat.dtype == np.float64 and mat.tolist() == [rows[1].tolist()]
+        assert mat.flags.c_contiguous and mat.flags.behaved  # the kernel's one compiled array type
 
 
 @pytest.mark.parametrize("shapes", [[(7,)], [None, (7,)], [None, (1, None)], [(1, None), (1, None)]])

@@ -303,7 +303,13 @@ class KinematicEvaluator:
         self.settings = KinematicSettings() if settings is None else settings
 
     def evaluate(self, request: EvalRequest) -> EvalResult:
-        return self.evaluate_many([request])[0]
+        """``evaluate_many([request])[0]``, without its grouping."""
+        from asyncevo.evaluators.kinematic_jit import simulate_jit
+
+        if len(self._models) > self.MODEL_CACHE:
+            self._models.clear()
+        return simulate_jit([as_plan(request.body)], [np.asarray(request.params, dtype=np.float64)], [request.seed],
+                            request.task, models=self._models, arithmetic=self.settings.arithmetic)[0]
 
     def evaluate_many(self, requests: list[EvalRequest]) -> list[EvalResult]:
         """Results in request order. A body given as a genome is decoded once per object."""

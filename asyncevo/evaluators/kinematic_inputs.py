@@ -10,10 +10,11 @@ import numpy as np
 from numba import njit
 
 from asyncevo.control.elman import n_params
-from asyncevo.task.noise_stream import MIX1, MIX2, SALT
+from asyncevo.task.noise_stream import MIX1, MIX2, SALT, stream_state
 
 _SALT, _MIX1, _MIX2 = np.uint64(SALT), np.uint64(MIX1), np.uint64(MIX2)
 _S30, _S27, _S31 = np.uint64(30), np.uint64(27), np.uint64(31)
+FEW_SEEDS = 2  # seeds mixed in Python: ~1.2 us for one where the compiled call costs ~5 (timeit, load ~3)
 
 
 @njit(cache=True)
@@ -30,7 +31,10 @@ def _mix_states(seeds):
 
 
 def stream_states(seeds: list) -> np.ndarray:
-    """The counter streams' states (uint64 ``(n,)``) of the requests' seeds, in one compiled call."""
+    """The counter streams' states (uint64 ``(n,)``) of the requests' seeds, in one compiled call (up to
+    ``FEW_SEEDS`` seeds: ``stream_state`` of each, in Python integers, cheaper than a compiled call's ~5 us)."""
+    if len(seeds) <= FEW_SEEDS:
+        return np.array([stream_state(s) for s in seeds], dtype=np.uint64)
     ints = [int(s) for s in seeds]
     try:
         arr = np.array(ints, dtype=np.uint64)
@@ -43,6 +47,10 @@ def controller_matrix(params: list[np.ndarray], members: list[int], n_in: int, n
     """The parameter vectors ``params[i]`` of the ``members`` as one ``(n, n_params)`` float64 matrix;
     a vector of another shape is an error naming the network's size."""
     size = n_params(n_in, n_out)
+    if len(members) == 1:  # one request: its own vector as a row, no copy, where numba takes it as it is
+        v = np.asarray(params[members[0]], dtype=np.float64)
+        if v.shape == (size,) and v.flags.c_contiguous and v.flags.behaved:
+            return v.reshape(1, size)
     try:
         mat = np.array([params[i] for i in members], dtype=np.float64)
     except ValueError:  # vectors of different shapes

@@ -371,7 +371,7 @@ def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds
     n_in, n = body.layout.n_in, len(members)
     mat = controller_matrix(params, members, n_in, body.layout.n_out)
     if states is not None:
-        group_states = states[members]
+        group_states = states if n == len(states) else states[members]  # all of them: in order (simulate_jit)
         noises = np.empty((n, 0, n_in))
     else:
         group_states = np.zeros(n, dtype=np.uint64)
