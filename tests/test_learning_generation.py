@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from asyncevo.learning import NoveltyArchive
-from asyncevo.learning.generation import ToldRows, descriptors_stagnate, score_generation
+from asyncevo.learning.generation import ToldRows, _largest_span, descriptors_stagnate, score_generation
 
 
 def test_told_rows_have_a_row_per_candidate() -> None:
@@ -39,6 +39,20 @@ def test_descriptor_stagnation_with_non_finite_values_follows_np_std() -> None:
         descs[2, 1] = bad
         with np.errstate(invalid="ignore"):
             assert descriptors_stagnate(descs, 0.05) is bool(np.std(descs, axis=0, ddof=1).max() <= 0.05)
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_largest_span_equals_numpys_max_minus_min(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    descs = (rng.random((int(rng.integers(2, 41)), int(rng.integers(1, 70)))) < 0.3) * rng.choice([1.0, -2.5, 7.0])
+    if seed % 3 == 0:  # a non-finite value somewhere, or a whole column of inf (inf - inf)
+        descs[rng.integers(len(descs)), rng.integers(descs.shape[1])] = rng.choice([np.nan, np.inf, -np.inf])
+    if seed % 5 == 0:
+        descs[:, -1] = np.inf
+    with np.errstate(invalid="ignore"):
+        expected = float((descs.max(axis=0) - descs.min(axis=0)).max())
+    got = _largest_span(descs)
+    assert got == expected or (np.isnan(got) and np.isnan(expected))
 
 
 def _rows(rng: np.random.Generator, lam: int) -> ToldRows:

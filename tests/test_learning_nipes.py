@@ -98,6 +98,22 @@ def state(learner: NIPESLearner) -> dict:
 
 # ----------------------------------------------------------------------------- protocol and order
 
+def test_candidates_are_those_of_the_dataclass_constructor() -> None:
+    from asyncevo.learning.nipes import _candidates
+
+    params = np.arange(12.0).reshape(3, 4)
+    made = _candidates(params, 7, 2, 1)
+    expected = [Candidate(7 + i, row, 2, 1) for i, row in enumerate(params)]
+    assert [type(c) for c in made] == [Candidate] * 3
+    assert [vars(c).keys() for c in made] == [vars(c).keys() for c in expected]
+    for c, e in zip(made, expected):
+        assert (c.id, c.generation, c.restart) == (e.id, e.generation, e.restart)
+        assert np.shares_memory(c.params, params) and np.array_equal(c.params, e.params)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            c.id = 0  # type: ignore[misc]
+    assert made[0] != Candidate(7, params[0], 2, 1)  # eq=False: identity
+
+
 def test_ask_tell_protocol_and_errors() -> None:
     learner = NIPESLearner(16, SeedTree(0))
     batch = learner.ask()

@@ -9,7 +9,8 @@ How pycma is kept in line:
   ``np.random.randn``).
 - **Files and output**: ``verbose=-9`` (which also zeroes ``verb_log``, ``verb_disp``, ``verb_plot``),
   ``verb_log=0``, ``verb_time=False``: no ``outcmaes/`` directory, no console line. pycma's warnings
-  (and the "matplotlib not found" one at import) are suppressed inside this module only.
+  (and the "matplotlib not found" one at import) are suppressed inside this module only (on the fast
+  path, around the pycma calls that may warn: :mod:`asyncevo.learning.cma_fast`).
 - **Bounds**: pycma's bound handling (``BoundTransform``) repairs each solution in a Python loop and
   caps every coordinate's standard deviation at a third of the range, which costs more than 100 us
   per evaluation at 120 parameters. Instead the ES runs unbounded in genotype space and
@@ -272,11 +273,11 @@ class CMAAdapter:
         """Sample one generation: ``(genotypes, phenotypes)``, both ``(popsize, n)``."""
         if self._asked is not None:
             raise RuntimeError("CMAAdapter.ask() called twice without tell()")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            asked = self._es.fast_ask() if self._fast else None
-            if asked is None:  # pycma's own path from now on (see cma_fast.fast_ask)
-                self._fast = False
+        asked = self._es.fast_ask() if self._fast else None  # its rare pycma calls are silenced there
+        if asked is None:  # pycma's own path from now on (see cma_fast.fast_ask)
+            self._fast = False
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
                 asked = self._es.ask()
         self._asked = asked
         geno = np.array(asked)
@@ -290,10 +291,10 @@ class CMAAdapter:
         if sorted(values) != list(range(self.popsize)):
             raise ValueError(f"tell() needs a permutation of 0..{self.popsize - 1}, got {list(ranks)}")
         values = [float(r) for r in values] if not self._fast else values  # fast_tell takes any numbers
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            if self._fast:
-                self._es.fast_tell(self._asked, values)
-            else:
+        if self._fast:
+            self._es.fast_tell(self._asked, values)
+        else:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
                 self._es.tell(self._asked, values)
         self._asked = None

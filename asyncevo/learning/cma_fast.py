@@ -115,7 +115,7 @@ class FastAskTell:
         genotype-phenotype map, after which phenotypes differ from genotypes) would apply."""
         cond_coord, cond = self.opts["conditioncov_alleviate"]
         if cond_coord and math.isfinite(cond_coord) and not _max_over_min(self.dC) < cond_coord:
-            self.alleviate_conditioning_in_coordinates(cond_coord)
+            _silently(self.alleviate_conditioning_in_coordinates, cond_coord)
         d = self.sm.D
         return not (cond and not (d[-1] / d[0]) ** 2 < cond)
 
@@ -174,7 +174,7 @@ class FastAskTell:
         k = self._fast_k
         if k is None:  # the first iteration: weights from pycma's list (the mean is taken before finalising)
             self.mean = np.dot(self.sp.weights.positive_weights, pop[:self.sp.weights.mu])
-            k = self._constants()
+            k = _silently(self._constants)
         else:
             self.mean = np.dot(k.positive_weights, pop[:k.mu])
         if lam != k.lam:
@@ -261,7 +261,15 @@ class FastAskTell:
             self.sigma /= alpha**0.5
             self._sigma_old /= alpha**0.5
             self._sigma_rescaled_by /= alpha**0.5
-            self._updateBDfromSM()
+            _silently(self._updateBDfromSM)
+
+
+def _silently(fn: Any, *args: Any) -> Any:
+    """``fn(*args)`` with warnings ignored: pycma's methods on the rare branches of the fast path (its
+    per-iteration steps there warn at most through ``print_warning``, silent at the adapter's verbosity)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return fn(*args)
 
 
 def covariance_update(sm: Any, vectors: np.ndarray, weights: list[float], negative: list[int]) -> bool:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from asyncevo.learning.novelty import NoveltyArchive
 
@@ -34,7 +35,10 @@ def descriptors_stagnate(descs: np.ndarray, limit: float) -> bool:
     without computing the deviations, else it is ``np.std``'s."""
     n = len(descs)
     if n > 1:
-        span = float((descs.max(axis=0) - descs.min(axis=0)).max())
+        if descs.ndim == 2 and descs.shape[1] and descs.dtype == np.float64:
+            span = _largest_span(descs)
+        else:
+            span = float((descs.max(axis=0) - descs.min(axis=0)).max())
         if span / math.sqrt(2.0 * (n - 1)) > 1.01 * limit:
             return False
     return bool(np.std(descs, axis=0, ddof=1).max() <= limit)
@@ -61,3 +65,27 @@ def score_generation(rows: ToldRows, scored: np.ndarray, archive: NoveltyArchive
         objective[live] = ratio * novelty[live] + (1.0 - ratio) * fitness[live]
     order = np.lexsort((np.arange(lam), np.where(scored, -objective, 0.0), ~scored))
     return novelty, objective, order, int(live[np.argmax(fitness[live])]) if live.size else -1
+
+
+@njit(cache=True, error_model="numpy")
+def _largest_span(descs: np.ndarray) -> float:  # pragma: no cover - compiled
+    """``float((descs.max(axis=0) - descs.min(axis=0)).max())`` of a float ``(n, d)`` array (``n``, ``d`` >= 1)
+    in one pass: NaN if a value or a span is NaN (as numpy's max and min); max and min are exact, so the
+    same value."""
+    best = -math.inf
+    for j in range(descs.shape[1]):
+        high = low = descs[0, j]
+        for i in range(1, descs.shape[0]):
+            v = descs[i, j]
+            if v != v:
+                return v
+            if v > high:
+                high = v
+            if v < low:
+                low = v
+        span = high - low
+        if span != span:  # a NaN first value, or inf - inf
+            return span
+        if span > best:
+            best = span
+    return best

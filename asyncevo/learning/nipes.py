@@ -62,6 +62,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import repeat
 from typing import NamedTuple
 
 import numpy as np
@@ -85,6 +86,18 @@ class Candidate:
     params: np.ndarray
     generation: int
     restart: int
+
+
+def _candidates(params: np.ndarray, first: int, generation: int, restart: int) -> list[Candidate]:
+    """``[Candidate(first + i, row, generation, restart) for i, row in enumerate(params)]``: the same objects,
+    the fields put in the instance dict as the dataclass's ``__init__`` does, without its ``object.__setattr__``."""
+    new, out = object.__new__, []
+    for i, row in enumerate(params):
+        c = new(Candidate)
+        d = c.__dict__
+        d["id"], d["params"], d["generation"], d["restart"] = first + i, row, generation, restart
+        out.append(c)
+    return out
 
 
 class Scored(NamedTuple):
@@ -251,10 +264,8 @@ class NIPESLearner:
         geno, pheno = self.cma.ask()
         params = geno if self.config.weights_from == "genotype" else pheno
         params.flags.writeable = False
-        first = self._next_id
+        self._current = _candidates(params, self._next_id, self._generation, self._restart)
         self._next_id += len(params)
-        gen, restart = self._generation, self._restart
-        self._current = [Candidate(first + i, row, gen, restart) for i, row in enumerate(params)]
         return list(self._current)
 
     def tell(self, candidate_id: int, result: EvalResult) -> tuple[Scored, ...]:
@@ -324,8 +335,8 @@ class NIPESLearner:
             self._history.append(0.0)
 
         first = cands[0].id
-        scores = tuple(map(Scored, range(first, first + lam), moved.tolist(), fitness.tolist(), novelty.tolist(),
-                           objective.tolist(), ranks.tolist()))
+        columns = (moved.tolist(), fitness.tolist(), novelty.tolist(), objective.tolist(), ranks.tolist())
+        scores = tuple(map(tuple.__new__, repeat(Scored), zip(range(first, first + lam), *columns)))  # Scored(*row)
         self._last_scores = scores
         self._current = []
         self._results = {}

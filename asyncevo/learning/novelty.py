@@ -34,6 +34,8 @@ import numpy as np
 from numba import njit
 from scipy.spatial.distance import cdist
 
+from asyncevo.learning.novelty_bits import binary_matrix, pack_rows, words_for
+
 PairDistance = Callable[[Any, Any], float]
 MatrixDistance = Callable[[Sequence[Any], Sequence[Any]], np.ndarray]
 
@@ -201,6 +203,8 @@ class NoveltyArchive:
         self._buf: np.ndarray | None = None
         self._sq = np.zeros(0)  # Euclidean: squared norm of every archived row
         self._integral = True  # Euclidean: every archived value a small integer (exact distances)
+        self._bits: np.ndarray | None = None  # Euclidean, every archived value 0 or 1: the rows as bits
+        self._binary = True
         self._list: list[Any] = []
         self._size = 0
 
@@ -255,12 +259,30 @@ class NoveltyArchive:
             self._sq = np.concatenate([self._sq, np.empty(len(self._buf) - len(self._sq))])
         self._sq[self._size: need] = sq
         self._integral = self._integral and integral
+        self._pack(rows)
         self._size = need
+
+    def _pack(self, rows: np.ndarray) -> None:
+        """Keep the bits of ``rows`` (appended at ``self._size``) while every archived value is 0 or 1."""
+        if not self._binary:
+            return
+        need = self._size + len(rows)
+        if self._bits is None or len(self._bits) < need:
+            grown = np.empty((len(self._buf), words_for(rows.shape[1])), dtype=np.uint64)
+            if self._bits is not None:
+                grown[: self._size] = self._bits[: self._size]
+            self._bits = grown
+        if not pack_rows(rows, self._bits[self._size: need]):
+            self._binary, self._bits = False, None
 
     def _exact_distances(self, pop: np.ndarray, sq_pop: np.ndarray, self_distance: float) -> np.ndarray:
         """:func:`euclidean_matrix` of ``pop`` (squared norms ``sq_pop``) against ``pop`` + the archive, from
         the archive's cached squared norms (every value a small integer: exact, equal to ``cdist``), with
-        ``self_distance`` on the diagonal."""
+        ``self_distance`` on the diagonal (both binary: from their bits, :mod:`~asyncevo.learning.novelty_bits`)."""
+        if self._binary and self._bits is not None:
+            bits = np.empty((len(pop), self._bits.shape[1]), dtype=np.uint64)
+            if pack_rows(pop, bits):
+                return binary_matrix(bits, self._bits[: self._size], sq_pop, self._sq[: self._size], self_distance)
         return _exact_matrix(sq_pop, self._sq[: self._size], pop @ pop.T, pop @ self._buf[: self._size].T,
                              self_distance)
 
