@@ -129,6 +129,29 @@ def test_nodes_that_reach_no_output_are_not_evaluated_and_change_nothing() -> No
     np.testing.assert_array_equal(compiled.evaluate(points), before)
 
 
+@settings(deadline=None, max_examples=25, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=SEEDS)
+def test_some_outputs_alone_are_their_rows_of_all_outputs_bit_for_bit(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    genome = random_genome(rng)
+    for _ in range(int(rng.integers(0, 8))):
+        genome = mutate(genome, rng, rate=0.5)
+    cppn = compile_cppn(genome)
+    points = rng.uniform(-1, 1, size=(97, 3))
+    for sums in SUM_RULES:
+        every = cppn.evaluate(points, sums)
+        for outputs in ((0,), (1, 2, 3, 4, 5, 6), (6, 2), tuple(range(7))):
+            np.testing.assert_array_equal(cppn.evaluate(points, sums, outputs), every[list(outputs)])
+
+
+def test_nodes_that_feed_none_of_the_outputs_asked_for_are_skipped() -> None:
+    genome = random_genome(np.random.default_rng(0))
+    genome.remove_edges_from(list(genome.in_edges(5)))  # material: its bias only
+    cppn = compile_cppn(genome)
+    assert [step.feeds & 1 for step in cppn.steps].count(1) == 1  # the material output itself
+    assert all(step.feeds for step in cppn.steps)
+
+
 def test_an_unconnected_output_is_its_activated_bias() -> None:
     genome = random_genome(np.random.default_rng(0))
     genome.remove_edges_from(list(genome.in_edges(5)))

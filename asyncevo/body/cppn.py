@@ -2,9 +2,10 @@
 
 :func:`compile_cppn` sorts the nodes that feed an output topologically (ties broken by node id) and
 stores, for every such node, the slots of its predecessors (sorted by id), the weights of those edges,
-its activation code, gain and bias. :meth:`CompiledCPPN.evaluate` then runs one pass over the nodes,
+its activation code, gain, bias and the outputs it feeds. :meth:`CompiledCPPN.evaluate` then runs one pass over the nodes,
 each step a vectorised operation over all query points (no loop over points). Nodes that reach no
-output are not evaluated.
+output are not evaluated, nor, when only some outputs are asked for, the nodes that feed none of them
+(the decoder asks for ``material`` alone at the cells and for the organ outputs at the faces).
 
 A node's weighted input sum is formed as :data:`SUM_RULES` says (``evolution.cppn_sums``):
 ``ordered`` (the default) adds the terms ``weight * value`` elementwise, one predecessor after the
@@ -21,6 +22,7 @@ where ``a = gain * (sum of weighted inputs) + bias``.
 from __future__ import annotations
 
 import heapq
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,11 +50,12 @@ def apply_activation(code: int, a: np.ndarray) -> np.ndarray:
 class _Step:
     slot: int
     sources: np.ndarray  # int slots of the predecessors
-    weights: np.ndarray  # float, aligned with ``sources``
-    terms: tuple[tuple[int, float], ...]  # (source slot, weight) pairs, in predecessor-id order
+    weights: np.ndarray  # float, aligned with ``sources`` (predecessor-id order)
+    column_weights: np.ndarray  # ``weights`` as a column (k, 1): one weight per term row
     activation: int
     gain: float
     bias: float
+    feeds: int  # bit k set: the node feeds output k (of OUTPUT_NAMES), through some path or itself
 
 
 @dataclass(frozen=True)
@@ -64,9 +67,11 @@ class CompiledCPPN:
     steps: tuple[_Step, ...]
     output_slots: np.ndarray
 
-    def evaluate(self, points: np.ndarray, sums: str = "ordered") -> np.ndarray:
+    def evaluate(self, points: np.ndarray, sums: str = "ordered", outputs: Sequence[int] | None = None) -> np.ndarray:
         """Outputs (7, n) at ``points`` (n, 3): normalised coordinates x, y, z in [-1, 1]; ``sums`` one
-        of :data:`SUM_RULES` (module docstring)."""
+        of :data:`SUM_RULES` (module docstring). ``outputs`` (indices into
+        :data:`~asyncevo.body.genome.OUTPUT_NAMES`): only those rows, in that order, (len(outputs), n),
+        computing only the nodes that feed them (a node's values are the same bits either way)."""
         points = np.asarray(points, dtype=np.float64)
         if points.ndim != 2 or points.shape[1] != 3:
             raise ValueError(f"points must have shape (n, 3), got {points.shape}")
@@ -80,23 +85,38 @@ class CompiledCPPN:
         else:
             values[3] = np.sqrt(values[0] * values[0] + values[1] * values[1] + values[2] * values[2])
         values[4] = 1.0
-        term = np.empty(n)
+        wanted = (1 << len(self.output_slots)) - 1 if outputs is None else sum(1 << k for k in set(outputs))
         for step in self.steps:
+            if not step.feeds & wanted:
+                continue
             total = np.zeros(n)
             if sums == "blas":
                 if step.sources.size:
                     total = step.weights @ values[step.sources]
-            else:
-                for source, weight in step.terms:
-                    np.multiply(values[source], weight, out=term)
+            elif step.sources.size:
+                terms = values[step.sources]  # every term weight * value in one multiply (the same products)
+                terms *= step.column_weights
+                for term in terms:  # added one after the other, in predecessor-id order
                     total += term
             values[step.slot] = apply_activation(step.activation, step.gain * total + step.bias)
-        return values[self.output_slots]
+        return values[self.output_slots if outputs is None else self.output_slots[list(outputs)]]
 
 
-def _evaluation_order(genome: Genome) -> list[int]:
-    """Non-input nodes that feed an output, in topological order (ready nodes taken by smallest id)."""
-    pred, succ = genome.pred, genome.succ
+def _adjacency(genome: Genome) -> tuple[dict[int, dict[int, float]], dict[int, list[int]]]:
+    """(predecessor -> edge weight of every node, successors of every node) as plain dicts, read in one
+    pass over the edges (networkx's views cost a call per look-up)."""
+    pred: dict[int, dict[int, float]] = {n: {} for n in genome}
+    succ: dict[int, list[int]] = {n: [] for n in genome}
+    for u, v, w in genome.edges(data="weight"):
+        pred[v][u] = w
+        succ[u].append(v)
+    return pred, succ
+
+
+def _evaluation_order(genome: Genome, adjacency: tuple[dict, dict] | None = None) -> list[int]:
+    """Non-input nodes that feed an output, in topological order (ready nodes taken by smallest id);
+    ``adjacency``: :func:`_adjacency` of the genome, if made already."""
+    pred, succ = adjacency if adjacency is not None else _adjacency(genome)
     needed: set[int] = set()
     stack = list(OUTPUT_IDS)
     while stack:
@@ -121,26 +141,42 @@ def _evaluation_order(genome: Genome) -> list[int]:
     return [n for n in order if n not in INPUT_IDS]
 
 
+def _outputs_fed(order: list[int], succ: dict[int, list[int]]) -> dict[int, int]:
+    """For each node of ``order`` (topological), the bit set of the outputs it feeds."""
+    feeds = {out: 1 << k for k, out in enumerate(OUTPUT_IDS)}
+    for node in reversed(order):
+        bits = feeds.get(node, 0)
+        for nxt in succ[node]:
+            bits |= feeds.get(nxt, 0)
+        feeds[node] = bits
+    return feeds
+
+
 def compile_cppn(genome: Genome) -> CompiledCPPN:
     """Compile ``genome`` (a valid body CPPN, see :func:`~asyncevo.body.genome.validate_genome`)."""
-    order = _evaluation_order(genome)
+    adjacency = _adjacency(genome)
+    order = _evaluation_order(genome, adjacency)
     slot = {n: n for n in INPUT_IDS}
     for n in order:
         slot[n] = len(slot)
+    feeds = _outputs_fed(order, adjacency[1])
     steps = []
-    nodes, pred = genome.nodes, genome.pred
+    nodes, pred = dict(genome.nodes(data=True)), adjacency[0]
     for n in order:
         data = nodes[n]
-        preds = sorted(pred[n])
+        into = pred[n]
+        preds = sorted(into)
+        weights = np.array([into[p] for p in preds], dtype=np.float64)
         steps.append(
             _Step(
                 slot=slot[n],
                 sources=np.array([slot[p] for p in preds], dtype=np.intp),
-                weights=np.array([pred[n][p]["weight"] for p in preds], dtype=np.float64),
-                terms=tuple((slot[p], float(pred[n][p]["weight"])) for p in preds),
+                weights=weights,
+                column_weights=weights.reshape(-1, 1),
                 activation=ACTIVATIONS.index(data["activation"]),
                 gain=float(data["gain"]),
                 bias=float(data["bias"]),
+                feeds=feeds[n],
             )
         )
     return CompiledCPPN(

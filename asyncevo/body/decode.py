@@ -60,7 +60,7 @@ COORD_SCALE = HALF + 0.5  # grid units -> normalised CPPN coordinates
 SITE_NORMALS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))
 _OVERLAP_EPS = 1e-9  # metres: boxes closer than this to touching do not collide
 _OUT = {name: i for i, name in enumerate(OUTPUT_NAMES)}
-_TYPE_ROWS = [_OUT[kind] for kind in ORGAN_KINDS]
+_FACE_OUTPUTS = (_OUT["organ"], *(_OUT[kind] for kind in ORGAN_KINDS), _OUT["roll"])  # what the faces need
 
 _COORDS = np.arange(-HALF, HALF + 1)
 _CELLS = np.stack(np.meshgrid(_COORDS, _COORDS, _COORDS, indexing="ij"), axis=-1).reshape(-1, 3)  # C order = voxels order
@@ -204,13 +204,13 @@ def place_organs(voxels: np.ndarray, cppn: CompiledCPPN, cppn_sums: str = "order
     if cells.shape[0] == 0:
         return ()
     faces = cells + 0.5 * normals  # grid units
-    out = cppn.evaluate(faces / COORD_SCALE, cppn_sums)
-    presence = out[_OUT["organ"]]
+    out = cppn.evaluate(faces / COORD_SCALE, cppn_sums, _FACE_OUTPUTS)  # rows: organ, the kinds, roll
+    presence = out[0]
     proposed = np.flatnonzero(presence > ORGAN_THRESHOLD)
     if proposed.size == 0:
         return ()
-    kinds = np.argmax(out[_TYPE_ROWS][:, proposed], axis=0)
-    rolls = np.clip(out[_OUT["roll"], proposed], -1.0, 1.0) * MAX_ROLL
+    kinds = np.argmax(out[1 : 1 + len(ORGAN_KINDS)][:, proposed], axis=0)
+    rolls = np.clip(out[-1, proposed], -1.0, 1.0) * MAX_ROLL
     positions = faces[proposed] * VOXEL_SIZE
     lo, hi = envelope_boxes(positions, normals[proposed], kinds, rolls)
     free = ~(hits_voxels(voxels, lo, hi) | hits_head(lo, hi))
@@ -261,6 +261,6 @@ def decode(genome: Genome, cppn_sums: str = "ordered") -> BodyPlan:
     """The body-plan a genome encodes (see the module docstring for every step); ``cppn_sums`` is the
     run's ``evolution.cppn_sums`` (:data:`asyncevo.body.cppn.SUM_RULES`)."""
     cppn = compile_cppn(genome)
-    material = (cppn.evaluate(_CELL_POINTS, cppn_sums)[_OUT["material"]] > MATERIAL_THRESHOLD).reshape(GRID, GRID, GRID)
+    material = (cppn.evaluate(_CELL_POINTS, cppn_sums, (_OUT["material"],))[0] > MATERIAL_THRESHOLD).reshape(GRID, GRID, GRID)
     voxels = repair_chassis(material)
     return BodyPlan(voxels=voxels, organs=place_organs(voxels, cppn, cppn_sums))
