@@ -106,7 +106,8 @@ def _shift_from(mask: np.ndarray, normal: tuple[int, int, int]) -> np.ndarray:
     return out
 
 
-_NEIGHBOUR_IN_HEAD = [_shift_from(HEAD_COLUMN_MASK, n) for n in SITE_NORMALS]
+_NEIGHBOUR_OFF_HEAD = np.stack([~_shift_from(HEAD_COLUMN_MASK, n) for n in SITE_NORMALS])  # per normal: the neighbour is not head column
+_SITE_NORMALS = np.array(SITE_NORMALS)
 
 
 def _keep_base_component(voxels: np.ndarray) -> np.ndarray:
@@ -142,13 +143,14 @@ def repair_chassis(material: np.ndarray) -> np.ndarray:
 
 def surface_sites(voxels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Organ sites of a chassis: ``cells`` (n, 3) grid coordinates and ``normals`` (n, 3), in site order."""
-    cells, normals = [], []
-    for k, normal in enumerate(SITE_NORMALS):
-        mask = voxels & ~_shift_from(voxels, normal) & ~_NEIGHBOUR_IN_HEAD[k]
-        idx = np.flatnonzero(mask)
-        cells.append(_CELLS[idx])
-        normals.append(np.broadcast_to(np.array(normal), (idx.size, 3)))
-    return np.concatenate(cells), np.concatenate(normals)
+    padded = np.zeros((GRID + 2, GRID + 2, GRID), dtype=bool)  # empty cells around the grid in x and y
+    padded[1:-1, 1:-1] = voxels
+    exposed = np.empty((len(SITE_NORMALS), GRID, GRID, GRID), dtype=bool)
+    for k, (dx, dy, _) in enumerate(SITE_NORMALS):
+        np.less(padded[1 + dx : GRID + 1 + dx, 1 + dy : GRID + 1 + dy], voxels, out=exposed[k])  # filled, neighbour empty
+    exposed &= _NEIGHBOUR_OFF_HEAD
+    sites = np.flatnonzero(exposed)  # normal by normal, cells in index order: the site order
+    return _CELLS[sites % GRID**3], _SITE_NORMALS[sites // GRID**3]
 
 
 def envelope_boxes(positions: np.ndarray, normals: np.ndarray, kinds: np.ndarray, rolls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
