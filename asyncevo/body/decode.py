@@ -60,7 +60,7 @@ COORD_SCALE = HALF + 0.5  # grid units -> normalised CPPN coordinates
 SITE_NORMALS = ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0))
 _OVERLAP_EPS = 1e-9  # metres: boxes closer than this to touching do not collide
 _OUT = {name: i for i, name in enumerate(OUTPUT_NAMES)}
-_TYPE_ROWS = [_OUT[kind] for kind in ORGAN_KINDS]
+_FACE_OUTPUTS = (_OUT["organ"], *(_OUT[kind] for kind in ORGAN_KINDS), _OUT["roll"])  # what the faces need
 
 _COORDS = np.arange(-HALF, HALF + 1)
 _CELLS = np.stack(np.meshgrid(_COORDS, _COORDS, _COORDS, indexing="ij"), axis=-1).reshape(-1, 3)  # C order = voxels order
@@ -106,7 +106,8 @@ def _shift_from(mask: np.ndarray, normal: tuple[int, int, int]) -> np.ndarray:
     return out
 
 
-_NEIGHBOUR_IN_HEAD = [_shift_from(HEAD_COLUMN_MASK, n) for n in SITE_NORMALS]
+_NEIGHBOUR_OFF_HEAD = np.stack([~_shift_from(HEAD_COLUMN_MASK, n) for n in SITE_NORMALS])  # per normal: the neighbour is not head column
+_SITE_NORMALS = np.array(SITE_NORMALS)
 
 
 def _keep_base_component(voxels: np.ndarray) -> np.ndarray:
@@ -142,13 +143,14 @@ def repair_chassis(material: np.ndarray) -> np.ndarray:
 
 def surface_sites(voxels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Organ sites of a chassis: ``cells`` (n, 3) grid coordinates and ``normals`` (n, 3), in site order."""
-    cells, normals = [], []
-    for k, normal in enumerate(SITE_NORMALS):
-        mask = voxels & ~_shift_from(voxels, normal) & ~_NEIGHBOUR_IN_HEAD[k]
-        idx = np.flatnonzero(mask)
-        cells.append(_CELLS[idx])
-        normals.append(np.broadcast_to(np.array(normal), (idx.size, 3)))
-    return np.concatenate(cells), np.concatenate(normals)
+    padded = np.zeros((GRID + 2, GRID + 2, GRID), dtype=bool)  # empty cells around the grid in x and y
+    padded[1:-1, 1:-1] = voxels
+    exposed = np.empty((len(SITE_NORMALS), GRID, GRID, GRID), dtype=bool)
+    for k, (dx, dy, _) in enumerate(SITE_NORMALS):
+        np.less(padded[1 + dx : GRID + 1 + dx, 1 + dy : GRID + 1 + dy], voxels, out=exposed[k])  # filled, neighbour empty
+    exposed &= _NEIGHBOUR_OFF_HEAD
+    sites = np.flatnonzero(exposed)  # normal by normal, cells in index order: the site order
+    return _CELLS[sites % GRID**3], _SITE_NORMALS[sites // GRID**3]
 
 
 def envelope_boxes(positions: np.ndarray, normals: np.ndarray, kinds: np.ndarray, rolls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -204,13 +206,13 @@ def place_organs(voxels: np.ndarray, cppn: CompiledCPPN, cppn_sums: str = "order
     if cells.shape[0] == 0:
         return ()
     faces = cells + 0.5 * normals  # grid units
-    out = cppn.evaluate(faces / COORD_SCALE, cppn_sums)
-    presence = out[_OUT["organ"]]
+    out = cppn.evaluate(faces / COORD_SCALE, cppn_sums, _FACE_OUTPUTS)  # rows: organ, the kinds, roll
+    presence = out[0]
     proposed = np.flatnonzero(presence > ORGAN_THRESHOLD)
     if proposed.size == 0:
         return ()
-    kinds = np.argmax(out[_TYPE_ROWS][:, proposed], axis=0)
-    rolls = np.clip(out[_OUT["roll"], proposed], -1.0, 1.0) * MAX_ROLL
+    kinds = np.argmax(out[1 : 1 + len(ORGAN_KINDS)][:, proposed], axis=0)
+    rolls = np.clip(out[-1, proposed], -1.0, 1.0) * MAX_ROLL
     positions = faces[proposed] * VOXEL_SIZE
     lo, hi = envelope_boxes(positions, normals[proposed], kinds, rolls)
     free = ~(hits_voxels(voxels, lo, hi) | hits_head(lo, hi))
@@ -261,6 +263,6 @@ def decode(genome: Genome, cppn_sums: str = "ordered") -> BodyPlan:
     """The body-plan a genome encodes (see the module docstring for every step); ``cppn_sums`` is the
     run's ``evolution.cppn_sums`` (:data:`asyncevo.body.cppn.SUM_RULES`)."""
     cppn = compile_cppn(genome)
-    material = (cppn.evaluate(_CELL_POINTS, cppn_sums)[_OUT["material"]] > MATERIAL_THRESHOLD).reshape(GRID, GRID, GRID)
+    material = (cppn.evaluate(_CELL_POINTS, cppn_sums, (_OUT["material"],))[0] > MATERIAL_THRESHOLD).reshape(GRID, GRID, GRID)
     voxels = repair_chassis(material)
     return BodyPlan(voxels=voxels, organs=place_organs(voxels, cppn, cppn_sums))
