@@ -35,11 +35,11 @@ from asyncevo.evaluators.kinematic_body_arrays import kernel_arrays
 from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, collides, collides_exact, near_obstacles, ray_hit, start_pose
 from asyncevo.evaluators.kinematic_jit_lanes import run_lanes
 from asyncevo.evaluators.kinematic_jit_math import (
-    clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, resample, sincos32, unpack_controller,
+    clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, sincos32, unpack_controller,
 )
 from asyncevo.evaluators.kinematic_jit_steps import (
     C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF, INV_ELL,
-    LEG_SUBSTEPS, N_CONSTS, TOUCH, WHEEL_GAIN, act, advance, leg_tips, scratch_arrays, sincos,
+    LEG_SUBSTEPS, N_CONSTS, TOUCH, WHEEL_GAIN, act, advance, close_members, leg_tips, scratch_arrays, sincos,
 )
 from asyncevo.evaluators.kinematic_model import ELL, build_body
 from asyncevo.evaluators.kinematic_inputs import controller_matrix, stream_states
@@ -245,12 +245,7 @@ def _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_s
                               use_grid, ray_below, body_f, rays, legs, gains, params[i], n_in, states[i], noises[i],
                               quantiles, start, xy[i], visited[i], fast, scratch)
         n_rec[i], dropped[i] = m, gone
-        count = 0
-        for a in range(tiles):
-            for b in range(tiles):
-                count += visited[i, a, b]
-        n_visited[i] = count
-        resample(xy[i], m, consts[C_PERIOD], query, traj[i])
+    close_members(xy, visited, n_rec, consts[C_PERIOD], query, n_visited, traj)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -43,6 +43,7 @@ _RINT = 1.5 * 2.0 ** 52  # (y + _RINT) - _RINT rounds y to an integer (|y| < 2**
 # ... and the bits of y + _RINT are _RINT's plus that integer: read it there, not by a float-to-int conversion
 # (AVX2 has none for int64 lanes, so the conversion kept the lane kernel's tanh and sincos scalar)
 _RINT_BITS = int(np.float64(_RINT).view(np.int64))
+_ONE_BITS = int(np.float64(1.0).view(np.int64))  # 1.0's bits; with bit 63 set, -1.0's
 _PI_HI = _H("0x1.921fb54400000p+1")  # pi's leading 33 bits: q * _PI_HI is exact for |q| < 2**20
 _PI_LO = _H("0x1.0b4611a626331p-33")  # pi - _PI_HI
 _INV_PI = 1.0 / np.pi
@@ -80,7 +81,8 @@ def _reduce(x):
     big = x * _INV_PI + _RINT
     q = big - _RINT
     r = _fma64(-q, _PI_LO, _fma64(-q, _PI_HI, x))
-    sign = 1.0 - 2.0 * ((_bits(big) - _RINT_BITS) & 1)  # q's parity
+    sign = _from_bits(_ONE_BITS | (((_bits(big) - _RINT_BITS) & 1) << 63))  # (-1)**q from q's parity, by bits: an
+    # int-to-float conversion (of the parity) has no AVX2 form for int64 lanes and kept the lane kernel's sines scalar
     return r, sign
 
 

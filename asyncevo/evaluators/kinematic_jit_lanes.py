@@ -43,10 +43,10 @@ from asyncevo.evaluators.kinematic_grid import B_R, collides, collides_exact, ne
 from asyncevo.evaluators.kinematic_jit_lane_steps import (
     context_value, hidden_value, joint, joint_ref, mod4, moved, output_value, put, put3, put4, ray_start, tip, touch,
 )
-from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, resample, unpack_controller
+from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, unpack_controller
 from asyncevo.evaluators.kinematic_jit_steps import (
     C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF,
-    LEG_SUBSTEPS, WHEEL_GAIN, leg_tips,
+    LEG_SUBSTEPS, WHEEL_GAIN, close_members, leg_tips,
 )
 
 LANES = 4  # members side by side: four float64 lanes fill one AVX2 register (the kernel spells out four)
@@ -312,13 +312,7 @@ def _run_lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_
         leg_tips(np.zeros((1, 2 * n_l)), 0, legs, n_l, scratch[19], 0, True)
     _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid, ray_below,
            body_f, rays, legs, gains, params, n_in, states, noises, quantiles, start, xy, visited, n_rec, dropped, scratch)
-    for i in range(params.shape[0]):
-        count = 0
-        for a in range(tiles):
-            for b in range(tiles):
-                count += visited[i, a, b]
-        n_visited[i] = count
-        resample(xy[i], n_rec[i], consts[C_PERIOD], query, traj[i])
+    close_members(xy, visited, n_rec, consts[C_PERIOD], query, n_visited, traj)
 
 
 def run_lanes(*args) -> None:

@@ -17,7 +17,7 @@ from asyncevo.body.geometry import MAX_ORGANS, WHEEL_MAX_SPEED
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
-from asyncevo.evaluators.kinematic_jit_math import TANH_TABLE, act_t, mod, sincos32
+from asyncevo.evaluators.kinematic_jit_math import TANH_TABLE, act_t, mod, resample, sincos32
 from asyncevo.evaluators.kinematic_model import ELL, TOL
 from asyncevo.task.robot_io import LEG_SEG1, LEG_SEG2, WHEEL_RADIUS
 
@@ -95,6 +95,20 @@ def leg_tips(cmds, row, legs, n_l, tips, at, fast):
         down = LEG_SEG2 * sp
         for d in range(3):
             tips[at, j, d] = legs[j, d] + reach * (cy * legs[j, 3 + d] + sy * legs[j, 6 + d]) - down * legs[j, 9 + d]
+
+
+@njit(cache=True, inline="always")
+def close_members(xy, visited, n_rec, period, query, n_visited, traj):
+    """After the members' runs (both kernels): each member ``i``'s number of tiles visited
+    ``n_visited[i]`` and its trajectory ``xy[i, :n_rec[i]]`` (one point per control period, ``period``
+    seconds) resampled at the times ``query`` (seconds) into ``traj[i]``."""
+    for i in range(xy.shape[0]):
+        count = 0
+        for a in range(visited.shape[1]):
+            for b in range(visited.shape[2]):
+                count += visited[i, a, b]
+        n_visited[i] = count
+        resample(xy[i], n_rec[i], period, query, traj[i])
 
 
 @njit(cache=True)
