@@ -77,16 +77,19 @@ def _servo(c, t0, t1, t2, servo_step):
 
 
 @njit(cache=True, inline="always")
-def joint(out, phase, command, n_w, j, l, phase_rate, servo_step):
-    """Joint ``j``'s oscillator targets and servo commands (``LEG_SUBSTEPS`` = 3) and its last phase
-    (not yet wrapped: ``mod`` branches)."""
-    step = LEG_BASE_FREQUENCY * (out[n_w + j, l] + 1.0) * phase_rate
-    p0 = phase[j, l] + step * 1.0
-    p1 = phase[j, l] + step * 2.0
-    p2 = phase[j, l] + step * 3.0
-    c0, c1, c2 = _servo(command[j, l], LEG_MAX_ANGLE * fast_math.sin(p0), LEG_MAX_ANGLE * fast_math.sin(p1),
-                        LEG_MAX_ANGLE * fast_math.sin(p2), servo_step)
-    return c0, c1, c2, p2
+def target(out, phase, n_w, j, l, phase_rate, m):
+    """Joint ``j``'s oscillator target at substep ``m - 1`` (``m``: 1.0, 2.0 or 3.0; ``LEG_SUBSTEPS`` = 3).
+    The kernel stores the four lanes' targets before the servo reads them: a tree from the sine's inputs
+    to the servo's stores was too deep for the SLP vectorizer, which left the sines scalar."""
+    return LEG_MAX_ANGLE * fast_math.sin(phase[j, l] + LEG_BASE_FREQUENCY * (out[n_w + j, l] + 1.0) * phase_rate * m)
+
+
+@njit(cache=True, inline="always")
+def joint(targets, out, phase, command, n_w, j, l, phase_rate, servo_step):
+    """Joint ``j``'s servo commands toward :func:`target`'s ``targets[:, l]`` and its last phase (not yet
+    wrapped: ``mod`` branches)."""
+    c0, c1, c2 = _servo(command[j, l], targets[0, l], targets[1, l], targets[2, l], servo_step)
+    return c0, c1, c2, phase[j, l] + LEG_BASE_FREQUENCY * (out[n_w + j, l] + 1.0) * phase_rate * 3.0
 
 
 @njit(cache=True, inline="always")

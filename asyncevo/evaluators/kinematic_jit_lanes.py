@@ -41,7 +41,8 @@ from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import B_R, collides, collides_exact, near_obstacles, ray_hit, slab
 from asyncevo.evaluators.kinematic_jit_lane_steps import (
-    context_value, hidden_value, joint, joint_ref, mod4, moved, output_value, put, put3, put4, ray_start, tip, touch,
+    context_value, hidden_value, joint, joint_ref, mod4, moved, output_value, put, put3, put4, ray_start, target, tip,
+    touch,
 )
 from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, unpack_controller
 from asyncevo.evaluators.kinematic_jit_steps import (
@@ -71,7 +72,7 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
     n_s, n_members = rays.shape[0], params.shape[0]
     n_out = n_w + 2 * n_l
     (t_in, t_ctx, t_out, t_v, t_b, w_in, w_ctx, w_out, ctrl_v, b_out, inputs, hidden, ctx, out, rhs, phase,
-     command, cmds, tips, tips0, patterns, pose, nps, sc, near, mark, lane_i, kl, moves) = scratch
+     command, cmds, tips, tips0, patterns, pose, nps, sc, near, mark, lane_i, kl, moves, targets) = scratch
     counter_stream = noises.shape[1] == 0
     radius = body_f[B_R]
     n_j = 2 * n_l
@@ -192,10 +193,14 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
                     a20, a21, a22, q2 = joint_ref(out, phase, command, n_w, j, 2, kl, period, servo_step)
                     a30, a31, a32, q3 = joint_ref(out, phase, command, n_w, j, 3, kl, period, servo_step)
                 else:
-                    a00, a01, a02, q0 = joint(out, phase, command, n_w, j, 0, phase_rate, servo_step)
-                    a10, a11, a12, q1 = joint(out, phase, command, n_w, j, 1, phase_rate, servo_step)
-                    a20, a21, a22, q2 = joint(out, phase, command, n_w, j, 2, phase_rate, servo_step)
-                    a30, a31, a32, q3 = joint(out, phase, command, n_w, j, 3, phase_rate, servo_step)
+                    for m in range(LEG_SUBSTEPS):
+                        f = m + 1.0
+                        put(targets, m, target(out, phase, n_w, j, 0, phase_rate, f), target(out, phase, n_w, j, 1, phase_rate, f),
+                            target(out, phase, n_w, j, 2, phase_rate, f), target(out, phase, n_w, j, 3, phase_rate, f))
+                    a00, a01, a02, q0 = joint(targets, out, phase, command, n_w, j, 0, phase_rate, servo_step)
+                    a10, a11, a12, q1 = joint(targets, out, phase, command, n_w, j, 1, phase_rate, servo_step)
+                    a20, a21, a22, q2 = joint(targets, out, phase, command, n_w, j, 2, phase_rate, servo_step)
+                    a30, a31, a32, q3 = joint(targets, out, phase, command, n_w, j, 3, phase_rate, servo_step)
                 put3(cmds, 0, j, a00, a10, a20, a30)
                 put3(cmds, 1, j, a01, a11, a21, a31)
                 put3(cmds, 2, j, a02, a12, a22, a32)
@@ -298,7 +303,8 @@ def lane_scratch(n_out, n_l, n_obs):
             np.zeros((LEG_SUBSTEPS, n_j, w)), np.zeros((LEG_SUBSTEPS + 1, n_lg, 3, w)), np.zeros((1, n_lg, 3)),
             np.zeros((LEG_SUBSTEPS, w), dtype=np.int64), np.zeros((3, w)), np.zeros((3, w)), np.zeros((2, w)),
             np.empty(n_obs, dtype=np.int64), np.full(n_obs, -1, dtype=np.int64),
-            np.full(w, -1, dtype=np.int64), np.zeros(w, dtype=np.int64), np.zeros(w, dtype=np.int64))
+            np.full(w, -1, dtype=np.int64), np.zeros(w, dtype=np.int64), np.zeros(w, dtype=np.int64),
+            np.zeros((LEG_SUBSTEPS, w)))
 
 
 @njit(cache=True, error_model="numpy")
