@@ -8,7 +8,9 @@ a lane's loads and arithmetic; then the four results stored at once), so LLVM's 
 (a loop over the lanes that stores as it goes cannot be packed: the compiler cannot tell the arrays
 apart). Vectorized (``vfmadd...pd``/``vdivpd`` on ``ymm`` in the assembly): the network's dot products
 and tanh, the servo and the leg tips, the twist's advance with its sin/cos, the rays' setup and slab
-tests when every obstacle is tested; partly: the oscillators' sines, the phases' and headings' ``mod``;
+tests when every obstacle is tested, the oscillators' sines (their targets stored before the servo reads
+them: one tree from the sines' inputs to the servo's stores was too deep for the vectorizer); partly: the
+phases' and headings' ``mod``;
 not: the twist's gain rows (a lane's own stance pattern), the sensor noise, the tile walk, the collision
 test and slide rule, tiles and the not-moved rule, which run lane by lane. When a lane's member ends
 (the not-moved rule drops most members early), the lane takes the group's next member at that member's
