@@ -8,7 +8,9 @@ a lane's loads and arithmetic; then the four results stored at once), so LLVM's 
 (a loop over the lanes that stores as it goes cannot be packed: the compiler cannot tell the arrays
 apart). Vectorized (``vfmadd...pd``/``vdivpd`` on ``ymm`` in the assembly): the network's dot products
 and tanh, the servo and the leg tips, the twist's advance with its sin/cos, the rays' setup and slab
-tests when every obstacle is tested; partly: the oscillators' sines, the phases' and headings' ``mod``;
+tests when every obstacle is tested, the oscillators' sines (their targets stored before the servo reads
+them: one tree from the sines' inputs to the servo's stores was too deep for the vectorizer); partly: the
+phases' and headings' ``mod``;
 not: the twist's gain rows (a lane's own stance pattern), the sensor noise, the tile walk, the collision
 test and slide rule, tiles and the not-moved rule, which run lane by lane. When a lane's member ends
 (the not-moved rule drops most members early), the lane takes the group's next member at that member's
@@ -41,12 +43,13 @@ from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import B_R, collides, collides_exact, near_obstacles, ray_hit, slab
 from asyncevo.evaluators.kinematic_jit_lane_steps import (
-    context_value, hidden_value, joint, joint_ref, mod4, moved, output_value, put, put3, put4, ray_start, tip, touch,
+    context_value, hidden_value, joint, joint_ref, mod4, moved, output_value, put, put3, put4, ray_start, target, tip,
+    touch,
 )
-from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, resample, unpack_controller
+from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, unpack_controller
 from asyncevo.evaluators.kinematic_jit_steps import (
     C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF,
-    LEG_SUBSTEPS, WHEEL_GAIN, leg_tips,
+    LEG_SUBSTEPS, WHEEL_GAIN, close_members, leg_tips,
 )
 
 LANES = 4  # members side by side: four float64 lanes fill one AVX2 register (the kernel spells out four)
@@ -71,7 +74,7 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
     n_s, n_members = rays.shape[0], params.shape[0]
     n_out = n_w + 2 * n_l
     (t_in, t_ctx, t_out, t_v, t_b, w_in, w_ctx, w_out, ctrl_v, b_out, inputs, hidden, ctx, out, rhs, phase,
-     command, cmds, tips, tips0, patterns, pose, nps, sc, near, mark, lane_i, kl, moves) = scratch
+     command, cmds, tips, tips0, patterns, pose, nps, sc, near, mark, lane_i, kl, moves, targets) = scratch
     counter_stream = noises.shape[1] == 0
     radius = body_f[B_R]
     n_j = 2 * n_l
@@ -192,10 +195,14 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
                     a20, a21, a22, q2 = joint_ref(out, phase, command, n_w, j, 2, kl, period, servo_step)
                     a30, a31, a32, q3 = joint_ref(out, phase, command, n_w, j, 3, kl, period, servo_step)
                 else:
-                    a00, a01, a02, q0 = joint(out, phase, command, n_w, j, 0, phase_rate, servo_step)
-                    a10, a11, a12, q1 = joint(out, phase, command, n_w, j, 1, phase_rate, servo_step)
-                    a20, a21, a22, q2 = joint(out, phase, command, n_w, j, 2, phase_rate, servo_step)
-                    a30, a31, a32, q3 = joint(out, phase, command, n_w, j, 3, phase_rate, servo_step)
+                    for m in range(LEG_SUBSTEPS):
+                        f = m + 1.0
+                        put(targets, m, target(out, phase, n_w, j, 0, phase_rate, f), target(out, phase, n_w, j, 1, phase_rate, f),
+                            target(out, phase, n_w, j, 2, phase_rate, f), target(out, phase, n_w, j, 3, phase_rate, f))
+                    a00, a01, a02, q0 = joint(targets, out, phase, command, n_w, j, 0, phase_rate, servo_step)
+                    a10, a11, a12, q1 = joint(targets, out, phase, command, n_w, j, 1, phase_rate, servo_step)
+                    a20, a21, a22, q2 = joint(targets, out, phase, command, n_w, j, 2, phase_rate, servo_step)
+                    a30, a31, a32, q3 = joint(targets, out, phase, command, n_w, j, 3, phase_rate, servo_step)
                 put3(cmds, 0, j, a00, a10, a20, a30)
                 put3(cmds, 1, j, a01, a11, a21, a31)
                 put3(cmds, 2, j, a02, a12, a22, a32)
@@ -298,7 +305,8 @@ def lane_scratch(n_out, n_l, n_obs):
             np.zeros((LEG_SUBSTEPS, n_j, w)), np.zeros((LEG_SUBSTEPS + 1, n_lg, 3, w)), np.zeros((1, n_lg, 3)),
             np.zeros((LEG_SUBSTEPS, w), dtype=np.int64), np.zeros((3, w)), np.zeros((3, w)), np.zeros((2, w)),
             np.empty(n_obs, dtype=np.int64), np.full(n_obs, -1, dtype=np.int64),
-            np.full(w, -1, dtype=np.int64), np.zeros(w, dtype=np.int64), np.zeros(w, dtype=np.int64))
+            np.full(w, -1, dtype=np.int64), np.zeros(w, dtype=np.int64), np.zeros(w, dtype=np.int64),
+            np.zeros((LEG_SUBSTEPS, w)))
 
 
 @njit(cache=True, error_model="numpy")
@@ -312,13 +320,7 @@ def _run_lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_
         leg_tips(np.zeros((1, 2 * n_l)), 0, legs, n_l, scratch[19], 0, True)
     _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid, ray_below,
            body_f, rays, legs, gains, params, n_in, states, noises, quantiles, start, xy, visited, n_rec, dropped, scratch)
-    for i in range(params.shape[0]):
-        count = 0
-        for a in range(tiles):
-            for b in range(tiles):
-                count += visited[i, a, b]
-        n_visited[i] = count
-        resample(xy[i], n_rec[i], consts[C_PERIOD], query, traj[i])
+    close_members(xy, visited, n_rec, consts[C_PERIOD], query, n_visited, traj)
 
 
 def run_lanes(*args) -> None:
