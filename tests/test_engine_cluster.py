@@ -86,17 +86,7 @@ def test_a_learner_process_asks_each_generation_after_the_previous_one_completed
 
 
 class _AllOfCluster(VirtualCluster):
-    """The cluster as it was: one SimPy ``Timeout`` per running job, one ``done`` event per job, a
-    generation waited for with all_of."""
-
-    def _start(self, job, core):
-        now = self.env.now
-        job.core, job.t_start = core, now
-        job.result, job.cpu_s = job.pending.result()
-        duration = max(self.cost.duration(job.eval_id, job.body, job.result, job.cpu_s), 1e-9)
-        job.t_end = now + duration
-        self._running[job.eval_id] = job
-        self.env.timeout(duration, value=job).callbacks.append(self._finish)
+    """The cluster as it was: one SimPy ``done`` event per job, a generation waited for with all_of."""
 
     def submit(self, jobs):
         self.done = getattr(self, "done", {})

@@ -15,9 +15,7 @@ run it. The event is scheduled as SimPy's ``all_of`` over one ``done`` event per
 engine before issue 23), so that events at the same virtual time keep their order and runs their
 records: the last job's completion schedules a stand-in for its ``done`` event, whose processing
 schedules the generation's event (``all_of``'s own). The other jobs' ``done`` events had no effect but
-their cost (one SimPy event per evaluation, about 3 us), so they are gone. A running job is scheduled
-as its own completion event (SimPy's ``schedule`` with the priority and delay a ``Timeout`` uses: the
-same time and place in the event queue), so no event object is made per evaluation either.
+their cost (one SimPy event per evaluation, about 3 us), so they are gone.
 """
 
 from __future__ import annotations
@@ -28,7 +26,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import simpy
-from simpy.events import NORMAL
 
 from asyncevo.body.plan import BodyPlan
 from asyncevo.protocols import Candidate, DispatchOrder, Durations, EvalResult, Handle
@@ -56,10 +53,6 @@ class Job:
     t_end: float = -1.0
     result: EvalResult | None = None
     cpu_s: float = 0.0
-    # the job is its own completion event in SimPy's schedule (what ``Environment.step`` reads of an
-    # event: its ``callbacks`` and ``_ok``), instead of a ``Timeout`` made per evaluation
-    callbacks: "tuple[Callable[[Job], None], ...] | None" = None
-    _ok: bool = True
 
 
 class VirtualCluster:
@@ -80,7 +73,6 @@ class VirtualCluster:
         self.completed = 0
         self.stopped = False  # set when a stop rule fired: nothing starts or completes any more
         self._running: dict[int, Job] = {}
-        self._on_completion = (self._finish,)  # every job's completion callbacks (SimPy reads them once)
 
     def running_jobs(self) -> list[Job]:
         """Jobs holding a core now, by eval id."""
@@ -130,10 +122,10 @@ class VirtualCluster:
             duration = MIN_DURATION
         job.t_end = now + duration  # planned; the completion event fires then
         self._running[job.eval_id] = job
-        job.callbacks = self._on_completion
-        self.env.schedule(job, NORMAL, duration)  # as ``env.timeout(duration)`` schedules its event
+        self.env.timeout(duration, value=job).callbacks.append(self._finish)
 
-    def _finish(self, job: Job) -> None:
+    def _finish(self, event: simpy.Event) -> None:
+        job: Job = event.value
         if self.stopped:
             return  # completions after a stop rule fired do not count
         del self._running[job.eval_id]
