@@ -302,14 +302,18 @@ class KinematicEvaluator:
         self._models: dict = {}
         self.settings = KinematicSettings() if settings is None else settings
 
+    def _bounded_models(self) -> dict:
+        """The model cache, emptied first if it holds more than ``MODEL_CACHE`` entries."""
+        if len(self._models) > self.MODEL_CACHE:
+            self._models.clear()
+        return self._models
+
     def evaluate(self, request: EvalRequest) -> EvalResult:
         """``evaluate_many([request])[0]``, without its grouping."""
         from asyncevo.evaluators.kinematic_jit import simulate_jit
 
-        if len(self._models) > self.MODEL_CACHE:
-            self._models.clear()
         return simulate_jit([as_plan(request.body)], [np.asarray(request.params, dtype=np.float64)], [request.seed],
-                            request.task, models=self._models, arithmetic=self.settings.arithmetic)[0]
+                            request.task, models=self._bounded_models(), arithmetic=self.settings.arithmetic)[0]
 
     def evaluate_many(self, requests: list[EvalRequest]) -> list[EvalResult]:
         """Results in request order. A body given as a genome is decoded once per object."""
@@ -324,13 +328,12 @@ class KinematicEvaluator:
         groups: dict[TaskSettings, list[int]] = {}  # equal tasks (distinct objects) run as one group
         for members in by_object.values():
             groups.setdefault(requests[members[0]].task, []).extend(members)
-        if len(self._models) > self.MODEL_CACHE:
-            self._models.clear()
+        models = self._bounded_models()
         out: list[EvalResult] = [None] * len(requests)  # type: ignore[list-item]
         for task, members in groups.items():
             results = simulate_jit([decoded[id(requests[i].body)] for i in members],
                                    [np.asarray(requests[i].params, dtype=np.float64) for i in members],
-                                   [requests[i].seed for i in members], task, models=self._models,
+                                   [requests[i].seed for i in members], task, models=models,
                                    arithmetic=self.settings.arithmetic)
             for i, res in zip(members, results):
                 out[i] = res
