@@ -11,7 +11,7 @@ import pytest
 
 from asyncevo.learning import CMAAdapter
 from asyncevo.learning.cma_adapter import _construct, _LeanCMA, cma, cma_options, pycma_instance
-from asyncevo.learning.cma_fast import _max_over_min, covariance_update
+from asyncevo.learning.cma_fast import _max_over_min, _weighted_rows, covariance_update
 
 
 def _ranks(x: np.ndarray, n: int) -> list[float]:
@@ -177,3 +177,13 @@ def test_the_condition_in_coordinates_is_numpys_max_over_min() -> None:
             expected = x.max() / x.min()
         assert np.array_equal(_max_over_min(x), expected, equal_nan=True)
     assert _max_over_min(np.diag(np.diag([4.0, 1.0, 2.0]))) == 4.0  # a strided diagonal view
+
+
+def test_weighted_rows_are_numpys_weighted_transpose_in_values_and_layout() -> None:
+    rng = np.random.default_rng(7)
+    vectors, w = rng.standard_normal((11, 30)), rng.standard_normal(11)
+    out = np.empty_like(vectors)
+    _weighted_rows(w, vectors, out)
+    expected = w * vectors.T
+    assert out.T.tobytes(order="A") == expected.tobytes(order="A") and out.T.strides == expected.strides
+    assert np.dot(out.T, vectors).tobytes() == np.dot(expected, vectors).tobytes()

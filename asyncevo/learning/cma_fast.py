@@ -60,6 +60,9 @@ class _Constants:
         self.pc_gain = (self.cc * (2 - self.cc) * self.mueff)**0.5
         # c1a of tell2 for hsig false / true, the same expression on the same numpy booleans
         self.c1a = {bool(h): c1 * (1 - (1 - h**2) * self.cc * (2 - self.cc)) for h in (np.False_, np.True_)}
+        # per hsig: the covariance update's weights ([c1a] + cmu_weights) and its decay factor of C
+        self.update_weights = {h: np.array([c1a] + self.cmu_weights) for h, c1a in self.c1a.items()}
+        self.decay = {h: _decay_factor([c1a] + self.cmu_weights) for h, c1a in self.c1a.items()}
         self.cs, self.damps = a.cs, a.damps
         self.ps_gain = np.sqrt(self.cs * (2 - self.cs))
         self.chi_n = Mh.chiN(es.N)
@@ -133,8 +136,11 @@ class FastAskTell:
         sigma = self.sigma
         if self._flgtelldone:
             self._flgtelldone = False
-        sm = self.sm
-        ary = self.sigma_vec * sm.sample(lam)
+        sm, sv = self.sm, self.sigma_vec
+        sm.update_now()  # sm.sample(lam): the lazy eigendecomposition, then B (D * z) for z ~ N(0, I)
+        ary = np.dot(sm.B, (sm.D * sm.randn(lam, sm.dimension)).T).T
+        if not sv.is_identity:  # sigma_vec * ary
+            ary = sv.scaling * ary
         self.C, self.B, self.D = sm.C, sm.B, sm.D  # _updateBDfromSM for a full sampler
         self.dC = sm.C.diagonal()  # np.diag's view
         pop = np.empty_like(ary)
@@ -206,7 +212,8 @@ class FastAskTell:
                 vectors[0] = (k.c1 / (c1a + 1e-23))**0.5 * self.pc
                 np.subtract(pop, mold, out=vectors[1:])
                 vectors[1:] /= sigma * scaling
-            if covariance_update(self.sm, vectors, [c1a] + k.cmu_weights, k.negative):
+            h = bool(hsig)
+            if _covariance_step(self.sm, vectors, k.update_weights[h].copy(), k.decay[h], k.negative):
                 raise RuntimeError("A sampler variance has become negative after the update (pycma bug)")
             self.itereigenupdated = self.countiter
         self._sigma_old = sigma
@@ -274,21 +281,34 @@ def _silently(fn: Any, *args: Any) -> Any:
 
 def covariance_update(sm: Any, vectors: np.ndarray, weights: list[float], negative: list[int]) -> bool:
     """``GaussFullSampler.update(vectors, weights)`` (no ``c1_times_delta_hsigma``), the same numbers;
-    ``negative``: the indices of the negative weights. The decay sums the weights left to right; each
-    negative vector's Mahalanobis norm is one ``B.T @ v`` (as pycma's ``norm``) divided by ``D``, its squares
-    summed left to right (what pycma's builtin ``sum`` over a numpy vector does); ``C * decay + update`` in
-    one compiled pass (the norms do not read C). Returns True if a variance (diagonal entry) is negative."""
-    w = np.array(weights)
+    ``negative``: the indices of the negative weights (see :func:`_covariance_step`). Returns True if a
+    variance (diagonal entry) is negative."""
+    return _covariance_step(sm, np.ascontiguousarray(vectors), np.array(weights), _decay_factor(weights), negative)
+
+
+def _decay_factor(weights: list[float]) -> float:
+    """``1 + 0 - sum(weights)``, the factor of C in pycma's update: the weights summed left to right,
+    uncompensated (the builtin sum of Python >= 3.12 compensates floats)."""
     total = 0
-    for x in weights:  # left to right, uncompensated (the builtin sum of Python >= 3.12 compensates floats)
+    for x in weights:
         total = total + x
+    return 1 + 0 - total
+
+
+def _covariance_step(sm: Any, vectors: np.ndarray, w: np.ndarray, decay: float, negative: list[int]) -> bool:
+    """:func:`covariance_update` of C-contiguous ``vectors`` with the weights as an array ``w`` (changed: the negative ones are
+    rescaled) and C's ``decay`` factor. Each negative vector's Mahalanobis norm is one ``B.T @ v`` (as
+    pycma's ``norm``) divided by ``D``, its squares summed left to right (what pycma's builtin ``sum``
+    over a numpy vector does); ``w * vectors.T`` formed in one compiled pass with the layout numpy gives
+    it (so the product is the same BLAS call); ``C * decay + update`` in one compiled pass (the norms do
+    not read C). True if a variance (diagonal entry) is negative."""
     if not math.isfinite(vectors[0, 0]):
         raise AssertionError("non-finite update vector (pycma's assertion)")
     if negative:
         b_t = sm.B.T
         y = np.empty((len(negative), vectors.shape[1]))
         for row, i in enumerate(negative):
-            y[row] = np.dot(b_t, vectors[i])
+            np.dot(b_t, vectors[i], out=y[row])
         n = vectors.shape[1]
         for i, squares in zip(negative, _scaled_square_sums(y, sm.D).tolist()):
             norm = np.float64(squares)**0.5
@@ -296,7 +316,9 @@ def covariance_update(sm: Any, vectors: np.ndarray, weights: list[float], negati
                 raise AssertionError("non-finite Mahalanobis norm (pycma's assertion)")
             w[i] *= n / (norm + 1e-9)**2
     sm.count_tell += 1
-    return _decay_add_matrix(sm.C, 1 + 0 - total, np.dot(w * vectors.T, vectors))
+    weighted = np.empty_like(vectors)
+    _weighted_rows(w, vectors, weighted)
+    return _decay_add_matrix(sm.C, decay, np.dot(weighted.T, vectors))
 
 
 # The compiled steps: IEEE operations in numpy's order, one rounding each (no fast-math: no reassociation,
@@ -313,6 +335,14 @@ def _scaled_square_sums(y: np.ndarray, d: np.ndarray) -> np.ndarray:  # pragma: 
             total += t * t
         out[r] = total
     return out
+
+
+@njit(cache=True, error_model="numpy")
+def _weighted_rows(w: np.ndarray, vectors: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``out[i] = w[i] * vectors[i]`` (rows): ``out.T`` is ``w * vectors.T``, values and memory layout."""
+    for i in range(vectors.shape[0]):
+        for j in range(vectors.shape[1]):
+            out[i, j] = w[i] * vectors[i, j]
 
 
 @njit(cache=True, error_model="numpy")
