@@ -7,7 +7,7 @@ import pytest
 
 from asyncevo.learning import NoveltyArchive
 from asyncevo.learning.novelty import _exact_matrix
-from asyncevo.learning.novelty_bits import binary_matrix, pack_rows, words_for
+from asyncevo.learning.novelty_bits import binary_matrix, pack_counted, pack_rows, words_for
 
 
 def _bits(rows: np.ndarray) -> np.ndarray:
@@ -59,3 +59,25 @@ def test_archive_scores_from_bits_equal_the_float_path(seed: int) -> None:
         assert with_bits.scores(pop).tobytes() == without.scores(pop).tobytes()
     assert with_bits.items.tobytes() == without.items.tobytes()
     assert with_bits._binary == (seed % 3 != 0)  # noqa: SLF001
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_pack_counted_packs_and_counts_the_ones_as_the_squared_norms(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    rows = (rng.random((int(rng.integers(1, 30)), int(rng.integers(1, 200)))) < rng.choice([0.0, 0.3, 1.0])).astype(float)
+    bits, ones = np.empty((len(rows), words_for(rows.shape[1])), dtype=np.uint64), np.empty(len(rows))
+    assert pack_counted(rows, bits, ones)
+    assert np.array_equal(bits, _bits(rows)) and ones.tobytes() == np.einsum("ij,ij->i", rows, rows).tobytes()
+    rows[-1, -1] = 0.5
+    assert not pack_counted(rows, bits, ones)
+
+
+def test_the_archive_keeps_the_bits_of_the_rows_that_joined_from_a_scored_population() -> None:
+    rng = np.random.default_rng(2)
+    archive = NoveltyArchive(3, threshold=None, probability=0.5)
+    archive.add_rows((rng.random((4, 70)) < 0.3).astype(float))
+    for _ in range(6):
+        archive.score_and_update((rng.random((10, 70)) < 0.3).astype(float), rng, 3, False)
+    assert len(archive) > 10
+    assert np.array_equal(archive._bits[: len(archive)], _bits(archive.items))  # noqa: SLF001
+    assert np.array_equal(archive._sq[: len(archive)], np.einsum("ij,ij->i", archive.items, archive.items))  # noqa: SLF001

@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit
 from scipy.spatial.distance import cdist
 
-from asyncevo.learning.novelty_bits import binary_matrix, pack_rows, words_for
+from asyncevo.learning.novelty_bits import binary_matrix, pack_counted, pack_rows, words_for
 
 PairDistance = Callable[[Any, Any], float]
 MatrixDistance = Callable[[Sequence[Any], Sequence[Any]], np.ndarray]
@@ -243,8 +243,9 @@ class NoveltyArchive:
             return
         self._append(rows, np.einsum("ij,ij->i", rows, rows), _small_integers(rows))
 
-    def _append(self, rows: np.ndarray, sq: np.ndarray, integral: bool) -> None:
-        """Append float rows ``(k, d)`` (Euclidean) with their squared norms and whether all are small integers."""
+    def _append(self, rows: np.ndarray, sq: np.ndarray, integral: bool, bits: np.ndarray | None = None) -> None:
+        """Append float rows ``(k, d)`` (Euclidean) with their squared norms and whether all are small integers
+        (``bits``: the rows already packed, every value 0 or 1)."""
         if self._buf is None:
             self._buf = np.empty((16, rows.shape[1]))
         elif rows.shape[1] != self._buf.shape[1]:
@@ -259,11 +260,12 @@ class NoveltyArchive:
             self._sq = np.concatenate([self._sq, np.empty(len(self._buf) - len(self._sq))])
         self._sq[self._size: need] = sq
         self._integral = self._integral and integral
-        self._pack(rows)
+        self._pack(rows, bits)
         self._size = need
 
-    def _pack(self, rows: np.ndarray) -> None:
-        """Keep the bits of ``rows`` (appended at ``self._size``) while every archived value is 0 or 1."""
+    def _pack(self, rows: np.ndarray, bits: np.ndarray | None = None) -> None:
+        """Keep the bits of ``rows`` (appended at ``self._size``; ``bits``: already packed) while every
+        archived value is 0 or 1."""
         if not self._binary:
             return
         need = self._size + len(rows)
@@ -272,7 +274,9 @@ class NoveltyArchive:
             if self._bits is not None:
                 grown[: self._size] = self._bits[: self._size]
             self._bits = grown
-        if not pack_rows(rows, self._bits[self._size: need]):
+        if bits is not None:
+            self._bits[self._size: need] = bits
+        elif not pack_rows(rows, self._bits[self._size: need]):
             self._binary, self._bits = False, None
 
     def _exact_distances(self, pop: np.ndarray, sq_pop: np.ndarray, self_distance: float) -> np.ndarray:
@@ -345,6 +349,10 @@ class NoveltyArchive:
         path, the population's conversion, integer check and squared norms serve both."""
         k = self.k if k is None else k
         include_self = self.include_self if include_self is None else include_self
+        if self._binary and self._bits is not None:
+            s = self._binary_score_and_update(population, rng, k, include_self)
+            if s is not None:
+                return s
         pop = self._exact_population(population, k)
         if pop is None:
             s = self.scores(population, k, include_self)
@@ -355,4 +363,24 @@ class NoveltyArchive:
         added = self._joining(s, rng)
         if added:
             self._append(pop[added], sq_pop[added], True)
+        return s
+
+    def _binary_score_and_update(self, population: Any, rng: np.random.Generator, k: int,
+                                 include_self: bool) -> np.ndarray | None:
+        """:meth:`score_and_update` of a float ``(n, d)`` population of 0/1 values against a non-empty
+        archive of 0/1 rows, the population packed once (its bits and numbers of ones serve the distances
+        and the archive): the exact path's numbers; None (nothing done) for any other population."""
+        if not (isinstance(population, np.ndarray) and population.dtype == np.float64 and population.ndim == 2
+                and len(population) and population.shape[1] == self._buf.shape[1] and self._size and k >= 1):
+            return None
+        bits = np.empty((len(population), self._bits.shape[1]), dtype=np.uint64)
+        ones = np.empty(len(population))
+        if not pack_counted(population, bits, ones):
+            return None
+        self_distance = _self_distance(len(population) + self._size, k, include_self)
+        d = binary_matrix(bits, self._bits[: self._size], ones, self._sq[: self._size], self_distance)
+        s = _knn_novelty(d, k, include_self, self_set=True)
+        added = self._joining(s, rng)
+        if added:
+            self._append(population[added], ones[added], True, bits[added])
         return s

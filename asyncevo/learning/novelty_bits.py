@@ -51,6 +51,21 @@ def _popcount(x: np.uint64) -> np.uint64:  # pragma: no cover - compiled
 
 
 @njit(cache=True, error_model="numpy")
+def pack_counted(rows: np.ndarray, out: np.ndarray, ones: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """:func:`pack_rows`, and each row's number of ones into ``ones`` (as floats: ``|row|^2``, the exact
+    ``einsum("ij,ij->i", rows, rows)`` of 0/1 rows); False (``out``, ``ones`` unspecified) as soon as a
+    value is neither 0 nor 1."""
+    if not pack_rows(rows, out):
+        return False
+    for r in range(out.shape[0]):
+        count = np.uint64(0)
+        for w in range(out.shape[1]):
+            count += _popcount(out[r, w])
+        ones[r] = float(count)
+    return True
+
+
+@njit(cache=True, error_model="numpy")
 def binary_matrix(bits_pop: np.ndarray, bits_arch: np.ndarray, sq_pop: np.ndarray, sq_arch: np.ndarray,
                   self_distance: float) -> np.ndarray:  # pragma: no cover - compiled
     """``sqrt(|a|^2 + |b|^2 - 2 a.b)`` for the packed population against itself then the archive (squared
