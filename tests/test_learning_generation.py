@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from asyncevo.learning import NoveltyArchive
-from asyncevo.learning.generation import ToldRows, _largest_span, descriptors_stagnate, score_generation
+from asyncevo.learning.generation import (ToldRows, _largest_span, _objective_order, count_dropped, descriptors_stagnate,
+                                          score_generation)
 
 
 def test_told_rows_have_a_row_per_candidate() -> None:
@@ -89,3 +90,55 @@ def test_unscored_candidates_rank_last_with_nan_scores() -> None:
     assert scored[best] and rows.fitnesses[best] == rows.fitnesses[scored].max()
     none = score_generation(rows, np.zeros(6, dtype=bool), NoveltyArchive(3), rng, 1.0, 3, False)
     assert none[3] == -1 and none[2].tolist() == list(range(6))
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_the_compiled_objective_and_order_equal_numpys(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    lam = int(rng.choice([1, 2, 10, 20, 40]))
+    novelty = rng.integers(0, 4, lam) * rng.choice([1.0, 0.37, 1 / 3])  # ties
+    if seed % 5 == 0:
+        novelty[rng.integers(0, lam)] = -0.0
+    fitness = rng.integers(0, 5, lam) / 64.0
+    ratio = float(rng.choice([0.0, 0.05, 1 / 3, 0.95, 1.0]))
+    objective, order = np.empty(lam), np.empty(lam, dtype=np.int64)
+    best = _objective_order(novelty, fitness, ratio, objective, order)
+    expected = ratio * novelty + (1.0 - ratio) * fitness
+    assert objective.tobytes() == expected.tobytes()
+    assert np.array_equal(order, np.argsort(-expected, kind="stable")) and best == int(np.argmax(fitness))
+    novelty[0] = np.nan
+    assert _objective_order(novelty, fitness, ratio, objective, order) == -1
+
+
+def test_a_nan_novelty_is_ranked_as_numpy_ranks_it() -> None:
+    rows = ToldRows(4, 2)
+    rows.fitnesses[:] = [0.1, 0.4, 0.2, 0.3]
+    rows.descriptors[:] = [[0.0, 1.0], [np.nan, 0.0], [1.0, 1.0], [0.5, 0.0]]
+    archive = NoveltyArchive(2)
+    archive.add_rows(np.array([[0.0, 0.0]]))
+    novelty, objective, order, best = score_generation(rows, np.ones(4, dtype=bool), archive,
+                                                       np.random.default_rng(0), 0.5, 2, False)
+    assert np.isnan(novelty).any()
+    assert np.array_equal(order, np.argsort(-objective, kind="stable")) and best == 1
+
+
+def test_rows_made_at_once_equal_rows_assigned_one_by_one() -> None:
+    rng = np.random.default_rng(5)
+    descs = [rng.random((8, 8)) < 0.3 for _ in range(6)]
+    fitness, moved = rng.random(6).tolist(), (rng.random(6) < 0.7).tolist()
+    one_by_one = ToldRows(6, 64)
+    for i, d in enumerate(descs):
+        one_by_one.descriptors[i], one_by_one.fitnesses[i], one_by_one.moved[i] = d.reshape(-1), fitness[i], moved[i]
+    for given in (descs, [d.astype(np.int64) for d in descs], [d.reshape(-1) if i % 2 else d for i, d in enumerate(descs)],
+                  [d.astype(float).tolist() for d in descs]):
+        rows = ToldRows.from_rows(fitness, moved, given)
+        for name in ("fitnesses", "moved", "descriptors"):
+            a, b = getattr(rows, name), getattr(one_by_one, name)
+            assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes(), name
+
+
+def test_the_not_moved_count_in_total_and_in_a_row() -> None:
+    moved = np.array([False, False, True, False, False, False])
+    assert count_dropped(moved, 4, "total", 9) == (9, False) and count_dropped(moved, 4, "total", 8) == (9, True)
+    assert count_dropped(moved, 4, "consecutive", 5) == (3, True)  # 4 + 2 > 5 before the moving one resets it
+    assert count_dropped(moved, 0, "consecutive", 3) == (3, False)

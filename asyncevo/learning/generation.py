@@ -1,15 +1,16 @@
 """One generation of a learner while its results are told, and what closing it computes from them.
 
-:class:`ToldRows` keeps the told fitness, moved flag and (flattened) descriptor of each candidate in a
-row of its own, in candidate-id order, so that closing the generation reads arrays instead of gathering
-the results; :func:`score_generation` scores the generation (novelty, objective, rank order, best: the
-rules are :mod:`asyncevo.learning.nipes`'s); :func:`descriptors_stagnate` is the learner's restart test
-on the generation's descriptors.
+:class:`ToldRows` holds the told fitness, moved flag and (flattened) descriptor of each candidate in a
+row of its own, in candidate-id order (made in one conversion per column from what the tells kept), so
+that closing the generation reads arrays instead of gathering the results; :func:`score_generation` scores the generation (novelty, objective, rank order, best: the
+rules are :mod:`asyncevo.learning.nipes`'s); :func:`count_dropped` is the not-moved stop's count and
+:func:`descriptors_stagnate` the learner's restart test on the generation's descriptors.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -26,6 +27,36 @@ class ToldRows:
         self.fitnesses = np.zeros(lam)
         self.moved = np.zeros(lam, dtype=bool)
         self.descriptors = np.zeros((lam, width))
+
+    @classmethod
+    def from_rows(cls, fitnesses: list[float], moved: list[bool], descriptors: list[Any]) -> "ToldRows":
+        """The rows of a whole generation at once (``descriptors``: array-likes of one size, flattened into
+        float rows: the values an assignment into a row gives; descriptors of one shape in one conversion)."""
+        rows = cls.__new__(cls)
+        rows.fitnesses = np.array(fitnesses, dtype=np.float64)
+        rows.moved = np.array(moved, dtype=bool)
+        first = descriptors[0]
+        if type(first) is np.ndarray and all(type(d) is np.ndarray and d.shape == first.shape for d in descriptors):
+            rows.descriptors = np.array(descriptors, dtype=np.float64).reshape(len(descriptors), -1)
+        else:
+            rows.descriptors = np.zeros((len(descriptors), np.asarray(first).size))
+            for i, d in enumerate(descriptors):
+                rows.descriptors[i] = np.asarray(d).reshape(-1)
+        return rows
+
+
+def count_dropped(moved: np.ndarray, count: int, mode: str, limit: int) -> tuple[int, bool]:
+    """The not-moved stop's count after a generation whose moved flags (candidate-id order) are ``moved``,
+    from ``count`` before it: dropped evaluations in total (``mode = "total"``) or in a row
+    (``"consecutive"``); and True if the count exceeded ``limit`` at some point of the generation."""
+    if mode == "total":  # the count only grows: it exceeded the limit iff it ends above it
+        count += int(np.count_nonzero(~moved))
+        return count, count > limit
+    reached = False
+    for m in moved.tolist():
+        count = 0 if m else count + 1
+        reached = reached or count > limit
+    return count, reached
 
 
 def descriptors_stagnate(descs: np.ndarray, limit: float) -> bool:
@@ -55,8 +86,13 @@ def score_generation(rows: ToldRows, scored: np.ndarray, archive: NoveltyArchive
     lam = len(fitness)
     if scored.all():  # every candidate scored (always with dropped = "ordinary"): no masks
         novelty = archive.score_and_update(descs, rng, k, include_self)
-        objective = ratio * novelty + (1.0 - ratio) * fitness
-        return novelty, objective, np.argsort(-objective, kind="stable"), int(np.argmax(fitness))
+        objective = np.empty(lam)
+        order = np.empty(lam, dtype=np.int64)
+        best = _objective_order(novelty, fitness, float(ratio), objective, order)
+        if best < 0:  # a NaN novelty (NaN in a descriptor): numpy's order puts it last
+            objective = ratio * novelty + (1.0 - ratio) * fitness
+            return novelty, objective, np.argsort(-objective, kind="stable"), int(np.argmax(fitness))
+        return novelty, objective, order, best
     live = np.flatnonzero(scored)
     novelty = np.full(lam, math.nan)
     objective = np.full(lam, math.nan)
@@ -65,6 +101,29 @@ def score_generation(rows: ToldRows, scored: np.ndarray, archive: NoveltyArchive
         objective[live] = ratio * novelty[live] + (1.0 - ratio) * fitness[live]
     order = np.lexsort((np.arange(lam), np.where(scored, -objective, 0.0), ~scored))
     return novelty, objective, order, int(live[np.argmax(fitness[live])]) if live.size else -1
+
+
+@njit(cache=True, error_model="numpy")
+def _objective_order(novelty: np.ndarray, fitness: np.ndarray, ratio: float, objective: np.ndarray,
+                     order: np.ndarray) -> int:  # pragma: no cover - compiled
+    """For finite ``fitness``: ``objective = ratio * novelty + (1.0 - ratio) * fitness`` (numpy's operations, one
+    rounding each), ``order = np.argsort(-objective, kind="stable")`` (highest first, equal values -- 0.0 and
+    -0.0 too -- by row: an insertion sort, the rows are a generation's) and returns ``np.argmax(fitness)``
+    (the first row of highest fitness); -1 (``order`` unspecified) if an objective is NaN."""
+    other = 1.0 - ratio
+    best = 0
+    for i in range(objective.size):
+        objective[i] = ratio * novelty[i] + other * fitness[i]
+        if objective[i] != objective[i]:
+            return -1
+        if fitness[i] > fitness[best]:
+            best = i
+        j = i
+        while j > 0 and objective[order[j - 1]] < objective[i]:  # strictly lower ones move behind row i
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = i
+    return best
 
 
 @njit(cache=True, error_model="numpy")

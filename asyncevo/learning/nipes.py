@@ -70,7 +70,7 @@ import numpy as np
 from asyncevo.protocols import EvalResult
 from asyncevo.learning.cma_adapter import CMAAdapter
 from asyncevo.learning.config import NIPESConfig
-from asyncevo.learning.generation import ToldRows, descriptors_stagnate, score_generation
+from asyncevo.learning.generation import ToldRows, count_dropped, descriptors_stagnate, score_generation
 from asyncevo.learning.k_rule import SharedK
 from asyncevo.learning.novelty import NoveltyArchive
 from asyncevo.seeding import SeedTree
@@ -151,7 +151,7 @@ class NIPESLearner:
         self._next_id = 0
         self._current: list[Candidate] = []
         self._results: dict[int, EvalResult] = {}
-        self._told: ToldRows | None = None  # the current generation's fitness, moved flags and descriptors
+        self._rows: tuple[list, list, list] | None = None  # the current generation's fitness, moved, descriptor by row
         self._desc_size: int | None = None
         self._n_evals = 0
         self._dropped = 0  # what the not-moved stop compares: dropped evaluations in total or in a row
@@ -283,19 +283,21 @@ class NIPESLearner:
         fitness = float(result.fitness)
         if not math.isfinite(fitness):
             raise ValueError(f"candidate {candidate_id}: fitness must be finite, got {result.fitness!r}")
-        desc = np.asarray(result.descriptor)  # made float in its row
+        desc = result.descriptor  # made a float row when the generation closes
+        size = desc.size if type(desc) is np.ndarray else np.asarray(desc).size
         if self._desc_size is None:
-            self._desc_size = desc.size
-        elif desc.size != self._desc_size:
-            raise ValueError(f"candidate {candidate_id}: descriptor has {desc.size} values, "
+            self._desc_size = size
+        elif size != self._desc_size:
+            raise ValueError(f"candidate {candidate_id}: descriptor has {size} values, "
                              f"earlier ones {self._desc_size}")
-        told = self._told
-        if told is None:
-            told = self._told = ToldRows(len(cur), desc.size)
+        rows = self._rows
+        if rows is None:
+            lam = len(cur)
+            rows = self._rows = ([0.0] * lam, [False] * lam, [None] * lam)
         row = candidate_id - cur[0].id  # rows in candidate-id order
-        told.descriptors[row] = desc.reshape(-1)
-        told.fitnesses[row] = fitness
-        told.moved[row] = bool(result.moved)
+        rows[0][row] = fitness
+        rows[1][row] = bool(result.moved)
+        rows[2][row] = desc
         self._results[candidate_id] = result
         if len(self._results) < len(cur):
             return ()
@@ -306,10 +308,10 @@ class NIPESLearner:
         c = self.config
         cands = self._current
         lam = len(cands)
-        told = self._told
+        told = ToldRows.from_rows(*self._rows)
         moved, fitness, descs = told.moved, told.fitnesses, told.descriptors
 
-        reached = self._count_dropped(moved)
+        self._dropped, reached = count_dropped(moved, self._dropped, c.not_moved_count, c.max_not_moved)
         self._n_evals += lam
 
         scored = moved | (c.dropped == "ordinary")
@@ -340,7 +342,7 @@ class NIPESLearner:
         self._last_scores = scores
         self._current = []
         self._results = {}
-        self._told = None
+        self._rows = None
         closed = self._generation
         self._generation += 1
 
@@ -365,20 +367,6 @@ class NIPESLearner:
         else:
             self._restart_now(closed, reason)
         return scores
-
-    def _count_dropped(self, moved: np.ndarray) -> bool:
-        """Count the generation's dropped evaluations (candidate-id order) for the not-moved stop;
-        True if the count exceeded ``max_not_moved`` at some point of the generation."""
-        c = self.config
-        if c.not_moved_count == "total":  # the count only grows: it exceeded the limit iff it ends above it
-            self._dropped += int(np.count_nonzero(~moved))
-            return self._dropped > c.max_not_moved
-        count, reached = self._dropped, False
-        for m in moved.tolist():
-            count = 0 if m else count + 1
-            reached = reached or count > c.max_not_moved
-        self._dropped = count
-        return reached
 
     def _stop(self, reason: str) -> None:
         self._done = True
