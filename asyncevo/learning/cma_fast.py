@@ -143,7 +143,7 @@ class FastAskTell:
             ary = sv.scaling * ary
         self.C, self.B, self.D = sm.C, sm.B, sm.D  # _updateBDfromSM for a full sampler
         self.dC = sm.C.diagonal()  # np.diag's view
-        pop = np.empty_like(ary)
+        pop = np.empty(ary.shape)  # C order (ary is a transposed view): the copies made of it are plain
         _shifted_rows(self.mean, sigma, ary, pop)  # self.mean + sigma * ary
         self.evaluations_per_f_value = 1
         self.ary = ary
