@@ -36,8 +36,10 @@ class ToldRows:
         rows.fitnesses = np.array(fitnesses, dtype=np.float64)
         rows.moved = np.array(moved, dtype=bool)
         first = descriptors[0]
-        if type(first) is np.ndarray and all(type(d) is np.ndarray and d.shape == first.shape for d in descriptors):
-            rows.descriptors = np.array(descriptors, dtype=np.float64).reshape(len(descriptors), -1)
+        if (type(first) is np.ndarray and first.ndim
+                and all(type(d) is np.ndarray and d.shape == first.shape for d in descriptors)):
+            rows.descriptors = np.concatenate(descriptors, dtype=np.float64, casting="unsafe").reshape(
+                len(descriptors), -1)
         else:
             rows.descriptors = np.zeros((len(descriptors), np.asarray(first).size))
             for i, d in enumerate(descriptors):
