@@ -130,11 +130,13 @@ def test_rows_made_at_once_equal_rows_assigned_one_by_one() -> None:
     for i, d in enumerate(descs):
         one_by_one.descriptors[i], one_by_one.fitnesses[i], one_by_one.moved[i] = d.reshape(-1), fitness[i], moved[i]
     for given in (descs, [d.astype(np.int64) for d in descs], [d.reshape(-1) if i % 2 else d for i, d in enumerate(descs)],
-                  [d.astype(float).tolist() for d in descs]):
+                  [d.astype(float).tolist() for d in descs], [d.reshape(2, 32) if i == 3 else d for i, d in enumerate(descs)]):
         rows = ToldRows.from_rows(fitness, moved, given)
         for name in ("fitnesses", "moved", "descriptors"):
             a, b = getattr(rows, name), getattr(one_by_one, name)
             assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes(), name
+    scalars = ToldRows.from_rows([0.5, 0.25], [True, False], [np.float64(3.0), 4])
+    assert scalars.descriptors.tolist() == [[3.0], [4.0]]
 
 
 def test_the_not_moved_count_in_total_and_in_a_row() -> None:

@@ -31,17 +31,16 @@ class ToldRows:
     @classmethod
     def from_rows(cls, fitnesses: list[float], moved: list[bool], descriptors: list[Any]) -> "ToldRows":
         """The rows of a whole generation at once (``descriptors``: array-likes of one size, flattened into
-        float rows: the values an assignment into a row gives; descriptors of one shape in one conversion)."""
+        float rows: the values an assignment into a row gives). Descriptors of one size that concatenate
+        (their trailing dimensions agree, so their shapes are equal) are converted in one call."""
         rows = cls.__new__(cls)
         rows.fitnesses = np.array(fitnesses, dtype=np.float64)
         rows.moved = np.array(moved, dtype=bool)
-        first = descriptors[0]
-        if (type(first) is np.ndarray and first.ndim
-                and all(type(d) is np.ndarray and d.shape == first.shape for d in descriptors)):
+        try:
             rows.descriptors = np.concatenate(descriptors, dtype=np.float64, casting="unsafe").reshape(
                 len(descriptors), -1)
-        else:
-            rows.descriptors = np.zeros((len(descriptors), np.asarray(first).size))
+        except ValueError:  # 0-d descriptors, or shapes that do not stack
+            rows.descriptors = np.zeros((len(descriptors), np.asarray(descriptors[0]).size))
             for i, d in enumerate(descriptors):
                 rows.descriptors[i] = np.asarray(d).reshape(-1)
         return rows
