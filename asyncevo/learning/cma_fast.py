@@ -7,8 +7,8 @@ loggers. For the configuration the adapter builds (no bounds, no integer variabl
 mirrors, no elitism, no diagonal phase or decoding, CSA step size without clipping, the identity
 genotype-phenotype map; checked by :meth:`FastAskTell.fast_supported`), the mixin's ``fast_ask`` and
 ``fast_tell`` perform exactly the steps of pycma's ``ask_geno`` and ``tell2`` that change the
-distribution, and skip the rest. Sampling and the lazy eigendecomposition are pycma's own
-(``sm.sample``); the evolution paths, the CSA step-size update (``adapt_sigma.hsig``/``update2``) and
+distribution, and skip the rest. The lazy eigendecomposition is pycma's own (``sm.update_now``) and
+sampling is ``sm.sample``'s steps (``randn``, then ``B (D z)`` as one product); the evolution paths, the CSA step-size update (``adapt_sigma.hsig``/``update2``) and
 the covariance update (``sm.update``) are computed here, on pycma's state arrays, with pycma's
 arithmetic in pycma's order (every elementwise operation and every BLAS call as pycma makes it, so
 every result has the same bits), with the constants of a run computed once (:class:`_Constants`)
