@@ -118,6 +118,37 @@ def test_the_near_obstacles_are_all_that_a_footprint_can_touch(tmp_path: Path) -
     assert 0 < hits < 5000
 
 
+def _first_free(old: tuple, new: tuple, body, obs, near, n, half) -> tuple:
+    """``kinematic.move``'s rule for one pose, one test per pose: ``new`` if free, else the first free
+    slide (x and yaw, y and yaw, x, y, yaw), else ``old``."""
+    if not kg.collides(*new, body, obs, near, n, half):
+        return new
+    for m in range(5):
+        cand = (new[0] if m in (0, 2) else old[0], new[1] if m in (1, 3) else old[1], new[2] if m in (0, 1, 4) else old[2])
+        if not kg.collides_exact(*cand, body, obs, near, n, half):
+            return cand
+    return old
+
+
+def test_move_pose_is_the_first_free_slide(tmp_path: Path) -> None:
+    arena = load_arena(crowded_arena(tmp_path, 7))
+    obs, _, _, _ = kg.arena_grid(arena)
+    rng = np.random.default_rng(7)
+    body = np.array([0.03, -0.01, 0.12, 0.05, math.hypot(0.15, 0.06)])
+    near = np.empty(len(obs), dtype=np.int64)
+    n = kg.every_obstacle(near)
+    assert near.tolist() == list(range(len(obs)))
+    seen = set()
+    for _ in range(20000):
+        old = (rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-math.pi, math.pi))
+        new = (old[0] + rng.normal(0, 0.03), old[1] + rng.normal(0, 0.03), old[2] + rng.normal(0, 0.3))
+        want = _first_free(old, new, body, obs, near, n, arena.half)
+        got = kg.move_pose(*old, *new, body, obs, near, n, arena.half)
+        assert got == want
+        seen.add(tuple(a is b for a, b in zip(want, new)) + (want == old,))
+    assert len(seen) >= 6  # free, every slide and stuck all occur
+
+
 def test_the_kernel_equals_the_numpy_model_on_crowded_arenas(tmp_path: Path) -> None:
     for seed in (5, 6):
         task = TaskSettings(arena=crowded_arena(tmp_path, seed), stop_if_still_after=20.0, duration=20.0)

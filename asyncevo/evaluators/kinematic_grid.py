@@ -12,7 +12,13 @@ model bit for bit: the nearest hit is the same minimum (``fmin`` is order-free o
 hit beyond the range reads 0 whichever it is), a collision the same ``any``.
 
 Arenas with few obstacles (fewer than ``GRID_MIN_OBSTACLES``) are tested against all of them, which is
-cheaper there than walking tiles (the packaged ``side_obstacles`` has two blocks).
+cheaper there than walking tiles (the packaged ``side_obstacles`` has two blocks): the kernels list them
+once per member (:func:`every_obstacle`), not at every step.
+
+The move with its slide rule (:func:`move_pose`, shared by both kernels) makes the same tests in the same
+order as one :func:`collides_exact` per candidate pose, but takes the float32 sine and cosine of each of
+its two headings once (:func:`collides_at`): in ``bench study`` half the steps are blocked, and a blocked
+step tests up to six poses.
 """
 
 from __future__ import annotations
@@ -150,14 +156,21 @@ def ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, below, start, listed, us
 
 
 @njit(cache=True, inline="always")
+def every_obstacle(out):
+    """Fill ``out`` with every obstacle ``0 .. O - 1``; returns ``O``. Without a grid the kernels do this
+    once per member: :func:`near_obstacles` would give the same list at every step."""
+    for o in range(out.shape[0]):
+        out[o] = o
+    return out.shape[0]
+
+
+@njit(cache=True, inline="always")
 def near_obstacles(x0, x1, y0, y1, start, listed, use_grid, tiles, tile, mark, stamp, out):
     """Fill ``out`` with the obstacles (each once) listed in the tiles under the box ``x0..x1, y0..y1``
     (metres; every obstacle when not ``use_grid``); returns how many. ``mark[o] == stamp`` marks those
     already taken (``stamp``: a number used once per call)."""
     if not use_grid:
-        for o in range(out.shape[0]):
-            out[o] = o
-        return out.shape[0]
+        return every_obstacle(out)
     n = 0
     i0 = min(max(int(math.floor((x0 - SLACK) / tile + tiles / 2)), 0), tiles - 1)
     i1 = min(max(int(math.floor((x1 + SLACK) / tile + tiles / 2)), 0), tiles - 1)
@@ -176,10 +189,10 @@ def near_obstacles(x0, x1, y0, y1, start, listed, use_grid, tiles, tile, mark, s
 
 
 @njit(cache=True, inline="always")
-def collides_exact(x, y, yaw, body_f, obs, near, n_near, half):
-    """``kinematic.collides_exact`` for one pose, against the obstacles ``near[:n_near]`` (all that can
+def collides_at(x, y, sin, cos, body_f, obs, near, n_near, half):
+    """``kinematic.collides_exact`` for one pose ``(x, y)`` (metres) whose heading has the float32 sine
+    and cosine ``sin, cos`` (:func:`sincos32`'s), against the obstacles ``near[:n_near]`` (all that can
     touch it)."""
-    sin, cos = sincos32(yaw)
     ac, as_ = abs(cos), abs(sin)
     c0x, c0y, hx, hy = body_f[B_CX], body_f[B_CY], body_f[B_HX], body_f[B_HY]
     cx = x + cos * c0x - sin * c0y
@@ -199,15 +212,54 @@ def collides_exact(x, y, yaw, body_f, obs, near, n_near, half):
 
 
 @njit(cache=True, inline="always")
+def collides_exact(x, y, yaw, body_f, obs, near, n_near, half):
+    """``kinematic.collides_exact`` for one pose (:func:`collides_at` at heading ``yaw``, radians)."""
+    sin, cos = sincos32(yaw)
+    return collides_at(x, y, sin, cos, body_f, obs, near, n_near, half)
+
+
+@njit(cache=True, inline="always")
+def close_to_any(x, y, body_f, obs, near, n_near, half):
+    """``kinematic.collides``' radius pre-check for one position ``(x, y)``: the footprint's bounding
+    circle reaches a wall or one of the obstacles ``near[:n_near]`` (only then can it collide)."""
+    r = body_f[B_R]
+    if abs(x) > half - r or abs(y) > half - r:
+        return True
+    for q in range(n_near):
+        o = near[q]
+        if abs(x - obs[o, 4]) < obs[o, 6] + r and abs(y - obs[o, 5]) < obs[o, 7] + r:
+            return True
+    return False
+
+
+@njit(cache=True, inline="always")
 def collides(x, y, yaw, body_f, obs, near, n_near, half):
     """``kinematic.collides`` for one pose: the radius pre-check, then the exact test (obstacles
     ``near[:n_near]``)."""
-    r = body_f[B_R]
-    close = abs(x) > half - r or abs(y) > half - r
-    if not close:
-        for q in range(n_near):
-            o = near[q]
-            if abs(x - obs[o, 4]) < obs[o, 6] + r and abs(y - obs[o, 5]) < obs[o, 7] + r:
-                close = True
-                break
-    return close and collides_exact(x, y, yaw, body_f, obs, near, n_near, half)
+    return close_to_any(x, y, body_f, obs, near, n_near, half) and collides_exact(x, y, yaw, body_f, obs, near, n_near, half)
+
+
+@njit(cache=True, inline="always")
+def move_pose(px, py, pa, nx, ny, na, body_f, obs, near, n_near, half):
+    """``kinematic.move`` for one member from ``(px, py, pa)`` toward ``(nx, ny, na)`` (metres, radians):
+    the new pose where it is free (:func:`collides`), else the first free (:func:`collides_exact`) of
+    ``(nx, py, na)``, ``(px, ny, na)``, ``(nx, py, pa)``, ``(px, ny, pa)``, ``(px, py, na)``; else the old
+    pose. The same tests in the same order as one call per pose, but each heading's float32 sine and
+    cosine computed once (``na``'s only once a pose is close, ``pa``'s only once it is needed)."""
+    if not close_to_any(nx, ny, body_f, obs, near, n_near, half):
+        return nx, ny, na
+    sn, cn = sincos32(na)
+    if not collides_at(nx, ny, sn, cn, body_f, obs, near, n_near, half):
+        return nx, ny, na
+    if not collides_at(nx, py, sn, cn, body_f, obs, near, n_near, half):
+        return nx, py, na
+    if not collides_at(px, ny, sn, cn, body_f, obs, near, n_near, half):
+        return px, ny, na
+    sp, cp = sincos32(pa)
+    if not collides_at(nx, py, sp, cp, body_f, obs, near, n_near, half):
+        return nx, py, pa
+    if not collides_at(px, ny, sp, cp, body_f, obs, near, n_near, half):
+        return px, ny, pa
+    if not collides_at(px, py, sn, cn, body_f, obs, near, n_near, half):
+        return px, py, na
+    return px, py, pa

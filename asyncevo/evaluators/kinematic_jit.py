@@ -32,7 +32,7 @@ from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_body_arrays import kernel_arrays
-from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, collides, collides_exact, near_obstacles, ray_hit, start_pose
+from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, every_obstacle, move_pose, near_obstacles, ray_hit, start_pose
 from asyncevo.evaluators.kinematic_jit_lanes import run_lanes
 from asyncevo.evaluators.kinematic_jit_math import (
     clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, sincos32, unpack_controller,
@@ -100,6 +100,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     unpack_controller(params, n_in, n_out, w_in, w_ctx, w_out, ctrl_v, b_out)
     counter_stream = noise.shape[0] == 0
     mark[:] = -1
+    n_near = every_obstacle(near)  # near_obstacles' list without a grid, the same at every step
     radius = body_f[B_R]
     n_j = 2 * n_l
     legged = n_l > 0
@@ -206,19 +207,11 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                 for d in range(3):
                     tips[0, j, d] = tips[LEG_SUBSTEPS, j, d]
         # kinematic.move: the new pose where free, else slide (x+yaw, y+yaw, x, y, yaw), else stay
-        n_near = near_obstacles(min(px, nx) - radius, max(px, nx) + radius,
-                                min(py, ny) - radius, max(py, ny) + radius,
-                                grid_start, grid_obs, use_grid, tiles, tile, mark, k, near)
-        if collides(nx, ny, na, body_f, obs, near, n_near, half):
-            for m in range(5):  # blocked everywhere: the pose stays
-                cx = nx if (m == 0 or m == 2) else px
-                cy = ny if (m == 1 or m == 3) else py
-                ca = na if (m == 0 or m == 1 or m == 4) else pa
-                if not collides_exact(cx, cy, ca, body_f, obs, near, n_near, half):
-                    px, py, pa = cx, cy, ca
-                    break
-        else:
-            px, py, pa = nx, ny, na
+        if use_grid:  # else near lists every obstacle (filled before the loop)
+            n_near = near_obstacles(min(px, nx) - radius, max(px, nx) + radius,
+                                    min(py, ny) - radius, max(py, ny) + radius,
+                                    grid_start, grid_obs, use_grid, tiles, tile, mark, k, near)
+        px, py, pa = move_pose(px, py, pa, nx, ny, na, body_f, obs, near, n_near, half)
         # recording, tiles, the not-moved rule
         xy[k + 1, 0], xy[k + 1, 1] = px, py
         ix = int(min(max(math.floor(px / tile + tiles_half), 0.0), max_tile))

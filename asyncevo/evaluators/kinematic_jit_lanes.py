@@ -41,7 +41,7 @@ from asyncevo.body.geometry import MAX_ORGANS, SENSOR_RANGE
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
-from asyncevo.evaluators.kinematic_grid import B_R, collides, collides_exact, near_obstacles, ray_hit, slab
+from asyncevo.evaluators.kinematic_grid import B_R, every_obstacle, move_pose, near_obstacles, ray_hit, slab
 from asyncevo.evaluators.kinematic_jit_lane_steps import (
     context_value, hidden_value, joint, joint_ref, mod4, moved, output_value, put, put3, put4, ray_start, target, tip,
     touch,
@@ -84,6 +84,7 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
     n_sub = LEG_SUBSTEPS if legged else 1
     dt = dt_leg if legged else period
     mark[:] = -1
+    n_near = every_obstacle(near)  # near_obstacles' list without a grid, the same at every step
     lane_i[:] = -1
     stamp = 0
     nxt = 0
@@ -262,20 +263,12 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
                 continue
             px, py, pa = pose[0, l], pose[1, l], pose[2, l]
             nx, ny, na = nps[0, l], nps[1, l], nps[2, l]
-            n_near = near_obstacles(min(px, nx) - radius, max(px, nx) + radius,
-                                    min(py, ny) - radius, max(py, ny) + radius,
-                                    grid_start, grid_obs, use_grid, tiles, tile, mark, stamp, near)
-            stamp += 1
-            if collides(nx, ny, na, body_f, obs, near, n_near, half):
-                for m in range(5):
-                    cx = nx if (m == 0 or m == 2) else px
-                    cy = ny if (m == 1 or m == 3) else py
-                    ca = na if (m == 0 or m == 1 or m == 4) else pa
-                    if not collides_exact(cx, cy, ca, body_f, obs, near, n_near, half):
-                        px, py, pa = cx, cy, ca
-                        break
-            else:
-                px, py, pa = nx, ny, na
+            if use_grid:  # else near lists every obstacle (filled before the loop)
+                n_near = near_obstacles(min(px, nx) - radius, max(px, nx) + radius,
+                                        min(py, ny) - radius, max(py, ny) + radius,
+                                        grid_start, grid_obs, use_grid, tiles, tile, mark, stamp, near)
+                stamp += 1
+            px, py, pa = move_pose(px, py, pa, nx, ny, na, body_f, obs, near, n_near, half)
             pose[0, l], pose[1, l], pose[2, l] = px, py, pa
             k = kl[l]
             xy[i, k + 1, 0], xy[i, k + 1, 1] = px, py
