@@ -118,3 +118,34 @@ def test_finalizing_pauses_the_collector_and_restores_it(tmp_path, monkeypatch):
             gc.enable()
     assert seen == [False, False]
     assert store_module.read_manifest(tmp_path / "run-True")["tables"]["evaluations"]["rows"] == 1
+
+
+def _filled_store(path, monkeypatch=None, keep_rows=None):
+    import asyncevo.record.store as store_module
+
+    if keep_rows is not None:
+        monkeypatch.setattr(store_module, "KEEP_ROWS", keep_rows)
+    store = RunStore(path, flush_rows=4)
+    store.create("seed = 1\n", seed=1, deterministic=True)
+    rng = np.random.default_rng(3)
+    for i in rng.permutation(11).tolist():  # out of order: the tables are sorted when consolidated
+        store.add("evaluations", {**eval_row(i), "descriptor": rng.random((8, 8)) < 0.4, "fitness": float(rng.random())})
+        store.add_many("scores", [(i, float(rng.random()), float(rng.random()))])
+        store.add_many("trajectories", [(i % 3, i, float(rng.random()), -1.5)])
+    store.add("removals", {"robot_id": 2, "removed_at": 1.25})
+    return store
+
+
+def test_tables_from_the_kept_frames_are_the_bytes_read_back_from_the_segments(tmp_path, monkeypatch):
+    from asyncevo.record.store import consolidated_frames
+
+    kept = _filled_store(tmp_path / "kept")
+    assert kept._written_frames() is not None  # two flushes so far, every frame kept
+    kept.finalize("complete", {})
+    let_go = _filled_store(tmp_path / "let-go", monkeypatch, keep_rows=5)  # past the bound: segments read back
+    assert let_go._written_frames() is None
+    let_go.finalize("complete", {})
+    tables = read_manifest(tmp_path / "kept")["tables"]
+    assert tables == read_manifest(tmp_path / "let-go")["tables"] and tables["evaluations"]["rows"] == 11
+    for table, frame in consolidated_frames(tmp_path / "kept").items():
+        assert frame.equals(pl.read_parquet(tmp_path / "kept" / f"{table}.parquet"))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import errno
 import gc
 import hashlib
+import io
 import json
 import os
 import re
@@ -81,6 +82,16 @@ def _atomic_write_text(path: Path, text: str) -> None:
         os.replace(tmp, path)
 
 
+def write_frame(frame: pl.DataFrame, path: Path) -> str:
+    """Write ``frame`` as parquet to ``path`` (no statistics); returns the sha256 of its bytes, hex
+    (hashed in memory, not read back)."""
+    buffer = io.BytesIO()
+    frame.write_parquet(buffer, statistics=False)
+    data = buffer.getvalue()
+    path.write_bytes(data)
+    return hashlib.sha256(data).hexdigest()
+
+
 def file_sha256(path: Path) -> str:
     """The sha256 of a file's bytes, hex."""
     digest = hashlib.sha256()
@@ -141,6 +152,11 @@ def read_manifest(run_dir: Path) -> dict[str, Any]:
 # segment costs a file per table (at 2000 rows, writing segments was 40 % of the engine's overhead).
 FLUSH_ROWS = 20_000
 FLUSH_SECONDS = 10.0
+CLOCK_EVERY = 32  # maybe_flush reads the clock every 32nd call (one a evaluation): a flush at most 31 evaluations late
+# Rows of the segments a store wrote that it keeps as frames to consolidate from at the end (no segment
+# read back, ~1 us per evaluation of bench study); past this many the frames are let go and the
+# segments are read from disk instead (the same tables).
+KEEP_ROWS = 2_000_000
 
 class RunStore:
     """Writes one run directory; every table is buffered and written as segments together."""
@@ -158,6 +174,9 @@ class RunStore:
         self.manifest: dict[str, Any] = {}
         self._t0 = time.monotonic()
         self._skip_evals: set[int] = set()
+        self._written: dict[str, list[pl.DataFrame]] | None = {t: [] for t in TABLES}  # None: read segments
+        self._kept_rows = 0
+        self._calls = 0  # maybe_flush calls since the clock was last read
 
     # -- creation ---------------------------------------------------------------------------------
     def create(self, config_toml: str, seed: int, deterministic: bool, extra: dict[str, Any] | None = None) -> None:
@@ -206,6 +225,8 @@ class RunStore:
             paths = sorted(seg_dir.glob(f"{table}-*.parquet"))
             if table == "evaluations":
                 self._seq[table] = max((segment_seq(p) for p in paths), default=-1) + 1
+                if paths:
+                    self._written = None  # segments of an earlier process: consolidated from disk
             else:
                 for path in paths:
                     path.unlink()
@@ -242,9 +263,13 @@ class RunStore:
         self._buffers[table].extend(tuple(row[n] for n in names) if isinstance(row, dict) else row for row in rows)
 
     def maybe_flush(self) -> None:
-        """Write every buffer as a segment when ``flush_seconds`` have passed since the last flush."""
-        if time.monotonic() - self._last_flush >= self.flush_seconds:
-            self.flush()
+        """Write every buffer as a segment when ``flush_seconds`` have passed since the last flush (the
+        clock is read at every ``CLOCK_EVERY``-th call: once per evaluation it cost ~0.1-0.3 us)."""
+        self._calls += 1
+        if self._calls >= CLOCK_EVERY:
+            self._calls = 0
+            if time.monotonic() - self._last_flush >= self.flush_seconds:
+                self.flush()
 
     def flush(self) -> None:
         """Write every buffer as a segment (the collector paused meanwhile: :func:`_collector_paused`)."""
@@ -264,18 +289,41 @@ class RunStore:
         frame = pl.DataFrame(columns, schema=schema)
         tmp = self.dir / SEGMENTS / f"{table}-{self._seq[table]:06d}.parquet.tmp"
         with writing(self.dir, tmp):
-            frame.write_parquet(tmp, statistics=False)
-            name = f"{table}-{self._seq[table]:06d}.{file_sha256(tmp)[:SEGMENT_DIGEST]}.parquet"  # it proves itself
+            name = f"{table}-{self._seq[table]:06d}.{write_frame(frame, tmp)[:SEGMENT_DIGEST]}.parquet"  # it proves itself
             os.replace(tmp, self.dir / SEGMENTS / name)
         self._seq[table] += 1
         self._buffers[table] = []
+        self._keep(table, frame)
+
+    def _keep(self, table: str, frame: pl.DataFrame) -> None:
+        """Keep a written segment's frame for :meth:`finalize` (all of them let go past ``KEEP_ROWS``)."""
+        if self._written is None:
+            return
+        self._kept_rows += frame.height
+        if self._kept_rows > KEEP_ROWS:
+            self._written = None
+            return
+        self._written[table].append(frame)
+
+    def _written_frames(self) -> dict[str, pl.DataFrame] | None:
+        """The consolidated tables made of the frames this store wrote as every segment on disk (what
+        :func:`consolidated_frames` reads back from them), or None when it did not keep them all."""
+        if self._written is None:
+            return None
+        frames = {}
+        for table, parts in self._written.items():
+            if not parts:
+                frames[table] = pl.DataFrame(schema=TABLES[table])
+            else:
+                frames[table] = (parts[0] if len(parts) == 1 else pl.concat(parts)).sort(SORT_KEYS[table])
+        return join_consolidated(frames)
 
     # -- the end ----------------------------------------------------------------------------------
     def finalize(self, status: str, counts: dict[str, Any]) -> None:
         """Flush, consolidate every table into ``<table>.parquet`` and mark the run ``status``."""
         with _collector_paused():
             self.flush()
-            self.manifest["tables"] = self.consolidate()
+            self.manifest["tables"] = self.consolidate(self._written_frames())
         self.manifest["status"] = status
         self.manifest["counts"] = counts
         self.write_manifest()
@@ -297,8 +345,7 @@ class RunStore:
         for table, frame in (frames or consolidated_frames(self.dir)).items():
             tmp = self.dir / f"{table}.parquet.tmp"
             with writing(self.dir, tmp):
-                frame.write_parquet(tmp, statistics=False)
-                tables[table] = {"rows": frame.height, "sha256": file_sha256(tmp)}
+                tables[table] = {"rows": frame.height, "sha256": write_frame(frame, tmp)}
                 os.replace(tmp, self.dir / f"{table}.parquet")
         return tables
 
