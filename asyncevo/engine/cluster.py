@@ -73,6 +73,8 @@ class VirtualCluster:
         self.completed = 0
         self.stopped = False  # set when a stop rule fired: nothing starts or completes any more
         self._running: dict[int, Job] = {}
+        self._timeout = env.timeout  # looked up once: SimPy makes a new bound factory per attribute read
+        self._finish_cb = self._finish  # one bound method, not one per started job
 
     def running_jobs(self) -> list[Job]:
         """Jobs holding a core now, by eval id."""
@@ -122,7 +124,7 @@ class VirtualCluster:
             duration = MIN_DURATION
         job.t_end = now + duration  # planned; the completion event fires then
         self._running[job.eval_id] = job
-        self.env.timeout(duration, value=job).callbacks.append(self._finish)
+        self._timeout(duration, value=job).callbacks.append(self._finish_cb)
 
     def _finish(self, event: simpy.Event) -> None:
         job: Job = event.value
