@@ -331,10 +331,10 @@ class KinematicEvaluator:
         models = self._bounded_models()
         out: list[EvalResult] = [None] * len(requests)  # type: ignore[list-item]
         for task, members in groups.items():
-            results = simulate_jit([decoded[id(requests[i].body)] for i in members],
-                                   [np.asarray(requests[i].params, dtype=np.float64) for i in members],
-                                   [requests[i].seed for i in members], task, models=models,
-                                   arithmetic=self.settings.arithmetic)
+            group = [requests[i] for i in members]
+            # parameter vectors as given: the kernel's controller matrix converts them to float64 at once
+            results = simulate_jit([decoded[id(r.body)] for r in group], [r.params for r in group],
+                                   [r.seed for r in group], task, models=models, arithmetic=self.settings.arithmetic)
             for i, res in zip(members, results):
                 out[i] = res
         return out
