@@ -149,3 +149,16 @@ def test_tables_from_the_kept_frames_are_the_bytes_read_back_from_the_segments(t
     assert tables == read_manifest(tmp_path / "let-go")["tables"] and tables["evaluations"]["rows"] == 11
     for table, frame in consolidated_frames(tmp_path / "kept").items():
         assert frame.equals(pl.read_parquet(tmp_path / "kept" / f"{table}.parquet"))
+
+
+def test_a_reopened_store_consolidates_the_earlier_segments_from_disk(tmp_path):
+    earlier = _filled_store(tmp_path / "run")
+    earlier.flush()  # 11 evaluations on disk, as a crashed run leaves them
+    store = RunStore(tmp_path / "run", flush_rows=4)
+    store.reopen(set(range(11)))
+    assert store._written_frames() is None
+    store.add("evaluations", eval_row(11))
+    store.finalize("complete", {})
+    assert pl.read_parquet(tmp_path / "run" / "evaluations.parquet")["eval_id"].to_list() == list(range(12))
+    fresh = RunStore(tmp_path / "never-created")
+    assert fresh._written_frames() is None  # neither created nor reopened: nothing kept, segments read

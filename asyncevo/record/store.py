@@ -174,7 +174,8 @@ class RunStore:
         self.manifest: dict[str, Any] = {}
         self._t0 = time.monotonic()
         self._skip_evals: set[int] = set()
-        self._written: dict[str, list[pl.DataFrame]] | None = {t: [] for t in TABLES}  # None: read segments
+        # the frames of every segment on disk when this store wrote them all (create; None: read them)
+        self._written: dict[str, list[pl.DataFrame]] | None = None
         self._kept_rows = 0
         self._calls = 0  # maybe_flush calls since the clock was last read
 
@@ -211,6 +212,7 @@ class RunStore:
             _clear_torn_creation(self.dir)
             why = exc.strerror if isinstance(exc, OSError) else str(exc).split(";")[0]
             raise UserError(f"cannot create run directory {self.dir}: {why}; nothing was recorded") from None
+        self._written = {t: [] for t in TABLES}
 
     def reopen(self, recorded_eval_ids: set[int]) -> None:
         """Continue a run directory: keep its evaluation segments (the checkpoint), delete the derived
@@ -225,12 +227,12 @@ class RunStore:
             paths = sorted(seg_dir.glob(f"{table}-*.parquet"))
             if table == "evaluations":
                 self._seq[table] = max((segment_seq(p) for p in paths), default=-1) + 1
-                if paths:
-                    self._written = None  # segments of an earlier process: consolidated from disk
             else:
                 for path in paths:
                     path.unlink()
         self._skip_evals = set(recorded_eval_ids)
+        earlier = self._skip_evals or self._seq["evaluations"] > 0  # evaluation segments of an earlier process
+        self._written = None if earlier else {t: [] for t in TABLES}  # None: they are read at the end
         self.write_manifest()
 
     def write_manifest(self) -> None:
