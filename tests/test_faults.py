@@ -17,9 +17,21 @@ from asyncevo.executors.process import ProcessExecutor
 from asyncevo.evaluators.faults import FaultyEvaluator
 from asyncevo.evaluators.trivial import TrivialEvaluator
 from asyncevo.learning.trivial import trivial_factory
+from asyncevo.cli import main
 from engine_helpers import small_config
 
 ROOT = Path(__file__).resolve().parents[1]
+CLI_RUN = ["run", str(ROOT / "scenarios" / "quickstart.toml"), "--set", "task.evaluator=trivial", "--set", "stop.robots=10",
+           "--set", "learning.budget=20", "--quiet", "--workers", "2"]
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory) -> Path:
+    """The clean run of ``CLI_RUN`` the fault runs must equal, made once in-process with the inline executor
+    (a reference, not under test: records do not depend on the executor, tests/test_executors.py)."""
+    out = tmp_path_factory.mktemp("faults") / "clean"
+    assert main([*CLI_RUN, "--executor", "inline", "--out", str(out)]) == 0
+    return out
 
 
 def records(engine_run):
@@ -50,32 +62,28 @@ def test_injected_faults_are_retried_and_change_nothing(tmp_path):
     assert all(set(f["eval_ids"]) & set(faults) for f in ex.failures), ex.failures
 
 
-def test_cli_run_with_faults_gives_identical_records_and_notes_failures(tmp_path):
-    args = [sys.executable, "-m", "asyncevo", "run", str(ROOT / "scenarios" / "quickstart.toml"), "--set", "task.evaluator=trivial",
-            "--set", "stop.robots=10", "--set", "learning.budget=20", "--quiet", "--workers", "2"]
-    subprocess.run([*args, "--out", str(tmp_path / "clean")], check=True, capture_output=True)
+def test_cli_run_with_faults_gives_identical_records_and_notes_failures(tmp_path, clean):
+    args = [sys.executable, "-m", "asyncevo", *CLI_RUN]
     env = dict(os.environ, ASYNCEVO_INJECT_FAULTS="5:raise,30:kill,70:hang", ASYNCEVO_FAULT_DIR=str(tmp_path))
     subprocess.run([*args, "--out", str(tmp_path / "faulty"), "--eval-timeout", "10"], check=True, capture_output=True, env=env)
     for table in ("evaluations", "robots", "pool", "trajectories"):
-        assert pl.read_parquet(tmp_path / "clean" / f"{table}.parquet").equals(pl.read_parquet(tmp_path / "faulty" / f"{table}.parquet"))
+        assert pl.read_parquet(clean / f"{table}.parquet").equals(pl.read_parquet(tmp_path / "faulty" / f"{table}.parquet"))
     manifest = json.loads((tmp_path / "faulty" / "manifest.json").read_text())
     assert len(manifest["failures"]) == 3 and manifest["status"] == "complete"
 
 
-def test_a_request_failing_every_retry_stops_the_run_resumably(tmp_path):
-    args = [sys.executable, "-m", "asyncevo", "run", str(ROOT / "scenarios" / "quickstart.toml"), "--set", "task.evaluator=trivial",
-            "--set", "stop.robots=10", "--set", "learning.budget=20", "--quiet", "--workers", "2", "--retries", "1", "--out", str(tmp_path / "r")]
+def test_a_request_failing_every_retry_stops_the_run_resumably(tmp_path, clean):
+    args = [sys.executable, "-m", "asyncevo", *CLI_RUN, "--retries", "1", "--out", str(tmp_path / "r")]
     env = dict(os.environ, ASYNCEVO_INJECT_FAULTS="50:always", ASYNCEVO_FAULT_DIR=str(tmp_path))
     proc = subprocess.run(args, capture_output=True, text=True, env=env)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "failed 2 time(s)" in proc.stderr and "asyncevo resume" in proc.stderr
     manifest = json.loads((tmp_path / "r" / "manifest.json").read_text())
     assert manifest["status"] == "failed"
-    # the cause fixed (no more faults), resume finishes it to the records of a clean run
+    # the cause fixed (no more faults), resume finishes it to the records of a clean run (--retries changes no record)
     subprocess.run([sys.executable, "-m", "asyncevo", "resume", str(tmp_path / "r"), "--quiet"], check=True, capture_output=True)
-    subprocess.run(args[:-1] + [str(tmp_path / "clean")], check=True, capture_output=True)
     for table in ("evaluations", "robots", "pool", "trajectories"):
-        assert pl.read_parquet(tmp_path / "clean" / f"{table}.parquet").equals(pl.read_parquet(tmp_path / "r" / f"{table}.parquet"))
+        assert pl.read_parquet(clean / f"{table}.parquet").equals(pl.read_parquet(tmp_path / "r" / f"{table}.parquet"))
 
 
 def test_the_give_up_path_records_its_failures_in_the_manifest(tmp_path):
