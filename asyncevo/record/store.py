@@ -312,13 +312,8 @@ class RunStore:
         :func:`consolidated_frames` reads back from them), or None when it did not keep them all."""
         if self._written is None:
             return None
-        frames = {}
-        for table, parts in self._written.items():
-            if not parts:
-                frames[table] = pl.DataFrame(schema=TABLES[table])
-            else:
-                frames[table] = (parts[0] if len(parts) == 1 else pl.concat(parts)).sort(SORT_KEYS[table])
-        return join_consolidated(frames)
+        return join_consolidated({t: table_frame(t, (parts[0] if len(parts) == 1 else pl.concat(parts)) if parts else None)
+                                  for t, parts in self._written.items()})
 
     # -- the end ----------------------------------------------------------------------------------
     def finalize(self, status: str, counts: dict[str, Any]) -> None:
@@ -393,8 +388,10 @@ def read_segments(run_dir: Path, table: str) -> pl.DataFrame:
         if not segment_intact(path):
             raise UserError(f"segment {path} fails its checksum (its bytes changed after it was written); "
                             "the run directory is damaged")
-    schema = TABLES[table]
-    if not paths:
-        return pl.DataFrame(schema=schema)
-    frame = pl.read_parquet(paths)  # one read of every segment, in order (half the time of one read each)
-    return frame.sort(SORT_KEYS[table])
+    # one read of every segment, in order (half the time of one read each)
+    return table_frame(table, pl.read_parquet(paths) if paths else None)
+
+
+def table_frame(table: str, rows: pl.DataFrame | None) -> pl.DataFrame:
+    """``table``'s segment rows sorted by its key; its empty frame when there are none (``rows`` None)."""
+    return pl.DataFrame(schema=TABLES[table]) if rows is None else rows.sort(SORT_KEYS[table])
