@@ -155,3 +155,34 @@ def test_a_sweep_into_a_closed_pipe_ends_quietly(ws, tmp_path):
                            shell=True, capture_output=True, text=True, timeout=BOUND_S)
     assert shell.stdout.startswith("sweep: 2 runs")
     assert (tmp_path / "err").read_text() == ""
+
+
+# A sweep point's process (asyncevo.sweep_jobs) given SIGTERM the instant its SIGTERM handler is in
+# place (a sweep stopped while the point is still starting up, e.g. on a busy machine): the point must
+# still stop cleanly, not end with multiprocessing's "Process ...: Traceback" on the sweep's stderr.
+SIGNALLED_AT_SET_UP = """
+import os, signal, sys, tomllib
+from multiprocessing import Pipe
+import asyncevo.interrupts, asyncevo.sweep_jobs
+from asyncevo.config import config_from_dict
+
+real = asyncevo.interrupts.child_setup
+def set_up_then_signalled(*args, **kw):
+    real(*args, **kw)
+    os.kill(os.getpid(), signal.SIGTERM)  # the handler runs at the next bytecode, still in here
+for module in (asyncevo.interrupts, asyncevo.sweep_jobs):
+    module.child_setup = set_up_then_signalled
+reader, writer = Pipe(duplex=False)
+try:
+    asyncevo.sweep_jobs._child(writer, os.getppid(), config_from_dict(tomllib.loads(sys.argv[2])), sys.argv[1])
+finally:
+    print(reader.recv() if reader.poll() else "nothing sent")
+"""
+
+
+@pytest.mark.xfail(strict=True, reason="package fix pending: asyncevo/sweep_jobs.py _child calls child_setup outside its try")
+def test_a_sweep_point_signalled_as_its_handler_is_set_up_stops_cleanly(tmp_path):
+    proc = subprocess.run([sys.executable, "-c", SIGNALLED_AT_SET_UP, str(tmp_path / "point"), CONFIG],
+                          capture_output=True, text=True, timeout=BOUND_S)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    assert (proc.returncode, proc.stdout.strip()) == (143, "interrupted")
