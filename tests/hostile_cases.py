@@ -27,7 +27,10 @@ from typing import Callable
 
 from engine_helpers import trivial_toml
 
-TIMEOUT_S = 90.0  # a case still going after this is a hang (the runs here take seconds)
+TIMEOUT_S = 90.0  # a case's own command still going after this is a hang (the runs here take seconds)
+BOUND_S = 300.0  # a bound against a hung step that is not what a case judges (a held run reaching its hold
+# point, a rerun or resume that must complete, a held run finishing once released): on a busy machine such
+# a step takes a multiple of its usual seconds, and it is judged by its result, never by its time
 HOLD_AT = 30  # the evaluation a held run waits at (the fault injector's wait fault)
 TABLES = ("evaluations", "robots", "pool", "trajectories", "unfinished")
 RUN = ["run", "{ws}/good.toml", "--quiet", "--no-report", "--executor", "inline"]
@@ -102,7 +105,7 @@ def _argv(argv: list, ws: Path) -> list:
 
 def runner(pythonpath: str | None) -> Callable:
     """``cli(argv, env=None, **popen)``: ``python -m asyncevo ARGV`` with this PYTHONPATH."""
-    def cli(argv: list, env: dict | None = None, popen: bool = False, **kw):
+    def cli(argv: list, env: dict | None = None, popen: bool = False, bound: float = TIMEOUT_S, **kw):
         full = dict(os.environ, **(env or {}))
         if pythonpath:
             full["PYTHONPATH"] = pythonpath
@@ -112,13 +115,14 @@ def runner(pythonpath: str | None) -> Callable:
         if popen:
             return proc
         try:
-            out, err = proc.communicate(timeout=TIMEOUT_S)
+            out, err = proc.communicate(timeout=bound)
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)  # the whole group: an older commit's orphaned workers too
             proc.communicate()
             raise
         return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
     cli.env = dict(os.environ, **({"PYTHONPATH": pythonpath} if pythonpath else {}))  # type: ignore[attr-defined]
+    cli.pythonpath = pythonpath  # type: ignore[attr-defined]
     return cli
 
 
@@ -157,8 +161,8 @@ def verdict(case: Case, ws: Path, pythonpath: str | None = None) -> tuple[str, s
     if case.scenario is not None:
         try:
             return case.scenario(ws, cli)
-        except subprocess.TimeoutExpired:
-            return "hang", ""
+        except subprocess.TimeoutExpired as exc:  # which step hung, for the test's message
+            return "hang", f"{_step(exc.cmd)} still going after {exc.timeout:g} s"
     before, existing = _listing(ws), _tree(ws / "existing")
     try:
         proc = cli(_argv(case.argv, ws), env=case.env, cwd=ws)
@@ -174,6 +178,11 @@ def verdict(case: Case, ws: Path, pythonpath: str | None = None) -> tuple[str, s
     if result == "handled" and _tree(ws / "existing") != existing:
         result = "run changed"
     return result, (err.strip().splitlines() or [""])[-1][:200] + (f" left: {sorted(left)[:3]}" if left else "")
+
+
+def _step(cmd: "list | str") -> str:
+    """The asyncevo command and its first argument out of a command line (a shell's line as it is)."""
+    return cmd if isinstance(cmd, str) else " ".join(os.fsdecode(a) for a in cmd[3:5])
 
 
 def _cleanup(ws: Path, before: set[Path]) -> None:
@@ -196,9 +205,26 @@ def workspace(ws: Path, pythonpath: str | None = None) -> Path:
     (ws / "nested.toml").write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
     (ws / "sweep_ok.toml").write_text('base = "good.toml"\nreplicates = 2\n')
     (ws / "sweep_escape.toml").write_text('base = "good.toml"\n[variants."../../../x"]\n"cluster.cores" = 2\n')
-    proc = cli([*_argv(RUN, ws), "--out", str(ws / "existing")])
-    assert proc.returncode == 0, proc.stderr
+    _reference_run(cli, ws / "good.toml", ws / "existing")
     return ws
+
+
+def _reference_run(cli: Callable, config: Path, out: Path, *options: str) -> None:
+    """A complete run of ``config`` into ``out`` to compare against (``options``: ``--seed``, ``--flush-rows``).
+    On this checkout (no PYTHONPATH given) it runs in this process: a run's records do not depend on how
+    it is started (tests/test_executors.py), and a case judges its own command, not this run. On another
+    checkout, that checkout's ``asyncevo run`` makes it, in that checkout's record format."""
+    if cli.pythonpath:
+        proc = cli(["run", str(config), "--out", str(out), "--quiet", "--no-report", "--executor", "inline", *options], bound=BOUND_S)
+        assert proc.returncode == 0, proc.stderr
+        return
+    from asyncevo.config import load_config
+    from asyncevo.record.store import FLUSH_ROWS
+    from asyncevo.runner import run
+
+    given = dict(zip(options[::2], options[1::2]))
+    seed = int(given["--seed"]) if "--seed" in given else None
+    run(load_config(config, seed=seed), out, executor="inline", flush_rows=int(given.get("--flush-rows", FLUSH_ROWS)))
 
 
 def _complete_copy(ws: Path, name: str) -> Path:
@@ -222,7 +248,7 @@ def _held(ws: Path, cli: Callable, argv: list, tag: str):
     shutil.rmtree(faults, ignore_errors=True)
     faults.mkdir()
     proc = cli(argv, env={"ASYNCEVO_INJECT_FAULTS": f"{HOLD_AT}:wait", "ASYNCEVO_FAULT_DIR": str(faults)}, popen=True)
-    deadline = time.monotonic() + TIMEOUT_S
+    deadline = time.monotonic() + BOUND_S
     while not (faults / f"waiting-{HOLD_AT}").exists():
         if proc.poll() is not None or time.monotonic() > deadline:
             proc.kill()
@@ -252,7 +278,7 @@ def _second_writer(ws: Path, cli: Callable, tag: str, prepare: Callable[[Path], 
         second = cli(["resume", str(target), "--quiet", "--executor", "inline"], env={"ASYNCEVO_FAULT_DIR": str(faults)})
     finally:
         (faults / "release").touch()
-        first.communicate(timeout=TIMEOUT_S)
+        first.communicate(timeout=BOUND_S)
     err = second.stderr.decode()
     if second.returncode == 0:
         return "silent success", "a second writer got in"
@@ -283,7 +309,11 @@ def _signalled_run(ws: Path, cli: Callable, signum: int, executor: str) -> tuple
     shutil.rmtree(out, ignore_errors=True)
     proc, _ = _held(ws, cli, [*_argv(RUN[:-1], ws), executor, "--workers", "2", "--flush-rows", "5", "--out", str(out)], tag)
     os.killpg(proc.pid, signum) if signum == signal.SIGINT else proc.send_signal(signum)
-    _, err = proc.communicate(timeout=TIMEOUT_S)
+    try:
+        _, err = proc.communicate(timeout=TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        return "hang", "the run went on after the signal"
     result = _judge(proc.returncode, err.decode(), 128 + signum, "interrupted")
     if result != "handled":
         return result, err.decode().strip()[-200:]
@@ -292,7 +322,7 @@ def _signalled_run(ws: Path, cli: Callable, signum: int, executor: str) -> tuple
     status = json.loads((out / "manifest.json").read_text()).get("status")
     if status != "interrupted":
         return "wrong result", f"manifest status {status!r}"
-    resumed = cli(["resume", str(out), "--quiet", "--executor", "inline"])
+    resumed = cli(["resume", str(out), "--quiet", "--executor", "inline"], bound=BOUND_S)
     ref = ws / "existing"
     return ("handled", "") if resumed.returncode == 0 and _same_tables(out, ref) else ("wrong result", "resume differs")
 
@@ -327,7 +357,7 @@ def _signalled_sweep(ws: Path, cli: Callable, signum: int) -> tuple[str, str]:
         return result, err.decode().strip()[-200:]
     if (out / "s3").exists():
         return "wrong result", "a queued point was started"
-    again = cli(["sweep", str(ws / "sweep3.toml"), "--out", str(out), "--jobs", "2"])
+    again = cli(["sweep", str(ws / "sweep3.toml"), "--out", str(out), "--jobs", "2"], bound=BOUND_S)  # three points to finish
     return ("handled", "") if again.returncode == 0 else ("wrong result", again.stderr.decode().strip()[-200:])
 
 
@@ -350,7 +380,7 @@ def two_sweeps_into_one_out(ws: Path, cli: Callable) -> tuple[str, str]:
         second = cli(["sweep", str(ws / "sweep_ok.toml"), "--out", str(out), "--jobs", "2"])
     finally:
         (faults / "release").touch()
-        proc.communicate(timeout=TIMEOUT_S)
+        proc.communicate(timeout=BOUND_S)
     return _judge(second.returncode, second.stderr.decode(), 2, "is being written by process"), second.stderr.decode().strip()[-200:]
 
 
@@ -372,7 +402,7 @@ def _damaged_complete(ws: Path, cli: Callable, table: str, damage: str) -> tuple
     else:  # another run's table
         other = ws / "other"
         if not other.exists():
-            assert cli([*_argv(RUN, ws), "--out", str(other), "--seed", "9"]).returncode == 0
+            _reference_run(cli, ws / "good.toml", other, "--seed", "9")
         shutil.copy(other / f"{table}.parquet", path)
     report = cli(["report", str(out)])
     if report.returncode == 0:
@@ -416,7 +446,7 @@ def _crashed(ws: Path, name: str, keep: int, source: Path) -> Path:
 def flipped_byte_in_a_checkpoint_segment(ws: Path, cli: Callable) -> tuple[str, str]:
     segmented = ws / "segmented"
     if not segmented.exists():
-        assert cli([*_argv(RUN, ws), "--out", str(segmented), "--flush-rows", "10"]).returncode == 0
+        _reference_run(cli, ws / "good.toml", segmented, "--flush-rows", "10")
     out = _crashed(ws, "flipped", keep=3, source=segmented)
     segments = sorted((out / "segments").glob("evaluations-*.parquet"))
     if len(segments) < 2:
@@ -475,7 +505,7 @@ def full_disk_mid_run(ws: Path, cli: Callable) -> tuple[str, str]:
         _remount(mnt, "size=50m")
         ref = ws / "big-ref"
         if not ref.exists():
-            assert cli(["run", str(ws / "big.toml"), "--out", str(ref), "--quiet", "--no-report"]).returncode == 0
+            _reference_run(cli, ws / "big.toml", ref)
         resumed = cli(["resume", str(out), "--quiet"])
         ok = resumed.returncode == 0 and _same_tables(out, ref)
         return ("handled", "") if ok else ("wrong result", resumed.stderr.decode().strip()[-200:])
