@@ -36,9 +36,12 @@ def files(run_dir: Path) -> dict[str, bytes]:
 
 @pytest.mark.slow
 def test_a_live_report_reads_a_snapshot_and_leaves_the_run_as_an_unobserved_one(tmp_path):
+    from asyncevo.config import load_config
+    from asyncevo.runner import run
+
     (tmp_path / "cfg.toml").write_text(CONFIG)
-    reference = tmp_path / "reference"
-    assert cli("run", str(tmp_path / "cfg.toml"), "--out", str(reference), *RUN_ARGS).returncode == 0
+    reference = tmp_path / "reference"  # unobserved, made in this process (records do not depend on how a run starts)
+    run(load_config(tmp_path / "cfg.toml"), reference, executor="inline", flush_rows=int(RUN_ARGS[-1]))
     faults = tmp_path / "faults"
     faults.mkdir()
     out = tmp_path / "run"

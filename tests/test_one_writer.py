@@ -41,11 +41,22 @@ def start_held(tmp_path: Path, out: Path) -> tuple[subprocess.Popen, Path]:
     return proc, faults
 
 
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The complete run the writers' runs must equal, made once and in this process: a run's records do
+    not depend on how it is started (tests/test_executors.py); the tests judge the second writer."""
+    from asyncevo.config import load_config
+    from asyncevo.runner import run
+
+    ws = tmp_path_factory.mktemp("one_writer")
+    (ws / "cfg.toml").write_text(CONFIG)
+    run(load_config(ws / "cfg.toml"), ws / "reference", executor="inline")
+    return ws / "reference"
+
+
 @pytest.fixture
-def setup(tmp_path):
+def setup(tmp_path, reference):
     (tmp_path / "cfg.toml").write_text(CONFIG)
-    reference = tmp_path / "reference"
-    assert cli("run", str(tmp_path / "cfg.toml"), "--out", str(reference), "--quiet", "--no-report", "--executor", "inline").returncode == 0
     return tmp_path, reference
 
 

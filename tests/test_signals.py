@@ -62,11 +62,21 @@ def same_tables(a: Path, b: Path) -> bool:
     return all(pl.read_parquet(a / f"{t}.parquet").equals(pl.read_parquet(b / f"{t}.parquet")) for t in TABLES)
 
 
+def reference_run(config: Path, out: Path, seed: int | None = None) -> Path:
+    """A complete run to compare against, made in this process: a run's records do not depend on how it
+    is started (tests/test_executors.py); the tests judge the signalled command, not this run."""
+    from asyncevo.config import load_config
+    from asyncevo.runner import run
+
+    run(load_config(config, seed=seed), out, executor="inline")
+    return out
+
+
 @pytest.fixture(scope="module")
 def ws(tmp_path_factory):
     ws = tmp_path_factory.mktemp("signals")
     (ws / "cfg.toml").write_text(CONFIG)
-    assert cli("run", str(ws / "cfg.toml"), "--out", str(ws / "reference"), "--quiet", "--no-report", "--executor", "inline").returncode == 0
+    reference_run(ws / "cfg.toml", ws / "reference")
     return ws
 
 
@@ -125,9 +135,7 @@ def test_a_signalled_sweep_stops_its_points_starts_no_queued_one_and_an_immediat
 
 def _seeded_reference(ws: Path, seed: int) -> Path:
     ref = ws / f"reference-s{seed}"
-    if not ref.exists():
-        assert cli("run", str(ws / "cfg.toml"), "--out", str(ref), "--seed", str(seed), "--quiet", "--no-report").returncode == 0
-    return ref
+    return ref if ref.exists() else reference_run(ws / "cfg.toml", ref, seed=seed)
 
 
 @pytest.mark.slow
