@@ -45,16 +45,17 @@ def test_bad_sweep_files(tmp_path):
 def test_sweep_runs_in_parallel_resumes_and_summarises(tmp_path, capsys):
     path = sweep_file(tmp_path, evaluator="kinematic")
     out = tmp_path / "out"
-    # first only part of it (as if interrupted): run 3 of the points by hand
-    sweep = Sweep.from_toml(path)
-    for p in sweep.points()[:3]:
-        from asyncevo.runner import run
+    # first all but two of it (as if interrupted), by hand in this process: the sweep runs the last two
+    # side by side, each in its own process (--jobs 2), and leaves the complete ones as they are
+    from asyncevo.runner import run
 
+    sweep = Sweep.from_toml(path)
+    for p in sweep.points()[:14]:
         run(p.config, out / p.name, executor="inline")
-    before = {p: (out / p / "manifest.json").stat().st_mtime_ns for p in [q.name for q in sweep.points()[:3]]}
+    before = {p: (out / p / "manifest.json").stat().st_mtime_ns for p in [q.name for q in sweep.points()[:14]]}
     assert main(["sweep", str(path), "--out", str(out), "--jobs", "2"]) == 0
     text = capsys.readouterr().out
-    assert "3 already complete, 13 to run" in text
+    assert "14 already complete, 2 to run" in text
     assert {p: (out / p / "manifest.json").stat().st_mtime_ns for p in before} == before  # not redone
     summary = pl.read_parquet(out / "summary.parquet")
     assert summary.height == 16
