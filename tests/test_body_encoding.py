@@ -99,14 +99,15 @@ def test_random_viable_gives_up_with_the_count():
         random_viable_with(Never(), np.random.default_rng(0), max_tries=3)
 
 
-def test_a_short_kinematic_study_runs_with_each_encoding(tmp_path):
-    for name in BODY_ENCODINGS:
+def test_a_short_kinematic_study_runs_with_each_encoding(tmp_path, capsys):
+    from asyncevo.cli import main
+
+    for name in BODY_ENCODINGS:  # in this process (asyncevo.cli.main); the bad encoding below in a real one
         out = tmp_path / name
-        cmd = [sys.executable, "-m", "asyncevo", "run", "scenarios/quickstart.toml", "--out", str(out), "--executor", "inline",
-               "--quiet", "--no-report", "--set", "task.evaluator=kinematic", "--set", "stop.robots=12", "--set", "learning.budget=6",
-               "--set", f"evolution.body_encoding={name}", "--set", "evolution.morph_extent=connectors"]
-        done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-        assert done.returncode == 0, done.stderr
+        argv = ["run", "scenarios/quickstart.toml", "--out", str(out), "--executor", "inline",
+                "--quiet", "--no-report", "--set", "task.evaluator=kinematic", "--set", "stop.robots=12", "--set", "learning.budget=6",
+                "--set", f"evolution.body_encoding={name}", "--set", "evolution.morph_extent=connectors"]
+        assert main(argv) == 0, capsys.readouterr().err
         assert f'body_encoding = "{name}"' in (out / "config.toml").read_text()
         robots = pl.read_parquet(out / "robots.parquet")
         assert robots.height >= 12 and (robots["parent_a"] >= 0).any()

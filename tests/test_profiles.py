@@ -84,20 +84,21 @@ def test_bad_profile_on_the_command_line_exits_2_in_one_line(tmp_path: Path) -> 
 
 @pytest.mark.parametrize("evaluator", ["kinematic", pytest.param("pybullet", marks=pytest.mark.slow)])
 @pytest.mark.parametrize("profile", ["paper", "reference"])
-def test_both_profiles_run_and_verify_on_both_evaluators(tmp_path: Path, evaluator: str, profile: str) -> None:
+def test_both_profiles_run_and_verify_on_both_evaluators(tmp_path: Path, evaluator: str, profile: str, capsys) -> None:
+    # the commands in this process (asyncevo.cli.main): the claim is the profiles' runs, not the command line
+    # (the one-line error of a bad profile is checked in a real process above)
+    from asyncevo.cli import main
+
     out = tmp_path / "run"
     sets = [f"profile={profile}", f"task.evaluator={evaluator}", "evolution.pool_size=4", "evolution.n_sync=4",
             "stop.robots=12", "learning.pop_size=4", "learning.budget=8", "task.duration=12.0", "cluster.cores=4"]
-    proc = subprocess.run([sys.executable, "-m", "asyncevo", "run", str(ROOT / "scenarios" / "quickstart.toml"),
-                           "--out", str(out), "--quiet", *[a for s in sets for a in ("--set", s)]],
-                          capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
+    code = main(["run", str(ROOT / "scenarios" / "quickstart.toml"), "--out", str(out), "--quiet", *[a for s in sets for a in ("--set", s)]])
+    assert code == 0, capsys.readouterr().err
     recorded = config_from_dict(tomllib.loads((out / "config.toml").read_text()))
     assert recorded.profile == profile and recorded.task.evaluator == evaluator
     assert (recorded.evolution.update_sequence == "reference") == (profile == "reference")
-    verify = subprocess.run([sys.executable, "-m", "asyncevo", "verify", str(out), "--recompute", "8"],
-                            capture_output=True, text=True)
-    assert verify.returncode == 0, verify.stdout + verify.stderr
+    code = main(["verify", str(out), "--recompute", "8"])
+    assert code == 0, "".join(capsys.readouterr())
 
 
 def test_a_recorded_config_without_a_later_key_reads_as_it_ran() -> None:
