@@ -49,22 +49,20 @@ def test_the_learner_searches_the_full_space_and_hands_out_live_controllers() ->
     assert learner.n_evals == inner.n_evals >= 20 and learner.best_id == inner.best_id
 
 
-def test_a_run_with_reference_inputs_completes_and_verifies(tmp_path) -> None:
-    import subprocess
-    import sys
+def test_a_run_with_reference_inputs_completes_and_verifies(tmp_path, capsys) -> None:
     from pathlib import Path
 
     import polars as pl
+
+    from asyncevo.cli import main  # the commands in this process: the claim is the run and its verification
 
     root = Path(__file__).resolve().parents[1]
     out = tmp_path / "run"
     sets = ["learning.inputs=reference", "task.evaluator=kinematic", "evolution.pool_size=4", "stop.robots=8",
             "learning.pop_size=4", "learning.budget=8", "task.duration=12.0", "cluster.cores=4"]
-    cmd = [sys.executable, "-m", "asyncevo", "run", str(root / "scenarios" / "quickstart.toml"), "--out", str(out), "--quiet"]
-    proc = subprocess.run([*cmd, *[a for s in sets for a in ("--set", s)]], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
+    code = main(["run", str(root / "scenarios" / "quickstart.toml"), "--out", str(out), "--quiet", *[a for s in sets for a in ("--set", s)]])
+    assert code == 0, capsys.readouterr().err
     robots = pl.read_parquet(out / "robots.parquet").filter(pl.col("best_params").is_not_null())
     assert robots.height > 0  # ToF-only controllers in the records
-    verify = subprocess.run([sys.executable, "-m", "asyncevo", "verify", str(out), "--recompute", "4"],
-                            capture_output=True, text=True)
-    assert verify.returncode == 0, verify.stdout + verify.stderr
+    code = main(["verify", str(out), "--recompute", "4"])
+    assert code == 0, "".join(capsys.readouterr())
