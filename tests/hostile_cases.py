@@ -25,12 +25,16 @@ from importlib import resources
 from pathlib import Path
 from typing import Callable
 
+from asyncevo.evaluators.faults import WAIT_LIMIT_S
 from engine_helpers import trivial_toml
 
 TIMEOUT_S = 90.0  # a case's own command still going after this is a hang (the runs here take seconds)
 BOUND_S = 300.0  # a bound against a hung step that is not what a case judges (a held run reaching its hold
 # point, a rerun or resume that must complete, a held run finishing once released): on a busy machine such
 # a step takes a multiple of its usual seconds, and it is judged by its result, never by its time
+STOP_BOUND_S = 0.8 * WAIT_LIMIT_S  # a held run or sweep still going this long after its signal went on after it
+# (its held evaluation waits WAIT_LIMIT_S for a release that never comes): a "hang", told apart from a
+# clean stop however busy the machine is
 HOLD_AT = 30  # the evaluation a held run waits at (the fault injector's wait fault)
 TABLES = ("evaluations", "robots", "pool", "trajectories", "unfinished")
 RUN = ["run", "{ws}/good.toml", "--quiet", "--no-report", "--executor", "inline"]
@@ -310,10 +314,10 @@ def _signalled_run(ws: Path, cli: Callable, signum: int, executor: str) -> tuple
     proc, _ = _held(ws, cli, [*_argv(RUN[:-1], ws), executor, "--workers", "2", "--flush-rows", "5", "--out", str(out)], tag)
     os.killpg(proc.pid, signum) if signum == signal.SIGINT else proc.send_signal(signum)
     try:
-        _, err = proc.communicate(timeout=TIMEOUT_S)
+        _, err = proc.communicate(timeout=STOP_BOUND_S)
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
-        return "hang", "the run went on after the signal"
+        return "hang", f"the run went on after the signal (still going after {STOP_BOUND_S:g} s)"
     result = _judge(proc.returncode, err.decode(), 128 + signum, "interrupted")
     if result != "handled":
         return result, err.decode().strip()[-200:]
@@ -344,10 +348,10 @@ def _signalled_sweep(ws: Path, cli: Callable, signum: int) -> tuple[str, str]:
     proc, _ = _held(ws, cli, ["sweep", str(ws / "sweep3.toml"), "--out", str(out), "--jobs", "2"], f"sweep{signum}")
     os.killpg(proc.pid, signum) if signum == signal.SIGINT else proc.send_signal(signum)
     try:
-        _, err = proc.communicate(timeout=TIMEOUT_S)
+        _, err = proc.communicate(timeout=STOP_BOUND_S)
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
-        return "hang", "the sweep went on after the signal"
+        return "hang", f"the sweep went on after the signal (still going after {STOP_BOUND_S:g} s)"
     result = _judge(proc.returncode, err.decode(), 128 + signum, "interrupted")
     alive = _group_alive(proc.pid)
     if alive:
@@ -527,10 +531,10 @@ def read_only_directory_mid_run(ws: Path, cli: Callable) -> tuple[str, str]:
             _remount(mnt, "ro")
         except subprocess.CalledProcessError:  # a file open for writing (a lock file) keeps the mount busy
             (faults / "release").touch()
-            proc.communicate(timeout=TIMEOUT_S)
+            proc.communicate(timeout=BOUND_S)
             return "not set up", "the file system cannot turn read-only while the run holds a file open for writing"
         (faults / "release").touch()
-        _, err = proc.communicate(timeout=TIMEOUT_S)
+        _, err = proc.communicate(timeout=BOUND_S)  # released, it runs on to its next write
         result = _judge(proc.returncode, err.decode(), 2, "read-only file system")
         if result != "handled":
             return result, err.decode().strip()[-200:]
