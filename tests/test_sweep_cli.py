@@ -90,14 +90,14 @@ def test_a_sweep_with_no_answer_says_why_and_how_to_get_one(tmp_path):
     rose above the best start-up pool, so the default rule gives no target and no answer table is
     written; the sweep says why and what to do. The same runs with targets in the sweep file do get one."""
     (tmp_path / "base.toml").write_text(trivial_toml(8))
-    (tmp_path / "s.toml").write_text('base = "base.toml"\nseeds = [1]\n[grid]\n"evolution.n_sync" = [1, 8]\n')
+    (tmp_path / "s.toml").write_text('base = "base.toml"\nseeds = [1, 2]\n[grid]\n"evolution.n_sync" = [1, 8]\n')
     done = cli("sweep", "s.toml", "--out", "out", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert "no answer table: no target given, and no run's pool rose above the best start-up pool" in done.stdout
     assert "give targets = [...] in the sweep file, or --targets to asyncevo report" in done.stdout and "Traceback" not in done.stderr
     assert (tmp_path / "out" / "summary.parquet").is_file() and not (tmp_path / "out" / "answer.csv").exists()
-    (tmp_path / "t.toml").write_text('base = "base.toml"\nseeds = [1]\ntargets = [0.5]\n[grid]\n"evolution.n_sync" = [1, 8]\n')
+    (tmp_path / "t.toml").write_text('base = "base.toml"\nseeds = [1, 2]\ntargets = [0.5]\n[grid]\n"evolution.n_sync" = [1, 8]\n')
     given = cli("sweep", "t.toml", "--out", "out", cwd=tmp_path)  # the runs are complete: only the summary and answer are written
     assert given.returncode == 0, given.stderr
-    assert "2 already complete" in given.stdout and "no answer table" not in given.stdout and "answer table (which N" in given.stdout
+    assert "4 already complete" in given.stdout and "no answer table" not in given.stdout and "answer table (which N" in given.stdout
     assert (tmp_path / "out" / "answer.csv").is_file()
