@@ -16,7 +16,6 @@ children itself (a Ctrl-C reaches the whole foreground process group at once).
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 import os
 import signal
 import sys
@@ -101,7 +100,7 @@ def child_setup(parent_pid: int, death_signal: int = signal.SIGKILL, handle_term
         signal.signal(signal.SIGTERM, _handler)
     if sys.platform.startswith("linux"):
         try:
-            libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+            libc = ctypes.CDLL(None, use_errno=True)  # the process's own symbols, libc's among them (no ldconfig child)
             libc.prctl(_PR_SET_PDEATHSIG, int(death_signal), 0, 0, 0)
         except (OSError, AttributeError):
             pass  # no prctl: the parent still stops its children when it ends normally

@@ -75,7 +75,7 @@ class _Worker:
     def kill(self) -> None:
         if self.process.is_alive():
             self.process.kill()
-        self.process.join(timeout=5)
+        self.process.join()  # SIGKILLed: it ends; waiting for it means none outlives the pool
         self.conn.close()
 
 
