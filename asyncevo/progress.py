@@ -40,6 +40,24 @@ def vtime(seconds: float) -> str:
     return f"{max(0.0, seconds):.2f} s" if seconds < 600 else hms(seconds)
 
 
+def run_fraction(p: Progress, expected_evaluations: float | None = None) -> float | None:
+    """How far a run is (0..1; None: no basis yet): robots entered over the target once robots
+    finish, else evaluations over the ``expected_evaluations`` (the run's estimate)."""
+    by_evals = p.evaluations / expected_evaluations if expected_evaluations else None
+    by_robots = p.robots_done / p.robots_target if p.robots_target and p.robots_done else None
+    if by_evals is not None and by_evals < 1.0 and (by_robots is None or by_robots < 0.5):
+        return by_evals if p.evaluations else None
+    return by_robots
+
+
+def warm_up_note(config: object) -> str:
+    """The note of ``config``'s evaluator on what its first call does (its settings class's
+    ``WARM_UP_NOTE``; "": none)."""
+    from asyncevo.evaluators import EVALUATORS
+
+    return getattr(EVALUATORS.settings(config.task.evaluator), "WARM_UP_NOTE", "")  # type: ignore[attr-defined]
+
+
 class ProgressLine:
     """The progress display. ``expected_evaluations`` and ``expected_real_s`` (the run's estimate)
     give the ETA before robots finish; ``initial``: what the line shows until progress arrives;
@@ -72,17 +90,9 @@ class ProgressLine:
             self._thread = threading.Thread(target=self._tick_loop, args=(tick_s,), daemon=True, name="asyncevo-progress")
             self._thread.start()
 
-    def _fraction(self, p: Progress) -> float | None:
-        """How far the run is (0..1): robots entered over the target once robots finish, else evaluations over the expected."""
-        by_evals = p.evaluations / self.expected_evaluations if self.expected_evaluations else None
-        by_robots = p.robots_done / p.robots_target if p.robots_target and p.robots_done else None
-        if by_evals is not None and by_evals < 1.0 and (by_robots is None or by_robots < 0.5):
-            return by_evals if p.evaluations else None
-        return by_robots
-
     def eta(self, p: Progress, real_s: float) -> float | None:
         """Real seconds left (None: no basis yet, or the estimate already spent before one)."""
-        fraction = self._fraction(p)
+        fraction = run_fraction(p, self.expected_evaluations)
         if fraction is not None and fraction > 0 and real_s > 0:
             return real_s * (1.0 - min(fraction, 1.0)) / fraction
         if self.expected_real_s is not None and real_s < self.expected_real_s:
@@ -154,11 +164,9 @@ def run_progress(config: object, workers: int = 1, label: str = "") -> ProgressL
     """The display of a run of ``config``: the ETA from its estimate from the start, redrawn every
     second, and its evaluator's warm-up note."""
     from asyncevo.estimate import estimate_run
-    from asyncevo.evaluators import EVALUATORS
 
     est = estimate_run(config)
     real = None if est.cpu_s is None else est.cpu_s / max(1, workers)
     initial = Progress(robots_target=config.stop.robots)  # type: ignore[attr-defined]
-    note = getattr(EVALUATORS.settings(config.task.evaluator), "WARM_UP_NOTE", "")  # type: ignore[attr-defined]
     return ProgressLine(label, expected_evaluations=est.evaluations, expected_real_s=real, tick_s=TICK_S, initial=initial,
-                        warm_up_note=note)
+                        warm_up_note=warm_up_note(config))

@@ -26,6 +26,7 @@ The Python API is short on purpose::
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import re
@@ -166,13 +167,16 @@ class Sweep:
             raise UserError("sweep: two points get the same directory name; make grid values distinct")
         return out
 
-    def run(self, out: str | Path, jobs: int = 1, progress: bool = True, executor: str = "local", ray_address: str | None = None) -> pl.DataFrame:
+    def run(self, out: str | Path, jobs: int = 1, progress: bool = True, executor: str = "local", ray_address: str | None = None,
+            progress_every_s: float | None = None) -> pl.DataFrame:
         """Run every point, skipping complete runs; returns and writes the summary (``summary.parquet``)
         and the study's answer table (``answer.parquet``, ``answer.csv``, ``time_to_target.parquet``:
         :func:`asyncevo.report.build.write_sweep_answer`).
 
         ``executor="local"``: ``jobs`` runs at a time in local processes; ``"ray"``: every run is a Ray
-        task (one CPU each) on a local Ray or the cluster at ``ray_address``."""
+        task (one CPU each) on a local Ray or the cluster at ``ray_address``. ``progress``: the progress
+        lines on stdout (:mod:`asyncevo.sweep_progress`; live lines with the local executor), live ones at
+        most every ``progress_every_s`` real seconds (None: ``LIVE_EVERY_S``)."""
         out = Path(out)
         if out.exists() and not out.is_dir():
             raise UserError(f"sweep output {out} exists and is not a directory")
@@ -188,16 +192,18 @@ class Sweep:
             check_fits(p.config, jobs if jobs > 1 else 0, flag="--jobs")
             check_plugins(p.config)  # every point's plug-ins (a cost trace, the physics step) before any starts
         with RunLock(out):  # one writer per sweep directory: a second sweep into it is refused at once
-            return self._run_locked(out, points, jobs, progress, executor, ray_address)
+            return self._run_locked(out, points, jobs, progress, executor, ray_address, progress_every_s)
 
     def _run_locked(self, out: Path, points: list[Point], jobs: int, progress: bool, executor: str,
-                    ray_address: str | None) -> pl.DataFrame:
+                    ray_address: str | None, every_s: float | None = None) -> pl.DataFrame:
         todo = [p for p in points if not _complete(out / p.name)]
         skipped = len(points) - len(todo)
         from asyncevo.estimate import estimate_sweep
-        from asyncevo.sweep_progress import SweepProgress
+        from asyncevo.sweep_progress import LIVE_EVERY_S, SweepProgress, point_plans
 
-        tracker = SweepProgress(len(todo), jobs, estimate_sweep([p.config for p in todo], jobs).real_s, show=progress)
+        plans = point_plans({p.name: p.config for p in todo}) if progress else None
+        tracker = SweepProgress(len(todo), jobs, estimate_sweep([p.config for p in todo], jobs).real_s, show=progress, plans=plans,
+                                every_s=LIVE_EVERY_S if every_s is None else every_s)
         if progress:
             from asyncevo.design import print_warnings
 
@@ -219,11 +225,14 @@ class Sweep:
         elif executor != "local":
             raise UserError(f"unknown sweep executor {executor!r}; choose local or ray")
         elif jobs == 1:
-            for p in todo:
-                _settle(tracker, p.name, lambda: _run_point(p.config, str(out / p.name)))
+            with tracker.ticking():  # the live lines of runs in this process
+                for p in todo:
+                    tracker.started(p.name)
+                    report = functools.partial(tracker.update, p.name) if progress else None
+                    _settle(tracker, p.name, lambda: _run_point(p.config, str(out / p.name), report))
         else:
             run_points(todo, out, jobs, lambda point: tracker.finished(point.name),
-                       lambda point, message: tracker.failed(point.name, RuntimeError(message)))
+                       lambda point, message: tracker.failed(point.name, RuntimeError(message)), watch=tracker if progress else None)
         if tracker.failures:
             name, why = tracker.failures[0]
             raise UserError(f"sweep {out}: {len(tracker.failures)} of {len(todo)} runs failed ({name}: {why}); "
@@ -273,10 +282,10 @@ def _complete(run_dir: Path) -> bool:
         return False
 
 
-def _run_point(config: RunConfig, out: str) -> dict[str, Any]:
+def _run_point(config: RunConfig, out: str, progress: Any = None) -> dict[str, Any]:
     from asyncevo.runner import run
 
-    return run(config, out, executor="inline")
+    return run(config, out, executor="inline", progress=progress)
 
 
 def _run_ray_point(plugins: str, config: bytes, out: str) -> dict[str, Any]:

@@ -22,6 +22,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--replicates", type=int, default=None, metavar="K", help="replicate seeds 1..K, replacing the file's")
     p.add_argument("--list", action="store_true", help="list the points and exit")
     p.add_argument("--dry-run", action="store_true", help="print the grid, the number of runs and the estimated CPU and real time for --jobs J; run nothing")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors (no progress lines, no summary lines; the files are written as usual)")
+    p.add_argument("--progress-every", type=float, default=None, metavar="S",
+                   help="real seconds between live progress lines at most (default 15; a line only when something changed)")
 
 
 def load(args: argparse.Namespace):
@@ -54,5 +57,8 @@ def run(args: argparse.Namespace) -> int:
         raise UserError("--out DIR is needed to run a sweep (or give --dry-run or --list)")
     if args.ray_address and args.executor != "ray":
         raise UserError("--ray-address needs --executor ray")
-    sweep.run(args.out, jobs=args.jobs, executor=args.executor, ray_address=args.ray_address)  # writes the summary and the answer table
+    if args.progress_every is not None and not args.progress_every >= 0:
+        raise UserError(f"--progress-every {args.progress_every:g}: give a number of seconds, 0 or more")
+    sweep.run(args.out, jobs=args.jobs, executor=args.executor, ray_address=args.ray_address, progress=not args.quiet,
+              progress_every_s=args.progress_every)  # writes the summary and the answer table
     return 0
