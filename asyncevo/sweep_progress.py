@@ -6,9 +6,9 @@ robots done of all its robots and its evaluations (and evaluations per real seco
 run's robots of its budget and virtual time, real time and ETA; while a run has no evaluation
 ``WARM_UP_NOTE_AFTER_S`` seconds after it started, its evaluator's warm-up note (the kinematic kernel
 compiling on a machine's first run). A live line is printed at most every ``every_s`` real seconds
-after the previous line of either kind, and only when something it counts changed since the last
-live line, so a stalled or slow sweep does not fill a log; every line is a whole line (no redraw),
-for a terminal, a log file and CI alike.
+after the previous line of either kind, when something it counts changed since the last live line,
+else every ``STILL_EVERY_S`` (a long warm-up or evaluation shows the sweep alive without filling a
+log); every line is a whole line (no redraw), for a terminal, a log file and CI alike.
 
 The ETA counts the running runs' partial progress (:func:`asyncevo.progress.run_fraction`, the same
 fraction ``asyncevo run``'s line uses), each run weighted by its expected evaluations
@@ -22,6 +22,7 @@ line when one is due and says how long until the next could be.
 
 from __future__ import annotations
 
+import math
 import sys
 import threading
 import time
@@ -34,6 +35,7 @@ from asyncevo.engine.driver import Progress
 from asyncevo.progress import TICK_S, WARM_UP_NOTE_AFTER_S, hms, run_fraction, vtime, warm_up_note
 
 LIVE_EVERY_S = 15.0  # real seconds between a sweep's live lines at most (when something changed)
+STILL_EVERY_S = 60.0  # real seconds between live lines while nothing changes (a warm-up, long evaluations): still alive
 SHOWN_RUNNING = 3  # running runs named in a live line (the others counted)
 
 
@@ -64,17 +66,19 @@ class _Running:
 class SweepProgress:
     """Counts a sweep's runs and prints their lines (``stream``, default stdout; ``show=False``:
     nothing). ``plans``: each run's :class:`PointPlan` (robots and work of the whole sweep, warm-up
-    notes); ``every_s``: real seconds between live lines at most; ``clock``: real seconds (monotonic)."""
+    notes); ``every_s``: real seconds between live lines at most; ``still_every_s``: between live lines
+    while nothing changes (at least ``every_s``); ``clock``: real seconds (monotonic)."""
 
     def __init__(self, total: int, jobs: int, estimate_real_s: float | None = None, stream: TextIO | None = None,
                  show: bool = True, plans: Mapping[str, PointPlan] | None = None, every_s: float = LIVE_EVERY_S,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] = time.monotonic, still_every_s: float = STILL_EVERY_S) -> None:
         self.total, self.jobs = total, max(1, jobs)
         self.estimate_real_s = estimate_real_s
         self.stream = stream or sys.stdout
         self.show = show
         self.plans = dict(plans or {})
         self.every_s = every_s
+        self.still_every_s = max(still_every_s, every_s)
         self.clock = clock
         self.done = 0
         self.failures: list[tuple[str, str]] = []
@@ -106,12 +110,15 @@ class SweepProgress:
         return None if plan is None else plan.evaluations
 
     def eta(self, spent_s: float) -> float | None:
-        """Real seconds until the sweep ends (None: no basis)."""
+        """Real seconds until the sweep ends (None: no basis, or the estimate spent before any work was
+        done: a warm-up)."""
         with self._lock:
             done, whole = self._work()
             if done > 0:
                 return spent_s * max(whole - done, 0.0) / done
-            return None if self.estimate_real_s is None else max(self.estimate_real_s - spent_s, 0.0)
+            if self.estimate_real_s is not None and spent_s < self.estimate_real_s:
+                return self.estimate_real_s - spent_s
+            return None
 
     def _counts(self, running: int) -> str:
         return f"[{self.done}/{self.total} done, {len(self.failures)} failed, {running} running]"
@@ -205,7 +212,7 @@ class SweepProgress:
             now = self.clock()
             due = self._last_line + self.every_s - now
             changed = self._key(now) != self._last_key
-            if changed and due <= 0:
+            if (changed and due <= 0) or now - self._last_line >= self.still_every_s:
                 self._last_key = self._key(now)
                 self._print(self.live_line(now))
                 return self._wait_s(self.clock())
@@ -213,12 +220,15 @@ class SweepProgress:
 
     def _wait_s(self, now: float) -> float | None:
         due = max(self._last_line + self.every_s - now, 0.0)
+        if due == math.inf:
+            return None  # every_s = inf: no live line at all
         if self._key(now) != self._last_key:
             return due
         notes = [r.since + WARM_UP_NOTE_AFTER_S - now for name, r in self._running.items()
                  if name in self.plans and self.plans[name].note and not (r.latest and r.latest.evaluations)
                  and now - r.since < WARM_UP_NOTE_AFTER_S]
-        return max(due, min(notes)) if notes else None
+        soonest = min([self._last_line + self.still_every_s - now, *notes])
+        return None if soonest == math.inf else max(due, soonest, 0.0)
 
     @contextmanager
     def ticking(self, tick_s: float = TICK_S) -> Iterator[None]:

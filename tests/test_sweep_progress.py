@@ -26,6 +26,7 @@ def test_lines_count_done_failed_running_and_give_an_eta():
     out = io.StringIO()
     tracker = SweepProgress(4, 2, estimate_real_s=100.0, stream=out)
     assert tracker.eta(10.0) == 90.0  # from the estimate before any run ended
+    assert tracker.eta(120.0) is None  # the estimate spent before any work was done (a warm-up): no basis, not 0:00:00
     tracker.finished("a")
     tracker.failed("b", ValueError("broken\nmore"))
     assert tracker.running == 2 and tracker.failures == [("b", "broken")]
@@ -48,7 +49,7 @@ def test_live_lines_come_at_most_every_interval_and_only_when_something_changed(
     tracker = two_runs(out, clock)
     assert tracker.pulse() == 10.0 and out.getvalue() == ""  # the first live line is due every_s after the start
     clock.now += 10
-    assert tracker.pulse() is None  # printed; nothing more to say until a run reports
+    assert tracker.pulse() == 60.0  # printed; nothing more to say until a run reports, or STILL_EVERY_S passed
     first = out.getvalue().splitlines()
     assert len(first) == 1 and "[0/2 done, 0 failed, 2 running] robots 0/20, evals 0 (0.0/s); running a starting, b starting" in first[0]
     assert "(a: compiling)" in first[0]  # a has had no evaluation for WARM_UP_NOTE_AFTER_S: its evaluator's note
@@ -61,8 +62,12 @@ def test_live_lines_come_at_most_every_interval_and_only_when_something_changed(
     # a is half done (weight 100 of 400 expected evaluations): 50 of 400 done in 20 s, 350 left -> 140 s
     assert "robots 5/20, evals 50 (2.5/s); running a 5/10 robots (virtual 7.50 s), b starting  (real 0:00:20, ETA 0:02:20)" in second
     assert "compiling" not in second
-    clock.now += 60
-    assert tracker.pulse() is None and len(out.getvalue().splitlines()) == 2  # nothing changed: no line
+    clock.now += 30
+    assert tracker.pulse() == 30.0 and len(out.getvalue().splitlines()) == 2  # nothing changed: no line yet
+    clock.now += 30
+    tracker.pulse()  # nothing changed for STILL_EVERY_S: the same counts once more, the sweep is alive
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 3 and "robots 5/20, evals 50 (0.6/s)" in lines[2] and "real 0:01:20" in lines[2]
 
 
 def test_a_run_ending_counts_its_robots_and_evaluations_and_postpones_the_next_live_line():
@@ -181,3 +186,10 @@ def test_quiet_sweeps_print_nothing(tmp_path):
                            "--quiet", "--progress-every", "0"], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0 and done.stdout == "" and done.stderr == ""
     assert (tmp_path / "out" / "summary.parquet").is_file()
+
+
+def test_an_infinite_interval_means_no_live_line_and_no_wake_up():
+    out, clock = io.StringIO(), Clock()
+    tracker = two_runs(out, clock, every_s=float("inf"))
+    clock.now += 1e9
+    assert tracker.pulse() is None and out.getvalue() == ""
