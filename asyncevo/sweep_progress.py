@@ -13,7 +13,8 @@ log); every line is a whole line (no redraw), for a terminal, a log file and CI 
 The ETA counts the running runs' partial progress (:func:`asyncevo.progress.run_fraction`, the same
 fraction ``asyncevo run``'s line uses), each run weighted by its expected evaluations
 (:mod:`asyncevo.estimate`): real time spent times the work left over the work done. Before any
-work is done it comes from the sweep's estimate.
+work is done (``MEASURED_BASIS`` of it, or a run ended) it comes from the sweep's estimate while that
+is not spent: the first evaluations' rate is mostly the runs' start-up.
 
 The running runs report their :class:`~asyncevo.engine.driver.Progress` through :meth:`update`
 (:mod:`asyncevo.sweep_jobs` forwards what each child's engine reports); :meth:`pulse` prints a live
@@ -36,6 +37,7 @@ from asyncevo.progress import TICK_S, WARM_UP_NOTE_AFTER_S, hms, run_fraction, v
 
 LIVE_EVERY_S = 15.0  # real seconds between a sweep's live lines at most (when something changed)
 STILL_EVERY_S = 60.0  # real seconds between live lines while nothing changes (a warm-up, long evaluations): still alive
+MEASURED_BASIS = 0.01  # work done (a fraction of the sweep's) from which the ETA is measured, not estimated
 SHOWN_RUNNING = 3  # running runs named in a live line (the others counted)
 
 
@@ -114,11 +116,12 @@ class SweepProgress:
         done: a warm-up)."""
         with self._lock:
             done, whole = self._work()
-            if done > 0:
-                return spent_s * max(whole - done, 0.0) / done
+            measured = spent_s * max(whole - done, 0.0) / done if done > 0 else None
+            if done >= MEASURED_BASIS * whole or self._ended[2] > 0:
+                return measured
             if self.estimate_real_s is not None and spent_s < self.estimate_real_s:
-                return self.estimate_real_s - spent_s
-            return None
+                return self.estimate_real_s - spent_s  # the first evaluations' rate still holds the points' start-up
+            return measured
 
     def _counts(self, running: int) -> str:
         return f"[{self.done}/{self.total} done, {len(self.failures)} failed, {running} running]"

@@ -193,3 +193,13 @@ def test_an_infinite_interval_means_no_live_line_and_no_wake_up():
     tracker = two_runs(out, clock, every_s=float("inf"))
     clock.now += 1e9
     assert tracker.pulse() is None and out.getvalue() == ""
+
+
+def test_the_eta_keeps_the_estimate_until_a_percent_of_the_work_is_done():
+    out, clock = io.StringIO(), Clock()
+    tracker = two_runs(out, clock)  # estimate 50 s; 400 evaluations expected
+    tracker.update("b", Progress(robots_target=10, evaluations=3))  # 3 of 400: under MEASURED_BASIS
+    assert tracker.eta(10.0) == 40.0
+    assert tracker.eta(60.0) == 60.0 * 397.0 / 3.0  # the estimate spent: the measured rate, however early
+    tracker.update("b", Progress(robots_target=10, evaluations=6))  # 6 of 400: 1.5 %
+    assert tracker.eta(10.0) == 10.0 * 394.0 / 6.0
