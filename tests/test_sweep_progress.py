@@ -203,3 +203,15 @@ def test_the_eta_keeps_the_estimate_until_a_percent_of_the_work_is_done():
     assert tracker.eta(60.0) == 60.0 * 397.0 / 3.0  # the estimate spent: the measured rate, however early
     tracker.update("b", Progress(robots_target=10, evaluations=6))  # 6 of 400: 1.5 %
     assert tracker.eta(10.0) == 10.0 * 394.0 / 6.0
+
+
+def test_a_negative_interval_is_a_one_line_error(tmp_path, capsys):
+    from asyncevo.cli import main
+    from engine_helpers import trivial_toml
+
+    (tmp_path / "cfg.toml").write_text(trivial_toml(6))
+    (tmp_path / "sweep.toml").write_text('base = "cfg.toml"\n')
+    assert main(["sweep", str(tmp_path / "sweep.toml"), "--out", str(tmp_path / "out"), "--progress-every", "-1"]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        "asyncevo sweep: error: --progress-every -1: give a number of seconds, 0 or more"]
+    assert not (tmp_path / "out").exists()
