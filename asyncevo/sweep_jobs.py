@@ -41,11 +41,11 @@ class Watch(Protocol):
 def _child(conn: Connection, parent_pid: int, config: Any, out: str, report: bool = False) -> None:
     from asyncevo.interrupts import Interrupted, child_setup
 
-    child_setup(parent_pid, death_signal=signal.SIGTERM, handle_term=True)
-    try:
+    try:  # a SIGTERM the moment its handler is set (the sweep stopping) is this point's interruption
+        child_setup(parent_pid, death_signal=signal.SIGTERM, handle_term=True)
         from asyncevo.runner import run
 
-        run(config, out, executor="inline", progress=conn.send if report else None)
+        run(config, out, executor="inline", progress=(lambda p: _last_word(conn, p)) if report else None)
     except UserError as exc:
         _last_word(conn, str(exc))
         sys.exit(2)
@@ -58,8 +58,9 @@ def _child(conn: Connection, parent_pid: int, config: Any, out: str, report: boo
     _last_word(conn, None)
 
 
-def _last_word(conn: Connection, message: str | None) -> None:
-    """The child's end message (None: success); lost quietly when the parent, stopping, has closed the pipe."""
+def _last_word(conn: Connection, message: Any) -> None:
+    """A message to the parent (a Progress, or the end message: None for success); lost quietly when the
+    parent, stopping, has closed the pipe."""
     try:
         conn.send(message)
     except OSError:

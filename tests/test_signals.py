@@ -188,7 +188,6 @@ finally:
 """
 
 
-@pytest.mark.xfail(strict=True, reason="package fix pending: asyncevo/sweep_jobs.py _child calls child_setup outside its try")
 def test_a_sweep_point_signalled_as_its_handler_is_set_up_stops_cleanly(tmp_path):
     proc = subprocess.run([sys.executable, "-c", SIGNALLED_AT_SET_UP, str(tmp_path / "point"), CONFIG],
                           capture_output=True, text=True, timeout=BOUND_S)
