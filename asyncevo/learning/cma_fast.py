@@ -83,6 +83,18 @@ class FastAskTell:
     """Mixin for a ``cma.CMAEvolutionStrategy`` subclass: :meth:`fast_ask` / :meth:`fast_tell` (module doc)."""
 
     _fast_k: _Constants | None = None
+    _b_seen: np.ndarray | None = None  # the sampler's B when :meth:`_unit_b` last looked at it
+    _b_unit = False  # whether that B is exactly the identity
+
+    def _unit_b(self) -> bool:
+        """True if the sampler's eigenvector matrix ``B`` is exactly the identity (as pycma makes it, until its
+        first eigendecomposition): each new ``B`` is checked once (pycma replaces it, never writes into it).
+        Then a BLAS product ``B x`` or ``B.T x`` of finite ``x`` is ``x + 0.0`` (each entry 1 * x_i plus exact
+        zeros, a zero ending as +0.0; tested against numpy's products)."""
+        b = self.sm.B
+        if b is not self._b_seen:
+            self._b_seen, self._b_unit = b, _is_identity(b)
+        return self._b_unit
 
     def fast_supported(self) -> bool:
         """True if ``self`` runs a configuration :meth:`fast_ask` / :meth:`fast_tell` reproduce exactly."""
@@ -138,13 +150,17 @@ class FastAskTell:
             self._flgtelldone = False
         sm, sv = self.sm, self.sigma_vec
         sm.update_now()  # sm.sample(lam): the lazy eigendecomposition, then B (D * z) for z ~ N(0, I)
-        ary = np.dot(sm.B, (sm.D * sm.randn(lam, sm.dimension)).T).T
-        if not sv.is_identity:  # sigma_vec * ary
-            ary = sv.scaling * ary
+        z = sm.randn(lam, sm.dimension)
+        pop = np.empty(z.shape)  # C order (ary is a transposed view): the copies made of it are plain
+        ary = np.empty((z.shape[1], lam)).T  # the memory order of np.dot(B, (D * z).T).T
+        # B (D z) = D z + 0.0 while B is the identity (and every D z finite), the population in the same pass
+        if not (sv.is_identity and self._unit_b() and _unit_sample(sm.D, z, self.mean, sigma, ary, pop)):
+            ary = np.dot(sm.B, (sm.D * z).T).T
+            if not sv.is_identity:  # sigma_vec * ary
+                ary = sv.scaling * ary
+            _shifted_rows(self.mean, sigma, ary, pop)  # self.mean + sigma * ary
         self.C, self.B, self.D = sm.C, sm.B, sm.D  # _updateBDfromSM for a full sampler
         self.dC = sm.C.diagonal()  # np.diag's view
-        pop = np.empty(ary.shape)  # C order (ary is a transposed view): the copies made of it are plain
-        _shifted_rows(self.mean, sigma, ary, pop)  # self.mean + sigma * ary
         self.evaluations_per_f_value = 1
         self.ary = ary
         self.number_of_solutions_asked += lam
@@ -213,7 +229,7 @@ class FastAskTell:
                 np.subtract(pop, mold, out=vectors[1:])
                 vectors[1:] /= sigma * scaling
             h = bool(hsig)
-            if _covariance_step(self.sm, vectors, k.update_weights[h].copy(), k.decay[h], k.negative):
+            if _covariance_step(self.sm, vectors, k.update_weights[h].copy(), k.decay[h], k.negative, self._unit_b()):
                 raise RuntimeError("A sampler variance has become negative after the update (pycma bug)")
             self.itereigenupdated = self.countiter
         self._sigma_old = sigma
@@ -231,8 +247,11 @@ class FastAskTell:
         """The CSA path update of ``hsig`` (with ``isotropic_mean_shift``, from the B and D of before the
         covariance update); returns ``sum(ps**2)``, which ``hsig`` and ``update2`` both compute."""
         sm, sv = self.sm, self.sigma_vec
-        z = np.dot(sm.B, np.dot(sm.B.T, shift if sv.is_identity else shift / sv.scaling) / sm.D)  # transform_inverse
-        z *= (k.mueff**0.5 / self.sigma / k.cmean)
+        x = shift if sv.is_identity else shift / sv.scaling
+        z = np.empty(x.shape)  # transform_inverse, B ((B.T x) / D), is ((x + 0.0) / D) + 0.0 while B is the identity
+        if not (self._unit_b() and _unit_whitened(x, sm.D, k.mueff**0.5 / self.sigma / k.cmean, z)):
+            z = np.dot(sm.B, np.dot(sm.B.T, x) / sm.D)  # transform_inverse
+            z *= (k.mueff**0.5 / self.sigma / k.cmean)
         self._isotropic_mean_shift = z
         self._isotropic_mean_shift_iteration = self.countiter
         ps = self.adapt_sigma.ps
@@ -295,20 +314,23 @@ def _decay_factor(weights: list[float]) -> float:
     return 1 + 0 - total
 
 
-def _covariance_step(sm: Any, vectors: np.ndarray, w: np.ndarray, decay: float, negative: list[int]) -> bool:
+def _covariance_step(sm: Any, vectors: np.ndarray, w: np.ndarray, decay: float, negative: list[int],
+                     unit_b: bool = False) -> bool:
     """:func:`covariance_update` of C-contiguous ``vectors`` with the weights as an array ``w`` (changed: the negative ones are
     rescaled) and C's ``decay`` factor. Each negative vector's Mahalanobis norm is one ``B.T @ v`` (as
     pycma's ``norm``) divided by ``D``, its squares summed left to right (what pycma's builtin ``sum``
     over a numpy vector does); ``w * vectors.T`` formed in one compiled pass with the layout numpy gives
     it (so the product is the same BLAS call); ``C * decay + update`` in one compiled pass (the norms do
-    not read C). True if a variance (diagonal entry) is negative."""
+    not read C). ``unit_b``: ``sm.B`` is exactly the identity (``B.T v`` is then ``v + 0.0``, see
+    :meth:`FastAskTell._unit_b`). True if a variance (diagonal entry) is negative."""
     if not math.isfinite(vectors[0, 0]):
         raise AssertionError("non-finite update vector (pycma's assertion)")
     if negative:
-        b_t = sm.B.T
         y = np.empty((len(negative), vectors.shape[1]))
-        for row, i in enumerate(negative):
-            np.dot(b_t, vectors[i], out=y[row])
+        if not (unit_b and _unit_rows(vectors, np.array(negative), y)):  # B.T v is v + 0.0 for B = I, v finite
+            b_t = sm.B.T
+            for row, i in enumerate(negative):
+                np.dot(b_t, vectors[i], out=y[row])
         n = vectors.shape[1]
         for i, squares in zip(negative, _scaled_square_sums(y, sm.D).tolist()):
             norm = np.float64(squares)**0.5
@@ -318,7 +340,7 @@ def _covariance_step(sm: Any, vectors: np.ndarray, w: np.ndarray, decay: float, 
     sm.count_tell += 1
     weighted = np.empty_like(vectors)
     _weighted_rows(w, vectors, weighted)
-    return _decay_add_matrix(sm.C, decay, np.dot(weighted.T, vectors))
+    return _decay_add_matrix(sm.C, decay, np.matmul(weighted.T, vectors))  # np.dot zero-fills its output first
 
 
 # The compiled steps: IEEE operations in numpy's order, one rounding each (no fast-math: no reassociation,
@@ -380,6 +402,58 @@ def _decay_add_matrix(c: np.ndarray, decay: float, update: np.ndarray) -> bool: 
             c[i, j] = c[i, j] * decay + update[i, j]
         negative = negative or c[i, i] < 0
     return negative
+
+
+@njit(cache=True, error_model="numpy")
+def _is_identity(b: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """True if the square matrix ``b`` is exactly the identity (ones on the diagonal, zeros -- of either
+    sign -- elsewhere)."""
+    for i in range(b.shape[0]):
+        for j in range(b.shape[1]):
+            if b[i, j] != (1.0 if i == j else 0.0):
+                return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _unit_sample(d: np.ndarray, z: np.ndarray, mean: np.ndarray, sigma: float, ary: np.ndarray,
+                 pop: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """``ary = (d * z) + 0.0`` (what ``np.dot(B, (d * z).T).T`` is for B = I) and ``pop = mean + sigma * ary``
+    (rows); False (outputs unspecified) if a ``d * z`` is not finite (BLAS would spread its NaN products)."""
+    for r in range(z.shape[0]):
+        for j in range(z.shape[1]):
+            x = d[j] * z[r, j]
+            if not math.isfinite(x):
+                return False
+            x = x + 0.0
+            ary[r, j] = x
+            pop[r, j] = mean[j] + sigma * x
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _unit_whitened(x: np.ndarray, d: np.ndarray, factor: float, out: np.ndarray) -> bool:  # pragma: no cover
+    """``out = (((x + 0.0) / d) + 0.0) * factor`` (``np.dot(B, np.dot(B.T, x) / d) * factor`` for B = I); False
+    (``out`` unspecified) if an ``x`` or a quotient is not finite."""
+    for i in range(x.size):
+        t = (x[i] + 0.0) / d[i]
+        if not (math.isfinite(x[i]) and math.isfinite(t)):
+            return False
+        out[i] = (t + 0.0) * factor
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _unit_rows(vectors: np.ndarray, rows: np.ndarray, out: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """``out[r] = vectors[rows[r]] + 0.0`` (``B.T @ vectors[rows[r]]`` for B = I); False (``out`` unspecified)
+    if a value is not finite."""
+    for r in range(rows.size):
+        for j in range(vectors.shape[1]):
+            v = vectors[rows[r], j]
+            if not math.isfinite(v):
+                return False
+            out[r, j] = v + 0.0
+    return True
 
 
 @njit(cache=True, error_model="numpy")
