@@ -11,7 +11,8 @@ import pytest
 
 from asyncevo.learning import CMAAdapter
 from asyncevo.learning.cma_adapter import _construct, _LeanCMA, cma, cma_options, pycma_instance
-from asyncevo.learning.cma_fast import _max_over_min, _weighted_rows, covariance_update
+from asyncevo.learning.cma_fast import (_is_identity, _max_over_min, _unit_rows, _unit_sample, _unit_whitened,
+                                        _weighted_rows, covariance_update)
 
 
 def _ranks(x: np.ndarray, n: int) -> list[float]:
@@ -187,3 +188,56 @@ def test_weighted_rows_are_numpys_weighted_transpose_in_values_and_layout() -> N
     expected = w * vectors.T
     assert out.T.tobytes(order="A") == expected.tobytes(order="A") and out.T.strides == expected.strides
     assert np.dot(out.T, vectors).tobytes() == np.dot(expected, vectors).tobytes()
+
+
+def test_products_with_an_identity_b_are_numpys_blas_products_bit_for_bit() -> None:
+    rng = np.random.default_rng(11)
+    for trial in range(60):
+        n, lam = int(rng.integers(2, 130)), int(rng.integers(2, 45))
+        b, d = np.eye(n), rng.uniform(0.2, 3.0, n)
+        z = rng.standard_normal((lam, n))
+        z[0, 0], z[1, 1] = -0.0, 0.0  # signed zeros: BLAS's sum makes them +0.0
+        if trial % 4 == 0:
+            z[1] = -0.0
+        mean, sigma = rng.uniform(-1, 1, n), float(rng.uniform(0.1, 2.0))
+        ary, pop = np.empty((n, lam)).T, np.empty((lam, n))
+        assert _unit_sample(d, z, mean, sigma, ary, pop)
+        expected = np.dot(b, (d * z).T).T
+        assert ary.tobytes(order="A") == expected.tobytes(order="A") and ary.strides == expected.strides
+        assert pop.tobytes() == (mean + sigma * expected).tobytes()
+        x, factor, out = z[1].copy(), float(rng.uniform(0.1, 5.0)), np.empty(n)
+        assert _unit_whitened(x, d, factor, out)
+        w = np.dot(b, np.dot(b.T, x) / d)
+        w *= factor
+        assert out.tobytes() == w.tobytes()
+        rows, y = np.array([1, 0, lam - 1], dtype=np.int64), np.empty((3, n))
+        assert _unit_rows(z, rows, y)
+        assert y.tobytes() == np.array([np.dot(b.T, z[i]) for i in rows]).tobytes()
+
+
+def test_identity_shortcuts_refuse_non_finite_values_and_non_identity_matrices() -> None:
+    n = 5
+    d, mean = np.ones(n), np.zeros(n)
+    z = np.ones((3, n))
+    z[2, 3] = np.inf
+    assert not _unit_sample(d, z, mean, 1.0, np.empty((n, 3)).T, np.empty((3, n)))
+    assert not _unit_sample(np.full(n, 1e300), np.full((3, n), 1e10), mean, 1.0, np.empty((n, 3)).T, np.empty((3, n)))
+    assert not _unit_whitened(np.array([1.0, np.nan, 0, 0, 0]), d, 1.0, np.empty(n))
+    assert not _unit_whitened(np.ones(n), np.full(n, 1e-320), 1.0, np.empty(n))  # an infinite quotient
+    assert not _unit_rows(z, np.array([2], dtype=np.int64), np.empty((1, n)))
+    eye = np.eye(n)
+    assert _is_identity(eye) and _is_identity(-0.0 * (1 - eye) + eye)
+    for i, j, v in ((0, 1, 1e-300), (2, 2, np.nextafter(1.0, 2.0)), (4, 0, np.nan)):
+        m = eye.copy()
+        m[i, j] = v
+        assert not _is_identity(m)
+
+
+def test_the_fast_path_sees_when_b_stops_being_the_identity() -> None:
+    es = pycma_instance(np.zeros(12), 1.0, 8, np.random.default_rng(2), 3.0)
+    seen = []
+    for _ in range(8):
+        x = es.fast_ask()
+        seen.append(es._unit_b())
+        es.fast_tell(x, _ranks(x, es.N))
+    assert seen[0] and not seen[-1] and es.sm.count_eigen >= 1  # pycma's B before and after an eigendecomposition

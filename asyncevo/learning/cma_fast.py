@@ -13,7 +13,10 @@ the covariance update (``sm.update``) are computed here, on pycma's state arrays
 arithmetic in pycma's order (every elementwise operation and every BLAS call as pycma makes it, so
 every result has the same bits), with the constants of a run computed once (:class:`_Constants`)
 instead of looked up in options, properties and dicts at every iteration. Rare branches (conditioning
-alleviation, sigma redistribution) run pycma's own methods. Tested equal, bit for bit, to pycma's
+alleviation, sigma redistribution) run pycma's own methods. Until pycma's first eigendecomposition its
+eigenvector matrix ``B`` is exactly the identity; while it is (each new ``B`` checked once), the products
+with ``B`` (sampling, the CSA path's ``transform_inverse``, the negative vectors' norms) are computed as the
+values BLAS gives for them, ``x + 0.0``, in compiled passes (BLAS again wherever a value is not finite). Tested equal, bit for bit, to pycma's
 ``ask``/``tell`` (tests/test_learning_cma_fast.py): the same samples, mean, covariance, evolution
 paths and step size at every iteration, over many seeds, dimensions and population sizes.
 
@@ -327,13 +330,13 @@ def _covariance_step(sm: Any, vectors: np.ndarray, w: np.ndarray, decay: float, 
         raise AssertionError("non-finite update vector (pycma's assertion)")
     if negative:
         y = np.empty((len(negative), vectors.shape[1]))
-        if not (unit_b and _unit_rows(vectors, np.array(negative), y)):  # B.T v is v + 0.0 for B = I, v finite
+        if not (unit_b and _unit_rows(vectors, np.array(negative, dtype=np.int64), y)):  # B.T v is v + 0.0 for B = I, v finite
             b_t = sm.B.T
             for row, i in enumerate(negative):
                 np.dot(b_t, vectors[i], out=y[row])
         n = vectors.shape[1]
         for i, squares in zip(negative, _scaled_square_sums(y, sm.D).tolist()):
-            norm = np.float64(squares)**0.5
+            norm = squares**0.5  # on Python floats: libm's pow, as numpy's float64 power (not a square root)
             if not math.isfinite(norm):
                 raise AssertionError("non-finite Mahalanobis norm (pycma's assertion)")
             w[i] *= n / (norm + 1e-9)**2
