@@ -3,7 +3,6 @@ call the inherited ``ask``/``tell`` of the same lean class, itself tested equal 
 
 from __future__ import annotations
 
-import copy
 import warnings
 
 import numpy as np
@@ -11,8 +10,7 @@ import pytest
 
 from asyncevo.learning import CMAAdapter
 from asyncevo.learning.cma_adapter import _construct, _LeanCMA, cma, cma_options, pycma_instance
-from asyncevo.learning.cma_fast import (_is_identity, _max_over_min, _unit_rows, _unit_sample, _unit_whitened,
-                                        _weighted_rows, covariance_update)
+from asyncevo.learning.cma_fast import _max_over_min
 
 
 def _ranks(x: np.ndarray, n: int) -> list[float]:
@@ -143,19 +141,6 @@ def test_unsupported_configurations_are_refused() -> None:
         assert not _construct(np.zeros(5), 1.0, o).fast_supported(), key
 
 
-def test_covariance_update_equals_pycmas() -> None:
-    rng = np.random.default_rng(0)
-    es = pycma_instance(np.zeros(30), 1.0, 10, rng, 0.0)
-    _run(es, 5, fast=True)
-    a, b = copy.deepcopy(es.sm), copy.deepcopy(es.sm)
-    assert type(b) is cma.sampler.GaussFullSampler
-    vectors = rng.standard_normal((11, 30))
-    weights = [0.01, 0.3, 0.2, 0.1, 0.0, -0.05, -0.1, -0.2, -0.3, -0.4, -0.5]
-    covariance_update(a, vectors.copy(), weights, [i for i, w in enumerate(weights) if w < 0])
-    b.update(list(vectors.copy()), weights)
-    assert np.array_equal(a.C, b.C) and a.count_tell == b.count_tell
-
-
 def test_adapter_fast_and_pycma_paths_give_the_same_run() -> None:
     streams = []
     for fast in (True, False):
@@ -178,59 +163,6 @@ def test_the_condition_in_coordinates_is_numpys_max_over_min() -> None:
             expected = x.max() / x.min()
         assert np.array_equal(_max_over_min(x), expected, equal_nan=True)
     assert _max_over_min(np.diag(np.diag([4.0, 1.0, 2.0]))) == 4.0  # a strided diagonal view
-
-
-def test_weighted_rows_are_numpys_weighted_transpose_in_values_and_layout() -> None:
-    rng = np.random.default_rng(7)
-    vectors, w = rng.standard_normal((11, 30)), rng.standard_normal(11)
-    out = np.empty_like(vectors)
-    _weighted_rows(w, vectors, out)
-    expected = w * vectors.T
-    assert out.T.tobytes(order="A") == expected.tobytes(order="A") and out.T.strides == expected.strides
-    assert np.dot(out.T, vectors).tobytes() == np.dot(expected, vectors).tobytes()
-
-
-def test_products_with_an_identity_b_are_numpys_blas_products_bit_for_bit() -> None:
-    rng = np.random.default_rng(11)
-    for trial in range(60):
-        n, lam = int(rng.integers(2, 130)), int(rng.integers(2, 45))
-        b, d = np.eye(n), rng.uniform(0.2, 3.0, n)
-        z = rng.standard_normal((lam, n))
-        z[0, 0], z[1, 1] = -0.0, 0.0  # signed zeros: BLAS's sum makes them +0.0
-        if trial % 4 == 0:
-            z[1] = -0.0
-        mean, sigma = rng.uniform(-1, 1, n), float(rng.uniform(0.1, 2.0))
-        ary, pop = np.empty((n, lam)).T, np.empty((lam, n))
-        assert _unit_sample(d, z, mean, sigma, ary, pop)
-        expected = np.dot(b, (d * z).T).T
-        assert ary.tobytes(order="A") == expected.tobytes(order="A") and ary.strides == expected.strides
-        assert pop.tobytes() == (mean + sigma * expected).tobytes()
-        x, factor, out = z[1].copy(), float(rng.uniform(0.1, 5.0)), np.empty(n)
-        assert _unit_whitened(x, d, factor, out)
-        w = np.dot(b, np.dot(b.T, x) / d)
-        w *= factor
-        assert out.tobytes() == w.tobytes()
-        rows, y = np.array([1, 0, lam - 1], dtype=np.int64), np.empty((3, n))
-        assert _unit_rows(z, rows, y)
-        assert y.tobytes() == np.array([np.dot(b.T, z[i]) for i in rows]).tobytes()
-
-
-def test_identity_shortcuts_refuse_non_finite_values_and_non_identity_matrices() -> None:
-    n = 5
-    d, mean = np.ones(n), np.zeros(n)
-    z = np.ones((3, n))
-    z[2, 3] = np.inf
-    assert not _unit_sample(d, z, mean, 1.0, np.empty((n, 3)).T, np.empty((3, n)))
-    assert not _unit_sample(np.full(n, 1e300), np.full((3, n), 1e10), mean, 1.0, np.empty((n, 3)).T, np.empty((3, n)))
-    assert not _unit_whitened(np.array([1.0, np.nan, 0, 0, 0]), d, 1.0, np.empty(n))
-    assert not _unit_whitened(np.ones(n), np.full(n, 1e-320), 1.0, np.empty(n))  # an infinite quotient
-    assert not _unit_rows(z, np.array([2], dtype=np.int64), np.empty((1, n)))
-    eye = np.eye(n)
-    assert _is_identity(eye) and _is_identity(-0.0 * (1 - eye) + eye)
-    for i, j, v in ((0, 1, 1e-300), (2, 2, np.nextafter(1.0, 2.0)), (4, 0, np.nan)):
-        m = eye.copy()
-        m[i, j] = v
-        assert not _is_identity(m)
 
 
 def test_the_fast_path_sees_when_b_stops_being_the_identity() -> None:

@@ -9,14 +9,13 @@ genotype-phenotype map; checked by :meth:`FastAskTell.fast_supported`), the mixi
 ``fast_tell`` perform exactly the steps of pycma's ``ask_geno`` and ``tell2`` that change the
 distribution, and skip the rest. The lazy eigendecomposition is pycma's own (``sm.update_now``) and
 sampling is ``sm.sample``'s steps (``randn``, then ``B (D z)`` as one product); the evolution paths, the CSA step-size update (``adapt_sigma.hsig``/``update2``) and
-the covariance update (``sm.update``) are computed here, on pycma's state arrays, with pycma's
+the covariance update (``sm.update``) are computed on pycma's state arrays, with pycma's
 arithmetic in pycma's order (every elementwise operation and every BLAS call as pycma makes it, so
 every result has the same bits), with the constants of a run computed once (:class:`_Constants`)
 instead of looked up in options, properties and dicts at every iteration. Rare branches (conditioning
-alleviation, sigma redistribution) run pycma's own methods. Until pycma's first eigendecomposition its
-eigenvector matrix ``B`` is exactly the identity; while it is (each new ``B`` checked once), the products
-with ``B`` (sampling, the CSA path's ``transform_inverse``, the negative vectors' norms) are computed as the
-values BLAS gives for them, ``x + 0.0``, in compiled passes (BLAS again wherever a value is not finite). Tested equal, bit for bit, to pycma's
+alleviation, sigma redistribution) run pycma's own methods. While ``B`` is exactly the identity (until the
+first eigendecomposition) its products are :mod:`asyncevo.learning.identity_b`'s, the values BLAS gives;
+the covariance update is :mod:`asyncevo.learning.cma_covariance`'s. Tested equal, bit for bit, to pycma's
 ``ask``/``tell`` (tests/test_learning_cma_fast.py): the same samples, mean, covariance, evolution
 paths and step size at every iteration, over many seeds, dimensions and population sizes.
 
@@ -34,6 +33,9 @@ from typing import Any
 
 import numpy as np
 from numba import njit
+
+from asyncevo.learning.cma_covariance import covariance_step, decay_factor
+from asyncevo.learning.identity_b import is_identity, unit_sample, unit_whitened
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # "Could not import matplotlib.pyplot" and similar import-time notes
@@ -65,7 +67,7 @@ class _Constants:
         self.c1a = {bool(h): c1 * (1 - (1 - h**2) * self.cc * (2 - self.cc)) for h in (np.False_, np.True_)}
         # per hsig: the covariance update's weights ([c1a] + cmu_weights) and its decay factor of C
         self.update_weights = {h: np.array([c1a] + self.cmu_weights) for h, c1a in self.c1a.items()}
-        self.decay = {h: _decay_factor([c1a] + self.cmu_weights) for h, c1a in self.c1a.items()}
+        self.decay = {h: decay_factor([c1a] + self.cmu_weights) for h, c1a in self.c1a.items()}
         self.cs, self.damps = a.cs, a.damps
         self.ps_gain = np.sqrt(self.cs * (2 - self.cs))
         self.chi_n = Mh.chiN(es.N)
@@ -90,13 +92,11 @@ class FastAskTell:
     _b_unit = False  # whether that B is exactly the identity
 
     def _unit_b(self) -> bool:
-        """True if the sampler's eigenvector matrix ``B`` is exactly the identity (as pycma makes it, until its
-        first eigendecomposition): each new ``B`` is checked once (pycma replaces it, never writes into it).
-        Then a BLAS product ``B x`` or ``B.T x`` of finite ``x`` is ``x + 0.0`` (each entry 1 * x_i plus exact
-        zeros, a zero ending as +0.0; tested against numpy's products)."""
+        """True if the sampler's ``B`` is exactly the identity (:mod:`~asyncevo.learning.identity_b`); each new
+        ``B`` is checked once (pycma replaces it, never writes into it)."""
         b = self.sm.B
         if b is not self._b_seen:
-            self._b_seen, self._b_unit = b, _is_identity(b)
+            self._b_seen, self._b_unit = b, is_identity(b)
         return self._b_unit
 
     def fast_supported(self) -> bool:
@@ -157,7 +157,7 @@ class FastAskTell:
         pop = np.empty(z.shape)  # C order (ary is a transposed view): the copies made of it are plain
         ary = np.empty((z.shape[1], lam)).T  # the memory order of np.dot(B, (D * z).T).T
         # B (D z) = D z + 0.0 while B is the identity (and every D z finite), the population in the same pass
-        if not (sv.is_identity and self._unit_b() and _unit_sample(sm.D, z, self.mean, sigma, ary, pop)):
+        if not (sv.is_identity and self._unit_b() and unit_sample(sm.D, z, self.mean, sigma, ary, pop)):
             ary = np.dot(sm.B, (sm.D * z).T).T
             if not sv.is_identity:  # sigma_vec * ary
                 ary = sv.scaling * ary
@@ -232,7 +232,7 @@ class FastAskTell:
                 np.subtract(pop, mold, out=vectors[1:])
                 vectors[1:] /= sigma * scaling
             h = bool(hsig)
-            if _covariance_step(self.sm, vectors, k.update_weights[h].copy(), k.decay[h], k.negative, self._unit_b()):
+            if covariance_step(self.sm, vectors, k.update_weights[h].copy(), k.decay[h], k.negative, self._unit_b()):
                 raise RuntimeError("A sampler variance has become negative after the update (pycma bug)")
             self.itereigenupdated = self.countiter
         self._sigma_old = sigma
@@ -252,7 +252,7 @@ class FastAskTell:
         sm, sv = self.sm, self.sigma_vec
         x = shift if sv.is_identity else shift / sv.scaling
         z = np.empty(x.shape)  # transform_inverse, B ((B.T x) / D), is ((x + 0.0) / D) + 0.0 while B is the identity
-        if not (self._unit_b() and _unit_whitened(x, sm.D, k.mueff**0.5 / self.sigma / k.cmean, z)):
+        if not (self._unit_b() and unit_whitened(x, sm.D, k.mueff**0.5 / self.sigma / k.cmean, z)):
             z = np.dot(sm.B, np.dot(sm.B.T, x) / sm.D)  # transform_inverse
             z *= (k.mueff**0.5 / self.sigma / k.cmean)
         self._isotropic_mean_shift = z
@@ -301,74 +301,8 @@ def _silently(fn: Any, *args: Any) -> Any:
         return fn(*args)
 
 
-def covariance_update(sm: Any, vectors: np.ndarray, weights: list[float], negative: list[int]) -> bool:
-    """``GaussFullSampler.update(vectors, weights)`` (no ``c1_times_delta_hsigma``), the same numbers;
-    ``negative``: the indices of the negative weights (see :func:`_covariance_step`). Returns True if a
-    variance (diagonal entry) is negative."""
-    return _covariance_step(sm, np.ascontiguousarray(vectors), np.array(weights), _decay_factor(weights), negative)
-
-
-def _decay_factor(weights: list[float]) -> float:
-    """``1 + 0 - sum(weights)``, the factor of C in pycma's update: the weights summed left to right,
-    uncompensated (the builtin sum of Python >= 3.12 compensates floats)."""
-    total = 0
-    for x in weights:
-        total = total + x
-    return 1 + 0 - total
-
-
-def _covariance_step(sm: Any, vectors: np.ndarray, w: np.ndarray, decay: float, negative: list[int],
-                     unit_b: bool = False) -> bool:
-    """:func:`covariance_update` of C-contiguous ``vectors`` with the weights as an array ``w`` (changed: the negative ones are
-    rescaled) and C's ``decay`` factor. Each negative vector's Mahalanobis norm is one ``B.T @ v`` (as
-    pycma's ``norm``) divided by ``D``, its squares summed left to right (what pycma's builtin ``sum``
-    over a numpy vector does); ``w * vectors.T`` formed in one compiled pass with the layout numpy gives
-    it (so the product is the same BLAS call); ``C * decay + update`` in one compiled pass (the norms do
-    not read C). ``unit_b``: ``sm.B`` is exactly the identity (``B.T v`` is then ``v + 0.0``, see
-    :meth:`FastAskTell._unit_b`). True if a variance (diagonal entry) is negative."""
-    if not math.isfinite(vectors[0, 0]):
-        raise AssertionError("non-finite update vector (pycma's assertion)")
-    if negative:
-        y = np.empty((len(negative), vectors.shape[1]))
-        if not (unit_b and _unit_rows(vectors, np.array(negative, dtype=np.int64), y)):  # B.T v is v + 0.0 for B = I, v finite
-            b_t = sm.B.T
-            for row, i in enumerate(negative):
-                np.dot(b_t, vectors[i], out=y[row])
-        n = vectors.shape[1]
-        for i, squares in zip(negative, _scaled_square_sums(y, sm.D).tolist()):
-            norm = squares**0.5  # on Python floats: libm's pow, as numpy's float64 power (not a square root)
-            if not math.isfinite(norm):
-                raise AssertionError("non-finite Mahalanobis norm (pycma's assertion)")
-            w[i] *= n / (norm + 1e-9)**2
-    sm.count_tell += 1
-    weighted = np.empty_like(vectors)
-    _weighted_rows(w, vectors, weighted)
-    return _decay_add_matrix(sm.C, decay, np.matmul(weighted.T, vectors))  # np.dot zero-fills its output first
-
-
 # The compiled steps: IEEE operations in numpy's order, one rounding each (no fast-math: no reassociation,
 # no contraction into fused multiply-adds), so every value has the bits of the numpy expression named.
-
-@njit(cache=True, error_model="numpy")
-def _scaled_square_sums(y: np.ndarray, d: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
-    """Per row of ``y``: ``(y / d)**2`` summed left to right (``sum((y[r] / d)**2)``, the builtin sum)."""
-    out = np.empty(y.shape[0])
-    for r in range(y.shape[0]):
-        total = 0.0
-        for j in range(y.shape[1]):
-            t = y[r, j] / d[j]
-            total += t * t
-        out[r] = total
-    return out
-
-
-@njit(cache=True, error_model="numpy")
-def _weighted_rows(w: np.ndarray, vectors: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover - compiled
-    """``out[i] = w[i] * vectors[i]`` (rows): ``out.T`` is ``w * vectors.T``, values and memory layout."""
-    for i in range(vectors.shape[0]):
-        for j in range(vectors.shape[1]):
-            out[i, j] = w[i] * vectors[i, j]
-
 
 @njit(cache=True, error_model="numpy")
 def _decay_add(x: np.ndarray, a: float, s: float, v: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
@@ -394,69 +328,6 @@ def _update_vectors(pc_gain: float, pc: np.ndarray, pop: np.ndarray, mold: np.nd
     for r in range(pop.shape[0]):
         for j in range(pop.shape[1]):
             out[r + 1, j] = (pop[r, j] - mold[j]) / divisor
-
-
-@njit(cache=True, error_model="numpy")
-def _decay_add_matrix(c: np.ndarray, decay: float, update: np.ndarray) -> bool:  # pragma: no cover - compiled
-    """``c *= decay; c += update`` in place; True if a diagonal entry of the result is negative."""
-    negative = False
-    for i in range(c.shape[0]):
-        for j in range(c.shape[1]):
-            c[i, j] = c[i, j] * decay + update[i, j]
-        negative = negative or c[i, i] < 0
-    return negative
-
-
-@njit(cache=True, error_model="numpy")
-def _is_identity(b: np.ndarray) -> bool:  # pragma: no cover - compiled
-    """True if the square matrix ``b`` is exactly the identity (ones on the diagonal, zeros -- of either
-    sign -- elsewhere)."""
-    for i in range(b.shape[0]):
-        for j in range(b.shape[1]):
-            if b[i, j] != (1.0 if i == j else 0.0):
-                return False
-    return True
-
-
-@njit(cache=True, error_model="numpy")
-def _unit_sample(d: np.ndarray, z: np.ndarray, mean: np.ndarray, sigma: float, ary: np.ndarray,
-                 pop: np.ndarray) -> bool:  # pragma: no cover - compiled
-    """``ary = (d * z) + 0.0`` (what ``np.dot(B, (d * z).T).T`` is for B = I) and ``pop = mean + sigma * ary``
-    (rows); False (outputs unspecified) if a ``d * z`` is not finite (BLAS would spread its NaN products)."""
-    for r in range(z.shape[0]):
-        for j in range(z.shape[1]):
-            x = d[j] * z[r, j]
-            if not math.isfinite(x):
-                return False
-            x = x + 0.0
-            ary[r, j] = x
-            pop[r, j] = mean[j] + sigma * x
-    return True
-
-
-@njit(cache=True, error_model="numpy")
-def _unit_whitened(x: np.ndarray, d: np.ndarray, factor: float, out: np.ndarray) -> bool:  # pragma: no cover
-    """``out = (((x + 0.0) / d) + 0.0) * factor`` (``np.dot(B, np.dot(B.T, x) / d) * factor`` for B = I); False
-    (``out`` unspecified) if an ``x`` or a quotient is not finite."""
-    for i in range(x.size):
-        t = (x[i] + 0.0) / d[i]
-        if not (math.isfinite(x[i]) and math.isfinite(t)):
-            return False
-        out[i] = (t + 0.0) * factor
-    return True
-
-
-@njit(cache=True, error_model="numpy")
-def _unit_rows(vectors: np.ndarray, rows: np.ndarray, out: np.ndarray) -> bool:  # pragma: no cover - compiled
-    """``out[r] = vectors[rows[r]] + 0.0`` (``B.T @ vectors[rows[r]]`` for B = I); False (``out`` unspecified)
-    if a value is not finite."""
-    for r in range(rows.size):
-        for j in range(vectors.shape[1]):
-            v = vectors[rows[r], j]
-            if not math.isfinite(v):
-                return False
-            out[r, j] = v + 0.0
-    return True
 
 
 @njit(cache=True, error_model="numpy")
