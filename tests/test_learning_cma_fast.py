@@ -3,7 +3,6 @@ call the inherited ``ask``/``tell`` of the same lean class, itself tested equal 
 
 from __future__ import annotations
 
-import copy
 import warnings
 
 import numpy as np
@@ -11,7 +10,7 @@ import pytest
 
 from asyncevo.learning import CMAAdapter
 from asyncevo.learning.cma_adapter import _construct, _LeanCMA, cma, cma_options, pycma_instance
-from asyncevo.learning.cma_fast import _max_over_min, _weighted_rows, covariance_update
+from asyncevo.learning.cma_fast import _max_over_min
 
 
 def _ranks(x: np.ndarray, n: int) -> list[float]:
@@ -142,19 +141,6 @@ def test_unsupported_configurations_are_refused() -> None:
         assert not _construct(np.zeros(5), 1.0, o).fast_supported(), key
 
 
-def test_covariance_update_equals_pycmas() -> None:
-    rng = np.random.default_rng(0)
-    es = pycma_instance(np.zeros(30), 1.0, 10, rng, 0.0)
-    _run(es, 5, fast=True)
-    a, b = copy.deepcopy(es.sm), copy.deepcopy(es.sm)
-    assert type(b) is cma.sampler.GaussFullSampler
-    vectors = rng.standard_normal((11, 30))
-    weights = [0.01, 0.3, 0.2, 0.1, 0.0, -0.05, -0.1, -0.2, -0.3, -0.4, -0.5]
-    covariance_update(a, vectors.copy(), weights, [i for i, w in enumerate(weights) if w < 0])
-    b.update(list(vectors.copy()), weights)
-    assert np.array_equal(a.C, b.C) and a.count_tell == b.count_tell
-
-
 def test_adapter_fast_and_pycma_paths_give_the_same_run() -> None:
     streams = []
     for fast in (True, False):
@@ -179,11 +165,11 @@ def test_the_condition_in_coordinates_is_numpys_max_over_min() -> None:
     assert _max_over_min(np.diag(np.diag([4.0, 1.0, 2.0]))) == 4.0  # a strided diagonal view
 
 
-def test_weighted_rows_are_numpys_weighted_transpose_in_values_and_layout() -> None:
-    rng = np.random.default_rng(7)
-    vectors, w = rng.standard_normal((11, 30)), rng.standard_normal(11)
-    out = np.empty_like(vectors)
-    _weighted_rows(w, vectors, out)
-    expected = w * vectors.T
-    assert out.T.tobytes(order="A") == expected.tobytes(order="A") and out.T.strides == expected.strides
-    assert np.dot(out.T, vectors).tobytes() == np.dot(expected, vectors).tobytes()
+def test_the_fast_path_sees_when_b_stops_being_the_identity() -> None:
+    es = pycma_instance(np.zeros(12), 1.0, 8, np.random.default_rng(2), 3.0)
+    seen = []
+    for _ in range(8):
+        x = es.fast_ask()
+        seen.append(es._unit_b())
+        es.fast_tell(x, _ranks(x, es.N))
+    assert seen[0] and not seen[-1] and es.sm.count_eigen >= 1  # pycma's B before and after an eigendecomposition
