@@ -26,10 +26,12 @@ def run(quick: bool) -> dict[str, float]:
 
     Figures: ``median_s_per_eval`` (median over bodies of one body's batch wall-clock time / ``BATCH``:
     what a learner's generation costs), ``s_per_eval_mixed`` (all bodies' requests in one
-    ``evaluate_many`` call), ``s_per_eval_single`` (median of one request alone, its body seen before:
-    the usual case, a learner evaluates one body 200 times; ``s_per_eval_single_numpy``,
-    ``s_per_eval_single_fast``: the same with each ``[task.kinematic]`` arithmetic, measured interleaved
-    with it), ``s_per_eval_single_new_body`` (one
+    ``evaluate_many`` call), ``s_per_eval_single`` (median of one request alone, its body seen before
+    and the request before it a single one of the same body: the usual case, a learner evaluates one
+    body 200 times; ``s_per_eval_single_numpy``, ``s_per_eval_single_fast``: the same with each
+    ``[task.kinematic]`` arithmetic, measured interleaved with it), ``s_per_eval_single_after_group``
+    (one request alone right after the lane kernel ran the body's group: ~0.1 ms more, the scalar
+    kernel's code and data fetched again), ``s_per_eval_single_new_body`` (one
     request of a body never seen: building the body's model included), ``cpu_s_per_eval_mixed``,
     ``batch``, ``moved_share``; and, in fresh processes, ``compile_s_first_call`` (the first evaluation
     with an empty numba cache: compiling the scalar kernel), ``compile_s_first_group`` (then, in the
@@ -48,7 +50,7 @@ def run(quick: bool) -> dict[str, float]:
     for ev in (evaluator, *other.values()):
         ev.evaluate(EvalRequest(warm, random_controllers(warm, 1, "kinematic-warm-up", 0)[0], 0, task))
     requests = []
-    per_eval, alone, new_body, moved = [], [], [], 0
+    per_eval, alone, after_group, new_body, moved = [], [], [], [], 0
     alone_in: dict[str, list[float]] = {a: [] for a in ARITHMETICS}
     for i, plan in enumerate(bodies):
         params = random_controllers(plan, BATCH, "kinematic", i)
@@ -61,7 +63,10 @@ def run(quick: bool) -> dict[str, float]:
         results = evaluator.evaluate_many(group)
         per_eval.append((time.perf_counter() - t0) / BATCH)
         t0 = time.perf_counter()
-        evaluator.evaluate(group[1])
+        evaluator.evaluate(group[1])  # right after the lane kernel's group: the scalar kernel's caches cold
+        after_group.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        evaluator.evaluate(group[2])  # after a single request of the body, as the arithmetics' figures below
         alone.append(time.perf_counter() - t0)
         for a, ev in other.items():  # interleaved with the default's: the same load
             ev.evaluate(group[0])  # its model built
@@ -77,6 +82,7 @@ def run(quick: bool) -> dict[str, float]:
         "s_per_eval_mixed": mixed / len(requests),
         "cpu_s_per_eval_mixed": mixed_cpu / len(requests),
         "s_per_eval_single": float(np.median(alone)),
+        "s_per_eval_single_after_group": float(np.median(after_group)),
         "s_per_eval_single_new_body": float(np.median(new_body)),
         **{f"s_per_eval_single_{a}": float(np.median(t)) for a, t in alone_in.items()},
         "batch": float(BATCH),
