@@ -45,20 +45,20 @@ def _child(conn: Connection, parent_pid: int, config: Any, out: str, report: boo
         child_setup(parent_pid, death_signal=signal.SIGTERM, handle_term=True)
         from asyncevo.runner import run
 
-        run(config, out, executor="inline", progress=(lambda p: _last_word(conn, p)) if report else None)
+        run(config, out, executor="inline", progress=(lambda p: _to_parent(conn, p)) if report else None)
     except UserError as exc:
-        _last_word(conn, str(exc))
+        _to_parent(conn, str(exc))
         sys.exit(2)
     except Interrupted as exc:
-        _last_word(conn, "interrupted")
+        _to_parent(conn, "interrupted")
         sys.exit(exc.exit_code)
     except Exception as exc:  # reported by the parent as the point's failure, in one line
-        _last_word(conn, f"{type(exc).__name__}: {exc}")
+        _to_parent(conn, f"{type(exc).__name__}: {exc}")
         sys.exit(1)
-    _last_word(conn, None)
+    _to_parent(conn, None)
 
 
-def _last_word(conn: Connection, message: Any) -> None:
+def _to_parent(conn: Connection, message: Any) -> None:
     """A message to the parent (a Progress, or the end message: None for success); lost quietly when the
     parent, stopping, has closed the pipe."""
     try:

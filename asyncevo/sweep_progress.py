@@ -126,10 +126,12 @@ class SweepProgress:
     def _counts(self, running: int) -> str:
         return f"[{self.done}/{self.total} done, {len(self.failures)} failed, {running} running]"
 
-    def line(self, name: str, what: str, spent_s: float) -> str:
+    def _timing(self, spent_s: float) -> str:
         eta = self.eta(spent_s)
-        return (f"  {self._counts(self.running)} {name} {what}"
-                f"  (real {hms(spent_s)}" + ("" if eta is None else f", ETA {hms(eta)}") + ")")
+        return f"  (real {hms(spent_s)}" + ("" if eta is None else f", ETA {hms(eta)}") + ")"
+
+    def line(self, name: str, what: str, spent_s: float) -> str:
+        return f"  {self._counts(self.running)} {name} {what}" + self._timing(spent_s)
 
     # -- the runs' lives ------------------------------------------------------------------------
     def started(self, name: str) -> None:
@@ -169,12 +171,17 @@ class SweepProgress:
             print(text, file=self.stream, flush=True)
 
     # -- live lines -----------------------------------------------------------------------------
+    def _warming(self, name: str, r: _Running) -> str:
+        """Run ``name``'s warm-up note while it has no evaluation ("": none, or it has one)."""
+        plan = self.plans.get(name)
+        return plan.note if plan is not None and not (r.latest and r.latest.evaluations) else ""
+
     def _note(self, now: float) -> str:
         """The warm-up note of the first running run with no evaluation WARM_UP_NOTE_AFTER_S after its start."""
         for name, r in self._running.items():
-            plan = self.plans.get(name)
-            if plan is not None and plan.note and now - r.since >= WARM_UP_NOTE_AFTER_S and not (r.latest and r.latest.evaluations):
-                return f"{name}: {plan.note}"
+            note = self._warming(name, r)
+            if note and now - r.since >= WARM_UP_NOTE_AFTER_S:
+                return f"{name}: {note}"
         return ""
 
     def _key(self, now: float) -> tuple:
@@ -193,11 +200,10 @@ class SweepProgress:
             of = f"/{sum(p.robots for p in self.plans.values())}" if self.plans else ""
             runs = [self._run_text(name, r) for name, r in list(self._running.items())[:SHOWN_RUNNING]]
             more = len(self._running) - SHOWN_RUNNING
-            eta = self.eta(spent)
             note = self._note(now)
             return (f"  {self._counts(len(self._running))} robots {robots}{of}, evals {evals} ({evals / spent if spent > 0 else 0.0:.1f}/s); "
                     f"running {', '.join(runs)}{f' and {more} more' if more > 0 else ''}"
-                    f"  (real {hms(spent)}" + ("" if eta is None else f", ETA {hms(eta)}") + ")" + (f"  ({note})" if note else ""))
+                    + self._timing(spent) + (f"  ({note})" if note else ""))
 
     def _run_text(self, name: str, r: _Running) -> str:
         p = r.latest
@@ -214,9 +220,9 @@ class SweepProgress:
                 return None
             now = self.clock()
             due = self._last_line + self.every_s - now
-            changed = self._key(now) != self._last_key
-            if (changed and due <= 0) or now - self._last_line >= self.still_every_s:
-                self._last_key = self._key(now)
+            key = self._key(now)
+            if (key != self._last_key and due <= 0) or now - self._last_line >= self.still_every_s:
+                self._last_key = key
                 self._print(self.live_line(now))
                 return self._wait_s(self.clock())
             return self._wait_s(now)
@@ -228,8 +234,7 @@ class SweepProgress:
         if self._key(now) != self._last_key:
             return due
         notes = [r.since + WARM_UP_NOTE_AFTER_S - now for name, r in self._running.items()
-                 if name in self.plans and self.plans[name].note and not (r.latest and r.latest.evaluations)
-                 and now - r.since < WARM_UP_NOTE_AFTER_S]
+                 if self._warming(name, r) and now - r.since < WARM_UP_NOTE_AFTER_S]
         soonest = min([self._last_line + self.still_every_s - now, *notes])
         return None if soonest == math.inf else max(due, soonest, 0.0)
 
