@@ -100,7 +100,7 @@ class _AllOfCluster(VirtualCluster):
         job = event.value
         if self.stopped:
             return
-        del self._running[job.eval_id]
+        self._on_core[job.core] = None
         self.busy_time += job.t_end - job.t_start
         self.completed += 1
         import heapq

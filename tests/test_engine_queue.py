@@ -131,3 +131,15 @@ def test_a_new_dispatch_order_is_one_class_and_one_registration(monkeypatch, tmp
 def test_unknown_dispatch_order_names_the_registered_ones():
     with pytest.raises(ValueError, match="choose from fifo, lifo, random"):
         ReadyQueue("sideways", np.random.default_rng(0))
+
+
+def test_tie_keys_of_a_block_are_the_keys_one_by_one():
+    """``TieKeys`` (1024 ids at once, numpy) gives ``tie_key``'s bits for ids in any order, across blocks."""
+    from asyncevo.engine.queue import TIE_BLOCK, TIE_BLOCKS_KEPT, TieKeys, tie_key
+
+    rng = np.random.default_rng(5)
+    for seed in (0, 123, 2**63 - 2, int(rng.integers(0, 2**63 - 1))):
+        keys = TieKeys(seed)
+        ids = [0, 1, TIE_BLOCK - 1, TIE_BLOCK, 10**9, 2**40 + 3, *rng.integers(0, 10**7, 300).tolist(), 5]
+        assert [keys(i).hex() for i in ids] == [tie_key(seed, i).hex() for i in ids]
+        assert len(keys._blocks) <= TIE_BLOCKS_KEPT

@@ -20,8 +20,8 @@ microseconds per evaluation of the timed run, times the calls into each part:
 - ``gc_us_per_eval``: Python's garbage collector (timed by ``gc.callbacks``; a collection triggered
   inside a timed part is charged here, not to that part);
 - ``timers_us_per_eval``: the timers' own cost, which the plain run does not pay: ``timed_calls``
-  wrapped calls (about 4 per evaluation: the learner's ``tell`` of every result, the evaluation row,
-  the store's ``add`` and ``maybe_flush``, plus the batched evaluator calls and the learner's
+  wrapped calls (about 3 per evaluation: the learner's ``tell`` of every result, the evaluation row,
+  the store's ``add_evaluation``, plus the batched evaluator calls and the learner's
   ``ask``) and ``gc_collections`` collections, each two ``process_time`` reads, at the cost of one
   read measured here (``timer_read_us``: a system call, 0.3-5 us depending on the machine and its load);
 - ``engine_us_per_eval``: the rest of the run -- SimPy, the driver, ready queue, dispatch, cost model,
@@ -210,7 +210,7 @@ def measure(config) -> dict[str, float]:
     with tempfile.TemporaryDirectory(prefix="asyncevo-bench-study-") as tmp:
         store = RunStore(Path(tmp) / "run")
         store.create(to_toml(config.to_dict()), seed=config.seed, deterministic=True)
-        for name in ("add", "add_many", "maybe_flush", "finalize"):
+        for name in ("add", "add_many", "add_evaluation", "maybe_flush", "finalize"):
             setattr(store, name, clocks["records"].wrap(getattr(store, name)))
         try:
             for name, fn in originals.items():

@@ -324,15 +324,17 @@ def _check_number(value: Any, low: float, high: float, what: str) -> None:
 def genome_to_json(genome: Genome) -> str:
     """The genome as a JSON string (nodes sorted by id, edges by (source, target); floats exact)."""
     nodes = []
-    for node in sorted(genome.nodes):
-        data = genome.nodes[node]
+    node_data = dict(genome.nodes(data=True))  # one pass (networkx's views cost a call per look-up)
+    for node in sorted(node_data):
+        data = node_data[node]
         entry: dict[str, Any] = {"id": node, "kind": data["kind"]}
         if "name" in data:
             entry["name"] = data["name"]
         if data["kind"] != "input":
             entry.update(activation=data["activation"], gain=float(data["gain"]), bias=float(data["bias"]))
         nodes.append(entry)
-    edges = [{"source": u, "target": v, "weight": float(genome.edges[u, v]["weight"])} for u, v in sorted(genome.edges)]
+    weights = {(u, v): w for u, v, w in genome.edges(data="weight")}
+    edges = [{"source": u, "target": v, "weight": float(weights[u, v])} for u, v in sorted(weights)]
     return json.dumps({"format": JSON_FORMAT, "version": JSON_VERSION, "nodes": nodes, "edges": edges}, separators=(",", ":"))
 
 

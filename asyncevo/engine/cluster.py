@@ -72,13 +72,14 @@ class VirtualCluster:
         self.busy_time = 0.0  # virtual core-seconds spent evaluating
         self.completed = 0
         self.stopped = False  # set when a stop rule fired: nothing starts or completes any more
-        self._running: dict[int, Job] = {}
+        self._on_core: list[Job | None] = [None] * cores  # the job holding each core
         self._timeout = env.timeout  # looked up once: SimPy makes a new bound factory per attribute read
         self._finish_cb = self._finish  # one bound method, not one per started job
+        self._duration = cost.duration
 
     def running_jobs(self) -> list[Job]:
         """Jobs holding a core now, by eval id."""
-        return [self._running[k] for k in sorted(self._running)]
+        return sorted((job for job in self._on_core if job is not None), key=_eval_id)
 
     @property
     def idle_cores(self) -> int:
@@ -119,21 +120,21 @@ class VirtualCluster:
         job.core = core
         job.t_start = now
         job.result, job.cpu_s = result, cpu_s = job.pending.result()  # real wait: the only place real compute is awaited
-        duration = self.cost.duration(job.eval_id, job.body, result, cpu_s)
+        duration = self._duration(job.eval_id, job.body, result, cpu_s)
         if duration < MIN_DURATION:
             duration = MIN_DURATION
         job.t_end = now + duration  # planned; the completion event fires then
-        self._running[job.eval_id] = job
-        self._timeout(duration, value=job).callbacks.append(self._finish_cb)
+        self._on_core[core] = job
+        self._timeout(duration, job).callbacks.append(self._finish_cb)
 
     def _finish(self, event: simpy.Event) -> None:
         job: Job = event.value
         if self.stopped:
             return  # completions after a stop rule fired do not count
-        del self._running[job.eval_id]
+        core = job.core
+        self._on_core[core] = None
         self.busy_time += job.t_end - job.t_start
         self.completed += 1
-        heapq.heappush(self._idle, job.core)
         if self.on_done is not None:
             self.on_done(job)
         generation = job.generation
@@ -142,7 +143,16 @@ class VirtualCluster:
             stand_in = self.env.event()
             stand_in.callbacks.append(generation.fire)
             stand_in.succeed(job)
-        self._dispatch()
+        # Jobs wait only while every core is busy (each submit and completion gives free cores work), so
+        # this core is the only free one: the next job takes it without a trip through the idle heap.
+        if len(self.queue) and not self.stopped:
+            self._start(self.queue.pop(), core)
+        else:
+            heapq.heappush(self._idle, core)
+
+
+def _eval_id(job: Job) -> int:
+    return job.eval_id
 
 
 class _Generation:

@@ -146,13 +146,15 @@ class Engine:
         ``seeds``: the evaluations' own seeds, drawn from the robot's stream in ask order;
         ``requests`` (candidate id -> request) gets the new ones."""
         plan, task, first = robot.plan, self.task, self._next_eval_id
-        new = [EvalRequest(plan, cand.params, seed, task, first + i) for i, (cand, seed) in enumerate(zip(candidates, seeds))]
-        for cand, request in zip(candidates, new):
-            requests[cand.id] = request
+        new = []
+        for i, (cand, seed) in enumerate(zip(candidates, seeds), first):
+            requests[cand.id] = request = EvalRequest(plan, cand.params, seed, task, i)
+            new.append(request)
         handles = self.executor.submit(new)
         self._next_eval_id += len(new)
+        expected = self.cost.expected
         return self.cluster.jobs(robot.robot_id, plan, candidates, handles, seeds, first,
-                                 [self.cost.expected(first + i, plan, task) for i in range(len(new))])
+                                 [expected(i, plan, task) for i in range(first, first + len(new))])
 
     def _finish_robot(self, robot: Robot, learner: Learner, requests: dict[int, EvalRequest]) -> None:
         trajectory = learner.best_trajectory
@@ -208,14 +210,11 @@ class Engine:
 
     # -- records ----------------------------------------------------------------------------------
     def _record_evaluation(self, job: Job) -> None:
-        store = self.store
-        if store is not None:
-            store.add("evaluations", rows.evaluation_row(job))
+        if self.store is not None:
+            self.store.add_evaluation(rows.evaluation_row(job))
         limit = self._eval_limit
         if limit and self.cluster.completed >= limit:
             self._request_stop("evaluations")
-        if store is not None:
-            store.maybe_flush()
         if self._progress_cb is not None:
             self._report()
 
@@ -223,15 +222,13 @@ class Engine:
         """The scores the generation's closing tell returned, one row per evaluation."""
         scores = {s.id: s for s in told}
         try:
-            picked = [scores[job.candidate.id] for job in jobs]
+            picked = [(job.eval_id, scores[job.candidate.id]) for job in jobs]
         except KeyError:
             missing = [job.candidate.id for job in jobs if job.candidate.id not in scores]
             raise RuntimeError(f"the learner of robot {robot.robot_id} closed a generation without scoring candidates {missing}") from None
         if self.store is None:
             return
-        self.store.add_many(
-            "scores", [(job.eval_id, float(score.novelty), float(score.objective)) for job, score in zip(jobs, picked)],
-        )
+        self.store.add_many("scores", [(eval_id, float(score.novelty), float(score.objective)) for eval_id, score in picked])
 
     def _request_stop(self, reason: str) -> None:
         if not self._stop.triggered:

@@ -54,6 +54,42 @@ def tie_key(seed: int, eval_id: int) -> float:
     return tie_key_at(tie_base(seed), eval_id)
 
 
+TIE_BLOCK = 1024  # eval ids whose tie keys :class:`TieKeys` computes at once
+TIE_BLOCKS_KEPT = 8  # blocks it keeps (ids arrive about in order: the engine numbers them as it submits)
+
+
+def tie_keys_block(base: int, first: int, count: int) -> list[float]:
+    """:func:`tie_key_at` of ``base`` for eval ids ``first .. first + count - 1``, as numpy computes them
+    at once (unsigned 64-bit arithmetic wraps as the masks do: the same bits)."""
+    z = np.arange(first, first + count, dtype=np.uint64) + np.uint64((base + 1) & _MASK)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return (((z ^ (z >> np.uint64(31))) >> np.uint64(11)).astype(np.float64) / 9007199254740992.0).tolist()
+
+
+class TieKeys:
+    """:func:`tie_key` of one seed for any eval id (non-negative), a block of :data:`TIE_BLOCK` ids
+    computed at once (~0.05 us a key instead of ~0.7 us); the latest :data:`TIE_BLOCKS_KEPT` blocks kept."""
+
+    __slots__ = ("base", "_blocks")
+
+    def __init__(self, seed: int) -> None:
+        self.base = tie_base(seed)
+        self._blocks: dict[int, list[float]] = {}
+
+    def block(self, index: int) -> list[float]:
+        """The keys of eval ids ``index * TIE_BLOCK`` on (a list of :data:`TIE_BLOCK`)."""
+        keys = self._blocks.get(index)
+        if keys is None:
+            if len(self._blocks) >= TIE_BLOCKS_KEPT:
+                del self._blocks[next(iter(self._blocks))]  # the oldest
+            keys = self._blocks[index] = tie_keys_block(self.base, index * TIE_BLOCK, TIE_BLOCK)
+        return keys
+
+    def __call__(self, eval_id: int) -> float:
+        return self.block(eval_id // TIE_BLOCK)[eval_id % TIE_BLOCK]
+
+
 DISPATCH_ORDERS = Registry("dispatch order")
 
 
@@ -65,7 +101,7 @@ class EarliestReady(Generic[J]):
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._tie_seed = int(rng.integers(0, 2**63 - 1))
-        self._tie_base = tie_base(self._tie_seed)
+        self._ties = TieKeys(self._tie_seed)
         self._heap: list[tuple[float, float, int, J]] = []
         self._seq = 0
 
@@ -73,9 +109,14 @@ class EarliestReady(Generic[J]):
         return len(self._heap)
 
     def push_many(self, jobs: Sequence[J]) -> None:
-        heap, base, sign, seq = self._heap, self._tie_base, self.sign, self._seq
+        heap, ties, sign, seq = self._heap, self._ties, self.sign, self._seq
+        index, keys = -1, []
         for job in jobs:
-            heapq.heappush(heap, (sign * job.t_ready, tie_key_at(base, job.eval_id), seq, job))
+            eval_id = job.eval_id
+            if eval_id // TIE_BLOCK != index:
+                index = eval_id // TIE_BLOCK
+                keys = ties.block(index)
+            heapq.heappush(heap, (sign * job.t_ready, keys[eval_id % TIE_BLOCK], seq, job))
             seq += 1
         self._seq = seq
 

@@ -18,7 +18,7 @@ from typing import Generic
 
 import numpy as np
 
-from asyncevo.engine.queue import tie_key
+from asyncevo.engine.queue import TieKeys
 from asyncevo.protocols import J
 
 
@@ -27,6 +27,7 @@ class ShortestExpectedFirst(Generic[J]):
 
     def __init__(self, rng: np.random.Generator) -> None:
         self._tie_seed = int(rng.integers(0, 2**63 - 1))
+        self._ties = TieKeys(self._tie_seed)
         self._heap: list[tuple[float, float, float, int, J]] = []
         self._seq = 0
 
@@ -35,7 +36,7 @@ class ShortestExpectedFirst(Generic[J]):
 
     def push_many(self, jobs: Sequence[J]) -> None:
         for job in jobs:
-            key = (job.expected_s, job.t_ready, tie_key(self._tie_seed, job.eval_id), self._seq, job)
+            key = (job.expected_s, job.t_ready, self._ties(job.eval_id), self._seq, job)
             heapq.heappush(self._heap, key)
             self._seq += 1
 

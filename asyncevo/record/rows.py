@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from itertools import repeat
 from typing import Any
 
 import numpy as np
@@ -68,9 +69,8 @@ def robot_row(robot: Any) -> dict[str, Any]:
 
 def trajectory_rows(robot: Any) -> list[tuple]:
     """Rows of the trajectories table (schema order: robot_id, point, x, y; metres)."""
-    traj = np.asarray(robot.best_trajectory, dtype=float).reshape(-1, 2).tolist()
-    rid = robot.robot_id
-    return [(rid, i, x, y) for i, (x, y) in enumerate(traj)]
+    traj = np.asarray(robot.best_trajectory, dtype=float).reshape(-1, 2)
+    return list(zip(repeat(robot.robot_id), range(len(traj)), traj[:, 0].tolist(), traj[:, 1].tolist()))
 
 
 def pool_rows(update: Any) -> list[tuple]:

@@ -261,8 +261,26 @@ class RunStore:
             for row in rows:
                 self.add(table, row)
             return
+        if all(type(row) is tuple for row in rows):  # the engine's rows: in schema order already
+            self._buffers[table].extend(rows)
+            return
         names = TABLES[table]
         self._buffers[table].extend(tuple(row[n] for n in names) if isinstance(row, dict) else row for row in rows)
+
+    def add_evaluation(self, row: tuple) -> None:
+        """:meth:`add` of one ``evaluations`` row (a tuple in schema order) then :meth:`maybe_flush`, in
+        one call: the engine's path once per evaluation."""
+        skip = self._skip_evals
+        if not skip or row[0] not in skip:
+            buffer = self._buffers["evaluations"]
+            buffer.append(row)
+            if len(buffer) >= self.flush_rows:
+                self.flush()
+        self._calls += 1
+        if self._calls >= CLOCK_EVERY:
+            self._calls = 0
+            if time.monotonic() - self._last_flush >= self.flush_seconds:
+                self.flush()
 
     def maybe_flush(self) -> None:
         """Write every buffer as a segment when ``flush_seconds`` have passed since the last flush (the
