@@ -115,21 +115,30 @@ def _keep_base_component(voxels: np.ndarray) -> np.ndarray:
     return labels == labels[_RING_SEED]
 
 
+_LAYER = GRID * GRID  # cells of one z layer; as a bit set, cell (x, y) is bit x * GRID + y
+_LAYER_ALL = (1 << _LAYER) - 1
+_NOT_Y_FIRST = sum(1 << (x * GRID) for x in range(GRID)) ^ _LAYER_ALL  # every cell but y = 0
+_NOT_Y_LAST = sum(1 << (x * GRID + GRID - 1) for x in range(GRID)) ^ _LAYER_ALL  # every cell but y = GRID - 1
+_LAYER_BYTES = (_LAYER + 7) // 8
+
+
 def _remove_overhangs(voxels: np.ndarray) -> np.ndarray:
-    out = voxels.copy()
+    """Bottom-up, a voxel above the bottom layer stays only if one of the 3x3 cells right below it is
+    still filled. Each z layer is a bit set (a Python int): the 3x3 dilation of the layer below is six
+    shifts and masks instead of a dozen numpy calls on 11x11 arrays."""
+    layers = np.packbits(voxels.transpose(2, 0, 1).reshape(GRID, _LAYER), axis=1, bitorder="little")
+    bits = [int.from_bytes(row.tobytes(), "little") for row in layers]
     for z in range(1, GRID):
-        below = out[:, :, z - 1]
-        if not below.any():
-            out[:, :, z:] = False
+        below = bits[z - 1]
+        if not below:
+            bits[z:] = [0] * (GRID - z)
             break
-        support = below.copy()  # 3x3 dilation of the layer below, done separably
-        support[1:] |= below[:-1]
-        support[:-1] |= below[1:]
-        grown = support.copy()
-        grown[:, 1:] |= support[:, :-1]
-        grown[:, :-1] |= support[:, 1:]
-        out[:, :, z] &= grown
-    return out
+        support = below | ((below << GRID) & _LAYER_ALL) | (below >> GRID)  # x - 1, x + 1
+        grown = support | ((support << 1) & _NOT_Y_FIRST) | ((support >> 1) & _NOT_Y_LAST)  # y - 1, y + 1
+        bits[z] &= grown
+    packed = np.frombuffer(b"".join(b.to_bytes(_LAYER_BYTES, "little") for b in bits), dtype=np.uint8)
+    cells = np.unpackbits(packed.reshape(GRID, _LAYER_BYTES), axis=1, count=_LAYER, bitorder="little").view(bool)
+    return np.ascontiguousarray(cells.reshape(GRID, GRID, GRID).transpose(1, 2, 0))
 
 
 def repair_chassis(material: np.ndarray) -> np.ndarray:
