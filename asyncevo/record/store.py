@@ -9,13 +9,11 @@ and ``robots.parquet`` the ``removed_at`` of removed robots.
 
 from __future__ import annotations
 
-import errno
 import gc
 import hashlib
 import io
 import json
 import os
-import re
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -26,53 +24,12 @@ import polars as pl
 
 from asyncevo import __version__
 from asyncevo.errors import UserError
+from asyncevo.record.disk import RecordsNotWritten, writing
 from asyncevo.record.schema import SORT_KEYS, TABLES, pack_descriptors
 
 MANIFEST = "manifest.json"
 CONFIG = "config.toml"
 SEGMENTS = "segments"
-
-
-class RecordsNotWritten(UserError):
-    """The disk refused a write (full, over quota, read-only): what was written before is kept."""
-
-
-_DISK_ERRNOS = {errno.ENOSPC: "no space left on", errno.EDQUOT: "the disk quota is exhausted on",
-                errno.EROFS: "read-only file system", errno.EACCES: "no permission to write on",
-                errno.EPERM: "no permission to write on", errno.EFBIG: "file too large for"}
-
-
-def _mount_of(path: Path) -> Path:
-    """The mount point holding ``path`` (the device named in a disk error)."""
-    path = Path(os.path.abspath(path))
-    while not path.exists():
-        path = path.parent
-    dev = path.stat().st_dev
-    while path != path.parent and path.parent.stat().st_dev == dev:
-        path = path.parent
-    return path
-
-
-@contextmanager
-def writing(run_dir: Path, tmp: Path | None = None) -> Iterator[None]:
-    """Around a write into ``run_dir``: a refused write (full disk, read-only directory) removes the
-    half-written ``tmp`` and becomes one :class:`RecordsNotWritten` line; other errors pass unchanged."""
-    try:
-        yield
-    except (OSError, pl.exceptions.PolarsError) as exc:
-        code = exc.errno if isinstance(exc, OSError) else None
-        if code is None:  # polars' errors carry the errno in their text only: "... (os error 28): PATH"
-            found = re.search(r"os error (\d+)", str(exc))
-            code = int(found.group(1)) if found else None
-        if tmp is not None:
-            try:
-                tmp.unlink(missing_ok=True)
-            except OSError:
-                pass
-        if code not in _DISK_ERRNOS:
-            raise
-        raise RecordsNotWritten(f"{_DISK_ERRNOS[code]} {_mount_of(run_dir)}; the records so far are kept in {run_dir}; "
-                                f"resume when space is freed (or the directory is writable): asyncevo resume {run_dir}") from None
 
 
 def _atomic_write_text(path: Path, text: str) -> None:

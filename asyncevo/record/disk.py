@@ -1,0 +1,57 @@
+"""Refused writes into a run directory: a full disk, an exhausted quota or a read-only file system
+becomes one :class:`RecordsNotWritten` line naming the device (what was written before is kept)."""
+
+from __future__ import annotations
+
+import errno
+import os
+import re
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import polars as pl
+
+from asyncevo.errors import UserError
+
+
+class RecordsNotWritten(UserError):
+    """The disk refused a write (full, over quota, read-only): what was written before is kept."""
+
+
+_DISK_ERRNOS = {errno.ENOSPC: "no space left on", errno.EDQUOT: "the disk quota is exhausted on",
+                errno.EROFS: "read-only file system", errno.EACCES: "no permission to write on",
+                errno.EPERM: "no permission to write on", errno.EFBIG: "file too large for"}
+
+
+def _mount_of(path: Path) -> Path:
+    """The mount point holding ``path`` (the device named in a disk error)."""
+    path = Path(os.path.abspath(path))
+    while not path.exists():
+        path = path.parent
+    dev = path.stat().st_dev
+    while path != path.parent and path.parent.stat().st_dev == dev:
+        path = path.parent
+    return path
+
+
+@contextmanager
+def writing(run_dir: Path, tmp: Path | None = None) -> Iterator[None]:
+    """Around a write into ``run_dir``: a refused write (full disk, read-only directory) removes the
+    half-written ``tmp`` and becomes one :class:`RecordsNotWritten` line; other errors pass unchanged."""
+    try:
+        yield
+    except (OSError, pl.exceptions.PolarsError) as exc:
+        code = exc.errno if isinstance(exc, OSError) else None
+        if code is None:  # polars' errors carry the errno in their text only: "... (os error 28): PATH"
+            found = re.search(r"os error (\d+)", str(exc))
+            code = int(found.group(1)) if found else None
+        if tmp is not None:
+            try:
+                tmp.unlink(missing_ok=True)
+            except OSError:
+                pass
+        if code not in _DISK_ERRNOS:
+            raise
+        raise RecordsNotWritten(f"{_DISK_ERRNOS[code]} {_mount_of(run_dir)}; the records so far are kept in {run_dir}; "
+                                f"resume when space is freed (or the directory is writable): asyncevo resume {run_dir}") from None
