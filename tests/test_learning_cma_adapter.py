@@ -178,3 +178,34 @@ def test_frozen_pristine_instances_run_as_deep_copies_of_the_live_ones(monkeypat
     monkeypatch.setattr(cma_adapter, "pycma_instance", _deep_copied_instance({}))
     old = [_restarted_run(n, popsizes, seed) for seed in (1, 2)]
     assert new == old
+
+
+def _pycma_pristine(n: int, popsize: int, sigma0: float):
+    """The pristine instance as pycma constructs it from the adapter's options, strings unevaluated."""
+    placeholder = _GeneratorRandn(None)
+    opts = dict(_QUIET, popsize=popsize, updatecovwait=None, randn=placeholder)
+    return cma_adapter._construct(np.zeros(n), sigma0, opts), placeholder
+
+
+def _frozen_state(es, placeholder) -> bytes:
+    """The whole instance as :func:`freeze` keeps it, its logger's wall-clock timers left out."""
+    es.logger.timer_plot = es.logger.timer_all = None
+    return cma_adapter.freeze(es, placeholder, 0)
+
+
+@pytest.mark.parametrize("n", [2, 5, 12, 67, 93, 120, 170])
+def test_a_pristine_instance_is_the_one_pycma_constructs(n: int) -> None:
+    for popsize in (4, 10, 20, 40, 80, 160):  # a learner's restarts: 10, 20, 40 ...
+        for sigma0 in (1.0, 0.3):
+            made = cma_adapter._pristine_instance(n, popsize, sigma0)
+            assert _frozen_state(*made) == _frozen_state(*_pycma_pristine(n, popsize, sigma0))
+
+
+@pytest.mark.parametrize("n", [12, 120])
+def test_the_kept_instance_is_frozen_as_the_generic_search_freezes_it(n: int) -> None:
+    es, placeholder = cma_adapter._pristine_instance(n, 10, 1.0)
+    other, other_placeholder = cma_adapter._pristine_instance(n, 10, 1.0)
+    es.logger.timer_plot = es.logger.timer_all = other.logger.timer_plot = other.logger.timer_all = None
+    assert (cma_adapter.freeze(es, placeholder, n * n, (es, es.sm))
+            == cma_adapter.freeze(other, other_placeholder, n * n))
+    assert type(es.C).__name__ == type(es.sm.B).__name__ == "DiagonalStandIn" and es.C is es.sm.C

@@ -88,3 +88,15 @@ def test_non_diagonal_or_small_matrices_are_left(n: int) -> None:
     full = np.arange(float(n * n)).reshape(n, n)
     root = _Holder(a=full, b=np.eye(n).astype(np.float32))
     assert compact_diagonals(root, 9) == () and root.a is full
+
+
+def test_a_search_of_given_holders_compacts_what_they_hold_and_keeps_what_is_held_elsewhere() -> None:
+    root = _instance_like()
+    reference = copy.deepcopy(root)
+    stand_ins = compact_diagonals(root, 36, (root, root.sm))
+    assert len(stand_ins) == 2 and root.sm.C is root.C and isinstance(root.sm.B, DiagonalStandIn)
+    assert root.sm.dC.base is None and isinstance(root.x["eye"], np.ndarray)  # not searched: left as it is
+    _same(copy.deepcopy(root), reference)
+    c = np.eye(5)
+    shared = _Holder(C=c, other=_Holder(C=c))
+    assert compact_diagonals(shared, 25, (shared,)) == () and shared.C is c  # other.C is not in a holder

@@ -17,11 +17,13 @@ How pycma is kept in line:
   :class:`~asyncevo.learning.box_transform.BoxTransform` -- the same piecewise linear/quadratic periodic
   map as pycma's ``BoxConstraintsLinQuadTransformation`` (and libcmaes' ``pwqBoundStrategy`` used by the
   reference framework), one compiled pass over the population -- maps genotypes into ``[lower, upper]``.
-- **Cost**: pycma evaluates ~160 option strings at construction; the evaluated options are cached per
-  (dimension, population size) so that restarts are cheaper (tested equal to a fresh evaluation).
-  Construction itself (options checked, parameters, sampler, loggers: about 1.7 ms on a quiet
+- **Cost**: pycma evaluates ~80 option strings at construction (about 2.5 ms); the adapter gives it
+  options already evaluated (:mod:`asyncevo.learning.cma_options`: a string that cannot depend on the
+  dimension or population size is evaluated once per process), cached per (dimension, population size);
+  the instance built from them is the one pycma builds from the strings (tested: the same state).
+  Construction itself (options checked, parameters, sampler, loggers: about 3 ms on a quiet
   machine, paid by every learner and at every restart) is paid once per (dimension, population size,
-  sigma0, lazy gap): a never-used *pristine* instance is kept, and each new run is a copy of it with
+  sigma0): a never-used *pristine* instance is kept, and each new run is a copy of it with
   its own ``randn`` and the mean set in place -- the only state that depends on the initial point
   (``x0``, ``mean``, ``mean_after_tell``, ``mean0``, the ``tolxstagnation`` reference; tested to give the
   same runs as a fresh construction). The instance is kept frozen (:mod:`asyncevo.learning.pristine`:
@@ -61,6 +63,7 @@ import numpy as np
 
 from asyncevo.learning.box_transform import BoxTransform
 from asyncevo.learning.cma_fast import FastAskTell
+from asyncevo.learning.cma_options import OptionValues
 from asyncevo.learning.pristine import freeze, thaw
 
 with warnings.catch_warnings():
@@ -91,14 +94,14 @@ class _GeneratorRandn:
         return self.rng.standard_normal(shape)
 
 
+_OPTION_VALUES = OptionValues(_QUIET)
+
+
 @functools.lru_cache(maxsize=256)
 def _evaluated_options(n: int, popsize: int) -> tuple[tuple[str, Any], ...]:
-    """pycma's full option set for dimension ``n`` and ``popsize``, every string already evaluated."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        opts = cma.CMAOptions(dict(_QUIET, popsize=popsize)).complement()
-        opts.evalall({"N": n})
-    return tuple((k, v) for k, v in opts.items() if k != "randn")
+    """pycma's full option set for dimension ``n`` and ``popsize``, every string already evaluated (the
+    strings that cannot depend on them once: :mod:`asyncevo.learning.cma_options`)."""
+    return tuple((k, v) for k, v in _OPTION_VALUES.evaluate(n, popsize).items() if k != "randn")
 
 
 @functools.lru_cache(maxsize=256)
@@ -172,13 +175,22 @@ def _construct(mean_geno: np.ndarray, sigma0: float, opts: dict[str, Any],
 
 
 def _pristine_instance(n: int, popsize: int, sigma0: float) -> tuple[Any, _GeneratorRandn]:
-    """A never-used pycma instance at mean 0 with pycma's own lazy gap (``updatecovwait`` unset: pycma
-    evaluates its option strings once, here) and the placeholder ``randn`` it holds."""
+    """A never-used pycma instance at mean 0 with pycma's own lazy gap (``updatecovwait`` unset) and the
+    placeholder ``randn`` it holds: constructed from the evaluated options, its record of the options
+    passed (``inopts``) made the adapter's own (tested equal to pycma constructing it from those)."""
     placeholder = _GeneratorRandn(None)  # type: ignore[arg-type]
-    opts = cma_options(n, popsize, np.random.default_rng(0), math.nan, cached=False)
-    opts["updatecovwait"] = None
-    opts["randn"] = placeholder
-    return _construct(np.zeros(n), sigma0, opts), placeholder
+    given = _given_options(popsize, placeholder)
+    opts = dict(given)  # the given options first: the order of pycma's options dict
+    for key, value in cma_options(n, popsize, np.random.default_rng(0), math.nan).items():
+        opts.setdefault(key, value)
+    es = _construct(np.zeros(n), sigma0, opts)
+    es.inopts = es.inputargs["inopts"] = given
+    return es, placeholder
+
+
+def _given_options(popsize: int, randn: Any) -> dict[str, Any]:
+    """The options a pristine instance is given: the adapter's, pycma's own lazy gap, ``randn``."""
+    return dict(_QUIET, popsize=popsize, updatecovwait=None, randn=randn)
 
 
 @functools.lru_cache(maxsize=512)
@@ -188,7 +200,7 @@ def _pristine(n: int, popsize: int, sigma0: float) -> tuple[bytes, float]:
     the sampler's lazy gap pycma set in it."""
     es, placeholder = _pristine_instance(n, popsize, sigma0)
     gap = float(es.sm.lazy_update_gap)
-    return freeze(es, placeholder, n * n), gap
+    return freeze(es, placeholder, n * n, (es, es.sm)), gap  # C and B: the sampler's, also the instance's
 
 
 def started(es: Any, mean_geno: np.ndarray, lazy_gap: float) -> Any:

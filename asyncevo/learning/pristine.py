@@ -8,7 +8,10 @@ pickling) as a new ``np.diag(diagonal)`` of the original's memory order: the sam
 as a deep copy of the original matrix, one new array per original (shared references stay shared).
 A matrix is replaced only if it is exactly diagonal (its bytes are those of ``np.diag`` of its diagonal:
 signed zeros and NaN payloads included) and every reference to it was found in an attribute dictionary
-(checked with the interpreter's reference count); otherwise it is kept as it is.
+(checked with the interpreter's reference count); otherwise it is kept as it is. The search covers
+everything reachable from the instance through dicts, attribute dictionaries, lists and tuples, or,
+where the caller knows which objects hold the matrices, only their attribute dictionaries (the
+reference count rules out a reference left elsewhere either way).
 
 :func:`freeze` keeps an instance as pickle bytes (protocol 4: every array is rebuilt owning its data, as
 a deep copy makes it), one object left out by name (the placeholder of a per-copy object, such as the
@@ -23,6 +26,7 @@ import io
 import pickle
 import sys
 import types
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -83,11 +87,18 @@ def _entries(root: Any) -> list[tuple[dict, Any, np.ndarray]]:
     return found
 
 
-def compact_diagonals(root: Any, min_size: int) -> tuple[DiagonalStandIn, ...]:
+def _held(holders: Sequence[Any]) -> list[tuple[dict, Any, np.ndarray]]:
+    """The ``(attribute dict, name, array)`` entries of ``holders``' attribute dictionaries."""
+    return [(vars(h), k, v) for h in holders for k, v in vars(h).items() if type(v) is np.ndarray]
+
+
+def compact_diagonals(root: Any, min_size: int, holders: Sequence[Any] | None = None) -> tuple[DiagonalStandIn, ...]:
     """Replace, in place, every exactly diagonal float matrix of at least ``min_size`` values reachable
     from ``root`` (see the module docstring) by a :class:`DiagonalStandIn`, and every view of one by its
-    own copy (what a deep copy of the view is anyway); returns the stand-ins."""
-    entries = _entries(root)
+    own copy (what a deep copy of the view is anyway); returns the stand-ins. ``holders``: look for the
+    matrices in these objects' attribute dictionaries only, instead of everything reachable from ``root``
+    (a matrix referred to from anywhere else is kept as it is, by the same reference count)."""
+    entries = _entries(root) if holders is None else _held(holders)
     matrices = {id(a): a for _, _, a in entries if _is_exact_diagonal(a, min_size)}
     for mapping, _, a in entries:
         if mapping is None:  # in a list or tuple: left as it is
@@ -134,9 +145,10 @@ class _Unpickler(pickle.Unpickler):
         return self.value
 
 
-def freeze(instance: Any, placeholder: Any, min_size: int) -> bytes:
-    """``instance`` (changed: :func:`compact_diagonals` of ``min_size``) as bytes, ``placeholder`` left out."""
-    compact_diagonals(instance, min_size)
+def freeze(instance: Any, placeholder: Any, min_size: int, holders: Sequence[Any] | None = None) -> bytes:
+    """``instance`` (changed: :func:`compact_diagonals` of ``min_size`` and ``holders``) as bytes,
+    ``placeholder`` left out."""
+    compact_diagonals(instance, min_size, holders)
     buffer = io.BytesIO()
     _Pickler(buffer, placeholder).dump(instance)
     return buffer.getvalue()
