@@ -209,3 +209,18 @@ def test_the_kept_instance_is_frozen_as_the_generic_search_freezes_it(n: int) ->
     assert (cma_adapter.freeze(es, placeholder, n * n, (es, es.sm))
             == cma_adapter.freeze(other, other_placeholder, n * n))
     assert type(es.C).__name__ == type(es.sm.B).__name__ == "DiagonalStandIn" and es.C is es.sm.C
+
+
+def test_clear_caches_empties_them_and_the_rebuilt_instances_are_the_same() -> None:
+    kept = cma_adapter._pristine(23, 10, 1.0)
+    gap = cma_adapter.pycma_lazy_gap(23, 10)
+    cma_adapter._evaluated_options(23, 10)
+    cma_adapter.clear_caches()
+    for cached in (cma_adapter._pristine, cma_adapter._evaluated_options, cma_adapter.pycma_lazy_gap):
+        assert cached.cache_info().currsize == 0
+    def state(frozen: bytes) -> bytes:
+        placeholder = _GeneratorRandn(None)
+        return _frozen_state(cma_adapter.thaw(frozen, placeholder), placeholder)
+
+    assert state(cma_adapter._pristine(23, 10, 1.0)[0]) == state(kept[0])
+    assert cma_adapter.pycma_lazy_gap(23, 10) == gap

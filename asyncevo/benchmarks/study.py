@@ -7,7 +7,9 @@ not written). Everything runs in this process, so the process CPU time (``time.p
 run divided by its evaluations is ``cpu_us_per_eval`` -- the figure the issue's goals are about.
 
 The run is made twice (after a small warm-up run that loads the compiled kernel): once plainly
-(``cpu_us_per_eval``) and once with its parts timed (``timed_cpu_us_per_eval``). The breakdown, in CPU
+(``cpu_us_per_eval``) and once with its parts timed (``timed_cpu_us_per_eval``), each starting with the
+learner's caches of pycma instances empty (``cma_adapter.clear_caches``), as a run's own process starts:
+both pay building pycma for every (dimension, population size) the run meets. The breakdown, in CPU
 microseconds per evaluation of the timed run, times the calls into each part:
 
 - ``evaluator_us_per_eval``: the evaluator's ``evaluate_many`` (the inline executor's batches): the
@@ -56,6 +58,7 @@ from asyncevo.engine import Engine
 from asyncevo.runner import engine_parts
 from asyncevo.executors.inline import InlineExecutor
 from asyncevo.engine import driver as driver_module
+from asyncevo.learning import cma_adapter
 from asyncevo.learning.learners import nipes_factory
 from asyncevo.evaluators import evaluator_for
 from asyncevo.evolution import EvolutionPolicy
@@ -193,7 +196,9 @@ def measure(config) -> dict[str, float]:
     """Run ``config`` (kinematic, inline) into a temporary directory twice: plainly, for the all-in CPU
     time per evaluation, and with its parts timed, for the breakdown."""
     plain_cpu_s(study_config(robots=2, pool_size=4, budget=20))  # warm-up: load the kernel, fill caches
+    cma_adapter.clear_caches()  # each measured run builds its pycma instances, as a run's process does
     plain_s, plain_evals = plain_cpu_s(config)
+    cma_adapter.clear_caches()
     gc_clock = GcClock()
     clocks = {name: CpuClock(gc_clock) for name in ("evaluator", "learner", "policy", "records")}
     policy = EvolutionPolicy(config.evolution, SeedTree(config.seed))

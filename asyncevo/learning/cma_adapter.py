@@ -112,6 +112,14 @@ def pycma_lazy_gap(n: int, popsize: int) -> float:
     return _pristine(n, popsize, 1.0)[1]
 
 
+def clear_caches() -> None:
+    """Empty this process's caches of pristine pycma instances, evaluated options and lazy gaps, as a new
+    process starts (a benchmark measuring a run as a run's own process pays it calls this first)."""
+    _pristine.cache_clear()
+    _evaluated_options.cache_clear()
+    pycma_lazy_gap.cache_clear()
+
+
 def resolve_lazy_gap(n: int, popsize: int, lazy_gap: float | None, lazy_factor: float) -> float:
     """The ``updatecovwait`` given to pycma: ``lazy_gap`` if set, else ``lazy_factor`` x pycma's default."""
     return float(lazy_gap) if lazy_gap is not None else lazy_factor * pycma_lazy_gap(n, popsize)
