@@ -79,16 +79,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:
         _quiet_stdout()  # the reader (e.g. ``| head``) has gone: end quietly, as a Unix filter does
         return 128 + 13  # as if ended by SIGPIPE
-    except OSError as exc:
-        if exc.errno not in _DISK_ERRNOS:
-            raise
-        where = f" ({exc.filename})" if exc.filename else ""
-        print(f"asyncevo {args.command}: error: {exc.strerror}{where}; what was written before is kept; "
-              "free space or choose a writable place and run the command again", file=sys.stderr)
+    except OSError as exc:  # what the system refused (a full disk, a path through a file, ...): one line, no traceback
+        print(f"asyncevo {args.command}: error: {os_error_line(exc)}", file=sys.stderr)
         return 2
 
 
 _DISK_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EFBIG}
+_DISK_FIX = "free space or choose a writable place"
+_PATH_FIXES = {  # errno -> what would fix it, for the refusals of a path rather than of the disk
+    errno.ENOTDIR: "a part of the path is a file, not a folder: choose another path",
+    errno.EISDIR: "a folder stands where a file is to be written: move it away or choose another path",
+    errno.ENAMETOOLONG: "choose a shorter name",
+    errno.ENOENT: "a folder of the path does not exist: create it or choose another path",
+    errno.EEXIST: "something is in the way: move it away or choose another path",
+    errno.ELOOP: "a symbolic link of the path loops: fix the link",
+}
+
+
+def os_error_line(exc: OSError) -> str:
+    """One line for an OSError reaching the command line: what the system said, the path it said it of
+    (a rename's destination, not its temporary source), that nothing written before is lost, and the fix."""
+    path = exc.filename2 or exc.filename
+    where = f" ({os.fsdecode(path)})" if path else ""
+    fix = _DISK_FIX if exc.errno in _DISK_ERRNOS else _PATH_FIXES.get(exc.errno, "check the path")
+    return f"{exc.strerror or exc}{where}; what was written before is kept; {fix} and run the command again"
 
 
 def _quiet_stdout() -> None:

@@ -46,3 +46,58 @@ def test_bench_writes_json(tmp_path, capsys):
 def test_bench_json_into_missing_directory_fails_cleanly(tmp_path, capsys):
     assert main(["bench", "decode", "--json", str(tmp_path / "nope" / "b.json")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+# -- hostile use at the shell: each a one-line error (exit 2), no traceback, the run untouched ---------
+@pytest.fixture(scope="module")
+def complete_run(tmp_path_factory):
+    from engine_helpers import trivial_toml
+
+    ws = tmp_path_factory.mktemp("cli_hostile")
+    (ws / "good.toml").write_text(trivial_toml(10))
+    assert main(["run", str(ws / "good.toml"), "--out", str(ws / "run"), "--quiet", "--no-report", "--executor", "inline"]) == 0
+    (ws / "afile").write_text("a file")
+    return ws
+
+
+def _tree(root):
+    import hashlib
+
+    return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def _one_line_error(capsys, argv, message, ws):
+    before = _tree(ws / "run")
+    code = main([a.format(ws=ws) for a in argv])
+    err = capsys.readouterr().err.strip()
+    assert code == 2, err
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    assert message.format(ws=ws) in err, err
+    assert _tree(ws / "run") == before
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["report", "{ws}/run", "--out", "{ws}/afile/r.html"], "Not a directory ({ws}/afile/r.html"),
+    (["retime", "{ws}/run", "--cores", "2", "--out", "{ws}/afile/rt"], "Not a directory ({ws}/afile/rt)"),
+    (["bench", "decode", "--quick", "--json", "{ws}"], "Is a directory ({ws})"),
+    (["report", "{ws}/run", "--out", "{ws}/" + "a" * 300 + ".html"], "File name too long"),
+], ids=["report out under a file", "retime out under a file", "bench json is a directory", "report name too long"])
+def test_a_path_the_system_refuses_is_a_one_line_error(complete_run, capsys, argv, message):
+    _one_line_error(capsys, argv, message, complete_run)
+
+
+def test_resume_of_a_run_whose_table_is_a_directory_names_it_and_keeps_the_run(complete_run, capsys):
+    import shutil
+
+    ws = complete_run
+    damaged = ws / "table_is_dir"
+    shutil.copytree(ws / "run", damaged)
+    (damaged / "pool.parquet").unlink()
+    (damaged / "pool.parquet").mkdir()
+    (damaged / "pool.parquet" / "mine.txt").write_text("the user's")
+    before = _tree(damaged)
+    code = main(["resume", str(damaged), "--quiet", "--executor", "inline"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "Traceback" not in err, err
+    assert f"Is a directory ({damaged}/pool.parquet)" in err and "move it away" in err, err
+    assert _tree(damaged) == before and not list(damaged.glob("*.tmp"))
