@@ -15,6 +15,7 @@ import errno  # noqa: E402
 import importlib  # noqa: E402
 import sys  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
+from typing import NoReturn  # noqa: E402
 
 from asyncevo import __version__  # noqa: E402
 from asyncevo.errors import UserError  # noqa: E402
@@ -36,8 +37,17 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line, as every other error of the command line: the
+    problem and where the fix is (the command's --help), without the usage block. Its subcommands'
+    parsers are of this class too (argparse makes them of their parent's class)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}; see {self.prog} --help\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="asyncevo",
         description="Synchrony in joint robot body + controller evolution, on a virtual cluster.",
     )

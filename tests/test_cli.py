@@ -101,3 +101,22 @@ def test_resume_of_a_run_whose_table_is_a_directory_names_it_and_keeps_the_run(c
     assert code == 2 and len(err.splitlines()) == 1 and "Traceback" not in err, err
     assert f"Is a directory ({damaged}/pool.parquet)" in err and "move it away" in err, err
     assert _tree(damaged) == before and not list(damaged.glob("*.tmp"))
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["run", "{ws}/good.toml", "--workers", "x"], "asyncevo run: error: argument --workers: invalid int value: 'x'"),
+    (["run", "{ws}/good.toml", "--seed", "1.5"], "asyncevo run: error: argument --seed: invalid int value: '1.5'"),
+    (["retime", "{ws}/run", "--dispatch", "sideways"], "asyncevo retime: error: argument --dispatch: invalid choice: 'sideways'"),
+    (["sweep", "{ws}/s.toml", "--jobs", "two"], "asyncevo sweep: error: argument --jobs: invalid int value: 'two'"),
+    (["show", "robot", "--size", "big", "--out", "x.png"], "asyncevo show robot: error: argument --size: invalid int value: 'big'"),
+    (["report"], "asyncevo report: error: the following arguments are required: DIR"),
+    (["nosuch"], "asyncevo: error: argument COMMAND: invalid choice: 'nosuch'"),
+    (["run", "{ws}/good.toml", "--bogus"], "asyncevo: error: unrecognized arguments: --bogus"),
+], ids=["word workers", "fractional seed", "unknown dispatch", "word jobs", "word size", "missing DIR", "unknown command", "unknown flag"])
+def test_a_wrong_flag_is_one_line_naming_it_and_the_help(complete_run, capsys, argv, message):
+    ws = complete_run
+    with pytest.raises(SystemExit) as exc:
+        main([a.format(ws=ws) for a in argv])
+    err = capsys.readouterr().err.strip()
+    assert exc.value.code == 2 and len(err.splitlines()) == 1, err
+    assert err.startswith(message) and "--help" in err, err
