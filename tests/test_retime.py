@@ -228,3 +228,12 @@ def test_old_names_keep_working(async_run, tmp_path, capsys):
     assert main(["replay", str(async_run), "--verify", "--recompute", "2"]) == 0
     assert main(["replay", str(async_run), "--cores", "4", "--out", str(tmp_path / "old-retime")]) == 0
     assert "verified:" in capsys.readouterr().out and (tmp_path / "old-retime" / "summary.json").is_file()
+
+
+@pytest.mark.parametrize("cores", ["99999999999", "10000001"])
+def test_retime_on_more_cores_than_a_cluster_can_have_is_a_one_line_error(async_run, tmp_path, capsys, cores):
+    """The core counts of a re-timing are checked as cluster.cores is (at most 10**7), not allocated."""
+    assert main(["retime", str(async_run), "--cores", "2", cores, "--out", str(tmp_path / "rt")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"--cores {cores}: must be between 1 and 1e+07 (as cluster.cores)" in err, err
+    assert not (tmp_path / "rt").exists()

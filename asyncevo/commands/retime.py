@@ -52,11 +52,24 @@ def _out_dir(path: Path | None) -> Path | None:
     return path
 
 
+def _check_cores(cores: list[int]) -> None:
+    """A UserError for a core count a run could not have: each is checked as ``cluster.cores`` is."""
+    from asyncevo.config import ClusterConfig
+    from asyncevo.settings import keys
+
+    check = keys(ClusterConfig)["cores"].metadata["check"]
+    for m in cores:
+        problem = check(m)
+        if problem:
+            raise UserError(f"--cores {m}: {problem} (as cluster.cores)")
+
+
 def _retime(args: argparse.Namespace) -> int:
     from asyncevo.retime import retime_run, schedule_outputs
 
     if any(m < 1 for m in args.cores):
         raise UserError(f"--cores {' '.join(map(str, args.cores))}: every core count must be >= 1")
+    _check_cores(args.cores)
     if args.out is None:
         raise UserError("re-timing writes schedules: give --out DIR")
     out = _out_dir(args.out)
