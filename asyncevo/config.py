@@ -273,15 +273,24 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     return RunConfig(seed=seed, name=name, profile=profile, learning=learning, **sections)
 
 
+def key_path(key: str, shown: str) -> list[str]:
+    """The parts of a dotted config key (``"cluster.cores"`` -> ["cluster", "cores"]); a UserError naming
+    ``shown`` (the override as given) for an empty key or an empty part (``cluster..cores``, ``cluster.``)."""
+    path = key.strip().split(".")
+    if path == [""]:
+        raise UserError(f"--set {shown!r}: empty key")
+    if "" in path:
+        raise UserError(f"--set {shown!r}: the key {key.strip()!r} has an empty part; give section.key, e.g. cluster.cores")
+    return path
+
+
 def parse_set(assignment: str) -> tuple[list[str], Any]:
     """``"task.evaluator=kinematic"`` -> (["task", "evaluator"], "kinematic"); values are TOML values,
     bare words are strings."""
     if "=" not in assignment:
         raise UserError(f"--set {assignment!r}: expected key=value, e.g. --set cluster.cores=32")
     key, raw = assignment.split("=", 1)
-    path = [p for p in key.strip().split(".") if p]
-    if not path:
-        raise UserError(f"--set {assignment!r}: empty key")
+    path = key_path(key, assignment)
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except RecursionError:
@@ -312,9 +321,7 @@ def apply_sets(data: dict[str, Any], sets: "Mapping[str, Any] | Sequence[str] | 
     ``key=value`` strings (see :func:`overrides_dict`)."""
     out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
     for key, value in overrides_dict(sets).items():
-        path = [p for p in key.strip().split(".") if p]
-        if not path:
-            raise UserError(f"--set {key!r}: empty key")
+        path = key_path(key, key)
         node = out
         for part in path[:-1]:
             child = node.get(part)

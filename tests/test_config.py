@@ -87,3 +87,25 @@ def test_every_shipped_scenario_validates():
         if f.parent.name == "paper":
             assert cfg.evolution.pool_size == 25 and cfg.learning["budget"] == 200
             assert cfg.task.arena == "side_obstacles"
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "{ws}/good.toml", "--set", "cluster..cores=3"],
+    ["run", "{ws}/good.toml", "--set", "cluster.=3"],
+    ["run", "{ws}/good.toml", "--set", ".cores=3"],
+    ["sweep", "{ws}/sweep.toml", "--grid", "cluster..cores=2,3", "--dry-run"],
+    ["sweep", "{ws}/dotted.toml", "--dry-run"],
+], ids=["double dot", "trailing dot", "leading dot", "sweep --grid", "sweep file grid"])
+def test_a_key_with_an_empty_part_is_refused_not_read_as_another_key(tmp_path, capsys, argv):
+    """``cluster..cores`` is a typo, not ``cluster.cores``; ``cluster.=3`` is not the table ``cluster``."""
+    from asyncevo.cli import main
+    from engine_helpers import trivial_toml
+
+    (tmp_path / "good.toml").write_text(trivial_toml(10))
+    (tmp_path / "sweep.toml").write_text('base = "good.toml"\nreplicates = 1\n')
+    (tmp_path / "dotted.toml").write_text('base = "good.toml"\n[grid]\n"cluster..cores" = [2, 3]\n')
+    options = ["--quiet", "--no-report", "--executor", "inline"] if argv[0] == "run" else []
+    assert main([*[a.format(ws=tmp_path) for a in argv], "--out", str(tmp_path / "new"), *options]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "has an empty part" in err and "e.g. cluster.cores" in err, err
+    assert not (tmp_path / "new").exists()
