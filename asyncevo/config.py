@@ -350,6 +350,9 @@ def read_toml(path: Path) -> dict[str, Any]:
 
 def parse_toml(text: str, path: Path) -> dict[str, Any]:
     """The TOML ``text`` read from ``path``; malformed TOML is a UserError naming the file."""
+    if text.startswith("\ufeff"):
+        raise UserError(f"config file {path} starts with a byte-order mark (U+FEFF), which TOML does not allow; "
+                        "save it as UTF-8 without a BOM")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

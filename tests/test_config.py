@@ -109,3 +109,19 @@ def test_a_key_with_an_empty_part_is_refused_not_read_as_another_key(tmp_path, c
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "has an empty part" in err and "e.g. cluster.cores" in err, err
     assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize("which", ["run", "sweep"])
+def test_a_config_saved_with_a_byte_order_mark_is_named_as_such(tmp_path, capsys, which):
+    """Some editors start a UTF-8 file with a BOM, which TOML does not allow: the error says so and how
+    to save it, rather than 'Invalid statement (at line 1, column 1)'."""
+    from asyncevo.cli import main
+    from engine_helpers import trivial_toml
+
+    (tmp_path / "good.toml").write_text(trivial_toml(10))
+    (tmp_path / "bom.toml").write_bytes(b"\xef\xbb\xbf" + (trivial_toml(10) if which == "run" else 'base = "good.toml"\n').encode())
+    argv = ["run", str(tmp_path / "bom.toml"), "--quiet", "--no-report"] if which == "run" else ["sweep", str(tmp_path / "bom.toml"), "--dry-run"]
+    assert main([*argv, "--out", str(tmp_path / "new")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "bom.toml starts with a byte-order mark" in err and "without a BOM" in err, err
+    assert not (tmp_path / "new").exists()
