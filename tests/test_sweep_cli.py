@@ -101,3 +101,11 @@ def test_a_sweep_with_no_answer_says_why_and_how_to_get_one(tmp_path):
     assert given.returncode == 0, given.stderr
     assert "4 already complete" in given.stdout and "no answer table" not in given.stdout and "answer table (which N" in given.stdout
     assert (tmp_path / "out" / "answer.csv").is_file()
+
+
+def test_a_sweep_out_under_a_file_names_the_file_not_the_path_as_existing(sweep_file, tmp_path):
+    (tmp_path / "afile").write_text("mine")
+    result = cli("sweep", str(sweep_file), "--out", str(tmp_path / "afile" / "sw"), cwd=tmp_path)
+    assert result.returncode == 2 and "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert f"{tmp_path / 'afile'} is a file, not a directory; choose another --out" in result.stderr, result.stderr
+    assert (tmp_path / "afile").read_text() == "mine"

@@ -53,7 +53,8 @@ class RunLock:
             fd = _open_dir(self.run_dir)
         except NotADirectoryError:
             self._remove_created()
-            raise UserError(f"{self.run_dir} exists and is not a directory; choose another --out") from None
+            blocker = next((p for p in (self.run_dir, *self.run_dir.parents) if p.exists()), self.run_dir)
+            raise UserError(f"{blocker} is a file, not a directory; choose another --out") from None
         except OSError as exc:
             self._remove_created()
             raise UserError(f"cannot create or open {self.run_dir} ({exc.strerror}); choose another --out") from None
