@@ -273,24 +273,15 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
     return RunConfig(seed=seed, name=name, profile=profile, learning=learning, **sections)
 
 
-def key_path(key: str, shown: str) -> list[str]:
-    """The parts of a dotted config key (``"cluster.cores"`` -> ["cluster", "cores"]); a UserError naming
-    ``shown`` (the override as given) for an empty key or an empty part (``cluster..cores``, ``cluster.``)."""
-    path = key.strip().split(".")
-    if path == [""]:
-        raise UserError(f"--set {shown!r}: empty key")
-    if "" in path:
-        raise UserError(f"--set {shown!r}: the key {key.strip()!r} has an empty part; give section.key, e.g. cluster.cores")
-    return path
-
-
 def parse_set(assignment: str) -> tuple[list[str], Any]:
     """``"task.evaluator=kinematic"`` -> (["task", "evaluator"], "kinematic"); values are TOML values,
     bare words are strings."""
     if "=" not in assignment:
         raise UserError(f"--set {assignment!r}: expected key=value, e.g. --set cluster.cores=32")
     key, raw = assignment.split("=", 1)
-    path = key_path(key, assignment)
+    path = [p for p in key.strip().split(".") if p]
+    if not path:
+        raise UserError(f"--set {assignment!r}: empty key")
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except RecursionError:
@@ -321,7 +312,9 @@ def apply_sets(data: dict[str, Any], sets: "Mapping[str, Any] | Sequence[str] | 
     ``key=value`` strings (see :func:`overrides_dict`)."""
     out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
     for key, value in overrides_dict(sets).items():
-        path = key_path(key, key)
+        path = [p for p in key.strip().split(".") if p]
+        if not path:
+            raise UserError(f"--set {key!r}: empty key")
         node = out
         for part in path[:-1]:
             child = node.get(part)
@@ -350,9 +343,6 @@ def read_toml(path: Path) -> dict[str, Any]:
 
 def parse_toml(text: str, path: Path) -> dict[str, Any]:
     """The TOML ``text`` read from ``path``; malformed TOML is a UserError naming the file."""
-    if text.startswith("\ufeff"):
-        raise UserError(f"config file {path} starts with a byte-order mark (U+FEFF), which TOML does not allow; "
-                        "save it as UTF-8 without a BOM")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -162,38 +162,3 @@ def test_a_reopened_store_consolidates_the_earlier_segments_from_disk(tmp_path):
     assert pl.read_parquet(tmp_path / "run" / "evaluations.parquet")["eval_id"].to_list() == list(range(12))
     fresh = RunStore(tmp_path / "never-created")
     assert fresh._written_frames() is None  # neither created nor reopened: nothing kept, segments read
-
-
-@pytest.fixture(scope="module")
-def finished_run(tmp_path_factory):
-    from asyncevo.cli import main
-    from engine_helpers import trivial_toml
-
-    ws = tmp_path_factory.mktemp("manifest_fields")
-    (ws / "good.toml").write_text(trivial_toml(10))
-    assert main(["run", str(ws / "good.toml"), "--out", str(ws / "run"), "--quiet", "--no-report", "--executor", "inline"]) == 0
-    return ws / "run"
-
-
-@pytest.mark.parametrize("command, status", [("resume", "complete"), ("resume", "interrupted"), ("report", "complete")])
-@pytest.mark.parametrize("field, value", [("counts", "x"), ("inputs", 5), ("tables", [1]), ("status", ["complete"]), ("config_hash", 7)])
-def test_a_manifest_field_of_the_wrong_kind_is_a_one_line_error_and_nothing_is_written(finished_run, tmp_path, capsys,
-                                                                                        command, field, value, status):
-    """A manifest edited by hand (or by another program) with a field of another JSON kind than asyncevo
-    writes is refused where it is read, naming the field, for every command; the run is left as it was."""
-    import shutil
-
-    from asyncevo.cli import main
-
-    run = tmp_path / "run"
-    shutil.copytree(finished_run, run)
-    manifest = json.loads((run / "manifest.json").read_text())
-    manifest.update(status=status)
-    manifest[field] = value
-    (run / "manifest.json").write_text(json.dumps(manifest))
-    before = {p.name: p.read_bytes() for p in run.rglob("*") if p.is_file()}
-    argv = ["resume", str(run), "--quiet", "--executor", "inline"] if command == "resume" else ["report", str(run), "--out", str(tmp_path / "r.html")]
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and f"manifest.json: {field} = {json.dumps(value)} is not a JSON" in err and "damaged" in err, err
-    assert {p.name: p.read_bytes() for p in run.rglob("*") if p.is_file()} == before

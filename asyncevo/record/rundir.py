@@ -8,6 +8,7 @@ and the contract (``record/schema.py``) is checked in one place.
 from __future__ import annotations
 
 import hashlib
+import json
 from collections.abc import Iterable
 from functools import cached_property
 from pathlib import Path
@@ -19,6 +20,9 @@ from asyncevo.errors import UserError
 from asyncevo.record.lock import writer_of
 from asyncevo.record.schema import CONSOLIDATED
 from asyncevo.record.store import CONFIG, MANIFEST, file_sha256, read_manifest
+
+
+_MANIFEST_KINDS = {"status": str, "config_hash": str, "counts": dict, "tables": dict, "inputs": dict}
 
 
 class RunDir:
@@ -42,6 +46,10 @@ class RunDir:
         manifest = read_manifest(self.path)
         if not isinstance(manifest, dict):
             raise UserError(f"{self.path / MANIFEST} is not a JSON object; the run directory is damaged")
+        for key, kind in _MANIFEST_KINDS.items():  # every reader trusts these fields' kinds: checked once, here
+            if key in manifest and not isinstance(manifest[key], kind):
+                raise UserError(f"{self.path / MANIFEST}: {key} = {json.dumps(manifest[key])[:60]} is not a JSON "
+                                f"{'string' if kind is str else 'object'}, as asyncevo writes it; the run directory is damaged")
         return manifest
 
     @property

@@ -140,20 +140,11 @@ def read_manifest(run_dir: Path) -> dict[str, Any]:
     if not path.is_file():
         raise UserError(f"{run_dir} is not a run directory (no {MANIFEST})")
     try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
+        return json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
         raise UserError(f"{path} is not valid JSON ({exc.msg}); the run directory is damaged") from None
     except (RecursionError, UnicodeDecodeError):
         raise UserError(f"{path} is not a manifest asyncevo wrote; the run directory is damaged") from None
-    for key, kind in _MANIFEST_KINDS.items():  # every reader trusts these fields' kinds: checked once, here
-        if isinstance(manifest, dict) and key in manifest and not isinstance(manifest[key], kind):
-            raise UserError(f"{path}: {key} = {json.dumps(manifest[key])[:60]} is not a JSON {_JSON_NAMES[kind]}, "
-                            "as asyncevo writes it; the run directory is damaged")
-    return manifest
-
-
-_MANIFEST_KINDS = {"status": str, "config_hash": str, "counts": dict, "tables": dict, "inputs": dict}
-_JSON_NAMES = {str: "string", dict: "object"}
 
 
 # Segments are written every FLUSH_ROWS evaluations or FLUSH_SECONDS of real time, whichever comes
