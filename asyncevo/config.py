@@ -279,8 +279,8 @@ def parse_set(assignment: str) -> tuple[list[str], Any]:
     if "=" not in assignment:
         raise UserError(f"--set {assignment!r}: expected key=value, e.g. --set cluster.cores=32")
     key, raw = assignment.split("=", 1)
-    path = [p for p in key.strip().split(".") if p]
-    if not path:
+    path = key.strip().split(".")  # an empty part (cluster..cores) is refused where every override goes, apply_sets
+    if path == [""]:
         raise UserError(f"--set {assignment!r}: empty key")
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
@@ -312,9 +312,9 @@ def apply_sets(data: dict[str, Any], sets: "Mapping[str, Any] | Sequence[str] | 
     ``key=value`` strings (see :func:`overrides_dict`)."""
     out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
     for key, value in overrides_dict(sets).items():
-        path = [p for p in key.strip().split(".") if p]
-        if not path:
-            raise UserError(f"--set {key!r}: empty key")
+        path = key.strip().split(".")
+        if "" in path:  # cluster..cores is a typo, not cluster.cores; cluster.=3 is not the table cluster
+            raise UserError(f"--set {key!r}: " + ("empty key" if path == [""] else "the key has an empty part; give section.key, e.g. cluster.cores"))
         node = out
         for part in path[:-1]:
             child = node.get(part)
@@ -345,8 +345,8 @@ def parse_toml(text: str, path: Path) -> dict[str, Any]:
     """The TOML ``text`` read from ``path``; malformed TOML is a UserError naming the file."""
     try:
         return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise UserError(f"config file {path} is not valid TOML: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:  # the one text editors make unseen: a BOM (TOML has none)
+        raise UserError(f"config file {path} is not valid TOML: {exc}" + ("; it starts with a byte-order mark (U+FEFF): save it as UTF-8 without a BOM" if text.startswith("\ufeff") else "")) from None
     except RecursionError:
         raise UserError(f"config file {path} nests tables or arrays too deeply to be a config") from None
 

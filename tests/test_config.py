@@ -107,14 +107,14 @@ def test_a_key_with_an_empty_part_is_refused_not_read_as_another_key(tmp_path, c
     options = ["--quiet", "--no-report", "--executor", "inline"] if argv[0] == "run" else []
     assert main([*[a.format(ws=tmp_path) for a in argv], "--out", str(tmp_path / "new"), *options]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "has an empty part" in err and "e.g. cluster.cores" in err, err
+    assert len(err.splitlines()) == 1 and "the key has an empty part" in err and "e.g. cluster.cores" in err, err
     assert not (tmp_path / "new").exists()
 
 
 @pytest.mark.parametrize("which", ["run", "sweep"])
 def test_a_config_saved_with_a_byte_order_mark_is_named_as_such(tmp_path, capsys, which):
     """Some editors start a UTF-8 file with a BOM, which TOML does not allow: the error says so and how
-    to save it, rather than 'Invalid statement (at line 1, column 1)'."""
+    to save it, not only 'Invalid statement (at line 1, column 1)'."""
     from asyncevo.cli import main
     from engine_helpers import trivial_toml
 
@@ -123,5 +123,5 @@ def test_a_config_saved_with_a_byte_order_mark_is_named_as_such(tmp_path, capsys
     argv = ["run", str(tmp_path / "bom.toml"), "--quiet", "--no-report"] if which == "run" else ["sweep", str(tmp_path / "bom.toml"), "--dry-run"]
     assert main([*argv, "--out", str(tmp_path / "new")]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "bom.toml starts with a byte-order mark" in err and "without a BOM" in err, err
+    assert len(err.splitlines()) == 1 and "bom.toml is not valid TOML" in err and "it starts with a byte-order mark" in err and "without a BOM" in err, err
     assert not (tmp_path / "new").exists()
