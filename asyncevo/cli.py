@@ -15,6 +15,7 @@ import errno  # noqa: E402
 import importlib  # noqa: E402
 import sys  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
+from typing import NoReturn  # noqa: E402
 
 from asyncevo import __version__  # noqa: E402
 from asyncevo.errors import UserError  # noqa: E402
@@ -36,8 +37,17 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line, as every other error of the command line: the
+    problem and where the fix is (the command's --help), without the usage block. Its subcommands'
+    parsers are of this class too (argparse makes them of their parent's class)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}; see {self.prog} --help\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="asyncevo",
         description="Synchrony in joint robot body + controller evolution, on a virtual cluster.",
     )
@@ -79,16 +89,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:
         _quiet_stdout()  # the reader (e.g. ``| head``) has gone: end quietly, as a Unix filter does
         return 128 + 13  # as if ended by SIGPIPE
-    except OSError as exc:
-        if exc.errno not in _DISK_ERRNOS:
-            raise
-        where = f" ({exc.filename})" if exc.filename else ""
-        print(f"asyncevo {args.command}: error: {exc.strerror}{where}; what was written before is kept; "
-              "free space or choose a writable place and run the command again", file=sys.stderr)
+    except OSError as exc:  # what the system refused (a full disk, a path through a file, ...): one line, no traceback
+        print(f"asyncevo {args.command}: error: {os_error_line(exc)}", file=sys.stderr)
         return 2
 
 
 _DISK_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EFBIG}
+_DISK_FIX = "free space or choose a writable place"
+_PATH_FIXES = {  # errno -> what would fix it, for the refusals of a path rather than of the disk
+    errno.ENOTDIR: "a part of the path is a file, not a folder: choose another path",
+    errno.EISDIR: "a folder stands where a file is to be written: move it away or choose another path",
+    errno.ENAMETOOLONG: "choose a shorter name",
+    errno.ENOENT: "a folder of the path does not exist: create it or choose another path",
+    errno.EEXIST: "something is in the way: move it away or choose another path",
+    errno.ELOOP: "a symbolic link of the path loops: fix the link",
+}
+
+
+def os_error_line(exc: OSError) -> str:
+    """One line for an OSError reaching the command line: what the system said, the path it said it of
+    (a rename's destination, not its temporary source), that nothing written before is lost, and the fix."""
+    path = exc.filename2 or exc.filename
+    where = f" ({os.fsdecode(path)})" if path else ""
+    fix = _DISK_FIX if exc.errno in _DISK_ERRNOS else _PATH_FIXES.get(exc.errno, "check the path")
+    return f"{exc.strerror or exc}{where}; what was written before is kept; {fix} and run the command again"
 
 
 def _quiet_stdout() -> None:
