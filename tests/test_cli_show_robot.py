@@ -100,3 +100,21 @@ def test_show_recorded_robot(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert main(["show", "robot", "--run", str(run), "--robot", str(missing), "--out", str(out)]) == 2
     assert "no such robot_id" in capsys.readouterr().err
     assert main(["show", "robot", "--run", str(run), "--out", str(out)]) == 2
+
+
+def test_a_recorded_robot_that_is_not_there_is_one_line_before_pybullet_speaks(tmp_path: Path) -> None:
+    """Importing PyBullet prints its build banner: the checks of --run/--robot come first, so the error is
+    the process's only line (a fresh process: this one has PyBullet imported already)."""
+    import subprocess
+    import sys
+
+    from engine_helpers import run_trivial, small_config
+
+    run = tmp_path / "run"
+    run_trivial(small_config(stop={"robots": 2}), run)
+    for extra in (["--run", str(run), "--robot", "99999"], ["--robot", "1"]):
+        done = subprocess.run([sys.executable, "-m", "asyncevo", "show", "robot", *extra, "--out", str(tmp_path / "r.png")],
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 2
+        assert done.stdout == "" and len(done.stderr.splitlines()) == 1, done.stderr
+        assert "pybullet" not in done.stderr.lower()

@@ -111,14 +111,16 @@ def _show_robot(args: argparse.Namespace) -> int:
         raise UserError(f"--arena: {exc}") from exc
     if args.gui and sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise UserError("--gui needs a display, and DISPLAY is not set here; drop --gui to write the PNG only")
+    if (args.run is None) != (args.robot is None):
+        raise UserError("--run and --robot go together: --run RUN_DIR --robot ID")
+    recorded = _recorded_robot(args.run, args.robot) if args.run is not None else None
+    # PyBullet only now: importing it prints a banner, which must not come before a one-line error above
     from asyncevo.evaluators.pybullet.render import gui_rerun, robot_picture, write_png
     from asyncevo.evaluators.pybullet_settings import PhysicsSettings
 
-    if (args.run is None) != (args.robot is None):
-        raise UserError("--run and --robot go together: --run RUN_DIR --robot ID")
     physics = PhysicsSettings()
-    if args.run is not None:
-        plan, params, task, caption, physics = _recorded_robot(args.run, args.robot)
+    if recorded is not None:
+        plan, params, task, caption, physics = recorded
         img, res = robot_picture(plan, params, args.seed, task, size=args.size, caption=caption, physics=physics)
         counts = ", ".join(f"{plan.count(k)} {k}s" for k in ("wheel", "sensor", "leg", "caster"))
     else:
