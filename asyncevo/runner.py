@@ -190,6 +190,14 @@ def check_out_path(out: Path, flag: str = "--out") -> None:
             raise UserError(f"{flag} {out} is inside the run directory {ancestor}; choose a directory outside it")
 
 
+def check_output_outside_runs(out: Path, flag: str = "--out") -> None:
+    """:func:`check_out_path` for a command's files that belong to no run (schedules, figures): also a
+    UserError if ``out`` is itself a run directory (its contents would no longer be the run's alone)."""
+    check_out_path(out, flag)
+    if (out / MANIFEST).is_file():
+        raise UserError(f"{flag} {out} is a run directory; write into a directory outside it")
+
+
 def check_before_start(config: RunConfig, out: Path) -> None:
     """Every input a run reads besides its config, checked before anything is created: the arena,
     each chosen plug-in's own check (a cost trace, the physics step), an injected-fault spec, and that

@@ -86,6 +86,16 @@ def test_a_path_the_system_refuses_is_a_one_line_error(complete_run, capsys, arg
     _one_line_error(capsys, argv, message, complete_run)
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["retime", "{ws}/run", "--cores", "2", "--out", "{ws}/run"], "--out {ws}/run is a run directory"),
+    (["retime", "{ws}/run", "--cores", "2", "--out", "{ws}/run/segments"], "is inside the run directory {ws}/run"),
+    (["figures", "{ws}/run", "--out", "{ws}/run", "--format", "svg"], "--out {ws}/run is a run directory"),
+    (["figures", "{ws}/run", "--out", "{ws}/run/figs", "--format", "svg"], "is inside the run directory {ws}/run"),
+], ids=["retime into the run", "retime inside the run", "figures into the run", "figures inside the run"])
+def test_files_of_no_run_are_not_written_into_a_run_directory(complete_run, capsys, argv, message):
+    _one_line_error(capsys, argv, message, complete_run)
+
+
 def test_resume_of_a_run_whose_table_is_a_directory_names_it_and_keeps_the_run(complete_run, capsys):
     import shutil
 

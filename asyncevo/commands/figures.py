@@ -23,7 +23,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from asyncevo.report.export import parse_formats, write_figures
     from asyncevo.report.study import parse_targets
+    from asyncevo.runner import check_output_outside_runs
 
+    check_output_outside_runs(args.out)
     formats = parse_formats(args.format)
     targets = parse_targets(args.targets)
     done = write_figures(list(args.dirs), args.out, formats, targets)

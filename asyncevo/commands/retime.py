@@ -45,6 +45,9 @@ def run(args: argparse.Namespace) -> int:
 def _out_dir(path: Path | None) -> Path | None:
     if path is None:
         return None
+    from asyncevo.runner import check_output_outside_runs
+
+    check_output_outside_runs(path)
     if path.exists() and not path.is_dir():
         raise UserError(f"--out {path} exists and is not a directory")
     if path.exists() and (path / "summary.json").exists():
