@@ -249,6 +249,21 @@ def move_pose(px, py, pa, nx, ny, na, body_f, obs, near, n_near, half):
     if not close_to_any(nx, ny, body_f, obs, near, n_near, half):
         return nx, ny, na
     sn, cn = sincos32(na)
+    return _slide(px, py, pa, nx, ny, na, sn, cn, body_f, obs, near, n_near, half)
+
+
+@njit(cache=True, inline="always")
+def move_pose_sc(px, py, pa, nx, ny, na, sn, cn, body_f, obs, near, n_near, half):
+    """:func:`move_pose` given ``na``'s float32 sine and cosine ``sn, cn`` (:func:`sincos32`'s bits: the lane
+    kernel computes the four lanes' at once)."""
+    if not close_to_any(nx, ny, body_f, obs, near, n_near, half):
+        return nx, ny, na
+    return _slide(px, py, pa, nx, ny, na, sn, cn, body_f, obs, near, n_near, half)
+
+
+@njit(cache=True, inline="always")
+def _slide(px, py, pa, nx, ny, na, sn, cn, body_f, obs, near, n_near, half):
+    """:func:`move_pose` once the new pose is close (``sn, cn``: ``na``'s float32 sine and cosine)."""
     if not collides_at(nx, ny, sn, cn, body_f, obs, near, n_near, half):
         return nx, ny, na
     if not collides_at(nx, py, sn, cn, body_f, obs, near, n_near, half):

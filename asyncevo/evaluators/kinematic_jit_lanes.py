@@ -41,12 +41,12 @@ from asyncevo.body.geometry import MAX_ORGANS, SENSOR_RANGE
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
-from asyncevo.evaluators.kinematic_grid import B_R, every_obstacle, move_pose, near_obstacles, ray_hit, slab
+from asyncevo.evaluators.kinematic_grid import B_R, every_obstacle, move_pose_sc, near_obstacles, ray_hit, slab
 from asyncevo.evaluators.kinematic_jit_lane_steps import (
     context_value, hidden_value, joint, joint_ref, mod4, moved, output_value, put, put3, put4, ray_start, target, tip,
     touch,
 )
-from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, unpack_controller
+from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, sincos32_sel, unpack_controller
 from asyncevo.evaluators.kinematic_jit_steps import (
     C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF,
     LEG_SUBSTEPS, WHEEL_GAIN, close_members, leg_tips,
@@ -74,7 +74,7 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
     n_s, n_members = rays.shape[0], params.shape[0]
     n_out = n_w + 2 * n_l
     (t_in, t_ctx, t_out, t_v, t_b, w_in, w_ctx, w_out, ctrl_v, b_out, inputs, hidden, ctx, out, rhs, phase,
-     command, cmds, tips, tips0, patterns, pose, nps, sc, near, mark, lane_i, kl, moves, targets) = scratch
+     command, cmds, tips, tips0, patterns, pose, nps, sc, near, mark, lane_i, kl, moves, targets, sc32) = scratch
     counter_stream = noises.shape[1] == 0
     radius = body_f[B_R]
     n_j = 2 * n_l
@@ -256,7 +256,14 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
                 for d in range(3):
                     put4(tips, 0, j, d, tips[LEG_SUBSTEPS, j, d, 0], tips[LEG_SUBSTEPS, j, d, 1],
                           tips[LEG_SUBSTEPS, j, d, 2], tips[LEG_SUBSTEPS, j, d, 3])
-        # move (free, else slide, else stay), record, tiles, the not-moved rule: lane by lane
+        # move (free, else slide, else stay), record, tiles, the not-moved rule: lane by lane, the new
+        # headings' float32 sine and cosine (move_pose's, needed once a pose is close) first, every lane at once
+        s0, c0 = sincos32_sel(nps[2, 0])
+        s1, c1 = sincos32_sel(nps[2, 1])
+        s2, c2 = sincos32_sel(nps[2, 2])
+        s3, c3 = sincos32_sel(nps[2, 3])
+        put(sc32, 0, s0, s1, s2, s3)
+        put(sc32, 1, c0, c1, c2, c3)
         for l in range(LANES):
             i = lane_i[l]
             if i < 0:
@@ -268,7 +275,7 @@ def _lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_star
                                         min(py, ny) - radius, max(py, ny) + radius,
                                         grid_start, grid_obs, use_grid, tiles, tile, mark, stamp, near)
                 stamp += 1
-            px, py, pa = move_pose(px, py, pa, nx, ny, na, body_f, obs, near, n_near, half)
+            px, py, pa = move_pose_sc(px, py, pa, nx, ny, na, sc32[0, l], sc32[1, l], body_f, obs, near, n_near, half)
             pose[0, l], pose[1, l], pose[2, l] = px, py, pa
             k = kl[l]
             xy[i, k + 1, 0], xy[i, k + 1, 1] = px, py
@@ -299,7 +306,7 @@ def lane_scratch(n_out, n_l, n_obs):
             np.zeros((LEG_SUBSTEPS, w), dtype=np.int64), np.zeros((3, w)), np.zeros((3, w)), np.zeros((2, w)),
             np.empty(n_obs, dtype=np.int64), np.full(n_obs, -1, dtype=np.int64),
             np.full(w, -1, dtype=np.int64), np.zeros(w, dtype=np.int64), np.zeros(w, dtype=np.int64),
-            np.zeros((LEG_SUBSTEPS, w)))
+            np.zeros((LEG_SUBSTEPS, w)), np.zeros((2, w)))
 
 
 @njit(cache=True, error_model="numpy")

@@ -118,6 +118,28 @@ def sincos32(x64):
     return np.float64(sin_v), np.float64(cos_v)
 
 
+@njit(cache=True, inline="always")
+def sincos32_sel(x64):
+    """:func:`sincos32` (the same operations, the same bits) with its quadrant's choices as selects and
+    inlined, so that the lane kernel's four lanes' calls pack into vector instructions."""
+    x = np.float32(x64)
+    q = _fma32(x, _TWO_OVER_PI, _RINT_MAGIC) - _RINT_MAGIC
+    r = _fma32(q, _PIO2_HI, x)
+    r = _fma32(q, _PIO2_MED, r)
+    r = _fma32(q, _PIO2_LO, r)
+    r2 = r * r
+    c = _fma32(_fma32(_fma32(_fma32(_C8, r2, _C6), r2, _C4), r2, _C2), r2, _C0)
+    s = _fma32(_fma32(_fma32(_fma32(_S9, r2, _S7), r2, _S5), r2, _S3), r2, _ZERO32)
+    s = _fma32(s, r, r)
+    iq = np.int32(q)
+    sin_v = s if (iq & 1) == 0 else c
+    sin_v = _ZERO32 - sin_v if (iq & 2) == 2 else sin_v
+    iq1 = iq + 1
+    cos_v = s if (iq1 & 1) == 0 else c
+    cos_v = _ZERO32 - cos_v if (iq1 & 2) == 2 else cos_v
+    return np.float64(sin_v), np.float64(cos_v)
+
+
 def _tanh_table() -> np.ndarray:
     """numpy's tanh table (``loops_hyperbolic``, from SVML): row i = b, c0..c16 of interval i."""
     raw = """
