@@ -209,6 +209,15 @@ def test_float32_sin_and_cos_are_numpys(lo: float, hi: float) -> None:
     assert np.array_equal(1.3962634015954636 * s, leg_target(x))
 
 
+def test_float32_sin_and_cos_as_selects_are_the_same_bits() -> None:
+    rng = np.random.default_rng(2)
+    x = np.concatenate([rng.uniform(-8.5, 8.5, 20_000), rng.uniform(-1e4, 1e4, 2_000), np.arange(-12, 13) * (np.pi / 4),
+                        [0.0, -0.0, 1e-30, -1e-30]])
+    a = np.array([km.sincos32(v) for v in x])
+    b = np.array([km.sincos32_sel(v) for v in x])
+    assert np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
 def test_tanh_is_numpys() -> None:
     rng = np.random.default_rng(1)
     x = np.concatenate([rng.uniform(-8, 8, 20_000), np.exp(rng.uniform(-30, 3, 5_000)) * rng.choice([-1, 1], 5_000),
