@@ -88,26 +88,23 @@ _S5, _S3 = _F(float.fromhex("0x1.11119ap-07")), _F(float.fromhex("-0x1.555556p-0
 _ZERO32 = _F(0.0)
 
 
+@njit(cache=True, inline="always")
+def _sincos32_parts(x64):
+    """:func:`sincos32`'s float32 sine and cosine polynomials of the reduced ``float32(x64)`` and its quadrant."""
+    x = np.float32(x64)
+    q = _fma32(x, _TWO_OVER_PI, _RINT_MAGIC) - _RINT_MAGIC  # round(x * 2/pi), ties to even
+    r = _fma32(q, _PIO2_LO, _fma32(q, _PIO2_MED, _fma32(q, _PIO2_HI, x)))
+    r2 = r * r
+    c = _fma32(_fma32(_fma32(_fma32(_C8, r2, _C6), r2, _C4), r2, _C2), r2, _C0)
+    s = _fma32(_fma32(_fma32(_fma32(_fma32(_S9, r2, _S7), r2, _S5), r2, _S3), r2, _ZERO32), r, r)
+    return s, c, np.int32(q)
+
+
 @njit(cache=True)
 def sincos32(x64):
     """``(sin, cos)`` of ``float32(x64)`` as numpy's float32 SIMD kernel computes them (for
     ``|x| <= 71476``: Cody-Waite reduction by pi/2, then polynomials), returned as float64."""
-    x = np.float32(x64)
-    q = _fma32(x, _TWO_OVER_PI, _RINT_MAGIC) - _RINT_MAGIC  # round(x * 2/pi), ties to even
-    r = _fma32(q, _PIO2_HI, x)
-    r = _fma32(q, _PIO2_MED, r)
-    r = _fma32(q, _PIO2_LO, r)
-    r2 = r * r
-    c = _fma32(_C8, r2, _C6)
-    c = _fma32(c, r2, _C4)
-    c = _fma32(c, r2, _C2)
-    c = _fma32(c, r2, _C0)
-    s = _fma32(_S9, r2, _S7)
-    s = _fma32(s, r2, _S5)
-    s = _fma32(s, r2, _S3)
-    s = _fma32(s, r2, _ZERO32)
-    s = _fma32(s, r, r)
-    iq = np.int32(q)
+    s, c, iq = _sincos32_parts(x64)
     sin_v = s if (iq & 1) == 0 else c
     if (iq & 2) == 2:
         sin_v = _ZERO32 - sin_v
@@ -120,24 +117,11 @@ def sincos32(x64):
 
 @njit(cache=True, inline="always")
 def sincos32_sel(x64):
-    """:func:`sincos32` (the same operations, the same bits) with its quadrant's choices as selects and
-    inlined, so that the lane kernel's four lanes' calls pack into vector instructions."""
-    x = np.float32(x64)
-    q = _fma32(x, _TWO_OVER_PI, _RINT_MAGIC) - _RINT_MAGIC
-    r = _fma32(q, _PIO2_HI, x)
-    r = _fma32(q, _PIO2_MED, r)
-    r = _fma32(q, _PIO2_LO, r)
-    r2 = r * r
-    c = _fma32(_fma32(_fma32(_fma32(_C8, r2, _C6), r2, _C4), r2, _C2), r2, _C0)
-    s = _fma32(_fma32(_fma32(_fma32(_S9, r2, _S7), r2, _S5), r2, _S3), r2, _ZERO32)
-    s = _fma32(s, r, r)
-    iq = np.int32(q)
-    sin_v = s if (iq & 1) == 0 else c
-    sin_v = _ZERO32 - sin_v if (iq & 2) == 2 else sin_v
-    iq1 = iq + 1
-    cos_v = s if (iq1 & 1) == 0 else c
-    cos_v = _ZERO32 - cos_v if (iq1 & 2) == 2 else cos_v
-    return np.float64(sin_v), np.float64(cos_v)
+    """:func:`sincos32` (the same bits), its quadrant's choices as selects and inlined: the lane kernel's four pack."""
+    s, c, iq = _sincos32_parts(x64)
+    sin_v, cos_v = (s if (iq & 1) == 0 else c), (s if ((iq + 1) & 1) == 0 else c)
+    return (np.float64(_ZERO32 - sin_v if (iq & 2) == 2 else sin_v),
+            np.float64(_ZERO32 - cos_v if ((iq + 1) & 2) == 2 else cos_v))
 
 
 def _tanh_table() -> np.ndarray:
