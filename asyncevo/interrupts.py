@@ -26,7 +26,7 @@ from types import FrameType
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
-_state = {"raised": False}
+_state = {"raised": False, "delivered": 0, "signum": int(signal.SIGINT)}
 
 
 class Interrupted(KeyboardInterrupt):
@@ -54,7 +54,23 @@ def _handler(signum: int, frame: FrameType | None) -> None:
     if _state["raised"]:
         return  # the clean-up of the first interruption goes on undisturbed
     _state["raised"] = True
+    _state["delivered"] += 1
+    _state["signum"] = int(signum)
     raise Interrupted(signum)
+
+
+def delivered() -> int:
+    """How many interruptions this process's handler has raised so far (see :func:`raise_if_swallowed`)."""
+    return _state["delivered"]
+
+
+def raise_if_swallowed(since: int) -> None:
+    """Raise the last interruption again if one was raised after ``since`` (a :func:`delivered` count) and
+    the caller is still going on as if none had been: something in between swallowed it (a library's bare
+    ``except:``, such as pycma's around its sampler's construction), and the handler ignores every later
+    signal while the first one's clean-up is meant to run. Call it where a run goes on normally."""
+    if _state["delivered"] != since:
+        raise Interrupted(_state["signum"])
 
 
 def install() -> None:

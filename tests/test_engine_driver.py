@@ -141,3 +141,50 @@ def test_stop_on_evaluations_and_virtual_time(tmp_path):
     _, by_time = run_trivial(small_config(stop={"robots": 0, "virtual_time": 20.0}), None)
     assert by_time.counts["virtual_makespan_s"] == pytest.approx(20.0)
     assert by_time.counts["stop_reason"] == "virtual_time"
+
+
+def test_an_interruption_a_library_swallows_still_stops_the_run(tmp_path) -> None:
+    """The signal handler raises once and ignores later signals while that interruption's clean-up runs;
+    a bare ``except:`` in third-party code (pycma has some on the run's path) would swallow it and the run
+    would go on, deaf. The driver raises it again at the next ask."""
+    import os
+    import signal
+    import time
+
+    from asyncevo import interrupts
+    from asyncevo.evaluators.trivial import TrivialEvaluator
+    from asyncevo.executors.inline import InlineExecutor
+    from asyncevo.engine import Engine
+    from asyncevo.learning.trivial import trivial_factory
+    from asyncevo.runner import engine_parts
+
+    class Swallowing(TrivialEvaluator):
+        calls = 0
+
+        def evaluate(self, request):
+            Swallowing.calls += 1
+            if Swallowing.calls == 5:
+                try:
+                    os.kill(os.getpid(), signal.SIGTERM)
+                    time.sleep(5)  # the handler raises Interrupted here
+                except:  # noqa: E722 -- what a library does
+                    pass
+            return super().evaluate(request)
+
+    previous = {s: signal.getsignal(s) for s in interrupts.SIGNALS}
+    interrupts.install()
+    try:
+        config = small_config(stop={"robots": 6})
+        with InlineExecutor(Swallowing) as ex:
+            engine = Engine(config, engine_parts(config, ex, None, learner_factory=trivial_factory(budget=30)))
+            with pytest.raises(interrupts.Interrupted) as err:
+                engine.run()
+        assert err.value.signum == signal.SIGTERM
+        stopped_at = Swallowing.calls
+        Swallowing.calls = 10**9  # no signal this time: the whole run's evaluations
+        with InlineExecutor(Swallowing) as ex:
+            whole = Engine(config, engine_parts(config, ex, None, learner_factory=trivial_factory(budget=30))).run()
+        assert stopped_at < whole.counts["evaluations"]  # it stopped soon after, not after the whole run
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)

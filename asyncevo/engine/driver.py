@@ -29,6 +29,7 @@ from asyncevo.engine.cluster import Job, VirtualCluster, generations
 from asyncevo.engine.gc_policy import run_collector
 from asyncevo.engine.master import Master
 from asyncevo.evolution import EvolutionPolicy, Learned, PoolUpdate, Robot
+from asyncevo.interrupts import delivered, raise_if_swallowed
 from asyncevo.learning.learners import LearnerFactory
 from asyncevo.protocols import Candidate, CostModel, DispatchOrder, EvalRequest, Learner, RunningExecutor, Score
 from asyncevo.record import rows
@@ -90,6 +91,7 @@ class Engine:
 
     def __init__(self, config: RunConfig, parts: EngineParts, progress: Callable[[Progress], None] | None = None) -> None:
         self.config = config
+        self._interruptions = delivered()  # one raised later, yet the run still asking: it was swallowed
         self.executor = parts.executor
         self.store = parts.store
         self.tree = parts.tree
@@ -123,6 +125,7 @@ class Engine:
         requests: dict[int, EvalRequest] = {}
 
         def ask() -> list[Job] | None:
+            raise_if_swallowed(self._interruptions)
             if learner.done:
                 return None
             candidates = learner.ask()
