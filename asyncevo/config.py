@@ -33,7 +33,7 @@ from typing import Any
 
 from asyncevo.config_tables import build_with_plugins, moved_hint, nest_plugins
 from asyncevo.costs import CostConfig
-from asyncevo.errors import UserError
+from asyncevo.errors import UserError, bom_note
 from asyncevo.evolution.config import EvolutionConfig
 from asyncevo.evaluators.protocol import TaskSettings
 from asyncevo.profiles import DEFAULT_PROFILE, PROFILES, apply_profile
@@ -346,7 +346,7 @@ def parse_toml(text: str, path: Path) -> dict[str, Any]:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:  # the one text editors make unseen: a BOM (TOML has none)
-        raise UserError(f"config file {path} is not valid TOML: {exc}" + ("; it starts with a byte-order mark (U+FEFF): save it as UTF-8 without a BOM" if text.startswith("\ufeff") else "")) from None
+        raise UserError(f"config file {path} is not valid TOML: {exc}" + bom_note(text)) from None
     except RecursionError:
         raise UserError(f"config file {path} nests tables or arrays too deeply to be a config") from None
 

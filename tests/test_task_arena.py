@@ -96,3 +96,15 @@ def test_start_pose_clears_big_footprints() -> None:
         world = corners @ np.array([[c, s], [-s, c]]) + (x, y)
         assert arena.rect_clear(world.min(axis=0), world.max(axis=0), margin=0.009)
         assert math.hypot(x - 0.6, y + 0.6) < 0.2
+
+
+def test_an_arena_file_saved_with_a_byte_order_mark_is_named_as_such(tmp_path: Path) -> None:
+    """As a config file: TOML has no BOM, and the error says so and how to save the file."""
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + b'name = "x"\n[start]\nx = 0\ny = 0\n')
+    with pytest.raises(ValueError, match="is not valid TOML .*it starts with a byte-order mark .*without a BOM"):
+        load_arena(path)
+    path.write_bytes(b'name = "x"\n[start\n')  # malformed without a BOM: no such note
+    with pytest.raises(ValueError) as err:
+        load_arena(path)
+    assert "byte-order" not in str(err.value)

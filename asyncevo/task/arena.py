@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from asyncevo.errors import bom_note
+
 START_CLEARANCE = 0.01  # metres kept between a robot's footprint and any wall or obstacle at its start
 
 
@@ -197,7 +199,7 @@ def _load_cached(key: str) -> Arena:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{source} is not valid TOML ({exc})") from None
+        raise ValueError(f"{source} is not valid TOML ({exc}){bom_note(text)}") from None
     except RecursionError:
         raise ValueError(f"{source} nests tables or arrays too deeply to be an arena") from None
     return arena_from_dict(data, source)
