@@ -202,15 +202,20 @@ class RunStore:
         ``descriptor`` packed, or its 8x8 visited matrix, packed when the segment is written)."""
         if isinstance(row, dict):
             row = tuple(row[name] for name in TABLES[table])
-        buffer = self._buffers[table]
         if table == "evaluations":
-            if self._skip_evals and row[0] in self._skip_evals:
-                return  # already in the checkpoint
-            buffer.append(row)
-            if len(buffer) >= self.flush_rows:
-                self.flush()  # every table at once: what is on disk stays a consistent prefix
+            self._add_evaluation_row(row)
             return
+        self._buffers[table].append(row)
+
+    def _add_evaluation_row(self, row: tuple) -> None:
+        """Buffer one ``evaluations`` row (schema order) unless the checkpoint holds it already; written,
+        with every table, once ``flush_rows`` are buffered."""
+        if self._skip_evals and row[0] in self._skip_evals:
+            return  # already in the checkpoint
+        buffer = self._buffers["evaluations"]
         buffer.append(row)
+        if len(buffer) >= self.flush_rows:
+            self.flush()  # every table at once: what is on disk stays a consistent prefix
 
     def add_many(self, table: str, rows: "list[dict[str, Any]] | list[tuple]") -> None:
         """Buffer rows (as :meth:`add` does, each a dict or a tuple in schema order)."""
@@ -227,17 +232,8 @@ class RunStore:
     def add_evaluation(self, row: tuple) -> None:
         """:meth:`add` of one ``evaluations`` row (a tuple in schema order) then :meth:`maybe_flush`, in
         one call: the engine's path once per evaluation."""
-        skip = self._skip_evals
-        if not skip or row[0] not in skip:
-            buffer = self._buffers["evaluations"]
-            buffer.append(row)
-            if len(buffer) >= self.flush_rows:
-                self.flush()
-        self._calls += 1
-        if self._calls >= CLOCK_EVERY:
-            self._calls = 0
-            if time.monotonic() - self._last_flush >= self.flush_seconds:
-                self.flush()
+        self._add_evaluation_row(row)
+        self.maybe_flush()
 
     def maybe_flush(self) -> None:
         """Write every buffer as a segment when ``flush_seconds`` have passed since the last flush (the
