@@ -23,6 +23,7 @@ from asyncevo.errors import UserError
 from asyncevo.executor_choice import DEFAULT_EXECUTOR, resolve_executor
 from asyncevo.plugins import load_plugins
 from asyncevo.results import Run, Study, open_results
+from asyncevo.seeding import seed_problem
 
 
 def dotted(overrides: Mapping[str, Any]) -> dict[str, Any]:
@@ -75,8 +76,8 @@ def run(
     ``if __name__ == "__main__":`` (worker processes import the script)."""
     from asyncevo.runner import ExecutorSpec, run as run_study
 
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
-        raise UserError(f"seed {seed!r}: a seed must be a non-negative integer")
+    if seed is not None and (problem := seed_problem(seed)) is not None:
+        raise UserError(f"seed {seed!r}: {problem}")
     cfg = config_of(config, dotted(overrides), seed)
     spec = ExecutorSpec(resolve_executor(executor, cfg.task.evaluator, workers), workers)
     display = None

@@ -36,7 +36,9 @@ from asyncevo.costs import CostConfig
 from asyncevo.errors import UserError, bom_note
 from asyncevo.evolution.config import EvolutionConfig
 from asyncevo.evaluators.protocol import TaskSettings
+from asyncevo.overrides import apply_sets, overrides_dict, parse_set  # noqa: F401  (the config API names them)
 from asyncevo.profiles import DEFAULT_PROFILE, PROFILES, apply_profile
+from asyncevo.seeding import seed_problem
 from asyncevo.settings import MAX_VIRTUAL_S, Plugins, at_least, between, keys, registered, section
 from asyncevo.settings import setting as _f  # short: every field below uses it
 
@@ -240,8 +242,8 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
         if key in data and not isinstance(data[key], dict):
             raise UserError(f"config key {key} must be a [{key}] table")
     seed = data.get("seed", 0)
-    if not _type_ok(seed, int) or seed < 0:
-        raise UserError(f"config key seed = {seed!r} must be a non-negative integer")
+    if (problem := seed_problem(seed)) is not None:
+        raise UserError(f"config key seed = {seed!r}: {problem}")
     name = data.get("name", "")
     if not isinstance(name, str):
         raise UserError(f"config key name = {name!r} must be a string")
@@ -271,60 +273,6 @@ def config_from_dict(data: dict[str, Any]) -> RunConfig:
         raise UserError("config [stop] sets no limit; set stop.robots, stop.evaluations or stop.virtual_time")
     learning = _build_learning(data.get("learning", {}))
     return RunConfig(seed=seed, name=name, profile=profile, learning=learning, **sections)
-
-
-def parse_set(assignment: str) -> tuple[list[str], Any]:
-    """``"task.evaluator=kinematic"`` -> (["task", "evaluator"], "kinematic"); values are TOML values,
-    bare words are strings."""
-    if "=" not in assignment:
-        raise UserError(f"--set {assignment!r}: expected key=value, e.g. --set cluster.cores=32")
-    key, raw = assignment.split("=", 1)
-    path = key.strip().split(".")  # an empty part (cluster..cores) is refused where every override goes, apply_sets
-    if path == [""]:
-        raise UserError(f"--set {assignment!r}: empty key")
-    try:
-        value = tomllib.loads(f"v = {raw.strip()}")["v"]
-    except RecursionError:
-        raise UserError(f"--set {key}=...: the value nests arrays or tables too deeply") from None
-    except tomllib.TOMLDecodeError:
-        value = raw.strip()
-    return path, value
-
-
-def overrides_dict(sets: "Mapping[str, Any] | Sequence[str] | None") -> dict[str, Any]:
-    """The one override type: a dict of dotted keys to values (``{"learning.budget": 50}``). A list of
-    ``key=value`` strings (what ``--set`` gives; values are TOML, bare words strings) is turned into one."""
-    if sets is None:
-        return {}
-    if isinstance(sets, Mapping):
-        return {str(k): v for k, v in sets.items()}
-    if isinstance(sets, str):
-        sets = [sets]
-    out: dict[str, Any] = {}
-    for assignment in sets:
-        path, value = parse_set(assignment)
-        out[".".join(path)] = value
-    return out
-
-
-def apply_sets(data: dict[str, Any], sets: "Mapping[str, Any] | Sequence[str] | None") -> dict[str, Any]:
-    """A copy of ``data`` with each override applied: a dict of dotted keys to values, or a list of
-    ``key=value`` strings (see :func:`overrides_dict`)."""
-    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
-    for key, value in overrides_dict(sets).items():
-        path = key.strip().split(".")
-        if "" in path:  # cluster..cores is a typo, not cluster.cores; cluster.=3 is not the table cluster
-            raise UserError(f"--set {key!r}: " + ("empty key" if path == [""] else "the key has an empty part; give section.key, e.g. cluster.cores"))
-        node = out
-        for part in path[:-1]:
-            child = node.get(part)
-            if child is None:
-                child = node[part] = {}
-            elif not isinstance(child, dict):
-                raise UserError(f"--set {key}={value!r}: {part} is not a table")
-            node = child
-        node[path[-1]] = value
-    return out
 
 
 def read_toml(path: Path) -> dict[str, Any]:

@@ -68,6 +68,11 @@ class ExecutorSpec:
     timeout_s: float | None = DEFAULT_TIMEOUT_S
     ray_address: str | None = None
 
+    def __post_init__(self) -> None:
+        if self.kind == "inline" and self.workers not in (None, 1):  # asked for, it would be ignored
+            raise UserError(f"{self.workers} workers with the inline executor, which evaluates one request at a time "
+                            "in this process: drop --workers (workers=) or use the process or ray executor")
+
     def parallelism(self) -> int:
         """Evaluations computed at once in real time: 1 inline, else the workers (default one per CPU)."""
         return 1 if self.kind == "inline" else (self.workers or os.cpu_count() or 1)

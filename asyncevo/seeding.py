@@ -13,6 +13,18 @@ import hashlib
 import numpy as np
 
 _WORD = 2**32
+MAX_SEED = 2**63 - 1  # a run seed is recorded as a 64-bit signed integer (config, manifest, tables)
+
+
+def seed_problem(seed: object) -> str | None:
+    """What is wrong with ``seed`` as a run seed given by a user (None if nothing): the one rule for
+    every way in (config key, ``--seed``, ``--seeds``, a sweep's seeds, the Python API), an integer
+    from 0 to :data:`MAX_SEED`."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        return "a seed must be a non-negative integer"
+    if not 0 <= int(seed) <= MAX_SEED:
+        return f"a seed must be a non-negative integer, at most 2**63 - 1 = {MAX_SEED}"
+    return None
 
 
 def _key(part: str | int) -> int:

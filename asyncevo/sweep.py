@@ -41,6 +41,7 @@ from asyncevo.errors import UserError
 from asyncevo.limits import check_point_count
 from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
+from asyncevo.seeding import seed_problem
 from asyncevo.sweep_jobs import run_points
 
 SUMMARY = "summary.parquet"
@@ -102,8 +103,11 @@ class Sweep:
             seeds = list(range(1, n + 1))
         else:
             seeds = data.get("seeds", [1])
-            if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
+            if not isinstance(seeds, list) or not seeds:
                 raise UserError(f"sweep {path}: seeds must be a non-empty list of non-negative integers")
+            for s in seeds:
+                if (problem := seed_problem(s)) is not None:
+                    raise UserError(f"sweep {path}: seeds: {s!r}: {problem}")
         for table in ("grid", "set", "variants"):
             if table in data and not isinstance(data[table], dict):
                 raise UserError(f"sweep {path}: {table} must be a table ([{table}] with key = value lines)")
@@ -164,7 +168,8 @@ class Sweep:
                     out.append(Point(name, variant, values, seed, config))
         names = [p.name for p in out]
         if len(set(names)) != len(names):
-            raise UserError("sweep: two points get the same directory name; make grid values distinct")
+            twice = next(n for i, n in enumerate(names) if n in names[:i])
+            raise UserError(f"sweep: two points get the same directory name {twice}; make the grid values and the seeds distinct")
         return out
 
     def run(self, out: str | Path, jobs: int = 1, progress: bool = True, executor: str = "local", ray_address: str | None = None,

@@ -14,6 +14,7 @@ from typing import Any
 
 from asyncevo.config import overrides_dict
 from asyncevo.errors import UserError
+from asyncevo.seeding import seed_problem
 from asyncevo.sweep import Sweep
 
 MAX_SEEDS = 100_000  # more replicates than this is a typo, not a study
@@ -35,8 +36,11 @@ def parse_seeds(text: str) -> list[int]:
                 seeds.append(int(part))
         except ValueError:
             raise UserError(f"--seeds {text}: expected seeds like 1-5 or 1,3,7 (non-negative integers, low-high)") from None
-    if not seeds or min(seeds) < 0 or len(set(seeds)) != len(seeds):
+    if not seeds or len(set(seeds)) != len(seeds):
         raise UserError(f"--seeds {text}: give distinct non-negative seeds, e.g. 1-5")
+    for seed in (min(seeds), max(seeds)):
+        if (problem := seed_problem(seed)) is not None:
+            raise UserError(f"--seeds {text}: {seed}: {problem}")
     return seeds
 
 

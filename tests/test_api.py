@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import polars as pl
@@ -77,3 +78,16 @@ def test_sweep_returns_a_study_with_runs_answer_table_and_figures(scenario, tmp_
     assert paths and all(p.is_file() and p.suffix == ".html" for p in paths)
     assert (tmp_path / "figs" / "plotly.min.js").is_file()
     assert study.report().is_file()
+
+
+def test_workers_with_the_inline_executor_are_refused_not_ignored(scenario, tmp_path):
+    with pytest.raises(UserError, match="2 workers with the inline executor"):
+        asyncevo.run(scenario, tmp_path / "r", executor="inline", workers=2)
+    assert not (tmp_path / "r").exists()
+    run = asyncevo.run(scenario, tmp_path / "one", executor="inline", workers=1, **{"stop.robots": 10}, learning__budget=10)
+    assert run.complete and run.manifest["workers"] == 1
+
+
+def test_a_seed_past_64_bits_is_refused(scenario, tmp_path):
+    with pytest.raises(UserError, match=re.escape("a seed must be a non-negative integer, at most 2**63 - 1 = 9223372036854775807")):
+        asyncevo.run(scenario, tmp_path / "r", seed=2**64)

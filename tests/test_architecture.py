@@ -142,7 +142,7 @@ LAYERS: dict[str, int] = {
     # 3 plug-ins that compute: evaluators and cost models
     "evaluators": 3, "costs": 3,
     # 4 the config and the records
-    "config": 4, "config_tables": 4, "profiles": 4, "limits": 4, "record": 4,
+    "config": 4, "config_tables": 4, "overrides": 4, "profiles": 4, "limits": 4, "record": 4,
     # 5 running: the virtual cluster (engine) and real compute (executors)
     "engine": 5, "executors": 5,
     # 6 the application: runs, sweeps, replay/verify, reports, benchmarks

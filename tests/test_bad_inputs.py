@@ -77,11 +77,16 @@ CASES: list[tuple[str, list[str], dict[str, str], str]] = [
     ("garbage cost trace", run_with("cost.model=trace", "cost.trace.path={ws}/garbage.csv"), {}, "garbage.csv lacks column(s)"),
     ("negative cost trace", run_with("cost.model=trace", "cost.trace.path={ws}/negative.csv"), {}, "line 2: start_us = -5 microseconds is outside 0 .. 1e+15"),
     ("unknown evaluator", run_with("task.evaluator=quantum"), {}, "must be one of pybullet, kinematic, trivial"),
-    ("negative seed", [*RUN, *NEW, "--seed", "-1"], {}, "--seed -1: a seed must be a non-negative integer"),
+    ("negative seed", [*RUN, *NEW, "--seed", "-1"], {}, "--seed -1: a seed must be a non-negative integer, at most 2**63 - 1 = 9223372036854775807"),
+    ("seed past 64 bits", [*RUN, *NEW, "--seed", "99999999999999999999"], {}, "--seed 99999999999999999999: a seed must be a non-negative integer, at most 2**63 - 1"),
+    ("config seed past 64 bits", run_with("seed=99999999999999999999"), {}, "config key seed = 99999999999999999999: a seed must be a non-negative integer, at most 2**63 - 1"),
+    ("show body seed past 64 bits", ["show", "body", "--seed", "99999999999999999999", "--out", "{ws}/b.html"], {}, "--seed 99999999999999999999: a seed must be a non-negative integer, at most 2**63 - 1"),
+    ("quoted set key", [*RUN, *NEW, "--set", '"cluster.cores"=3'], {}, 'quotes are not part of a key; give the dotted key bare'),
     ("set without =", [*RUN, *NEW, "--set", "cores"], {}, "--set 'cores': expected key=value"),
     ("set with no key", [*RUN, *NEW, "--set", "=3"], {}, "--set '=3': empty key"),
     # command-line options
     ("zero workers", [*RUN, *NEW, "--workers", "0"], {}, "--workers 0: need at least one worker"),
+    ("workers with the inline executor", [*RUN, *NEW, "--workers", "2"], {}, "2 workers with the inline executor, which evaluates one request at a time"),
     ("negative retries", [*RUN, *NEW, "--retries", "-1"], {}, "--retries -1: must be >= 0"),
     ("infinite timeout", [*RUN, *NEW, "--eval-timeout", "inf"], {}, "--eval-timeout inf: must be a finite number of seconds"),
     ("NaN timeout", [*RUN, *NEW, "--eval-timeout", "nan"], {}, "--eval-timeout nan: must be a finite number of seconds"),
@@ -106,6 +111,9 @@ CASES: list[tuple[str, list[str], dict[str, str], str]] = [
     ("sweep variants not a table", ["sweep", "{ws}/sweep_variants.toml", "--out", "{ws}/sw"], {}, "variants must be a table"),
     ("seed in a sweep grid", ["sweep", "{ws}/sweep_seed.toml", "--out", "{ws}/sw"], {}, "seed in [grid] would label runs with seeds they do not use"),
     ("sweep seeds and replicates", ["sweep", "{ws}/sweep_both.toml", "--out", "{ws}/sw"], {}, "give seeds or replicates, not both"),
+    ("sweep seeds given twice", ["sweep", "{ws}/sweep_twice.toml", "--out", "{ws}/sw"], {}, "same directory name s1; make the grid values and the seeds distinct"),
+    ("sweep seed past 64 bits", ["sweep", "{ws}/sweep_bigseed.toml", "--out", "{ws}/sw"], {}, "seeds: 99999999999999999999: a seed must be a non-negative integer, at most 2**63 - 1"),
+    ("sweep --seeds past 64 bits", ["sweep", "{ws}/sweep_twice.toml", "--seeds", "1,99999999999999999999", "--out", "{ws}/sw"], {}, "--seeds 1,99999999999999999999: 99999999999999999999: a seed must be"),
     ("sweep with a bad point", ["sweep", "{ws}/sweep_badpoint.toml", "--out", "{ws}/sw"], {}, "sweep point cores=0__s1:"),
     # reading runs
     ("resume of nothing", ["resume", "{ws}/nowhere"], {}, "{ws}/nowhere does not exist or is not a directory"),
@@ -155,6 +163,8 @@ def ws(tmp_path_factory) -> Path:
     (ws / "sweep_variants.toml").write_text('base = "good.toml"\nvariants = [1]\n' + sweep)
     (ws / "sweep_seed.toml").write_text('base = "good.toml"\n[grid]\nseed = [1, 2]\n')
     (ws / "sweep_both.toml").write_text('base = "good.toml"\nseeds = [1]\nreplicates = 2\n' + sweep)
+    (ws / "sweep_twice.toml").write_text('base = "good.toml"\nseeds = [1, 1]\n')
+    (ws / "sweep_bigseed.toml").write_text('base = "good.toml"\nseeds = [1, 99999999999999999999]\n')
     (ws / "sweep_badpoint.toml").write_text('base = "good.toml"\n[grid]\n"cluster.cores" = [0]\n')
     assert main([*[a.format(ws=ws) for a in RUN], "--out", str(ws / "existing")]) == 0
     unfinished = ws / "unfinished"

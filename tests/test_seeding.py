@@ -53,3 +53,24 @@ def test_global_rng_untouched():
     SeedTree(11).rng("anything").normal(size=100)
     after = np.random.get_state()
     assert state[0] == after[0] and np.array_equal(state[1], after[1]) and state[2:] == after[2:]
+
+
+@pytest.mark.parametrize("seed", [0, 1, np.int64(7), 2**63 - 1])
+def test_seed_problem_accepts_every_recordable_seed(seed):
+    from asyncevo.seeding import MAX_SEED, seed_problem
+
+    assert MAX_SEED == 2**63 - 1 and seed_problem(seed) is None
+
+
+@pytest.mark.parametrize("seed, problem", [
+    (-1, "at most 2**63 - 1 = 9223372036854775807"),
+    (2**63, "at most 2**63 - 1 = 9223372036854775807"),
+    (10**23, "at most 2**63 - 1"),
+    (True, "a non-negative integer"),
+    (1.0, "a non-negative integer"),
+    ("3", "a non-negative integer"),
+])
+def test_seed_problem_names_what_is_wrong(seed, problem):
+    from asyncevo.seeding import seed_problem
+
+    assert problem in seed_problem(seed)

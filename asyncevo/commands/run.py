@@ -9,6 +9,7 @@ from asyncevo.commands.executor_args import add_executor_arguments, executor_spe
 from asyncevo.config import load_config
 from asyncevo.errors import UserError
 from asyncevo.record.store import FLUSH_ROWS, FLUSH_SECONDS
+from asyncevo.seeding import seed_problem
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -26,8 +27,8 @@ def run(args: argparse.Namespace) -> int:
     from asyncevo.progress import run_progress, vtime
     from asyncevo.runner import run as run_study
 
-    if args.seed is not None and args.seed < 0:
-        raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
+    if args.seed is not None and (problem := seed_problem(args.seed)) is not None:
+        raise UserError(f"--seed {args.seed}: {problem}")
     config = load_config(args.config, sets=args.sets, seed=args.seed)
     spec = executor_spec(args, config.task.evaluator)
     out = args.out or Path("runs") / f"{args.config.stem}-s{config.seed}"

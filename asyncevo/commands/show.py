@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from asyncevo.errors import UserError
+from asyncevo.seeding import seed_problem
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -62,8 +63,8 @@ def _show_body(args: argparse.Namespace) -> int:
     from asyncevo.seeding import SeedTree
 
     _check_out(args.out, (".html", ".htm"))
-    if args.seed < 0:
-        raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
+    if (problem := seed_problem(args.seed)) is not None:
+        raise UserError(f"--seed {args.seed}: {problem}")
     if args.encoding not in BODY_ENCODINGS:
         raise UserError(f"--encoding {args.encoding}: choose from {', '.join(BODY_ENCODINGS)}")
     enc = encoding(args.encoding)
@@ -101,8 +102,8 @@ def _show_robot(args: argparse.Namespace) -> int:
     from asyncevo.task.arena import load_arena
 
     _check_out(args.out, (".png",))
-    if args.seed < 0:
-        raise UserError(f"--seed {args.seed}: a seed must be a non-negative integer")
+    if (problem := seed_problem(args.seed)) is not None:
+        raise UserError(f"--seed {args.seed}: {problem}")
     if not 64 <= args.size <= 4096:
         raise UserError(f"--size {args.size}: choose between 64 and 4096 pixels")
     try:

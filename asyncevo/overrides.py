@@ -1,0 +1,66 @@
+"""Command-line style overrides of a config: ``--set key=value`` strings and dicts of dotted keys,
+parsed (values are TOML; bare words are strings) and applied to the nested dict a TOML file reads as."""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from asyncevo.errors import UserError
+
+
+def parse_set(assignment: str) -> tuple[list[str], Any]:
+    """``"task.evaluator=kinematic"`` -> (["task", "evaluator"], "kinematic"); values are TOML values,
+    bare words are strings."""
+    if "=" not in assignment:
+        raise UserError(f"--set {assignment!r}: expected key=value, e.g. --set cluster.cores=32")
+    key, raw = assignment.split("=", 1)
+    path = key.strip().split(".")  # an empty part (cluster..cores) is refused where every override goes, apply_sets
+    if path == [""]:
+        raise UserError(f"--set {assignment!r}: empty key")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except RecursionError:
+        raise UserError(f"--set {key}=...: the value nests arrays or tables too deeply") from None
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    return path, value
+
+
+def overrides_dict(sets: "Mapping[str, Any] | Sequence[str] | None") -> dict[str, Any]:
+    """The one override type: a dict of dotted keys to values (``{"learning.budget": 50}``). A list of
+    ``key=value`` strings (what ``--set`` gives; values are TOML, bare words strings) is turned into one."""
+    if sets is None:
+        return {}
+    if isinstance(sets, Mapping):
+        return {str(k): v for k, v in sets.items()}
+    if isinstance(sets, str):
+        sets = [sets]
+    out: dict[str, Any] = {}
+    for assignment in sets:
+        path, value = parse_set(assignment)
+        out[".".join(path)] = value
+    return out
+
+
+def apply_sets(data: dict[str, Any], sets: "Mapping[str, Any] | Sequence[str] | None") -> dict[str, Any]:
+    """A copy of ``data`` with each override applied: a dict of dotted keys to values, or a list of
+    ``key=value`` strings (see :func:`overrides_dict`)."""
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
+    for key, value in overrides_dict(sets).items():
+        path = key.strip().split(".")
+        if any(q in key for q in "\"'"):  # TOML's quoted keys are not taken: a quote is a shell-quoting slip
+            raise UserError(f"--set {key}: quotes are not part of a key; give the dotted key bare, e.g. cluster.cores=3")
+        if "" in path:  # cluster..cores is a typo, not cluster.cores; cluster.=3 is not the table cluster
+            raise UserError(f"--set {key!r}: " + ("empty key" if path == [""] else "the key has an empty part; give section.key, e.g. cluster.cores"))
+        node = out
+        for part in path[:-1]:
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            elif not isinstance(child, dict):
+                raise UserError(f"--set {key}={value!r}: {part} is not a table")
+            node = child
+        node[path[-1]] = value
+    return out

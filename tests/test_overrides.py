@@ -1,0 +1,37 @@
+"""--set strings and dotted-key dicts: parsed as TOML values, applied to a nested config dict."""
+
+from __future__ import annotations
+
+import pytest
+
+from asyncevo.errors import UserError
+from asyncevo.overrides import apply_sets, overrides_dict, parse_set
+
+
+def test_values_are_toml_and_bare_words_are_strings():
+    assert parse_set("cluster.cores=32") == (["cluster", "cores"], 32)
+    assert parse_set("task.evaluator=kinematic") == (["task", "evaluator"], "kinematic")
+    assert overrides_dict(["a.b=[1, 2]", "c=true"]) == {"a.b": [1, 2], "c": True}
+
+
+def test_overrides_make_tables_and_leave_the_input_alone():
+    data = {"cluster": {"cores": 2}}
+    out = apply_sets(data, {"cluster.cores": 4, "stop.robots": 9})
+    assert out == {"cluster": {"cores": 4}, "stop": {"robots": 9}} and data == {"cluster": {"cores": 2}}
+
+
+@pytest.mark.parametrize("assignment, message", [
+    ("cores", "expected key=value"),
+    ("=3", "empty key"),
+    ("cluster..cores=3", "the key has an empty part"),
+    ('"cluster.cores"=3', "quotes are not part of a key"),
+    ("'cluster'.cores=3", "quotes are not part of a key"),
+])
+def test_bad_keys_are_named(assignment, message):
+    with pytest.raises(UserError, match=message):
+        apply_sets({}, [assignment])
+
+
+def test_an_override_through_a_value_names_it():
+    with pytest.raises(UserError, match="cluster is not a table"):
+        apply_sets({"cluster": 3}, ["cluster.cores=2"])
