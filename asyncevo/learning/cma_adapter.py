@@ -62,6 +62,7 @@ from typing import Any
 import numpy as np
 
 from asyncevo.learning.box_transform import BoxTransform
+from asyncevo.learning.cma_derived import Derivable, derivable
 from asyncevo.learning.cma_fast import FastAskTell
 from asyncevo.learning.cma_options import OptionValues
 from asyncevo.learning.pristine import freeze, thaw
@@ -116,6 +117,7 @@ def clear_caches() -> None:
     """Empty this process's caches of pristine pycma instances, evaluated options and lazy gaps, as a new
     process starts (a benchmark measuring a run as a run's own process pays it calls this first)."""
     _pristine.cache_clear()
+    _template.cache_clear()
     _evaluated_options.cache_clear()
     pycma_lazy_gap.cache_clear()
 
@@ -152,7 +154,7 @@ class _NoBest:
         return None, self.f, None
 
 
-class _LeanCMA(FastAskTell, cma.CMAEvolutionStrategy):
+class _LeanCMA(FastAskTell, Derivable, cma.CMAEvolutionStrategy):
     """pycma without the per-iteration bookkeeping that cannot change a run of this adapter (tested
     equal to the plain class): no best-solution tracking (:class:`_NoBest`); no search of the
     injected-solutions archive while it is empty (nothing is ever injected); no standard-deviation
@@ -187,18 +189,47 @@ def _pristine_instance(n: int, popsize: int, sigma0: float) -> tuple[Any, _Gener
     placeholder ``randn`` it holds: constructed from the evaluated options, its record of the options
     passed (``inopts``) made the adapter's own (tested equal to pycma constructing it from those)."""
     placeholder = _GeneratorRandn(None)  # type: ignore[arg-type]
-    given = _given_options(popsize, placeholder)
-    opts = dict(given)  # the given options first: the order of pycma's options dict
-    for key, value in cma_options(n, popsize, np.random.default_rng(0), math.nan).items():
-        opts.setdefault(key, value)
+    given, opts = _pristine_options(n, popsize, placeholder)
     es = _construct(np.zeros(n), sigma0, opts)
     es.inopts = es.inputargs["inopts"] = given
     return es, placeholder
 
 
-def _given_options(popsize: int, randn: Any) -> dict[str, Any]:
-    """The options a pristine instance is given: the adapter's, pycma's own lazy gap, ``randn``."""
-    return dict(_QUIET, popsize=popsize, updatecovwait=None, randn=randn)
+def _pristine_options(n: int, popsize: int, randn: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The options a pristine instance is given (the adapter's, pycma's own lazy gap, ``randn``) and the
+    full evaluated set constructing it from, the given options first (the order of pycma's options dict)."""
+    given = dict(_QUIET, popsize=popsize, updatecovwait=None, randn=randn)
+    opts = dict(given)
+    for key, value in cma_options(n, popsize, np.random.default_rng(0), math.nan).items():
+        opts.setdefault(key, value)
+    return given, opts
+
+
+_TEMPLATE_KEY = (2, 10, 1.0)
+"""The settings of the one pristine instance a process has pycma construct (the others are derived)."""
+
+
+@functools.lru_cache(maxsize=1)
+def _template() -> tuple[bytes, dict[str, Any], Any]:
+    """pycma's pristine instance for :data:`_TEMPLATE_KEY`, frozen, the evaluated options it was constructed
+    from and its options object as pycma left it."""
+    es, placeholder = _pristine_instance(*_TEMPLATE_KEY)
+    options = es.opts
+    return freeze(es, placeholder, 0), _pristine_options(*_TEMPLATE_KEY[:2], placeholder)[1], options
+
+
+def _derived_instance(n: int, popsize: int, sigma0: float) -> tuple[Any, _GeneratorRandn]:
+    """What :func:`_pristine_instance` constructs, derived from a copy of the template
+    (:mod:`asyncevo.learning.cma_derived`; constructed by pycma where that does not apply)."""
+    data, template_opts, options = _template()
+    placeholder = _GeneratorRandn(None)  # type: ignore[arg-type]
+    given, opts = _pristine_options(n, popsize, placeholder)
+    es = thaw(data, placeholder)
+    if not derivable(es, opts, template_opts, n):
+        return _pristine_instance(n, popsize, sigma0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return es.derive(options, opts, given, n, float(sigma0)), placeholder
 
 
 @functools.lru_cache(maxsize=512)
@@ -206,7 +237,7 @@ def _pristine(n: int, popsize: int, sigma0: float) -> tuple[bytes, float]:
     """The pristine instance for these settings kept by :func:`~asyncevo.learning.pristine.freeze` with
     its ``randn`` left out (20-40 kB: every (dimension, population size) of a run can stay cached), and
     the sampler's lazy gap pycma set in it."""
-    es, placeholder = _pristine_instance(n, popsize, sigma0)
+    es, placeholder = _derived_instance(n, popsize, sigma0)
     gap = float(es.sm.lazy_update_gap)
     return freeze(es, placeholder, n * n, (es, es.sm)), gap  # C and B: the sampler's, also the instance's
 
