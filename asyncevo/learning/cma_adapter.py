@@ -22,8 +22,11 @@ How pycma is kept in line:
   dimension or population size is evaluated once per process), cached per (dimension, population size);
   the instance built from them is the one pycma builds from the strings (tested: the same state).
   Construction itself (options checked, parameters, sampler, loggers: about 3 ms on a quiet
-  machine, paid by every learner and at every restart) is paid once per (dimension, population size,
-  sigma0): a never-used *pristine* instance is kept, and each new run is a copy of it with
+  machine, paid by every learner and at every restart) is paid once per process: every other
+  (dimension, population size, sigma0) is derived from a copy of that template
+  (:mod:`asyncevo.learning.cma_derived`, pycma's own classes without its option checks and evaluations;
+  tested the same state as pycma's construction). Per (dimension, population size, sigma0) a never-used
+  *pristine* instance is kept, and each new run is a copy of it with
   its own ``randn`` and the mean set in place -- the only state that depends on the initial point
   (``x0``, ``mean``, ``mean_after_tell``, ``mean0``, the ``tolxstagnation`` reference; tested to give the
   same runs as a fresh construction). The instance is kept frozen (:mod:`asyncevo.learning.pristine`:
