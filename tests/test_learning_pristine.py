@@ -100,3 +100,26 @@ def test_a_search_of_given_holders_compacts_what_they_hold_and_keeps_what_is_hel
     c = np.eye(5)
     shared = _Holder(C=c, other=_Holder(C=c))
     assert compact_diagonals(shared, 25, (shared,)) == () and shared.C is c  # other.C is not in a holder
+
+
+def _bytes_of_diag(x: np.ndarray) -> bool:
+    """The definition: the bytes of ``np.diag`` of its diagonal."""
+    return np.diag(np.diag(x)).tobytes() == np.ascontiguousarray(x).tobytes()
+
+
+def test_the_diagonal_check_counts_bits_as_the_bytes_definition_compares() -> None:
+    from asyncevo.learning import pristine
+    nan_payload = np.frombuffer(np.uint64(0x7FF8000000000123).tobytes(), dtype=np.float64)[0]
+    cases = []
+    for order in ("C", "F"):
+        base = np.array(np.diag(np.linspace(-1.0, 2.0, 5)), order=order)
+        cases.append(base)
+        for i, j, v in ((0, 1, -0.0), (3, 2, 1e-300), (4, 0, np.nan), (2, 2, -0.0), (1, 1, nan_payload),
+                        (0, 4, nan_payload), (2, 3, 0.0)):
+            m = base.copy(order=order)
+            m[i, j] = v
+            cases.append(m)
+    for m in cases:
+        assert pristine._is_exact_diagonal(m, 25) == _bytes_of_diag(m), m
+    assert not pristine._is_exact_diagonal(np.eye(4)[:, ::2][:2], 0)  # not square
+    assert not pristine._is_exact_diagonal(np.eye(4)[::2, ::2], 0)  # square, not contiguous

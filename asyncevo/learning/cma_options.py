@@ -57,6 +57,7 @@ class OptionValues:
             self._template = cma.CMAOptions(dict(inopts, popsize=1)).complement()
         self._fixed: dict[str, bool] = {}
         self._values: dict[str, Any] = {}
+        self._codes: dict[tuple[str, Any], types.CodeType | None] = {}
 
     def _source(self, key: str, value: Any) -> str | None:
         """The string pycma's ``__call__`` evaluates for option ``key`` of ``value`` (None if none)."""
@@ -64,6 +65,40 @@ class OptionValues:
             return value
         default = _op.cma_default_options.get(key)
         return default if value is None and isinstance(default, str) else None
+
+    def _code(self, key: str, value: Any, default: Any) -> types.CodeType | None:
+        """The compiled expression pycma's ``__call__`` evaluates for option ``key`` of ``value`` (its
+        ``eval(safe_str(...))``, compiled once per string); None where ``__call__`` does anything else
+        (returns the value as it is, special keys, a string ``safe_str`` rejects or that does not compile)."""
+        if isinstance(value, str):
+            text = value.split("#")[0].strip()
+            if key == "CMA_const_trace" or "filename" in key or (key == "seed" and text.startswith("time")):
+                return None
+        elif value is None and default is not None:
+            text = default
+        else:
+            return None
+        if (key, text) not in self._codes:
+            try:  # eval of a string skips its leading spaces and tabs; compile does not
+                self._codes[key, text] = compile(_op.safe_str(text).lstrip(" \t"), "<string>", "eval")
+            except Exception:
+                self._codes[key, text] = None
+        return self._codes[key, text]
+
+    def _evaluated(self, opts: Any, key: str, default: Any, loc: dict[str, Any], env: dict[str, Any]) -> Any:
+        """``opts(key, default, loc)``: pycma's evaluation of one option, its compiled expression evaluated
+        in pycma's environment ``env`` (``__call__`` copies it per option); pycma's own call where
+        :meth:`_code` is None or the evaluation raises (pycma's warning and value then)."""
+        value = opts[key]
+        if not isinstance(value, str) and not (value is None and default is not None):
+            return value  # what __call__ returns for it
+        code = self._code(key, value, default)
+        if code is not None:
+            try:
+                return eval(code, env, loc)
+            except Exception:
+                pass
+        return opts(key, default, loc)
 
     def evaluate(self, n: int, popsize: int) -> dict[str, Any]:
         """What ``CMAOptions(dict(inopts, popsize=popsize)).complement().evalall({"N": n})`` holds (a new
@@ -74,6 +109,8 @@ class OptionValues:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             loc = {"N": n, "popsize": opts("popsize", defaults["popsize"], {"N": n})}
+            env = dict(vars(_op))  # __call__'s environment: the options module's globals and its names
+            env.update(_op.options_environment)
             for key in list(opts):
                 if key.startswith("_"):
                     continue
@@ -81,7 +118,7 @@ class OptionValues:
                     source = self._source(key, self._template[key])
                     self._fixed[key] = key != "popsize" and source is not None and is_fixed(source)
                 if not self._fixed[key]:
-                    opts[key] = opts(key, defaults[key], loc)
+                    opts[key] = self._evaluated(opts, key, defaults[key], loc, env)
                     continue
                 if key not in self._values:
                     self._values[key] = opts(key, defaults[key], loc)

@@ -55,9 +55,13 @@ _OPAQUE = (type, types.ModuleType, types.FunctionType, types.BuiltinFunctionType
 
 
 def _is_exact_diagonal(x: Any, min_size: int) -> bool:
-    return (type(x) is np.ndarray and x.ndim == 2 and x.shape[0] == x.shape[1] and x.size >= min_size
-            and x.dtype == np.float64 and (x.flags.c_contiguous or x.flags.f_contiguous)
-            and np.diag(np.diag(x)).tobytes() == np.ascontiguousarray(x).tobytes())
+    """True if ``x`` is a contiguous square float matrix of at least ``min_size`` values with the bytes of
+    ``np.diag`` of its diagonal: every value off the diagonal all zero bits (+0.0), counted on its bits."""
+    if not (type(x) is np.ndarray and x.ndim == 2 and x.shape[0] == x.shape[1] and x.size >= min_size
+            and x.dtype == np.float64 and (x.flags.c_contiguous or x.flags.f_contiguous)):
+        return False
+    bits = x.view(np.uint64)
+    return bool(np.count_nonzero(bits) == np.count_nonzero(np.diagonal(bits)))
 
 
 def _entries(root: Any) -> list[tuple[dict, Any, np.ndarray]]:
