@@ -134,8 +134,7 @@ def cma_options(n: int, popsize: int, rng: np.random.Generator, lazy_gap: float,
                 cached: bool = True) -> dict[str, Any]:
     """The options the adapter gives pycma (a fresh dict; ``cached=False`` lets pycma evaluate them)."""
     if cached:
-        opts = {k: (v.copy() if isinstance(v, (list, dict, np.ndarray)) else v)
-                for k, v in _evaluated_options(n, popsize)}
+        opts = {k: _own(v) for k, v in _evaluated_options(n, popsize)}
     else:
         opts = dict(_QUIET, popsize=popsize)
     opts["updatecovwait"] = float(lazy_gap)
@@ -198,13 +197,20 @@ def _pristine_instance(n: int, popsize: int, sigma0: float) -> tuple[Any, _Gener
     return es, placeholder
 
 
+def _own(value: Any) -> Any:
+    """``value``, a copy of it if it is a list, dict or array (a cached evaluated option shared otherwise)."""
+    return value.copy() if isinstance(value, (list, dict, np.ndarray)) else value
+
+
 def _pristine_options(n: int, popsize: int, randn: Any) -> tuple[dict[str, Any], dict[str, Any]]:
     """The options a pristine instance is given (the adapter's, pycma's own lazy gap, ``randn``) and the
-    full evaluated set constructing it from, the given options first (the order of pycma's options dict)."""
+    full evaluated set constructing it from, the given options first (the order of pycma's options dict),
+    the others as :func:`cma_options` gives them."""
     given = dict(_QUIET, popsize=popsize, updatecovwait=None, randn=randn)
     opts = dict(given)
-    for key, value in cma_options(n, popsize, np.random.default_rng(0), math.nan).items():
-        opts.setdefault(key, value)
+    for key, value in _evaluated_options(n, popsize):
+        if key not in opts:
+            opts[key] = _own(value)
     return given, opts
 
 

@@ -55,6 +55,8 @@ class OptionValues:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self._template = cma.CMAOptions(dict(inopts, popsize=1)).complement()
+        self._empty = copy.copy(self._template)  # its attributes, no options: copied and filled per evaluation
+        self._empty.clear()
         self._fixed: dict[str, bool] = {}
         self._values: dict[str, Any] = {}
         self._codes: dict[tuple[str, Any], types.CodeType | None] = {}
@@ -103,7 +105,8 @@ class OptionValues:
     def evaluate(self, n: int, popsize: int) -> dict[str, Any]:
         """What ``CMAOptions(dict(inopts, popsize=popsize)).complement().evalall({"N": n})`` holds (a new
         dict; a value evaluated once is shared between the dicts: copy before changing it)."""
-        opts = copy.copy(self._template)
+        opts = copy.copy(self._empty)
+        opts.update(self._template)  # copy.copy(self._template), its items in one C pass
         opts["popsize"] = popsize
         defaults = _op.cma_default_options
         with warnings.catch_warnings():
