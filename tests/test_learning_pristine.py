@@ -123,3 +123,18 @@ def test_the_diagonal_check_counts_bits_as_the_bytes_definition_compares() -> No
         assert pristine._is_exact_diagonal(m, 25) == _bytes_of_diag(m), m
     assert not pristine._is_exact_diagonal(np.eye(4)[:, ::2][:2], 0)  # not square
     assert not pristine._is_exact_diagonal(np.eye(4)[::2, ::2], 0)  # square, not contiguous
+
+
+def test_a_placeholder_the_pickler_saves_without_its_table_is_refused() -> None:
+    root = _instance_like()
+    for placeholder in (None, 3, "x", (1,), [1]):
+        with pytest.raises(ValueError, match="cannot be left out"):
+            freeze(root, placeholder, 36)
+
+
+def test_other_objects_of_the_placeholders_class_are_copied_as_they_are() -> None:
+    placeholder, kept, marker = _Holder(v=1), _Holder(v=2), object()
+    root = _Holder(a=placeholder, b=kept, c=[placeholder, kept])
+    copy_ = thaw(freeze(root, placeholder, 36), marker)
+    assert copy_.a is marker and copy_.c[0] is marker
+    assert type(copy_.b) is _Holder and copy_.b.v == 2 and copy_.b is copy_.c[1] and copy_.b is not kept

@@ -15,13 +15,16 @@ reference count rules out a reference left elsewhere either way).
 
 :func:`freeze` keeps an instance as pickle bytes (protocol 4: every array is rebuilt owning its data, as
 a deep copy makes it), one object left out by name (the placeholder of a per-copy object, such as the
-random source); :func:`thaw` makes a copy with that object given: the same instance as
+random source; the pickler's dispatch table saves it as a call that gives the object of the thaw in
+progress, so no Python callback runs per saved object); :func:`thaw` makes a copy with that object given: the same instance as
 ``copy.deepcopy`` with the placeholder mapped to it, about 2.5 times faster (one C pass instead of
 Python's recursive copy of a few thousand objects).
 """
 
 from __future__ import annotations
 
+import contextvars
+import copyreg
 import io
 import pickle
 import sys
@@ -129,35 +132,46 @@ def compact_diagonals(root: Any, min_size: int, holders: Sequence[Any] | None = 
     return tuple(stand_ins)
 
 
-class _Pickler(pickle.Pickler):
-    def __init__(self, file: io.BytesIO, placeholder: Any) -> None:
-        super().__init__(file, protocol=4)
-        self.placeholder = placeholder
+_THAWED: contextvars.ContextVar[Any] = contextvars.ContextVar("asyncevo_pristine_thawed")
 
-    def persistent_id(self, obj: Any) -> str | None:
-        return "placeholder" if obj is self.placeholder else None
+_FAST_PATH = (type(None), bool, int, float, complex, str, bytes, bytearray, tuple, list, dict, set, frozenset,
+              type, types.FunctionType, types.BuiltinFunctionType)
+"""Types the pickler saves without consulting its dispatch table: not a placeholder's."""
 
 
-class _Unpickler(pickle.Unpickler):
-    def __init__(self, data: bytes, value: Any) -> None:
-        super().__init__(io.BytesIO(data))
-        self.value = value
-
-    def persistent_load(self, pid: Any) -> Any:
-        if pid != "placeholder":
-            raise pickle.UnpicklingError(f"unknown persistent id {pid!r}")
-        return self.value
+def placeholder_value() -> Any:
+    """The object the :func:`thaw` in progress puts where the placeholder was (called by the unpickler)."""
+    return _THAWED.get()
 
 
 def freeze(instance: Any, placeholder: Any, min_size: int, holders: Sequence[Any] | None = None) -> bytes:
     """``instance`` (changed: :func:`compact_diagonals` of ``min_size`` and ``holders``) as bytes,
-    ``placeholder`` left out."""
+    ``placeholder`` left out: saved as a call of :func:`placeholder_value`, through the pickler's dispatch
+    table for the placeholder's type (looked up in C: no Python call per saved object)."""
+    kind = type(placeholder)
+    if kind in _FAST_PATH:
+        raise ValueError(f"a placeholder of type {kind.__name__} cannot be left out: use an object of a class")
     compact_diagonals(instance, min_size, holders)
+    table = copyreg.dispatch_table.copy()
+    default = table.get(kind)
+
+    def reduce(obj: Any) -> Any:
+        if obj is placeholder:
+            return placeholder_value, ()
+        return default(obj) if default is not None else obj.__reduce_ex__(4)
+
+    table[kind] = reduce
     buffer = io.BytesIO()
-    _Pickler(buffer, placeholder).dump(instance)
+    pickler = pickle.Pickler(buffer, protocol=4)
+    pickler.dispatch_table = table
+    pickler.dump(instance)
     return buffer.getvalue()
 
 
 def thaw(data: bytes, value: Any) -> Any:
     """A new copy of a :func:`freeze`-d instance holding ``value`` where the placeholder was."""
-    return _Unpickler(data, value).load()
+    token = _THAWED.set(value)
+    try:
+        return pickle.loads(data)
+    finally:
+        _THAWED.reset(token)
