@@ -59,7 +59,17 @@ class _Evaluated(dict):
 
 
 def _same(a: Any, b: Any) -> bool:
-    return type(a) is type(b) and (a is b or (np.size(a) == np.size(b) and bool(np.all(a == b))))
+    """``a`` and ``b`` of one type and equal (arrays: of one shape, equal everywhere; NaN never equal)."""
+    if type(a) is not type(b):
+        return False
+    if a is b:
+        return True
+    if isinstance(a, np.ndarray):
+        return a.shape == b.shape and bool(np.all(a == b))
+    try:
+        return bool(a == b)
+    except Exception:  # an equality without a truth value: not the same
+        return False
 
 
 def derivable(template: Any, evaluated: dict[str, Any], template_evaluated: dict[str, Any], n: int) -> bool:
