@@ -45,6 +45,18 @@ def test_asyncevo_encoding_is_todays_functions():
     assert enc.decode(g1).same_as(decode(g2))
 
 
+@pytest.mark.parametrize("name", ["asyncevo", "reference", "reference_crossover"])
+def test_offspring_is_the_encoding_s_mutate_of_its_crossover(name: str):
+    enc = encoding(name)
+    rng = np.random.default_rng(17)
+    for _ in range(10):
+        a, b = enc.random(rng), enc.random(rng)
+        a_text, b_text = enc.to_json(a), enc.to_json(b)
+        r1, r2 = np.random.default_rng(3), np.random.default_rng(3)
+        assert enc.to_json(enc.offspring(a, b, r1)) == enc.to_json(enc.mutate(enc.crossover(a, b, r2), r2))
+        assert (enc.to_json(a), enc.to_json(b)) == (a_text, b_text)
+
+
 def test_the_run_s_cppn_sums_reach_the_asyncevo_decoder():
     genome = random_genome(np.random.default_rng(243))
     for _ in range(3):  # the seed of tests/test_body_decode.py's mirror-image tie

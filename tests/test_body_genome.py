@@ -234,6 +234,26 @@ def test_crossover_copies_parent1_and_takes_matched_activations_half_the_time() 
     assert genome_to_json(a) != genome_to_json(b)
 
 
+def _layout(g: nx.DiGraph) -> tuple:
+    """Everything of a graph's iteration order an operator or a decoder may read."""
+    return (list(g.nodes(data=True)), list(g.edges(data=True)), [list(g.pred[n]) for n in g], [list(g.succ[n]) for n in g])
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_offspring_is_mutate_of_crossover_with_one_copy_fewer(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    a, b = random_genome(rng), random_genome(rng)
+    for _ in range(seed % 4):  # older lineages: hidden nodes, rewired edges
+        a, b = mutate(a, rng, rate=0.5), mutate(b, rng, rate=0.5)
+    before = (_layout(a), _layout(b))
+    r1, r2 = np.random.default_rng([seed, 1]), np.random.default_rng([seed, 1])
+    expected = mutate(crossover(a, b, r1), r1, rate=0.5)
+    got = G.offspring(a, b, r2, rate=0.5)
+    assert _layout(got) == _layout(expected)  # the same genome, in the same iteration order
+    assert r1.random() == r2.random()  # the same draws
+    assert (_layout(a), _layout(b)) == before and got is not a and got is not b
+
+
 def test_crossover_matches_hidden_nodes_made_by_the_same_split() -> None:
     rng = np.random.default_rng(9)
     base = random_genome(rng)

@@ -4,7 +4,7 @@ morphological descriptor / distance / features.
 ``genome = random_genome(rng)``; ``child = mutate(crossover(a, b, rng), rng)``; ``plan = decode(genome)``;
 ``morph_distance(plan_a, plan_b)``. See :mod:`asyncevo.body.decode` for the decoding pipeline. These
 are the default (``asyncevo``) encoding's functions; :mod:`asyncevo.body.encoding` holds every body
-encoding behind one registry (``encoding(name).random / decode / mutate / crossover / to_json``).
+encoding behind one registry (``encoding(name).random / decode / mutate / crossover / offspring / to_json``).
 Its names load on first use (:mod:`asyncevo.lazy`): the decoder imports scipy.ndimage, the genome networkx.
 """
 

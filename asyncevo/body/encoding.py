@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from asyncevo.body.decode import decode as _decode
-from asyncevo.body.genome import Genome, crossover, genome_from_json, genome_to_json, genomes_equal, mutate, random_genome
+from asyncevo.body.genome import Genome, crossover, genome_from_json, genome_to_json, genomes_equal, mutate, offspring, random_genome
 from asyncevo.body.plan import BodyPlan
 from asyncevo.registry import Registry
 
@@ -66,6 +66,10 @@ class AsyncevoEncoding:
     def crossover(self, parent1: Any, parent2: Any, rng: np.random.Generator) -> Any:
         """A child of the two parents (neither is modified)."""
         return crossover(parent1, parent2, rng)
+
+    def offspring(self, parent1: Any, parent2: Any, rng: np.random.Generator) -> Any:
+        """``mutate(crossover(parent1, parent2, rng), rng)`` with one copy of the graph (neither parent modified)."""
+        return offspring(parent1, parent2, rng)
 
     def to_json(self, genome: Any) -> str:
         """The genome as the robots table's ``genome`` text."""

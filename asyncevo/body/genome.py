@@ -259,11 +259,16 @@ def mutate(genome: Genome, rng: np.random.Generator, rate: float = MUTATION_RATE
     perturbation, rewire an edge, activation parameters, add connection, delete connection, add node
     (split an edge), delete node. The result stays acyclic and keeps every input and output.
     """
-    child = genome.copy()
+    return mutate_in_place(genome.copy(), rng, rate)
+
+
+def mutate_in_place(genome: Genome, rng: np.random.Generator, rate: float = MUTATION_RATE) -> Genome:
+    """:func:`mutate` applied to ``genome`` itself (returned): for a genome nothing else refers to, such
+    as a fresh :func:`crossover` child, it saves the copy (the same draws, the same result)."""
     for operator in MUTATION_OPERATORS:
         if rng.random() < rate:
-            operator(child, rng)
-    return child
+            operator(genome, rng)
+    return genome
 
 
 def crossover(parent1: Genome, parent2: Genome, rng: np.random.Generator) -> Genome:
@@ -276,6 +281,12 @@ def crossover(parent1: Genome, parent2: Genome, rng: np.random.Generator) -> Gen
                 donor = parent2.nodes[node]
                 child.nodes[node].update(activation=donor["activation"], gain=donor["gain"], bias=donor["bias"])
     return child
+
+
+def offspring(parent1: Genome, parent2: Genome, rng: np.random.Generator, rate: float = MUTATION_RATE) -> Genome:
+    """``mutate(crossover(parent1, parent2, rng), rng, rate)`` with one copy of the graph instead of two
+    (the crossover child is mutated in place: the same draws, the same genome); neither parent is modified."""
+    return mutate_in_place(crossover(parent1, parent2, rng), rng, rate)
 
 
 # -------------------------------------------------------------------------------------- validation

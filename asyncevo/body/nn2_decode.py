@@ -187,6 +187,10 @@ class ReferenceEncoding:
         """As it ran: the child is parent 1 (``nn2_genome.crossover_as_run``)."""
         return crossover_as_run(parent1, parent2, rng)
 
+    def offspring(self, parent1: NN2Genome, parent2: NN2Genome, rng: np.random.Generator) -> NN2Genome:
+        """``mutate(crossover(parent1, parent2, rng), rng)`` (this encoding's own crossover)."""
+        return self.mutate(self.crossover(parent1, parent2, rng), rng)
+
     def to_json(self, genome: NN2Genome) -> str:
         return nn2_to_json(genome)
 

@@ -215,9 +215,8 @@ class EvolutionPolicy:
         ranked = self.objective.rank([self.parents[i] for i in sorted(picks)])
         first = ranked[0]
         second = ranked[1] if len(ranked) > 1 else ranked[0]
-        enc = self.encoding
-        genome = enc.mutate(enc.crossover(first.genome, second.genome, self._genome_rng), self._genome_rng)
-        return genome, enc.decode(genome), (first.robot_id, second.robot_id)
+        genome = self.encoding.offspring(first.genome, second.genome, self._genome_rng)  # crossover, then mutation
+        return genome, self.encoding.decode(genome), (first.robot_id, second.robot_id)
 
     def _random_child(self) -> tuple[Any, Any, tuple[int, int]]:
         return (*self._random_viable(), (-1, -1))
