@@ -264,18 +264,19 @@ class Engine:
     # -- the run ----------------------------------------------------------------------------------
     def run(self) -> RunOutcome:
         """Simulate until a stop rule fires (or nothing is left to do); returns the counts."""
-        for robot in self.policy.initial_population(0.0):
-            self._start_robot(robot)
-        until: simpy.Event = self._stop
-        if self.config.stop.virtual_time:
-            until = self.env.any_of([self._stop, self.env.timeout(self.config.stop.virtual_time)])
-        try:
-            with run_collector():  # fewer garbage collections while simulating (records unchanged)
+        # fewer garbage collections from the first robot on (the initial population's decoding too)
+        with run_collector():  # records unchanged
+            for robot in self.policy.initial_population(0.0):
+                self._start_robot(robot)
+            until: simpy.Event = self._stop
+            if self.config.stop.virtual_time:
+                until = self.env.any_of([self._stop, self.env.timeout(self.config.stop.virtual_time)])
+            try:
                 self.env.run(until=until)
-        except RuntimeError as exc:  # simpy: "No scheduled events left but "until" event was not triggered"
-            if "No scheduled events" not in str(exc):
-                raise
-            self.stop_reason = self.stop_reason or "exhausted"
+            except RuntimeError as exc:  # simpy: "No scheduled events left but "until" event was not triggered"
+                if "No scheduled events" not in str(exc):
+                    raise
+                self.stop_reason = self.stop_reason or "exhausted"
         if not self.stop_reason:
             self.stop_reason = "virtual_time"
         if self.store is not None:
