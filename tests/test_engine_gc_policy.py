@@ -58,3 +58,22 @@ def test_cyclic_garbage_of_the_run_is_still_collected() -> None:
         assert alive() is not None
         gc.collect()
         assert alive() is None  # collected inside the run (only what existed before it is frozen)
+
+
+def test_the_engine_makes_its_initial_population_under_the_run_settings(monkeypatch) -> None:
+    from engine_helpers import run_trivial, small_config
+
+    from asyncevo.evolution import EvolutionPolicy
+
+    seen = []
+    made = EvolutionPolicy.initial_population
+
+    def watched(self, now: float = 0.0):
+        seen.append((gc.get_threshold()[0], gc.get_freeze_count() > 0))
+        return made(self, now)
+
+    monkeypatch.setattr(EvolutionPolicy, "initial_population", watched)
+    before = gc.get_threshold()
+    run_trivial(small_config(stop={"robots": 2}), None, budget=4)
+    assert seen == [(YOUNG_THRESHOLD, True)]  # decoded with the run's thresholds, the set-up frozen
+    assert gc.get_threshold() == before

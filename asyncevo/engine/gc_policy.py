@@ -9,8 +9,8 @@ study`` (100 robots) that was about 0.9 CPU s, 5 % of the run. While a run simul
 
 - freezes what exists before the run starts (``gc.freeze``: moved to the permanent generation, never
   traversed again while frozen; it is the run's set-up, still alive afterwards; the engine enters the
-  block before it makes the initial population, whose decoding at CPython's thresholds cost a
-  collection of the middle generation), and
+  block before it makes the initial population: decoding it at CPython's thresholds cost ten young
+  collections and one of the middle generation), and
 - collects young objects every :data:`YOUNG_THRESHOLD` allocations instead of 700 (fewer, larger
   collections; the older generations keep their default ratios, so cyclic garbage of the run -- retired
   learners, for example -- is still collected during the run).
