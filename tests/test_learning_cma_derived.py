@@ -56,7 +56,7 @@ def test_the_kept_instances_thaw_to_the_ones_pycma_constructs() -> None:
 
 
 def _derivable(n: int, popsize: int, **changed) -> bool:
-    data, template_opts, _ = cma_adapter._template()
+    data, template_opts, _, _ = cma_adapter._template()
     placeholder = _GeneratorRandn(None)
     opts = dict(cma_adapter._pristine_options(n, popsize, placeholder)[1], **changed)
     return cma_derived.derivable(cma_adapter.thaw(data, placeholder), opts, template_opts, n)
@@ -86,3 +86,24 @@ def test_pycmas_second_evaluation_of_the_options_changes_no_value(n: int, popsiz
     assert list(opts) == list(before)
     assert all(opts[k] is v or (type(opts[k]) is type(v) and repr(opts[k]) == repr(v)) for k, v in before.items())
     assert cma_derived._Evaluated(before).evalall({"N": n}) == before
+
+
+def test_the_derivation_is_checked_against_pycma_once_per_process(monkeypatch) -> None:
+    cma_adapter.clear_caches()
+    assert cma_adapter._template()[3]  # this pycma: the probe's derived instance is pycma's
+    real = cma_derived.Derivable.derive
+
+    def off_by_one(self, *args, **kwargs):  # a pycma release whose __init__ sets one value differently
+        es = real(self, *args, **kwargs)
+        es.sp.cmu *= 2
+        return es
+
+    monkeypatch.setattr(cma_derived.Derivable, "derive", off_by_one)
+    cma_adapter.clear_caches()
+    try:
+        assert not cma_adapter._template()[3]
+        made = cma_adapter._derived_instance(12, 20, 1.0)
+        assert _frozen_state(*made) == _frozen_state(*_pycma_pristine(12, 20, 1.0))  # pycma's own, not derived
+    finally:
+        monkeypatch.undo()
+        cma_adapter.clear_caches()

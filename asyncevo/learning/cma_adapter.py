@@ -218,27 +218,51 @@ _TEMPLATE_KEY = (2, 10, 1.0)
 """The settings of the one pristine instance a process has pycma construct (the others are derived)."""
 
 
+_PROBE_KEY = (7, 23, 0.3)
+"""Settings the derivation is checked on once per process against pycma's own construction (a pycma
+release whose ``__init__`` the derivation does not follow is then constructed by pycma, never derived)."""
+
+
 @functools.lru_cache(maxsize=1)
-def _template() -> tuple[bytes, dict[str, Any], Any]:
+def _template() -> tuple[bytes, dict[str, Any], Any, bool]:
     """pycma's pristine instance for :data:`_TEMPLATE_KEY`, frozen, the evaluated options it was constructed
-    from and its options object as pycma left it."""
+    from, its options object as pycma left it, and whether the derivation from it reproduces pycma's own
+    construction of :data:`_PROBE_KEY` (the same frozen bytes)."""
     es, placeholder = _pristine_instance(*_TEMPLATE_KEY)
-    options = es.opts
-    return freeze(es, placeholder, 0), _pristine_options(*_TEMPLATE_KEY[:2], placeholder)[1], options
+    template = (freeze(es, placeholder, 0), _pristine_options(*_TEMPLATE_KEY[:2], placeholder)[1], es.opts)
+    derived = _derive(*template, *_PROBE_KEY)
+    trusted = derived is not None and _probe_state(*derived) == _probe_state(*_pristine_instance(*_PROBE_KEY))
+    return (*template, trusted)
 
 
-def _derived_instance(n: int, popsize: int, sigma0: float) -> tuple[Any, _GeneratorRandn]:
-    """What :func:`_pristine_instance` constructs, derived from a copy of the template
-    (:mod:`asyncevo.learning.cma_derived`; constructed by pycma where that does not apply)."""
-    data, template_opts, options = _template()
+def _probe_state(es: Any, placeholder: _GeneratorRandn) -> bytes:
+    """A throw-away instance's whole state as :func:`freeze` keeps it, its logger's wall-clock timers
+    (the one thing two constructions never share) cleared first."""
+    es.logger.timer_plot = es.logger.timer_all = None
+    return freeze(es, placeholder, 0)
+
+
+def _derive(data: bytes, template_opts: dict[str, Any], options: Any, n: int, popsize: int,
+            sigma0: float) -> tuple[Any, _GeneratorRandn] | None:
+    """The pristine instance for ``(n, popsize, sigma0)`` derived from the frozen template ``data``, or None
+    where :func:`~asyncevo.learning.cma_derived.derivable` says the derivation does not apply."""
     placeholder = _GeneratorRandn(None)  # type: ignore[arg-type]
     given, opts = _pristine_options(n, popsize, placeholder)
     es = thaw(data, placeholder)
     if not derivable(es, opts, template_opts, n):
-        return _pristine_instance(n, popsize, sigma0)
+        return None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return es.derive(options, opts, given, n, float(sigma0)), placeholder
+
+
+def _derived_instance(n: int, popsize: int, sigma0: float) -> tuple[Any, _GeneratorRandn]:
+    """What :func:`_pristine_instance` constructs, derived from a copy of the template
+    (:mod:`asyncevo.learning.cma_derived`; constructed by pycma where that does not apply or where the
+    derivation failed its check against pycma in this process)."""
+    *template, trusted = _template()
+    derived = _derive(*template, n, popsize, sigma0) if trusted else None
+    return derived if derived is not None else _pristine_instance(n, popsize, sigma0)
 
 
 @functools.lru_cache(maxsize=512)
