@@ -21,8 +21,9 @@ from asyncevo.cli import main
 from engine_helpers import small_config
 
 ROOT = Path(__file__).resolve().parents[1]
-CLI_RUN = ["run", str(ROOT / "scenarios" / "quickstart.toml"), "--set", "task.evaluator=trivial", "--set", "stop.robots=10",
-           "--set", "learning.budget=20", "--quiet", "--workers", "2"]
+CLI_BASE = ["run", str(ROOT / "scenarios" / "quickstart.toml"), "--set", "task.evaluator=trivial", "--set", "stop.robots=10",
+            "--set", "learning.budget=20", "--quiet"]
+CLI_RUN = [*CLI_BASE, "--workers", "2"]  # worker processes (auto picks process when workers are asked for)
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +31,7 @@ def clean(tmp_path_factory) -> Path:
     """The clean run of ``CLI_RUN`` the fault runs must equal, made once in-process with the inline executor
     (a reference, not under test: records do not depend on the executor, tests/test_executors.py)."""
     out = tmp_path_factory.mktemp("faults") / "clean"
-    assert main([*CLI_RUN, "--executor", "inline", "--out", str(out)]) == 0
+    assert main([*CLI_BASE, "--executor", "inline", "--out", str(out)]) == 0
     return out
 
 

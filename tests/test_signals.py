@@ -85,7 +85,8 @@ def ws(tmp_path_factory):
 @pytest.mark.parametrize("executor", ["process", "inline"])
 def test_a_signalled_run_is_marked_interrupted_and_resumes_to_identical_tables(ws, tmp_path, signum, code, executor):
     out = tmp_path / "run"
-    proc = held(["run", str(ws / "cfg.toml"), "--out", str(out), "--quiet", "--no-report", "--executor", executor, "--workers", "2",
+    proc = held(["run", str(ws / "cfg.toml"), "--out", str(out), "--quiet", "--no-report", "--executor", executor,
+                 *(["--workers", "2"] if executor == "process" else []),  # the inline executor takes no workers
                  "--flush-rows", "10"], tmp_path / "faults")
     os.killpg(proc.pid, signum) if signum == signal.SIGINT else proc.send_signal(signum)  # Ctrl-C reaches the group
     _, err = proc.communicate(timeout=BOUND_S)
