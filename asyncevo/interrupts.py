@@ -5,7 +5,9 @@
 runs as the stack unwinds: the run store flushes what is complete and marks the manifest
 ``interrupted`` (resumable), executors stop their workers, temporary directories are removed and the
 run's lock is released. Only the first signal raises; a second one during that clean-up is ignored,
-so the clean-up itself is not torn. The exit status is ``128 + signal`` (130, 143).
+so the clean-up itself is not torn. One raised where Python cannot propagate it (a weakref callback,
+a ``__del__``) is kept pending rather than printed and lost, and raised at the next point the process
+goes on normally (:func:`_unraisable`, :func:`raise_if_swallowed`). The exit status is ``128 + signal`` (130, 143).
 
 :func:`child_setup` is the first thing a child process does (evaluation workers, a sweep's runs):
 it asks the kernel to signal it when its parent dies (``prctl(PR_SET_PDEATHSIG)`` on Linux), so no
@@ -26,7 +28,7 @@ from types import FrameType
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
-_state = {"raised": False, "delivered": 0, "signum": int(signal.SIGINT)}
+_state = {"raised": False, "delivered": 0, "signum": int(signal.SIGINT), "hook": sys.__unraisablehook__, "pending": 0}
 
 
 class Interrupted(KeyboardInterrupt):
@@ -59,6 +61,25 @@ def _handler(signum: int, frame: FrameType | None) -> None:
     raise Interrupted(signum)
 
 
+def _unraisable(info: "sys.UnraisableHookArgs") -> None:
+    """``sys.unraisablehook`` while the handler is installed. An :class:`Interrupted` raised where Python
+    cannot propagate an exception (a weakref callback such as importlib's module-lock clean-up, a
+    ``__del__``, a garbage-collector callback) would be printed as "Exception ignored" with a traceback
+    and lost: it is kept instead, pending, and :func:`raise_if_swallowed` raises it where the process
+    goes on normally (a run's next ``ask``, a sweep's next wait). Anything else goes to the hook before ours."""
+    exc = info.exc_value
+    if isinstance(exc, Interrupted) and _state["raised"]:
+        _state["pending"] = exc.signum
+        return
+    _state["hook"](info)
+
+
+def _hook_unraisable() -> None:
+    if sys.unraisablehook is not _unraisable:
+        _state["hook"] = sys.unraisablehook
+        sys.unraisablehook = _unraisable
+
+
 def delivered() -> int:
     """How many interruptions this process's handler has raised so far (see :func:`raise_if_swallowed`)."""
     return _state["delivered"]
@@ -68,8 +89,11 @@ def raise_if_swallowed(since: int) -> None:
     """Raise the last interruption again if one was raised after ``since`` (a :func:`delivered` count) and
     the caller is still going on as if none had been: something in between swallowed it (a library's bare
     ``except:``, such as pycma's around its sampler's construction), and the handler ignores every later
-    signal while the first one's clean-up is meant to run. Call it where a run goes on normally."""
-    if _state["delivered"] != since:
+    signal while the first one's clean-up is meant to run; or one Python could not raise (pending, see
+    :func:`_unraisable`). Call it where a run goes on normally."""
+    if _state["delivered"] != since or _state["pending"]:
+        _state["pending"] = 0
+        _state["raised"] = True  # its clean-up undisturbed, as the first raise's
         raise Interrupted(_state["signum"])
 
 
@@ -78,6 +102,7 @@ def install() -> None:
     if threading.current_thread() is not threading.main_thread():
         return
     _state["raised"] = False
+    _hook_unraisable()
     for signum in SIGNALS:
         signal.signal(signum, _handler)
 
@@ -113,6 +138,7 @@ def child_setup(parent_pid: int, death_signal: int = signal.SIGKILL, handle_term
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked by sigint_blocked until now
     if handle_term:
         _state["raised"] = False
+        _hook_unraisable()
         signal.signal(signal.SIGTERM, _handler)
     if sys.platform.startswith("linux"):
         try:

@@ -27,7 +27,7 @@ from typing import Any, Protocol
 
 from asyncevo.engine.driver import Progress
 from asyncevo.errors import UserError
-from asyncevo.interrupts import sigint_blocked, stop_helper_processes
+from asyncevo.interrupts import delivered, raise_if_swallowed, sigint_blocked, stop_helper_processes
 
 
 class Watch(Protocol):
@@ -100,8 +100,10 @@ def run_points(points: Sequence[Any], out: Path, jobs: int, on_done: Callable[[A
     queue = list(points)
     running: dict[Any, _Child] = {}  # by the process's sentinel
     failure = None
+    interruptions = delivered()  # one raised later, yet the sweep still going on: it was swallowed
     try:
         while queue or running:
+            raise_if_swallowed(interruptions)
             while queue and failure is None and len(running) < jobs:
                 point = queue.pop(0)
                 reader, writer = ctx.Pipe(duplex=False)

@@ -68,3 +68,31 @@ def test_a_spawned_child_starts_with_sigint_blocked_even_when_it_starts_the_reso
     proc.join(timeout=60)
     stop_helper_processes()
     assert signal.SIGINT not in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+
+
+_SIGNAL_IN_A_DESTRUCTOR = """
+import os, signal, sys, time
+from asyncevo.interrupts import Interrupted, delivered, install, raise_if_swallowed
+
+class Dies:
+    def __del__(self):  # Python cannot propagate an exception from here: it would print and lose it
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(1000):
+            pass
+
+install()
+since = delivered()
+try:
+    obj = Dies()
+    del obj  # the handler raised inside __del__
+    raise_if_swallowed(since)  # where a run goes on normally (an engine's ask)
+    print("went on")
+except Interrupted as exc:
+    print("interrupted", exc.exit_code)
+"""
+
+
+def test_a_signal_raised_inside_a_destructor_is_not_printed_and_lost_but_raised_where_the_process_goes_on():
+    proc = subprocess.run([sys.executable, "-c", _SIGNAL_IN_A_DESTRUCTOR], capture_output=True, text=True, timeout=120)
+    assert proc.stdout.strip() == "interrupted 143", (proc.stdout, proc.stderr)
+    assert "Exception ignored" not in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
