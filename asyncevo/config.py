@@ -38,7 +38,7 @@ from asyncevo.evolution.config import EvolutionConfig
 from asyncevo.evaluators.protocol import TaskSettings
 from asyncevo.overrides import apply_sets, overrides_dict, parse_set  # noqa: F401  (the config API names them)
 from asyncevo.profiles import DEFAULT_PROFILE, PROFILES, apply_profile
-from asyncevo.seeding import seed_problem
+from asyncevo.seeding import INT64_MAX, seed_problem
 from asyncevo.settings import MAX_VIRTUAL_S, Plugins, at_least, between, keys, registered, section
 from asyncevo.settings import setting as _f  # short: every field below uses it
 
@@ -130,7 +130,6 @@ SECTIONS = {
 }
 
 
-INT64_MAX = 2**63 - 1
 _KIND_NAMES = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
 
 

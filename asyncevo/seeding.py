@@ -13,7 +13,8 @@ import hashlib
 import numpy as np
 
 _WORD = 2**32
-MAX_SEED = 2**63 - 1  # a run seed is recorded as a 64-bit signed integer (config, manifest, tables)
+INT64_MAX = 2**63 - 1  # records hold signed 64-bit integers (config, manifest, tables): every config integer's bound
+MAX_SEED = INT64_MAX  # a run seed is recorded as one
 
 
 def seed_problem(seed: object) -> str | None:

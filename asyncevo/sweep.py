@@ -30,6 +30,7 @@ import functools
 import itertools
 import math
 import re
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -166,9 +167,8 @@ class Sweep:
                     except UserError as exc:
                         raise UserError(f"sweep point {name}: {exc}") from None
                     out.append(Point(name, variant, values, seed, config))
-        names = [p.name for p in out]
-        if len(set(names)) != len(names):
-            twice = next(n for i, n in enumerate(names) if n in names[:i])
+        twice = next((n for n, count in Counter(p.name for p in out).items() if count > 1), None)
+        if twice is not None:
             raise UserError(f"sweep: two points get the same directory name {twice}; make the grid values and the seeds distinct")
         return out
 

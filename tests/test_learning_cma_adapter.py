@@ -187,10 +187,7 @@ def _pycma_pristine(n: int, popsize: int, sigma0: float):
     return cma_adapter._construct(np.zeros(n), sigma0, opts), placeholder
 
 
-def _frozen_state(es, placeholder) -> bytes:
-    """The whole instance as :func:`freeze` keeps it, its logger's wall-clock timers left out."""
-    es.logger.timer_plot = es.logger.timer_all = None
-    return cma_adapter.freeze(es, placeholder, 0)
+_frozen_state = cma_adapter._probe_state  # the whole instance as freeze keeps it, its logger's wall-clock timers left out
 
 
 @pytest.mark.parametrize("n", [2, 5, 12, 67, 93, 120, 170])

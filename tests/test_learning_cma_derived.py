@@ -16,11 +16,7 @@ def _pycma_pristine(n: int, popsize: int, sigma0: float):
     return cma_adapter._construct(np.zeros(n), sigma0, opts), placeholder
 
 
-def _frozen_state(es, placeholder) -> bytes:
-    """The whole instance as :func:`freeze` keeps it (every object and which ones are shared), its
-    logger's wall-clock timers left out."""
-    es.logger.timer_plot = es.logger.timer_all = None
-    return cma_adapter.freeze(es, placeholder, 0)
+_frozen_state = cma_adapter._probe_state  # the whole instance as freeze keeps it, its logger's wall-clock timers left out
 
 
 @pytest.fixture
