@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from typing import Any
 
 # -- the calibration: every measured figure of the model, in one place -------------------------------
-# Evaluation counts measured at cdb0f25 on the reference 2-core machine (CPU: 5181afc, below). The points: scenarios/sweeps/n_by_cores.toml
+# Evaluation counts measured at cdb0f25 on the reference 2-core machine (CPU: 41a737d, below). The points: scenarios/sweeps/n_by_cores.toml
 # (ago, kinematic, P = 25, budget 200), seed 1, one `asyncevo run --executor inline` process each,
 # CPU = user + sys of the process, under the load of 3 other sessions (the bench study below gave
 # 578 and 588 us per evaluation in the same session against 577 quiet: CPU time moves ~2 % with load).
@@ -50,38 +50,41 @@ from typing import Any
 STILL_SHARE = 0.21  # robots stopped by the not-moved rule
 STILL_DROPPED_SHARE = 0.5  # share of such a robot's evaluations that are dropped (51 of 108: 0.47)
 #
-# CPU per evaluation: `asyncevo bench study` (AGW, 100 robots, in-process, after a warm-up) at 5181afc,
-# quiet, two rounds interleaved with b83e320: 300 and 312 us (evaluator 178 / 173, learner 69 / 74,
-# engine 25 / 28, records 13 / 16, policy 19 / 18, gc 3), mean 306; its non-evaluator part 130 us
-# (b83e320: 424 / 388). A whole run's process costs a little more per evaluation (the records'
-# consolidation, the archive of a longer run, ...): the n_by_cores sweep below, at c524c79 (5181afc's
-# code) on the quiet machine, used 1457 s user + 27 s sys for 3 723 311 evaluations in 80 runs, so
-# (1484 s - 80 x RUN_START_S) / evaluations = 343 us, 37 us over the bench (b83e320: 452 against 433;
-# at cdb0f25 a fit of whole runs' CPU against their evaluations gave 48 us over it, with a spread of
-# 564 - 708 us between runs). :data:`RUN_START_S` per run: the process, imports, the compiled kernels
+# CPU per evaluation: `asyncevo bench study` (AGW, 100 robots, in-process, after a warm-up) at 41a737d on
+# the quiet machine (freshly booted, nothing else running; 2026-12-17), three rounds interleaved with
+# 90993c3 (the commit before issue 23's work): 221, 225 and 234 us (evaluator 126 / 126 / 130, learner
+# 57 / 55 / 63, engine 19 / 18 / 22, records 13 / 13 / 15, policy 11 / 11 / 12, gc 3), mean 227; its
+# non-evaluator part 99 - 115, mean 106 us (90993c3: 720 - 761 all-in). A whole run's process costs a
+# little more per evaluation (the records' consolidation, the archive of a longer run, ...): the
+# n_by_cores sweep below, at 7eca6b1 (41a737d's evaluation code) on the same quiet machine, used
+# 1044.8 s user + 28.9 s sys for 3 723 311 evaluations in 80 runs (the same count as at c524c79: the
+# records did not change), so (1073.7 s - 80 x RUN_START_S) / evaluations = 232 us, 5 us over the bench
+# (at c524c79: 343 against 306; at b83e320: 452 against 433; at cdb0f25 a fit of whole runs' CPU
+# against their evaluations gave 48 us over it, with a spread of 564 - 708 us between runs).
+# :data:`RUN_START_S` per run: the process, imports, the compiled kernels
 # from their cache (the fitted intercept at cdb0f25: 2.0 - 3.4 s; a 10-evaluation run's process: 2.3 s
 # CPU; a sweep's spawned point: 2.2 s more than the same point in the sweep's own process). The spread
 # between runs follows the bodies evolution produced, not N or M: at cdb0f25 (CPU - 2.6 s) /
 # evaluations of the 7 250-robot points was 581 - 697 us, rising with the evaluated bodies' mean legs
 # (1.15 -> 581, 1.34 -> 604, 1.53 -> 623, 1.60 -> 644, 1.91 -> 697; the kernel's legs dominate it), so
 # one run's cost is known to about +-10 %, a sweep's average better.
-STUDY_CPU_S = 306e-6  # bench study, all-in per evaluation (5181afc, quiet)
-OVERHEAD_CPU_S = 130e-6  # its learner + engine + records + policy + gc per evaluation
-RUN_EXTRA_CPU_S = 37e-6  # a whole run's process over the bench study, per evaluation (343 - 306 us)
+STUDY_CPU_S = 227e-6  # bench study, all-in per evaluation (41a737d, quiet)
+OVERHEAD_CPU_S = 106e-6  # its learner + engine + records + policy + gc per evaluation
+RUN_EXTRA_CPU_S = 5e-6  # a whole run's process over the bench study, per evaluation (232 - 227 us)
 RUN_START_S = 2.6  # per run: the fitted intercept (2.0 - 3.4 s)
 SUMMARY_S_PER_RUN = 0.13  # the sweep's summary and answer table at its end: 0.5 s for 4 runs of 250 robots
 COSTS: dict[str, dict[str, Any]] = {
-    "kinematic": {"cpu_s": STUDY_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at 5181afc (AGW, P = 25, budget 200): 306 us (evaluator 176, learner 71, engine 26, policy 18, records 14, gc 3), + 37 us of a whole run's process"},
-    "trivial": {"cpu_s": OVERHEAD_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at 5181afc, its non-evaluator part (learner, engine, records, policy, gc), + 37 us of a whole run's process"},
+    "kinematic": {"cpu_s": STUDY_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at 41a737d (AGW, P = 25, budget 200): 227 us (evaluator 127, learner 59, engine 20, records 14, policy 12, gc 3), + 5 us of a whole run's process"},
+    "trivial": {"cpu_s": OVERHEAD_CPU_S + RUN_EXTRA_CPU_S, "source": "asyncevo bench study at 41a737d, its non-evaluator part (learner, engine, records, policy, gc), + 5 us of a whole run's process"},
     # pybullet: the body cost model's fit of PyBullet CPU time (asyncevo bench cost @ f9e964d, the
     # defaults of asyncevo.costs.body.BodyCostSettings) averaged over random viable bodies, plus the
     # non-evaluator part above.
-    "pybullet": {"cpu_s": None, "source": "the body cost model's PyBullet fit (asyncevo bench cost @ f9e964d) over 64 random viable bodies, + 130 + 37 us"},
+    "pybullet": {"cpu_s": None, "source": "the body cost model's PyBullet fit (asyncevo bench cost @ f9e964d) over 64 random viable bodies, + 106 + 5 us"},
 }
 # Checked against whole sweeps measured on the quiet machine (tests/test_estimate.py holds the model to
-# within MEASURED_TOLERANCE of each). n_by_cores.toml, --jobs 2: 12 min 35 s at c524c79 (80 runs, none
-# failed; 16 min 11 s at b83e320, 23 min 50 s at 48edce6).
-MEASURED_SWEEPS = {"scenarios/sweeps/n_by_cores.toml": {"jobs": 2, "real_s": 12 * 60 + 35.0}}
+# within MEASURED_TOLERANCE of each). n_by_cores.toml, --jobs 2: 9 min 9 s at 7eca6b1 on the quiet machine
+# (80 runs, none failed; 12 min 35 s at c524c79, 16 min 11 s at b83e320, 23 min 50 s at 48edce6).
+MEASURED_SWEEPS = {"scenarios/sweeps/n_by_cores.toml": {"jobs": 2, "real_s": 9 * 60 + 9.2}}
 MEASURED_TOLERANCE = 0.15
 BODY_SAMPLE = 64  # random viable bodies averaged for the PyBullet cost
 

@@ -24,6 +24,11 @@ measured now:
   the fit: an offset that R^2 counts in full. Now every evaluation is timed ``REPEATS`` times in
   passes over the whole set, fit and held-out bodies interleaved in one order, and each evaluation
   keeps the *minimum* of its timings: the quietest pass, and both sets see the same passes.
+- **A slow pass.** Even on a quiet machine a whole pass can run ~10 % slower than the next (seen in
+  two of five runs, always a pass's worth of evaluations at once, not single timings). With two passes
+  a stretch of evaluations then has only one good timing, and ``r2_holdout`` fell to 0.783 once in five
+  runs (0.783-0.843, 2026-12-17, 41a737d). Three passes: 0.838-0.855 in five runs; over the same
+  timings, the minimum of their first two passes gave 0.804-0.858 and a single pass 0.725-0.845.
 - **The model.** The organ counts alone explain about 0.7 of the body-to-body spread even with
   clean timings (leave-one-out on 24 bodies, min of 3 timings, 4 controllers each) and about 0.85 on
   the 30 held-out bodies here; the chassis' voxel count adds little (see ``r2_holdout_voxels``). The
@@ -50,7 +55,7 @@ from asyncevo.evaluators.pybullet.evaluator import PyBulletEvaluator
 
 LONG_S, SHORT_S = 60.0, 10.0
 CONTROLLERS_HELD = 2  # random controllers per held-out body, whose mean CPU time the model predicts
-REPEATS = 2  # timings per evaluation, in passes over the whole set; the minimum is kept
+REPEATS = 3  # timings per evaluation, in passes over the whole set; the minimum is kept (2: r2_holdout 0.783 in one of five quiet runs)
 FIT_FEATURES = tuple(f"{organ}s" for organ in BODY_ORGANS) + ("voxels",)
 
 
