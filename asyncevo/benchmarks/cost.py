@@ -24,11 +24,12 @@ measured now:
   the fit: an offset that R^2 counts in full. Now every evaluation is timed ``REPEATS`` times in
   passes over the whole set, fit and held-out bodies interleaved in one order, and each evaluation
   keeps the *minimum* of its timings: the quietest pass, and both sets see the same passes.
-- **A slow pass.** Even on a quiet machine a whole pass can run ~10 % slower than the next (seen in
-  two of five runs, always a pass's worth of evaluations at once, not single timings). With two passes
-  a stretch of evaluations then has only one good timing, and ``r2_holdout`` fell to 0.783 once in five
-  runs (0.783-0.843, 2026-12-17, 41a737d). Three passes: 0.838-0.855 in five runs; over the same
-  timings, the minimum of their first two passes gave 0.804-0.858 and a single pass 0.725-0.845.
+- **A slow pass.** Even on a quiet machine one pass can run slower than the others: in two of five
+  runs the first pass's median timing was 8-10 % above the second's. With two passes the evaluations
+  hit by it then have one good timing, and ``r2_holdout`` fell to 0.783 once in five runs (0.783-0.843,
+  2026-12-17, 41a737d). Three passes: 0.810-0.855 in ten runs (0.838-0.855, then 0.810-0.832 at
+  9950457); over the first five's timings, the minimum of their first two passes gave 0.804-0.858 and
+  a single pass 0.725-0.845.
 - **The model.** The organ counts alone explain about 0.7 of the body-to-body spread even with
   clean timings (leave-one-out on 24 bodies, min of 3 timings, 4 controllers each) and about 0.85 on
   the 30 held-out bodies here; the chassis' voxel count adds little (see ``r2_holdout_voxels``). The
