@@ -250,7 +250,7 @@ def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", wo
     text = to_toml(config.to_dict())
     if (out / MANIFEST).exists():
         recorded = (out / CONFIG).read_text(encoding="utf-8") if (out / CONFIG).exists() else ""
-        if recorded != text and not _same_config(out, text):
+        if recorded != text and not same_config(out, text):
             raise UserError(f"output directory {out} already holds another run; choose another --out")
         return _resume_locked(out, executor, workers, progress, flush_rows)
     spec = _spec(executor, workers)
@@ -273,7 +273,7 @@ def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", wo
     return _finish(store, go, progress)
 
 
-def _same_config(out: Path, text: str) -> bool:
+def same_config(out: Path, text: str) -> bool:
     """Whether the run in ``out``, read as it ran (an older layout of config.toml included), has the
     resolved config ``text``."""
     try:

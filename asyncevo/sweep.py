@@ -201,6 +201,7 @@ class Sweep:
 
     def _run_locked(self, out: Path, points: list[Point], jobs: int, progress: bool, executor: str,
                     ray_address: str | None, every_s: float | None = None) -> pl.DataFrame:
+        check_out_holds(out, points)
         todo = [p for p in points if not _complete(out / p.name)]
         skipped = len(points) - len(todo)
         from asyncevo.estimate import estimate_sweep
@@ -278,6 +279,27 @@ def _ray_result(ray: Any, ref: Any) -> Any:
         if isinstance(cause, Exception):
             raise cause from None
         raise
+
+
+def check_out_holds(out: Path, points: list[Point]) -> None:
+    """A UserError unless every run already in ``out`` is a point of this sweep, recorded with that
+    point's config: another sweep file's runs are never skipped as done, resumed or dropped from the summary."""
+    if not out.is_dir():
+        return
+    from asyncevo.config import to_toml
+    from asyncevo.runner import same_config
+
+    by_name = {p.name: p for p in points}
+    for run_dir in sorted(d for d in out.iterdir() if d.is_dir() and (d / "manifest.json").is_file()):
+        point = by_name.get(run_dir.name)
+        if point is None:
+            raise UserError(f"sweep {out}: it holds run {run_dir.name}, which is no point of this sweep file (another design's); "
+                            f"give this sweep another --out (or move {run_dir} away)")
+        text = to_toml(point.config.to_dict())
+        recorded = (run_dir / "config.toml").read_text(encoding="utf-8", errors="replace") if (run_dir / "config.toml").is_file() else ""
+        if recorded != text and not same_config(run_dir, text):
+            raise UserError(f"sweep {out}: run {run_dir.name} was recorded with another config than this sweep file gives it "
+                            f"(another design's, or its config.toml is damaged); give this sweep another --out (or move {run_dir} away)")
 
 
 def _complete(run_dir: Path) -> bool:

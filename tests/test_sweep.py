@@ -96,3 +96,21 @@ def test_sweep_targets_reach_the_summary_and_the_answer_table(tmp_path, capsys):
     bad.write_text(f'base = "{ROOT / "scenarios" / "quickstart.toml"}"\ntargets = "high"\n')
     with pytest.raises(UserError, match="targets must be a non-empty list"):
         Sweep.from_toml(bad)
+
+
+def test_a_sweep_into_another_designs_out_is_refused_and_nothing_is_touched(tmp_path):
+    # the same --out, a grid value changed (n_sync=4 runs would silently fall out of the summary) or a
+    # [set] value changed (the old runs, same names, would be skipped as if they were the new design's)
+    base = ROOT / "scenarios" / "quickstart.toml"
+    sets = {"task.evaluator": "trivial", "stop.robots": 6, "learning.budget": 12, "evolution.pool_size": 4}
+    out = tmp_path / "out"
+    Sweep.from_base(base, seeds=[1], sets=sets, grid={"evolution.n_sync": [1, 4]}).run(out, progress=False)
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()}
+    with pytest.raises(UserError, match="holds run n_sync=4__s1, which is no point of this sweep file"):
+        Sweep.from_base(base, seeds=[1], sets=sets, grid={"evolution.n_sync": [1, 2]}).run(out, progress=False)
+    with pytest.raises(UserError, match="run n_sync=1__s1 was recorded with another config"):
+        Sweep.from_base(base, seeds=[1], sets={**sets, "stop.robots": 8}, grid={"evolution.n_sync": [1, 4]}).run(out, progress=False)
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()} == before
+    assert not (out / "n_sync=2__s1").exists()
+    more = Sweep.from_base(base, seeds=[1, 2], sets=sets, grid={"evolution.n_sync": [1, 4]}).run(out, progress=False)
+    assert more.height == 4  # more replicates of the same design: the recorded runs kept, the new ones added
