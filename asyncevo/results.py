@@ -20,7 +20,7 @@ import polars as pl
 
 from asyncevo.errors import UserError
 from asyncevo.record.lock import writer_of
-from asyncevo.report.inputs import SUMMARY, Run as ReportRun
+from asyncevo.report.inputs import SUMMARY, Run as ReportRun, check_roster, unfinished_sweep
 
 
 class Run(ReportRun):
@@ -119,8 +119,11 @@ class Study:
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
+        if (why := unfinished_sweep(self.path)) is not None:
+            raise UserError(why)
         if not (self.path / SUMMARY).is_file():
             raise UserError(f"{self.path} is not a sweep directory (no {SUMMARY}); run the sweep first")
+        self.summary  # noqa: B018  (a summary that does not match the directory's runs is refused now)
 
     def __repr__(self) -> str:
         return f"asyncevo.Study({str(self.path)!r}, {self.summary.height} runs)"
@@ -131,7 +134,11 @@ class Study:
         robots, evaluations, ``virtual_makespan_s``, ``mean_core_utilisation``, ``t_to_<level>`` (virtual s)."""
         from asyncevo.report.inputs import read_parquet
 
-        return read_parquet(self.path / SUMMARY, f"{self.path} has no {SUMMARY}")
+        summary = read_parquet(self.path / SUMMARY, f"{self.path} has no {SUMMARY}")
+        if "run" not in summary.columns:
+            raise UserError(f"{self.path / SUMMARY} has no 'run' column; is it a sweep summary?")
+        check_roster(self.path, summary)
+        return summary
 
     def runs(self) -> dict[str, Run]:
         """Every run of the sweep by its directory name, in the summary's order."""
@@ -186,6 +193,6 @@ class Study:
 def open_results(path: str | Path) -> "Run | Study":
     """A :class:`Study` for a sweep directory, else a :class:`Run`."""
     path = Path(path)
-    if (path / SUMMARY).is_file() and not (path / "manifest.json").is_file():
+    if unfinished_sweep(path) is not None or ((path / SUMMARY).is_file() and not (path / "manifest.json").is_file()):
         return Study(path)
     return Run(path)

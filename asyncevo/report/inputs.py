@@ -102,18 +102,46 @@ def load_sweep(path: str | Path) -> SweepInput:
         raise UserError(f"{path / SUMMARY} has no 'run' column; is it a sweep summary?")
     if summary.height == 0:
         raise UserError(f"{path / SUMMARY} lists no runs")
-    runs = []
-    for name in summary["run"].to_list():
-        run_dir = path / str(name)
-        if not run_dir.is_dir():
-            raise UserError(f"sweep {path}: run {name} listed in {SUMMARY} is missing; re-run the sweep to finish it")
-        runs.append(load_run(run_dir))
+    check_roster(path, summary)
+    runs = [load_run(path / str(name)) for name in summary["run"].to_list()]
     grid_keys = [c for c in summary.columns if c not in SUMMARY_FIXED and not c.startswith(("t_to_", TARGET_PREFIX))]
     labels = sweep_labels(summary, grid_keys)
     for run, label in zip(runs, labels):
         run.label = label
     targets = sorted(float(c[len(TARGET_PREFIX):]) for c in summary.columns if c.startswith(TARGET_PREFIX)) or None
     return SweepInput(path=path, summary=summary, runs=runs, grid_keys=grid_keys, targets=targets)
+
+
+def _run_dirs(path: Path) -> list[Path]:
+    return sorted(d for d in path.iterdir() if d.is_dir() and is_run_dir(d))
+
+
+def check_roster(path: Path, summary: pl.DataFrame) -> None:
+    """A UserError unless the sweep directory holds exactly the complete runs its summary lists: a
+    listed run missing or no longer complete, or a run directory the summary does not list (a run
+    added, interrupted or failed since the summary was written), is named with the fix."""
+    finish = f"finish the sweep with: asyncevo sweep SWEEP.toml --out {path}"
+    names = [str(n) for n in summary["run"].to_list()]
+    for name in names:
+        if not (path / name).is_dir():
+            raise UserError(f"sweep {path}: run {name} listed in {SUMMARY} is missing or not a directory; {finish}")
+        RunDir(path / name).require_complete()  # the UserError naming `asyncevo resume`, or the damage
+    unlisted = [d for d in _run_dirs(path) if d.name not in set(names)]
+    if unlisted:
+        try:
+            status = RunDir(unlisted[0]).status
+        except UserError:
+            status = "damaged"
+        raise UserError(f"sweep {path}: run {unlisted[0].name} (status {status}) is not in {SUMMARY}, which is older than the "
+                        f"runs (or {unlisted[0].name} is another sweep's); {finish}")
+
+
+def unfinished_sweep(path: Path) -> str | None:
+    """Why ``path`` is an unfinished sweep directory (run directories, no summary yet), or None."""
+    if not path.is_dir() or is_run_dir(path) or is_sweep_dir(path) or not (runs := _run_dirs(path)):
+        return None
+    return (f"{path} is an unfinished sweep: {len(runs)} run directories but no {SUMMARY} yet; "
+            f"finish it with: asyncevo sweep SWEEP.toml --out {path}")
 
 
 def short_key(key: str) -> str:
@@ -210,6 +238,8 @@ def classify(paths: list[str | Path]) -> tuple[str, list[Run], SweepInput | None
             raise UserError(f"{p} does not exist")
         if not p.is_dir():
             raise UserError(f"{p} is not a directory (give a run directory or a sweep directory)")
+        if (why := unfinished_sweep(p)) is not None:
+            raise UserError(why)
         if not is_run_dir(p) and not is_sweep_dir(p):
             raise UserError(f"{p} is neither a run directory (manifest.json) nor a sweep directory (summary.parquet)")
     sweeps = [p for p in paths if is_sweep_dir(p) and not is_run_dir(p)]
