@@ -290,6 +290,9 @@ def check_out_holds(out: Path, points: list[Point]) -> None:
     from asyncevo.runner import same_config
 
     by_name = {p.name: p for p in points}
+    taken = next((out / name for name in by_name if (out / name).exists() and not (out / name).is_dir()), None)
+    if taken is not None:
+        raise UserError(f"sweep {out}: {taken} is a file where the sweep keeps run {taken.name}; move it away and run the sweep again")
     for run_dir in sorted(d for d in out.iterdir() if d.is_dir() and (d / "manifest.json").is_file()):
         point = by_name.get(run_dir.name)
         if point is None:

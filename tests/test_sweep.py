@@ -112,5 +112,23 @@ def test_a_sweep_into_another_designs_out_is_refused_and_nothing_is_touched(tmp_
         Sweep.from_base(base, seeds=[1], sets={**sets, "stop.robots": 8}, grid={"evolution.n_sync": [1, 4]}).run(out, progress=False)
     assert {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()} == before
     assert not (out / "n_sync=2__s1").exists()
+    (out / "n_sync=1__s2").write_text("mine")  # a file where a new point's run would go: refused, kept
+    with pytest.raises(UserError, match="n_sync=1__s2 is a file where the sweep keeps run n_sync=1__s2; move it away"):
+        Sweep.from_base(base, seeds=[1, 2], sets=sets, grid={"evolution.n_sync": [1, 4]}).run(out, progress=False)
+    assert (out / "n_sync=1__s2").read_text() == "mine"
+    (out / "n_sync=1__s2").unlink()
     more = Sweep.from_base(base, seeds=[1, 2], sets=sets, grid={"evolution.n_sync": [1, 4]}).run(out, progress=False)
     assert more.height == 4  # more replicates of the same design: the recorded runs kept, the new ones added
+
+
+def test_a_rerun_with_no_answer_leaves_no_older_answer_behind(tmp_path):
+    # targets dropped from the sweep file (the runs the same): the default rule finds no target here, so
+    # the answer.csv of the first targets must go, not stand beside a summary that no longer has them
+    base = ROOT / "scenarios" / "quickstart.toml"
+    sets = {"task.evaluator": "trivial", "stop.robots": 6, "learning.budget": 12, "evolution.pool_size": 4}
+    out = tmp_path / "out"
+    Sweep.from_base(base, seeds=[1], sets=sets, grid={"evolution.n_sync": [1, 4]}, targets=[0.01]).run(out, progress=False)
+    assert (out / "answer.csv").is_file()
+    summary = Sweep.from_base(base, seeds=[1], sets=sets, grid={"evolution.n_sync": [1, 4]}).run(out, progress=False)
+    assert "t_mean_to_0.01" not in summary.columns
+    assert not any((out / name).exists() for name in ("answer.csv", "answer.parquet", "time_to_target.parquet"))

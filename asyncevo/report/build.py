@@ -84,11 +84,17 @@ def write_sweep_answer(folder: Path) -> list[Path]:
 
 def write_answer(answer: Answer, folder: Path) -> list[Path]:
     """The answer table as ``answer.parquet`` and ``answer.csv`` and the per-run times to target as
-    ``time_to_target.parquet`` in ``folder``; returns the paths (none when there is no answer)."""
-    if answer.table.height == 0:
-        return []
+    ``time_to_target.parquet`` in ``folder``; returns the paths (none when there is no answer: then
+    an older answer there, of other runs or targets, is removed, never left to pass for this one)."""
     folder = Path(folder)
     out = [folder / "answer.parquet", folder / "answer.csv", folder / "time_to_target.parquet"]
+    if answer.table.height == 0:
+        for path in out:
+            try:
+                path.unlink(missing_ok=True)
+            except OSError:
+                pass  # a read-only copy: nothing is written there either
+        return []
     try:
         answer.table.write_parquet(out[0])
         answer.table.write_csv(out[1])
