@@ -296,8 +296,9 @@ def check_out_holds(out: Path, points: list[Point]) -> None:
     for run_dir in sorted(d for d in out.iterdir() if d.is_dir() and (d / "manifest.json").is_file()):
         point = by_name.get(run_dir.name)
         if point is None:
-            raise UserError(f"sweep {out}: it holds run {run_dir.name}, which is no point of this sweep file (another design's); "
-                            f"give this sweep another --out (or move {run_dir} away)")
+            raise UserError(f"sweep {out}: it holds run {run_dir.name}, which is no point of this sweep file (another design's, or "
+                            f"a grid value or seed left out this time); give this sweep another --out, include that point again, "
+                            f"or move {run_dir} away")
         text = to_toml(point.config.to_dict())
         recorded = (run_dir / "config.toml").read_text(encoding="utf-8", errors="replace") if (run_dir / "config.toml").is_file() else ""
         if recorded != text and not same_config(run_dir, text):

@@ -141,7 +141,8 @@ def unfinished_sweep(path: Path) -> str | None:
     if not path.is_dir() or is_run_dir(path) or is_sweep_dir(path) or not (runs := _run_dirs(path)):
         return None
     return (f"{path} is an unfinished sweep: {len(runs)} run directories but no {SUMMARY} yet; "
-            f"finish it with: asyncevo sweep SWEEP.toml --out {path}")
+            f"finish it with: asyncevo sweep SWEEP.toml --out {path} (if they are separate runs, give them "
+            f"themselves: {path / runs[0].name} ...)")
 
 
 def short_key(key: str) -> str:
