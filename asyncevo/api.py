@@ -18,17 +18,25 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from asyncevo.arguments import count_arg, flag_arg, path_arg, seed_arg
 from asyncevo.config import RunConfig, apply_sets, config_from_dict, load_config, parse_toml, read_toml, to_toml
 from asyncevo.errors import UserError
 from asyncevo.executor_choice import DEFAULT_EXECUTOR, resolve_executor
 from asyncevo.plugins import load_plugins
 from asyncevo.results import Run, Study, open_results
-from asyncevo.seeding import seed_problem
 
 
 def dotted(overrides: Mapping[str, Any]) -> dict[str, Any]:
-    """Keyword overrides as dotted keys: ``learning__budget`` -> ``learning.budget`` (dotted keys kept)."""
-    return {key.replace("__", "."): value for key, value in overrides.items()}
+    """Keyword overrides as dotted keys: ``learning__budget`` -> ``learning.budget`` (dotted keys kept);
+    a key given twice (``stop__robots`` and ``"stop.robots"``) is a UserError, not one silently winning."""
+    out: dict[str, Any] = {}
+    given: dict[str, str] = {}
+    for key, value in overrides.items():
+        name = key.replace("__", ".")
+        if name in out:
+            raise UserError(f"override {name} given twice ({given[name]!r} and {key!r}); give it once")
+        out[name], given[name] = value, key
+    return out
 
 
 def config_of(config: "RunConfig | Mapping[str, Any] | str | Path", overrides: Mapping[str, Any] | None = None,
@@ -76,8 +84,10 @@ def run(
     ``if __name__ == "__main__":`` (worker processes import the script)."""
     from asyncevo.runner import ExecutorSpec, run as run_study
 
-    if seed is not None and (problem := seed_problem(seed)) is not None:
-        raise UserError(f"seed {seed!r}: {problem}")
+    seed = None if seed is None else seed_arg(seed)
+    out = path_arg(out, "out")
+    workers = None if workers is None else count_arg(workers, "workers")
+    progress = flag_arg(progress, "progress")
     cfg = config_of(config, dotted(overrides), seed)
     spec = ExecutorSpec(resolve_executor(executor, cfg.task.evaluator, workers), workers)
     display = None
@@ -92,6 +102,7 @@ def run(
 def load(path: str | Path) -> "Run | Study":
     """The results in ``path``: a :class:`~asyncevo.results.Run` for a run directory (one being written
     is read as a consistent snapshot), a :class:`~asyncevo.results.Study` for a sweep directory."""
+    path = path_arg(path, "path")
     load_plugins()  # a run of a plug-in's evaluator or figure reads back with it
     return open_results(path)
 
@@ -118,8 +129,11 @@ def sweep(
     from asyncevo.sweep import Sweep
     from asyncevo.sweep_overrides import override_sweep
 
+    out = path_arg(out, "out")
+    jobs = count_arg(jobs, "jobs")
+    progress = flag_arg(progress, "progress")
     load_plugins()
-    spec = path_or_spec if isinstance(path_or_spec, Sweep) else sweep_from_path(Path(path_or_spec))
+    spec = path_or_spec if isinstance(path_or_spec, Sweep) else sweep_from_path(path_arg(path_or_spec, "path_or_spec"))
     spec = override_sweep(spec, sets=dotted(overrides), grid=grid, seeds=seeds, replicates=replicates)
     spec.run(out, jobs=jobs, progress=progress, executor=executor)
     return Study(out)

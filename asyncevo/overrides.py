@@ -28,13 +28,23 @@ def parse_set(assignment: str) -> tuple[list[str], Any]:
     return path, value
 
 
+def plain(value: Any) -> Any:
+    """A numpy scalar (``np.int64(6)``, ``np.float64(0.5)``, ``np.str_``) as the Python value it holds,
+    as a TOML file would give it; lists are converted element-wise, anything else is kept."""
+    if isinstance(value, list):
+        return [plain(v) for v in value]
+    if type(value).__module__ == "numpy" and getattr(value, "ndim", None) == 0 and hasattr(value, "item"):
+        return value.item()
+    return value
+
+
 def overrides_dict(sets: "Mapping[str, Any] | Sequence[str] | None") -> dict[str, Any]:
     """The one override type: a dict of dotted keys to values (``{"learning.budget": 50}``). A list of
     ``key=value`` strings (what ``--set`` gives; values are TOML, bare words strings) is turned into one."""
     if sets is None:
         return {}
     if isinstance(sets, Mapping):
-        return {str(k): v for k, v in sets.items()}
+        return {str(k): plain(v) for k, v in sets.items()}
     if isinstance(sets, str):
         sets = [sets]
     out: dict[str, Any] = {}

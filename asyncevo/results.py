@@ -18,6 +18,7 @@ from typing import Any
 
 import polars as pl
 
+from asyncevo.arguments import path_arg
 from asyncevo.errors import UserError
 from asyncevo.record.lock import writer_of
 from asyncevo.report.inputs import SUMMARY, Run as ReportRun
@@ -34,7 +35,7 @@ class Run(ReportRun):
     """
 
     def __init__(self, path: str | Path, label: str = "") -> None:
-        super().__init__(path, label)
+        super().__init__(path_arg(path, "path"), label)
         if not self.complete:
             if writer_of(self.path) is None:
                 self.require_complete()  # the UserError naming `asyncevo resume`
@@ -90,7 +91,7 @@ class Run(ReportRun):
             "robots": robots.height,
             "evaluations": self.evaluations.height,
             "virtual_makespan_s": makespan(self.evaluations),
-            "real_time_s": float(self.manifest.get("wall_clock_s", 0.0)),
+            "real_time_s": None if (wall := self.manifest.get("wall_clock_s")) is None else float(wall),  # None: not recorded (yet)
         }
 
     def report(self, path: str | Path | None = None) -> Path:
@@ -98,7 +99,7 @@ class Run(ReportRun):
         ``RUN-report-in-progress.html`` next to it, so the run directory stays the writer's); returns its path."""
         from asyncevo.report.build import write_run_report
 
-        return write_run_report(self.path, None if path is None else Path(path))
+        return write_run_report(self.path, None if path is None else path_arg(path, "path"))
 
     def figures(self, out_dir: str | Path, formats: Sequence[str] = ()) -> list[Path]:
         """Write each figure of the run report into ``out_dir``: one interactive HTML file per figure
@@ -107,10 +108,10 @@ class Run(ReportRun):
         if formats:
             from asyncevo.report.export import write_figures
 
-            return list(write_figures(self.path, Path(out_dir), formats)["figures"])
+            return list(write_figures(self.path, path_arg(out_dir, "out_dir"), formats)["figures"])
         from asyncevo.report.figure_files import run_figure_files
 
-        return run_figure_files(self, Path(out_dir))
+        return run_figure_files(self, path_arg(out_dir, "out_dir"))
 
 
 class Study:
@@ -118,7 +119,7 @@ class Study:
     :meth:`answer_table`, :meth:`report` and :meth:`figures`."""
 
     def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
+        self.path = path_arg(path, "path")
         if not (self.path / SUMMARY).is_file():
             raise UserError(f"{self.path} is not a sweep directory (no {SUMMARY}); run the sweep first")
 
@@ -167,7 +168,7 @@ class Study:
         """Write the sweep's interactive HTML report (default ``SWEEP/report.html``); returns its path."""
         from asyncevo.report.build import write_report
 
-        return write_report([self.path], None if path is None else Path(path))[0]
+        return write_report([self.path], None if path is None else path_arg(path, "path"))[0]
 
     def figures(self, out_dir: str | Path, formats: Sequence[str] = ()) -> list[Path]:
         """Write each figure of the sweep report into ``out_dir``: one interactive HTML file per figure
@@ -177,15 +178,15 @@ class Study:
         if formats:
             from asyncevo.report.export import write_figures
 
-            return list(write_figures(self.path, Path(out_dir), formats)["figures"])
+            return list(write_figures(self.path, path_arg(out_dir, "out_dir"), formats)["figures"])
         from asyncevo.report.figure_files import study_figure_files
 
-        return study_figure_files(self.path, Path(out_dir))
+        return study_figure_files(self.path, path_arg(out_dir, "out_dir"))
 
 
 def open_results(path: str | Path) -> "Run | Study":
     """A :class:`Study` for a sweep directory, else a :class:`Run`."""
-    path = Path(path)
+    path = path_arg(path, "path")
     if (path / SUMMARY).is_file() and not (path / "manifest.json").is_file():
         return Study(path)
     return Run(path)

@@ -12,6 +12,7 @@ import tomllib
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from asyncevo.arguments import is_whole, seed_arg
 from asyncevo.config import overrides_dict
 from asyncevo.errors import UserError
 from asyncevo.seeding import seed_problem
@@ -60,6 +61,13 @@ def parse_grid(assignment: str) -> tuple[str, list[Any]]:
     return key, values
 
 
+def items_of(values: object, what: str, example: str) -> list[Any]:
+    """``values`` (a list, tuple, range or numpy array; never one str or number) as a list, else a UserError."""
+    if isinstance(values, (str, bytes, Mapping)) or not hasattr(values, "__iter__"):
+        raise UserError(f"{what}={values!r}: expected a list of values, e.g. {example}")
+    return list(values)  # type: ignore[call-overload]
+
+
 def override_sweep(
     sweep: Sweep,
     sets: "Mapping[str, Any] | Sequence[str] | None" = None,
@@ -76,7 +84,7 @@ def override_sweep(
     if grid is not None:
         pairs = grid.items() if isinstance(grid, Mapping) else (parse_grid(g) for g in grid)
         for key, values in pairs:
-            values = list(values)
+            values = items_of(values, f"grid[{key!r}]", "[1, 5, 25]")
             if not values:
                 raise UserError(f"--grid {key}: give at least one value")
             new_grid[key] = values
@@ -85,9 +93,9 @@ def override_sweep(
         new_sets.pop(key, None)  # a grid axis wins over a fixed value of the same key
     new_seeds = list(sweep.seeds)
     if replicates is not None:
-        if isinstance(replicates, bool) or not isinstance(replicates, int) or replicates < 1 or replicates > MAX_SEEDS:
+        if not is_whole(replicates) or replicates < 1 or replicates > MAX_SEEDS:
             raise UserError(f"--replicates {replicates}: must be a positive integer (at most {MAX_SEEDS})")
-        new_seeds = list(range(1, replicates + 1))
+        new_seeds = list(range(1, int(replicates) + 1))
     elif seeds is not None:
-        new_seeds = parse_seeds(seeds) if isinstance(seeds, str) else parse_seeds(",".join(str(int(s)) for s in seeds))
+        new_seeds = parse_seeds(seeds if isinstance(seeds, str) else ",".join(str(seed_arg(s, "seeds: seed")) for s in items_of(seeds, "seeds", "[1, 2, 3] or '1-5'")))
     return dataclasses.replace(sweep, grid=new_grid, sets=new_sets, seeds=new_seeds)

@@ -91,3 +91,69 @@ def test_workers_with_the_inline_executor_are_refused_not_ignored(scenario, tmp_
 def test_a_seed_past_64_bits_is_refused(scenario, tmp_path):
     with pytest.raises(UserError, match=re.escape("a seed must be a non-negative integer, at most 2**63 - 1 = 9223372036854775807")):
         asyncevo.run(scenario, tmp_path / "r", seed=2**64)
+
+
+# -- hostile or careless arguments: one UserError naming the argument, nothing created ----------------
+@pytest.mark.parametrize("out", [None, 123, "", "  "])
+def test_an_out_that_is_not_a_path_is_refused(scenario, tmp_path, out):
+    with pytest.raises(UserError, match=r"^out=.*(expected a path|an empty path)"):
+        asyncevo.run(scenario, out)
+    with pytest.raises(UserError, match=r"^out=.*(expected a path|an empty path)"):
+        asyncevo.sweep(scenario, out, progress=False)
+
+
+@pytest.mark.parametrize("path", [None, 123])
+def test_load_of_what_is_not_a_path_is_refused(path):
+    with pytest.raises(UserError, match="path=.*expected a path"):
+        asyncevo.load(path)
+
+
+@pytest.mark.parametrize("workers", [0, "2", 2.5, True])
+def test_workers_of_the_wrong_kind_are_refused_not_taken_as_a_default(scenario, tmp_path, workers):
+    with pytest.raises(UserError, match=re.escape(f"workers={workers!r}: expected a whole number of at least 1")):
+        asyncevo.run(scenario, tmp_path / "r", workers=workers)
+    assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("progress", ["yes", "no", 1, None])
+def test_progress_must_be_a_bool(scenario, tmp_path, progress):
+    with pytest.raises(UserError, match=re.escape(f"progress={progress!r}: expected True or False")):
+        asyncevo.run(scenario, tmp_path / "r", progress=progress)
+    with pytest.raises(UserError, match="progress="):
+        asyncevo.sweep(scenario, tmp_path / "s", progress=progress)
+    assert not (tmp_path / "r").exists() and not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize("jobs", [0, "2", 2.5])
+def test_jobs_of_the_wrong_kind_are_refused(scenario, tmp_path, jobs):
+    with pytest.raises(UserError, match=re.escape(f"jobs={jobs!r}: expected a whole number")):
+        asyncevo.sweep(scenario, tmp_path / "s", jobs=jobs, progress=False)
+
+
+def test_numpy_integers_are_taken_as_the_integers_they_hold(scenario, tmp_path):
+    np = pytest.importorskip("numpy")
+    run = asyncevo.run(scenario, tmp_path / "r", seed=np.int64(5), executor="inline", workers=np.int64(1),
+                       **{"stop.robots": np.int64(10)}, learning__budget=np.int32(10))
+    assert run.config.seed == 5 and run.config.stop.robots == 10 and run.manifest["workers"] == 1
+    assert type(run.config.seed) is int
+
+
+def test_an_override_given_twice_under_two_spellings_is_refused(scenario, tmp_path):
+    with pytest.raises(UserError, match="stop.robots given twice"):
+        asyncevo.run(scenario, tmp_path / "r", stop__robots=10, **{"stop.robots": 11})
+    with pytest.raises(UserError, match="stop.robots given twice"):
+        asyncevo.sweep(scenario, tmp_path / "s", progress=False, stop__robots=10, **{"stop.robots": 11})
+    assert not (tmp_path / "r").exists() and not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize("seeds", [[True], [1.5], ["x"], 3])
+def test_sweep_seeds_that_are_not_seeds_are_refused_not_rounded(scenario, tmp_path, seeds):
+    with pytest.raises(UserError, match="seed"):
+        asyncevo.sweep(scenario, tmp_path / "s", seeds=seeds, progress=False)
+    assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize("values", [1, "1,8", None])
+def test_a_grid_axis_that_is_not_a_list_is_refused(scenario, tmp_path, values):
+    with pytest.raises(UserError, match=r"grid\['evolution.n_sync'\]=.*expected a list of values"):
+        asyncevo.sweep(scenario, tmp_path / "s", grid={"evolution.n_sync": values}, progress=False)

@@ -133,7 +133,7 @@ def test_every_allowed_long_function_still_needs_its_exception():
 # above (top-level package or module of asyncevo -> layer). docs/architecture.md "Layers" says the same.
 LAYERS: dict[str, int] = {
     # 0 ground floor: the contract (request/result types, protocols), settings, registries, seeds, errors
-    "errors": 0, "interrupts": 0, "settings": 0, "registry": 0, "seeding": 0, "protocols": 0, "schedule_trace": 0,
+    "errors": 0, "arguments": 0, "interrupts": 0, "settings": 0, "registry": 0, "seeding": 0, "protocols": 0, "schedule_trace": 0,
     "plugins": 0, "lazy": 0,
     # 1 the robot and its task: body-plans, controllers, arenas and scoring
     "body": 1, "control": 1, "task": 1,
