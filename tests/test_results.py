@@ -46,3 +46,65 @@ def test_what_is_not_results_is_a_user_error(tmp_path):
         Study(tmp_path)
     with pytest.raises(UserError, match="not a run directory"):
         open_results(tmp_path)
+
+
+# -- hostile or careless arguments to Run and Study ------------------------------------------------
+@pytest.mark.parametrize("bad", [None, 123])
+def test_paths_of_the_wrong_type_are_user_errors(done, tmp_path, bad):
+    run = Run(done)
+    calls = [lambda: Run(bad), lambda: Study(bad), lambda: open_results(bad), lambda: run.figures(bad)]
+    if bad is not None:  # report(None) is the default place
+        calls.append(lambda: run.report(bad))
+    for call in calls:
+        with pytest.raises(UserError, match="expected a path"):
+            call()
+
+
+def test_a_report_inside_a_file_is_refused(done, tmp_path):
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(UserError, match="is a file, not a directory"):
+        Run(done).report(tmp_path / "f" / "r.html")
+
+
+def test_formats_that_are_not_names_are_refused(done, tmp_path):
+    with pytest.raises(UserError, match="give format names"):
+        Run(done).figures(tmp_path / "figs", formats=5)
+    with pytest.raises(UserError, match="give format names"):
+        Run(done).figures(tmp_path / "figs", formats=[1])
+
+
+def test_a_damaged_wall_clock_is_a_user_error_and_a_missing_one_is_none(done, tmp_path):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(done, copy)
+    manifest = json.loads((copy / "manifest.json").read_text())
+    (copy / "manifest.json").write_text(json.dumps({**manifest, "wall_clock_s": "x"}))
+    with pytest.raises(UserError, match="wall_clock_s = \"x\" is not a JSON number"):
+        Run(copy).summary()
+    manifest.pop("wall_clock_s")
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    assert Run(copy).summary()["real_time_s"] is None  # not recorded: not 0.0 s
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    import asyncevo
+
+    base = tmp_path_factory.mktemp("study")
+    (base / "cfg.toml").write_text(trivial_toml(12))
+    return asyncevo.sweep(base / "cfg.toml", base / "s", grid={"evolution.n_sync": [1, 8]}, seeds="1-2",
+                          progress=False, **{"stop.robots": 9})
+
+
+@pytest.mark.parametrize("targets", [[], [2.0], [-1], [float("nan")], ["a"], [True], 0.3])
+def test_targets_that_are_no_fitness_values_are_refused(study, targets):
+    with pytest.raises(UserError, match="targets"):
+        study.answer_table(targets)
+
+
+def test_no_answer_is_a_user_error_not_an_empty_table(study):
+    assert study.answer_table([0.0]).height >= 1
+    assert study.answer_table((0.0,)).height >= 1
+    with pytest.raises(UserError, match="no answer table.*give targets"):
+        study.answer_table()  # no target in the sweep and none derivable from these tiny runs

@@ -22,7 +22,9 @@ from asyncevo.record.schema import CONSOLIDATED
 from asyncevo.record.store import CONFIG, MANIFEST, file_sha256, read_manifest
 
 
-_MANIFEST_KINDS = {"status": str, "config_hash": str, "counts": dict, "tables": dict, "inputs": dict}
+_MANIFEST_KINDS: dict[str, Any] = {"status": str, "config_hash": str, "counts": dict, "tables": dict, "inputs": dict,
+                                   "wall_clock_s": (int, float)}
+_KIND_NAMES = {str: "string", dict: "object"}
 
 
 class RunDir:
@@ -47,9 +49,9 @@ class RunDir:
         if not isinstance(manifest, dict):
             raise UserError(f"{self.path / MANIFEST} is not a JSON object; the run directory is damaged")
         for key, kind in _MANIFEST_KINDS.items():  # every reader trusts these fields' kinds: checked once, here
-            if key in manifest and not isinstance(manifest[key], kind):
+            if key in manifest and (not isinstance(manifest[key], kind) or isinstance(manifest[key], bool)):
                 raise UserError(f"{self.path / MANIFEST}: {key} = {json.dumps(manifest[key])[:60]} is not a JSON "
-                                f"{'string' if kind is str else 'object'}, as asyncevo writes it; the run directory is damaged")
+                                f"{_KIND_NAMES.get(kind, 'number')}, as asyncevo writes it; the run directory is damaged")
         return manifest
 
     @property

@@ -31,8 +31,14 @@ def answer(paths: str | Path | Sequence[str | Path], targets: Sequence[float] | 
     kind, runs, sweep = classify([paths] if isinstance(paths, (str, Path)) else list(paths))
     if kind == "run":
         raise UserError("one run has no N to compare: give a sweep directory or several run directories")
-    chosen = list(targets) if targets is not None else (sweep.targets if sweep is not None else None)
-    return answer_of(collect(runs, sweep), chosen).table
+    from asyncevo.report.study import parse_targets
+
+    chosen = parse_targets(targets) if targets is not None else (sweep.targets if sweep is not None else None)
+    table = answer_of(collect(runs, sweep), chosen).table
+    if table.height == 0:  # an empty frame is no answer: say why instead of returning one
+        raise UserError("no answer table: no target given, and no run's pool rose above the best start-up pool "
+                        "(the default targets' rule); give targets, e.g. answer_table([0.2, 0.3])")
+    return table
 
 
 __all__ = ["answer", "write_figures", "write_report", "write_run_report"]

@@ -20,8 +20,9 @@ def check_out(out: Path) -> Path:
         raise UserError(f"--out {out}: expected a file name ending in .html")
     if out.is_dir():
         raise UserError(f"--out {out} is a directory; give a file name ending in .html")
-    if not out.parent.exists():
-        raise UserError(f"--out {out}: directory {out.parent} does not exist")
+    if not out.parent.is_dir():  # missing, or a file: a path inside a file is no place to write
+        raise UserError(f"--out {out}: " + (f"{out.parent} is a file, not a directory; give a path in a directory"
+                                             if out.parent.exists() else f"directory {out.parent} does not exist"))
     return out
 
 

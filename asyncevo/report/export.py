@@ -38,7 +38,10 @@ EXPORT_TIMEOUT_S = 600.0  # per figure, for a slow software-rendered browser
 
 def parse_formats(text: str | Sequence[str]) -> list[str]:
     """``"pdf,png"`` as a list of known formats (a one-line UserError otherwise)."""
-    parts = [p.strip().lower().lstrip(".") for p in (text.split(",") if isinstance(text, str) else text) if p.strip()]
+    items = text.split(",") if isinstance(text, str) else text
+    if not isinstance(items, (list, tuple)) or not all(isinstance(p, str) for p in items):
+        raise UserError(f"--format {text!r}: give format names, e.g. formats=['pdf', 'png'] (or --format pdf,png)")
+    parts = [p.strip().lower().lstrip(".") for p in items if p.strip()]
     bad = [p for p in parts if p not in FORMATS]
     if bad or not parts:
         raise UserError(f"--format {text!r}: choose from {', '.join(FORMATS)} (comma-separated, e.g. --format pdf,png)")

@@ -28,6 +28,7 @@ as +inf, ratios of two censored medians are left out.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -63,13 +64,21 @@ def parse_targets(text: str | Sequence[float] | None) -> list[float] | None:
     """``"0.2,0.3"`` (or a list of numbers) as sorted distinct floats; None stays None."""
     if text is None:
         return None
-    parts = [p.strip() for p in text.split(",")] if isinstance(text, str) else list(text)
+    hint = "--targets 0.2,0.3" if isinstance(text, str) else "targets=[0.2, 0.3]"
+    if isinstance(text, str):
+        parts: list[Any] = [p.strip() for p in text.split(",") if p.strip() != ""]
+    elif isinstance(text, (list, tuple)) or type(text).__name__ == "ndarray":
+        parts = list(text)  # numbers only: a str or a bool in a list is a slip, not a value to parse
+        if not all(isinstance(p, numbers.Real) and not isinstance(p, (bool, np.bool_)) for p in parts):
+            raise UserError(f"targets {text!r}: give a list of fitness values (numbers), e.g. {hint}")
+    else:
+        raise UserError(f"targets {text!r}: give a list of fitness values, e.g. {hint}")
     try:
-        values = sorted({float(p) for p in parts if p != ""})
+        values = sorted({float(p) for p in parts})
     except (TypeError, ValueError):
-        raise UserError(f"--targets {text!r}: give fitness values separated by commas, e.g. --targets 0.2,0.3") from None
-    if not values or not all(math.isfinite(v) for v in values):
-        raise UserError(f"--targets {text!r}: give finite fitness values separated by commas, e.g. --targets 0.2,0.3")
+        raise UserError(f"--targets {text!r}: give fitness values separated by commas, e.g. {hint}") from None
+    if not values or not all(math.isfinite(v) and 0.0 <= v <= 1.0 for v in values):
+        raise UserError(f"targets {text!r}: give finite fitness values from 0 to 1 (the fraction of tiles visited), e.g. {hint}")
     return values
 
 
