@@ -77,7 +77,7 @@ def _one_line_error(capsys, argv, message, ws):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["report", "{ws}/run", "--out", "{ws}/afile/r.html"], "Not a directory ({ws}/afile/r.html"),
+    (["report", "{ws}/run", "--out", "{ws}/afile/r.html"], "{ws}/afile is a file, not a directory"),
     (["retime", "{ws}/run", "--cores", "2", "--out", "{ws}/afile/rt"], "Not a directory ({ws}/afile/rt)"),
     (["bench", "decode", "--quick", "--json", "{ws}"], "Is a directory ({ws})"),
     (["report", "{ws}/run", "--out", "{ws}/" + "a" * 300 + ".html"], "File name too long"),
