@@ -185,6 +185,8 @@ class Sweep:
         out = Path(out)
         if out.exists() and not out.is_dir():
             raise UserError(f"sweep output {out} exists and is not a directory")
+        if (out / "manifest.json").is_file():  # its runs would go inside a run: refused before anything is planned
+            raise UserError(f"sweep output {out} is a run directory, not a sweep's; choose a new or sweep directory")
         if jobs < 1:
             raise UserError(f"--jobs {jobs}: need at least one job")
         points = self.points()

@@ -96,3 +96,16 @@ def test_sweep_targets_reach_the_summary_and_the_answer_table(tmp_path, capsys):
     bad.write_text(f'base = "{ROOT / "scenarios" / "quickstart.toml"}"\ntargets = "high"\n')
     with pytest.raises(UserError, match="targets must be a non-empty list"):
         Sweep.from_toml(bad)
+
+
+def test_a_sweep_into_a_run_directory_is_refused_before_anything_is_written(tmp_path):
+    from asyncevo.config import config_from_dict, parse_toml
+    from asyncevo.runner import run as run_study
+    from engine_helpers import trivial_toml
+
+    run_dir = tmp_path / "run"
+    run_study(config_from_dict(parse_toml(trivial_toml(8), run_dir)), run_dir)
+    before = sorted(p.name for p in run_dir.iterdir())
+    with pytest.raises(UserError, match="is a run directory, not a sweep's"):
+        Sweep.from_toml(sweep_file(tmp_path)).run(run_dir, progress=False)
+    assert sorted(p.name for p in run_dir.iterdir()) == before
