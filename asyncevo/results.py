@@ -122,6 +122,7 @@ class Study:
         self.path = path_arg(path, "path")
         if not (self.path / SUMMARY).is_file():
             raise UserError(f"{self.path} is not a sweep directory (no {SUMMARY}); run the sweep first")
+        self.summary  # read now: a damaged summary is refused by load(), not later by repr() or a method
 
     def __repr__(self) -> str:
         return f"asyncevo.Study({str(self.path)!r}, {self.summary.height} runs)"

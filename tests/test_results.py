@@ -108,3 +108,11 @@ def test_no_answer_is_a_user_error_not_an_empty_table(study):
     assert study.answer_table((0.0,)).height >= 1
     with pytest.raises(UserError, match="no answer table.*give targets"):
         study.answer_table()  # no target in the sweep and none derivable from these tiny runs
+
+
+def test_an_unknown_table_and_a_damaged_summary_are_user_errors(done, tmp_path):
+    with pytest.raises(UserError, match="unknown run table 'nope'; the tables are evaluations"):
+        Run(done).table("nope")
+    (tmp_path / "summary.parquet").write_bytes(b"junk")
+    with pytest.raises(UserError, match="not a readable parquet file"):
+        open_results(tmp_path)  # refused when opened, not later by repr() in a notebook

@@ -145,7 +145,7 @@ class RunDir:
             return self._tables[name]
         schema = CONSOLIDATED.get(name)
         if schema is None:
-            raise ValueError(f"unknown run table {name!r}; the tables are {', '.join(CONSOLIDATED)}")
+            raise UserError(f"unknown run table {name!r}; the tables are {', '.join(CONSOLIDATED)}")
         self.require_tables([name])
         path = self.path / f"{name}.parquet"
         want = self._expected_tables().get(name, {}).get("sha256") if self.complete and checksum else None
