@@ -44,13 +44,27 @@ def overrides_dict(sets: "Mapping[str, Any] | Sequence[str] | None") -> dict[str
     if sets is None:
         return {}
     if isinstance(sets, Mapping):
-        return {str(k): plain(v) for k, v in sets.items()}
-    if isinstance(sets, str):
-        sets = [sets]
+        pairs = [(str(k), plain(v)) for k, v in sets.items()]
+    else:
+        pairs = [(".".join(path), value) for path, value in map(parse_set, [sets] if isinstance(sets, str) else sets)]
     out: dict[str, Any] = {}
-    for assignment in sets:
-        path, value = parse_set(assignment)
-        out[".".join(path)] = value
+    for key, value in flat(pairs):
+        if key in out:
+            raise UserError(f"--set {key}: given twice ({out[key]!r} and {value!r}); give it once")
+        out[key] = value
+    return out
+
+
+def flat(pairs: "list[tuple[str, Any]]") -> "list[tuple[str, Any]]":
+    """Table values as dotted keys: ``("stop", {"evaluations": 100})`` -> ``("stop.evaluations", 100)``,
+    so a table override sets the keys it names and keeps the table's others (replacing the whole
+    table would silently drop the scenario's other keys, e.g. its ``stop.robots``). ``{}`` stays a value."""
+    out: list[tuple[str, Any]] = []
+    for key, value in pairs:
+        if isinstance(value, Mapping) and value:
+            out.extend(flat([(f"{key}.{k}", plain(v)) for k, v in value.items()]))
+        else:
+            out.append((key, value))
     return out
 
 

@@ -35,3 +35,22 @@ def test_bad_keys_are_named(assignment, message):
 def test_an_override_through_a_value_names_it():
     with pytest.raises(UserError, match="cluster is not a table"):
         apply_sets({"cluster": 3}, ["cluster.cores=2"])
+
+
+def test_a_table_value_sets_the_keys_it_names_and_keeps_the_others():
+    from asyncevo.overrides import apply_sets
+
+    data = {"stop": {"robots": 24}, "task": {"evaluator": "pybullet", "arena": "side_obstacles"}}
+    got = apply_sets(data, {"stop": {"evaluations": 100}, "task": {"evaluator": "trivial"}})
+    assert got == {"stop": {"robots": 24, "evaluations": 100}, "task": {"evaluator": "trivial", "arena": "side_obstacles"}}
+    assert apply_sets(data, ["stop={evaluations=100}"])["stop"] == {"robots": 24, "evaluations": 100}
+    assert data["stop"] == {"robots": 24}  # the input is not changed
+
+
+def test_a_key_given_twice_is_refused_not_one_silently_winning():
+    from asyncevo.overrides import overrides_dict
+
+    with pytest.raises(UserError, match="stop.robots: given twice"):
+        overrides_dict({"stop": {"robots": 5}, "stop.robots": 6})
+    with pytest.raises(UserError, match="stop.robots: given twice"):
+        overrides_dict(["stop.robots=5", "stop.robots=6"])
