@@ -132,3 +132,16 @@ def test_a_rerun_with_no_answer_leaves_no_older_answer_behind(tmp_path):
     summary = Sweep.from_base(base, seeds=[1], sets=sets, grid={"evolution.n_sync": [1, 4]}).run(out, progress=False)
     assert "t_mean_to_0.01" not in summary.columns
     assert not any((out / name).exists() for name in ("answer.csv", "answer.parquet", "time_to_target.parquet"))
+
+
+def test_a_sweep_into_a_run_directory_is_refused_before_anything_is_written(tmp_path):
+    from asyncevo.config import config_from_dict, parse_toml
+    from asyncevo.runner import run as run_study
+    from engine_helpers import trivial_toml
+
+    run_dir = tmp_path / "run"
+    run_study(config_from_dict(parse_toml(trivial_toml(8), run_dir)), run_dir)
+    before = sorted(p.name for p in run_dir.iterdir())
+    with pytest.raises(UserError, match="is a run directory, not a sweep's"):
+        Sweep.from_toml(sweep_file(tmp_path)).run(run_dir, progress=False)
+    assert sorted(p.name for p in run_dir.iterdir()) == before
