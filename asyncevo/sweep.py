@@ -243,8 +243,9 @@ class Sweep:
                        lambda point, message: tracker.failed(point.name, RuntimeError(message)), watch=tracker if progress else None)
         if tracker.failures:
             name, why = tracker.failures[0]
+            rest = "the others are complete: " if len(tracker.failures) < len(todo) else ""
             raise UserError(f"sweep {out}: {len(tracker.failures)} of {len(todo)} runs failed ({name}: {why}); "
-                            "the others are complete: fix the cause and run the sweep again to finish them")
+                            f"{rest}fix the cause and run the sweep again to finish them")
         summary = summarise(out, points, self.levels, self.targets)
         summary.write_parquet(out / SUMMARY)
         from asyncevo.report.build import write_sweep_answer
@@ -285,13 +286,21 @@ def _ray_result(ray: Any, ref: Any) -> Any:
 
 def check_out_holds(out: Path, points: list[Point]) -> None:
     """A UserError unless every run already in ``out`` is a point of this sweep, recorded with that
-    point's config: another sweep file's runs are never skipped as done, resumed or dropped from the summary."""
+    point's config: another sweep file's runs are never skipped as done, resumed or dropped from the summary;
+    and unless ``out`` is new, empty or a sweep's (its summary, a run or a point's directory in it): a
+    directory of other files would get a summary.parquet of ours beside them, or over one of theirs."""
     if not out.is_dir():
         return
     from asyncevo.config import to_toml
     from asyncevo.runner import same_config
 
     by_name = {p.name: p for p in points}
+    children = list(out.iterdir())
+    if not (out / SUMMARY).is_file() and not any(x.name in by_name or (x / "manifest.json").is_file() for x in children):
+        other = sorted(x.name for x in children)
+        if other:  # a directory of someone else's files: a sweep writes its summary and runs only where it owns the place
+            raise UserError(f"sweep output {out} is not empty and holds no sweep ({', '.join(other[:3])}"
+                            f"{', ...' if len(other) > 3 else ''}); choose a new or empty --out, or this sweep's own directory")
     taken = next((out / name for name in by_name if (out / name).exists() and not (out / name).is_dir()), None)
     if taken is not None:
         raise UserError(f"sweep {out}: {taken} is a file where the sweep keeps run {taken.name}; move it away and run the sweep again")

@@ -145,3 +145,36 @@ def test_a_sweep_into_a_run_directory_is_refused_before_anything_is_written(tmp_
     with pytest.raises(UserError, match="is a run directory, not a sweep's"):
         Sweep.from_toml(sweep_file(tmp_path)).run(run_dir, progress=False)
     assert sorted(p.name for p in run_dir.iterdir()) == before
+
+
+def test_a_sweep_into_a_directory_of_other_files_is_refused_and_they_are_kept(tmp_path):
+    # a folder holding someone else's files (one named summary.parquet among them): a sweep must not write
+    # its runs beside them, nor its summary over theirs
+    base = ROOT / "scenarios" / "quickstart.toml"
+    sets = {"task.evaluator": "trivial", "stop.robots": 6, "learning.budget": 12, "evolution.pool_size": 4}
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    (out / "data").mkdir()
+    with pytest.raises(UserError, match=r"sweep output .*mine is not empty and holds no sweep \(data, notes.txt\)"):
+        Sweep.from_base(base, seeds=[1], sets=sets, grid={"evolution.n_sync": [1, 4]}).run(out, progress=False)
+    assert sorted(p.name for p in out.iterdir()) == ["data", "notes.txt"] and (out / "notes.txt").read_text() == "mine"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert Sweep.from_base(base, seeds=[1], sets=sets, grid={"evolution.n_sync": [1, 4]}).run(empty, progress=False).height == 2
+
+
+def test_when_every_run_of_a_sweep_fails_it_does_not_say_the_others_are_complete(tmp_path, monkeypatch):
+    import importlib
+
+    sweep_module = importlib.import_module("asyncevo.sweep")  # the module, not the package's asyncevo.sweep function
+
+    def fail(config, out, progress=None):
+        raise RuntimeError("injected")
+
+    monkeypatch.setattr(sweep_module, "_run_point", fail)
+    base = ROOT / "scenarios" / "quickstart.toml"
+    sets = {"task.evaluator": "trivial", "stop.robots": 6, "learning.budget": 12, "evolution.pool_size": 4}
+    with pytest.raises(UserError) as err:
+        Sweep.from_base(base, seeds=[1], sets=sets, grid={"evolution.n_sync": [1, 4]}).run(tmp_path / "out", progress=False)
+    assert "2 of 2 runs failed" in str(err.value) and "the others are complete" not in str(err.value)
