@@ -304,7 +304,7 @@ def check_out_holds(out: Path, points: list[Point]) -> None:
     taken = next((out / name for name in by_name if (out / name).exists() and not (out / name).is_dir()), None)
     if taken is not None:
         raise UserError(f"sweep {out}: {taken} is a file where the sweep keeps run {taken.name}; move it away and run the sweep again")
-    for run_dir in sorted(d for d in out.iterdir() if d.is_dir() and (d / "manifest.json").is_file()):
+    for run_dir in sorted(d for d in children if d.is_dir() and (d / "manifest.json").is_file()):
         point = by_name.get(run_dir.name)
         if point is None:
             raise UserError(f"sweep {out}: it holds run {run_dir.name}, which is no point of this sweep file (another design's, or "

@@ -126,7 +126,8 @@ def check_roster(path: Path, summary: pl.DataFrame) -> None:
         if not (path / name).is_dir():
             raise UserError(f"sweep {path}: run {name} listed in {SUMMARY} is missing or not a directory; {finish}")
         RunDir(path / name).require_complete()  # the UserError naming `asyncevo resume`, or the damage
-    unlisted = [d for d in _run_dirs(path) if d.name not in set(names)]
+    listed = set(names)
+    unlisted = [d for d in _run_dirs(path) if d.name not in listed]
     if unlisted:
         try:
             status = RunDir(unlisted[0]).status
