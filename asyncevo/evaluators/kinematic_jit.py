@@ -15,7 +15,8 @@ arithmetic is :mod:`asyncevo.evaluators.kinematic_jit_math` (``"numpy"``).
 A member's result depends only on its request: the scalar loop (:func:`_run_member`) runs each member
 alone; with the ``"fast"`` arithmetic, groups of ``LANES_FROM`` members or more of one body run four
 side by side in lanes (:mod:`kinematic_jit_lanes`), each lane doing its member's operations in the
-scalar loop's order, so the results are bit for bit those of each member run alone.
+scalar loop's order, so the results are bit for bit those of each member run alone; and the scalar
+loop computes its network's units four at a time (:mod:`kinematic_jit_units`, the same bits).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_body_arrays import kernel_arrays
 from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, every_obstacle, move_pose, near_obstacles, ray_hit, start_pose
 from asyncevo.evaluators.kinematic_jit_lanes import run_lanes
+from asyncevo.evaluators.kinematic_jit_units import network, slp_call, transpose_controller
 from asyncevo.evaluators.kinematic_jit_math import (
     clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, sincos32, unpack_controller,
 )
@@ -95,9 +97,12 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     n_s = rays.shape[0]
     n_out = n_w + 2 * n_l
     (w_in, w_ctx, w_out, ctrl_v, b_out, lut, near, mark, inputs, hidden, ctx, ctx_new, out, rhs, phase, command,
-     targets, cmds, tips, patterns) = scratch
+     targets, cmds, tips, patterns, t_in, t_ctx, t_out, t_v, t_b) = scratch
     w_in[:, :] = 0.0
     unpack_controller(params, n_in, n_out, w_in, w_ctx, w_out, ctrl_v, b_out)
+    n_out4 = t_b.shape[0]
+    if fast:  # the network four units at a time (kinematic_jit_units): its weights one column per unit
+        transpose_controller(n_out, w_in, w_ctx, w_out, ctrl_v, b_out, t_in, t_ctx, t_out, t_v, t_b)
     counter_stream = noise.shape[0] == 0
     mark[:] = -1
     n_near = every_obstacle(near)  # near_obstacles' list without a grid, the same at every step
@@ -143,14 +148,17 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
             else:
                 inputs[s] = 0.0
         # the Elman network (elman.ElmanBatch.step)
-        for h in range(N_HIDDEN):
-            hidden[h] = act(dot8r(w_in, h, inputs) + ctrl_v[0, h] + dot6r(w_ctx, h, ctx), lut, fast)
-        for o in range(n_out):
-            out[o] = act(dot6r(w_out, o, hidden) + b_out[o], lut, fast)
-        for c in range(N_CONTEXT):
-            ctx_new[c] = act(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c], lut, fast)
-        for c in range(N_CONTEXT):
-            ctx[c] = ctx_new[c]
+        if fast:
+            network(t_in, t_ctx, t_out, t_v, t_b, n_out4, inputs, hidden, ctx, out)
+        else:
+            for h in range(N_HIDDEN):
+                hidden[h] = act(dot8r(w_in, h, inputs) + ctrl_v[0, h] + dot6r(w_ctx, h, ctx), lut, fast)
+            for o in range(n_out):
+                out[o] = act(dot6r(w_out, o, hidden) + b_out[o], lut, fast)
+            for c in range(N_CONTEXT):
+                ctx_new[c] = act(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c], lut, fast)
+            for c in range(N_CONTEXT):
+                ctx[c] = ctx_new[c]
         for i in range(n_w):
             rhs[i] = out[i] * WHEEL_GAIN
         # legs (robot_io.leg_commands, kinematic.leg_tips)
@@ -376,7 +384,7 @@ def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds
     if fast and n >= LANES_FROM and n_ctrl > 0:
         run_lanes(*args)
     elif fast:
-        _run_body_fast(*args)
+        slp_call(_run_body_fast, args)
     else:
         _run_body_numpy(*args)
     steps = LEG_SUBSTEPS if n_l > 0 else 1

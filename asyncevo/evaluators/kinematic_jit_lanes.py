@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import config, njit
+from numba import njit
 
 from asyncevo.body.geometry import MAX_ORGANS, SENSOR_RANGE
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
@@ -47,6 +47,7 @@ from asyncevo.evaluators.kinematic_jit_lane_steps import (
     touch,
 )
 from asyncevo.evaluators.kinematic_jit_math import clip, counter_noise, sincos32_sel, unpack_controller
+from asyncevo.evaluators.kinematic_jit_units import slp_call
 from asyncevo.evaluators.kinematic_jit_steps import (
     C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF,
     LEG_SUBSTEPS, WHEEL_GAIN, close_members, leg_tips,
@@ -325,12 +326,6 @@ def _run_lanes(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_
 
 def run_lanes(*args) -> None:
     """``kinematic_jit._run_body``'s arguments but ``fast`` (``n_ctrl >= 1``): the same results, bit for
-    bit, the members in lanes. Compiled with LLVM's SLP vectorizer on (numba leaves it off; it is what packs
-    the four lanes' like operations into vector instructions, and it keeps IEEE semantics: no
-    reassociation), set only while this kernel compiles (or is loaded from numba's cache)."""
-    slp = config.SLP_VECTORIZE
-    config.SLP_VECTORIZE = 1
-    try:
-        _run_lanes(*args)
-    finally:
-        config.SLP_VECTORIZE = slp
+    bit, the members in lanes; compiled with the SLP vectorizer on (:func:`kinematic_jit_units.slp_call`),
+    which packs the four lanes' like operations into vector instructions."""
+    slp_call(_run_lanes, args)

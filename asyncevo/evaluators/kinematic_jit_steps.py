@@ -18,6 +18,7 @@ from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_jit_math import TANH_TABLE, act_t, mod, resample, sincos32
+from asyncevo.evaluators.kinematic_jit_units import UNITS_HIDDEN, padded_outputs
 from asyncevo.evaluators.kinematic_model import ELL, TOL
 from asyncevo.task.robot_io import LEG_SEG1, LEG_SEG2, WHEEL_RADIUS
 
@@ -115,11 +116,13 @@ def close_members(xy, visited, n_rec, period, query, n_visited, traj):
 def scratch_arrays(n_out, n_l, n_obs):
     """The arrays :func:`~asyncevo.evaluators.kinematic_jit._run_member` works in (``scratch``), for a body with ``n_out`` outputs, ``n_l``
     legs, in an arena of ``n_obs`` obstacles: made once per body, set afresh by each member."""
-    n_j = max(2 * n_l, 1)
+    n_j, n_out4 = max(2 * n_l, 1), padded_outputs(n_out)  # the layers padded for kinematic_jit_units.network
     return (np.zeros((N_HIDDEN, MAX_ORGANS)), np.empty((N_HIDDEN, N_CONTEXT)), np.empty((n_out, N_HIDDEN)),
             np.empty((4, N_HIDDEN)), np.empty(n_out),
             TANH_TABLE.copy(),  # a table in memory, not compiled-in constants (see kinematic_jit_math.tanh_t)
             np.empty(n_obs, dtype=np.int64), np.full(n_obs, -1, dtype=np.int64),
-            np.zeros(MAX_ORGANS), np.empty(N_HIDDEN), np.zeros(N_CONTEXT), np.empty(N_CONTEXT), np.empty(n_out),
+            np.zeros(MAX_ORGANS), np.zeros(UNITS_HIDDEN), np.zeros(UNITS_HIDDEN), np.empty(N_CONTEXT), np.zeros(n_out4),
             np.zeros(N_SLOTS), np.zeros(n_j), np.zeros((1, n_j)), np.empty((LEG_SUBSTEPS, n_j)),
-            np.empty((LEG_SUBSTEPS, n_j)), np.empty((LEG_SUBSTEPS + 1, max(n_l, 1), 3)), np.zeros(LEG_SUBSTEPS, dtype=np.int64))
+            np.empty((LEG_SUBSTEPS, n_j)), np.empty((LEG_SUBSTEPS + 1, max(n_l, 1), 3)), np.zeros(LEG_SUBSTEPS, dtype=np.int64),
+            np.zeros((MAX_ORGANS, UNITS_HIDDEN)), np.zeros((N_CONTEXT, UNITS_HIDDEN)), np.zeros((N_HIDDEN, n_out4)),
+            np.zeros((4, UNITS_HIDDEN)), np.zeros(n_out4))

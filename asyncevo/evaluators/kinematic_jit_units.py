@@ -1,0 +1,125 @@
+"""One member's like units side by side: the scalar kernel's (:func:`kinematic_jit._run_member`) Elman
+network with the ``"fast"`` arithmetic, four units at a time.
+
+A single request has no other members to fill vector lanes with (:mod:`kinematic_jit_lanes` does that for
+a group), but within one member the six hidden units, the outputs and the six context units of a step are
+each independent of the others of their layer. So the kernel computes them four at a time: the weights
+stored transposed, one column per unit (:func:`transpose_controller`), each unit's value a tree of the
+same operations in the same order as ``kinematic_jit_math.dot8r``/``dot6r`` and ``act`` give it, four
+trees then one store of the four (:func:`put4`), which the SLP vectorizer packs into vector
+instructions. Each unit's result is the same bits as the one-unit-at-a-time loop's: the arithmetic of a
+unit is unchanged, only which units share an instruction.
+
+The layers are padded to a multiple of four units (:data:`UNITS_HIDDEN`; the outputs to
+:func:`padded_outputs`) with zero weights: a padded unit's value is ``tanh(0) = 0`` and nothing reads it.
+
+Careful: numba's cache tracks a compiled function's own file only; after editing this module delete
+``asyncevo/evaluators/__pycache__/*.nb*`` (the kernel that inlines these helpers is cached elsewhere).
+"""
+
+from __future__ import annotations
+
+from numba import config, njit
+
+from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
+from asyncevo.evaluators import kinematic_jit_fast as fast_math
+
+WIDTH = 4  # units per vector: four float64 (AVX2)
+UNITS_HIDDEN = 8  # the hidden and context layers (6 units) padded to two vectors
+
+
+@njit(cache=True, inline="always")
+def padded_outputs(n_out):
+    """The output layer's ``n_out`` units padded to a whole number of vectors (at least one)."""
+    return max((n_out + WIDTH - 1) // WIDTH, 1) * WIDTH
+
+
+@njit(cache=True, inline="always")
+def transpose_controller(n_out, w_in, w_ctx, w_out, ctrl_v, b_out, t_in, t_ctx, t_out, t_v, t_b):
+    """``unpack_controller``'s arrays, one column per unit: ``t_in[i, h] = w_in[h, i]`` (8, 8),
+    ``t_ctx[c, h] = w_ctx[h, c]`` (6, 8), ``t_out[h, o] = w_out[o, h]`` (6, padded outputs),
+    ``t_v[r, h] = ctrl_v[r, h]`` (4, 8), ``t_b[o] = b_out[o]``; the padded units' columns zero."""
+    t_in[:, :] = 0.0
+    t_ctx[:, :] = 0.0
+    t_out[:, :] = 0.0
+    t_v[:, :] = 0.0
+    t_b[:] = 0.0
+    for h in range(N_HIDDEN):
+        for i in range(w_in.shape[1]):
+            t_in[i, h] = w_in[h, i]
+        for c in range(N_CONTEXT):
+            t_ctx[c, h] = w_ctx[h, c]
+        for r in range(4):
+            t_v[r, h] = ctrl_v[r, h]
+    for o in range(n_out):
+        t_b[o] = b_out[o]
+        for h in range(N_HIDDEN):
+            t_out[h, o] = w_out[o, h]
+
+
+# kinematic_jit_math.dot8r / dot6r (the same sums in the same order) over column ``u`` of ``a`` and ``b``
+@njit(cache=True, inline="always")
+def _dot8c(a, u, b):
+    l0 = a[0, u] * b[0] + (a[2, u] * b[2] + (a[4, u] * b[4] + (a[6, u] * b[6] + 0.0)))
+    l1 = a[1, u] * b[1] + (a[3, u] * b[3] + (a[5, u] * b[5] + (a[7, u] * b[7] + 0.0)))
+    return 0.0 + (l0 + l1)
+
+
+@njit(cache=True, inline="always")
+def _dot6c(a, u, b):
+    l0 = a[0, u] * b[0] + 0.0
+    l1 = a[1, u] * b[1] + 0.0
+    l0 = a[2, u] * b[2] + l0
+    l1 = a[3, u] * b[3] + l1
+    l0 = a[4, u] * b[4] + l0
+    l1 = a[5, u] * b[5] + l1
+    return 0.0 + (l0 + l1)
+
+
+@njit(cache=True, inline="always")
+def _hidden(t_in, u, inputs, t_v, t_ctx, ctx):
+    return fast_math.act(_dot8c(t_in, u, inputs) + t_v[0, u] + _dot6c(t_ctx, u, ctx))
+
+
+@njit(cache=True, inline="always")
+def _output(t_out, u, hidden, t_b):
+    return fast_math.act(_dot6c(t_out, u, hidden) + t_b[u])
+
+
+@njit(cache=True, inline="always")
+def _context(t_v, hidden, ctx, u):
+    return fast_math.act(t_v[1, u] * hidden[u] + t_v[2, u] * ctx[u] + t_v[3, u])
+
+
+@njit(cache=True, inline="always")
+def put4(a, i, v0, v1, v2, v3):
+    """``a[i:i + 4] = v0, v1, v2, v3``."""
+    a[i], a[i + 1], a[i + 2], a[i + 3] = v0, v1, v2, v3
+
+
+@njit(cache=True, inline="always")
+def network(t_in, t_ctx, t_out, t_v, t_b, n_out4, inputs, hidden, ctx, out):
+    """One step of the Elman network (``elman.ElmanBatch.step``) on the transposed weights: ``hidden``
+    (8) from ``inputs`` (8) and the old ``ctx`` (8), ``out`` (``n_out4``: :func:`padded_outputs`) and
+    the new ``ctx`` from ``hidden``; four units at a time."""
+    for g in range(0, UNITS_HIDDEN, WIDTH):
+        put4(hidden, g, _hidden(t_in, g, inputs, t_v, t_ctx, ctx), _hidden(t_in, g + 1, inputs, t_v, t_ctx, ctx),
+             _hidden(t_in, g + 2, inputs, t_v, t_ctx, ctx), _hidden(t_in, g + 3, inputs, t_v, t_ctx, ctx))
+    for g in range(0, n_out4, WIDTH):
+        put4(out, g, _output(t_out, g, hidden, t_b), _output(t_out, g + 1, hidden, t_b),
+             _output(t_out, g + 2, hidden, t_b), _output(t_out, g + 3, hidden, t_b))
+    for g in range(0, UNITS_HIDDEN, WIDTH):
+        put4(ctx, g, _context(t_v, hidden, ctx, g), _context(t_v, hidden, ctx, g + 1),
+             _context(t_v, hidden, ctx, g + 2), _context(t_v, hidden, ctx, g + 3))
+
+
+def slp_call(kernel, args: tuple) -> None:
+    """``kernel(*args)`` compiled (or loaded from numba's cache) with LLVM's SLP vectorizer on: numba leaves
+    it off, and it is what packs like trees of operations into vector instructions (it keeps IEEE
+    semantics: no reassociation, no contraction, so the same bits)."""
+    slp = config.SLP_VECTORIZE
+    config.SLP_VECTORIZE = 1
+    try:
+        kernel(*args)
+    finally:
+        config.SLP_VECTORIZE = slp

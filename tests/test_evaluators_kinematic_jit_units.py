@@ -1,0 +1,87 @@
+"""One member's network four units at a time (asyncevo.evaluators.kinematic_jit_units): the same bits as
+the scalar kernel's one-unit-at-a-time loop (the kernel itself is compared with the lanes in
+test_evaluators_kinematic_jit_lanes.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numba import config
+
+from asyncevo.body.geometry import MAX_ORGANS
+from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
+from asyncevo.evaluators import kinematic_jit_fast as fast_math
+from asyncevo.evaluators.kinematic_jit_math import dot6r, dot8r
+from asyncevo.evaluators.kinematic_jit_units import (
+    UNITS_HIDDEN, network, padded_outputs, slp_call, transpose_controller,
+)
+
+
+def _weights(rng: np.random.Generator, n_out: int, scale: float) -> tuple:
+    w_in = np.zeros((N_HIDDEN, MAX_ORGANS))
+    w_in[:, :5] = rng.normal(0, scale, (N_HIDDEN, 5))  # a body with 5 sensors: the rest of the row zero
+    return (w_in, rng.normal(0, scale, (N_HIDDEN, N_CONTEXT)), rng.normal(0, scale, (n_out, N_HIDDEN)),
+            rng.normal(0, scale, (4, N_HIDDEN)), rng.normal(0, scale, n_out))
+
+
+def _one_by_one(w_in, w_ctx, w_out, ctrl_v, b_out, inputs, ctx):
+    """``kinematic_jit._run_member``'s network loop with the fast arithmetic, unit by unit."""
+    hidden = np.array([fast_math.act(dot8r(w_in, h, inputs) + ctrl_v[0, h] + dot6r(w_ctx, h, ctx)) for h in range(N_HIDDEN)])
+    out = np.array([fast_math.act(dot6r(w_out, o, hidden) + b_out[o]) for o in range(w_out.shape[0])])
+    new_ctx = np.array([fast_math.act(ctrl_v[1, c] * hidden[c] + ctrl_v[2, c] * ctx[c] + ctrl_v[3, c])
+                        for c in range(N_CONTEXT)])
+    return hidden, out, new_ctx
+
+
+@pytest.mark.parametrize("n_out", [1, 2, 3, 4, 5, 8, 11, 16])
+def test_the_network_four_units_at_a_time_is_the_unit_by_unit_loop_bit_for_bit(n_out: int) -> None:
+    rng = np.random.default_rng(n_out)
+    n4 = padded_outputs(n_out)
+    for scale in (0.3, 1.0, 30.0):  # small, usual and saturating sums
+        w_in, w_ctx, w_out, ctrl_v, b_out = _weights(rng, n_out, scale)
+        t_in, t_ctx, t_out = np.ones((MAX_ORGANS, UNITS_HIDDEN)), np.ones((N_CONTEXT, UNITS_HIDDEN)), np.ones((N_HIDDEN, n4))
+        t_v, t_b = np.ones((4, UNITS_HIDDEN)), np.ones(n4)  # not zeros: transpose_controller must clear the padding
+        transpose_controller(n_out, w_in, w_ctx, w_out, ctrl_v, b_out, t_in, t_ctx, t_out, t_v, t_b)
+        inputs, ctx = np.zeros(MAX_ORGANS), np.zeros(UNITS_HIDDEN)
+        hidden, out = np.zeros(UNITS_HIDDEN), np.zeros(n4)
+        ctx_ref = np.zeros(N_CONTEXT)
+        for _ in range(25):  # steps: the context carries over
+            inputs[:5] = rng.uniform(0.0, 0.3, 5) * (rng.random(5) < 0.7)
+            want_hidden, want_out, ctx_ref = _one_by_one(w_in, w_ctx, w_out, ctrl_v, b_out, inputs, ctx_ref)
+            slp_call(network, (t_in, t_ctx, t_out, t_v, t_b, n4, inputs, hidden, ctx, out))
+            assert hidden[:N_HIDDEN].tobytes() == want_hidden.tobytes()
+            assert out[:n_out].tobytes() == want_out.tobytes()
+            assert ctx[:N_CONTEXT].tobytes() == ctx_ref.tobytes()
+            assert not hidden[N_HIDDEN:].any() and not ctx[N_CONTEXT:].any() and not out[n_out:].any()  # padding: tanh(0)
+
+
+def test_transpose_controller_puts_one_unit_per_column_and_zeros_in_the_padding() -> None:
+    rng = np.random.default_rng(1)
+    w_in, w_ctx, w_out, ctrl_v, b_out = _weights(rng, 5, 1.0)
+    t_in, t_ctx, t_out = np.full((MAX_ORGANS, UNITS_HIDDEN), 9.0), np.full((N_CONTEXT, UNITS_HIDDEN), 9.0), np.full((N_HIDDEN, 8), 9.0)
+    t_v, t_b = np.full((4, UNITS_HIDDEN), 9.0), np.full(8, 9.0)
+    transpose_controller(5, w_in, w_ctx, w_out, ctrl_v, b_out, t_in, t_ctx, t_out, t_v, t_b)
+    assert np.array_equal(t_in[:, :N_HIDDEN], w_in.T) and not t_in[:, N_HIDDEN:].any()
+    assert np.array_equal(t_ctx[:, :N_HIDDEN], w_ctx.T) and not t_ctx[:, N_HIDDEN:].any()
+    assert np.array_equal(t_out[:, :5], w_out.T) and not t_out[:, 5:].any()
+    assert np.array_equal(t_v[:, :N_HIDDEN], ctrl_v) and not t_v[:, N_HIDDEN:].any()
+    assert np.array_equal(t_b[:5], b_out) and not t_b[5:].any()
+
+
+@pytest.mark.parametrize(("n_out", "padded"), [(0, 4), (1, 4), (4, 4), (5, 8), (8, 8), (9, 12), (16, 16)])
+def test_the_outputs_are_padded_to_whole_vectors(n_out: int, padded: int) -> None:
+    assert padded_outputs(n_out) == padded
+
+
+def test_slp_call_sets_the_vectorizer_only_for_the_call_even_when_it_raises() -> None:
+    before = config.SLP_VECTORIZE
+    seen = []
+    slp_call(lambda: seen.append(config.SLP_VECTORIZE), ())
+    assert seen == [1] and config.SLP_VECTORIZE == before
+
+    def fails() -> None:
+        raise RuntimeError("kernel failed")
+
+    with pytest.raises(RuntimeError, match="kernel failed"):
+        slp_call(fails, ())
+    assert config.SLP_VECTORIZE == before
