@@ -1,5 +1,6 @@
-"""One member's network four units at a time (asyncevo.evaluators.kinematic_jit_units): the same bits as
-the scalar kernel's one-unit-at-a-time loop (the kernel itself is compared with the lanes in
+"""One member's network four units at a time and its twist over its own slots
+(asyncevo.evaluators.kinematic_jit_units): the same bits as the scalar kernel's one-unit-at-a-time loop
+and full dot products (the kernel itself is compared with the lanes in
 test_evaluators_kinematic_jit_lanes.py)."""
 
 from __future__ import annotations
@@ -11,9 +12,10 @@ from numba import config
 from asyncevo.body.geometry import MAX_ORGANS
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
-from asyncevo.evaluators.kinematic_jit_math import dot6r, dot8r
+from asyncevo.evaluators.kinematic_batch import N_SLOTS
+from asyncevo.evaluators.kinematic_jit_math import dot6r, dot8r, dot16r
 from asyncevo.evaluators.kinematic_jit_units import (
-    UNITS_HIDDEN, network, padded_outputs, slp_call, transpose_controller,
+    UNITS_HIDDEN, network, padded_outputs, slp_call, transpose_controller, twist, twist_slots,
 )
 
 
@@ -85,3 +87,34 @@ def test_slp_call_sets_the_vectorizer_only_for_the_call_even_when_it_raises() ->
     with pytest.raises(RuntimeError, match="kernel failed"):
         slp_call(fails, ())
     assert config.SLP_VECTORIZE == before
+
+
+@pytest.mark.parametrize("n_w", range(0, MAX_ORGANS + 1))
+def test_the_twist_over_the_bodys_slots_is_the_full_dot_product_bit_for_bit(n_w: int) -> None:
+    rng = np.random.default_rng(100 + n_w)
+    for n_l in range(0, min(4, MAX_ORGANS - n_w) + 1):
+        n_j = 2 * n_l
+        slots = list(range(n_w)) + [MAX_ORGANS + k for k in range(n_j)]
+        e0, o0, e1, o1 = twist_slots(n_w, n_j)
+        for _ in range(40):
+            gains = np.zeros((2 ** n_l * 3, N_SLOTS))  # as kinematic_body_arrays lays them out: zeros off the body's slots
+            rhs = np.zeros(N_SLOTS)
+            gains[:, slots] = rng.normal(0.0, 1.0, (gains.shape[0], len(slots))) * (rng.random((gains.shape[0], len(slots))) < 0.8)
+            rhs[slots] = rng.normal(0.0, 0.05, len(slots)) * (rng.random(len(slots)) < 0.8)
+            rhs[slots[:1]] = -0.0 if rng.random() < 0.2 else rhs[slots[:1]]  # signed zeros among the terms
+            for pattern in range(2 ** n_l):
+                r = 3 * pattern
+                want = (dot16r(gains, r, rhs), dot16r(gains, r + 1, rhs), dot16r(gains, r + 2, rhs))
+                got = twist(gains, r, rhs, e0, o0, e1, o1)
+                assert np.array(got).tobytes() == np.array(want).tobytes(), (n_w, n_l, pattern)
+
+
+def test_the_twist_skips_exactly_the_slots_off_the_body() -> None:
+    """A gain on a slot the body has is never skipped (each slot of the body changes the sum when set)."""
+    for n_w in range(0, MAX_ORGANS + 1):
+        for n_l in range(0, min(4, MAX_ORGANS - n_w) + 1):
+            e0, o0, e1, o1 = twist_slots(n_w, 2 * n_l)
+            for q in list(range(n_w)) + [MAX_ORGANS + k for k in range(2 * n_l)]:
+                gains, rhs = np.zeros((3, N_SLOTS)), np.zeros(N_SLOTS)
+                gains[:, q], rhs[q] = (1.0, 2.0, 3.0), 0.5
+                assert twist(gains, 0, rhs, e0, o0, e1, o1) == (0.5, 1.0, 1.5), (n_w, n_l, q)

@@ -35,7 +35,7 @@ from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_body_arrays import kernel_arrays
 from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, every_obstacle, move_pose, near_obstacles, ray_hit, start_pose
 from asyncevo.evaluators.kinematic_jit_lanes import run_lanes
-from asyncevo.evaluators.kinematic_jit_units import network, slp_call, transpose_controller
+from asyncevo.evaluators.kinematic_jit_units import network, slp_call, transpose_controller, twist, twist_slots
 from asyncevo.evaluators.kinematic_jit_math import (
     clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, sincos32, unpack_controller,
 )
@@ -109,6 +109,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     radius = body_f[B_R]
     n_j = 2 * n_l
     legged = n_l > 0
+    e0, o0, e1, o1 = twist_slots(n_w, n_j)
     g_rows = gains.reshape((gains.shape[0] * 3, N_SLOTS))  # pattern p's (vx, vy, w) gains: rows 3p .. 3p + 2
     px, py, pa = start[0], start[1], start[2]
     inputs[:] = 0.0
@@ -206,9 +207,11 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
                     rhs[MAX_ORGANS + 2 * j] = -((tips[s + 1, j, 0] - tips[s, j, 0]) / dt_leg)
                     rhs[MAX_ORGANS + 2 * j + 1] = -((tips[s + 1, j, 1] - tips[s, j, 1]) / dt_leg)
             g = 3 * (patterns[s] if legged else 0)
-            vx = dot16r(g_rows, g, rhs)
-            vy = dot16r(g_rows, g + 1, rhs)
-            w = dot16r(g_rows, g + 2, rhs) * INV_ELL if fast else dot16r(g_rows, g + 2, rhs) / ELL
+            if fast:  # over the slots that can be non-zero (kinematic_jit_units.twist), the same bits
+                vx, vy, w = twist(g_rows, g, rhs, e0, o0, e1, o1)
+                w = w * INV_ELL
+            else:
+                vx, vy, w = dot16r(g_rows, g, rhs), dot16r(g_rows, g + 1, rhs), dot16r(g_rows, g + 2, rhs) / ELL
             nx, ny, na = advance(nx, ny, na, vx, vy, w, dt, fast)
         if legged:
             for j in range(n_l):

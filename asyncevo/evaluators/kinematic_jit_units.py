@@ -1,5 +1,5 @@
 """One member's like units side by side: the scalar kernel's (:func:`kinematic_jit._run_member`) Elman
-network with the ``"fast"`` arithmetic, four units at a time.
+network with the ``"fast"`` arithmetic, four units at a time; and its twist over the body's own slots.
 
 A single request has no other members to fill vector lanes with (:mod:`kinematic_jit_lanes` does that for
 a group), but within one member the six hidden units, the outputs and the six context units of a step are
@@ -13,6 +13,9 @@ unit is unchanged, only which units share an instruction.
 The layers are padded to a multiple of four units (:data:`UNITS_HIDDEN`; the outputs to
 :func:`padded_outputs`) with zero weights: a padded unit's value is ``tanh(0) = 0`` and nothing reads it.
 
+The twist (:func:`twist`) is the gains' dot products over the 16 slots (8 wheels, 8 joints) of which a
+body fills ``n_w + 2 n_l``: it sums only those, in the full sums' order, which gives the same bits.
+
 Careful: numba's cache tracks a compiled function's own file only; after editing this module delete
 ``asyncevo/evaluators/__pycache__/*.nb*`` (the kernel that inlines these helpers is cached elsewhere).
 """
@@ -21,6 +24,7 @@ from __future__ import annotations
 
 from numba import config, njit
 
+from asyncevo.body.geometry import MAX_ORGANS
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 
@@ -123,3 +127,32 @@ def slp_call(kernel, args: tuple) -> None:
         kernel(*args)
     finally:
         config.SLP_VECTORIZE = slp
+
+
+@njit(cache=True, inline="always")
+def twist_slots(n_w, n_j):
+    """The first slot of each of :func:`twist`'s four chains for a body with ``n_w`` wheels and ``n_j`` leg
+    joints (the gains' columns that can be non-zero: wheels from 0, joints from ``MAX_ORGANS``): the
+    even and odd wheel slots below ``n_w``, the even and odd joint slots below ``MAX_ORGANS + n_j``,
+    each the largest (a chain runs down by 2; an empty one starts below its end)."""
+    return ((n_w - 1) // 2) * 2, ((n_w - 2) // 2) * 2 + 1, MAX_ORGANS + ((n_j - 1) // 2) * 2, MAX_ORGANS + ((n_j - 2) // 2) * 2 + 1
+
+
+@njit(cache=True, inline="always")
+def twist(g, r, b, e0, o0, e1, o1):
+    """``(dot16r(g, r, b), dot16r(g, r + 1, b), dot16r(g, r + 2, b))`` (kinematic_jit_math), the pattern's
+    twist before the turn's ``1 / ELL``, over the slots that can be non-zero only (:func:`twist_slots`'
+    chains' starts ``e0, o0, e1, o1``): the same sums in the same order, so the same bits -- a skipped
+    term is ``0 * b = +-0``, and adding +-0 to a partial sum that started at +0.0 leaves it unchanged
+    (such a sum is never -0: that needs both addends -0)."""
+    x0, y0, w0 = 0.0, 0.0, 0.0
+    x1, y1, w1 = 0.0, 0.0, 0.0
+    for q in range(e0, -1, -2):
+        x0, y0, w0 = g[r, q] * b[q] + x0, g[r + 1, q] * b[q] + y0, g[r + 2, q] * b[q] + w0
+    for q in range(o0, 0, -2):
+        x1, y1, w1 = g[r, q] * b[q] + x1, g[r + 1, q] * b[q] + y1, g[r + 2, q] * b[q] + w1
+    for q in range(e1, MAX_ORGANS - 1, -2):
+        x0, y0, w0 = g[r, q] * b[q] + x0, g[r + 1, q] * b[q] + y0, g[r + 2, q] * b[q] + w0
+    for q in range(o1, MAX_ORGANS, -2):
+        x1, y1, w1 = g[r, q] * b[q] + x1, g[r + 1, q] * b[q] + y1, g[r + 2, q] * b[q] + w1
+    return 0.0 + (x0 + x1), 0.0 + (y0 + y1), 0.0 + (w0 + w1)
