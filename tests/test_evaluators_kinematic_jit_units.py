@@ -5,6 +5,8 @@ test_evaluators_kinematic_jit_lanes.py)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from numba import config
@@ -13,9 +15,11 @@ from asyncevo.body.geometry import MAX_ORGANS
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
-from asyncevo.evaluators.kinematic_jit_math import dot6r, dot8r, dot16r
+from asyncevo.evaluators.kinematic_grid import ray_hit
+from asyncevo.evaluators.kinematic_jit_math import dot6r, dot8r, dot16r, fmin
 from asyncevo.evaluators.kinematic_jit_units import (
-    UNITS_HIDDEN, network, padded_outputs, slp_call, transpose_controller, twist, twist_slots,
+    UNITS_HIDDEN, network, padded_outputs, padded_rays, ray_distances, slp_call, transpose_controller, twist,
+    twist_slots,
 )
 
 
@@ -118,3 +122,43 @@ def test_the_twist_skips_exactly_the_slots_off_the_body() -> None:
                 gains, rhs = np.zeros((3, N_SLOTS)), np.zeros(N_SLOTS)
                 gains[:, q], rhs[q] = (1.0, 2.0, 3.0), 0.5
                 assert twist(gains, 0, rhs, e0, o0, e1, o1) == (0.5, 1.0, 1.5), (n_w, n_l, q)
+
+
+def _ray_by_ray(px, py, sin, cos, rays, below, obs, half):
+    """``_run_member``'s sensing without a tile grid, ray by ray: the walls, then ``ray_hit``."""
+    out = []
+    for s in range(rays.shape[0]):
+        rox, roy, rdx, rdy = rays[s]
+        ox, oy = px + cos * rox - sin * roy, py + sin * rox + cos * roy
+        dx, dy = cos * rdx - sin * rdy, sin * rdx + cos * rdy
+        with np.errstate(divide="ignore"):
+            inv_x, inv_y = np.float64(1.0) / dx, np.float64(1.0) / dy
+        best = fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
+        out.append(ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, below, np.zeros(1, dtype=np.int64),
+                           np.zeros(0, dtype=np.int64), False, 1, 1.0, half))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("n_s", [1, 3, 4, 6, 8])
+def test_four_rays_at_a_time_are_the_ray_by_ray_distances_bit_for_bit(n_s: int) -> None:
+    rng = np.random.default_rng(n_s)
+    half = 2.0
+    for n_obs in (0, 1, 2, 5):
+        lo = rng.uniform(-1.8, 1.2, (n_obs, 2))
+        size = rng.uniform(0.05, 0.6, (n_obs, 2))
+        obs = np.zeros((n_obs, 8))
+        obs[:, 0], obs[:, 1], obs[:, 2], obs[:, 3] = lo[:, 0], lo[:, 0] + size[:, 0], lo[:, 1], lo[:, 1] + size[:, 1]
+        for _ in range(30):
+            rays = np.zeros((n_s, 4))
+            rays[:, :2] = rng.uniform(-0.1, 0.1, (n_s, 2))
+            angle = rng.uniform(-np.pi, np.pi, n_s)
+            rays[:, 2], rays[:, 3] = np.cos(angle), np.sin(angle)
+            rays[0, 2:] = (1.0, 0.0)  # an axis-parallel ray: a zero component, an infinite reciprocal
+            below = rng.random((n_obs, n_s)) < 0.6
+            rays4, below4, seen = padded_rays(rays, below)
+            assert list(seen) == [o for o in range(n_obs) if below[o].any()]
+            px, py, yaw = rng.uniform(-1.9, 1.9), rng.uniform(-1.9, 1.9), rng.uniform(-np.pi, np.pi)
+            sin, cos = fast_math.sincos(yaw)
+            dist = np.zeros(rays4.shape[0])
+            slp_call(ray_distances, (px, py, sin, cos, rays4, below4, seen, obs, half, dist))
+            assert dist[:n_s].tobytes() == _ray_by_ray(px, py, sin, cos, rays, below, obs, half).tobytes()

@@ -33,15 +33,18 @@ from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_body_arrays import kernel_arrays
-from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, every_obstacle, move_pose, near_obstacles, ray_hit, start_pose
+from asyncevo.evaluators.kinematic_grid import B_R, arena_grid, every_obstacle, move_pose, near_obstacles, start_pose
 from asyncevo.evaluators.kinematic_jit_lanes import run_lanes
-from asyncevo.evaluators.kinematic_jit_units import network, slp_call, transpose_controller, twist, twist_slots
+from asyncevo.evaluators.kinematic_jit_units import (
+    network, ray_distances, slp_call, transpose_controller, twist, twist_slots,
+)
 from asyncevo.evaluators.kinematic_jit_math import (
-    clip, counter_noise, dot6r, dot8r, dot16r, fmin, mod, sincos32, unpack_controller,
+    clip, counter_noise, dot6r, dot8r, dot16r, mod, sincos32, unpack_controller,
 )
 from asyncevo.evaluators.kinematic_jit_steps import (
     C_DT_LEG, C_HALF, C_LEG_REF, C_MOVE, C_NOISE_SD, C_PERIOD, C_PHASE_RATE, C_SERVO_STEP, C_TILE, C_TILES_HALF, INV_ELL,
-    LEG_SUBSTEPS, N_CONSTS, TOUCH, WHEEL_GAIN, act, advance, close_members, leg_tips, scratch_arrays, sincos,
+    LEG_SUBSTEPS, N_CONSTS, TOUCH, WHEEL_GAIN, act, advance, close_members, leg_tips, ray_distance, scratch_arrays,
+    sincos,
 )
 from asyncevo.evaluators.kinematic_model import ELL, build_body
 from asyncevo.evaluators.kinematic_inputs import controller_matrix, stream_states
@@ -97,7 +100,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     n_s = rays.shape[0]
     n_out = n_w + 2 * n_l
     (w_in, w_ctx, w_out, ctrl_v, b_out, lut, near, mark, inputs, hidden, ctx, ctx_new, out, rhs, phase, command,
-     targets, cmds, tips, patterns, t_in, t_ctx, t_out, t_v, t_b) = scratch
+     targets, cmds, tips, patterns, t_in, t_ctx, t_out, t_v, t_b, rays4, below4, seen, dist) = scratch
     w_in[:, :] = 0.0
     unpack_controller(params, n_in, n_out, w_in, w_ctx, w_out, ctrl_v, b_out)
     n_out4 = t_b.shape[0]
@@ -110,6 +113,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     n_j = 2 * n_l
     legged = n_l > 0
     e0, o0, e1, o1 = twist_slots(n_w, n_j)
+    rays_at_once = fast and not use_grid and n_s > 0
     g_rows = gains.reshape((gains.shape[0] * 3, N_SLOTS))  # pattern p's (vx, vy, w) gains: rows 3p .. 3p + 2
     px, py, pa = start[0], start[1], start[2]
     inputs[:] = 0.0
@@ -130,16 +134,13 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     for k in range(n_ctrl):
         # sensing (kinematic.ray_distances, robot_io.sensor_reading)
         sin, cos = sincos(pa, fast)
+        if rays_at_once:  # every obstacle tested: four rays at a time (kinematic_jit_units.ray_distances)
+            ray_distances(px, py, sin, cos, rays4, below4, seen, obs, half, dist)
         for s in range(n_s):
-            rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
-            ox = px + cos * rox - sin * roy
-            oy = py + sin * rox + cos * roy
-            dx = cos * rdx - sin * rdy
-            dy = sin * rdx + cos * rdy
-            inv_x, inv_y = 1.0 / dx, 1.0 / dy
-            best = fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
-            best = ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, ray_below, grid_start, grid_obs, use_grid,
-                           tiles, tile, half)
+            if rays_at_once:
+                best = dist[s]
+            else:
+                best = ray_distance(px, py, sin, cos, rays, s, obs, ray_below, grid_start, grid_obs, use_grid, tiles, tile, half)
             if best <= SENSOR_RANGE:
                 if counter_stream:
                     nz = counter_noise(noise_state, k * MAX_ORGANS + s, quantiles, noise_sd)
@@ -243,7 +244,7 @@ def _run_body(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_s
     ``states[i]`` or noise ``noises[i]``): its positions ``xy[i]``, tiles ``visited[i]`` (and their
     number ``n_visited[i]``), ``n_rec[i]``, ``dropped[i]``, and the trajectory resampled at ``query``
     (seconds) into ``traj[i]``; ``fast``: the arithmetic (see :func:`_run_member`)."""
-    scratch = scratch_arrays(n_w + 2 * n_l, n_l, obs.shape[0])
+    scratch = scratch_arrays(n_w + 2 * n_l, n_l, rays, ray_below)
     for i in range(params.shape[0]):
         m, gone = _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l, obs, grid_start, grid_obs,
                               use_grid, ray_below, body_f, rays, legs, gains, params[i], n_in, states[i], noises[i],

@@ -17,8 +17,9 @@ from asyncevo.body.geometry import MAX_ORGANS, WHEEL_MAX_SPEED
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
-from asyncevo.evaluators.kinematic_jit_math import TANH_TABLE, act_t, mod, resample, sincos32
-from asyncevo.evaluators.kinematic_jit_units import UNITS_HIDDEN, padded_outputs
+from asyncevo.evaluators.kinematic_grid import ray_hit
+from asyncevo.evaluators.kinematic_jit_math import TANH_TABLE, act_t, fmin, mod, resample, sincos32
+from asyncevo.evaluators.kinematic_jit_units import UNITS_HIDDEN, padded_outputs, padded_rays
 from asyncevo.evaluators.kinematic_model import ELL, TOL
 from asyncevo.task.robot_io import LEG_SEG1, LEG_SEG2, WHEEL_RADIUS
 
@@ -81,6 +82,21 @@ def advance_open(x, y, yaw, vx, vy, w, dt, fast):
     return x + cos * dx - sin * dy, y + sin * dx + cos * dy, yaw + th + math.pi
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def ray_distance(px, py, sin, cos, rays, s, obs, below, grid_start, grid_obs, use_grid, tiles, tile, half):
+    """Sensor ``s``'s ray from the pose ``(px, py)`` (its heading's ``sin, cos``): the walls' distance, then
+    the obstacles it can meet (:func:`~asyncevo.evaluators.kinematic_grid.ray_hit`), metres
+    (``kinematic.ray_distances``)."""
+    rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
+    ox = px + cos * rox - sin * roy
+    oy = py + sin * rox + cos * roy
+    dx = cos * rdx - sin * rdy
+    dy = sin * rdx + cos * rdy
+    inv_x, inv_y = 1.0 / dx, 1.0 / dy
+    best = fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
+    return ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, below, grid_start, grid_obs, use_grid, tiles, tile, half)
+
+
 @njit(cache=True, inline="always")
 def leg_tips(cmds, row, legs, n_l, tips, at, fast):
     """``kinematic.leg_tips`` for the joint commands ``cmds[row]`` (2L,) into ``tips[at]`` (L, 3) (rows by
@@ -113,10 +129,13 @@ def close_members(xy, visited, n_rec, period, query, n_visited, traj):
 
 
 @njit(cache=True)
-def scratch_arrays(n_out, n_l, n_obs):
+def scratch_arrays(n_out, n_l, rays, below):
     """The arrays :func:`~asyncevo.evaluators.kinematic_jit._run_member` works in (``scratch``), for a body with ``n_out`` outputs, ``n_l``
-    legs, in an arena of ``n_obs`` obstacles: made once per body, set afresh by each member."""
+    legs, sensors' ``rays`` (S, 4) and ``below`` (O, S) in an arena of O obstacles: made once per body, set afresh by each
+    member (the rays padded once, :func:`~asyncevo.evaluators.kinematic_jit_units.padded_rays`)."""
+    n_obs = below.shape[0]
     n_j, n_out4 = max(2 * n_l, 1), padded_outputs(n_out)  # the layers padded for kinematic_jit_units.network
+    rays4, below4, seen = padded_rays(rays, below)
     return (np.zeros((N_HIDDEN, MAX_ORGANS)), np.empty((N_HIDDEN, N_CONTEXT)), np.empty((n_out, N_HIDDEN)),
             np.empty((4, N_HIDDEN)), np.empty(n_out),
             TANH_TABLE.copy(),  # a table in memory, not compiled-in constants (see kinematic_jit_math.tanh_t)
@@ -125,4 +144,4 @@ def scratch_arrays(n_out, n_l, n_obs):
             np.zeros(N_SLOTS), np.zeros(n_j), np.zeros((1, n_j)), np.empty((LEG_SUBSTEPS, n_j)),
             np.empty((LEG_SUBSTEPS, n_j)), np.empty((LEG_SUBSTEPS + 1, max(n_l, 1), 3)), np.zeros(LEG_SUBSTEPS, dtype=np.int64),
             np.zeros((MAX_ORGANS, UNITS_HIDDEN)), np.zeros((N_CONTEXT, UNITS_HIDDEN)), np.zeros((N_HIDDEN, n_out4)),
-            np.zeros((4, UNITS_HIDDEN)), np.zeros(n_out4))
+            np.zeros((4, UNITS_HIDDEN)), np.zeros(n_out4), rays4, below4, seen, np.zeros(rays4.shape[0]))

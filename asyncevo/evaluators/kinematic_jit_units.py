@@ -1,5 +1,6 @@
 """One member's like units side by side: the scalar kernel's (:func:`kinematic_jit._run_member`) Elman
-network with the ``"fast"`` arithmetic, four units at a time; and its twist over the body's own slots.
+network with the ``"fast"`` arithmetic, four units at a time; its rays four at a time where every obstacle
+is tested (:func:`ray_distances`); and its twist over the body's own slots.
 
 A single request has no other members to fill vector lanes with (:mod:`kinematic_jit_lanes` does that for
 a group), but within one member the six hidden units, the outputs and the six context units of a step are
@@ -22,11 +23,16 @@ Careful: numba's cache tracks a compiled function's own file only; after editing
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 from numba import config, njit
 
 from asyncevo.body.geometry import MAX_ORGANS
 from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
+from asyncevo.evaluators.kinematic_grid import slab
+from asyncevo.evaluators.kinematic_jit_math import fmin
 
 WIDTH = 4  # units per vector: four float64 (AVX2)
 UNITS_HIDDEN = 8  # the hidden and context layers (6 units) padded to two vectors
@@ -156,3 +162,68 @@ def twist(g, r, b, e0, o0, e1, o1):
     for q in range(o1, MAX_ORGANS, -2):
         x1, y1, w1 = g[r, q] * b[q] + x1, g[r + 1, q] * b[q] + y1, g[r + 2, q] * b[q] + w1
     return 0.0 + (x0 + x1), 0.0 + (y0 + y1), 0.0 + (w0 + w1)
+
+
+@njit(cache=True)
+def padded_rays(rays, below):
+    """The sensors' rays ``(S, 4)`` (origin, direction) and ``below`` ``(O, S)`` padded to whole vectors of
+    rays for :func:`ray_distances` (a padded ray points along x from the body's origin and sees no
+    obstacle), and the obstacles some sensor is below, ascending (the others no ray of the body sees)."""
+    n_s = rays.shape[0]
+    n_s4 = max((n_s + WIDTH - 1) // WIDTH, 1) * WIDTH
+    rays4 = np.zeros((n_s4, 4))
+    below4 = np.zeros((below.shape[0], n_s4), dtype=np.bool_)
+    for s in range(n_s4):
+        rays4[s, 2] = 1.0
+    for s in range(n_s):
+        for d in range(4):
+            rays4[s, d] = rays[s, d]
+        for o in range(below.shape[0]):
+            below4[o, s] = below[o, s]
+    n_seen = 0
+    seen = np.empty(below.shape[0], dtype=np.int64)
+    for o in range(below.shape[0]):
+        if below[o, :].any():
+            seen[n_seen] = o
+            n_seen += 1
+    return rays4, below4, seen[:n_seen]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _ray(px, py, sin, cos, rays, s, half):
+    """Ray ``s`` from the pose ``(px, py)`` (heading's ``sin, cos``): origin, direction's reciprocals and the
+    walls' distance, as ``_run_member`` computes them."""
+    rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
+    ox = px + cos * rox - sin * roy
+    oy = py + sin * rox + cos * roy
+    dx = cos * rdx - sin * rdy
+    dy = sin * rdx + cos * rdy
+    inv_x, inv_y = 1.0 / dx, 1.0 / dy
+    return ox, oy, inv_x, inv_y, fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _seen(best, o, ox, oy, inv_x, inv_y, obs, below):
+    """``kinematic_grid.slab`` where the sensor is below obstacle ``o`` (``below``), else ``best``: a select."""
+    hit = slab(best, o, ox, oy, inv_x, inv_y, obs)
+    return hit if below else best
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def ray_distances(px, py, sin, cos, rays4, below4, seen, obs, half, dist):
+    """Every ray's distance into ``dist`` where every obstacle is tested (no tile grid:
+    ``kinematic_grid.ray_hit``'s first branch), four rays at a time (:func:`padded_rays`' rays and the
+    obstacles ``seen``): the walls' distance, then the slab test of each obstacle the sensor is below, in
+    ascending order, the same operations as ``_run_member``'s ray by ray, so the same bits."""
+    for g in range(0, rays4.shape[0], WIDTH):
+        ox0, oy0, ix0, iy0, b0 = _ray(px, py, sin, cos, rays4, g, half)
+        ox1, oy1, ix1, iy1, b1 = _ray(px, py, sin, cos, rays4, g + 1, half)
+        ox2, oy2, ix2, iy2, b2 = _ray(px, py, sin, cos, rays4, g + 2, half)
+        ox3, oy3, ix3, iy3, b3 = _ray(px, py, sin, cos, rays4, g + 3, half)
+        for q in range(seen.shape[0]):
+            o = seen[q]
+            b0 = _seen(b0, o, ox0, oy0, ix0, iy0, obs, below4[o, g])
+            b1 = _seen(b1, o, ox1, oy1, ix1, iy1, obs, below4[o, g + 1])
+            b2 = _seen(b2, o, ox2, oy2, ix2, iy2, obs, below4[o, g + 2])
+            b3 = _seen(b3, o, ox3, oy3, ix3, iy3, obs, below4[o, g + 3])
+        put4(dist, g, b0, b1, b2, b3)
