@@ -21,7 +21,7 @@ intrinsic, the same selects; SLP does not reassociate, and there is no fast-math
 bit for bit the one it gets alone (tests/test_evaluators_kinematic_jit_lanes.py), whatever the group
 and the lane. Measured (20 random bodies x 20 members, 60 s each, cpu us/eval, median over the bodies,
 load ~5 on 2 cores): 180 in lanes, 369 scalar; with the not-moved stop (most members stop at 10 s):
-119 and 217. Compiling it takes ~70 s (load ~1; the scalar kernel ~25 s) in a process with an empty numba
+119 and 217. Compiling it takes ~70 s (load ~1; the scalar kernel ~25 s then, ~90 s since kinematic_jit_units) in a process with an empty numba
 cache, once: later processes load it (0.3 s). Its helpers inlined by LLVM instead of numba compile in
 44 s but run at 160 us/eval instead of 119.
 

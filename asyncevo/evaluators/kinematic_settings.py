@@ -30,9 +30,9 @@ class KinematicSettings:
     """The arithmetic of every kinematic evaluation."""
 
     # the progress line's note while no evaluation is back (asyncevo.progress): numba compiles the
-    # scalar and the lane kernel once per install and arithmetic (~35 s + ~70 s on a quiet 2-core
+    # scalar and the lane kernel once per install and arithmetic (~80 s + ~70 s on a quiet 2-core
     # machine, `asyncevo bench kinematic`'s compile figures) and loads them from its cache after that
-    WARM_UP_NOTE: ClassVar[str] = "no evaluation yet: the first run on a machine compiles the kinematic kernel, ~2 min, cached after"
+    WARM_UP_NOTE: ClassVar[str] = "no evaluation yet: the first run on a machine compiles the kinematic kernel, 2-3 min, cached after"
 
     arithmetic: str = setting(DEFAULT_ARITHMETIC, choice(*ARITHMETICS),
                               "the kernel's tanh/sin/cos: fast (float64 approximations, within 3e-10) or numpy "
