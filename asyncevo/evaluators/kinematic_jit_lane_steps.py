@@ -15,8 +15,9 @@ from numba import njit
 
 from asyncevo.body.geometry import LEG_MAX_ANGLE
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
-from asyncevo.evaluators.kinematic_jit_math import clip, fmin, mod
+from asyncevo.evaluators.kinematic_jit_math import clip, mod
 from asyncevo.evaluators.kinematic_jit_steps import INV_ELL, TOUCH, advance_open
+from asyncevo.evaluators.kinematic_jit_units import ray_setup
 from asyncevo.task.robot_io import LEG_BASE_FREQUENCY, LEG_HALF, LEG_REFERENCE_GAIN, LEG_SEG1, LEG_SEG2
 
 
@@ -153,14 +154,7 @@ def mod4(a0, a1, a2, a3, b):
 def ray_start(pose, sc, rays, s, half, l):
     """Lane ``l``'s ray of sensor ``s`` (``sc[:, l]``: the sine and cosine of its heading): the origin, the
     direction, its reciprocals and the walls' distance (``_run_member``'s sensing)."""
-    px, py, sin, cos = pose[0, l], pose[1, l], sc[0, l], sc[1, l]
-    rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
-    ox = px + cos * rox - sin * roy
-    oy = py + sin * rox + cos * roy
-    dx = cos * rdx - sin * rdy
-    dy = sin * rdx + cos * rdy
-    inv_x, inv_y = 1.0 / dx, 1.0 / dy
-    return ox, oy, dx, dy, inv_x, inv_y, fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
+    return ray_setup(pose[0, l], pose[1, l], sc[0, l], sc[1, l], rays, s, half)
 
 
 @njit(cache=True, inline="always")

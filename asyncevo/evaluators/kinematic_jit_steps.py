@@ -18,8 +18,8 @@ from asyncevo.control.elman import N_CONTEXT, N_HIDDEN
 from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import ray_hit
-from asyncevo.evaluators.kinematic_jit_math import TANH_TABLE, act_t, fmin, mod, resample, sincos32
-from asyncevo.evaluators.kinematic_jit_units import UNITS_HIDDEN, padded_outputs, padded_rays
+from asyncevo.evaluators.kinematic_jit_math import TANH_TABLE, act_t, mod, resample, sincos32
+from asyncevo.evaluators.kinematic_jit_units import UNITS_HIDDEN, padded_outputs, padded_rays, ray_setup
 from asyncevo.evaluators.kinematic_model import ELL, TOL
 from asyncevo.task.robot_io import LEG_SEG1, LEG_SEG2, WHEEL_RADIUS
 
@@ -87,13 +87,7 @@ def ray_distance(px, py, sin, cos, rays, s, obs, below, grid_start, grid_obs, us
     """Sensor ``s``'s ray from the pose ``(px, py)`` (its heading's ``sin, cos``): the walls' distance, then
     the obstacles it can meet (:func:`~asyncevo.evaluators.kinematic_grid.ray_hit`), metres
     (``kinematic.ray_distances``)."""
-    rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
-    ox = px + cos * rox - sin * roy
-    oy = py + sin * rox + cos * roy
-    dx = cos * rdx - sin * rdy
-    dy = sin * rdx + cos * rdy
-    inv_x, inv_y = 1.0 / dx, 1.0 / dy
-    best = fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
+    ox, oy, dx, dy, inv_x, inv_y, best = ray_setup(px, py, sin, cos, rays, s, half)
     return ray_hit(best, ox, oy, dx, dy, inv_x, inv_y, s, obs, below, grid_start, grid_obs, use_grid, tiles, tile, half)
 
 

@@ -190,16 +190,17 @@ def padded_rays(rays, below):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _ray(px, py, sin, cos, rays, s, half):
-    """Ray ``s`` from the pose ``(px, py)`` (heading's ``sin, cos``): origin, direction's reciprocals and the
-    walls' distance, as ``_run_member`` computes them."""
+def ray_setup(px, py, sin, cos, rays, s, half):
+    """Sensor ``s``'s ray from the pose ``(px, py)`` (its heading's ``sin, cos``) in an arena of walls at
+    ``+-half`` metres: ``(ox, oy, dx, dy, 1 / dx, 1 / dy, the walls' distance)``, as ``kinematic.ray_distances``
+    (every kernel's rays: the scalar loop's, these four at a time, the lanes')."""
     rox, roy, rdx, rdy = rays[s, 0], rays[s, 1], rays[s, 2], rays[s, 3]
     ox = px + cos * rox - sin * roy
     oy = py + sin * rox + cos * roy
     dx = cos * rdx - sin * rdy
     dy = sin * rdx + cos * rdy
     inv_x, inv_y = 1.0 / dx, 1.0 / dy
-    return ox, oy, inv_x, inv_y, fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
+    return ox, oy, dx, dy, inv_x, inv_y, fmin((math.copysign(half, dx) - ox) * inv_x, (math.copysign(half, dy) - oy) * inv_y)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -216,10 +217,10 @@ def ray_distances(px, py, sin, cos, rays4, below4, seen, obs, half, dist):
     obstacles ``seen``): the walls' distance, then the slab test of each obstacle the sensor is below, in
     ascending order, the same operations as ``_run_member``'s ray by ray, so the same bits."""
     for g in range(0, rays4.shape[0], WIDTH):
-        ox0, oy0, ix0, iy0, b0 = _ray(px, py, sin, cos, rays4, g, half)
-        ox1, oy1, ix1, iy1, b1 = _ray(px, py, sin, cos, rays4, g + 1, half)
-        ox2, oy2, ix2, iy2, b2 = _ray(px, py, sin, cos, rays4, g + 2, half)
-        ox3, oy3, ix3, iy3, b3 = _ray(px, py, sin, cos, rays4, g + 3, half)
+        ox0, oy0, _, _, ix0, iy0, b0 = ray_setup(px, py, sin, cos, rays4, g, half)
+        ox1, oy1, _, _, ix1, iy1, b1 = ray_setup(px, py, sin, cos, rays4, g + 1, half)
+        ox2, oy2, _, _, ix2, iy2, b2 = ray_setup(px, py, sin, cos, rays4, g + 2, half)
+        ox3, oy3, _, _, ix3, iy3, b3 = ray_setup(px, py, sin, cos, rays4, g + 3, half)
         for q in range(seen.shape[0]):
             o = seen[q]
             b0 = _seen(b0, o, ox0, oy0, ix0, iy0, obs, below4[o, g])
