@@ -18,7 +18,7 @@ from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import ray_hit
 from asyncevo.evaluators.kinematic_jit_math import dot6r, dot8r, dot16r, fmin
 from asyncevo.evaluators.kinematic_jit_units import (
-    UNITS_HIDDEN, network, padded_outputs, padded_rays, ray_distances, slp_call, transpose_controller, twist,
+    UNITS_HIDDEN, network, whole_vectors, padded_rays, ray_distances, slp_call, transpose_controller, twist,
     twist_slots,
 )
 
@@ -42,7 +42,7 @@ def _one_by_one(w_in, w_ctx, w_out, ctrl_v, b_out, inputs, ctx):
 @pytest.mark.parametrize("n_out", [1, 2, 3, 4, 5, 8, 11, 16])
 def test_the_network_four_units_at_a_time_is_the_unit_by_unit_loop_bit_for_bit(n_out: int) -> None:
     rng = np.random.default_rng(n_out)
-    n4 = padded_outputs(n_out)
+    n4 = whole_vectors(n_out)
     for scale in (0.3, 1.0, 30.0):  # small, usual and saturating sums
         w_in, w_ctx, w_out, ctrl_v, b_out = _weights(rng, n_out, scale)
         t_in, t_ctx, t_out = np.ones((MAX_ORGANS, UNITS_HIDDEN)), np.ones((N_CONTEXT, UNITS_HIDDEN)), np.ones((N_HIDDEN, n4))
@@ -76,7 +76,7 @@ def test_transpose_controller_puts_one_unit_per_column_and_zeros_in_the_padding(
 
 @pytest.mark.parametrize(("n_out", "padded"), [(0, 4), (1, 4), (4, 4), (5, 8), (8, 8), (9, 12), (16, 16)])
 def test_the_outputs_are_padded_to_whole_vectors(n_out: int, padded: int) -> None:
-    assert padded_outputs(n_out) == padded
+    assert whole_vectors(n_out) == padded
 
 
 def test_slp_call_sets_the_vectorizer_only_for_the_call_even_when_it_raises() -> None:

@@ -19,7 +19,7 @@ from asyncevo.evaluators import kinematic_jit_fast as fast_math
 from asyncevo.evaluators.kinematic_batch import N_SLOTS
 from asyncevo.evaluators.kinematic_grid import ray_hit
 from asyncevo.evaluators.kinematic_jit_math import TANH_TABLE, act_t, mod, resample, sincos32
-from asyncevo.evaluators.kinematic_jit_units import UNITS_HIDDEN, padded_outputs, padded_rays, ray_setup
+from asyncevo.evaluators.kinematic_jit_units import UNITS_HIDDEN, whole_vectors, padded_rays, ray_setup
 from asyncevo.evaluators.kinematic_model import ELL, TOL
 from asyncevo.task.robot_io import LEG_SEG1, LEG_SEG2, WHEEL_RADIUS
 
@@ -128,7 +128,7 @@ def scratch_arrays(n_out, n_l, rays, below):
     legs, sensors' ``rays`` (S, 4) and ``below`` (O, S) in an arena of O obstacles: made once per body, set afresh by each
     member (the rays padded once, :func:`~asyncevo.evaluators.kinematic_jit_units.padded_rays`)."""
     n_obs = below.shape[0]
-    n_j, n_out4 = max(2 * n_l, 1), padded_outputs(n_out)  # the layers padded for kinematic_jit_units.network
+    n_j, n_out4 = max(2 * n_l, 1), whole_vectors(n_out)  # the layers padded for kinematic_jit_units.network
     rays4, below4, seen = padded_rays(rays, below)
     return (np.zeros((N_HIDDEN, MAX_ORGANS)), np.empty((N_HIDDEN, N_CONTEXT)), np.empty((n_out, N_HIDDEN)),
             np.empty((4, N_HIDDEN)), np.empty(n_out),

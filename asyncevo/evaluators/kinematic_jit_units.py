@@ -12,7 +12,7 @@ instructions. Each unit's result is the same bits as the one-unit-at-a-time loop
 unit is unchanged, only which units share an instruction.
 
 The layers are padded to a multiple of four units (:data:`UNITS_HIDDEN`; the outputs to
-:func:`padded_outputs`) with zero weights: a padded unit's value is ``tanh(0) = 0`` and nothing reads it.
+:func:`whole_vectors`) with zero weights: a padded unit's value is ``tanh(0) = 0`` and nothing reads it.
 
 The twist (:func:`twist`) is the gains' dot products over the 16 slots (8 wheels, 8 joints) of which a
 body fills ``n_w + 2 n_l``: it sums only those, in the full sums' order, which gives the same bits.
@@ -39,9 +39,9 @@ UNITS_HIDDEN = 8  # the hidden and context layers (6 units) padded to two vector
 
 
 @njit(cache=True, inline="always")
-def padded_outputs(n_out):
-    """The output layer's ``n_out`` units padded to a whole number of vectors (at least one)."""
-    return max((n_out + WIDTH - 1) // WIDTH, 1) * WIDTH
+def whole_vectors(n):
+    """``n`` units (the outputs, the rays) padded to a whole number of vectors (at least one)."""
+    return max((n + WIDTH - 1) // WIDTH, 1) * WIDTH
 
 
 @njit(cache=True, inline="always")
@@ -110,7 +110,7 @@ def put4(a, i, v0, v1, v2, v3):
 @njit(cache=True, inline="always")
 def network(t_in, t_ctx, t_out, t_v, t_b, n_out4, inputs, hidden, ctx, out):
     """One step of the Elman network (``elman.ElmanBatch.step``) on the transposed weights: ``hidden``
-    (8) from ``inputs`` (8) and the old ``ctx`` (8), ``out`` (``n_out4``: :func:`padded_outputs`) and
+    (8) from ``inputs`` (8) and the old ``ctx`` (8), ``out`` (``n_out4``: :func:`whole_vectors`) and
     the new ``ctx`` from ``hidden``; four units at a time."""
     for g in range(0, UNITS_HIDDEN, WIDTH):
         put4(hidden, g, _hidden(t_in, g, inputs, t_v, t_ctx, ctx), _hidden(t_in, g + 1, inputs, t_v, t_ctx, ctx),
@@ -170,7 +170,7 @@ def padded_rays(rays, below):
     rays for :func:`ray_distances` (a padded ray points along x from the body's origin and sees no
     obstacle), and the obstacles some sensor is below, ascending (the others no ray of the body sees)."""
     n_s = rays.shape[0]
-    n_s4 = max((n_s + WIDTH - 1) // WIDTH, 1) * WIDTH
+    n_s4 = whole_vectors(n_s)
     rays4 = np.zeros((n_s4, 4))
     below4 = np.zeros((below.shape[0], n_s4), dtype=np.bool_)
     for s in range(n_s4):
