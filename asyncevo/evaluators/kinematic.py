@@ -309,16 +309,18 @@ class KinematicEvaluator:
         return self._models
 
     def evaluate(self, request: EvalRequest) -> EvalResult:
-        """``evaluate_many([request])[0]``, without its grouping."""
-        from asyncevo.evaluators.kinematic_jit import simulate_jit
+        """``evaluate_many([request])[0]``, without its grouping (:mod:`kinematic_one`)."""
+        from asyncevo.evaluators.kinematic_one import evaluate_one
 
-        return simulate_jit([as_plan(request.body)], [np.asarray(request.params, dtype=np.float64)], [request.seed],
-                            request.task, models=self._bounded_models(), arithmetic=self.settings.arithmetic)[0]
+        return evaluate_one(as_plan(request.body), request.params, request.seed, request.task, self._bounded_models(),
+                            self.settings.arithmetic)
 
     def evaluate_many(self, requests: list[EvalRequest]) -> list[EvalResult]:
         """Results in request order. A body given as a genome is decoded once per object."""
         from asyncevo.evaluators.kinematic_jit import simulate_jit
 
+        if len(requests) == 1:  # what an executor sends when one request is ready: the single request's path
+            return [self.evaluate(requests[0])]
         decoded: dict[int, BodyPlan] = {}
         by_object: dict[int, list[int]] = {}  # id(task) -> members: one hash per task object, not per request
         for i, r in enumerate(requests):

@@ -1,21 +1,17 @@
 """A compiled (numba) kernel of the kinematic evaluator: :func:`simulate_jit` is
 :func:`asyncevo.evaluators.kinematic.simulate` with the per-step loop compiled.
 
-Same model; with ``arithmetic = "numpy"`` the same arithmetic, with ``"fast"`` (the default,
-:mod:`asyncevo.evaluators.kinematic_jit_fast`) float64 approximations of tanh, sin and cos within
-3e-10. The per-body precomputation (``build_body``: rest pose, gains, rays, footprint, legs) and the start pose stay in Python/numpy, done exactly as ``kinematic.simulate`` does
-them, once per body; the control loop runs compiled, and so do the controller's unpacking (``tanh`` of
-each parameter), the sensor noise of the ``"counter"`` stream (:mod:`asyncevo.task.noise_stream`, drawn
-where a reading needs it), the tiles' count and the trajectory's resampling. The members of one body run
-in one kernel call (:func:`_run_body`), so a request costs a few microseconds of Python. Rays and
-footprints meet only the obstacles of the tiles they cross (:mod:`kinematic_grid`). To give the *same
-bits* as the numpy code, the kernel computes what numpy computes, not just the formulas: the scalar
-arithmetic is :mod:`asyncevo.evaluators.kinematic_jit_math` (``"numpy"``).
+Same model; with ``arithmetic = "numpy"`` the same arithmetic (:mod:`kinematic_jit_math`: what numpy
+computes, not just the formulas, so the *same bits*), with ``"fast"`` (the default, :mod:`kinematic_jit_fast`)
+float64 tanh, sin and cos within 3e-10. The per-body precomputation (``build_body``) and the start pose stay in
+Python/numpy, once per body; compiled: the control loop, the controller's unpacking, the ``"counter"`` sensor
+noise (:mod:`asyncevo.task.noise_stream`), the tiles' count and the trajectory's resampling. The members of one
+body run in one kernel call (:func:`_run_body`); a single request takes :mod:`kinematic_one`'s shorter path to
+the same call. Rays and footprints meet only the obstacles of the tiles they cross (:mod:`kinematic_grid`).
 
-A member's result depends only on its request: the scalar loop (:func:`_run_member`) runs each member
-alone; with the ``"fast"`` arithmetic, groups of ``LANES_FROM`` members or more of one body run four
-side by side in lanes (:mod:`kinematic_jit_lanes`), each lane doing its member's operations in the
-scalar loop's order, so the results are bit for bit those of each member run alone; and the scalar
+A member's result depends only on its request: the scalar loop (:func:`_run_member`) runs each member alone;
+with ``"fast"``, groups of ``LANES_FROM`` members or more run four side by side in lanes (:mod:`kinematic_jit_lanes`),
+each lane doing its member's operations in the scalar loop's order (bit for bit each member alone), and the scalar
 loop computes its network's units four at a time (:mod:`kinematic_jit_units`, the same bits).
 """
 
@@ -290,7 +286,7 @@ def _model(plan: BodyPlan, arena: Arena) -> tuple:
 
 
 @lru_cache(maxsize=64)
-def _task_arrays(task: TaskSettings) -> tuple:
+def task_arrays(task: TaskSettings) -> tuple:
     """What the kernel takes of a task: its arena and the arena's grid (:func:`arena_grid`, looked up
     once per task, not once per body: hashing an arena costs ~2 us), ``consts``, control steps, the
     not-moved step and the resampling times (seconds)."""
@@ -326,7 +322,7 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     (:mod:`kinematic_jit_fast`), ``[task.kinematic]``'s key."""
     if arithmetic not in ARITHMETICS:
         raise ValueError(f"arithmetic must be one of {', '.join(ARITHMETICS)}, got {arithmetic!r}")
-    arena, grid, consts, n_ctrl, n_still, query = _task_arrays(task)
+    arena, grid, consts, n_ctrl, n_still, query = task_arrays(task)
     cache: dict = {} if models is None else models
     groups: dict[int, list[int]] = {}  # id(plan) -> members, each plan object keyed once per call
     for i, plan in enumerate(plans):
@@ -339,14 +335,14 @@ def simulate_jit(plans: list[BodyPlan], params: list[np.ndarray], seeds: list[in
     results: list[EvalResult] = [None] * len(plans)  # type: ignore[list-item]
     xys: list[np.ndarray] | None = None if positions is None else [None] * len(plans)  # type: ignore[list-item]
     for members in groups.values():
-        _run_group(_entry(cache, plans[members[0]], arena), members, params, seeds, states, task, arena, grid, consts,
+        _run_group(body_entry(cache, plans[members[0]], arena), members, params, seeds, states, task, arena, grid, consts,
                    n_ctrl, n_still, query, results, xys, arithmetic == "fast")
     if positions is not None:
         positions.extend(xy.copy() for xy in xys)
     return results
 
 
-def _entry(cache: dict, plan: BodyPlan, arena: Arena) -> tuple:
+def body_entry(cache: dict, plan: BodyPlan, arena: Arena) -> tuple:
     """``plan``'s model in ``arena`` from ``cache`` (built and kept there if missing): first by the plan
     and arena objects (their ids, the value holding both, so the ids stay theirs), then by value."""
     hit = cache.get((id(plan), id(arena)))
@@ -360,13 +356,19 @@ def _entry(cache: dict, plan: BodyPlan, arena: Arena) -> tuple:
     return entry
 
 
+def run_scalar(args: tuple, fast: bool) -> None:
+    """The scalar kernel (:func:`_run_body` of each member alone) on ``args``, its arguments but ``fast``."""
+    if fast:
+        slp_call(_run_body_fast, args)
+    else:
+        _run_body_numpy(*args)
+
+
 def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds: list[int], states: np.ndarray | None,
                task: TaskSettings, arena: Arena, grid: tuple, consts: np.ndarray, n_ctrl: int, n_still: int,
                query: np.ndarray, results: list, xys: list | None, fast: bool = False) -> None:
-    """One body's members (indices into ``params``, ``seeds``, ``states`` and ``results``) from one kernel
-    call (in lanes: ``kinematic_jit_lanes.run_lanes``, with ``fast`` and ``LANES_FROM`` members or more):
-    their results into ``results`` and, when ``xys`` is given, their recorded positions into it;
-    ``fast``: the arithmetic (see :func:`_run_member`)."""
+    """One body's members (indices into ``params``, ``seeds``, ``states``, ``results``) from one kernel call (in
+    lanes with ``fast`` and ``LANES_FROM`` members or more): their results, and their positions into ``xys`` if given."""
     body, start, (body_f, rays, below, legs, gains, n_w, n_l) = entry
     n_in, n = body.layout.n_in, len(members)
     mat = controller_matrix(params, members, n_in, body.layout.n_out)
@@ -387,10 +389,8 @@ def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds
             xy, visited, n_rec, dropped, n_visited, traj)
     if fast and n >= LANES_FROM and n_ctrl > 0:
         run_lanes(*args)
-    elif fast:
-        slp_call(_run_body_fast, args)
     else:
-        _run_body_numpy(*args)
+        run_scalar(args, fast)
     steps = LEG_SUBSTEPS if n_l > 0 else 1
     period, n_tiles = task.control_period, arena.n_tiles
     for i, m, gone, count, seen, path in zip(members, n_rec.tolist(), dropped.tolist(), n_visited.tolist(), visited, traj):

@@ -26,7 +26,7 @@ from asyncevo.task.robot_io import LEG_SEG1, LEG_SEG2, WHEEL_RADIUS
 LEG_SUBSTEPS = 3  # model steps per control period for legged bodies: kinematic.LEG_SUBSTEPS (not imported,
 # so that kinematic.py can import the kernel)
 _TWO_PI = 2 * math.pi
-# scalar parameters, in this order, of the kernels' ``consts`` (kinematic_jit._task_arrays fills them)
+# scalar parameters, in this order, of the kernels' ``consts`` (kinematic_jit.task_arrays fills them)
 C_HALF, C_TILE, C_TILES_HALF, C_PERIOD, C_DT_LEG, C_MOVE, C_PHASE_RATE, C_SERVO_STEP, C_LEG_REF, C_NOISE_SD = range(10)
 N_CONSTS = 10
 WHEEL_GAIN = WHEEL_MAX_SPEED * WHEEL_RADIUS

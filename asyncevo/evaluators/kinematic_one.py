@@ -1,0 +1,70 @@
+"""One kinematic request through the compiled kernel with as little Python around it as it can have
+(:func:`evaluate_one`): what a learner asks for most (one body's members one at a time, ~200 times),
+and what an executor hands the evaluator when a single request is ready.
+
+The same kernel call as :func:`~asyncevo.evaluators.kinematic_jit.simulate_jit` makes for a group of
+one, so the same result bit for bit (tests/test_evaluators_kinematic_one.py compares them), without
+what a group needs: no grouping by body, no controller matrix (the request's own vector as a row), the
+noise stream's state mixed in Python integers (:func:`~asyncevo.task.noise_stream.stream_state`), the
+empty noise table and the integer outputs made once per task. Python around the kernel: ~11 us a
+request, against ~21 through ``simulate_jit`` (a one-step evaluation, timeit on a 2-core machine).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from asyncevo.control.elman import n_params
+from asyncevo.evaluators.kinematic_jit import body_entry, run_scalar, task_arrays
+from asyncevo.evaluators.kinematic_jit_steps import LEG_SUBSTEPS
+from asyncevo.evaluators.kinematic_settings import ARITHMETICS
+from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
+from asyncevo.body.plan import BodyPlan
+from asyncevo.task.noise_stream import QUANTILES, stream_state
+from asyncevo.task.robot_io import sensor_noise
+
+_NO_STATE = np.zeros(1, dtype=np.uint64)  # the state a kernel reads when the noise is a table (not the counter stream)
+
+
+def evaluate_one(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSettings, models: dict,
+                 arithmetic: str) -> EvalResult:
+    """``simulate_jit([plan], [params], [seed], task, models=models, arithmetic=arithmetic)[0]``: one
+    request's result (``models``: the caller's body-model cache, as ``simulate_jit`` keeps it)."""
+    if arithmetic not in ARITHMETICS:
+        raise ValueError(f"arithmetic must be one of {', '.join(ARITHMETICS)}, got {arithmetic!r}")
+    arena, grid, consts, n_ctrl, n_still, query = task_arrays(task)
+    body, start, (body_f, rays, below, legs, gains, n_w, n_l) = body_entry(models, plan, arena)
+    layout = body.layout
+    n_in, size = layout.n_in, n_params(layout.n_in, layout.n_out)
+    row = np.asarray(params, dtype=np.float64)
+    if row.shape != (size,):
+        raise ValueError(f"an Elman network with {n_in} inputs and {layout.n_out} outputs has {size} parameters, "
+                         f"got a vector of shape {row.shape}")
+    if not (row.flags.c_contiguous and row.flags.behaved):  # as numba takes it (else another compiled kernel)
+        row = row.copy()
+    if task.noise_stream == "counter":
+        states, noises = np.array((stream_state(seed),), dtype=np.uint64), _no_noise(n_in)
+    else:
+        states = _NO_STATE
+        noises = np.array(sensor_noise(seed, n_ctrl, n_in, task.noise_stream, task.sensor_noise), dtype=np.float64).reshape(1, n_ctrl, n_in)
+    xy = np.empty((1, n_ctrl + 1, 2))
+    visited = np.zeros((1, arena.tiles, arena.tiles), dtype=np.bool_)
+    counts, dropped = np.empty((2, 1), dtype=np.int64), np.empty(1, dtype=np.bool_)  # recorded positions, tiles visited
+    traj = np.empty((1, N_TRAJECTORY_POINTS, 2))
+    obs, grid_start, grid_obs, use_grid = grid
+    args = (consts, n_ctrl, n_still, task.still_rule()[1], arena.tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
+            below, body_f, rays, legs, gains, row.reshape(1, size), n_in, states, noises, QUANTILES, start, query,
+            xy, visited, counts[0], dropped, counts[1], traj)
+    run_scalar(args, arithmetic == "fast")
+    m, count = int(counts[0, 0]), int(counts[1, 0])
+    steps = LEG_SUBSTEPS if n_l > 0 else 1
+    return EvalResult(count / arena.n_tiles, visited[0], traj[0], not bool(dropped[0]), (m - 1) * task.control_period,
+                      (m - 1) * steps)
+
+
+@lru_cache(maxsize=None)
+def _no_noise(n_in: int) -> np.ndarray:
+    """The empty noise table ``(1, 0, n_in)`` the kernel takes with the counter stream (never written)."""
+    return np.empty((1, 0, n_in))
