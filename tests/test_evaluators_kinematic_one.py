@@ -85,10 +85,12 @@ def test_the_results_arrays_are_each_requests_own() -> None:
 
 def test_the_evaluators_single_requests_take_this_path(monkeypatch: pytest.MonkeyPatch) -> None:
     calls = []
-    real = kinematic_one.evaluate_one
-    monkeypatch.setattr(kinematic_one, "evaluate_one", lambda *a: calls.append(a) or real(*a))
+    real = kinematic_one.run_scalar  # the kernel call as this module makes it (simulate_jit's is kinematic_jit's)
+    monkeypatch.setattr(kinematic_one, "run_scalar", lambda args, fast: calls.append(fast) or real(args, fast))
     ev = KinematicEvaluator(KinematicSettings(arithmetic="numpy"))
     r = REQUESTS[4]
     alone, many = ev.evaluate(r), ev.evaluate_many([r])
-    assert len(calls) == 2 and calls[0][5] == "numpy" and exactly_same(alone, many[0])
+    assert calls == [False, False] and exactly_same(alone, many[0])
+    ev.evaluate_many([r, r])  # a group: simulate_jit's own path
+    assert calls == [False, False]
     assert exactly_same(alone, group_of_one(r, "numpy"))

@@ -310,10 +310,8 @@ class KinematicEvaluator:
 
     def evaluate(self, request: EvalRequest) -> EvalResult:
         """``evaluate_many([request])[0]``, without its grouping (:mod:`kinematic_one`)."""
-        from asyncevo.evaluators.kinematic_one import evaluate_one
-
-        return evaluate_one(as_plan(request.body), request.params, request.seed, request.task, self._bounded_models(),
-                            self.settings.arithmetic)
+        return _single_path()(as_plan(request.body), request.params, request.seed, request.task, self._bounded_models(),
+                              self.settings.arithmetic)
 
     def evaluate_many(self, requests: list[EvalRequest]) -> list[EvalResult]:
         """Results in request order. A body given as a genome is decoded once per object."""
@@ -340,3 +338,12 @@ class KinematicEvaluator:
             for i, res in zip(members, results):
                 out[i] = res
         return out
+
+
+@lru_cache(maxsize=1)
+def _single_path():
+    """:func:`~asyncevo.evaluators.kinematic_one.evaluate_one`, imported at the first request (it loads the
+    compiled kernel, numba, which the numpy model does not need); an import statement per request cost ~1 us."""
+    from asyncevo.evaluators.kinematic_one import evaluate_one
+
+    return evaluate_one
