@@ -347,8 +347,6 @@ def run_summary(run_dir: Path, levels: list[float], targets: list[float] | None 
     from asyncevo.report.metrics import time_to_levels
 
     run = RunDir(run_dir).require_complete()
-    manifest = run.manifest
-    counts = manifest.get("counts", {})
     robots = run.table("robots")
     pool = run.table("pool")
     final = None
@@ -359,14 +357,18 @@ def run_summary(run_dir: Path, levels: list[float], targets: list[float] | None 
     return {
         "final_fitness": final,
         "best_fitness": float(entered["fitness"].max()) if entered.height else None,
-        "robots": int(counts.get("robots_finished", entered.height)),
-        "evaluations": int(counts.get("evaluations", 0)),
-        "virtual_makespan_s": float(counts.get("virtual_makespan_s", 0.0)),
-        "mean_core_utilisation": float(counts.get("mean_core_utilisation", 0.0)),
-        "wall_clock_s": float(manifest.get("wall_clock_s", 0.0)),
+        "robots": int(_or(run.recorded("robots_finished", "counts"), entered.height)),  # not recorded: the tables' count
+        "evaluations": int(_or(run.recorded("evaluations", "counts"), run.table("evaluations").height)),
+        "virtual_makespan_s": run.recorded("virtual_makespan_s", "counts"),  # None: not recorded
+        "mean_core_utilisation": run.recorded("mean_core_utilisation", "counts"),
+        "wall_clock_s": run.recorded("wall_clock_s"),
         **time_to_levels(robots, levels),
         **_targets_reached(run, robots, pool, targets or []),
     }
+
+
+def _or(recorded: float | None, counted: int) -> float:
+    return counted if recorded is None else recorded
 
 
 def _targets_reached(run: RunDir, robots: pl.DataFrame, pool: pl.DataFrame, targets: list[float]) -> dict[str, float | None]:
@@ -386,4 +388,5 @@ def summarise(out: Path, points: list[Point], levels: list[float], targets: list
         row.update({k: (v if not isinstance(v, bool) else int(v)) for k, v in p.values.items()})
         row.update(run_summary(out / p.name, levels, targets))
         rows.append(row)
-    return pl.DataFrame(rows, infer_schema_length=None)
+    recorded = ("virtual_makespan_s", "mean_core_utilisation", "wall_clock_s")  # floats, null where not recorded
+    return pl.DataFrame(rows, infer_schema_length=None).with_columns(pl.col(recorded).cast(pl.Float64))

@@ -112,3 +112,20 @@ def test_a_manifest_field_of_the_wrong_kind_is_a_one_line_error_and_nothing_is_w
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and f"manifest.json: {field} = {json.dumps(value)} is not a JSON" in err and "damaged" in err, err
     assert {p.name: p.read_bytes() for p in run.rglob("*") if p.is_file()} == before
+
+
+def test_a_recorded_number_is_the_manifests_or_none_and_a_wrong_one_is_an_error(finished, tmp_path):
+    run = RunDir(finished)
+    counts = run.manifest["counts"]
+    assert run.recorded("evaluations", "counts") == float(counts["evaluations"]) > 0
+    assert run.recorded("wall_clock_s") == float(run.manifest["wall_clock_s"])
+    assert run.recorded("no_such_count", "counts") is None and run.recorded("no_such_key") is None
+    copy = copy_files(finished, tmp_path / "copy")
+    manifest = json.loads((copy / "manifest.json").read_text())
+    manifest["counts"]["evaluations"] = "12"
+    manifest.pop("wall_clock_s")
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    damaged = RunDir(copy)
+    assert damaged.recorded("wall_clock_s") is None  # not recorded: no made-up 0
+    with pytest.raises(UserError, match='manifest.json: counts.evaluations = "12" is not a JSON number.*damaged'):
+        damaged.recorded("evaluations", "counts")

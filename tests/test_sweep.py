@@ -1,5 +1,6 @@
 """Sweeps: points, parallel runs, skipping complete runs, the summary."""
 
+import json
 from pathlib import Path
 
 import polars as pl
@@ -178,3 +179,27 @@ def test_when_every_run_of_a_sweep_fails_it_does_not_say_the_others_are_complete
     with pytest.raises(UserError) as err:
         Sweep.from_base(base, seeds=[1], sets=sets, grid={"evolution.n_sync": [1, 4]}).run(tmp_path / "out", progress=False)
     assert "2 of 2 runs failed" in str(err.value) and "the others are complete" not in str(err.value)
+
+
+def test_a_summary_row_leaves_what_the_run_did_not_record_missing(tmp_path):
+    """A manifest without the wall clock or the counts (hand-edited, another program's) gives nulls, not
+    made-up zeros; the counts the tables hold are counted from them."""
+    from engine_helpers import run_trivial, small_config
+
+    from asyncevo.sweep import run_summary, summarise
+
+    out = tmp_path / "run"
+    run_trivial(small_config(stop={"robots": 8}), out)
+    full = run_summary(out, [0.05])
+    assert full["wall_clock_s"] >= 0.0 and full["virtual_makespan_s"] > 0.0 and full["evaluations"] > 0
+    manifest = json.loads((out / "manifest.json").read_text())
+    for key in ("evaluations", "virtual_makespan_s", "mean_core_utilisation", "robots_finished"):
+        manifest["counts"].pop(key)
+    manifest.pop("wall_clock_s")
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    row = run_summary(out, [0.05])
+    assert row["wall_clock_s"] is None and row["virtual_makespan_s"] is None and row["mean_core_utilisation"] is None
+    assert row["evaluations"] == full["evaluations"] and isinstance(row["robots"], int) and row["robots"] > 0
+    point = type("P", (), {"name": "run", "variant": "v", "seed": 3, "values": {}})()
+    table = summarise(tmp_path, [point], [0.05])
+    assert table.schema["wall_clock_s"] == pl.Float64 and table["wall_clock_s"].null_count() == 1

@@ -54,6 +54,20 @@ class RunDir:
                                 f"{_KIND_NAMES.get(kind, 'number')}, as asyncevo writes it; the run directory is damaged")
         return manifest
 
+    def recorded(self, key: str, within: str | None = None) -> float | None:
+        """The number the manifest recorded under ``key`` (in its ``within`` object, e.g. ``"counts"``),
+        None when it recorded none: a reader shows "not recorded", never a made-up 0; a value that is
+        not a number is a UserError naming it (the directory is damaged)."""
+        where = self.manifest if within is None else self.manifest.get(within, {})
+        value = where.get(key) if isinstance(where, dict) else None
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            name = key if within is None else f"{within}.{key}"
+            raise UserError(f"{self.path / MANIFEST}: {name} = {json.dumps(value)[:60]} is not a JSON number, as "
+                            "asyncevo writes it; the run directory is damaged")
+        return float(value)
+
     @property
     def status(self) -> str:
         return str(self.manifest.get("status"))
