@@ -44,6 +44,7 @@ from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir
 from asyncevo.seeding import seed_problem
 from asyncevo.sweep_jobs import run_points
+from asyncevo.task.scoring import fitness_values_problem
 
 SUMMARY = "summary.parquet"
 
@@ -80,6 +81,12 @@ class Sweep:
     sets: dict[str, Any] = field(default_factory=dict)  # dotted keys (a list of "key=value" strings also works)
     levels: list[float] = field(default_factory=lambda: [0.1, 0.2, 0.3])
     targets: list[float] | None = None  # None: the reports derive them (asyncevo.report.study.default_targets)
+
+    def __post_init__(self) -> None:
+        for name in ("levels", "targets"):  # from_toml checked its file's; a Sweep made in Python is checked here
+            values = getattr(self, name)
+            if values is not None and (problem := fitness_values_problem(values, empty_ok=name == "levels")):
+                raise UserError(f"Sweep: {name}={values!r}: {problem}, e.g. {name}=[0.2, 0.3]")
 
     @classmethod
     def from_base(cls, base: str | Path, **kwargs: Any) -> "Sweep":
@@ -120,12 +127,10 @@ class Sweep:
         for name, overrides in variants.items():
             if not isinstance(overrides, dict):
                 raise UserError(f"sweep {path}: variants.{name} must be a table of overrides")
-        levels = data.get("levels", [0.1, 0.2, 0.3])
-        if not isinstance(levels, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in levels):
-            raise UserError(f"sweep {path}: levels must be a list of fitness values")
-        targets = data.get("targets")
-        if targets is not None and (not isinstance(targets, list) or not targets or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in targets)):
-            raise UserError(f"sweep {path}: targets must be a non-empty list of fitness values, e.g. targets = [0.2, 0.3]")
+        levels, targets = data.get("levels", [0.1, 0.2, 0.3]), data.get("targets")
+        for name, values in (("levels", levels), ("targets", targets)):
+            if values is not None and (problem := fitness_values_problem(values, empty_ok=name == "levels")):
+                raise UserError(f"sweep {path}: {name} = {values!r}: {problem}, e.g. {name} = [0.2, 0.3]")
         base_path = (path.parent / data["base"]).resolve()
         return cls(
             base=read_toml(base_path),

@@ -1,6 +1,7 @@
 """Sweeps: points, parallel runs, skipping complete runs, the summary."""
 
 import json
+import tomllib
 from pathlib import Path
 
 import polars as pl
@@ -95,7 +96,7 @@ def test_sweep_targets_reach_the_summary_and_the_answer_table(tmp_path, capsys):
     assert never["censored"].to_list() == [2] and never["best_n"].is_null().all()
     bad = tmp_path / "b.toml"
     bad.write_text(f'base = "{ROOT / "scenarios" / "quickstart.toml"}"\ntargets = "high"\n')
-    with pytest.raises(UserError, match="targets must be a non-empty list"):
+    with pytest.raises(UserError, match="targets = .high.: give a non-empty list of fitness values"):
         Sweep.from_toml(bad)
 
 
@@ -203,3 +204,24 @@ def test_a_summary_row_leaves_what_the_run_did_not_record_missing(tmp_path):
     point = type("P", (), {"name": "run", "variant": "v", "seed": 3, "values": {}})()
     table = summarise(tmp_path, [point], [0.05])
     assert table.schema["wall_clock_s"] == pl.Float64 and table["wall_clock_s"].null_count() == 1
+
+
+@pytest.mark.parametrize("line, said", [
+    ("targets = [0.2, 5.0]", "targets = \\[0.2, 5.0\\]: 5.0 is not a fitness value"),
+    ("targets = [inf]", "targets = \\[inf\\]: inf is not a fitness value"),
+    ("targets = []", "targets = \\[\\]: give a non-empty list of fitness values"),
+    ("levels = [0.1, nan]", "levels = \\[0.1, nan\\]: nan is not a fitness value"),
+    ("levels = [-0.5]", "levels = \\[-0.5\\]: -0.5 is not a fitness value"),
+    ('levels = ["0.2"]', "levels = \\['0.2'\\]: '0.2' is not a number"),
+])
+def test_targets_and_levels_outside_the_fitness_range_are_refused_naming_the_value(tmp_path, line, said):
+    """A fitness is a fraction of the tiles visited: a target or level outside 0..1 is never reached, so
+    it is a slip to name, not a column of nulls; the same rule for a sweep file and a Sweep made in Python."""
+    bad = tmp_path / "b.toml"
+    bad.write_text(f'base = "{ROOT / "scenarios" / "quickstart.toml"}"\n{line}\n')
+    with pytest.raises(UserError, match=f"sweep {bad}: {said}.*e.g."):
+        Sweep.from_toml(bad)
+    name = line.split(" = ")[0]
+    with pytest.raises(UserError, match=f"Sweep: {name}=.*{said.split(': ', 1)[1]}"):
+        Sweep.from_base(ROOT / "scenarios" / "quickstart.toml", **{name: tomllib.loads(line)[name]})
+    assert Sweep.from_base(ROOT / "scenarios" / "quickstart.toml", targets=[0.0, 1.0], levels=[]).targets == [0.0, 1.0]

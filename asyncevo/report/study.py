@@ -38,6 +38,7 @@ import polars as pl
 from asyncevo.errors import UserError
 from asyncevo.report import metrics
 from asyncevo.report.statistics import BOOTSTRAP, BOOTSTRAP_SEED, holm, mann_whitney
+from asyncevo.task.scoring import fitness_values_problem
 
 GROUP = ["design", "cores", "n_sync"]
 COST_TITLES = {"time_s": "virtual time (s)", "cpu_s": "CPU time (virtual core-s)", "evaluations": "evaluations (count)"}
@@ -77,8 +78,8 @@ def parse_targets(text: str | Sequence[float] | None) -> list[float] | None:
         values = sorted({float(p) for p in parts})
     except (TypeError, ValueError):
         raise UserError(f"--targets {text!r}: give fitness values separated by commas, e.g. {hint}") from None
-    if not values or not all(math.isfinite(v) and 0.0 <= v <= 1.0 for v in values):
-        raise UserError(f"targets {text!r}: give finite fitness values from 0 to 1 (the fraction of tiles visited), e.g. {hint}")
+    if (problem := fitness_values_problem(values)) is not None:
+        raise UserError(f"targets {text!r}: {problem}, e.g. {hint}")
     return values
 
 

@@ -15,6 +15,10 @@ control step; the tiles visited are the tiles of those positions.
 
 from __future__ import annotations
 
+import math
+import numbers
+from typing import Any
+
 import numpy as np
 
 from asyncevo.protocols import N_TRAJECTORY_POINTS
@@ -67,3 +71,16 @@ def resample_batch(xy: np.ndarray, n_recorded: np.ndarray, control_period: float
         k = int(n_recorded[b])
         out[b] = resample_trajectory(np.arange(k) * control_period, xy[b, :k], duration, n)
     return out
+
+
+def fitness_values_problem(values: Any, empty_ok: bool = False) -> str | None:
+    """Why ``values`` is not a list of fitness values (numbers, finite, from 0 to 1: a fitness is the
+    fraction of tiles visited), None when it is: the one rule for targets and levels, wherever given."""
+    if not isinstance(values, (list, tuple)) or (not values and not empty_ok):
+        return "give a non-empty list of fitness values" if not empty_ok else "give a list of fitness values"
+    for v in values:
+        if not isinstance(v, numbers.Real) or isinstance(v, (bool, np.bool_)):
+            return f"{v!r} is not a number"
+        if not (math.isfinite(v) and 0.0 <= v <= 1.0):
+            return f"{v!r} is not a fitness value (a finite fraction of the tiles visited, from 0 to 1)"
+    return None
