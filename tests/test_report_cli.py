@@ -181,3 +181,27 @@ def test_bad_out_and_duplicates(data, tmp_path, capsys):
     one_line_error(capsys, ["report", str(data.run_async), str(data.run_async), "--out", str(tmp_path / "r.html")], "given twice")
     with pytest.raises(UserError):
         write_run_report(tmp_path)
+
+
+def test_a_report_among_a_runs_records_or_in_a_run_being_written_is_refused(data, tmp_path, capsys):
+    """The run's segments folder holds its records, and a run being written is its writer's alone: a
+    report goes next to the run (or at a finished run's top level); nothing is written where refused."""
+    from asyncevo.record.lock import RunLock
+
+    run = copy_run(data.run_async, tmp_path / "run")
+    before = sorted(p.relative_to(run) for p in run.rglob("*"))
+    for out in (run / "segments" / "r.html", run / "notes" / "r.html"):
+        out.parent.mkdir(exist_ok=True)
+        assert main(["report", str(run), "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and f"is inside the run directory {run.resolve()}" in err and "write it next to the run" in err, err
+        assert not out.exists()
+    (run / "notes").rmdir()
+    with RunLock(run):
+        assert main(["report", str(run), "--out", str(run / "mine.html")]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "is being written by process" in err and "write it next to the run" in err, err
+        assert not (run / "mine.html").exists()
+    assert sorted(p.relative_to(run) for p in run.rglob("*")) == before
+    assert main(["report", str(run), "--out", str(run / "mine.html")]) == 0  # finished, no writer: its top level
+    assert main(["report", str(run), "--out", str(tmp_path / "beside.html")]) == 0

@@ -199,3 +199,28 @@ class RunDir:
         """Forget tables read so far (to keep memory low over many runs)."""
         for name in names or tuple(self._tables):
             self._tables.pop(name, None)
+
+
+def enclosing_run(path: str | Path) -> Path | None:
+    """The run directory that ``path`` (a directory) is or lies inside (the nearest with a manifest), or None."""
+    here = Path(path).resolve()
+    for candidate in (here, *here.parents):
+        if (candidate / MANIFEST).is_file():
+            return candidate
+    return None
+
+
+def check_file_beside_records(out: Path, flag: str = "--out") -> None:
+    """A UserError if the file ``out`` (a report, a page) would go inside a run directory's own folders
+    (its ``segments``: the run's records) or into a run directory another process is writing (the one
+    writer's alone): such a file goes next to the run. A run's top level takes it when no one writes it."""
+    run = enclosing_run(out.parent)
+    if run is None:
+        return
+    if out.parent.resolve() != run:
+        raise UserError(f"{flag} {out} is inside the run directory {run} (in {out.parent.name}/, which holds the "
+                        f"run's records); write it next to the run, or as {run / out.name}")
+    writer = writer_of(run)
+    if writer is not None:
+        raise UserError(f"{flag} {out}: {run} is being written by process {writer or '?'}, and its directory is that "
+                        f"writer's alone; write it next to the run, e.g. {run.parent / (run.name + '-' + out.name)}")

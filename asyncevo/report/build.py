@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from asyncevo.errors import UserError
+from asyncevo.record.rundir import check_file_beside_records
 from asyncevo.report.answer_section import Answer, answer_of
 from asyncevo.report.collect import Collected, collect
 from asyncevo.report.compare_report import compare_sections
@@ -14,7 +15,8 @@ from asyncevo.report.run_report import run_sections, run_title
 
 
 def check_out(out: Path) -> Path:
-    """``out`` must name an ``.html`` file in an existing directory."""
+    """``out`` must name an ``.html`` file in an existing directory, not among a run's records or in a run
+    another process is writing (:func:`~asyncevo.record.rundir.check_file_beside_records`)."""
     out = Path(out)
     if out.suffix.lower() not in (".html", ".htm"):
         raise UserError(f"--out {out}: expected a file name ending in .html")
@@ -23,6 +25,7 @@ def check_out(out: Path) -> Path:
     if not out.parent.is_dir():  # missing, or a file: a path inside a file is no place to write
         raise UserError(f"--out {out}: " + (f"{out.parent} is a file, not a directory; give a path in a directory"
                                              if out.parent.exists() else f"directory {out.parent} does not exist"))
+    check_file_beside_records(out)
     return out
 
 
