@@ -96,7 +96,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     n_s = rays.shape[0]
     n_out = n_w + 2 * n_l
     (w_in, w_ctx, w_out, ctrl_v, b_out, lut, near, mark, inputs, hidden, ctx, ctx_new, out, rhs, phase, command,
-     targets, cmds, tips, patterns, t_in, t_ctx, t_out, t_v, t_b, rays4, below4, seen, dist) = scratch
+     targets, cmds, tips, patterns, t_in, t_ctx, t_out, t_v, t_b, rays4, below4, seen, dist, step_noise) = scratch
     w_in[:, :] = 0.0
     unpack_controller(params, n_in, n_out, w_in, w_ctx, w_out, ctrl_v, b_out)
     n_out4 = t_b.shape[0]
@@ -128,7 +128,9 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
     visited[ix, iy] = True
     moves = 0
     for k in range(n_ctrl):
-        # sensing (kinematic.ray_distances, robot_io.sensor_reading)
+        # sensing (kinematic.ray_distances, robot_io.sensor_reading); the step's noise first: it waits for no pose
+        for s in range(n_s if counter_stream else 0):  # (the same values, drawn even for a reading out of range)
+            step_noise[s] = counter_noise(noise_state, k * MAX_ORGANS + s, quantiles, noise_sd)
         sin, cos = sincos(pa, fast)
         if rays_at_once:  # every obstacle tested: four rays at a time (kinematic_jit_units.ray_distances)
             ray_distances(px, py, sin, cos, rays4, below4, seen, obs, half, dist)
@@ -138,11 +140,7 @@ def _run_member(consts, n_ctrl, n_still, still_moves, tiles, n_w, n_l,
             else:
                 best = ray_distance(px, py, sin, cos, rays, s, obs, ray_below, grid_start, grid_obs, use_grid, tiles, tile, half)
             if best <= SENSOR_RANGE:
-                if counter_stream:
-                    nz = counter_noise(noise_state, k * MAX_ORGANS + s, quantiles, noise_sd)
-                else:
-                    nz = noise[k, s]
-                inputs[s] = clip(best + nz, 0.0, SENSOR_RANGE)
+                inputs[s] = clip(best + (step_noise[s] if counter_stream else noise[k, s]), 0.0, SENSOR_RANGE)
             else:
                 inputs[s] = 0.0
         # the Elman network (elman.ElmanBatch.step)

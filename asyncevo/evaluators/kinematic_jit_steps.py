@@ -138,4 +138,5 @@ def scratch_arrays(n_out, n_l, rays, below):
             np.zeros(N_SLOTS), np.zeros(n_j), np.zeros((1, n_j)), np.empty((LEG_SUBSTEPS, n_j)),
             np.empty((LEG_SUBSTEPS, n_j)), np.empty((LEG_SUBSTEPS + 1, max(n_l, 1), 3)), np.zeros(LEG_SUBSTEPS, dtype=np.int64),
             np.zeros((MAX_ORGANS, UNITS_HIDDEN)), np.zeros((N_CONTEXT, UNITS_HIDDEN)), np.zeros((N_HIDDEN, n_out4)),
-            np.zeros((4, UNITS_HIDDEN)), np.zeros(n_out4), rays4, below4, seen, np.zeros(rays4.shape[0]))
+            np.zeros((4, UNITS_HIDDEN)), np.zeros(n_out4), rays4, below4, seen, np.zeros(rays4.shape[0]),
+            np.zeros(max(rays.shape[0], 1)))

@@ -6,8 +6,8 @@ The same kernel call as :func:`~asyncevo.evaluators.kinematic_jit.simulate_jit` 
 one, so the same result bit for bit (tests/test_evaluators_kinematic_one.py compares them), without
 what a group needs: no grouping by body, no controller matrix (the request's own vector as a row), the
 noise stream's state mixed in Python integers (:func:`~asyncevo.task.noise_stream.stream_state`), the
-empty noise table and the integer outputs made once per task. Python around the kernel: ~11 us a
-request, against ~21 through ``simulate_jit`` (a one-step evaluation, timeit on a 2-core machine).
+empty noise table made once per input count. A one-step evaluation through ``KinematicEvaluator.evaluate``:
+17.7 us all in, against 24.4 through ``simulate_jit`` before (timeit, best of 5; the kernel call itself ~7).
 """
 
 from __future__ import annotations
