@@ -91,7 +91,7 @@ class Run(ReportRun):
             "robots": robots.height,
             "evaluations": self.evaluations.height,
             "virtual_makespan_s": makespan(self.evaluations),
-            "real_time_s": None if (wall := self.manifest.get("wall_clock_s")) is None else float(wall),  # None: not recorded (yet)
+            "real_time_s": self.recorded("wall_clock_s"),  # None: not recorded (yet)
         }
 
     def report(self, path: str | Path | None = None) -> Path:

@@ -60,6 +60,14 @@ class Point:
     config: RunConfig
 
 
+def _check_fitness_lists(where: str, assign: str, levels: Any, targets: Any) -> None:
+    """``levels`` (a list, maybe empty) and ``targets`` (None or a non-empty list) must be fitness values,
+    else a UserError naming ``where`` and the value (``assign``: how the place writes a key's value)."""
+    for name, values in (("levels", levels), ("targets", targets)):
+        if values is not None and (problem := fitness_values_problem(values, empty_ok=name == "levels")):
+            raise UserError(f"{where}: {name}{assign}{values!r}: {problem}, e.g. {name}{assign}[0.2, 0.3]")
+
+
 def _slug(value: Any) -> str:
     return re.sub(r"[^A-Za-z0-9.+-]+", "_", str(value))
 
@@ -83,10 +91,7 @@ class Sweep:
     targets: list[float] | None = None  # None: the reports derive them (asyncevo.report.study.default_targets)
 
     def __post_init__(self) -> None:
-        for name in ("levels", "targets"):  # from_toml checked its file's; a Sweep made in Python is checked here
-            values = getattr(self, name)
-            if values is not None and (problem := fitness_values_problem(values, empty_ok=name == "levels")):
-                raise UserError(f"Sweep: {name}={values!r}: {problem}, e.g. {name}=[0.2, 0.3]")
+        _check_fitness_lists("Sweep", "=", self.levels, self.targets)  # from_toml checked its file's raw values
 
     @classmethod
     def from_base(cls, base: str | Path, **kwargs: Any) -> "Sweep":
@@ -128,9 +133,7 @@ class Sweep:
             if not isinstance(overrides, dict):
                 raise UserError(f"sweep {path}: variants.{name} must be a table of overrides")
         levels, targets = data.get("levels", [0.1, 0.2, 0.3]), data.get("targets")
-        for name, values in (("levels", levels), ("targets", targets)):
-            if values is not None and (problem := fitness_values_problem(values, empty_ok=name == "levels")):
-                raise UserError(f"sweep {path}: {name} = {values!r}: {problem}, e.g. {name} = [0.2, 0.3]")
+        _check_fitness_lists(f"sweep {path}", " = ", levels, targets)
         base_path = (path.parent / data["base"]).resolve()
         return cls(
             base=read_toml(base_path),

@@ -4,7 +4,7 @@ and what an executor hands the evaluator when a single request is ready.
 
 The same kernel call as :func:`~asyncevo.evaluators.kinematic_jit.simulate_jit` makes for a group of
 one, so the same result bit for bit (tests/test_evaluators_kinematic_one.py compares them), without
-what a group needs: no grouping by body, no controller matrix (the request's own vector as a row), the
+what a group needs: no grouping by body (the request's own vector is the controller matrix's row), the
 noise stream's state mixed in Python integers (:func:`~asyncevo.task.noise_stream.stream_state`), the
 empty noise table made once per input count. A one-step evaluation through ``KinematicEvaluator.evaluate``:
 17.7 us all in, against 24.4 through ``simulate_jit`` before (timeit, best of 5; the kernel call itself ~7).
@@ -16,7 +16,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from asyncevo.control.elman import n_params
+from asyncevo.evaluators.kinematic_inputs import controller_matrix
 from asyncevo.evaluators.kinematic_jit import body_entry, run_scalar, task_arrays
 from asyncevo.evaluators.kinematic_jit_steps import LEG_SUBSTEPS
 from asyncevo.evaluators.kinematic_settings import ARITHMETICS
@@ -36,14 +36,8 @@ def evaluate_one(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSettin
         raise ValueError(f"arithmetic must be one of {', '.join(ARITHMETICS)}, got {arithmetic!r}")
     arena, grid, consts, n_ctrl, n_still, query = task_arrays(task)
     body, start, (body_f, rays, below, legs, gains, n_w, n_l) = body_entry(models, plan, arena)
-    layout = body.layout
-    n_in, size = layout.n_in, n_params(layout.n_in, layout.n_out)
-    row = np.asarray(params, dtype=np.float64)
-    if row.shape != (size,):
-        raise ValueError(f"an Elman network with {n_in} inputs and {layout.n_out} outputs has {size} parameters, "
-                         f"got a vector of shape {row.shape}")
-    if not (row.flags.c_contiguous and row.flags.behaved):  # as numba takes it (else another compiled kernel)
-        row = row.copy()
+    n_in = body.layout.n_in
+    row = controller_matrix([params], [0], n_in, body.layout.n_out)  # its own vector when numba takes it as it is
     if task.noise_stream == "counter":
         states, noises = np.array((stream_state(seed),), dtype=np.uint64), _no_noise(n_in)
     else:
@@ -55,7 +49,7 @@ def evaluate_one(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSettin
     traj = np.empty((1, N_TRAJECTORY_POINTS, 2))
     obs, grid_start, grid_obs, use_grid = grid
     args = (consts, n_ctrl, n_still, task.still_rule()[1], arena.tiles, n_w, n_l, obs, grid_start, grid_obs, use_grid,
-            below, body_f, rays, legs, gains, row.reshape(1, size), n_in, states, noises, QUANTILES, start, query,
+            below, body_f, rays, legs, gains, row, n_in, states, noises, QUANTILES, start, query,
             xy, visited, counts[0], dropped, counts[1], traj)
     run_scalar(args, arithmetic == "fast")
     m, count = int(counts[0, 0]), int(counts[1, 0])
