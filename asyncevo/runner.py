@@ -29,7 +29,7 @@ from asyncevo.executors.recorded import RecordedExecutor, RecordMismatch
 from asyncevo.record.checkpoint import load_checkpoint
 from asyncevo.record.inputs import INPUTS, check_inputs, record_inputs
 from asyncevo.record.lock import RunLock
-from asyncevo.record.rundir import RunDir
+from asyncevo.record.rundir import RunDir, enclosing_run
 from asyncevo.interrupts import as_interrupted
 from asyncevo.learning.learners import LearnerFactory, learner_factory as config_learner_factory
 from asyncevo.limits import check_fits
@@ -190,9 +190,9 @@ def check_out_path(out: Path, flag: str = "--out") -> None:
     resolved = out.resolve()
     if resolved == resolved.parent or os.path.ismount(resolved):
         raise UserError(f"{flag} {out}: {resolved} is a filesystem root; give a directory inside it")
-    for ancestor in resolved.parents:
-        if (ancestor / MANIFEST).is_file():
-            raise UserError(f"{flag} {out} is inside the run directory {ancestor}; choose a directory outside it")
+    enclosing = enclosing_run(resolved.parent)
+    if enclosing is not None:
+        raise UserError(f"{flag} {out} is inside the run directory {enclosing}; choose a directory outside it")
 
 
 def check_output_outside_runs(out: Path, flag: str = "--out") -> None:

@@ -74,8 +74,19 @@ def run_summary_rows(run: Run) -> list[list[object]]:
         ["mean core utilisation (%)", metrics.mean_utilisation(ev, unf, run.cores) * 100.0],
         ["mean / max waiting time (virtual s)", f"{wait['wait_mean_s']:.3g} / {wait['wait_max_s']:.3g}"],
         ["evaluation-time bias ratio (parents / entrants)", bias["bias_ratio"]],
-        ["real wall-clock of the run (s)", float(run.manifest.get("wall_clock_s", float("nan")))],
+        ["real wall-clock of the run (s)", _or_not_recorded(run.recorded("wall_clock_s"))],
     ]
+
+
+def _or_not_recorded(value: float | None) -> float | str:
+    """A manifest's number, or what a reader is told where the run recorded none (one still running has
+    no wall clock yet): never a made-up number."""
+    return "not recorded" if value is None else value
+
+
+def _cell_text(value: object) -> str:
+    """A summary value as the tables' CSV writes it: a missing number (nan) is an empty cell."""
+    return "" if isinstance(value, float) and value != value else str(value)
 
 
 def top_table(robots: pl.DataFrame) -> str:
@@ -176,7 +187,8 @@ def run_sections(run: Run) -> list[Section]:
 def run_tables(run: Run) -> dict[str, pl.DataFrame]:
     """The run report's tables as data: headline numbers, the top robots, the pool after each update."""
     view = RunView.of(run)
-    summary = pl.DataFrame({"what": [str(r[0]) for r in run_summary_rows(run)], "value": [str(r[1]) for r in run_summary_rows(run)]})
+    rows = run_summary_rows(run)
+    summary = pl.DataFrame({"what": [str(r[0]) for r in rows], "value": [_cell_text(r[1]) for r in rows]})
     top = metrics.top_robots(view.robots).with_columns(metrics.LEARN_TIME, metrics.morph_value(view.robots)).drop("genome", "voxels", "best_params", strict=False)
     return {"summary": summary, "top_robots": top, "pool": view.stats}
 
