@@ -94,7 +94,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
 
 
-_DISK_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EFBIG}
 _DISK_FIX = "free space or choose a writable place"
 _PATH_FIXES = {  # errno -> what would fix it, for the refusals of a path rather than of the disk
     errno.ENOTDIR: "a part of the path is a file, not a folder: choose another path",
@@ -109,9 +108,11 @@ _PATH_FIXES = {  # errno -> what would fix it, for the refusals of a path rather
 def os_error_line(exc: OSError) -> str:
     """One line for an OSError reaching the command line: what the system said, the path it said it of
     (a rename's destination, not its temporary source), that nothing written before is lost, and the fix."""
+    from asyncevo.record.disk import DISK_ERRNOS  # (polars with it: loaded only when an error is shown)
+
     path = exc.filename2 or exc.filename
     where = f" ({os.fsdecode(path)})" if path else ""
-    fix = _DISK_FIX if exc.errno in _DISK_ERRNOS else _PATH_FIXES.get(exc.errno, "check the path")
+    fix = _DISK_FIX if exc.errno in DISK_ERRNOS else _PATH_FIXES.get(exc.errno, "check the path")
     return f"{exc.strerror or exc}{where}; what was written before is kept; {fix} and run the command again"
 
 

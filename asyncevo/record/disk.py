@@ -19,7 +19,8 @@ class RecordsNotWritten(UserError):
     """The disk refused a write (full, over quota, read-only): what was written before is kept."""
 
 
-_DISK_ERRNOS = {errno.ENOSPC: "no space left on", errno.EDQUOT: "the disk quota is exhausted on",
+# the errors of a disk that refuses writes (not of a path): what each says of the device
+DISK_ERRNOS = {errno.ENOSPC: "no space left on", errno.EDQUOT: "the disk quota is exhausted on",
                 errno.EROFS: "read-only file system", errno.EACCES: "no permission to write on",
                 errno.EPERM: "no permission to write on", errno.EFBIG: "file too large for"}
 
@@ -51,7 +52,7 @@ def writing(run_dir: Path, tmp: Path | None = None) -> Iterator[None]:
                 tmp.unlink(missing_ok=True)
             except OSError:
                 pass
-        if code not in _DISK_ERRNOS:
+        if code not in DISK_ERRNOS:
             raise
-        raise RecordsNotWritten(f"{_DISK_ERRNOS[code]} {_mount_of(run_dir)}; the records so far are kept in {run_dir}; "
+        raise RecordsNotWritten(f"{DISK_ERRNOS[code]} {_mount_of(run_dir)}; the records so far are kept in {run_dir}; "
                                 f"resume when space is freed (or the directory is writable): asyncevo resume {run_dir}") from None
