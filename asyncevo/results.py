@@ -21,6 +21,7 @@ import polars as pl
 from asyncevo.arguments import path_arg
 from asyncevo.errors import UserError
 from asyncevo.record.lock import writer_of
+from asyncevo.record.rundir import is_run_dir
 from asyncevo.report.inputs import SUMMARY, Run as ReportRun, check_roster, unfinished_sweep
 
 
@@ -194,6 +195,6 @@ class Study:
 def open_results(path: str | Path) -> "Run | Study":
     """A :class:`Study` for a sweep directory, else a :class:`Run`."""
     path = path_arg(path, "path")
-    if unfinished_sweep(path) is not None or ((path / SUMMARY).is_file() and not (path / "manifest.json").is_file()):
+    if unfinished_sweep(path) is not None or ((path / SUMMARY).is_file() and not is_run_dir(path)):
         return Study(path)
     return Run(path)

@@ -41,7 +41,7 @@ from asyncevo.config import RunConfig, apply_sets, config_from_dict, overrides_d
 from asyncevo.errors import UserError
 from asyncevo.limits import check_point_count
 from asyncevo.record.lock import RunLock
-from asyncevo.record.rundir import RunDir
+from asyncevo.record.rundir import RunDir, is_run_dir
 from asyncevo.seeding import seed_problem
 from asyncevo.sweep_jobs import run_points
 from asyncevo.task.scoring import fitness_values_problem
@@ -193,7 +193,7 @@ class Sweep:
         out = Path(out)
         if out.exists() and not out.is_dir():
             raise UserError(f"sweep output {out} exists and is not a directory")
-        if (out / "manifest.json").is_file():  # its runs would go inside a run: refused before anything is planned
+        if is_run_dir(out):  # its runs would go inside a run: refused before anything is planned
             raise UserError(f"sweep output {out} is a run directory, not a sweep's; choose a new or sweep directory")
         if jobs < 1:
             raise UserError(f"--jobs {jobs}: need at least one job")
@@ -304,7 +304,7 @@ def check_out_holds(out: Path, points: list[Point]) -> None:
 
     by_name = {p.name: p for p in points}
     children = list(out.iterdir())
-    if not (out / SUMMARY).is_file() and not any(x.name in by_name or (x / "manifest.json").is_file() for x in children):
+    if not (out / SUMMARY).is_file() and not any(x.name in by_name or is_run_dir(x) for x in children):
         other = sorted(x.name for x in children)
         if other:  # a directory of someone else's files: a sweep writes its summary and runs only where it owns the place
             raise UserError(f"sweep output {out} is not empty and holds no sweep ({', '.join(other[:3])}"
@@ -312,7 +312,7 @@ def check_out_holds(out: Path, points: list[Point]) -> None:
     taken = next((out / name for name in by_name if (out / name).exists() and not (out / name).is_dir()), None)
     if taken is not None:
         raise UserError(f"sweep {out}: {taken} is a file where the sweep keeps run {taken.name}; move it away and run the sweep again")
-    for run_dir in sorted(d for d in children if d.is_dir() and (d / "manifest.json").is_file()):
+    for run_dir in sorted(d for d in children if d.is_dir() and is_run_dir(d)):
         point = by_name.get(run_dir.name)
         if point is None:
             raise UserError(f"sweep {out}: it holds run {run_dir.name}, which is no point of this sweep file (another design's, or "

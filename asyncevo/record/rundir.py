@@ -201,11 +201,16 @@ class RunDir:
             self._tables.pop(name, None)
 
 
+def is_run_dir(path: str | Path) -> bool:
+    """Whether ``path`` is a run directory (it holds a run's manifest), finished or not."""
+    return (Path(path) / MANIFEST).is_file()
+
+
 def enclosing_run(path: str | Path) -> Path | None:
     """The run directory that ``path`` (a directory) is or lies inside (the nearest with a manifest), or None."""
     here = Path(path).resolve()
     for candidate in (here, *here.parents):
-        if (candidate / MANIFEST).is_file():
+        if is_run_dir(candidate):
             return candidate
     return None
 

@@ -18,7 +18,7 @@ import polars as pl
 
 from asyncevo.errors import UserError
 from asyncevo.record.lock import writer_of
-from asyncevo.record.rundir import RunDir
+from asyncevo.record.rundir import RunDir, is_run_dir
 
 TABLES = ("evaluations", "unfinished", "robots", "pool", "trajectories")  # what a report reads
 SUMMARY = "summary.parquet"
@@ -70,10 +70,6 @@ def read_parquet(path: Path, missing: str) -> pl.DataFrame:
     except (pl.exceptions.PolarsError, OSError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise UserError(f"{path} is not a readable parquet file ({first})") from None
-
-
-def is_run_dir(path: Path) -> bool:
-    return (path / "manifest.json").is_file()
 
 
 def is_sweep_dir(path: Path) -> bool:
