@@ -370,7 +370,7 @@ def run_summary(run_dir: Path, levels: list[float], targets: list[float] | None 
         "virtual_makespan_s": run.recorded("virtual_makespan_s", "counts"),  # None: not recorded
         "mean_core_utilisation": run.recorded("mean_core_utilisation", "counts"),
         "wall_clock_s": run.recorded("wall_clock_s"),
-        **time_to_levels(robots, levels),
+        **time_to_levels(robots, pool, levels),
         **_targets_reached(run, robots, pool, targets or []),
     }
 

@@ -76,6 +76,20 @@ def test_pool_stats_counts_robots_as_recorded():
     assert m.pool_stats(POOL.clear(), ROBOTS).height == 0
 
 
+def test_time_to_levels_is_when_a_robot_of_the_level_entered_the_pool():
+    # N = 1 here: each robot enters at the update its arrival triggers (robot 2, fitness 0.7, at 14 s)
+    assert m.time_to_levels(ROBOTS, POOL, [0.4, 0.6, 0.9]) == {"t_to_0.4": 10.0, "t_to_0.6": 14.0, "t_to_0.9": None}
+    # N = 2: robots 0 and 2 (learned by 10 and 14 s) enter together at the batch's update at 14 s, robot 1 at 20 s
+    batched = POOL.filter(pl.col("update") > 0).with_columns(pl.col("update") - 1)
+    assert m.time_to_levels(ROBOTS, batched, [0.4, 0.25]) == {"t_to_0.4": 14.0, "t_to_0.25": 14.0}
+    # a robot that learned but never entered (removed before its update, or the stop came first) reaches nothing
+    assert m.time_to_levels(ROBOTS, POOL.filter(pl.col("robot_id") != 2), [0.6]) == {"t_to_0.6": None}
+    # the same answer as the time-to-target of the pool's best robot
+    curve = m.progress_curve(m.pool_stats(batched, ROBOTS), pl.DataFrame(schema={"t_start": pl.Float64, "t_end": pl.Float64, "cpu_s": pl.Float64}), None)
+    best = m.time_to_target(curve, [0.4]).filter(pl.col("signal") == "best")
+    assert best["time_s"].to_list() == [14.0]
+
+
 def test_final_pool_and_entered():
     assert m.final_pool(POOL)["robot_id"].to_list() == [2, 1]
     assert m.entered(ROBOTS)["robot_id"].to_list() == [0, 2, 1]

@@ -73,7 +73,7 @@ def run_row(run: Run, levels: list[float], design: str, keep_paths: bool) -> dic
     row["mean_utilisation"] = metrics.mean_utilisation(ev, unf, run.cores)
     row["wait_mean_s"] = metrics.waiting_summary(ev)["wait_mean_s"]
     row["bias_ratio"] = metrics.evaluation_time_bias(robots, pool)["bias_ratio"]
-    for key, value in metrics.time_to_levels(robots, levels).items():
+    for key, value in metrics.time_to_levels(robots, pool, levels).items():
         row[key] = math.nan if value is None else float(value)
     tag = [pl.lit(run.name).alias("run"), pl.lit(run.label).alias("variant")]
     curve = stats.select("update", "time", "robots_entered", "mean_fitness", "max_fitness", "morph_variance").with_columns(*tag)

@@ -162,14 +162,18 @@ def top_summary(robots: pl.DataFrame, trajectories: pl.DataFrame, k: int = TOP_K
     }
 
 
-def time_to_levels(robots: pl.DataFrame, levels: Sequence[float]) -> dict[str, float | None]:
+def time_to_levels(robots: pl.DataFrame, pool: pl.DataFrame, levels: Sequence[float]) -> dict[str, float | None]:
     """Virtual seconds until a robot of at least each fitness level entered the parents' pool
-    (``t_to_<level>``; None: never)."""
-    done = robots.filter(pl.col("pool_index") >= 0).sort("learn_end")
+    (``t_to_<level>``; None: never): the time of the first pool update (``pool``'s) that holds one. A
+    robot enters at an update, not when its learning ends: with N > 1 it waits for its batch's update,
+    and the first P robots for the pool to form, so their learning's end would credit a synchronous
+    run too early."""
+    first = pool.group_by("robot_id").agg(pl.col("time").min().alias("entered_at")).join(
+        robots.select("robot_id", "fitness"), on="robot_id")
     out: dict[str, float | None] = {}
     for level in levels:
-        hit = done.filter(pl.col("fitness") >= level)
-        out[f"t_to_{level:g}"] = float(hit["learn_end"][0]) if hit.height else None
+        hit = first.filter(pl.col("fitness") >= level)
+        out[f"t_to_{level:g}"] = float(hit["entered_at"].min()) if hit.height else None
     return out
 
 
