@@ -78,7 +78,8 @@ def run(
     (``**{"stop.robots": 50}`` or ``stop__robots=50``); ``seed`` replaces the config's seed;
     ``executor``: auto | inline | process | ray (see :mod:`asyncevo.executor_choice`); ``workers``:
     worker processes or Ray actors (default one per CPU); ``progress``: print the progress line to
-    stderr. An ``out`` holding this very run is resumed, or returned as it is if complete.
+    stderr. An ``out`` holding this very run is resumed, or returned as it is if complete. A design that
+    cannot answer its question is a :class:`~asyncevo.design.DesignWarning` (``asyncevo run``'s warning lines).
 
     With ``executor="process"`` (``auto`` on PyBullet) in a script, keep the script's code under
     ``if __name__ == "__main__":`` (worker processes import the script)."""
@@ -96,6 +97,9 @@ def run(
 
         display = run_progress(cfg, spec.parallelism())
     run_study(cfg, out, executor=spec, progress=display)
+    from asyncevo.design import warn_design
+
+    warn_design(cfg)  # after the run, as the command line prints them
     return Run(out)
 
 
@@ -125,7 +129,8 @@ def sweep(
     ``path_or_spec``: a sweep TOML (with ``base = ...``), a scenario TOML (the base; give ``grid``
     and ``seeds``), or a :class:`~asyncevo.sweep.Sweep`. ``grid``: dotted keys to lists of values,
     replacing or adding axes; ``seeds`` (a list or ``"1-5"``) or ``replicates`` (seeds 1..K) replace the
-    seeds; ``overrides``: dotted keys fixed for every run, as in :func:`run`. Finished runs are skipped."""
+    seeds; ``overrides``: dotted keys fixed for every run, as in :func:`run`. Finished runs are skipped.
+    The design's warnings are printed with the progress lines, else issued as :class:`~asyncevo.design.DesignWarning`."""
     from asyncevo.sweep import Sweep
     from asyncevo.sweep_overrides import override_sweep
 
@@ -136,6 +141,10 @@ def sweep(
     spec = path_or_spec if isinstance(path_or_spec, Sweep) else sweep_from_path(path_arg(path_or_spec, "path_or_spec"))
     spec = override_sweep(spec, sets=dotted(overrides), grid=grid, seeds=seeds, replicates=replicates)
     spec.run(out, jobs=jobs, progress=progress, executor=executor)
+    if not progress:  # (its progress lines print them)
+        from asyncevo.design import warn_design
+
+        warn_design(spec.points())
     return Study(out)
 
 

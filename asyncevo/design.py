@@ -3,7 +3,8 @@
 They are warnings, never errors (a pilot run may be meant to be short). ``asyncevo run`` prints
 :func:`config_warnings` of its config beside its closing summary (a bad input stays a one-line error),
 ``asyncevo sweep`` (and :meth:`asyncevo.sweep.Sweep.run`) :func:`points_warnings` of its points, both
-through :func:`print_warnings`, and the reports the same of the runs they read. The rules:
+through :func:`print_warnings`, and the reports the same of the runs they read; ``asyncevo.run`` and
+``asyncevo.sweep`` (without its progress lines) issue them as :class:`DesignWarning` (:func:`warn_design`). The rules:
 
 - *stop too early for N to matter*: under ``warmup = "fill"`` no robot is removed and none mates until
   all P initial robots entered the pool, so ``stop.robots <= P`` ends every run in the start-up, where N
@@ -22,6 +23,7 @@ through :func:`print_warnings`, and the reports the same of the runs they read. 
 from __future__ import annotations
 
 import sys
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any, TextIO
 
@@ -137,16 +139,34 @@ def print_warnings(points: Sequence[Any] | RunConfig, command: str, stream: Text
     config (:func:`config_warnings`), or already made (a list of lines, as the reports' are), one
     line each as ``asyncevo COMMAND: warning: ...`` on stderr (or ``stream``); returns them. The one
     place ``run``, ``sweep``, ``report`` and ``figures`` print warnings from."""
-    if isinstance(points, RunConfig):
-        warnings = config_warnings(points) + master_warnings([points])
-    elif all(isinstance(p, str) for p in points):
-        warnings = list(points)
-    else:
-        warnings = points_warnings(points)
+    lines = warning_lines(points)
     out = stream if stream is not None else sys.stderr
-    for warning in warnings:
-        print(f"asyncevo {command}: warning: {warning}", file=out, flush=True)
-    return warnings
+    for line in lines:
+        print(f"asyncevo {command}: warning: {line}", file=out, flush=True)
+    return lines
+
+
+class DesignWarning(UserWarning):
+    """A study set up so that it cannot answer its own question: the Python API's form of the command
+    line's warning lines (a notebook shows it under the cell; ``warnings`` filters it by this class)."""
+
+
+def warn_design(points: Sequence[Any] | RunConfig) -> list[str]:
+    """:func:`print_warnings`'s lines as :class:`DesignWarning` warnings, attributed to the caller's
+    caller (the line of a notebook that called ``asyncevo.run`` or ``asyncevo.sweep``); returns them."""
+    lines = warning_lines(points)
+    for line in lines:
+        warnings.warn(line, DesignWarning, stacklevel=3)
+    return lines
+
+
+def warning_lines(points: Sequence[Any] | RunConfig) -> list[str]:
+    """The design warnings of a run's config, of a sweep's points, or the lines themselves if given."""
+    if isinstance(points, RunConfig):
+        return config_warnings(points) + master_warnings([points])
+    if all(isinstance(p, str) for p in points):
+        return list(points)
+    return points_warnings(points)
 
 
 def _flatten(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:

@@ -157,3 +157,26 @@ def test_sweep_seeds_that_are_not_seeds_are_refused_not_rounded(scenario, tmp_pa
 def test_a_grid_axis_that_is_not_a_list_is_refused(scenario, tmp_path, values):
     with pytest.raises(UserError, match=r"grid\['evolution.n_sync'\]=.*expected a list of values"):
         asyncevo.sweep(scenario, tmp_path / "s", grid={"evolution.n_sync": values}, progress=False)
+
+
+def test_a_design_that_cannot_answer_its_question_warns_in_python(scenario, tmp_path):
+    from asyncevo.design import DesignWarning, warning_lines
+
+    # stop.robots at most P: every run ends in the pool's start-up, where N plays no part
+    with pytest.warns(DesignWarning, match="start-up") as seen:
+        run = asyncevo.run(scenario, tmp_path / "r", executor="inline", **{"stop.robots": 8, "evolution.pool_size": 8})
+    assert [str(w.message) for w in seen if w.category is DesignWarning] == warning_lines(run.config)
+    assert seen[0].filename == __file__  # attributed to the caller's line, as a notebook shows it
+    with pytest.warns(DesignWarning, match="fewer than 4"):  # two seeds per group: no test can reach p < 0.05
+        asyncevo.sweep(scenario, tmp_path / "s", grid={"evolution.n_sync": [1, 4]}, seeds="1-2", progress=False,
+                       **{"stop.robots": 9, "evolution.pool_size": 4})
+
+
+def test_a_design_that_can_answer_it_runs_without_a_warning(scenario, tmp_path):
+    import warnings
+
+    from asyncevo.design import DesignWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DesignWarning)
+        asyncevo.run(scenario, tmp_path / "r", executor="inline", **{"stop.robots": 24, "evolution.pool_size": 4})
