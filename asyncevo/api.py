@@ -46,10 +46,9 @@ def config_of(config: "RunConfig | Mapping[str, Any] | str | Path", overrides: M
     ``$ASYNCEVO_PLUGINS`` imported first: :mod:`asyncevo.plugins`)."""
     load_plugins()
     sets = dict(overrides or {})
-    if isinstance(config, RunConfig):
-        if not sets and seed is None:
-            return config
-        data = parse_toml(to_toml(config.to_dict()), Path("<config>"))  # as its config.toml reads (None left out)
+    if isinstance(config, RunConfig):  # checked as its config.toml will be read (one changed with
+        # dataclasses.replace was never checked): the same rules, the same one-line errors
+        data = parse_toml(to_toml(config.to_dict()), Path("<config>"))  # (None left out)
     elif isinstance(config, Mapping):
         data = dict(config)
     elif isinstance(config, (str, Path)):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from pathlib import Path
 
@@ -43,7 +44,7 @@ def test_the_same_override_given_three_ways_makes_the_same_config(scenario):
     c = load_config(scenario, sets=["learning.budget=9", "cluster.cores=2"])
     d = load_config(scenario, sets={"learning.budget": 9, "cluster.cores": 2})
     assert a == b == c == d
-    assert config_of(a, seed=4).seed == 4 and config_of(a) is a
+    assert config_of(a, seed=4).seed == 4 and config_of(a) == a  # checked again, the same config
 
 
 def test_a_bad_override_is_a_user_error(scenario, tmp_path):
@@ -180,3 +181,18 @@ def test_a_design_that_can_answer_it_runs_without_a_warning(scenario, tmp_path):
     with warnings.catch_warnings():
         warnings.simplefilter("error", DesignWarning)
         asyncevo.run(scenario, tmp_path / "r", executor="inline", **{"stop.robots": 24, "evolution.pool_size": 4})
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda c: dataclasses.replace(c, evolution=dataclasses.replace(c.evolution, pool_size=-2)), "evolution.pool_size = -2 must be >= 1"),
+    (lambda c: dataclasses.replace(c, cluster=dataclasses.replace(c.cluster, cores=0)), "cluster.cores"),
+])
+def test_a_run_config_changed_by_hand_is_checked_before_anything_is_written(scenario, tmp_path, change, message):
+    from asyncevo.config import load_config
+
+    bad = change(load_config(scenario))
+    with pytest.raises(UserError, match=re.escape(message)):
+        asyncevo.run(bad, tmp_path / "r")
+    assert not (tmp_path / "r").exists()
+    good = load_config(scenario)
+    assert config_of(good) == good
