@@ -68,11 +68,25 @@ def flat(pairs: "list[tuple[str, Any]]") -> "list[tuple[str, Any]]":
     return out
 
 
+# keys that give one fact two ways (N as a count or as a share of P): an override of either replaces the
+# other in the config it overrides (a scenario's n_sync does not block a sync_ratio from --set or a grid)
+ALTERNATIVE_KEYS = {"evolution.n_sync": "evolution.sync_ratio", "evolution.sync_ratio": "evolution.n_sync"}
+
+
 def apply_sets(data: dict[str, Any], sets: "Mapping[str, Any] | Sequence[str] | None") -> dict[str, Any]:
     """A copy of ``data`` with each override applied: a dict of dotted keys to values, or a list of
-    ``key=value`` strings (see :func:`overrides_dict`)."""
+    ``key=value`` strings (see :func:`overrides_dict`). An override of one of :data:`ALTERNATIVE_KEYS`
+    drops the other from ``data``; the two in one set of overrides are an error."""
     out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in data.items()}
-    for key, value in overrides_dict(sets).items():
+    given = overrides_dict(sets)
+    for key, other in ALTERNATIVE_KEYS.items():
+        if key in given and other in given:
+            raise UserError(f"--set {key} and {other} both given; they set one thing (N) two ways: give only one")
+        if key in given:
+            section, name = other.split(".")
+            if isinstance(out.get(section), dict):
+                out[section].pop(name, None)
+    for key, value in given.items():
         path = key.strip().split(".")
         if any(q in key for q in "\"'"):  # TOML's quoted keys are not taken: a quote is a shell-quoting slip
             raise UserError(f"--set {key}: quotes are not part of a key; give the dotted key bare, e.g. cluster.cores=3")

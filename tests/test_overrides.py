@@ -54,3 +54,21 @@ def test_a_key_given_twice_is_refused_not_one_silently_winning():
         overrides_dict({"stop": {"robots": 5}, "stop.robots": 6})
     with pytest.raises(UserError, match="stop.robots: given twice"):
         overrides_dict(["stop.robots=5", "stop.robots=6"])
+
+
+def test_an_override_of_n_replaces_the_configs_other_spelling_of_it():
+    from pathlib import Path
+
+    from asyncevo.config import load_config
+
+    base = {"evolution": {"pool_size": 20, "n_sync": 4, "removal": "oldest"}}
+    out = apply_sets(base, {"evolution.sync_ratio": 0.5})
+    assert out["evolution"] == {"pool_size": 20, "sync_ratio": 0.5, "removal": "oldest"}
+    assert base["evolution"]["n_sync"] == 4  # the input left alone
+    assert apply_sets({"evolution": {"sync_ratio": 0.5}}, ["evolution.n_sync=3"])["evolution"] == {"n_sync": 3}
+    with pytest.raises(UserError, match="both given"):
+        apply_sets(base, {"evolution.sync_ratio": 0.5, "evolution.n_sync": 2})
+    # every shipped scenario sets n_sync: a sync_ratio override takes its place
+    scenario = Path(__file__).resolve().parents[1] / "scenarios" / "paper" / "ago.toml"
+    assert load_config(scenario, sets={"evolution.sync_ratio": 0.2}).evolution.n_sync == 5  # P = 25
+    assert load_config(scenario, sets={"evolution.sync_ratio": 1.0}).evolution.n_sync == 25
