@@ -42,11 +42,10 @@ from asyncevo.errors import UserError
 from asyncevo.limits import check_point_count
 from asyncevo.record.lock import RunLock
 from asyncevo.record.rundir import RunDir, is_run_dir
-from asyncevo.seeding import seed_problem
+from asyncevo.report.inputs import SUMMARY
+from asyncevo.sweep_checks import check_design, check_fitness_lists, check_out_holds
 from asyncevo.sweep_jobs import run_points
-from asyncevo.task.scoring import fitness_values_problem
 
-SUMMARY = "summary.parquet"
 
 
 @dataclass(frozen=True)
@@ -58,14 +57,6 @@ class Point:
     values: dict[str, Any]
     seed: int
     config: RunConfig
-
-
-def _check_fitness_lists(where: str, assign: str, levels: Any, targets: Any) -> None:
-    """``levels`` (a list, maybe empty) and ``targets`` (None or a non-empty list) must be fitness values,
-    else a UserError naming ``where`` and the value (``assign``: how the place writes a key's value)."""
-    for name, values in (("levels", levels), ("targets", targets)):
-        if values is not None and (problem := fitness_values_problem(values, empty_ok=name == "levels")):
-            raise UserError(f"{where}: {name}{assign}{values!r}: {problem}, e.g. {name}{assign}[0.2, 0.3]")
 
 
 def _slug(value: Any) -> str:
@@ -91,7 +82,11 @@ class Sweep:
     targets: list[float] | None = None  # None: the reports derive them (asyncevo.report.study.default_targets)
 
     def __post_init__(self) -> None:
-        _check_fitness_lists("Sweep", "=", self.levels, self.targets)  # from_toml checked its file's raw values
+        for name, table in (("grid", self.grid), ("variants", self.variants)):
+            if not isinstance(table, dict):
+                raise UserError(f"Sweep: {name} must be a dict, not {table!r}")
+        check_design("Sweep", self.seeds, self.grid, self.variants)
+        check_fitness_lists("Sweep", "=", self.levels, self.targets)  # from_toml checked its file's raw values
 
     @classmethod
     def from_base(cls, base: str | Path, **kwargs: Any) -> "Sweep":
@@ -116,24 +111,13 @@ class Sweep:
             seeds = list(range(1, n + 1))
         else:
             seeds = data.get("seeds", [1])
-            if not isinstance(seeds, list) or not seeds:
-                raise UserError(f"sweep {path}: seeds must be a non-empty list of non-negative integers")
-            for s in seeds:
-                if (problem := seed_problem(s)) is not None:
-                    raise UserError(f"sweep {path}: seeds: {s!r}: {problem}")
         for table in ("grid", "set", "variants"):
             if table in data and not isinstance(data[table], dict):
                 raise UserError(f"sweep {path}: {table} must be a table ([{table}] with key = value lines)")
-        grid = data.get("grid", {})
-        for key, values in grid.items():
-            if not isinstance(values, list) or not values:
-                raise UserError(f"sweep {path}: grid.\"{key}\" must be a non-empty list of values")
-        variants = data.get("variants", {})
-        for name, overrides in variants.items():
-            if not isinstance(overrides, dict):
-                raise UserError(f"sweep {path}: variants.{name} must be a table of overrides")
+        grid, variants = data.get("grid", {}), data.get("variants", {})
+        check_design(f"sweep {path}", seeds, grid, variants)
         levels, targets = data.get("levels", [0.1, 0.2, 0.3]), data.get("targets")
-        _check_fitness_lists(f"sweep {path}", " = ", levels, targets)
+        check_fitness_lists(f"sweep {path}", " = ", levels, targets)
         base_path = (path.parent / data["base"]).resolve()
         return cls(
             base=read_toml(base_path),
@@ -290,39 +274,6 @@ def _ray_result(ray: Any, ref: Any) -> Any:
         if isinstance(cause, Exception):
             raise cause from None
         raise
-
-
-def check_out_holds(out: Path, points: list[Point]) -> None:
-    """A UserError unless every run already in ``out`` is a point of this sweep, recorded with that
-    point's config: another sweep file's runs are never skipped as done, resumed or dropped from the summary;
-    and unless ``out`` is new, empty or a sweep's (its summary, a run or a point's directory in it): a
-    directory of other files would get a summary.parquet of ours beside them, or over one of theirs."""
-    if not out.is_dir():
-        return
-    from asyncevo.config import to_toml
-    from asyncevo.runner import same_config
-
-    by_name = {p.name: p for p in points}
-    children = list(out.iterdir())
-    if not (out / SUMMARY).is_file() and not any(x.name in by_name or is_run_dir(x) for x in children):
-        other = sorted(x.name for x in children)
-        if other:  # a directory of someone else's files: a sweep writes its summary and runs only where it owns the place
-            raise UserError(f"sweep output {out} is not empty and holds no sweep ({', '.join(other[:3])}"
-                            f"{', ...' if len(other) > 3 else ''}); choose a new or empty --out, or this sweep's own directory")
-    taken = next((out / name for name in by_name if (out / name).exists() and not (out / name).is_dir()), None)
-    if taken is not None:
-        raise UserError(f"sweep {out}: {taken} is a file where the sweep keeps run {taken.name}; move it away and run the sweep again")
-    for run_dir in sorted(d for d in children if d.is_dir() and is_run_dir(d)):
-        point = by_name.get(run_dir.name)
-        if point is None:
-            raise UserError(f"sweep {out}: it holds run {run_dir.name}, which is no point of this sweep file (another design's, or "
-                            f"a grid value or seed left out this time); give this sweep another --out, include that point again, "
-                            f"or move {run_dir} away")
-        text = to_toml(point.config.to_dict())
-        recorded = (run_dir / "config.toml").read_text(encoding="utf-8", errors="replace") if (run_dir / "config.toml").is_file() else ""
-        if recorded != text and not same_config(run_dir, text):
-            raise UserError(f"sweep {out}: run {run_dir.name} was recorded with another config than this sweep file gives it "
-                            f"(another design's, or its config.toml is damaged); give this sweep another --out (or move {run_dir} away)")
 
 
 def _complete(run_dir: Path) -> bool:
