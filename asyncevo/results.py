@@ -70,7 +70,8 @@ class Run(ReportRun):
 
     @property
     def unfinished(self) -> pl.DataFrame:
-        """Evaluations still on a virtual core when the run stopped (same columns as ``evaluations``)."""
+        """Evaluations still on a virtual core when the run stopped: the columns of ``evaluations`` but the
+        learner's scores (``novelty``, ``objective``), which an unfinished evaluation never got."""
         return self.table("unfinished")
 
     def pool_stats(self) -> pl.DataFrame:
@@ -92,7 +93,7 @@ class Run(ReportRun):
             "robots": robots.height,
             "evaluations": self.evaluations.height,
             "virtual_makespan_s": makespan(self.evaluations),
-            "real_time_s": self.recorded("wall_clock_s"),  # None: not recorded (yet)
+            "real_time_s": self.real_time_s,  # None: not recorded (yet)
         }
 
     def report(self, path: str | Path | None = None) -> Path:

@@ -320,7 +320,7 @@ def run_summary(run_dir: Path, levels: list[float], targets: list[float] | None 
         "evaluations": int(_or(run.recorded("evaluations", "counts"), run.table("evaluations").height)),
         "virtual_makespan_s": run.recorded("virtual_makespan_s", "counts"),  # None: not recorded
         "mean_core_utilisation": run.recorded("mean_core_utilisation", "counts"),
-        "wall_clock_s": run.recorded("wall_clock_s"),
+        "wall_clock_s": run.real_time_s,
         **time_to_levels(robots, pool, levels),
         **_targets_reached(run, robots, pool, targets or []),
     }

@@ -48,3 +48,14 @@ def test_a_missing_number_is_an_empty_cell_in_the_summary_csv(monkeypatch) -> No
     monkeypatch.setattr(run_report, "run_summary_rows", lambda run: [["final pool mean fitness", float("nan")], ["robots born", 3]])
     summary = run_tables(Run(FLAT))["summary"]
     assert summary["value"].to_list() == ["", "3"]
+
+
+def test_a_run_in_progress_has_no_real_time_yet(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    shutil.copytree(FLAT, out)
+    manifest = json.loads((out / "manifest.json").read_text())
+    (out / "manifest.json").write_text(json.dumps({**manifest, "status": "running", "wall_clock_s": 0.0}))
+    from asyncevo.record.rundir import RunDir
+
+    assert RunDir(out).real_time_s is None  # 0.0 is the time of its first manifest write, not its real time
+    assert RunDir(FLAT).real_time_s == manifest["wall_clock_s"]

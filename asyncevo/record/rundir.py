@@ -69,6 +69,13 @@ class RunDir:
         return float(value)
 
     @property
+    def real_time_s(self) -> float | None:
+        """The run's real (wall-clock) seconds, over all its processes, once it is complete; None before
+        (a run being written holds only the time of its last manifest write, 0.0 at its start) or where
+        the run recorded none: never a made-up figure."""
+        return self.recorded("wall_clock_s") if self.complete else None
+
+    @property
     def status(self) -> str:
         return str(self.manifest.get("status"))
 

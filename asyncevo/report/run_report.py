@@ -74,14 +74,16 @@ def run_summary_rows(run: Run) -> list[list[object]]:
         ["mean core utilisation (%)", metrics.mean_utilisation(ev, unf, run.cores) * 100.0],
         ["mean / max waiting time (virtual s)", f"{wait['wait_mean_s']:.3g} / {wait['wait_max_s']:.3g}"],
         ["evaluation-time bias ratio (parents / entrants)", bias["bias_ratio"]],
-        ["real wall-clock of the run (s)", _or_not_recorded(run.recorded("wall_clock_s"))],
+        ["real wall-clock of the run (s)", _real_time(run)],
     ]
 
 
-def _or_not_recorded(value: float | None) -> float | str:
-    """A manifest's number, or what a reader is told where the run recorded none (one still running has
-    no wall clock yet): never a made-up number."""
-    return "not recorded" if value is None else value
+def _real_time(run: Run) -> float | str:
+    """The run's real time (s), or what a reader is told where there is none: never a made-up number."""
+    value = run.real_time_s
+    if value is None:
+        return "not recorded" if run.complete else "not recorded yet (the run is being written)"
+    return value
 
 
 def _cell_text(value: object) -> str:
