@@ -74,6 +74,15 @@ class Run(ReportRun):
         learner's scores (``novelty``, ``objective``), which an unfinished evaluation never got."""
         return self.table("unfinished")
 
+    def body_figure(self, robot_id: int) -> Any:
+        """An interactive 3D picture (a plotly Figure) of robot ``robot_id``'s body, what ``asyncevo show
+        body`` draws, to look at in a notebook cell (``Run.body(robot_id)``: its body-plan)."""
+        from asyncevo.body.figure import body_figure
+
+        fitness = self.robot(robot_id)["fitness"]
+        title = f"{self.name}: robot {robot_id}" + ("" if fitness is None else f", fitness {fitness:.3f}")
+        return body_figure(self.body(robot_id), title=title)
+
     def pool_stats(self) -> pl.DataFrame:
         """The curves: one row per pool update with ``time`` (virtual s), ``robots_entered``,
         ``mean_fitness``, ``min_fitness``, ``max_fitness``, ``morph_variance``, learning times (virtual s)."""

@@ -6,6 +6,8 @@ import json
 
 import pytest
 
+import asyncevo
+
 from asyncevo.errors import UserError
 from asyncevo.results import Run, Study, open_results
 from asyncevo.runner import run as run_study
@@ -116,3 +118,23 @@ def test_an_unknown_table_and_a_damaged_summary_are_user_errors(done, tmp_path):
     (tmp_path / "summary.parquet").write_bytes(b"junk")
     with pytest.raises(UserError, match="not a readable parquet file"):
         open_results(tmp_path)  # refused when opened, not later by repr() in a notebook
+
+
+def test_a_robots_body_and_its_picture_from_python(done):
+    import plotly.graph_objects as go
+
+    from asyncevo.body.encoding import plan_from_json
+
+    run = asyncevo.load(done)
+    row = run.robots.row(0, named=True)
+    plan = run.body(row["robot_id"])
+    evolution = run.config.evolution
+    again = plan_from_json(row["genome"], evolution.body_encoding, evolution.cppn_sums)
+    assert (plan.voxels == again.voxels).all() and plan.organs == again.organs
+    fig = run.body_figure(row["robot_id"])
+    assert isinstance(fig, go.Figure) and f"robot {row['robot_id']}" in fig.layout.title.text
+    last = int(run.robots["robot_id"].max())
+    with pytest.raises(UserError, match=f"robot {last + 1}: no such robot_id .*its robots: 0..{last}"):
+        run.body(last + 1)
+    with pytest.raises(UserError, match="robot '3': a robot_id is an integer"):
+        run.body_figure("3")

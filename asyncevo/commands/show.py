@@ -165,20 +165,15 @@ def _recorded_robot(run: Path, robot_id: int) -> tuple[Any, Any, Any, str, Any]:
     from asyncevo.evaluators.pybullet_settings import PhysicsSettings
 
     import numpy as np
-    import polars as pl
 
-    from asyncevo.body.encoding import plan_from_json
     from asyncevo.record.rundir import RunDir
 
     recorded = RunDir(run)
-    rows = recorded.table("robots").filter(pl.col("robot_id") == robot_id)
-    if rows.height == 0:
-        raise UserError(f"--robot {robot_id}: no such robot_id in {run / 'robots.parquet'}")
-    row = rows.row(0, named=True)
+    row = recorded.robot(robot_id, "--robot")
     if row.get("best_params") is None:
         raise UserError(f"--robot {robot_id}: it has no learned controller recorded (it never finished an evaluation)")
     task = recorded.config.task.settings()
-    plan = plan_from_json(row["genome"], recorded.config.evolution.body_encoding, recorded.config.evolution.cppn_sums)
+    plan = recorded.body(robot_id, "--robot")
     fit = row.get("fitness")
     caption = f"run {run.name} robot {robot_id}" + ("" if fit is None else f": recorded fitness {fit:.3f}")
     physics = recorded.config.task.evaluator_settings

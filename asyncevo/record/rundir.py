@@ -12,14 +12,18 @@ import json
 from collections.abc import Iterable
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import polars as pl
 
 from asyncevo.errors import UserError
 from asyncevo.record.lock import writer_of
 from asyncevo.record.schema import CONSOLIDATED
 from asyncevo.record.store import CONFIG, MANIFEST, file_sha256, read_manifest
+
+if TYPE_CHECKING:
+    from asyncevo.body.plan import BodyPlan
 
 
 _MANIFEST_KINDS: dict[str, Any] = {"status": str, "config_hash": str, "counts": dict, "tables": dict, "inputs": dict,
@@ -185,6 +189,25 @@ class RunDir:
                 raise UserError(f"{path}: column {column} is {frame.schema[column]}, expected {dtype}; the run directory is damaged")
         self._tables[name] = frame
         return frame
+
+    def robot(self, robot_id: int, flag: str = "robot") -> dict[str, Any]:
+        """Robot ``robot_id``'s row of the robots table (a dict of its columns); a UserError naming
+        ``flag`` (how the caller names the argument) if the run has no such robot."""
+        if isinstance(robot_id, bool) or not isinstance(robot_id, (int, np.integer)):
+            raise UserError(f"{flag} {robot_id!r}: a robot_id is an integer (robots.parquet's robot_id column)")
+        robots = self.table("robots")
+        rows = robots.filter(pl.col("robot_id") == int(robot_id))
+        if rows.height == 0:
+            span = f"0..{robots['robot_id'].max()}" if robots.height else "none"
+            raise UserError(f"{flag} {robot_id}: no such robot_id in {self.path / 'robots.parquet'} (its robots: {span})")
+        return rows.row(0, named=True)
+
+    def body(self, robot_id: int, flag: str = "robot") -> "BodyPlan":
+        """Robot ``robot_id``'s body-plan, decoded from its recorded genome with the run's body encoding."""
+        from asyncevo.body.encoding import plan_from_json
+
+        evolution = self.config.evolution
+        return plan_from_json(self.robot(robot_id, flag)["genome"], evolution.body_encoding, evolution.cppn_sums)
 
     def require_tables(self, names: Iterable[str]) -> None:
         """A UserError naming the first of ``names`` whose ``<name>.parquet`` is missing."""
