@@ -18,7 +18,9 @@ import asyncevo
 
 ROOT = Path(__file__).resolve().parents[2]  # the repository (the scenarios live there)
 OUT = Path(sys.argv[1]) if len(sys.argv) > 1 else Path("runs/first_study")
-SMALL = {"task.evaluator": "kinematic", "stop.robots": 16, "learning.budget": 20}
+# 24 robots with P = 8: the fewest with which a synchronous run (N = P) updates its pool often enough for N to
+# matter (with fewer, asyncevo.run and asyncevo.sweep warn that the design cannot answer its question)
+SMALL = {"task.evaluator": "kinematic", "stop.robots": 24, "learning.budget": 20}
 
 # %% [markdown]
 # ## One run
@@ -49,7 +51,18 @@ print(curves.select("update", "time", "robots_entered", "mean_fitness", "max_fit
 print(run.summary())
 
 # %% [markdown]
+# ## The best robot's body
+# A plotly figure: in a notebook the cell shows it in 3D (turn it with the mouse); `run.body(id)` is its body-plan.
+
+# %%
+best = entered.sort("fitness", descending=True)["robot_id"][0]
+figure = run.body_figure(best)
+print(figure.layout.title.text)
+
+# %% [markdown]
 # ## A small sweep: fully asynchronous (N = 1) against fully synchronous (N = P)
+# Two seeds per variant is enough to see the tool work, not to test a difference: the sweep warns so
+# (a `DesignWarning`: at least 4 replicates per group are needed before any test is shown).
 
 # %%
 study = asyncevo.sweep(ROOT / "scenarios" / "quickstart.toml", OUT / "sweep", grid={"evolution.n_sync": [1, 8]},
