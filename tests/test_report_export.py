@@ -72,3 +72,24 @@ def test_figures_of_a_sweep_and_a_run(tmp_path):
     svg = (run_out / "figures" / "pool-fitness.svg").read_text()
     assert svg.startswith("<svg") and "modebar" not in svg  # vector, and no toolbar
     assert (run_out / "tables" / "top_robots.csv").is_file()
+
+
+@pytest.mark.parametrize("obstacle", ["index.md", "report.html", "tables/summary.csv", "figures/gantt.svg"])
+def test_a_folder_where_a_file_goes_is_refused_before_anything_is_written(tmp_path, obstacle):
+    import shutil
+    from pathlib import Path
+
+    from asyncevo.report.export import write_figures
+
+    run = tmp_path / "run"
+    shutil.copytree(Path(__file__).resolve().parent / "data" / "flat_layout" / "complete", run)
+    out = tmp_path / "figs"
+    (out / "figures").mkdir(parents=True)
+    (out / "tables").mkdir()
+    old = out / "figures" / "old.svg"
+    old.write_text("an earlier figure")
+    (out / obstacle).mkdir(parents=True, exist_ok=True)
+    before = sorted(str(p.relative_to(out)) for p in out.rglob("*"))
+    with pytest.raises(UserError, match=f"{obstacle.split('/')[-1]} is a folder where a file is to be written.*nothing was written"):
+        write_figures([run], out, ["svg"])
+    assert sorted(str(p.relative_to(out)) for p in out.rglob("*")) == before and old.read_text() == "an earlier figure"

@@ -164,6 +164,10 @@ def write_page(out: Path, title: str, subtitle_lines: list[str], sections: list[
     out = Path(out)
     text = render(title, subtitle_lines, sections)
     tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(out)
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(out)
+    except OSError:
+        tmp.unlink(missing_ok=True)  # (a folder where the page goes: no half-written page left beside it)
+        raise
     return out
