@@ -187,6 +187,10 @@ class Sweep:
         from asyncevo.runner import check_out_path
 
         check_out_path(out)
+        from asyncevo.record.disk import check_planned_files
+        from asyncevo.report.build import answer_files
+
+        check_planned_files(out, [out / SUMMARY, *answer_files(out)], f"sweep {out}")  # at the end, not after its runs
         for p in points:
             check_fits(p.config, jobs if jobs > 1 else 0, flag="--jobs")
             check_plugins(p.config)  # every point's plug-ins (a cost trace, the physics step) before any starts
@@ -239,9 +243,11 @@ class Sweep:
             raise UserError(f"sweep {out}: {len(tracker.failures)} of {len(todo)} runs failed ({name}: {why}); "
                             f"{rest}fix the cause and run the sweep again to finish them")
         summary = summarise(out, points, self.levels, self.targets)
-        summary.write_parquet(out / SUMMARY)
-        from asyncevo.report.build import write_sweep_answer
+        from asyncevo.record.disk import check_planned_files
+        from asyncevo.report.build import answer_files, write_sweep_answer
 
+        check_planned_files(out, [out / SUMMARY, *answer_files(out)], f"sweep {out}")  # before the summary is written
+        summary.write_parquet(out / SUMMARY)
         answer = write_sweep_answer(out)  # answer.parquet / answer.csv: which N reaches each target soonest, per M
         if progress:
             print(f"summary of {summary.height} runs written to {out / SUMMARY}", flush=True)

@@ -44,3 +44,34 @@ def test_a_sweep_file_and_a_sweep_share_the_rule(tmp_path: Path):
         Sweep.from_toml(tmp_path / "w.toml")
     with pytest.raises(UserError, match=r"^here: grid\.\"k\""):
         check_design("here", [1], {"k": []}, {})
+
+
+@pytest.mark.parametrize("obstacle", ["answer.parquet", "time_to_target.parquet", "summary.parquet"])
+def test_a_folder_where_a_sweep_writes_a_file_is_refused_before_any_run(tmp_path: Path, obstacle):
+    from engine_helpers import trivial_toml
+
+    scenario = tmp_path / "cfg.toml"
+    scenario.write_text(trivial_toml(12))
+    out = tmp_path / "s"
+    (out / obstacle).mkdir(parents=True)
+    with pytest.raises(UserError, match=f"sweep {out}: {out / obstacle} is a folder where a file is to be written"):
+        Sweep.from_base(scenario, grid={"evolution.n_sync": [1, 8]}, sets={"stop.robots": 9}).run(out, progress=False)
+    assert sorted(p.name for p in out.iterdir()) == [obstacle]  # no run started
+
+
+def test_an_answer_written_in_part_leaves_no_old_file_beside_new_ones(tmp_path: Path, monkeypatch):
+    import polars as pl
+
+    from asyncevo.report import build
+
+    (tmp_path / "answer.csv").write_text("an old answer")
+    table = pl.DataFrame({"a": [1]})
+    answer = build.Answer.__new__(build.Answer)
+    object.__setattr__(answer, "table", table)
+    object.__setattr__(answer, "ttt", table)
+
+    def refuse(self, path, *args, **kwargs):
+        raise PermissionError(13, "Permission denied", str(path))
+    monkeypatch.setattr(pl.DataFrame, "write_parquet", refuse)
+    assert build.write_answer(answer, tmp_path) == []
+    assert not (tmp_path / "answer.csv").exists()

@@ -1,12 +1,13 @@
 """Refused writes into a run directory: a full disk, an exhausted quota or a read-only file system
-becomes one :class:`RecordsNotWritten` line naming the device (what was written before is kept)."""
+becomes one :class:`RecordsNotWritten` line naming the device (what was written before is kept); and
+the files a command will write, checked for obstacles before it writes any (:func:`check_planned_files`)."""
 
 from __future__ import annotations
 
 import errno
 import os
 import re
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -56,3 +57,19 @@ def writing(run_dir: Path, tmp: Path | None = None) -> Iterator[None]:
             raise
         raise RecordsNotWritten(f"{DISK_ERRNOS[code]} {_mount_of(run_dir)}; the records so far are kept in {run_dir}; "
                                 f"resume when space is freed (or the directory is writable): asyncevo resume {run_dir}") from None
+
+
+def check_planned_files(out: Path, files: Sequence[Path], where: str | None = None) -> None:
+    """Before anything is written into ``out``: a UserError naming the first of ``files`` (all inside
+    ``out``) where something that is not a file stands (a folder), or whose folder is a file. A figures
+    folder written before is updated file by file, so an obstacle found half-way would leave new files
+    beside old ones. ``where``: how the message names ``out`` (default ``--out OUT``)."""
+    where = where or f"--out {out}"
+    for path in files:
+        for folder in [p for p in path.parents if p != out and out in p.parents] + [out]:
+            if folder.exists() and not folder.is_dir():
+                raise UserError(f"{where}: {folder} is a file where a folder is to be written; move it away or choose "
+                                "another place (nothing was written)")
+        if path.exists() and not path.is_file():
+            raise UserError(f"{where}: {path} is a folder where a file is to be written; move it away or choose "
+                            "another place (nothing was written)")

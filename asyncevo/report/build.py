@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from asyncevo.errors import UserError
+from asyncevo.record.disk import check_planned_files
 from asyncevo.record.rundir import check_file_beside_records
 from asyncevo.report.answer_section import Answer, answer_of
 from asyncevo.report.collect import Collected, collect
@@ -91,7 +92,8 @@ def write_answer(answer: Answer, folder: Path) -> list[Path]:
     ``time_to_target.parquet`` in ``folder``; returns the paths (none when there is no answer: then
     an older answer there, of other runs or targets, is removed, never left to pass for this one)."""
     folder = Path(folder)
-    out = [folder / "answer.parquet", folder / "answer.csv", folder / "time_to_target.parquet"]
+    out = answer_files(folder)
+    check_planned_files(folder, out, f"sweep {folder}")  # a folder in the way: refused before any is written
     if answer.table.height == 0:
         for path in out:
             try:
@@ -103,6 +105,16 @@ def write_answer(answer: Answer, folder: Path) -> list[Path]:
         answer.table.write_parquet(out[0])
         answer.table.write_csv(out[1])
         answer.ttt.write_parquet(out[2])
-    except OSError:
-        return []  # a sweep directory we may not write into (read-only copy): the report still has the table
+    except OSError:  # a sweep directory we may not write into (read-only copy): the report still has the table
+        for path in out:  # and never some new files beside old ones
+            try:
+                path.unlink(missing_ok=True)
+            except OSError:
+                pass
+        return []
     return out
+
+
+def answer_files(folder: Path) -> list[Path]:
+    """The files of a sweep's answer in its directory ``folder`` (:func:`write_answer`'s)."""
+    return [folder / "answer.parquet", folder / "answer.csv", folder / "time_to_target.parquet"]

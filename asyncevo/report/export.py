@@ -120,21 +120,6 @@ def write_tables(tables: dict[str, pl.DataFrame], folder: Path) -> list[Path]:
     return out
 
 
-def check_planned_files(out: Path, files: Sequence[Path]) -> None:
-    """Before anything is written into ``out``: a UserError naming the first of ``files`` (all inside
-    ``out``) where something that is not a file stands (a folder), or whose folder is a file. A figures
-    folder written before is updated file by file, so an obstacle found half-way would leave new files
-    beside old ones."""
-    for path in files:
-        for folder in [p for p in path.parents if p != out and out in p.parents] + [out]:
-            if folder.exists() and not folder.is_dir():
-                raise UserError(f"--out {out}: {folder} is a file where a folder is to be written; move it away or choose "
-                                "another --out (nothing was written)")
-        if path.exists() and not path.is_file():
-            raise UserError(f"--out {out}: {path} is a folder where a file is to be written; move it away or choose "
-                            "another --out (nothing was written)")
-
-
 def figure_items(sections: Sequence[Any]) -> list[ReportFigure]:
     """The figures of a report's sections, in page order."""
     return [item for section in sections for item in section.items if isinstance(item, ReportFigure)]
@@ -180,6 +165,8 @@ def write_figures(paths: Path | Sequence[Path], out: Path, formats: Sequence[str
         tables = {k: v for k, v in tables.items() if v.height}
         warnings = study_warnings(runs)
     items = figure_items(sections)
+    from asyncevo.record.disk import check_planned_files
+
     check_planned_files(out, [out / "figures" / f"{item.key}.{f}" for item in items for f in formats]
                         + [out / "tables" / f"{name}.{ext}" for name in tables for ext in ("csv", "md")]
                         + [out / "report.html", out / "index.md"])
