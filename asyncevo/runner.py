@@ -197,10 +197,15 @@ def check_out_path(out: Path, flag: str = "--out") -> None:
 
 def check_output_outside_runs(out: Path, flag: str = "--out") -> None:
     """:func:`check_out_path` for a command's files that belong to no run (schedules, figures): also a
-    UserError if ``out`` is itself a run directory (its contents would no longer be the run's alone)."""
+    UserError if ``out`` is itself a run directory (its contents would no longer be the run's alone) or a
+    sweep directory (its own report.html would be replaced)."""
     check_out_path(out, flag)
     if (out / MANIFEST).is_file():
         raise UserError(f"{flag} {out} is a run directory; write into a directory outside it")
+    from asyncevo.report.inputs import is_sweep_dir
+
+    if is_sweep_dir(out):  # its report and answer would be replaced
+        raise UserError(f"{flag} {out} is a sweep directory; write into a new folder (inside it, or outside)")
 
 
 def check_before_start(config: RunConfig, out: Path) -> None:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import polars as pl
@@ -205,3 +207,44 @@ def test_a_report_among_a_runs_records_or_in_a_run_being_written_is_refused(data
     assert sorted(p.relative_to(run) for p in run.rglob("*")) == before
     assert main(["report", str(run), "--out", str(run / "mine.html")]) == 0  # finished, no writer: its top level
     assert main(["report", str(run), "--out", str(tmp_path / "beside.html")]) == 0
+
+
+def test_a_file_is_not_written_over_another_runs_or_sweeps_own(tmp_path):
+    """A picture or another input's report does not replace a run's or a sweep's report, nor go among a run's
+    records; a directory's own report still goes there."""
+    import shutil
+
+    from asyncevo.errors import UserError
+    from asyncevo.report.build import check_out, check_not_anothers
+    from asyncevo.runner import check_output_outside_runs
+
+    run = tmp_path / "run"
+    shutil.copytree(Path(__file__).resolve().parent / "data" / "flat_layout" / "complete", run)
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    (sweep / "summary.parquet").write_bytes(b"")
+    assert check_out(run / "report.html", of=run) == run / "report.html"
+    with pytest.raises(UserError, match="is a run directory, and this file is not its report"):
+        check_out(run / "report.html", of=sweep)
+    with pytest.raises(UserError, match="is a run directory, and this file is not its report"):
+        check_not_anothers(run / "body.html")
+    with pytest.raises(UserError, match="would replace the sweep .*report.html"):
+        check_not_anothers(sweep / "report.html")
+    check_not_anothers(sweep / "body.html")  # beside the sweep's files: its own name
+    check_out(sweep / "report.html", of=sweep)
+    with pytest.raises(UserError, match="is a sweep directory; write into a new folder"):
+        check_output_outside_runs(sweep)
+
+
+def test_show_refuses_a_runs_report_and_its_records(tmp_path):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(Path(__file__).resolve().parent / "data" / "flat_layout" / "complete", run)
+    before = (run / "manifest.json").read_bytes()
+    for out, message in ((run / "report.html", "is a run directory"), (run / "segments" / "x.html", "inside the run directory")):
+        done = subprocess.run([sys.executable, "-m", "asyncevo", "show", "body", "--seed", "1", "--out", str(out)],
+                              capture_output=True, text=True)
+        assert done.returncode != 0 and message in done.stderr and "Traceback" not in done.stderr, done.stderr
+        assert not out.exists()
+    assert (run / "manifest.json").read_bytes() == before

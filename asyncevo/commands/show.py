@@ -47,6 +47,11 @@ def _check_out(path: Path, suffixes: tuple[str, ...]) -> None:
         raise UserError(f"--out {path}: expected a file ending in {' or '.join(suffixes)}")
     if not path.parent.exists():
         raise UserError(f"--out {path}: directory {path.parent} does not exist")
+    from asyncevo.record.rundir import check_file_beside_records
+    from asyncevo.report.build import check_not_anothers
+
+    check_file_beside_records(path)  # not among a run's records,
+    check_not_anothers(path)  # nor over a run's or a sweep's own files
 
 
 def run(args: argparse.Namespace) -> int:

@@ -6,18 +6,19 @@ from pathlib import Path
 
 from asyncevo.errors import UserError
 from asyncevo.record.disk import check_planned_files
-from asyncevo.record.rundir import check_file_beside_records
+from asyncevo.record.rundir import check_file_beside_records, is_run_dir
 from asyncevo.report.answer_section import Answer, answer_of
 from asyncevo.report.collect import Collected, collect
 from asyncevo.report.compare_report import compare_sections
 from asyncevo.report.html import Section, write_page
-from asyncevo.report.inputs import Run, classify, load_run, variant_order
+from asyncevo.report.inputs import SUMMARY, Run, classify, is_sweep_dir, load_run, variant_order
 from asyncevo.report.run_report import run_sections, run_title
 
 
-def check_out(out: Path) -> Path:
+def check_out(out: Path, of: Path | None = None) -> Path:
     """``out`` must name an ``.html`` file in an existing directory, not among a run's records or in a run
-    another process is writing (:func:`~asyncevo.record.rundir.check_file_beside_records`)."""
+    another process is writing (:func:`~asyncevo.record.rundir.check_file_beside_records`), nor in another
+    run's or sweep's place (:func:`check_not_anothers`; ``of``: the run or sweep directory it reports)."""
     out = Path(out)
     if out.suffix.lower() not in (".html", ".htm"):
         raise UserError(f"--out {out}: expected a file name ending in .html")
@@ -27,13 +28,28 @@ def check_out(out: Path) -> Path:
         raise UserError(f"--out {out}: " + (f"{out.parent} is a file, not a directory; give a path in a directory"
                                              if out.parent.exists() else f"directory {out.parent} does not exist"))
     check_file_beside_records(out)
+    check_not_anothers(out, of)
     return out
+
+
+def check_not_anothers(out: Path, of: Path | None = None) -> None:
+    """A UserError if the file ``out`` would go into a run directory that ``of`` is not (a run's top level
+    holds its records and its own report), or replace a sweep directory's own files (its report, summary
+    or answer) when ``of`` is not that sweep: another picture or report would pass for theirs."""
+    home = out.parent.resolve()
+    if of is not None and Path(of).resolve() == home:
+        return
+    if is_run_dir(home):
+        raise UserError(f"--out {out}: {home} is a run directory, and this file is not its report; write it next to "
+                        f"the run, e.g. {home.parent / (home.name + '-' + out.name)}")
+    if is_sweep_dir(home) and out.name in {"report.html", SUMMARY, *(p.name for p in answer_files(home))}:
+        raise UserError(f"--out {out} would replace the sweep {home}'s own {out.name}; choose another name or place")
 
 
 def write_run_report(run_dir: Path, out: Path | None = None) -> Path:
     """Write the report of one complete run directory (default ``RUN/report.html``); returns its path."""
     run = load_run(run_dir, live=True)
-    out = check_out(Path(out) if out is not None else default_out("run", [Path(run_dir)], run))
+    out = check_out(Path(out) if out is not None else default_out("run", [Path(run_dir)], run), of=Path(run_dir))
     title, lines = run_title(run)
     return write_page(out, title, lines, run_sections(run))
 
@@ -52,7 +68,8 @@ def write_report(paths: list[Path], out: Path | None = None, targets: list[float
     sweep's answer table is also written into the sweep directory (:func:`write_answer`)."""
     paths = [Path(p) for p in paths]
     kind, runs, sweep = classify(paths)
-    target = check_out(Path(out) if out is not None else default_out(kind, paths, runs[0] if kind == "run" else None))
+    target = check_out(Path(out) if out is not None else default_out(kind, paths, runs[0] if kind == "run" else None),
+                       of=paths[0] if kind in ("run", "sweep") else None)
     if kind == "run":
         title, lines = run_title(runs[0])
         return write_page(target, title, lines, run_sections(runs[0])), kind
