@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from asyncevo.arguments import count_arg, flag_arg, path_arg, seed_arg
-from asyncevo.config import RunConfig, apply_sets, config_from_dict, load_config, parse_toml, read_toml, to_toml
+from asyncevo.config import RunConfig, apply_sets, config_from_dict, load_config, parse_toml, read_scenario, to_toml
 from asyncevo.errors import UserError
 from asyncevo.executor_choice import DEFAULT_EXECUTOR, resolve_executor
 from asyncevo.plugins import load_plugins
@@ -151,5 +151,5 @@ def sweep_from_path(path: Path) -> Any:
     """A :class:`~asyncevo.sweep.Sweep` from a sweep TOML (it has ``base``) or a scenario TOML (one point, seed 1)."""
     from asyncevo.sweep import Sweep
 
-    data = read_toml(path)
+    data = read_scenario(path)
     return Sweep.from_toml(path) if "base" in data else Sweep(base=data)

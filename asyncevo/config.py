@@ -288,6 +288,32 @@ def read_toml(path: Path) -> dict[str, Any]:
     return parse_toml(text, path)
 
 
+# the config keys that name a file the run reads (record.inputs hashes them into the manifest)
+INPUT_FILE_KEYS = ("task.arena", "cost.trace.path")
+
+
+def read_scenario(path: Path) -> dict[str, Any]:
+    """A scenario TOML (:func:`read_toml`) whose relative input files (:data:`INPUT_FILE_KEYS`) are found
+    next to it, as a sweep's ``base`` is: such a path becomes absolute where the file is there, so the
+    scenario runs, resumes and verifies from any directory; one not there is left to the current directory."""
+    path = Path(path)
+    data = read_toml(path)
+    from asyncevo.task.arena import known_arenas
+
+    for key in INPUT_FILE_KEYS:
+        *tables, name = key.split(".")
+        node: Any = data
+        for table in tables:
+            node = node.get(table) if isinstance(node, dict) else None
+        value = node.get(name) if isinstance(node, dict) else None
+        if not isinstance(value, str) or not value or Path(value).is_absolute() or value in known_arenas():
+            continue
+        beside = path.parent / value
+        if beside.is_file():
+            node[name] = str(beside.resolve())
+    return data
+
+
 def parse_toml(text: str, path: Path) -> dict[str, Any]:
     """The TOML ``text`` read from ``path``; malformed TOML is a UserError naming the file."""
     try:
@@ -300,7 +326,7 @@ def parse_toml(text: str, path: Path) -> dict[str, Any]:
 
 def load_config(path: str | Path, sets: "Mapping[str, Any] | Sequence[str] | None" = None, seed: int | None = None) -> RunConfig:
     """Read, override (``sets``: ``{"cluster.cores": 32}`` or ``--set`` strings; ``seed``) and validate a run config."""
-    data = apply_sets(read_toml(Path(path)), sets)
+    data = apply_sets(read_scenario(Path(path)), sets)
     if seed is not None:
         data["seed"] = seed
     return config_from_dict(data)

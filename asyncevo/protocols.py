@@ -56,7 +56,7 @@ class TaskSettings:
     seconds hold at most ``still_moves`` moving control steps is stopped there and dropped. These are
     also the ``[task]`` config keys (with ``evaluator``): each is declared here only."""
 
-    arena: str = setting("side_obstacles", None, "arena name or path to an arena TOML")
+    arena: str = setting("side_obstacles", None, "arena name or path to an arena TOML (a relative path: next to the scenario file, else from the current directory)")
     duration: float = setting(60.0, above(0.0, MAX_SIM_S), "simulated seconds per evaluation")
     control_period: float = setting(0.1, above(0.0, 60.0), "seconds between controller updates (at most the duration)")
     stop_if_still_after: float = setting(10.0, between(0.0, MAX_SIM_S), "seconds after which a still robot is stopped")

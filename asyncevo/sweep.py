@@ -37,7 +37,7 @@ from typing import Any
 
 import polars as pl
 
-from asyncevo.config import RunConfig, apply_sets, config_from_dict, overrides_dict, read_toml
+from asyncevo.config import RunConfig, apply_sets, config_from_dict, overrides_dict, read_scenario, read_toml
 from asyncevo.errors import UserError
 from asyncevo.limits import check_point_count
 from asyncevo.record.lock import RunLock
@@ -90,7 +90,7 @@ class Sweep:
 
     @classmethod
     def from_base(cls, base: str | Path, **kwargs: Any) -> "Sweep":
-        return cls(base=read_toml(Path(base)), **kwargs)
+        return cls(base=read_scenario(Path(base)), **kwargs)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "Sweep":
@@ -120,7 +120,7 @@ class Sweep:
         check_fitness_lists(f"sweep {path}", " = ", levels, targets)
         base_path = (path.parent / data["base"]).resolve()
         return cls(
-            base=read_toml(base_path),
+            base=read_scenario(base_path),
             grid=grid,
             variants=variants,
             seeds=seeds,

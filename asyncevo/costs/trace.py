@@ -20,7 +20,7 @@ from asyncevo.settings import setting
 class TraceSettings:
     """The ``[cost.trace]`` table."""
 
-    path: str = setting("", None, "path to a times.csv (eval,id,start_us,end_us) whose durations are replayed")
+    path: str = setting("", None, "path to a times.csv (eval,id,start_us,end_us) whose durations are replayed (a relative path: next to the scenario file, else from the current directory)")
 
     def check(self, task: TaskSettings) -> None:
         """A UserError unless ``path`` names a readable trace holding at least one evaluation."""

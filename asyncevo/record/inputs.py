@@ -48,8 +48,9 @@ def check_inputs(manifest: dict[str, Any], run_dir: Path) -> None:
         try:
             same = file_sha256(path) == entry["sha256"]
         except OSError:
-            raise UserError(f"{key} = {entry['path']!r}, which {run_dir} was run with, is gone; "
-                            "put the original back to resume or verify this run") from None
+            looked = "" if path.is_absolute() else f" (a path from the directory the run started in: looked for at {path.resolve()})"
+            raise UserError(f"{key} = {entry['path']!r}, which {run_dir} was run with, is gone{looked}; "
+                            "put the original back, or run the command from that directory, to resume or verify this run") from None
         if not same:
             raise UserError(f"{key} = {entry['path']!r} was changed after {run_dir} started (its sha256 differs from "
                             "the manifest's); put the original back to resume or verify this run")
