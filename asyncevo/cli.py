@@ -62,6 +62,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # while plug-ins load or the parser is built (~0.3 s): before any command wrote anything
+        print("asyncevo: interrupted by SIGINT before the command started; nothing was written", file=sys.stderr)
+        return 128 + 2
+
+
+def _main(argv: Sequence[str] | None) -> int:
     from asyncevo.plugins import load_plugins
 
     try:

@@ -130,3 +130,14 @@ def test_a_wrong_flag_is_one_line_naming_it_and_the_help(complete_run, capsys, a
     err = capsys.readouterr().err.strip()
     assert exc.value.code == 2 and len(err.splitlines()) == 1, err
     assert err.startswith(message) and "--help" in err, err
+
+
+def test_an_interrupt_before_the_command_starts_is_one_line(monkeypatch, capsys):
+    import asyncevo.cli as cli
+
+    def interrupted():
+        raise KeyboardInterrupt
+    monkeypatch.setattr(cli, "build_parser", interrupted)
+    assert cli.main(["run", "x.toml"]) == 130
+    err = capsys.readouterr().err
+    assert err.strip() == "asyncevo: interrupted by SIGINT before the command started; nothing was written"
