@@ -121,7 +121,14 @@ def os_error_line(exc: OSError) -> str:
     path = exc.filename2 or exc.filename
     where = f" ({os.fsdecode(path)})" if path else ""
     fix = _DISK_FIX if exc.errno in DISK_ERRNOS else _PATH_FIXES.get(exc.errno, "check the path")
+    if exc.errno in (errno.EACCES, errno.EPERM) and path and _unreadable(os.fsdecode(path)):
+        fix = "it may not be read: make it readable (chmod u+r)"  # a refused read, not a full or read-only disk
     return f"{exc.strerror or exc}{where}; what was written before is kept; {fix} and run the command again"
+
+
+def _unreadable(path: str) -> bool:
+    """Whether ``path`` is a file (or folder) this process may not read (a refused read, not a refused write)."""
+    return os.path.exists(path) and not os.access(path, os.R_OK)
 
 
 def _quiet_stdout() -> None:

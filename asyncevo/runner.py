@@ -208,17 +208,23 @@ def check_output_outside_runs(out: Path, flag: str = "--out") -> None:
         raise UserError(f"{flag} {out} is a sweep directory; write into a new folder (inside it, or outside)")
 
 
-def check_before_start(config: RunConfig, out: Path) -> None:
-    """Every input a run reads besides its config, checked before anything is created: the arena,
-    each chosen plug-in's own check (a cost trace, the physics step), an injected-fault spec, and that
-    ``out`` can be written. One UserError each."""
-    from asyncevo.config_tables import check_plugins
+def check_arena(config: RunConfig) -> None:
+    """A UserError naming the arena unless ``config.task.arena`` loads (a packaged name or a readable file)."""
     from asyncevo.task.arena import load_arena
 
     try:
         load_arena(config.task.arena)
     except ValueError as exc:
         raise UserError(f"task.arena = {config.task.arena!r}: {exc}") from None
+
+
+def check_before_start(config: RunConfig, out: Path) -> None:
+    """Every input a run reads besides its config, checked before anything is created: the arena,
+    each chosen plug-in's own check (a cost trace, the physics step), an injected-fault spec, and that
+    ``out`` can be written. One UserError each."""
+    from asyncevo.config_tables import check_plugins
+
+    check_arena(config)
     check_plugins(config)
     faults = os.environ.get("ASYNCEVO_INJECT_FAULTS")
     if faults:

@@ -184,7 +184,7 @@ class Sweep:
         points = self.points()
         from asyncevo.config_tables import check_plugins
         from asyncevo.limits import check_fits
-        from asyncevo.runner import check_out_path
+        from asyncevo.runner import check_arena, check_out_path
 
         check_out_path(out)
         from asyncevo.record.disk import check_planned_files
@@ -194,6 +194,10 @@ class Sweep:
         for p in points:
             check_fits(p.config, jobs if jobs > 1 else 0, flag="--jobs")
             check_plugins(p.config)  # every point's plug-ins (a cost trace, the physics step) before any starts
+            try:
+                check_arena(p.config)  # and its arena (a grid over arena files)
+            except UserError as exc:
+                raise UserError(f"sweep point {p.name}: {exc}") from None
         with RunLock(out):  # one writer per sweep directory: a second sweep into it is refused at once
             return self._run_locked(out, points, jobs, progress, executor, ray_address, progress_every_s)
 

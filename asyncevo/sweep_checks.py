@@ -10,6 +10,7 @@ from typing import Any
 
 from asyncevo.errors import UserError
 from asyncevo.record.rundir import is_run_dir
+from asyncevo.record.store import is_torn_creation
 from asyncevo.report.inputs import SUMMARY
 from asyncevo.seeding import seed_problem
 from asyncevo.task.scoring import fitness_values_problem
@@ -59,6 +60,11 @@ def check_out_holds(out: Path, points: Sequence[Any]) -> None:
     taken = next((out / name for name in by_name if (out / name).exists() and not (out / name).is_dir()), None)
     if taken is not None:
         raise UserError(f"sweep {out}: {taken} is a file where the sweep keeps run {taken.name}; move it away and run the sweep again")
+    damaged = next((out / name for name in by_name if (out / name).is_dir() and not is_run_dir(out / name)
+                    and any((out / name).iterdir()) and not is_torn_creation(out / name)), None)
+    if damaged is not None:  # a run would refuse it as "not empty", naming the wrong fix (another --out)
+        raise UserError(f"sweep {out}: {damaged} holds files but no manifest.json (a damaged run directory, or not one of "
+                        "asyncevo's); move it away, or restore its manifest, and run the sweep again")
     for run_dir in sorted(d for d in children if d.is_dir() and is_run_dir(d)):
         point = by_name.get(run_dir.name)
         if point is None:

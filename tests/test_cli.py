@@ -141,3 +141,19 @@ def test_an_interrupt_before_the_command_starts_is_one_line(monkeypatch, capsys)
     assert cli.main(["run", "x.toml"]) == 130
     err = capsys.readouterr().err
     assert err.strip() == "asyncevo: interrupted by SIGINT before the command started; nothing was written"
+
+
+def test_a_refused_read_is_told_to_make_the_file_readable_not_to_free_space(tmp_path, monkeypatch):
+    import errno
+    import os
+
+    from asyncevo.cli import os_error_line
+
+    secret = tmp_path / "config.toml"
+    secret.write_text("")
+    monkeypatch.setattr(os, "access", lambda path, mode: not (mode == os.R_OK and str(path) == str(secret)))
+    line = os_error_line(PermissionError(errno.EACCES, "Permission denied", str(secret)))
+    assert "make it readable" in line and "free space" not in line and str(secret) in line
+    other = tmp_path / "out"
+    line = os_error_line(PermissionError(errno.EACCES, "Permission denied", str(other)))  # a refused write
+    assert "free space or choose a writable place" in line

@@ -75,3 +75,31 @@ def test_an_answer_written_in_part_leaves_no_old_file_beside_new_ones(tmp_path: 
     monkeypatch.setattr(pl.DataFrame, "write_parquet", refuse)
     assert build.write_answer(answer, tmp_path) == []
     assert not (tmp_path / "answer.csv").exists()
+
+
+def test_a_point_directory_without_its_manifest_is_named_with_the_fix(tmp_path: Path):
+    from engine_helpers import trivial_toml
+
+    scenario = tmp_path / "cfg.toml"
+    scenario.write_text(trivial_toml(12))
+    sweep = Sweep.from_base(scenario, grid={"evolution.n_sync": [1, 8]}, sets={"stop.robots": 9})
+    out = tmp_path / "s"
+    name = sweep.points()[0].name
+    (out / name / "segments").mkdir(parents=True)
+    (out / name / "config.toml").write_text("")  # a creation torn before its manifest: the run clears it
+    sweep.run(out, progress=False)
+    (out / name / "manifest.json").unlink()  # damaged since
+    with pytest.raises(UserError, match=f"{out / name} holds files but no manifest.json .*move it away, or restore its manifest"):
+        sweep.run(out, progress=False)
+
+
+def test_a_grid_value_naming_a_missing_arena_is_refused_before_any_run(tmp_path: Path):
+    from engine_helpers import trivial_toml
+
+    scenario = tmp_path / "cfg.toml"
+    scenario.write_text(trivial_toml(12))
+    out = tmp_path / "s"
+    sweep = Sweep.from_base(scenario, grid={"task.arena": ["empty", "../x/y.toml"]}, sets={"stop.robots": 9})
+    with pytest.raises(UserError, match=r"sweep point arena=.*: task.arena = '../x/y.toml': arena file ../x/y.toml does not exist"):
+        sweep.run(out, progress=False)
+    assert not out.exists() or not any(out.iterdir())

@@ -26,6 +26,8 @@ class TraceSettings:
         """A UserError unless ``path`` names a readable trace holding at least one evaluation."""
         if not self.path:
             raise UserError("config cost.model = 'trace' needs cost.trace.path = 'path/to/times.csv'")
+        if Path(self.path).is_dir():
+            raise UserError(f"cost.trace.path = {self.path!r} is a directory; give the trace's times.csv file")
         if not Path(self.path).is_file():
             raise UserError(f"cost.trace.path = {self.path!r}: no such file")
         if read_trace_durations(Path(self.path)).size == 0:

@@ -78,15 +78,22 @@ def segment_intact(path: Path) -> bool:
         return False
 
 
-def _clear_torn_creation(run_dir: Path) -> None:
-    """Remove what a creation that never wrote its manifest left (a config, an empty segments folder)."""
-    if (run_dir / MANIFEST).exists():
-        return
+def is_torn_creation(run_dir: Path) -> bool:
+    """Whether ``run_dir`` holds only what a creation that never wrote its manifest leaves (a config, an
+    empty segments folder): a run starting there clears it."""
+    if (run_dir / MANIFEST).exists() or not run_dir.is_dir():
+        return False
     names = {p.name for p in run_dir.iterdir()}
     if not names or not names <= {CONFIG, CONFIG + ".tmp", MANIFEST + ".tmp", SEGMENTS}:
+        return False
+    return not ((run_dir / SEGMENTS).is_dir() and any((run_dir / SEGMENTS).iterdir()))
+
+
+def _clear_torn_creation(run_dir: Path) -> None:
+    """Remove what a creation that never wrote its manifest left (:func:`is_torn_creation`)."""
+    if not is_torn_creation(run_dir):
         return
-    if (run_dir / SEGMENTS).is_dir() and any((run_dir / SEGMENTS).iterdir()):
-        return
+    names = {p.name for p in run_dir.iterdir()}
     for name in names:
         path = run_dir / name
         path.rmdir() if path.is_dir() else path.unlink()
