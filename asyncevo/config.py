@@ -298,6 +298,9 @@ def read_scenario(path: Path) -> dict[str, Any]:
     scenario runs, resumes and verifies from any directory; one not there is left to the current directory."""
     path = Path(path)
     data = read_toml(path)
+    if not data:  # every default from no setting at all: a truncated or wrong file, not a study
+        raise UserError(f"config file {path} holds no settings (empty, or truncated?); give at least one, "
+                        "e.g. [stop] robots = 100, or start from scenarios/quickstart.toml")
     from asyncevo.task.arena import known_arenas
 
     for key in INPUT_FILE_KEYS:

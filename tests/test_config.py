@@ -125,3 +125,13 @@ def test_a_config_saved_with_a_byte_order_mark_is_named_as_such(tmp_path, capsys
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "bom.toml is not valid TOML" in err and "it starts with a byte-order mark" in err and "without a BOM" in err, err
     assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize("text", ["", "\n\n", "# only a comment\n"])
+def test_a_scenario_with_no_setting_is_refused_as_empty(tmp_path, text):
+    from asyncevo.config import load_config
+
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    with pytest.raises(UserError, match="holds no settings \\(empty, or truncated\\?\\)"):
+        load_config(path)

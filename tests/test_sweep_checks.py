@@ -38,7 +38,7 @@ def test_a_good_sweep_passes_and_ranges_are_lists_of_values():
 
 def test_a_sweep_file_and_a_sweep_share_the_rule(tmp_path: Path):
     scenario = tmp_path / "s.toml"
-    scenario.write_text("")
+    scenario.write_text("[stop]\nrobots = 9\n")
     (tmp_path / "w.toml").write_text('base = "s.toml"\nseeds = []\n')
     with pytest.raises(UserError, match="w.toml: seeds must be a non-empty list"):
         Sweep.from_toml(tmp_path / "w.toml")
