@@ -3,6 +3,7 @@ relative base resolved against the file, from any working directory) and --dry-r
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -78,11 +79,15 @@ def test_the_estimated_evaluations_are_within_the_stated_factor_of_a_real_run(sw
 
 
 def test_a_failed_run_is_counted_and_the_others_finish(sweep_file, tmp_path):
-    result = cli("sweep", str(sweep_file), "--out", "out", "--replicates", "1", "--grid", "evolution.n_sync=1",
-                 "--grid", "task.arena=side_obstacles,no_such_arena.toml", cwd=tmp_path)
-    assert result.returncode == 2 and "1 of 2 runs failed" in result.stderr and "no_such_arena" in result.stderr
+    # evaluation 150 fails at every attempt: the 12-robot run reaches it (~170 evaluations), the 8-robot one
+    # ends before it (96); a bad input (a missing arena) is refused before any run starts instead
+    env = dict(os.environ, ASYNCEVO_INJECT_FAULTS="150:always", ASYNCEVO_FAULT_DIR=str(tmp_path / "faults"))
+    result = subprocess.run([sys.executable, "-m", "asyncevo", "sweep", str(sweep_file), "--out", "out", "--replicates", "1",
+                             "--grid", "evolution.n_sync=1", "--grid", "stop.robots=8,12"],
+                            capture_output=True, text=True, cwd=tmp_path, timeout=600, env=env)
+    assert result.returncode == 2 and "1 of 2 runs failed" in result.stderr and "robots=12" in result.stderr, result.stderr
     assert "[1/2 done, 1 failed, 0 running]" in result.stdout or "[0/2 done, 1 failed, 1 running]" in result.stdout
-    assert (tmp_path / "out" / "n_sync=1__arena=side_obstacles__s1" / "robots.parquet").is_file()
+    assert (tmp_path / "out" / "n_sync=1__robots=8__s1" / "robots.parquet").is_file()
 
 
 def test_a_sweep_with_no_answer_says_why_and_how_to_get_one(tmp_path):
