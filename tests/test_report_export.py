@@ -88,8 +88,38 @@ def test_a_folder_where_a_file_goes_is_refused_before_anything_is_written(tmp_pa
     (out / "tables").mkdir()
     old = out / "figures" / "old.svg"
     old.write_text("an earlier figure")
+    if obstacle != "index.md":  # these inputs' figures folder, written before
+        (out / "index.md").write_text(f"# figures\n<!-- asyncevo figures of: {run.resolve()} -->\n")
     (out / obstacle).mkdir(parents=True, exist_ok=True)
     before = sorted(str(p.relative_to(out)) for p in out.rglob("*"))
-    with pytest.raises(UserError, match=f"{obstacle.split('/')[-1]} is a folder where a file is to be written.*nothing was written"):
+    expected = "holds files that are not these inputs' figures" if obstacle == "index.md" else \
+        f"{obstacle.split('/')[-1]} is a folder where a file is to be written.*nothing was written"
+    with pytest.raises(UserError, match=expected):
         write_figures([run], out, ["svg"])
     assert sorted(str(p.relative_to(out)) for p in out.rglob("*")) == before and old.read_text() == "an earlier figure"
+
+
+def test_figures_go_into_a_new_folder_or_these_inputs_own_never_someone_elses(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    from asyncevo.report.export import check_figures_folder
+
+    run = tmp_path / "run"
+    shutil.copytree(Path(__file__).resolve().parent / "data" / "flat_layout" / "complete", run)
+    marker = f"<!-- asyncevo figures of: {run.resolve()} -->"
+    check_figures_folder(tmp_path / "new", marker)
+    (tmp_path / "empty").mkdir()
+    check_figures_folder(tmp_path / "empty", marker)
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "index.md").write_text("# my notes\n")
+    with pytest.raises(UserError, match="holds files that are not these inputs' figures; choose a new or empty folder"):
+        check_figures_folder(mine, marker)
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "index.md").write_text("# x\n<!-- asyncevo figures of: /elsewhere/run -->\n")
+    with pytest.raises(UserError, match="holds the figures of /elsewhere/run"):
+        check_figures_folder(theirs, marker)
+    (theirs / "index.md").write_text(f"# x\n{marker}\n")
+    check_figures_folder(theirs, marker)  # these inputs' own: updated in place

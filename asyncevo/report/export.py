@@ -120,6 +120,21 @@ def write_tables(tables: dict[str, pl.DataFrame], folder: Path) -> list[Path]:
     return out
 
 
+def check_figures_folder(out: Path, marker: str) -> None:
+    """``out`` must be new, empty, or the figures folder of these very inputs (its ``index.md`` ends with
+    ``marker``, naming them): figures written into someone's folder would replace its ``index.md`` and
+    ``report.html``, and into another input's figures folder would leave its figures among the new ones."""
+    if not out.is_dir() or not any(out.iterdir()):
+        return
+    index = out / "index.md"
+    lines = index.read_text(encoding="utf-8", errors="replace").splitlines() if index.is_file() else []
+    if lines and lines[-1] == marker:
+        return
+    what = (f"the figures of {lines[-1].removeprefix('<!-- asyncevo figures of: ').removesuffix(' -->')}"
+            if lines and lines[-1].startswith("<!-- asyncevo figures of: ") else "files that are not these inputs' figures")
+    raise UserError(f"--out {out} is not empty: it holds {what}; choose a new or empty folder (or remove it first)")
+
+
 def figure_items(sections: Sequence[Any]) -> list[ReportFigure]:
     """The figures of a report's sections, in page order."""
     return [item for section in sections for item in section.items if isinstance(item, ReportFigure)]
@@ -165,6 +180,8 @@ def write_figures(paths: Path | Sequence[Path], out: Path, formats: Sequence[str
         tables = {k: v for k, v in tables.items() if v.height}
         warnings = study_warnings(runs)
     items = figure_items(sections)
+    marker = f"<!-- asyncevo figures of: {', '.join(str(p.resolve()) for p in paths)} -->"
+    check_figures_folder(out, marker)
     from asyncevo.record.disk import check_planned_files
 
     check_planned_files(out, [out / "figures" / f"{item.key}.{f}" for item in items for f in formats]
@@ -177,6 +194,6 @@ def write_figures(paths: Path | Sequence[Path], out: Path, formats: Sequence[str
     index = [f"# {title}", "", *lines, "", *[f"- warning: {w}" for w in warnings], ""]
     index += [f"## Figure {i}: `{item.key}`\n\n{item.title.split('<br>')[0]}. {item.caption}\n\nFiles: " + ", ".join(f"figures/{item.key}.{f}" for f in formats) + "\n"
               for i, item in enumerate(items, start=1)]
-    index += ["## Tables", "", *[f"- tables/{name}.csv (and .md)" for name in tables]]
+    index += ["## Tables", "", *[f"- tables/{name}.csv (and .md)" for name in tables], "", marker]
     (out / "index.md").write_text("\n".join(index) + "\n", encoding="utf-8")
     return {"kind": kind, "figures": files, "tables": table_files, "page": page, "warnings": warnings}
