@@ -10,6 +10,7 @@ run(load_config("scenarios/quickstart.toml", sets=["cluster.cores=32"]), "runs/q
 from __future__ import annotations
 
 import functools
+import math
 import os
 import tempfile
 from collections.abc import Callable
@@ -242,8 +243,8 @@ def run(
     progress: Any = None,
     flush_rows: int | None = None,
 ) -> dict[str, Any]:
-    """Run ``config`` into ``out``; returns the manifest's counts. ``flush_rows``: rows buffered per
-    table before a segment (a checkpoint) is written.
+    """Run ``config`` into ``out``; returns the manifest's counts. ``flush_rows``: evaluations buffered
+    before a segment (a checkpoint) is written (None: :func:`flush_rows_for` the config).
 
     ``out`` new or empty: a new run. ``out`` holding a run of the same resolved config: that run is
     resumed (or, if complete, left as it is). Any other run there: a UserError, nothing touched.
@@ -256,6 +257,17 @@ def run(
         return _run_locked(config, out, executor, workers, progress, flush_rows)
 
 
+def flush_rows_for(config: RunConfig) -> int:
+    """Evaluations between two segments of a run of ``config``: about ``FLUSH_SECONDS`` of its evaluator's
+    measured or modelled CPU time per evaluation (``estimate.cpu_s_per_evaluation``: what a crash can
+    lose), at most ``FLUSH_ROWS``; a function of the config alone, so the segments are the same files on
+    any machine (kinematic: 20000; PyBullet on the published task: ~80)."""
+    from asyncevo.estimate import cpu_s_per_evaluation
+    from asyncevo.record.store import FLUSH_ROWS, FLUSH_SECONDS
+
+    return max(1, min(FLUSH_ROWS, math.ceil(FLUSH_SECONDS / max(cpu_s_per_evaluation(config), 1e-9))))
+
+
 def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", workers: int | None, progress: Any,
                 flush_rows: int | None) -> dict[str, Any]:
     text = to_toml(config.to_dict())
@@ -265,7 +277,7 @@ def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", wo
             raise UserError(f"output directory {out} already holds another run; choose another --out")
         return _resume_locked(out, executor, workers, progress, flush_rows)
     spec = _spec(executor, workers)
-    store = RunStore(out, flush_rows=flush_rows)
+    store = RunStore(out, flush_rows=flush_rows or flush_rows_for(config))
     store.create(
         text,
         seed=config.seed,
@@ -344,12 +356,13 @@ def _resume_locked(run_dir: Path, executor: "str | ExecutorSpec", workers: int |
     config = recorded.config
     check_inputs(recorded.manifest, run_dir)
     checkpoint = load_checkpoint(run_dir)
-    store = RunStore(run_dir, flush_rows=flush_rows)
+    store = RunStore(run_dir, flush_rows=flush_rows or flush_rows_for(config))
     store.reopen(set(checkpoint.evaluations))
     spec = _spec(executor, workers)
 
     def go(failures: list) -> Any:
         with spec.make(config) as live:
+            store.manifest["executor"] = spec.kind  # the executor that finishes the run, with its workers
             store.manifest["workers"] = int(getattr(live, "workers", spec.workers or 0))
             recorded_first = RecordedExecutor(checkpoint.evaluations, live)
 

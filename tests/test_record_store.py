@@ -196,3 +196,26 @@ def test_add_evaluation_records_what_add_and_maybe_flush_record(tmp_path, monkey
     for row in rows[:4]:
         skipping.add_evaluation(row)
     assert [row[0] for row in skipping._buffers["evaluations"]] == [1, 3]
+
+
+def test_a_runs_segments_are_the_same_files_on_a_slow_machine(tmp_path, monkeypatch):
+    """Segments are cut by counts of evaluations, not by a real-time clock: a machine so slow that minutes
+    pass between evaluations writes the very same segment files (same names, same bytes)."""
+    import hashlib
+
+    from engine_helpers import trivial_toml
+
+    from asyncevo.config import config_from_dict, parse_toml
+    from asyncevo.record import store as store_module
+    from asyncevo.runner import run as run_study
+
+    config = config_from_dict(parse_toml(trivial_toml(12), tmp_path / "c.toml"))
+
+    def files(out):
+        return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted((out / "segments").iterdir())}
+
+    run_study(config, tmp_path / "quick")
+    clock = iter(range(0, 10**9, 60))  # a minute a reading
+    monkeypatch.setattr(store_module.time, "monotonic", lambda: float(next(clock)))
+    run_study(config, tmp_path / "slow")
+    assert files(tmp_path / "quick") == files(tmp_path / "slow")

@@ -1,5 +1,6 @@
 """Crash safety: runs killed with SIGKILL at random moments resume to identical records."""
 
+import json
 import os
 import signal
 import subprocess
@@ -70,9 +71,13 @@ def test_sigkilled_runs_resume_to_identical_records(tmp_path, reference):
         interrupted += kill_at_random(out, rng, span=max(duration - 2.5, 0.5), args=args)
         if not (out / "manifest.json").exists():
             continue  # killed before the run directory existed: nothing to resume, a new run starts
-        proc = cli("resume", str(out), "--executor", "inline", "--quiet")
+        resumed = "complete" not in (out / "manifest.json").read_text()
+        proc = cli("resume", str(out), "--executor", "process", "--workers", "1", "--quiet")  # started inline
         assert "run complete" in proc.stdout or "already complete" in proc.stdout
         same_records(ref, out)
+        if resumed:  # the manifest names the executor that finished the run, with its workers
+            manifest = json.loads((out / "manifest.json").read_text())
+            assert manifest["executor"] == "process" and manifest["workers"] == 1, manifest
         ev = pl.read_parquet(out / "evaluations.parquet")
         assert ev["eval_id"].is_unique().all() and ev["eval_id"].to_list() == sorted(ev["eval_id"].to_list())
     assert interrupted >= 1

@@ -20,7 +20,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_executor_arguments(p)
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.add_argument("--no-report", action="store_true", help="do not write RUN/report.html at the end")
-    p.add_argument("--flush-rows", type=int, default=FLUSH_ROWS, metavar="N", help=f"write the records as segments (a checkpoint) every N evaluations (default {FLUSH_ROWS}; also every {FLUSH_SECONDS:g} s)")
+    p.add_argument("--flush-rows", type=int, default=None, metavar="N", help=f"write the records as segments (a checkpoint) every N evaluations (default: about {FLUSH_SECONDS:g} s of the evaluator's evaluations, at most {FLUSH_ROWS})")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -33,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     spec = executor_spec(args, config.task.evaluator)
     out = args.out or Path("runs") / f"{args.config.stem}-s{config.seed}"
     progress = None if args.quiet else run_progress(config, spec.parallelism())
-    if args.flush_rows < 1:
+    if args.flush_rows is not None and args.flush_rows < 1:
         raise UserError(f"--flush-rows {args.flush_rows}: must be at least 1")
 
     counts = run_study(config, out, executor=spec, progress=progress, flush_rows=args.flush_rows)

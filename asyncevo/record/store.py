@@ -13,6 +13,7 @@ import gc
 import hashlib
 import io
 import json
+import math
 import os
 import time
 from collections.abc import Iterator
@@ -111,9 +112,11 @@ def read_manifest(run_dir: Path) -> dict[str, Any]:
         raise UserError(f"{path} is not a manifest asyncevo wrote; the run directory is damaged") from None
 
 
-# Segments are written every FLUSH_ROWS evaluations or FLUSH_SECONDS of real time, whichever comes
-# first: the time bound limits what a crash can lose; the row bound only limits memory, and each
-# segment costs a file per table (at 2000 rows, writing segments was 40 % of the engine's overhead).
+# Segments are written every flush_rows evaluations: a count, never a real-time clock, so that the same
+# config and seed give the same segment files on any machine, executor or load (a clock made them
+# depend on the machine's speed). The runner sets the count to about FLUSH_SECONDS of evaluations of
+# the run's evaluator (runner.flush_rows_for: what a crash can lose), at most FLUSH_ROWS (memory, and a
+# file per table a segment: at 2000 rows, writing segments was 40 % of the engine's overhead).
 FLUSH_ROWS = 20_000
 FLUSH_SECONDS = 10.0
 CLOCK_EVERY = 32  # maybe_flush reads the clock every 32nd call (one a evaluation): a flush at most 31 evaluations late
@@ -125,9 +128,10 @@ KEEP_ROWS = 2_000_000
 class RunStore:
     """Writes one run directory; every table is buffered and written as segments together."""
 
-    def __init__(self, run_dir: Path, flush_rows: int | None = None, flush_seconds: float = FLUSH_SECONDS) -> None:
+    def __init__(self, run_dir: Path, flush_rows: int | None = None, flush_seconds: float = math.inf) -> None:
         """``flush_rows``: evaluations buffered before every table is written as a segment (default
-        :data:`FLUSH_ROWS`; also every ``flush_seconds``)."""
+        :data:`FLUSH_ROWS`); ``flush_seconds``: also every so many real seconds (a test's; a run's
+        segments then depend on the machine's speed, so no run sets it)."""
         flush_rows = FLUSH_ROWS if flush_rows is None else flush_rows
         self.dir = Path(run_dir)
         self.flush_rows = flush_rows
@@ -245,6 +249,8 @@ class RunStore:
     def maybe_flush(self) -> None:
         """Write every buffer as a segment when ``flush_seconds`` have passed since the last flush (the
         clock is read at every ``CLOCK_EVERY``-th call: once per evaluation it cost ~0.1-0.3 us)."""
+        if self.flush_seconds == math.inf:  # (every run: its segments cut by counts alone)
+            return
         self._calls += 1
         if self._calls >= CLOCK_EVERY:
             self._calls = 0
