@@ -198,8 +198,16 @@ class Sweep:
                 check_arena(p.config)  # and its arena (a grid over arena files)
             except UserError as exc:
                 raise UserError(f"sweep point {p.name}: {exc}") from None
-        with RunLock(out):  # one writer per sweep directory: a second sweep into it is refused at once
-            return self._run_locked(out, points, jobs, progress, executor, ray_address, progress_every_s)
+        try:
+            with RunLock(out):  # one writer per sweep directory: a second sweep into it is refused at once
+                return self._run_locked(out, points, jobs, progress, executor, ray_address, progress_every_s)
+        except KeyboardInterrupt as exc:  # the command line prints the note: how to go on
+            from asyncevo.interrupts import as_interrupted
+
+            stop = as_interrupted(exc)
+            stop.note = stop.note or (f"the runs finished so far are kept in {out}; run the same sweep again to finish "
+                                      "it (its interrupted runs resume)")
+            raise stop from None
 
     def _run_locked(self, out: Path, points: list[Point], jobs: int, progress: bool, executor: str,
                     ray_address: str | None, every_s: float | None = None) -> pl.DataFrame:

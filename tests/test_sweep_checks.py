@@ -103,3 +103,21 @@ def test_a_grid_value_naming_a_missing_arena_is_refused_before_any_run(tmp_path:
     with pytest.raises(UserError, match=r"sweep point arena=.*: task.arena = '../x/y.toml': arena file ../x/y.toml does not exist"):
         sweep.run(out, progress=False)
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_an_interrupted_sweep_says_how_to_finish_it(tmp_path: Path, monkeypatch):
+    from engine_helpers import trivial_toml
+
+    from asyncevo.interrupts import Interrupted
+
+    scenario = tmp_path / "cfg.toml"
+    scenario.write_text(trivial_toml(12))
+    sweep = Sweep.from_base(scenario, grid={"evolution.n_sync": [1, 8]}, sets={"stop.robots": 9})
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(Sweep, "_run_locked", interrupted)
+    with pytest.raises(Interrupted) as caught:
+        sweep.run(tmp_path / "s", progress=False)
+    assert caught.value.note == (f"the runs finished so far are kept in {tmp_path / 's'}; run the same sweep again "
+                                 "to finish it (its interrupted runs resume)")
