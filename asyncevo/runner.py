@@ -30,7 +30,7 @@ from asyncevo.executors.recorded import RecordedExecutor, RecordMismatch
 from asyncevo.record.checkpoint import load_checkpoint
 from asyncevo.record.inputs import INPUTS, check_inputs, record_inputs
 from asyncevo.record.lock import RunLock
-from asyncevo.record.rundir import RunDir, enclosing_run
+from asyncevo.record.rundir import RunDir, enclosing_run, is_run_dir
 from asyncevo.interrupts import as_interrupted
 from asyncevo.learning.learners import LearnerFactory, learner_factory as config_learner_factory
 from asyncevo.limits import check_fits
@@ -201,7 +201,7 @@ def check_output_outside_runs(out: Path, flag: str = "--out") -> None:
     UserError if ``out`` is itself a run directory (its contents would no longer be the run's alone) or a
     sweep directory (its own report.html would be replaced)."""
     check_out_path(out, flag)
-    if (out / MANIFEST).is_file():
+    if is_run_dir(out):
         raise UserError(f"{flag} {out} is a run directory; write into a directory outside it")
     from asyncevo.report.inputs import is_sweep_dir
 

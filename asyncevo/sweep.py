@@ -187,10 +187,7 @@ class Sweep:
         from asyncevo.runner import check_arena, check_out_path
 
         check_out_path(out)
-        from asyncevo.record.disk import check_planned_files
-        from asyncevo.report.build import answer_files
-
-        check_planned_files(out, [out / SUMMARY, *answer_files(out)], f"sweep {out}")  # at the end, not after its runs
+        _check_summary_files(out)  # found now, not after its runs
         for p in points:
             check_fits(p.config, jobs if jobs > 1 else 0, flag="--jobs")
             check_plugins(p.config)  # every point's plug-ins (a cost trace, the physics step) before any starts
@@ -255,10 +252,9 @@ class Sweep:
             raise UserError(f"sweep {out}: {len(tracker.failures)} of {len(todo)} runs failed ({name}: {why}); "
                             f"{rest}fix the cause and run the sweep again to finish them")
         summary = summarise(out, points, self.levels, self.targets)
-        from asyncevo.record.disk import check_planned_files
-        from asyncevo.report.build import answer_files, write_sweep_answer
+        from asyncevo.report.build import write_sweep_answer
 
-        check_planned_files(out, [out / SUMMARY, *answer_files(out)], f"sweep {out}")  # before the summary is written
+        _check_summary_files(out)  # again: the runs took their time; before the summary is written
         summary.write_parquet(out / SUMMARY)
         answer = write_sweep_answer(out)  # answer.parquet / answer.csv: which N reaches each target soonest, per M
         if progress:
@@ -292,6 +288,14 @@ def _ray_result(ray: Any, ref: Any) -> Any:
         if isinstance(cause, Exception):
             raise cause from None
         raise
+
+
+def _check_summary_files(out: Path) -> None:
+    """A UserError if a folder stands where the sweep writes its summary or its answer (nothing written)."""
+    from asyncevo.record.disk import check_planned_files
+    from asyncevo.report.build import answer_files
+
+    check_planned_files(out, [out / SUMMARY, *answer_files(out)], f"sweep {out}")
 
 
 def _complete(run_dir: Path) -> bool:

@@ -112,24 +112,25 @@ def write_answer(answer: Answer, folder: Path) -> list[Path]:
     out = answer_files(folder)
     check_planned_files(folder, out, f"sweep {folder}")  # a folder in the way: refused before any is written
     if answer.table.height == 0:
-        for path in out:
-            try:
-                path.unlink(missing_ok=True)
-            except OSError:
-                pass  # a read-only copy: nothing is written there either
+        _remove(out)
         return []
     try:
         answer.table.write_parquet(out[0])
         answer.table.write_csv(out[1])
         answer.ttt.write_parquet(out[2])
     except OSError:  # a sweep directory we may not write into (read-only copy): the report still has the table
-        for path in out:  # and never some new files beside old ones
-            try:
-                path.unlink(missing_ok=True)
-            except OSError:
-                pass
+        _remove(out)  # and never some new files beside old ones
         return []
     return out
+
+
+def _remove(paths: list[Path]) -> None:
+    """Remove each of ``paths`` that is there; one that cannot be (a read-only copy) is left as it is."""
+    for path in paths:
+        try:
+            path.unlink(missing_ok=True)
+        except OSError:
+            pass
 
 
 def answer_files(folder: Path) -> list[Path]:

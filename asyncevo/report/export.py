@@ -120,6 +120,14 @@ def write_tables(tables: dict[str, pl.DataFrame], folder: Path) -> list[Path]:
     return out
 
 
+_FIGURES_OF = "<!-- asyncevo figures of: "  # index.md's last line: the inputs a figures folder holds the figures of
+
+
+def figures_marker(paths: Sequence[Path]) -> str:
+    """The last line of the ``index.md`` of the figures of ``paths`` (naming them, resolved)."""
+    return f"{_FIGURES_OF}{', '.join(str(Path(p).resolve()) for p in paths)} -->"
+
+
 def check_figures_folder(out: Path, marker: str) -> None:
     """``out`` must be new, empty, or the figures folder of these very inputs (its ``index.md`` ends with
     ``marker``, naming them): figures written into someone's folder would replace its ``index.md`` and
@@ -130,8 +138,8 @@ def check_figures_folder(out: Path, marker: str) -> None:
     lines = index.read_text(encoding="utf-8", errors="replace").splitlines() if index.is_file() else []
     if lines and lines[-1] == marker:
         return
-    what = (f"the figures of {lines[-1].removeprefix('<!-- asyncevo figures of: ').removesuffix(' -->')}"
-            if lines and lines[-1].startswith("<!-- asyncevo figures of: ") else "files that are not these inputs' figures")
+    what = (f"the figures of {lines[-1].removeprefix(_FIGURES_OF).removesuffix(' -->')}"
+            if lines and lines[-1].startswith(_FIGURES_OF) else "files that are not these inputs' figures")
     raise UserError(f"--out {out} is not empty: it holds {what}; choose a new or empty folder (or remove it first)")
 
 
@@ -180,7 +188,7 @@ def write_figures(paths: Path | Sequence[Path], out: Path, formats: Sequence[str
         tables = {k: v for k, v in tables.items() if v.height}
         warnings = study_warnings(runs)
     items = figure_items(sections)
-    marker = f"<!-- asyncevo figures of: {', '.join(str(p.resolve()) for p in paths)} -->"
+    marker = figures_marker(paths)
     check_figures_folder(out, marker)
     from asyncevo.record.disk import check_planned_files
 
