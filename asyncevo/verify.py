@@ -196,7 +196,7 @@ def verify(run_dir: str | Path, recompute: int | None = DEFAULT_RECOMPUTE) -> Ve
 
     with tempfile.TemporaryDirectory(prefix="asyncevo-verify-") as tmp:
         out = Path(tmp) / "replay"
-        store = RunStore(out, flush_rows=10**9, flush_seconds=math.inf)
+        store = RunStore(out, flush_rows=10**9)
         store.create(to_toml(config.to_dict()), seed=config.seed, deterministic=True)
         try:
             outcome = Engine(config, engine_parts(config, executor, store, trajectory_source=trajectory_of)).run()

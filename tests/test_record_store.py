@@ -164,10 +164,9 @@ def test_a_reopened_store_consolidates_the_earlier_segments_from_disk(tmp_path):
     assert fresh._written_frames() is None  # neither created nor reopened: nothing kept, segments read
 
 
-def test_add_evaluation_records_what_add_and_maybe_flush_record(tmp_path, monkeypatch):
-    """One call per evaluation: rows buffered in schema order, a segment every ``flush_rows``, the flush
-    clock read every ``CLOCK_EVERY``-th call, evaluations of the checkpoint skipped."""
-    from asyncevo.record import store as store_module
+def test_add_evaluation_records_what_add_records(tmp_path):
+    """One call per evaluation: rows buffered in schema order, a segment every ``flush_rows`` (a count
+    only: a store has no clock to cut segments by), evaluations of the checkpoint skipped."""
     from asyncevo.record.schema import TABLES
 
     rows = [tuple(eval_row(i)[name] for name in TABLES["evaluations"]) for i in range(9)]
@@ -177,19 +176,11 @@ def test_add_evaluation_records_what_add_and_maybe_flush_record(tmp_path, monkey
     for row in rows:
         by_call.add_evaluation(row)
         by_add.add("evaluations", row)
-        by_add.maybe_flush()
     for store in (by_call, by_add):
+        assert len(store._buffers["evaluations"]) == 1  # 9 rows: two segments of 4 written, 1 buffered
         store.finalize("complete", {})
     assert (tmp_path / "a" / "evaluations.parquet").read_bytes() == (tmp_path / "b" / "evaluations.parquet").read_bytes()
     assert len(list((tmp_path / "a" / "segments").glob("evaluations-*.parquet"))) == 3  # 4 + 4 + the last one
-
-    timed = RunStore(tmp_path / "c", flush_seconds=0.0)
-    timed.create("seed = 1\n", seed=1, deterministic=True)
-    flushes = []
-    monkeypatch.setattr(timed, "flush", lambda: flushes.append(len(timed._buffers["evaluations"])))
-    for i in range(2 * store_module.CLOCK_EVERY):
-        timed.add_evaluation(rows[i % len(rows)])
-    assert flushes == [store_module.CLOCK_EVERY, 2 * store_module.CLOCK_EVERY]  # the clock read every CLOCK_EVERY-th call
 
     skipping = RunStore(tmp_path / "d")
     skipping._skip_evals = {0, 2}

@@ -215,7 +215,7 @@ def measure(config) -> dict[str, float]:
     with tempfile.TemporaryDirectory(prefix="asyncevo-bench-study-") as tmp:
         store = RunStore(Path(tmp) / "run")
         store.create(to_toml(config.to_dict()), seed=config.seed, deterministic=True)
-        for name in ("add", "add_many", "add_evaluation", "maybe_flush", "finalize"):
+        for name in ("add", "add_many", "add_evaluation", "finalize"):
             setattr(store, name, clocks["records"].wrap(getattr(store, name)))
         try:
             for name, fn in originals.items():

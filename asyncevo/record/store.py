@@ -13,7 +13,6 @@ import gc
 import hashlib
 import io
 import json
-import math
 import os
 import time
 from collections.abc import Iterator
@@ -119,7 +118,6 @@ def read_manifest(run_dir: Path) -> dict[str, Any]:
 # file per table a segment: at 2000 rows, writing segments was 40 % of the engine's overhead).
 FLUSH_ROWS = 20_000
 FLUSH_SECONDS = 10.0
-CLOCK_EVERY = 32  # maybe_flush reads the clock every 32nd call (one a evaluation): a flush at most 31 evaluations late
 # Rows of the segments a store wrote that it keeps as frames to consolidate from at the end (no segment
 # read back, ~1 us per evaluation of bench study); past this many the frames are let go and the
 # segments are read from disk instead (the same tables).
@@ -128,24 +126,20 @@ KEEP_ROWS = 2_000_000
 class RunStore:
     """Writes one run directory; every table is buffered and written as segments together."""
 
-    def __init__(self, run_dir: Path, flush_rows: int | None = None, flush_seconds: float = math.inf) -> None:
+    def __init__(self, run_dir: Path, flush_rows: int | None = None) -> None:
         """``flush_rows``: evaluations buffered before every table is written as a segment (default
-        :data:`FLUSH_ROWS`); ``flush_seconds``: also every so many real seconds (a test's; a run's
-        segments then depend on the machine's speed, so no run sets it)."""
+        :data:`FLUSH_ROWS`)."""
         flush_rows = FLUSH_ROWS if flush_rows is None else flush_rows
         self.dir = Path(run_dir)
         self.flush_rows = flush_rows
-        self.flush_seconds = flush_seconds
         self._buffers: dict[str, list[tuple]] = {t: [] for t in TABLES}
         self._seq: dict[str, int] = {t: 0 for t in TABLES}
-        self._last_flush = time.monotonic()
         self.manifest: dict[str, Any] = {}
         self._t0 = time.monotonic()
         self._skip_evals: set[int] = set()
         # the frames of every segment on disk when this store wrote them all (create; None: read them)
         self._written: dict[str, list[pl.DataFrame]] | None = None
         self._kept_rows = 0
-        self._calls = 0  # maybe_flush calls since the clock was last read
 
     # -- creation ---------------------------------------------------------------------------------
     def create(self, config_toml: str, seed: int, deterministic: bool, extra: dict[str, Any] | None = None) -> None:
@@ -214,9 +208,13 @@ class RunStore:
         if isinstance(row, dict):
             row = tuple(row[name] for name in TABLES[table])
         if table == "evaluations":
-            self._add_evaluation_row(row)
+            self._add_evaluation_row(row)  # not the public method: bench study times that one alone
             return
         self._buffers[table].append(row)
+
+    def add_evaluation(self, row: tuple) -> None:
+        """:meth:`add` of one ``evaluations`` row, a tuple in schema order: the engine's path once per evaluation."""
+        self._add_evaluation_row(row)
 
     def _add_evaluation_row(self, row: tuple) -> None:
         """Buffer one ``evaluations`` row (schema order) unless the checkpoint holds it already; written,
@@ -240,29 +238,11 @@ class RunStore:
         names = TABLES[table]
         self._buffers[table].extend(tuple(row[n] for n in names) if isinstance(row, dict) else row for row in rows)
 
-    def add_evaluation(self, row: tuple) -> None:
-        """:meth:`add` of one ``evaluations`` row (a tuple in schema order) then :meth:`maybe_flush`, in
-        one call: the engine's path once per evaluation."""
-        self._add_evaluation_row(row)
-        self.maybe_flush()
-
-    def maybe_flush(self) -> None:
-        """Write every buffer as a segment when ``flush_seconds`` have passed since the last flush (the
-        clock is read at every ``CLOCK_EVERY``-th call: once per evaluation it cost ~0.1-0.3 us)."""
-        if self.flush_seconds == math.inf:  # (every run: its segments cut by counts alone)
-            return
-        self._calls += 1
-        if self._calls >= CLOCK_EVERY:
-            self._calls = 0
-            if time.monotonic() - self._last_flush >= self.flush_seconds:
-                self.flush()
-
     def flush(self) -> None:
         """Write every buffer as a segment (the collector paused meanwhile: :func:`_collector_paused`)."""
         with _collector_paused():
             for table in TABLES:
                 self._flush_table(table)
-        self._last_flush = time.monotonic()
 
     def _flush_table(self, table: str) -> None:
         rows = self._buffers[table]
