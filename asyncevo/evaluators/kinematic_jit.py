@@ -47,13 +47,7 @@ from asyncevo.evaluators.kinematic_inputs import controller_matrix, stream_state
 from asyncevo.evaluators.kinematic_settings import ARITHMETICS, DEFAULT_ARITHMETIC
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
 from asyncevo.task.arena import Arena, load_arena
-from asyncevo.task.robot_io import (
-    LEG_BASE_FREQUENCY,
-    LEG_HALF,
-    LEG_MAX_VELOCITY,
-    LEG_REFERENCE_GAIN,
-    sensor_noise,
-)
+from asyncevo.task.robot_io import LEG_BASE_FREQUENCY, LEG_HALF, LEG_MAX_VELOCITY, LEG_REFERENCE_GAIN, sensor_noise
 from asyncevo.task.noise_stream import QUANTILES
 
 assert N_HIDDEN == 6 and N_CONTEXT == 6 and MAX_ORGANS == 8 and N_SLOTS == 16  # the unrolled dot products
@@ -354,6 +348,13 @@ def body_entry(cache: dict, plan: BodyPlan, arena: Arena) -> tuple:
     return entry
 
 
+def member_result(n_visited: int, visited: np.ndarray, traj: np.ndarray, dropped: bool, n_rec: int, task: TaskSettings,
+                  arena: Arena, n_l: int) -> EvalResult:
+    """A member's result from the kernel's outputs (its ``n_rec`` positions give its seconds and model steps)."""
+    return EvalResult(n_visited / arena.n_tiles, visited, traj, not dropped, (n_rec - 1) * task.control_period,
+                      (n_rec - 1) * (LEG_SUBSTEPS if n_l > 0 else 1))
+
+
 def run_scalar(args: tuple, fast: bool) -> None:
     """The scalar kernel (:func:`_run_body` of each member alone) on ``args``, its arguments but ``fast``."""
     if fast:
@@ -389,10 +390,8 @@ def _run_group(entry: tuple, members: list[int], params: list[np.ndarray], seeds
         run_lanes(*args)
     else:
         run_scalar(args, fast)
-    steps = LEG_SUBSTEPS if n_l > 0 else 1
-    period, n_tiles = task.control_period, arena.n_tiles
     for i, m, gone, count, seen, path in zip(members, n_rec.tolist(), dropped.tolist(), n_visited.tolist(), visited, traj):
-        results[i] = EvalResult(count / n_tiles, seen, path, not gone, (m - 1) * period, (m - 1) * steps)
+        results[i] = member_result(count, seen, path, gone, m, task, arena, n_l)
     if xys is not None:
         for k, (i, m) in enumerate(zip(members, n_rec.tolist())):
             xys[i] = xy[k, :m]

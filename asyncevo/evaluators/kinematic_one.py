@@ -17,8 +17,7 @@ from functools import lru_cache
 import numpy as np
 
 from asyncevo.evaluators.kinematic_inputs import controller_matrix
-from asyncevo.evaluators.kinematic_jit import body_entry, run_scalar, task_arrays
-from asyncevo.evaluators.kinematic_jit_steps import LEG_SUBSTEPS
+from asyncevo.evaluators.kinematic_jit import body_entry, member_result, run_scalar, task_arrays
 from asyncevo.evaluators.kinematic_settings import ARITHMETICS
 from asyncevo.evaluators.protocol import N_TRAJECTORY_POINTS, EvalResult, TaskSettings
 from asyncevo.body.plan import BodyPlan
@@ -52,10 +51,7 @@ def evaluate_one(plan: BodyPlan, params: np.ndarray, seed: int, task: TaskSettin
             below, body_f, rays, legs, gains, row, n_in, states, noises, QUANTILES, start, query,
             xy, visited, counts[0], dropped, counts[1], traj)
     run_scalar(args, arithmetic == "fast")
-    m, count = int(counts[0, 0]), int(counts[1, 0])
-    steps = LEG_SUBSTEPS if n_l > 0 else 1
-    return EvalResult(count / arena.n_tiles, visited[0], traj[0], not bool(dropped[0]), (m - 1) * task.control_period,
-                      (m - 1) * steps)
+    return member_result(int(counts[1, 0]), visited[0], traj[0], bool(dropped[0]), int(counts[0, 0]), task, arena, n_l)
 
 
 @lru_cache(maxsize=None)
