@@ -271,7 +271,7 @@ def flush_rows_for(config: RunConfig) -> int:
 def _run_locked(config: RunConfig, out: Path, executor: "str | ExecutorSpec", workers: int | None, progress: Any,
                 flush_rows: int | None) -> dict[str, Any]:
     text = to_toml(config.to_dict())
-    if (out / MANIFEST).exists():
+    if is_run_dir(out):  # (a folder named manifest.json is no run: create refuses the directory as not empty)
         recorded = (out / CONFIG).read_text(encoding="utf-8") if (out / CONFIG).exists() else ""
         if recorded != text and not same_config(out, text):
             raise UserError(f"output directory {out} already holds another run; choose another --out")

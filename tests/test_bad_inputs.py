@@ -100,6 +100,7 @@ CASES: list[tuple[str, list[str], dict[str, str], str]] = [
     ("out in /proc", [*RUN, "--out", "/proc/asyncevo-run"], {}, "--out /proc/asyncevo-run: cannot write in /proc"),
     ("out holds another run", [*RUN, "--out", "{ws}/existing", "--set", "stop.robots=11"], {}, "already holds another run"),
     ("out not empty", [*RUN, "--out", "{ws}/adir"], {}, "is not empty"),
+    ("out holds a folder named manifest.json", [*RUN, "--out", "{ws}/fake_run"], {}, "fake_run is not empty; choose a new or empty --out"),
     # files
     ("missing config", ["run", "{ws}/none.toml", *NEW], {}, "config file {ws}/none.toml does not exist"),
     ("config is a directory", ["run", "{ws}/adir", *NEW], {}, "is a directory; give a .toml file"),
@@ -153,6 +154,7 @@ def ws(tmp_path_factory) -> Path:
     (ws / "ratio.toml").write_text(GOOD.replace("n_sync = 1", "sync_ratio = 2.0"))
     (ws / "adir").mkdir()
     (ws / "adir" / "x.txt").write_text("mine")
+    (ws / "fake_run" / "manifest.json").mkdir(parents=True)  # no run: not "another run", not resumed
     (ws / "afile").write_text("a file")
     (ws / "garbage.csv").write_bytes(b"\x00\x01garbage\xff")
     (ws / "negative.csv").write_text("eval,id,start_us,end_us\n0,0,-5,100\n")

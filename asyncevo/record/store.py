@@ -81,7 +81,7 @@ def segment_intact(path: Path) -> bool:
 def is_torn_creation(run_dir: Path) -> bool:
     """Whether ``run_dir`` holds only what a creation that never wrote its manifest leaves (a config, an
     empty segments folder): a run starting there clears it."""
-    if (run_dir / MANIFEST).exists() or not run_dir.is_dir():
+    if (run_dir / MANIFEST).is_file() or not run_dir.is_dir():
         return False
     names = {p.name for p in run_dir.iterdir()}
     if not names or not names <= {CONFIG, CONFIG + ".tmp", MANIFEST + ".tmp", SEGMENTS}:
@@ -150,7 +150,7 @@ class RunStore:
         crash leaves either no run (what it left is cleared by the next ``create``) or a complete empty one."""
         if self.dir.exists() and not self.dir.is_dir():
             raise UserError(f"output path {self.dir} exists and is not a directory")
-        if (self.dir / MANIFEST).exists():
+        if (self.dir / MANIFEST).is_file():
             raise UserError(f"output directory {self.dir} already holds a run; choose another --out (or resume it)")
         self.dir.mkdir(parents=True, exist_ok=True)
         _clear_torn_creation(self.dir)
