@@ -297,9 +297,14 @@ def read_scenario(path: Path) -> dict[str, Any]:
     next to it, as a sweep's ``base`` is: such a path becomes absolute where the file is there, so the
     scenario runs, resumes and verifies from any directory; one not there is left to the current directory."""
     path = Path(path)
-    data = read_toml(path)
+    return scenario_from(read_toml(path), f"config file {path}", path.parent)
+
+
+def scenario_from(data: dict[str, Any], what: str, folder: Path) -> dict[str, Any]:
+    """:func:`read_scenario`'s rules for a scenario's settings ``data`` read from ``what`` (a file, or a
+    sweep file's ``[base]`` table): refused when empty; relative input files found in ``folder``."""
     if not data:  # every default from no setting at all: a truncated or wrong file, not a study
-        raise UserError(f"config file {path} holds no settings (empty, or truncated?); give at least one, "
+        raise UserError(f"{what} holds no settings (empty, or truncated?); give at least one, "
                         "e.g. [stop] robots = 100, or start from scenarios/quickstart.toml")
     from asyncevo.task.arena import known_arenas
 
@@ -311,7 +316,7 @@ def read_scenario(path: Path) -> dict[str, Any]:
         value = node.get(name) if isinstance(node, dict) else None
         if not isinstance(value, str) or not value or Path(value).is_absolute() or value in known_arenas():
             continue
-        beside = path.parent / value
+        beside = folder / value
         if beside.is_file():
             node[name] = str(beside.resolve())
     return data

@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import polars as pl
 
@@ -23,6 +23,9 @@ from asyncevo.errors import UserError
 from asyncevo.record.lock import writer_of
 from asyncevo.record.rundir import is_run_dir
 from asyncevo.report.inputs import SUMMARY, Run as ReportRun, check_roster, unfinished_sweep
+
+if TYPE_CHECKING:
+    from asyncevo.sweep import Sweep
 
 
 class Run(ReportRun):
@@ -127,7 +130,7 @@ class Run(ReportRun):
 
 class Study:
     """A sweep directory: ``summary`` (one row per run, from ``summary.parquet``), :meth:`runs`,
-    :meth:`answer_table`, :meth:`report` and :meth:`figures`."""
+    :meth:`answer_table`, :meth:`report`, :meth:`figures` and the :meth:`sweep` it was run with."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = path_arg(path, "path")
@@ -151,6 +154,16 @@ class Study:
             raise UserError(f"{self.path / SUMMARY} has no 'run' column; is it a sweep summary?")
         check_roster(self.path, summary)
         return summary
+
+    def sweep(self) -> "Sweep | None":
+        """The :class:`~asyncevo.sweep.Sweep` this directory was last run with, read from its ``sweep.toml``
+        (:mod:`asyncevo.sweep_record`; ``study.sweep().run(study.path)`` runs it again), or None for a
+        directory written before asyncevo recorded it."""
+        from asyncevo.sweep import Sweep
+        from asyncevo.sweep_record import SWEEP_RECORD
+
+        record = self.path / SWEEP_RECORD
+        return Sweep.from_toml(record) if record.exists() else None
 
     def runs(self) -> dict[str, Run]:
         """Every run of the sweep by its directory name, in the summary's order."""

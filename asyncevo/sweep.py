@@ -37,7 +37,7 @@ from typing import Any
 
 import polars as pl
 
-from asyncevo.config import RunConfig, apply_sets, config_from_dict, overrides_dict, read_scenario, read_toml
+from asyncevo.config import RunConfig, apply_sets, config_from_dict, overrides_dict, read_scenario, read_toml, scenario_from
 from asyncevo.errors import UserError
 from asyncevo.limits import check_point_count
 from asyncevo.record.lock import RunLock
@@ -45,6 +45,7 @@ from asyncevo.record.rundir import RunDir, is_run_dir
 from asyncevo.report.inputs import SUMMARY
 from asyncevo.sweep_checks import check_design, check_fitness_lists, check_out_holds
 from asyncevo.sweep_jobs import run_points
+from asyncevo.sweep_record import SWEEP_RECORD, write_sweep_record
 
 
 
@@ -100,8 +101,9 @@ class Sweep:
         unknown = sorted(set(data) - known)
         if unknown:
             raise UserError(f"sweep {path}: unknown key {unknown[0]}; known keys: {', '.join(sorted(known))}")
-        if "base" not in data or not isinstance(data["base"], str):
-            raise UserError(f"sweep {path}: needs base = \"path/to/scenario.toml\" (relative to the sweep file)")
+        if not isinstance(data.get("base"), (str, dict)):
+            raise UserError(f"sweep {path}: needs base = \"path/to/scenario.toml\" (relative to the sweep file), "
+                            "or the scenario itself as a [base] table")
         if "seeds" in data and "replicates" in data:
             raise UserError(f"sweep {path}: give seeds or replicates, not both")
         if "replicates" in data:
@@ -118,9 +120,12 @@ class Sweep:
         check_design(f"sweep {path}", seeds, grid, variants)
         levels, targets = data.get("levels", [0.1, 0.2, 0.3]), data.get("targets")
         check_fitness_lists(f"sweep {path}", " = ", levels, targets)
-        base_path = (path.parent / data["base"]).resolve()
+        if isinstance(data["base"], dict):  # the scenario inline (a sweep directory's sweep.toml: sweep_record)
+            base = scenario_from(data["base"], f"sweep {path}: [base]", path.parent)
+        else:
+            base = read_scenario((path.parent / data["base"]).resolve())
         return cls(
-            base=read_scenario(base_path),
+            base=base,
             grid=grid,
             variants=variants,
             seeds=seeds,
@@ -222,12 +227,16 @@ class Sweep:
 
             print_warnings(points, "sweep")  # once the sweep may start: after every input check
             print(f"sweep: {len(points)} runs, {skipped} already complete, {len(todo)} to run with {jobs} job(s)", flush=True)
+        if executor not in ("local", "ray"):
+            raise UserError(f"unknown sweep executor {executor!r}; choose local or ray")
         if executor == "ray":
             from asyncevo.executors.ray_actors import init_ray
 
+            ray = init_ray(ray_address, None if ray_address else jobs)
+        write_sweep_record(out, self)  # what this directory holds a sweep of: once it can start, before any run
+        if executor == "ray":
             from asyncevo.plugins import plugins_for_workers
 
-            ray = init_ray(ray_address, None if ray_address else jobs)
             remote = ray.remote(num_cpus=1)(_run_ray_point)
             plugins = plugins_for_workers()  # Ray's workers do not inherit $ASYNCEVO_PLUGINS
             refs = {remote.remote(plugins, ray.cloudpickle.dumps(p.config), str((out / p.name).resolve())): p for p in todo}
@@ -235,8 +244,6 @@ class Sweep:
                 ready, _ = ray.wait(list(refs), num_returns=1)
                 for ref in ready:
                     _settle(tracker, refs.pop(ref).name, lambda: _ray_result(ray, ref))
-        elif executor != "local":
-            raise UserError(f"unknown sweep executor {executor!r}; choose local or ray")
         elif jobs == 1:
             with tracker.ticking():  # the live lines of runs in this process
                 for p in todo:
@@ -291,11 +298,11 @@ def _ray_result(ray: Any, ref: Any) -> Any:
 
 
 def _check_summary_files(out: Path) -> None:
-    """A UserError if a folder stands where the sweep writes its summary or its answer (nothing written)."""
+    """A UserError if a folder stands where the sweep writes its record, summary or answer (nothing written)."""
     from asyncevo.record.disk import check_planned_files
     from asyncevo.report.build import answer_files
 
-    check_planned_files(out, [out / SUMMARY, *answer_files(out)], f"sweep {out}")
+    check_planned_files(out, [out / SWEEP_RECORD, out / SUMMARY, *answer_files(out)], f"sweep {out}")
 
 
 def _complete(run_dir: Path) -> bool:

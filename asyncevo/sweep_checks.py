@@ -12,6 +12,7 @@ from asyncevo.errors import UserError
 from asyncevo.record.rundir import is_run_dir
 from asyncevo.record.store import is_torn_creation
 from asyncevo.report.inputs import SUMMARY
+from asyncevo.sweep_record import SWEEP_RECORD
 from asyncevo.seeding import seed_problem
 from asyncevo.task.scoring import fitness_values_problem
 
@@ -43,7 +44,7 @@ def check_design(where: str, seeds: Any, grid: Any, variants: Any) -> None:
 def check_out_holds(out: Path, points: Sequence[Any]) -> None:
     """A UserError unless every run already in ``out`` is a point of this sweep, recorded with that
     point's config: another sweep file's runs are never skipped as done, resumed or dropped from the summary;
-    and unless ``out`` is new, empty or a sweep's (its summary, a run or a point's directory in it): a
+    and unless ``out`` is new, empty or a sweep's (its summary or record, a run or a point's directory in it): a
     directory of other files would get a summary.parquet of ours beside them, or over one of theirs."""
     if not out.is_dir():
         return
@@ -52,7 +53,8 @@ def check_out_holds(out: Path, points: Sequence[Any]) -> None:
 
     by_name = {p.name: p for p in points}
     children = list(out.iterdir())
-    if not (out / SUMMARY).is_file() and not any(x.name in by_name or is_run_dir(x) for x in children):
+    owned = (out / SUMMARY).is_file() or (out / SWEEP_RECORD).is_file()  # a sweep's, finished or not
+    if not owned and not any(x.name in by_name or is_run_dir(x) for x in children):
         other = sorted(x.name for x in children)
         if other:  # a directory of someone else's files: a sweep writes its summary and runs only where it owns the place
             raise UserError(f"sweep output {out} is not empty and holds no sweep ({', '.join(other[:3])}"

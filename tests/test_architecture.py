@@ -148,7 +148,7 @@ LAYERS: dict[str, int] = {
     # 6 the application: runs, sweeps, replay/verify, reports, benchmarks
     "runner": 6, "sweep": 6, "retime": 6, "verify": 6, "report": 6, "progress": 6, "benchmarks": 6,
     "config_reference": 6, "design": 6, "sweep_jobs": 6, "results": 6, "estimate": 6, "executor_choice": 6,
-    "sweep_overrides": 6, "sweep_plan": 6, "sweep_progress": 6, "sweep_checks": 6, "api_reference": 6,
+    "sweep_overrides": 6, "sweep_plan": 6, "sweep_progress": 6, "sweep_checks": 6, "sweep_record": 6, "api_reference": 6,
     # 7 the interfaces: the package's own namespace, the command line
     "asyncevo": 7, "api": 7, "commands": 7, "cli": 7, "__main__": 7,
 }

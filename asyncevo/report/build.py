@@ -13,6 +13,7 @@ from asyncevo.report.compare_report import compare_sections
 from asyncevo.report.html import Section, write_page
 from asyncevo.report.inputs import SUMMARY, Run, classify, is_sweep_dir, load_run, variant_order
 from asyncevo.report.run_report import run_sections, run_title
+from asyncevo.sweep_record import SWEEP_RECORD
 
 
 def check_out(out: Path, of: Path | None = None) -> Path:
@@ -34,15 +35,15 @@ def check_out(out: Path, of: Path | None = None) -> Path:
 
 def check_not_anothers(out: Path, of: Path | None = None) -> None:
     """A UserError if the file ``out`` would go into a run directory that ``of`` is not (a run's top level
-    holds its records and its own report), or replace a sweep directory's own files (its report, summary
-    or answer) when ``of`` is not that sweep: another picture or report would pass for theirs."""
+    holds its records and its own report), or replace a sweep directory's own files (its report, summary,
+    answer or record) when ``of`` is not that sweep: another picture or report would pass for theirs."""
     home = out.parent.resolve()
     if of is not None and Path(of).resolve() == home:
         return
     if is_run_dir(home):
         raise UserError(f"--out {out}: {home} is a run directory, and this file is not its report; write it next to "
                         f"the run, e.g. {home.parent / (home.name + '-' + out.name)}")
-    if is_sweep_dir(home) and out.name in {"report.html", SUMMARY, *(p.name for p in answer_files(home))}:
+    if is_sweep_dir(home) and out.name in {"report.html", SUMMARY, SWEEP_RECORD, *(p.name for p in answer_files(home))}:
         raise UserError(f"--out {out} would replace the sweep {home}'s own {out.name}; choose another name or place")
 
 
