@@ -300,10 +300,11 @@ def read_scenario(path: Path) -> dict[str, Any]:
     return scenario_from(read_toml(path), f"config file {path}", path.parent)
 
 
-def scenario_from(data: dict[str, Any], what: str, folder: Path) -> dict[str, Any]:
+def scenario_from(data: dict[str, Any], what: str, folder: Path, empty_ok: bool = False) -> dict[str, Any]:
     """:func:`read_scenario`'s rules for a scenario's settings ``data`` read from ``what`` (a file, or a
-    sweep file's ``[base]`` table): refused when empty; relative input files found in ``folder``."""
-    if not data:  # every default from no setting at all: a truncated or wrong file, not a study
+    sweep file's ``[base]`` table, where ``empty_ok``: every default, said by the table itself): refused
+    when empty; relative input files found in ``folder``."""
+    if not data and not empty_ok:  # every default from no setting at all: a truncated or wrong file, not a study
         raise UserError(f"{what} holds no settings (empty, or truncated?); give at least one, "
                         "e.g. [stop] robots = 100, or start from scenarios/quickstart.toml")
     from asyncevo.task.arena import known_arenas

@@ -157,13 +157,21 @@ class Study:
 
     def sweep(self) -> "Sweep | None":
         """The :class:`~asyncevo.sweep.Sweep` this directory was last run with, read from its ``sweep.toml``
-        (:mod:`asyncevo.sweep_record`; ``study.sweep().run(study.path)`` runs it again), or None for a
-        directory written before asyncevo recorded it."""
+        (:mod:`asyncevo.sweep_record`; ``study.sweep().run(study.path)`` runs it again; a UserError if the
+        summary holds a run that is no point of it), or None for a directory written before asyncevo recorded it."""
         from asyncevo.sweep import Sweep
         from asyncevo.sweep_record import SWEEP_RECORD
 
         record = self.path / SWEEP_RECORD
-        return Sweep.from_toml(record) if record.exists() else None
+        if not record.exists():
+            return None
+        sweep = Sweep.from_toml(record)
+        names = {p.name for p in sweep.points()}
+        stray = [name for name in self.summary["run"].to_list() if name not in names]
+        if stray:  # the record is of the sweep last started here: every run of the summary is one of its points
+            raise UserError(f"{record} is not the sweep of {self.path}: its summary's run {stray[0]} is no point of it "
+                            f"(the record edited?); run the sweep's own file into {self.path} again to rewrite it")
+        return sweep
 
     def runs(self) -> dict[str, Run]:
         """Every run of the sweep by its directory name, in the summary's order."""

@@ -45,7 +45,7 @@ from asyncevo.record.rundir import RunDir, is_run_dir
 from asyncevo.report.inputs import SUMMARY
 from asyncevo.sweep_checks import check_design, check_fitness_lists, check_out_holds
 from asyncevo.sweep_jobs import run_points
-from asyncevo.sweep_record import SWEEP_RECORD, write_sweep_record
+from asyncevo.sweep_record import SWEEP_RECORD, check_record_place, is_record, sweep_toml, write_sweep_record
 
 
 
@@ -95,7 +95,17 @@ class Sweep:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "Sweep":
-        path = Path(path)
+        """The sweep of a sweep file (``base`` a scenario's path, or the scenario inline as ``[base]``)."""
+        try:
+            return cls._from_toml(Path(path))
+        except UserError as exc:
+            if not is_record(Path(path)):
+                raise
+            raise UserError(f"{exc} ({path} is a sweep directory's record, damaged or edited: running the sweep's own "
+                            "file into that directory again rewrites it)") from None
+
+    @classmethod
+    def _from_toml(cls, path: Path) -> "Sweep":
         data = read_toml(path)
         known = {"base", "seeds", "replicates", "levels", "targets", "set", "grid", "variants"}
         unknown = sorted(set(data) - known)
@@ -121,7 +131,7 @@ class Sweep:
         levels, targets = data.get("levels", [0.1, 0.2, 0.3]), data.get("targets")
         check_fitness_lists(f"sweep {path}", " = ", levels, targets)
         if isinstance(data["base"], dict):  # the scenario inline (a sweep directory's sweep.toml: sweep_record)
-            base = scenario_from(data["base"], f"sweep {path}: [base]", path.parent)
+            base = scenario_from(data["base"], f"sweep {path}: [base]", path.parent, empty_ok=True)
         else:
             base = read_scenario((path.parent / data["base"]).resolve())
         return cls(
@@ -193,6 +203,8 @@ class Sweep:
 
         check_out_path(out)
         _check_summary_files(out)  # found now, not after its runs
+        check_record_place(out)
+        record = sweep_toml(self)  # a value its record cannot hold is refused now, not once the sweep starts
         for p in points:
             check_fits(p.config, jobs if jobs > 1 else 0, flag="--jobs")
             check_plugins(p.config)  # every point's plug-ins (a cost trace, the physics step) before any starts
@@ -202,7 +214,7 @@ class Sweep:
                 raise UserError(f"sweep point {p.name}: {exc}") from None
         try:
             with RunLock(out):  # one writer per sweep directory: a second sweep into it is refused at once
-                return self._run_locked(out, points, jobs, progress, executor, ray_address, progress_every_s)
+                return self._run_locked(out, points, record, jobs, progress, executor, ray_address, progress_every_s)
         except KeyboardInterrupt as exc:  # the command line prints the note: how to go on
             from asyncevo.interrupts import as_interrupted
 
@@ -211,9 +223,10 @@ class Sweep:
                                       "it (its interrupted runs resume)")
             raise stop from None
 
-    def _run_locked(self, out: Path, points: list[Point], jobs: int, progress: bool, executor: str,
+    def _run_locked(self, out: Path, points: list[Point], record: str, jobs: int, progress: bool, executor: str,
                     ray_address: str | None, every_s: float | None = None) -> pl.DataFrame:
         check_out_holds(out, points)
+        check_record_place(out)  # (again, under the lock)
         todo = [p for p in points if not _complete(out / p.name)]
         skipped = len(points) - len(todo)
         from asyncevo.estimate import estimate_sweep
@@ -233,7 +246,7 @@ class Sweep:
             from asyncevo.executors.ray_actors import init_ray
 
             ray = init_ray(ray_address, None if ray_address else jobs)
-        write_sweep_record(out, self)  # what this directory holds a sweep of: once it can start, before any run
+        write_sweep_record(out, record)  # what this directory holds a sweep of: once it can start, before any run
         if executor == "ray":
             from asyncevo.plugins import plugins_for_workers
 

@@ -12,7 +12,7 @@ from asyncevo.errors import UserError
 from asyncevo.record.rundir import is_run_dir
 from asyncevo.record.store import is_torn_creation
 from asyncevo.report.inputs import SUMMARY
-from asyncevo.sweep_record import SWEEP_RECORD
+from asyncevo.sweep_record import SWEEP_RECORD, is_record
 from asyncevo.seeding import seed_problem
 from asyncevo.task.scoring import fitness_values_problem
 
@@ -53,7 +53,7 @@ def check_out_holds(out: Path, points: Sequence[Any]) -> None:
 
     by_name = {p.name: p for p in points}
     children = list(out.iterdir())
-    owned = (out / SUMMARY).is_file() or (out / SWEEP_RECORD).is_file()  # a sweep's, finished or not
+    owned = (out / SUMMARY).is_file() or is_record(out / SWEEP_RECORD)  # a sweep's, finished or not
     if not owned and not any(x.name in by_name or is_run_dir(x) for x in children):
         other = sorted(x.name for x in children)
         if other:  # a directory of someone else's files: a sweep writes its summary and runs only where it owns the place

@@ -4,10 +4,15 @@ A sweep directory holds its runs, each recording its own config, and the summary
 sweep that last finished there; ``sweep.toml`` says which sweep that is: its seeds, levels and targets,
 its fixed settings (``[set]``), its grid, its variants and its base scenario as a ``[base]`` table
 (inline, its input files as absolute paths, so the record does not depend on the scenario file staying
-where it was). It is itself a sweep file: ``asyncevo sweep sweep.toml --out .`` in the directory runs the
-same sweep again (every run found complete, the same summary). :meth:`~asyncevo.sweep.Sweep.run` writes
-it, atomically, once the sweep's inputs are checked and before its first run, so an interrupted sweep
-records what it was; the same sweep writes the same bytes.
+where it was). It is itself a sweep file: ``asyncevo sweep DIR/sweep.toml --out DIR`` runs the same sweep
+again (every run found complete, the same summary). Values of ``[set]``, ``[grid]`` and ``[variants]``
+are recorded as given, as the runs' own configs hold them: an input file given there by a relative
+path is relative to the directory the sweep ran from, so run the record from there.
+
+:meth:`~asyncevo.sweep.Sweep.run` writes it, atomically, once the sweep can start and before its first
+run, so an interrupted sweep records what it was; the same sweep writes the same bytes. Its first line
+marks it as a record (:func:`is_record`): a ``sweep.toml`` without it is someone's own sweep file, which
+a sweep never replaces.
 """
 
 from __future__ import annotations
@@ -18,11 +23,22 @@ from pathlib import Path
 from typing import Any
 
 from asyncevo.config import toml_value
+from asyncevo.errors import UserError
 from asyncevo.overrides import overrides_dict
 
 SWEEP_RECORD = "sweep.toml"
-_HEAD = ("# The sweep this directory was last run with (written by asyncevo sweep before its runs). It is a\n"
-         "# sweep file: run it again from this directory with  asyncevo sweep sweep.toml --out .\n")
+RECORD_MARK = "# The sweep this directory was last run with (written by asyncevo sweep before its runs)."
+_HEAD = (RECORD_MARK + "\n# It is a sweep file: asyncevo sweep DIR/sweep.toml --out DIR runs it again (an input file given by a\n"
+         "# relative path in [set], [grid] or [variants] is relative to where the sweep ran, as in its runs' configs).\n")
+
+
+def is_record(path: Path) -> bool:
+    """Whether ``path`` is a sweep record asyncevo wrote (a file whose first line is :data:`RECORD_MARK`)."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            return f.readline().rstrip("\n") == RECORD_MARK
+    except OSError:  # missing, a folder, unreadable
+        return False
 
 
 def _key(key: str) -> str:
@@ -30,35 +46,60 @@ def _key(key: str) -> str:
     return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else toml_value(key)
 
 
+def _value(value: Any, where: str) -> str:
+    """One TOML value (a table inline, a range or tuple as an array); a UserError naming ``where`` for a
+    value TOML cannot hold."""
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{_key(str(k))} = {_value(v, f'{where}.{k}')}" for k, v in value.items()) + "}"
+    if isinstance(value, (list, tuple, range)):
+        return "[" + ", ".join(_value(v, where) for v in value) + "]"
+    try:
+        return toml_value(value)
+    except TypeError:
+        raise UserError(f"sweep: {where} = {value!r} cannot be written to the sweep's record (sweep.toml); give "
+                        "numbers, strings, booleans, lists or tables") from None
+
+
+def _pairs(table: dict[str, Any], where: str) -> list[str]:
+    return [f"{_key(str(k))} = {_value(v, f'{where}.{k}')}" for k, v in table.items() if v is not None]
+
+
 def sweep_toml(sweep: Any) -> str:
     """The TOML text of the :class:`~asyncevo.sweep.Sweep` ``sweep`` as a sweep file (dotted keys quoted,
     the base scenario inline as ``[base]``); :meth:`~asyncevo.sweep.Sweep.from_toml` reads it back equal."""
-    lines = [f"seeds = {toml_value(list(sweep.seeds))}", f"levels = {toml_value(list(sweep.levels))}"]
+    lines = [f"seeds = {_value(sweep.seeds, 'seeds')}", f"levels = {_value(sweep.levels, 'levels')}"]
     if sweep.targets is not None:
-        lines.append(f"targets = {toml_value(list(sweep.targets))}")
+        lines.append(f"targets = {_value(sweep.targets, 'targets')}")
     for name, table in (("set", overrides_dict(sweep.sets)), ("grid", sweep.grid)):
         if table:
-            lines += ["", f"[{name}]", *(f"{_key(k)} = {toml_value(v)}" for k, v in table.items())]
+            lines += ["", f"[{name}]", *_pairs(table, name)]
     for variant, overrides in sweep.variants.items():
-        lines += ["", f"[variants.{_key(variant)}]",
-                  *(f"{_key(k)} = {toml_value(v)}" for k, v in overrides_dict(overrides).items())]
+        lines += ["", f"[variants.{_key(variant)}]", *_pairs(overrides_dict(overrides), f"variants.{variant}")]
     lines += ["", *_table(["base"], sweep.base)]
     return _HEAD + "\n".join(lines) + "\n"
 
 
 def _table(path: list[str], data: dict[str, Any]) -> list[str]:
     """``data`` as the TOML table ``path``, then its sub-tables; None values left out (TOML has no null)."""
-    lines = [f"[{'.'.join(map(_key, path))}]"]
-    lines += [f"{_key(k)} = {toml_value(v)}" for k, v in data.items() if not isinstance(v, dict) and v is not None]
+    lines = [f"[{'.'.join(map(_key, path))}]", *_pairs({k: v for k, v in data.items() if not isinstance(v, dict)}, ".".join(path))]
     for key, value in data.items():
         if isinstance(value, dict):
             lines += ["", *_table([*path, key], value)]
     return lines
 
 
-def write_sweep_record(out: Path, sweep: Any) -> None:
-    """``out/sweep.toml`` for ``sweep``, atomically (a temporary file renamed over it)."""
+def check_record_place(out: Path) -> None:
+    """A UserError if ``out`` holds a ``sweep.toml`` that is not a record (someone's own sweep file: the
+    record would replace it), before anything is written."""
+    path = out / SWEEP_RECORD
+    if path.is_file() and not is_record(path):
+        raise UserError(f"sweep {out}: its {SWEEP_RECORD} is not a sweep record (a sweep file of yours?), and the sweep "
+                        f"records itself there; give the sweep another --out, or move {path} away")
+
+
+def write_sweep_record(out: Path, text: str) -> None:
+    """``out/sweep.toml``: the record ``text`` (:func:`sweep_toml`), atomically (a temporary file renamed over it)."""
     path = out / SWEEP_RECORD
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(sweep_toml(sweep), encoding="utf-8")
+    tmp.write_text(text, encoding="utf-8")
     os.replace(tmp, path)

@@ -79,9 +79,8 @@ def test_a_base_table_finds_its_relative_input_files_beside_the_sweep_file(tmp_p
     path = tmp_path / "inline.toml"
     path.write_text('seeds = [1]\n[base]\nseed = 1\n[base.task]\nevaluator = "trivial"\narena = "mine.toml"\n', encoding="utf-8")
     assert Sweep.from_toml(path).base["task"]["arena"] == str((tmp_path / "mine.toml").resolve())
-    path.write_text("seeds = [1]\n[base]\n", encoding="utf-8")
-    with pytest.raises(UserError, match=r"\[base\] holds no settings"):
-        Sweep.from_toml(path)
+    path.write_text("seeds = [1]\n[base]\n", encoding="utf-8")  # said by the table itself: every default
+    assert Sweep.from_toml(path).base == {}
     path.write_text("seeds = [1]\nbase = 3\n", encoding="utf-8")
     with pytest.raises(UserError, match=r"needs base = .* or the scenario itself as a \[base\] table"):
         Sweep.from_toml(path)
@@ -93,3 +92,59 @@ def test_a_folder_where_the_record_goes_is_refused_before_any_run(tmp_path, caps
     assert main(["sweep", str(small_sweep(tmp_path)), "--out", str(out)]) == 2
     assert f"{out / SWEEP_RECORD} is a folder where a file is to be written" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == [SWEEP_RECORD]  # no run started
+
+
+def test_a_sweep_file_of_ones_own_named_sweep_toml_is_never_replaced(tmp_path, monkeypatch, capsys):
+    """Only a record (its first line) makes a directory a sweep's: a researcher's own sweep.toml beside
+    their notes is refused as --out, not overwritten."""
+    proj = tmp_path / "proj"
+    proj.mkdir()
+    mine = "# my design, with notes\n" + small_sweep(tmp_path).read_text(encoding="utf-8")
+    (proj / SWEEP_RECORD).write_text(mine, encoding="utf-8")
+    (proj / "notes.txt").write_text("x", encoding="utf-8")
+    monkeypatch.chdir(proj)
+    assert main(["sweep", SWEEP_RECORD, "--out", "."]) == 2
+    assert "sweep.toml is not a sweep record (a sweep file of yours?)" in capsys.readouterr().err
+    assert (proj / SWEEP_RECORD).read_text(encoding="utf-8") == mine
+    assert sorted(p.name for p in proj.iterdir()) == ["notes.txt", SWEEP_RECORD]
+
+
+def test_values_toml_writes_otherwise_are_recorded_and_read_back(tmp_path):
+    """A range axis (a Python sweep) is recorded as its list, an empty table as an inline table, an empty
+    base as an empty [base]; a value TOML cannot hold is refused before anything is written."""
+    base = Sweep.from_toml(small_sweep(tmp_path)).base
+    sweep = Sweep(base=base, grid={"evolution.n_sync": range(1, 3)}, sets={"task.evaluator": "trivial", "stop.robots": 4,
+                                                                        "cost.body": {}})
+    again = Sweep.from_toml(_record_of(tmp_path, sweep))
+    assert again.grid == {"evolution.n_sync": [1, 2]} and again.sets["cost.body"] == {}
+    assert [(p.name, p.config) for p in again.points()] == [(p.name, p.config) for p in sweep.points()]
+    assert Sweep.from_toml(_record_of(tmp_path, Sweep(base={}))).base == {}
+    odd = Sweep(base=base, sets={"name": object()})
+    with pytest.raises(UserError, match="sweep: set.name = <object .*> cannot be written to the sweep's record"):
+        odd.run(tmp_path / "odd", progress=False)
+    assert not (tmp_path / "odd").exists()
+
+
+def _record_of(tmp_path: Path, sweep: Sweep) -> Path:
+    path = tmp_path / "record.toml"
+    path.write_text(sweep_toml(sweep), encoding="utf-8")
+    return path
+
+
+def test_readers_name_the_record_and_refuse_one_that_is_not_the_directory_s(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["sweep", str(small_sweep(tmp_path)), "--out", str(out), "--quiet"]) == 0
+    text = (out / SWEEP_RECORD).read_text(encoding="utf-8")
+    (out / SWEEP_RECORD).write_text(text.replace("seeds = [1, 2]", "seeds = [1]"), encoding="utf-8")  # edited
+    with pytest.raises(UserError, match=r"is not the sweep of .*: its summary's run n_sync=1__s2 is no point of it"):
+        asyncevo.load(out).sweep()
+    (out / SWEEP_RECORD).write_text(text[:len(text) // 3], encoding="utf-8")  # truncated
+    with pytest.raises(UserError, match="is a sweep directory's record, damaged or edited: running the sweep's own file"):
+        asyncevo.load(out).sweep()
+    only = tmp_path / "only"  # a sweep interrupted before its first run: the record alone
+    only.mkdir()
+    (only / SWEEP_RECORD).write_text(text, encoding="utf-8")
+    assert main(["report", str(only)]) == 2
+    assert f"finish it with: asyncevo sweep {only / SWEEP_RECORD} --out {only}" in capsys.readouterr().err
+    with pytest.raises(UserError, match="is an unfinished sweep"):
+        asyncevo.load(only)

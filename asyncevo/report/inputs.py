@@ -135,7 +135,15 @@ def check_roster(path: Path, summary: pl.DataFrame) -> None:
 
 def unfinished_sweep(path: Path) -> str | None:
     """Why ``path`` is an unfinished sweep directory (run directories, no summary yet), or None."""
-    if not path.is_dir() or is_run_dir(path) or is_sweep_dir(path) or not (runs := _run_dirs(path)):
+    if not path.is_dir() or is_run_dir(path) or is_sweep_dir(path):
+        return None
+    from asyncevo.sweep_record import SWEEP_RECORD, is_record
+
+    runs = _run_dirs(path)
+    if is_record(path / SWEEP_RECORD):  # the sweep recorded itself: the exact command
+        return (f"{path} is an unfinished sweep: {len(runs)} run directories but no {SUMMARY} yet; "
+                f"finish it with: asyncevo sweep {path / SWEEP_RECORD} --out {path}")
+    if not runs:
         return None
     return (f"{path} is an unfinished sweep: {len(runs)} run directories but no {SUMMARY} yet; "
             f"finish it with: asyncevo sweep SWEEP.toml --out {path} (if they are separate runs, give them "
