@@ -158,12 +158,13 @@ class Sweep:
                 raise UserError(f"sweep: seed in [{where}] would label runs with seeds they do not use; "
                                 "give the replicate seeds as seeds = [...] or replicates = N instead")
         count = math.prod(len(v) for v in self.grid.values()) * len(variants) * len(self.seeds)
-        check_point_count(count, lambda: config_from_dict(apply_sets(self.base, [_assignment(k, v) for k, v in self.sets.items()])))
+        fixed = overrides_dict(self.sets)  # dotted keys, however given (nested tables, "key=value" strings)
+        check_point_count(count, lambda: config_from_dict(apply_sets(self.base, [_assignment(k, v) for k, v in fixed.items()])))
         out = []
         for variant, overrides in variants.items():
             for combo in itertools.product(*(self.grid[k] for k in keys)):
                 values = dict(zip(keys, combo))
-                assignments = [_assignment(k, v) for k, v in {**overrides_dict(self.sets), **overrides, **values}.items()]
+                assignments = [_assignment(k, v) for k, v in {**fixed, **overrides_dict(overrides), **values}.items()]
                 for seed in self.seeds:
                     data = apply_sets(self.base, assignments)
                     data["seed"] = seed

@@ -225,3 +225,21 @@ def test_targets_and_levels_outside_the_fitness_range_are_refused_naming_the_val
     with pytest.raises(UserError, match=f"Sweep: {name}=.*{said.split(': ', 1)[1]}"):
         Sweep.from_base(ROOT / "scenarios" / "quickstart.toml", **{name: tomllib.loads(line)[name]})
     assert Sweep.from_base(ROOT / "scenarios" / "quickstart.toml", targets=[0.0, 1.0], levels=[]).targets == [0.0, 1.0]
+
+
+def test_nested_set_and_variant_tables_give_the_points_of_dotted_keys(tmp_path):
+    """``[set]`` and ``[variants.X]`` as nested tables (``task.evaluator = ...`` unquoted) or quoted dotted
+    keys are the same sweep (Sweep.from_toml(...).points() refused the nested form: 'config key task must
+    be a [task] table'), and so is ``sets`` as ``key=value`` strings."""
+    base = f'base = "{ROOT / "scenarios" / "quickstart.toml"}"\nseeds = [1]\n'
+    dotted, nested = tmp_path / "dotted.toml", tmp_path / "nested.toml"
+    dotted.write_text(base + '[set]\n"task.evaluator" = "trivial"\n"stop.robots" = 4\n'
+                      '[variants.w]\n"evolution.removal" = "worst"\n[variants.o]\n"evolution.removal" = "oldest"\n')
+    nested.write_text(base + '[set]\ntask.evaluator = "trivial"\nstop.robots = 4\n'
+                      '[variants.w]\nevolution.removal = "worst"\n[variants.o]\nevolution.removal = "oldest"\n')
+    points = [(p.name, p.config) for p in Sweep.from_toml(dotted).points()]
+    assert [(p.name, p.config) for p in Sweep.from_toml(nested).points()] == points
+    assert [p.config.task.evaluator for p in Sweep.from_toml(nested).points()] == ["trivial", "trivial"]
+    as_strings = Sweep(base=Sweep.from_toml(dotted).base, sets=["task.evaluator=trivial", "stop.robots=4"],
+                       variants={"w": {"evolution.removal": "worst"}, "o": {"evolution.removal": "oldest"}})
+    assert [(p.name, p.config) for p in as_strings.points()] == points
