@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -349,6 +350,9 @@ def _is_control(ch: str) -> bool:
     return ord(ch) < 0x20 or ord(ch) == 0x7F
 
 
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
 def toml_value(v: Any) -> str:
     """One TOML value; strings escaped so that any text (newlines, NUL, quotes) reads back the same."""
     if isinstance(v, bool):
@@ -359,24 +363,33 @@ def toml_value(v: Any) -> str:
         return repr(v)
     if isinstance(v, str):
         return '"' + "".join(_TOML_ESCAPES.get(ch) or (f"\\u{ord(ch):04x}" if _is_control(ch) else ch) for ch in v) + '"'
-    if isinstance(v, (list, tuple)):
+    if isinstance(v, (list, tuple, range)):
         return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):  # an inline table
+        return "{" + ", ".join(f"{toml_key(str(k))} = {toml_value(x)}" for k, x in v.items()) + "}"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def toml_key(key: str) -> str:
+    """A TOML key: bare where TOML allows it (a config's keys), else quoted (a dotted override key stays one key)."""
+    return key if _BARE_KEY.fullmatch(key) else toml_value(key)
 
 
 def to_toml(data: dict[str, Any]) -> str:
     """A TOML text for a dict of scalars and tables (what configs are: sections, and plug-in tables
     within them, each table after its parent's keys); None values (TOML has no null) are left out, so
     they read back as their defaults."""
-    lines = [f"{k} = {toml_value(v)}" for k, v in data.items() if not isinstance(v, dict) and v is not None]
-    return "\n".join(lines + _toml_tables(data, "")) + "\n"
+    lines = [f"{toml_key(k)} = {toml_value(v)}" for k, v in data.items() if not isinstance(v, dict) and v is not None]
+    return "\n".join(lines + toml_tables(data, "")) + "\n"
 
 
-def _toml_tables(data: dict[str, Any], prefix: str) -> list[str]:
+def toml_tables(data: dict[str, Any], prefix: str) -> list[str]:
+    """The TOML lines of ``data``'s tables (each after a blank line, its keys, then its own tables), under
+    the dotted table name ``prefix`` (``""`` at the top, else ending in a dot)."""
     lines = []
     for k, v in data.items():
         if isinstance(v, dict):
-            lines.append(f"\n[{prefix}{k}]")
-            lines.extend(f"{kk} = {toml_value(vv)}" for kk, vv in v.items() if not isinstance(vv, dict) and vv is not None)
-            lines.extend(_toml_tables(v, f"{prefix}{k}."))
+            lines.append(f"\n[{prefix}{toml_key(k)}]")
+            lines.extend(f"{toml_key(kk)} = {toml_value(vv)}" for kk, vv in v.items() if not isinstance(vv, dict) and vv is not None)
+            lines.extend(toml_tables(v, f"{prefix}{toml_key(k)}."))
     return lines

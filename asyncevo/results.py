@@ -157,20 +157,26 @@ class Study:
 
     def sweep(self) -> "Sweep | None":
         """The :class:`~asyncevo.sweep.Sweep` this directory was last run with, read from its ``sweep.toml``
-        (:mod:`asyncevo.sweep_record`; ``study.sweep().run(study.path)`` runs it again; a UserError if the
-        summary holds a run that is no point of it), or None for a directory written before asyncevo recorded it."""
+        (:mod:`asyncevo.sweep_record`; ``study.sweep().run(study.path)`` runs it again; a UserError if a run
+        of the directory is no point of it or has another config), or None for a directory written before
+        asyncevo recorded it."""
         from asyncevo.sweep import Sweep
-        from asyncevo.sweep_record import SWEEP_RECORD
+        from asyncevo.sweep_checks import check_out_holds
+        from asyncevo.sweep_record import SWEEP_RECORD, is_record
 
         record = self.path / SWEEP_RECORD
-        if not record.exists():
+        if not is_record(record):  # none, or someone's own file of that name
             return None
         sweep = Sweep.from_toml(record)
-        names = {p.name for p in sweep.points()}
-        stray = [name for name in self.summary["run"].to_list() if name not in names]
-        if stray:  # the record is of the sweep last started here: every run of the summary is one of its points
-            raise UserError(f"{record} is not the sweep of {self.path}: its summary's run {stray[0]} is no point of it "
-                            f"(the record edited?); run the sweep's own file into {self.path} again to rewrite it")
+        points = {p.name: p for p in sweep.points()}
+        stray = [name for name in self.summary["run"].to_list() if name not in points]
+        try:  # the record is of the sweep last started here: every run of the summary a point of it, with its config
+            if stray:
+                raise UserError(f"its summary's run {stray[0]} is no point of it")
+            check_out_holds(self.path, list(points.values()))
+        except UserError as exc:
+            raise UserError(f"{record} is not the sweep of {self.path} ({exc}; the record edited?); run the sweep's own "
+                            f"file into {self.path} again to rewrite it") from None
         return sweep
 
     def runs(self) -> dict[str, Run]:

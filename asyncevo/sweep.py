@@ -15,13 +15,9 @@ targets = [0.2, 0.3]                # targets of the study's answer (time until 
 ```
 
 Each point (variant x grid cell x seed) is one run directory under the sweep directory, named after
-its values; ``summary.parquet`` holds one row per run. Re-running the same sweep skips complete runs
-and resumes partial ones (a run resumes from its own records).
-
-The Python API is short on purpose::
-
-    from asyncevo.sweep import Sweep
-    Sweep.from_base("scenarios/paper/ago.toml", grid={"evolution.n_sync": [1, 5, 25]}, seeds=[1, 2]).run("runs/n", jobs=2)
+its values; ``summary.parquet`` holds one row per run, ``sweep.toml`` the sweep (:mod:`asyncevo.sweep_record`).
+Re-running the same sweep skips complete runs and resumes partial ones (a run resumes from its own records).
+In Python: ``Sweep.from_base("scenarios/paper/ago.toml", grid={"evolution.n_sync": [1, 25]}, seeds=[1, 2]).run("runs/n")``.
 """
 
 from __future__ import annotations
@@ -37,7 +33,9 @@ from typing import Any
 
 import polars as pl
 
-from asyncevo.config import RunConfig, apply_sets, config_from_dict, overrides_dict, read_scenario, read_toml, scenario_from
+from asyncevo.config import (RunConfig, apply_sets, config_from_dict, overrides_dict, read_scenario, read_toml, scenario_from,
+                             toml_value)
+from asyncevo.overrides import flat, plain
 from asyncevo.errors import UserError
 from asyncevo.limits import check_point_count
 from asyncevo.record.lock import RunLock
@@ -65,11 +63,11 @@ def _slug(value: Any) -> str:
 
 
 def _assignment(key: str, value: Any) -> str:
-    if isinstance(value, bool):
-        return f"{key}={'true' if value else 'false'}"
-    if isinstance(value, str):
-        return f'{key}="{value}"'
-    return f"{key}={value!r}"
+    """``key=value`` with the value as TOML (a string escaped, a numpy scalar as its Python value)."""
+    try:
+        return f"{key}={toml_value(plain(value))}"
+    except TypeError:
+        return f"{key}={value!r}"  # refused, naming the value, where the config reads it
 
 
 @dataclass
@@ -86,8 +84,16 @@ class Sweep:
         for name, table in (("grid", self.grid), ("variants", self.variants)):
             if not isinstance(table, dict):
                 raise UserError(f"Sweep: {name} must be a dict, not {table!r}")
+        self.grid = dict(flat(list(self.grid.items())))  # a file's unquoted dotted keys: nested tables
         check_design("Sweep", self.seeds, self.grid, self.variants)
         check_fitness_lists("Sweep", "=", self.levels, self.targets)  # from_toml checked its file's raw values
+        # one form however given (nested tables, "key=value" strings, ranges): equal sweeps, the same record
+        self.sets = overrides_dict(self.sets)
+        self.variants = {name: overrides_dict(o) for name, o in self.variants.items()}
+        self.grid = {k: list(v) for k, v in self.grid.items()}
+        self.seeds = list(self.seeds)
+        self.levels = [float(v) for v in self.levels]
+        self.targets = sorted({float(v) for v in self.targets}) if self.targets is not None else None
 
     @classmethod
     def from_base(cls, base: str | Path, **kwargs: Any) -> "Sweep":
@@ -140,8 +146,8 @@ class Sweep:
             variants=variants,
             seeds=seeds,
             sets=data.get("set", {}),
-            levels=[float(v) for v in levels],
-            targets=sorted({float(v) for v in targets}) if targets is not None else None,
+            levels=levels,
+            targets=targets,
         )
 
     def points(self) -> list[Point]:
@@ -152,19 +158,18 @@ class Sweep:
             if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,63}", name):
                 raise UserError(f"sweep: variant name {name!r} must be a plain name (letters, digits, . _ + -, "
                                 "at most 64, not starting with a dot): it names a run directory")
-        for where, keys_of in (("grid", list(self.grid)), ("set", list(overrides_dict(self.sets))),
+        for where, keys_of in (("grid", list(self.grid)), ("set", list(self.sets)),
                                *((f"variants.{name}", list(o)) for name, o in self.variants.items())):
             if "seed" in keys_of:
                 raise UserError(f"sweep: seed in [{where}] would label runs with seeds they do not use; "
                                 "give the replicate seeds as seeds = [...] or replicates = N instead")
         count = math.prod(len(v) for v in self.grid.values()) * len(variants) * len(self.seeds)
-        fixed = overrides_dict(self.sets)  # dotted keys, however given (nested tables, "key=value" strings)
-        check_point_count(count, lambda: config_from_dict(apply_sets(self.base, [_assignment(k, v) for k, v in fixed.items()])))
+        check_point_count(count, lambda: config_from_dict(apply_sets(self.base, [_assignment(k, v) for k, v in self.sets.items()])))
         out = []
         for variant, overrides in variants.items():
             for combo in itertools.product(*(self.grid[k] for k in keys)):
                 values = dict(zip(keys, combo))
-                assignments = [_assignment(k, v) for k, v in {**fixed, **overrides_dict(overrides), **values}.items()]
+                assignments = [_assignment(k, v) for k, v in {**self.sets, **overrides, **values}.items()]
                 for seed in self.seeds:
                     data = apply_sets(self.base, assignments)
                     data["seed"] = seed

@@ -18,13 +18,14 @@ a sweep never replaces.
 from __future__ import annotations
 
 import os
-import re
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from asyncevo.config import toml_value
+from asyncevo.config import toml_key, toml_tables, toml_value
 from asyncevo.errors import UserError
-from asyncevo.overrides import overrides_dict
+
+if TYPE_CHECKING:
+    from asyncevo.sweep import Sweep
 
 SWEEP_RECORD = "sweep.toml"
 RECORD_MARK = "# The sweep this directory was last run with (written by asyncevo sweep before its runs)."
@@ -41,19 +42,12 @@ def is_record(path: Path) -> bool:
         return False
 
 
-def _key(key: str) -> str:
-    """A TOML key: bare where TOML allows it, else quoted (a dotted override key stays one key)."""
-    return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else toml_value(key)
-
-
 def _value(value: Any, where: str) -> str:
-    """One TOML value (a table inline, a range or tuple as an array); a UserError naming ``where`` for a
-    value TOML cannot hold."""
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{_key(str(k))} = {_value(v, f'{where}.{k}')}" for k, v in value.items()) + "}"
-    if isinstance(value, (list, tuple, range)):
-        return "[" + ", ".join(_value(v, where) for v in value) + "]"
+    """One TOML value (:func:`~asyncevo.config.toml_value`); a UserError naming ``where`` for one TOML cannot
+    hold (None among the sweep's own values: a run would get the string "None", the record nothing)."""
     try:
+        if value is None:
+            raise TypeError
         return toml_value(value)
     except TypeError:
         raise UserError(f"sweep: {where} = {value!r} cannot be written to the sweep's record (sweep.toml); give "
@@ -61,31 +55,28 @@ def _value(value: Any, where: str) -> str:
 
 
 def _pairs(table: dict[str, Any], where: str) -> list[str]:
-    return [f"{_key(str(k))} = {_value(v, f'{where}.{k}')}" for k, v in table.items() if v is not None]
+    return [f"{toml_key(str(k))} = {_value(v, f'{where}.{k}')}" for k, v in table.items()]
 
 
-def sweep_toml(sweep: Any) -> str:
-    """The TOML text of the :class:`~asyncevo.sweep.Sweep` ``sweep`` as a sweep file (dotted keys quoted,
-    the base scenario inline as ``[base]``); :meth:`~asyncevo.sweep.Sweep.from_toml` reads it back equal."""
+def sweep_toml(sweep: "Sweep") -> str:
+    """The TOML text of ``sweep`` as a sweep file (dotted keys quoted, the base scenario inline as
+    ``[base]``: its None values left out, as in a run's config.toml); :meth:`~asyncevo.sweep.Sweep.from_toml`
+    reads it back equal."""
     lines = [f"seeds = {_value(sweep.seeds, 'seeds')}", f"levels = {_value(sweep.levels, 'levels')}"]
     if sweep.targets is not None:
         lines.append(f"targets = {_value(sweep.targets, 'targets')}")
-    for name, table in (("set", overrides_dict(sweep.sets)), ("grid", sweep.grid)):
+    for name, table in (("set", sweep.sets), ("grid", sweep.grid)):
         if table:
             lines += ["", f"[{name}]", *_pairs(table, name)]
     for variant, overrides in sweep.variants.items():
-        lines += ["", f"[variants.{_key(variant)}]", *_pairs(overrides_dict(overrides), f"variants.{variant}")]
-    lines += ["", *_table(["base"], sweep.base)]
+        lines += ["", f"[variants.{toml_key(variant)}]", *_pairs(overrides, f"variants.{variant}")]
+    try:
+        base = [f"{toml_key(k)} = {toml_value(v)}" for k, v in sweep.base.items() if not isinstance(v, dict) and v is not None]
+        base += toml_tables(sweep.base, "base.")
+    except TypeError as exc:
+        raise UserError(f"sweep: its base scenario cannot be written to the sweep's record (sweep.toml): {exc}") from None
+    lines += ["", "[base]", *base]
     return _HEAD + "\n".join(lines) + "\n"
-
-
-def _table(path: list[str], data: dict[str, Any]) -> list[str]:
-    """``data`` as the TOML table ``path``, then its sub-tables; None values left out (TOML has no null)."""
-    lines = [f"[{'.'.join(map(_key, path))}]", *_pairs({k: v for k, v in data.items() if not isinstance(v, dict)}, ".".join(path))]
-    for key, value in data.items():
-        if isinstance(value, dict):
-            lines += ["", *_table([*path, key], value)]
-    return lines
 
 
 def check_record_place(out: Path) -> None:

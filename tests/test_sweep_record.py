@@ -136,7 +136,7 @@ def test_readers_name_the_record_and_refuse_one_that_is_not_the_directory_s(tmp_
     assert main(["sweep", str(small_sweep(tmp_path)), "--out", str(out), "--quiet"]) == 0
     text = (out / SWEEP_RECORD).read_text(encoding="utf-8")
     (out / SWEEP_RECORD).write_text(text.replace("seeds = [1, 2]", "seeds = [1]"), encoding="utf-8")  # edited
-    with pytest.raises(UserError, match=r"is not the sweep of .*: its summary's run n_sync=1__s2 is no point of it"):
+    with pytest.raises(UserError, match=r"is not the sweep of .* \(its summary's run n_sync=1__s2 is no point of it; the record edited\?\)"):
         asyncevo.load(out).sweep()
     (out / SWEEP_RECORD).write_text(text[:len(text) // 3], encoding="utf-8")  # truncated
     with pytest.raises(UserError, match="is a sweep directory's record, damaged or edited: running the sweep's own file"):
@@ -148,3 +148,39 @@ def test_readers_name_the_record_and_refuse_one_that_is_not_the_directory_s(tmp_
     assert f"finish it with: asyncevo sweep {only / SWEEP_RECORD} --out {only}" in capsys.readouterr().err
     with pytest.raises(UserError, match="is an unfinished sweep"):
         asyncevo.load(only)
+
+
+def test_a_python_sweep_is_one_form_and_its_record_reruns_to_the_same_bytes(tmp_path):
+    """Unsorted targets, integer levels, a range of seeds, nested or "key=value" settings: the Sweep holds
+    one form (equal to its record's), so running its record leaves the summary and the record as they were."""
+    base = Sweep.from_toml(small_sweep(tmp_path)).base
+    sweep = Sweep(base=base, sets=["task.evaluator=trivial", "stop.robots=4", "evolution.pool_size=4", "learning.budget=12"],
+                  grid={"evolution": {"n_sync": range(1, 3)}}, seeds=range(1, 3), levels=[0, 1], targets=[0.3, 0.2, 0.3])
+    assert (sweep.grid, sweep.seeds, sweep.levels, sweep.targets) == ({"evolution.n_sync": [1, 2]}, [1, 2], [0.0, 1.0], [0.2, 0.3])
+    out = tmp_path / "out"
+    sweep.run(out, progress=False)
+    record, summary = (out / SWEEP_RECORD).read_bytes(), (out / "summary.parquet").read_bytes()
+    assert Sweep.from_toml(out / SWEEP_RECORD) == sweep
+    Sweep.from_toml(out / SWEEP_RECORD).run(out, progress=False)
+    assert (out / SWEEP_RECORD).read_bytes() == record and (out / "summary.parquet").read_bytes() == summary
+
+
+def test_study_sweep_takes_only_a_record_that_holds_the_directory_s_runs(tmp_path):
+    out = tmp_path / "out"
+    assert main(["sweep", str(small_sweep(tmp_path)), "--out", str(out), "--quiet"]) == 0
+    text = (out / SWEEP_RECORD).read_text(encoding="utf-8")
+    (out / SWEEP_RECORD).write_text(text.replace('"stop.robots" = 8', '"stop.robots" = 5'), encoding="utf-8")
+    with pytest.raises(UserError, match=r"sweep.toml is not the sweep of .*recorded with another config"):
+        asyncevo.load(out).sweep()  # the same run names, other configs
+    (out / SWEEP_RECORD).write_text(text.split("\n", 1)[1], encoding="utf-8")  # not a record: someone's own file
+    assert asyncevo.load(out).sweep() is None
+
+
+def test_set_values_reach_the_config_as_given_and_none_is_refused(tmp_path):
+    base = Sweep.from_toml(small_sweep(tmp_path)).base
+    quoted = Sweep(base=base, sets={"task.evaluator": "trivial", "name": 'say "hi" \\ there'})
+    assert quoted.points()[0].config.name == 'say "hi" \\ there'  # it got its quotes doubled: '"say "hi" ..."'
+    assert Sweep.from_toml(_record_of(tmp_path, quoted)).points()[0].config == quoted.points()[0].config
+    with pytest.raises(UserError, match="sweep: set.name = None cannot be written to the sweep's record"):
+        Sweep(base=base, sets={"name": None}).run(tmp_path / "none", progress=False)
+    assert not (tmp_path / "none").exists()

@@ -213,7 +213,8 @@ class RunStore:
         self._buffers[table].append(row)
 
     def add_evaluation(self, row: tuple) -> None:
-        """:meth:`add` of one ``evaluations`` row, a tuple in schema order: the engine's path once per evaluation."""
+        """:meth:`add` of one ``evaluations`` row, a tuple in schema order: the engine's path once per evaluation
+        (its own method, so that bench study times it apart from :meth:`add`)."""
         self._add_evaluation_row(row)
 
     def _add_evaluation_row(self, row: tuple) -> None:

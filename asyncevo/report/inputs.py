@@ -139,15 +139,13 @@ def unfinished_sweep(path: Path) -> str | None:
         return None
     from asyncevo.sweep_record import SWEEP_RECORD, is_record
 
-    runs = _run_dirs(path)
-    if is_record(path / SWEEP_RECORD):  # the sweep recorded itself: the exact command
-        return (f"{path} is an unfinished sweep: {len(runs)} run directories but no {SUMMARY} yet; "
-                f"finish it with: asyncevo sweep {path / SWEEP_RECORD} --out {path}")
-    if not runs:
+    runs, recorded = _run_dirs(path), is_record(path / SWEEP_RECORD)
+    if not runs and not recorded:
         return None
-    return (f"{path} is an unfinished sweep: {len(runs)} run directories but no {SUMMARY} yet; "
-            f"finish it with: asyncevo sweep SWEEP.toml --out {path} (if they are separate runs, give them "
-            f"themselves: {path / runs[0].name} ...)")
+    why = f"{path} is an unfinished sweep: {len(runs)} run directories but no {SUMMARY} yet; finish it with: "
+    if recorded:  # the sweep recorded itself: the exact command
+        return why + f"asyncevo sweep {path / SWEEP_RECORD} --out {path}"
+    return why + f"asyncevo sweep SWEEP.toml --out {path} (if they are separate runs, give them themselves: {path / runs[0].name} ...)"
 
 
 def short_key(key: str) -> str:
