@@ -379,8 +379,12 @@ def to_toml(data: dict[str, Any]) -> str:
     """A TOML text for a dict of scalars and tables (what configs are: sections, and plug-in tables
     within them, each table after its parent's keys); None values (TOML has no null) are left out, so
     they read back as their defaults."""
-    lines = [f"{toml_key(k)} = {toml_value(v)}" for k, v in data.items() if not isinstance(v, dict) and v is not None]
-    return "\n".join(lines + toml_tables(data, "")) + "\n"
+    return "\n".join(toml_pairs(data) + toml_tables(data, "")) + "\n"
+
+
+def toml_pairs(data: dict[str, Any]) -> list[str]:
+    """The ``key = value`` lines of ``data``'s values that are not tables (None left out: TOML has no null)."""
+    return [f"{toml_key(k)} = {toml_value(v)}" for k, v in data.items() if not isinstance(v, dict) and v is not None]
 
 
 def toml_tables(data: dict[str, Any], prefix: str) -> list[str]:
@@ -390,6 +394,6 @@ def toml_tables(data: dict[str, Any], prefix: str) -> list[str]:
     for k, v in data.items():
         if isinstance(v, dict):
             lines.append(f"\n[{prefix}{toml_key(k)}]")
-            lines.extend(f"{toml_key(kk)} = {toml_value(vv)}" for kk, vv in v.items() if not isinstance(vv, dict) and vv is not None)
+            lines.extend(toml_pairs(v))
             lines.extend(toml_tables(v, f"{prefix}{toml_key(k)}."))
     return lines

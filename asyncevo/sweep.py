@@ -248,12 +248,13 @@ class Sweep:
             print(f"sweep: {len(points)} runs, {skipped} already complete, {len(todo)} to run with {jobs} job(s)", flush=True)
         if executor not in ("local", "ray"):
             raise UserError(f"unknown sweep executor {executor!r}; choose local or ray")
+        ray = None
         if executor == "ray":
             from asyncevo.executors.ray_actors import init_ray
 
             ray = init_ray(ray_address, None if ray_address else jobs)
         write_sweep_record(out, record)  # what this directory holds a sweep of: once it can start, before any run
-        if executor == "ray":
+        if ray is not None:
             from asyncevo.plugins import plugins_for_workers
 
             remote = ray.remote(num_cpus=1)(_run_ray_point)

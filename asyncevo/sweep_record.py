@@ -21,7 +21,7 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from asyncevo.config import toml_key, toml_tables, toml_value
+from asyncevo.config import toml_key, toml_pairs, toml_tables, toml_value
 from asyncevo.errors import UserError
 
 if TYPE_CHECKING:
@@ -45,13 +45,13 @@ def is_record(path: Path) -> bool:
 def _value(value: Any, where: str) -> str:
     """One TOML value (:func:`~asyncevo.config.toml_value`); a UserError naming ``where`` for one TOML cannot
     hold (None among the sweep's own values: a run would get the string "None", the record nothing)."""
-    try:
-        if value is None:
-            raise TypeError
-        return toml_value(value)
-    except TypeError:
-        raise UserError(f"sweep: {where} = {value!r} cannot be written to the sweep's record (sweep.toml); give "
-                        "numbers, strings, booleans, lists or tables") from None
+    if value is not None:
+        try:
+            return toml_value(value)
+        except TypeError:
+            pass
+    raise UserError(f"sweep: {where} = {value!r} cannot be written to the sweep's record (sweep.toml); give "
+                    "numbers, strings, booleans, lists or tables")
 
 
 def _pairs(table: dict[str, Any], where: str) -> list[str]:
@@ -71,8 +71,7 @@ def sweep_toml(sweep: "Sweep") -> str:
     for variant, overrides in sweep.variants.items():
         lines += ["", f"[variants.{toml_key(variant)}]", *_pairs(overrides, f"variants.{variant}")]
     try:
-        base = [f"{toml_key(k)} = {toml_value(v)}" for k, v in sweep.base.items() if not isinstance(v, dict) and v is not None]
-        base += toml_tables(sweep.base, "base.")
+        base = toml_pairs(sweep.base) + toml_tables(sweep.base, "base.")
     except TypeError as exc:
         raise UserError(f"sweep: its base scenario cannot be written to the sweep's record (sweep.toml): {exc}") from None
     lines += ["", "[base]", *base]
